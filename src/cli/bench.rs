@@ -1,0 +1,150 @@
+//! `geolab bench`: the same figures as the criterion benches, as CSV.
+//!
+//! Columns `operation,vertices,repeats,median_secs,min_secs,max_secs`, seconds per
+//! operation (one build, one pass, one iteration).
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use crate::geometry::{Laplacian, Smoother, Weights};
+use crate::mesh::load_mesh;
+use crate::write_atomic;
+
+use super::{CliResult, Failure, ensure_input};
+
+/// Repeats of the Laplacian build.
+const BUILD_REPEATS: usize = 5;
+/// Untimed iterations before timing (caches, thread pool).
+const WARMUP_ITERATIONS: usize = 3;
+
+/// `geolab bench …`.
+#[derive(Debug, clap::Subcommand)]
+pub enum BenchCommand {
+    /// Laplacian build, one λ pass, one Taubin iteration (λ = 0.33, μ = −0.34).
+    Smooth {
+        /// An OBJ path or `builtin:NAME`.
+        mesh: String,
+        /// Timed iterations of each operation.
+        #[arg(long, default_value_t = 100)]
+        iterations: usize,
+        /// `uniform` or `cotangent`.
+        #[arg(long, default_value = "uniform")]
+        weights: String,
+        /// Also write the CSV to this file.
+        #[arg(long, value_name = "FILE.csv")]
+        out: Option<PathBuf>,
+    },
+}
+
+/// Timing statistics of one operation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BenchRow {
+    /// Operation name.
+    pub operation: &'static str,
+    /// Mesh vertices.
+    pub vertices: usize,
+    /// How many times it was timed.
+    pub repeats: usize,
+    /// Median seconds.
+    pub median_secs: f64,
+    /// Fastest.
+    pub min_secs: f64,
+    /// Slowest.
+    pub max_secs: f64,
+}
+
+impl BenchRow {
+    fn from_samples(operation: &'static str, vertices: usize, mut samples: Vec<f64>) -> Self {
+        samples.sort_by(f64::total_cmp);
+        let n = samples.len();
+        let median = if n % 2 == 1 {
+            samples[n / 2]
+        } else {
+            0.5 * (samples[n / 2 - 1] + samples[n / 2])
+        };
+        Self {
+            operation,
+            vertices,
+            repeats: n,
+            median_secs: median,
+            min_secs: samples[0],
+            max_secs: samples[n - 1],
+        }
+    }
+}
+
+fn time(mut f: impl FnMut()) -> f64 {
+    let start = Instant::now();
+    f();
+    start.elapsed().as_secs_f64()
+}
+
+/// Times the smoothing operations on `mesh_spec`.
+pub fn bench_smooth(
+    mesh_spec: &str,
+    iterations: usize,
+    weights: Weights,
+) -> anyhow::Result<Vec<BenchRow>> {
+    ensure_input((1..=1_000_000).contains(&iterations), || {
+        format!("--iterations must be from 1 to 1000000, got {iterations}")
+    })?;
+    let mesh = load_mesh(mesh_spec)?;
+    let n = mesh.vertex_count();
+    let builds = (0..BUILD_REPEATS)
+        .map(|_| time(|| drop(std::hint::black_box(Laplacian::new(&mesh, weights)))))
+        .collect();
+    let mut smoother = Smoother::new(&mesh, weights);
+    let mut p = mesh.positions().to_vec();
+    for _ in 0..WARMUP_ITERATIONS {
+        smoother.taubin_iteration(&mut p, 0.33, -0.34);
+    }
+    let passes = (0..iterations)
+        .map(|_| time(|| smoother.pass(&mut p, 0.33)))
+        .collect();
+    let taubin = (0..iterations)
+        .map(|_| time(|| smoother.taubin_iteration(&mut p, 0.33, -0.34)))
+        .collect();
+    std::hint::black_box(&p);
+    Ok(vec![
+        BenchRow::from_samples("laplacian_build", n, builds),
+        BenchRow::from_samples("laplacian_iteration", n, passes),
+        BenchRow::from_samples("taubin_iteration", n, taubin),
+    ])
+}
+
+/// The rows as CSV text.
+pub fn bench_csv(rows: &[BenchRow]) -> String {
+    let mut text = String::from("operation,vertices,repeats,median_secs,min_secs,max_secs\n");
+    for r in rows {
+        text.push_str(&format!(
+            "{},{},{},{:e},{:e},{:e}\n",
+            r.operation, r.vertices, r.repeats, r.median_secs, r.min_secs, r.max_secs
+        ));
+    }
+    text
+}
+
+pub(crate) fn bench(command: &BenchCommand) -> CliResult {
+    match command {
+        BenchCommand::Smooth {
+            mesh,
+            iterations,
+            weights,
+            out,
+        } => {
+            let weights = Weights::from_id(weights).ok_or_else(|| {
+                anyhow::anyhow!("--weights must be uniform or cotangent, got `{weights}`")
+            })?;
+            let rows = bench_smooth(mesh, *iterations, weights)?;
+            let text = bench_csv(&rows);
+            print!("{text}");
+            if let Some(path) = out {
+                write_atomic(path, |w| w.write_all(text.as_bytes())).map_err(|e| {
+                    Failure::Output(anyhow::anyhow!("cannot write {}: {e}", path.display()))
+                })?;
+                eprintln!("wrote {}", path.display());
+            }
+            Ok(())
+        }
+    }
+}

@@ -1,0 +1,277 @@
+//! The command line: `list`, `meshes`, `text`, `info`, `run`, `sweep`, `bench`.
+//! Exit status 0 on success, 2 for bad usage or bad input, 1 when an output could not
+//! be written; messages go to stderr.
+
+mod bench;
+mod sweep;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, bail};
+use clap::{Parser, Subcommand};
+
+use crate::lessons::{self, Inputs, Lesson, Outcome, Params, Progress};
+use crate::mesh::{health_report, load_mesh, procedural};
+use crate::report;
+
+/// geolab — a lab for computational geometry lessons.
+#[derive(Debug, Parser)]
+#[command(name = "geolab", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// List the lessons: id and title, one per line.
+    List,
+    /// List the built-in meshes (`builtin:NAME`).
+    Meshes,
+    /// Print a lesson's text with its numbered steps and their presets.
+    Text {
+        /// Lesson id (`a1`, `a2`, `a3`).
+        lesson: String,
+    },
+    /// Print the health report of a mesh.
+    Info {
+        /// An OBJ path or `builtin:NAME`.
+        mesh: String,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Run one lesson headless and print or export its results.
+    Run(RunArgs),
+    /// Run a lesson over a grid of parameter values, one CSV row per run.
+    Sweep(sweep::SweepArgs),
+    /// Time the algorithms (CSV: operation,vertices,repeats,median_secs,min_secs,max_secs).
+    #[command(subcommand)]
+    Bench(bench::BenchCommand),
+}
+
+/// `geolab run`.
+#[derive(Debug, clap::Args)]
+pub struct RunArgs {
+    /// Lesson id (`geolab list`).
+    pub lesson: String,
+    /// An OBJ path or `builtin:NAME` (`geolab meshes`); default: the lesson's own.
+    #[arg(long)]
+    pub mesh: Option<String>,
+    /// Set a parameter, e.g. `--set lambda=0.33` (repeatable; applied after --step).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Apply the parameter preset of step N of the lesson text (1-based).
+    #[arg(long)]
+    pub step: Option<usize>,
+    /// Write run.json, series-*.csv, samples.csv and mesh.obj into this folder.
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Print the run as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// An error with the exit status it deserves.
+#[derive(Debug)]
+pub(crate) enum Failure {
+    /// Bad usage or input: status 2.
+    Input(anyhow::Error),
+    /// An output could not be written: status 1.
+    Output(anyhow::Error),
+}
+
+impl From<anyhow::Error> for Failure {
+    fn from(e: anyhow::Error) -> Self {
+        Self::Input(e)
+    }
+}
+
+pub(crate) type CliResult = Result<(), Failure>;
+
+/// Parses the process arguments and runs; returns the exit status.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run_command(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Output(e)) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+fn run_command(command: Command) -> CliResult {
+    match command {
+        Command::List => {
+            for lesson in lessons::all() {
+                println!("{}\t{}", lesson.id(), lesson.title());
+            }
+            Ok(())
+        }
+        Command::Meshes => {
+            for (name, about) in procedural::BUILTINS {
+                println!("builtin:{name}\t{about}");
+            }
+            Ok(())
+        }
+        Command::Text { lesson } => {
+            let lesson = find_lesson(&lesson)?;
+            let text = lesson.text();
+            println!("# {}\n\n{}\n", text.title, text.intro);
+            for (i, step) in text.steps.iter().enumerate() {
+                println!("## Step {}: {}", i + 1, step.title);
+                if !step.preset.is_empty() {
+                    println!("(preset: {})", step.preset.join(" "));
+                }
+                println!("\n{}\n", step.body);
+            }
+            Ok(())
+        }
+        Command::Info { mesh, json } => info(&mesh, json),
+        Command::Run(args) => run(&args),
+        Command::Sweep(args) => sweep::sweep(&args),
+        Command::Bench(command) => bench::bench(&command),
+    }
+}
+
+/// The lesson with this id, or an error listing the ids.
+pub(crate) fn find_lesson(id: &str) -> anyhow::Result<Box<dyn Lesson>> {
+    lessons::find(id).with_context(|| {
+        let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
+        format!("unknown lesson `{id}`; the lessons are {}", ids.join(", "))
+    })
+}
+
+/// Loads the mesh for a lesson (`spec` or the lesson's default).
+pub(crate) fn load_inputs(lesson: &dyn Lesson, spec: Option<&str>) -> anyhow::Result<Inputs> {
+    let spec = spec.unwrap_or(lesson.default_mesh());
+    let mesh = load_mesh(spec)?;
+    Ok(Inputs::new(mesh, spec))
+}
+
+/// Defaults, then the step preset, then each `--set`.
+pub(crate) fn build_params(
+    lesson: &dyn Lesson,
+    step: Option<usize>,
+    set: &[String],
+) -> anyhow::Result<Params> {
+    let mut params = lesson.params_for_step(step)?;
+    for pair in set {
+        params.set_pair(lesson.id(), lesson.params(), pair)?;
+    }
+    Ok(params)
+}
+
+fn info(spec: &str, json: bool) -> CliResult {
+    let mesh = load_mesh(spec).map_err(anyhow::Error::from)?;
+    let r = health_report(&mesh);
+    if json {
+        let text = serde_json::to_string_pretty(&r).map_err(|e| Failure::Output(e.into()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    let yes_no = |b: bool| if b { "yes" } else { "no" };
+    println!("mesh                   {spec}");
+    println!("vertices               {}", r.vertices);
+    println!("faces                  {}", r.faces);
+    println!(
+        "boundary edges (loops) {} ({})",
+        r.boundary_edges, r.boundary_loops
+    );
+    println!("non-manifold edges     {}", r.non_manifold_edges);
+    println!("duplicate faces        {}", r.duplicate_faces);
+    println!("degenerate faces       {}", r.degenerate_faces);
+    println!("unreferenced vertices  {}", r.unreferenced_vertices);
+    println!("components             {}", r.components);
+    println!("closed                 {}", yes_no(r.is_closed));
+    println!("oriented               {}", yes_no(r.is_oriented));
+    println!("Euler characteristic   {}", r.euler_characteristic);
+    match r.genus {
+        Some(g) => println!("genus                  {g}"),
+        None => println!("genus                  - (not closed)"),
+    }
+    println!("volume                 {}", r.volume);
+    println!("area                   {}", r.area);
+    println!("bbox min               {:?}", r.bbox_min);
+    println!("bbox max               {:?}", r.bbox_max);
+    Ok(())
+}
+
+/// Runs a lesson with a progress that never cancels.
+pub(crate) fn run_lesson(
+    lesson: &dyn Lesson,
+    inputs: &Inputs,
+    params: &Params,
+) -> anyhow::Result<Outcome> {
+    lesson
+        .run(inputs, params, &Progress::default())
+        .with_context(|| format!("lesson {} on {}", lesson.id(), inputs.mesh_name))
+}
+
+fn run(args: &RunArgs) -> CliResult {
+    let lesson = find_lesson(&args.lesson)?;
+    let params = build_params(lesson.as_ref(), args.step, &args.set)?;
+    let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref())?;
+    let outcome = run_lesson(lesson.as_ref(), &inputs, &params)?;
+    let run = report::run_json(lesson.id(), &inputs.mesh_name, &params, &outcome);
+    let written = match &args.out {
+        Some(dir) => {
+            report::write_run(dir, &run, &outcome).map_err(|e| Failure::Output(e.into()))?
+        }
+        None => Vec::new(),
+    };
+    if args.json {
+        let text = serde_json::to_string_pretty(&run).map_err(|e| Failure::Output(e.into()))?;
+        println!("{text}");
+    } else {
+        print_outcome(lesson.as_ref(), &inputs, &params, &outcome);
+    }
+    for path in written {
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn print_outcome(lesson: &dyn Lesson, inputs: &Inputs, params: &Params, outcome: &Outcome) {
+    println!("{} — {}", lesson.id(), lesson.title());
+    println!(
+        "mesh: {} ({} vertices, {} faces)",
+        inputs.mesh_name,
+        inputs.mesh.vertex_count(),
+        inputs.mesh.face_count()
+    );
+    let p: Vec<String> = params.iter().map(|(k, v)| format!("{k}={v}")).collect();
+    println!("params: {}", p.join(" "));
+    println!("\nmetrics:");
+    for m in &outcome.metrics {
+        println!(
+            "  {:<30} {:>16} {}",
+            m.name,
+            format!("{:.6e}", m.value),
+            m.unit
+        );
+    }
+    println!("\ntimings (s):");
+    for t in &outcome.timings {
+        println!("  {:<30} {:>16.6}", t.name, t.secs);
+    }
+    for note in &outcome.notes {
+        println!("\nnote: {note}");
+    }
+}
+
+/// Fails with an input error unless `cond`.
+pub(crate) fn ensure_input(cond: bool, message: impl FnOnce() -> String) -> anyhow::Result<()> {
+    if !cond {
+        bail!(message());
+    }
+    Ok(())
+}

@@ -1,0 +1,183 @@
+//! `geolab sweep`: the cartesian product of parameter values, one CSV row per run.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, anyhow};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::lessons::{Lesson, Params};
+use crate::report::SweepWriter;
+
+use super::{CliResult, Failure, build_params, ensure_input, find_lesson, load_inputs, run_lesson};
+
+/// The most runs one sweep may ask for (a typo like 1:2:100000000 fails fast).
+const MAX_RUNS: usize = 100_000;
+
+/// `geolab sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// Lesson id.
+    pub lesson: String,
+    /// An OBJ path or `builtin:NAME`; default: the lesson's own.
+    #[arg(long)]
+    pub mesh: Option<String>,
+    /// `KEY=v1,v2,…` or `KEY=start:stop:count` (repeatable; the first varies slowest).
+    #[arg(long, value_name = "KEY=VALUES", required = true)]
+    pub vary: Vec<String>,
+    /// Fixed parameters, `KEY=VALUE` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Start from the preset of step N.
+    #[arg(long)]
+    pub step: Option<usize>,
+    /// The CSV file to write.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+}
+
+/// Parses one `--vary` into its key and value texts.
+pub(crate) fn parse_vary(spec: &str) -> anyhow::Result<(String, Vec<String>)> {
+    let (key, values) = spec
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--vary `{spec}` is not KEY=v1,v2,… or KEY=start:stop:count"))?;
+    let key = key.trim().to_owned();
+    if values.contains(':') {
+        let parts: Vec<&str> = values.split(':').collect();
+        let [start, stop, count] = parts[..] else {
+            return Err(anyhow!(
+                "--vary {key}: `{values}` should be start:stop:count, e.g. 0.1:0.5:5"
+            ));
+        };
+        let number = |t: &str| -> anyhow::Result<f64> {
+            let v: f64 = t
+                .trim()
+                .parse()
+                .with_context(|| format!("--vary {key}: `{t}` is not a number"))?;
+            ensure_input(v.is_finite(), || {
+                format!("--vary {key}: `{t}` is not finite")
+            })?;
+            Ok(v)
+        };
+        let (start, stop) = (number(start)?, number(stop)?);
+        let count: usize = count
+            .trim()
+            .parse()
+            .ok()
+            .filter(|&c| c >= 1)
+            .ok_or_else(|| anyhow!("--vary {key}: count `{count}` must be a whole number ≥ 1"))?;
+        ensure_input(count <= MAX_RUNS, || {
+            format!("--vary {key}: {count} values is more than {MAX_RUNS}")
+        })?;
+        let values = (0..count)
+            .map(|i| {
+                let t = if count == 1 {
+                    0.0
+                } else {
+                    i as f64 / (count - 1) as f64
+                };
+                crate::report::format_number(start + (stop - start) * t)
+            })
+            .collect();
+        Ok((key, values))
+    } else {
+        let values: Vec<String> = values.split(',').map(|v| v.trim().to_owned()).collect();
+        ensure_input(values.iter().all(|v| !v.is_empty()), || {
+            format!("--vary {key}: empty value in `{values:?}`")
+        })?;
+        Ok((key, values))
+    }
+}
+
+/// Every parameter set of the cartesian product, validated before anything runs.
+pub(crate) fn grid(
+    lesson: &dyn Lesson,
+    base: &Params,
+    axes: &[(String, Vec<String>)],
+) -> anyhow::Result<Vec<Params>> {
+    let total = axes
+        .iter()
+        .try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()));
+    let total = total.filter(|&t| t <= MAX_RUNS).ok_or_else(|| {
+        anyhow!("the sweep asks for more than {MAX_RUNS} runs; vary fewer values")
+    })?;
+    let mut out = Vec::with_capacity(total);
+    for index in 0..total {
+        let mut params = base.clone();
+        let mut rest = index;
+        // The last axis varies fastest.
+        for (key, values) in axes.iter().rev() {
+            let value = &values[rest % values.len()];
+            rest /= values.len();
+            params.set_text(lesson.id(), lesson.params(), key, value)?;
+        }
+        out.push(params);
+    }
+    Ok(out)
+}
+
+pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
+    let lesson = find_lesson(&args.lesson)?;
+    let base = build_params(lesson.as_ref(), args.step, &args.set)?;
+    let axes = args
+        .vary
+        .iter()
+        .map(|v| parse_vary(v))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let runs = grid(lesson.as_ref(), &base, &axes)?;
+    let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref())?;
+    let mut writer = SweepWriter::create(&args.out).map_err(|e| Failure::Output(e.into()))?;
+
+    let bar = ProgressBar::new(runs.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed_precise} (eta {eta})")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    for params in &runs {
+        let outcome = run_lesson(lesson.as_ref(), &inputs, params)?;
+        writer
+            .push(params, &outcome)
+            .map_err(|e| Failure::Output(e.into()))?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    eprintln!("wrote {} rows to {}", runs.len(), args.out.display());
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vary_forms() {
+        assert_eq!(
+            parse_vary("lambda=0.1,0.2").unwrap(),
+            ("lambda".into(), vec!["0.1".into(), "0.2".into()])
+        );
+        let (_, v) = parse_vary("iterations=10:50:5").unwrap();
+        assert_eq!(v, ["10", "20", "30", "40", "50"]);
+        assert!(parse_vary("lambda").is_err());
+        assert!(parse_vary("lambda=1:2").is_err());
+        assert!(parse_vary("lambda=1:2:0").is_err());
+        assert!(parse_vary("lambda=a:2:3").is_err());
+        assert!(parse_vary("lambda=0.1,,0.2").is_err());
+    }
+
+    #[test]
+    fn grid_is_the_cartesian_product_validated() {
+        let lesson = crate::lessons::find("a3").unwrap();
+        let base = Params::defaults(lesson.params());
+        let axes = vec![
+            parse_vary("lambda=0.1,0.2").unwrap(),
+            parse_vary("iterations=1:3:3").unwrap(),
+        ];
+        let g = grid(lesson.as_ref(), &base, &axes).unwrap();
+        assert_eq!(g.len(), 6);
+        assert_eq!((g[0].float("lambda"), g[0].int("iterations")), (0.1, 1));
+        assert_eq!((g[1].float("lambda"), g[1].int("iterations")), (0.1, 2));
+        assert_eq!((g[5].float("lambda"), g[5].int("iterations")), (0.2, 3));
+        let bad = vec![parse_vary("lambda=0.1,7").unwrap()];
+        let e = grid(lesson.as_ref(), &base, &bad).unwrap_err().to_string();
+        assert!(e.contains("lambda") && e.contains("`7`"), "{e}");
+    }
+}

@@ -1,0 +1,182 @@
+//! A1 — differential coordinates `δ = L·V` (uniform and cotangent), and recovering V
+//! from δ plus a few anchors.
+
+use std::sync::Arc;
+
+use crate::geometry::{Laplacian, differential_coordinates, farthest_point_anchors, reconstruct};
+use crate::mesh::Topology;
+
+use super::{
+    Arrows, Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress,
+    SceneMesh, Series, Table, VertexScalars, WEIGHTS_PARAM, timed, weights_of,
+};
+
+/// Lesson A1: differential coordinates as colours and arrows, and their inverse.
+#[derive(Debug, Default)]
+pub struct DifferentialCoordinates;
+
+/// Bins of the |δ| histogram.
+const HISTOGRAM_BINS: usize = 32;
+
+const PARAMS: &[ParamSpec] = &[
+    WEIGHTS_PARAM,
+    ParamSpec {
+        id: "anchors",
+        label: "anchors",
+        unit: "vertices",
+        kind: ParamKind::Int {
+            min: 1,
+            max: 1000,
+            default: 10,
+        },
+        help: "anchor vertices (farthest-point samples) for reconstructing V from δ",
+    },
+    ParamSpec {
+        id: "reconstruct",
+        label: "reconstruct V from δ",
+        unit: "",
+        kind: ParamKind::Bool { default: true },
+        help: "solve the least-squares inverse problem (meshes up to 50,000 vertices)",
+    },
+];
+
+/// The largest mesh reconstructed: the sparse Cholesky factor of LᵀL grows fast
+/// (measured here: 0.5 s at 14.6k vertices, 7 s at 36k, 137 s and 5 GB at 233k).
+pub const MAX_RECONSTRUCTION_VERTICES: usize = 50_000;
+
+impl Lesson for DifferentialCoordinates {
+    fn id(&self) -> &'static str {
+        "a1"
+    }
+    fn title(&self) -> &'static str {
+        "Differential coordinates"
+    }
+    fn params(&self) -> &'static [ParamSpec] {
+        PARAMS
+    }
+    fn markdown(&self) -> &'static str {
+        include_str!("../../lessons/a1_differential_coordinates.md")
+    }
+    fn run(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+    ) -> Result<Outcome, LessonError> {
+        let mesh = &input.mesh;
+        let mut outcome = Outcome::default();
+        let weights = weights_of(params);
+
+        progress.report(0.0, "building L");
+        let (laplacian, secs) = timed(|| Laplacian::new(mesh, weights));
+        outcome.timing("laplacian_build", secs);
+        let (delta, secs) = timed(|| differential_coordinates(&laplacian, mesh.positions()));
+        outcome.timing("delta", secs);
+        progress.check()?;
+
+        let norms: Vec<f64> = delta.iter().map(|d| d.length()).collect();
+        let n = norms.len().max(1) as f64;
+        let mean = norms.iter().sum::<f64>() / n;
+        let max = norms.iter().copied().fold(0.0, f64::max);
+        outcome.metric("delta_norm_mean", mean, "units");
+        outcome.metric("delta_norm_max", max, "units");
+        let topo = Topology::new(mesh);
+        let edge_length_mean = topo
+            .edges
+            .iter()
+            .map(|&[a, b]| mesh.positions()[a as usize].distance(mesh.positions()[b as usize]))
+            .sum::<f64>()
+            / topo.edges.len().max(1) as f64;
+        outcome.metric("edge_length_mean", edge_length_mean, "units");
+        outcome.metric("delta_norm_mean_relative", mean / edge_length_mean, "");
+
+        let n_vertices = mesh.vertex_count();
+        let mut output_positions = None;
+        if params.flag("reconstruct") && n_vertices > MAX_RECONSTRUCTION_VERTICES {
+            outcome.notes.push(format!(
+                "reconstruction skipped: {n_vertices} vertices is more than the {MAX_RECONSTRUCTION_VERTICES} the sparse Cholesky solve handles in reasonable time here"
+            ));
+        } else if params.flag("reconstruct") {
+            progress.report(0.5, "reconstructing V from δ and anchors");
+            let count = usize::try_from(params.int("anchors")).unwrap_or(1);
+            let (reconstruction, secs) = timed(|| {
+                let anchors = farthest_point_anchors(mesh, count);
+                reconstruct(&laplacian, &delta, mesh.positions(), &anchors)
+            });
+            let reconstruction = reconstruction?;
+            outcome.timing("reconstruction", secs);
+            let error = reconstruction
+                .positions
+                .iter()
+                .zip(mesh.positions())
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0, f64::max);
+            outcome.metric("reconstruction_max_error", error, "units");
+            outcome.metric(
+                "reconstruction_anchors",
+                reconstruction.anchors.len() as f64,
+                "vertices",
+            );
+            output_positions = Some(reconstruction.positions);
+        }
+
+        let width = if max > 0.0 {
+            max / HISTOGRAM_BINS as f64
+        } else {
+            1.0
+        };
+        let mut counts = [0usize; HISTOGRAM_BINS];
+        for &v in &norms {
+            counts[((v / width) as usize).min(HISTOGRAM_BINS - 1)] += 1;
+        }
+        outcome.series.push(Series {
+            name: "delta_norm_histogram",
+            x_label: "delta_norm",
+            y_label: "vertices",
+            points: counts
+                .iter()
+                .enumerate()
+                .map(|(b, &c)| [(b as f64 + 0.5) * width, c as f64])
+                .collect(),
+        });
+
+        outcome.samples = Some(Table {
+            columns: vec![
+                "vertex",
+                "x",
+                "y",
+                "z",
+                "delta_x",
+                "delta_y",
+                "delta_z",
+                "delta_norm",
+            ],
+            rows: mesh
+                .positions()
+                .iter()
+                .zip(&delta)
+                .enumerate()
+                .map(|(i, (p, d))| vec![i as f64, p.x, p.y, p.z, d.x, d.y, d.z, d.length()])
+                .collect(),
+        });
+        outcome.scene.meshes.push(SceneMesh {
+            name: "mesh".into(),
+            mesh: Arc::clone(mesh),
+            scalars: Some(VertexScalars {
+                name: "|δ|".into(),
+                values: norms,
+                is_signed: false,
+            }),
+        });
+        outcome.scene.arrows.push(Arrows {
+            name: "δ".into(),
+            origins: mesh.positions().to_vec(),
+            vectors: delta,
+            scale: 1.0,
+        });
+        if let Some(positions) = output_positions {
+            outcome.output_mesh = Some(Arc::new(mesh.with_positions(positions)?));
+        }
+        Ok(outcome)
+    }
+}

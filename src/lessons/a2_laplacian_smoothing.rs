@@ -1,0 +1,74 @@
+//! A2 — Laplacian smoothing `p ← p − λ L p`, and the shrinkage it causes.
+
+use crate::lessons::smoothing_run::{describe_smoothing, run_smoothing};
+
+use super::{
+    Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress, WEIGHTS_PARAM,
+    weights_of,
+};
+
+/// Lesson A2: repeated umbrella smoothing, with volume and size measured per iteration.
+#[derive(Debug, Default)]
+pub struct LaplacianSmoothing;
+
+const PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        id: "lambda",
+        label: "λ",
+        unit: "",
+        kind: ParamKind::Float {
+            min: 0.0001,
+            max: 1.0,
+            default: 0.3,
+            log: false,
+        },
+        help: "step towards the neighbours' mean per iteration (0 < λ ≤ 1)",
+    },
+    ParamSpec {
+        id: "iterations",
+        label: "iterations",
+        unit: "",
+        kind: ParamKind::Int {
+            min: 0,
+            max: 100_000,
+            default: 100,
+        },
+        help: "how many λ passes",
+    },
+    WEIGHTS_PARAM,
+];
+
+impl Lesson for LaplacianSmoothing {
+    fn id(&self) -> &'static str {
+        "a2"
+    }
+    fn title(&self) -> &'static str {
+        "Laplacian smoothing and its shrinkage"
+    }
+    fn params(&self) -> &'static [ParamSpec] {
+        PARAMS
+    }
+    fn markdown(&self) -> &'static str {
+        include_str!("../../lessons/a2_laplacian_smoothing.md")
+    }
+    fn run(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+    ) -> Result<Outcome, LessonError> {
+        let mut outcome = Outcome::default();
+        let lambda = params.float("lambda");
+        let iterations = usize::try_from(params.int("iterations")).unwrap_or(0);
+        let run = run_smoothing(
+            input,
+            weights_of(params),
+            &[lambda],
+            iterations,
+            progress,
+            &mut outcome,
+        )?;
+        describe_smoothing(input, run, &mut outcome)?;
+        Ok(outcome)
+    }
+}

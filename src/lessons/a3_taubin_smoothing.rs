@@ -1,0 +1,164 @@
+//! A3 — Taubin λ|μ smoothing, its transfer function and the spectrum of L.
+
+use crate::geometry::{
+    Laplacian, MAX_SPECTRUM_VERTICES, pass_band, symmetric_spectrum, transfer_function,
+};
+use crate::lessons::smoothing_run::{describe_smoothing, run_smoothing};
+
+use super::{
+    Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress, Series,
+    WEIGHTS_PARAM, timed, weights_of,
+};
+
+/// Lesson A3: alternate a shrinking λ pass and an inflating μ pass.
+#[derive(Debug, Default)]
+pub struct TaubinSmoothing;
+
+/// Samples of the transfer-function curve over k ∈ [0, 2].
+const TRANSFER_SAMPLES: usize = 401;
+
+const PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        id: "lambda",
+        label: "λ",
+        unit: "",
+        kind: ParamKind::Float {
+            min: 0.0001,
+            max: 1.0,
+            default: 0.33,
+            log: false,
+        },
+        help: "shrink factor of the first pass (λ > 0)",
+    },
+    ParamSpec {
+        id: "mu",
+        label: "μ",
+        unit: "",
+        kind: ParamKind::Float {
+            min: -1.0,
+            max: -0.0001,
+            default: -0.34,
+            log: false,
+        },
+        help: "inflate factor of the second pass (μ < 0; Taubin needs μ < −λ)",
+    },
+    ParamSpec {
+        id: "iterations",
+        label: "iterations",
+        unit: "",
+        kind: ParamKind::Int {
+            min: 0,
+            max: 100_000,
+            default: 100,
+        },
+        help: "how many λ|μ iterations (two passes each)",
+    },
+    WEIGHTS_PARAM,
+    ParamSpec {
+        id: "spectrum",
+        label: "spectrum of L",
+        unit: "",
+        kind: ParamKind::Bool { default: false },
+        help: "compute the eigenvalues of L (meshes up to 3,000 vertices; a dense solve of a few seconds)",
+    },
+];
+
+impl Lesson for TaubinSmoothing {
+    fn id(&self) -> &'static str {
+        "a3"
+    }
+    fn title(&self) -> &'static str {
+        "Taubin λ|μ smoothing"
+    }
+    fn params(&self) -> &'static [ParamSpec] {
+        PARAMS
+    }
+    fn markdown(&self) -> &'static str {
+        include_str!("../../lessons/a3_taubin_smoothing.md")
+    }
+    fn run(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+    ) -> Result<Outcome, LessonError> {
+        let mut outcome = Outcome::default();
+        let (lambda, mu) = (params.float("lambda"), params.float("mu"));
+        let iterations = usize::try_from(params.int("iterations")).unwrap_or(0);
+        let weights = weights_of(params);
+        let k_pb = pass_band(lambda, mu);
+        if k_pb <= 0.0 {
+            outcome.notes.push(format!(
+                "k_PB = 1/λ + 1/μ = {k_pb:.4} ≤ 0: with μ ≥ −λ there is no pass band and the filter shrinks like Laplacian smoothing; choose μ < −λ"
+            ));
+        }
+        let run = run_smoothing(
+            input,
+            weights,
+            &[lambda, mu],
+            iterations,
+            progress,
+            &mut outcome,
+        )?;
+        describe_smoothing(input, run, &mut outcome)?;
+        outcome.metric("pass_band", k_pb, "");
+        outcome.metric("transfer_at_2", transfer_function(lambda, mu, 2.0), "");
+
+        let curve = |power: i32| -> Vec<[f64; 2]> {
+            (0..TRANSFER_SAMPLES)
+                .map(|s| {
+                    let k = 2.0 * s as f64 / (TRANSFER_SAMPLES - 1) as f64;
+                    [k, transfer_function(lambda, mu, k).powi(power)]
+                })
+                .collect()
+        };
+        outcome.series.push(Series {
+            name: "transfer",
+            x_label: "k",
+            y_label: "f(k)",
+            points: curve(1),
+        });
+        outcome.series.push(Series {
+            name: "transfer_iterated",
+            x_label: "k",
+            y_label: "f(k)^N",
+            points: curve(i32::try_from(iterations).unwrap_or(i32::MAX)),
+        });
+
+        if params.flag("spectrum") {
+            let n = input.mesh.vertex_count();
+            if n > MAX_SPECTRUM_VERTICES {
+                outcome.notes.push(format!(
+                    "spectrum skipped: {n} vertices is more than the {MAX_SPECTRUM_VERTICES} a dense eigen-solve handles here"
+                ));
+            } else {
+                progress.report(1.0, "spectrum of L");
+                let laplacian = Laplacian::new(&input.mesh, weights);
+                let (spectrum, secs) = timed(|| symmetric_spectrum(&laplacian));
+                outcome.timing("spectrum", secs);
+                match spectrum {
+                    Ok(values) => {
+                        let below = values.iter().filter(|&&k| k > 1e-9 && k < k_pb).count();
+                        outcome.metric("eigenvalues_below_pass_band", below as f64, "");
+                        outcome.metric(
+                            "eigenvalue_max",
+                            values.last().copied().unwrap_or(f64::NAN),
+                            "",
+                        );
+                        outcome.series.push(Series {
+                            name: "spectrum",
+                            x_label: "k",
+                            y_label: "f(k)",
+                            points: values
+                                .iter()
+                                .map(|&k| [k, transfer_function(lambda, mu, k)])
+                                .collect(),
+                        });
+                    }
+                    Err(e) => outcome.notes.push(format!("spectrum skipped: {e}")),
+                }
+            }
+        }
+        Ok(outcome)
+    }
+}

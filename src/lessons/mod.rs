@@ -1,0 +1,161 @@
+//! The lesson contract: a lesson is a pure function from parameters to an
+//! [`Outcome`]. The CLI, the tests and the GUI all call [`Lesson::run`]; nothing here or
+//! below imports a UI toolkit.
+
+mod a1_differential_coordinates;
+mod a2_laplacian_smoothing;
+mod a3_taubin_smoothing;
+mod outcome;
+mod params;
+mod progress;
+mod smoothing_run;
+mod steps;
+
+use std::sync::Arc;
+use std::time::Instant;
+
+pub use a1_differential_coordinates::DifferentialCoordinates;
+pub use a2_laplacian_smoothing::LaplacianSmoothing;
+pub use a3_taubin_smoothing::TaubinSmoothing;
+pub use outcome::{
+    Arrows, Metric, Outcome, Scene, SceneMesh, Series, Table, Timing, VertexScalars,
+};
+pub use params::{ParamError, ParamKind, ParamSpec, Params, Value};
+pub use progress::{Progress, ProgressFn};
+pub use steps::{LessonText, Step, parse_lesson_text};
+
+use crate::geometry::GeometryError;
+use crate::mesh::{MeshError, TriMesh};
+
+/// What a lesson runs on.
+#[derive(Debug, Clone)]
+pub struct Inputs {
+    /// The mesh (shared: the GUI keeps it while runs come and go).
+    pub mesh: Arc<TriMesh>,
+    /// Where it came from (`builtin:bumpy`, a path), for reports.
+    pub mesh_name: String,
+}
+
+impl Inputs {
+    /// Inputs from a mesh and its name.
+    pub fn new(mesh: TriMesh, mesh_name: impl Into<String>) -> Self {
+        Self {
+            mesh: Arc::new(mesh),
+            mesh_name: mesh_name.into(),
+        }
+    }
+}
+
+/// Why a lesson run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum LessonError {
+    /// A parameter was bad.
+    #[error(transparent)]
+    Param(#[from] ParamError),
+    /// A mesh could not be used.
+    #[error(transparent)]
+    Mesh(#[from] MeshError),
+    /// A geometry computation failed.
+    #[error(transparent)]
+    Geometry(#[from] GeometryError),
+    /// The run was cancelled through its [`Progress`].
+    #[error("cancelled")]
+    Cancelled,
+    /// A step number that the lesson does not have.
+    #[error("lesson {lesson} has steps 1 to {count}; there is no step {step}")]
+    NoSuchStep {
+        /// The lesson.
+        lesson: String,
+        /// The step asked for.
+        step: usize,
+        /// How many there are.
+        count: usize,
+    },
+}
+
+/// One lesson: its id, title, parameters, text and the run itself.
+pub trait Lesson: Send + Sync {
+    /// Short id: the CLI argument and the prefix of its files (`a3`).
+    fn id(&self) -> &'static str;
+    /// Title (`Taubin λ|μ smoothing`).
+    fn title(&self) -> &'static str;
+    /// The parameters: sliders, `--set` keys, CSV columns.
+    fn params(&self) -> &'static [ParamSpec];
+    /// The lesson text in Markdown (`lessons/<id>_<topic>.md`), with its steps.
+    fn markdown(&self) -> &'static str;
+    /// The mesh used when none is given.
+    fn default_mesh(&self) -> &'static str {
+        "builtin:bumpy"
+    }
+    /// Runs the lesson. `params` must have been validated against [`Lesson::params`].
+    fn run(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+    ) -> Result<Outcome, LessonError>;
+
+    /// The parsed text and steps.
+    fn text(&self) -> LessonText {
+        parse_lesson_text(self.markdown())
+    }
+
+    /// Defaults, then the preset of `step` (1-based) if given.
+    fn params_for_step(&self, step: Option<usize>) -> Result<Params, LessonError> {
+        let mut params = Params::defaults(self.params());
+        if let Some(step) = step {
+            let steps = self.text().steps;
+            let chosen = step
+                .checked_sub(1)
+                .and_then(|i| steps.get(i))
+                .ok_or_else(|| LessonError::NoSuchStep {
+                    lesson: self.id().to_owned(),
+                    step,
+                    count: steps.len(),
+                })?;
+            for pair in &chosen.preset {
+                params.set_pair(self.id(), self.params(), pair)?;
+            }
+        }
+        Ok(params)
+    }
+}
+
+/// Every lesson, in teaching order.
+pub fn all() -> Vec<Box<dyn Lesson>> {
+    vec![
+        Box::<DifferentialCoordinates>::default(),
+        Box::<LaplacianSmoothing>::default(),
+        Box::<TaubinSmoothing>::default(),
+    ]
+}
+
+/// The lesson with id `id`.
+pub fn find(id: &str) -> Option<Box<dyn Lesson>> {
+    all().into_iter().find(|l| l.id() == id)
+}
+
+/// Runs `f` and returns its result with the wall-clock seconds it took.
+pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let start = Instant::now();
+    let value = f();
+    (value, start.elapsed().as_secs_f64())
+}
+
+/// The shared `weights` parameter.
+pub(crate) const WEIGHTS_PARAM: ParamSpec = ParamSpec {
+    id: "weights",
+    label: "Laplacian weights",
+    unit: "",
+    kind: ParamKind::Choice {
+        options: &["uniform", "cotangent"],
+        default: "uniform",
+    },
+    help: "uniform: w_ij = 1 (the lab's umbrella operator); cotangent: w_ij = (cot α + cot β)/2, row-normalised",
+};
+
+/// The `weights` parameter as the geometry enum.
+pub(crate) fn weights_of(params: &Params) -> crate::geometry::Weights {
+    crate::geometry::Weights::from_id(params.choice("weights"))
+        .unwrap_or(crate::geometry::Weights::Uniform)
+}

@@ -1,0 +1,144 @@
+//! The iteration loop shared by A2 (Laplacian) and A3 (Taubin): run a schedule of pass
+//! factors, measure every iteration, honour cancel, and shape the outcome.
+
+use std::sync::Arc;
+
+use crate::geometry::{Measures, Smoother, Weights, measures};
+use crate::math::DVec3;
+
+use super::{
+    Inputs, LessonError, Outcome, Progress, SceneMesh, Series, Table, VertexScalars, timed,
+};
+
+/// Positions after smoothing and the measures of every state (iteration 0 = input).
+pub(crate) struct SmoothingRun {
+    pub positions: Vec<DVec3>,
+    pub history: Vec<Measures>,
+}
+
+/// Runs `iterations` iterations, each applying the passes `factors` in order
+/// (`[λ]` for Laplacian smoothing, `[λ, μ]` for Taubin).
+pub(crate) fn run_smoothing(
+    input: &Inputs,
+    weights: Weights,
+    factors: &[f64],
+    iterations: usize,
+    progress: &Progress,
+    outcome: &mut Outcome,
+) -> Result<SmoothingRun, LessonError> {
+    let mesh = &input.mesh;
+    let (mut smoother, build_secs) = timed(|| Smoother::new(mesh, weights));
+    outcome.timing("laplacian_build", build_secs);
+    if smoother.laplacian().fallback_rows() > 0 {
+        outcome.notes.push(format!(
+            "{} vertices have cotangent weights summing to ≤ 0 and use uniform weights",
+            smoother.laplacian().fallback_rows()
+        ));
+    }
+    let mut positions = mesh.positions().to_vec();
+    let mut history = Vec::with_capacity(iterations + 1);
+    history.push(measures(&positions, mesh.faces()));
+    let (mut smooth_secs, mut measure_secs) = (0.0, 0.0);
+    let report_every = (iterations / 100).max(1);
+    for iteration in 1..=iterations {
+        progress.check()?;
+        let ((), secs) = timed(|| {
+            for &factor in factors {
+                smoother.pass(&mut positions, factor);
+            }
+        });
+        smooth_secs += secs;
+        let (m, secs) = timed(|| measures(&positions, mesh.faces()));
+        measure_secs += secs;
+        history.push(m);
+        if iteration % report_every == 0 {
+            progress.report(
+                iteration as f64 / iterations as f64,
+                &format!("iteration {iteration} of {iterations}"),
+            );
+        }
+    }
+    outcome.timing("smoothing", smooth_secs);
+    outcome.timing("measures", measure_secs);
+    Ok(SmoothingRun { positions, history })
+}
+
+/// Fills the metrics, series, samples, scene and output mesh common to A2 and A3.
+pub(crate) fn describe_smoothing(
+    input: &Inputs,
+    run: SmoothingRun,
+    outcome: &mut Outcome,
+) -> Result<(), LessonError> {
+    let (first, last) = match (run.history.first(), run.history.last()) {
+        (Some(f), Some(l)) => (*f, *l),
+        _ => unreachable!("the history always holds the input state"),
+    };
+    outcome.metric("volume_initial", first.volume, "units³");
+    outcome.metric("volume_final", last.volume, "units³");
+    outcome.metric("volume_ratio", last.volume / first.volume, "");
+    outcome.metric("bbox_diagonal_initial", first.bbox_diagonal, "units");
+    outcome.metric("bbox_diagonal_final", last.bbox_diagonal, "units");
+    outcome.metric("area_initial", first.area, "units²");
+    outcome.metric("area_final", last.area, "units²");
+    outcome.metric(
+        "centroid_shift",
+        (last.centroid - first.centroid).length(),
+        "units",
+    );
+
+    let per_iteration = |name, y_label, f: fn(&Measures) -> f64| Series {
+        name,
+        x_label: "iteration",
+        y_label,
+        points: run
+            .history
+            .iter()
+            .enumerate()
+            .map(|(i, m)| [i as f64, f(m)])
+            .collect(),
+    };
+    outcome
+        .series
+        .push(per_iteration("volume", "volume", |m| m.volume));
+    outcome
+        .series
+        .push(per_iteration("area", "area", |m| m.area));
+    outcome
+        .series
+        .push(per_iteration("bbox_diagonal", "bbox_diagonal", |m| {
+            m.bbox_diagonal
+        }));
+
+    let original = input.mesh.positions();
+    let displacement: Vec<f64> = run
+        .positions
+        .iter()
+        .zip(original)
+        .map(|(p, q)| p.distance(*q))
+        .collect();
+    outcome.samples = Some(Table {
+        columns: vec!["vertex", "x", "y", "z", "dx", "dy", "dz", "displacement"],
+        rows: run
+            .positions
+            .iter()
+            .zip(original)
+            .enumerate()
+            .map(|(i, (p, q))| {
+                let d = *p - *q;
+                vec![i as f64, p.x, p.y, p.z, d.x, d.y, d.z, d.length()]
+            })
+            .collect(),
+    });
+    let smoothed = Arc::new(input.mesh.with_positions(run.positions)?);
+    outcome.scene.meshes.push(SceneMesh {
+        name: "smoothed".into(),
+        mesh: Arc::clone(&smoothed),
+        scalars: Some(VertexScalars {
+            name: "displacement".into(),
+            values: displacement,
+            is_signed: false,
+        }),
+    });
+    outcome.output_mesh = Some(smoothed);
+    Ok(())
+}

@@ -1,0 +1,5 @@
+//! The `geolab` command: see `geolab --help`.
+
+fn main() -> std::process::ExitCode {
+    geolab::cli::main()
+}

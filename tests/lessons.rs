@@ -1,0 +1,271 @@
+//! Every lesson and every step runs headless; lesson results agree with independent
+//! dense references.
+
+#![expect(
+    clippy::unwrap_used,
+    reason = "test helpers panic on failure by design"
+)]
+
+mod common;
+
+use geolab::geometry::{Laplacian, Weights, differential_coordinates};
+use geolab::lessons::{self, Inputs, Params, Progress};
+use geolab::math::DVec3;
+use geolab::mesh::{Topology, TriMesh, load_mesh, procedural};
+use nalgebra::DMatrix;
+
+fn inputs(spec: &str) -> Inputs {
+    Inputs::new(load_mesh(spec).unwrap(), spec)
+}
+
+#[test]
+fn registry_ids_are_unique_and_in_teaching_order() {
+    let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
+    assert_eq!(ids, ["a1", "a2", "a3"]);
+}
+
+#[test]
+fn every_step_of_every_lesson_runs_headless() {
+    for lesson in lessons::all() {
+        let text = lesson.text();
+        assert!(!text.title.is_empty(), "{} has no title", lesson.id());
+        assert!(text.steps.len() >= 3, "{} has too few steps", lesson.id());
+        let input = inputs(lesson.default_mesh());
+        for step in 1..=text.steps.len() {
+            let params = lesson.params_for_step(Some(step)).unwrap();
+            let outcome = lesson
+                .run(&input, &params, &Progress::default())
+                .unwrap_or_else(|e| panic!("{} step {step}: {e}", lesson.id()));
+            assert!(!outcome.metrics.is_empty());
+            assert!(!outcome.timings.is_empty());
+            assert!(!outcome.scene.meshes.is_empty());
+            for m in &outcome.metrics {
+                assert!(
+                    m.value.is_finite(),
+                    "{} step {step}: {} = {}",
+                    lesson.id(),
+                    m.name,
+                    m.value
+                );
+            }
+        }
+        assert!(lesson.params_for_step(Some(text.steps.len() + 1)).is_err());
+        assert!(lesson.params_for_step(Some(0)).is_err());
+    }
+}
+
+#[test]
+fn step_presets_reproduce_the_lab_experiments() {
+    let a2 = lessons::find("a2").unwrap();
+    let presets: Vec<(f64, i64)> = (1..=a2.text().steps.len())
+        .map(|s| {
+            let p = a2.params_for_step(Some(s)).unwrap();
+            (p.float("lambda"), p.int("iterations"))
+        })
+        .collect();
+    for expected in [
+        (0.8, 100),
+        (0.3, 20),
+        (0.3, 50),
+        (0.3, 100),
+        (0.3, 1000),
+        (0.3, 4000),
+    ] {
+        assert!(
+            presets.contains(&expected),
+            "A2 lacks {expected:?}: {presets:?}"
+        );
+    }
+    let a3 = lessons::find("a3").unwrap();
+    let presets: Vec<(f64, f64, i64)> = (1..=a3.text().steps.len())
+        .map(|s| {
+            let p = a3.params_for_step(Some(s)).unwrap();
+            (p.float("lambda"), p.float("mu"), p.int("iterations"))
+        })
+        .collect();
+    for expected in [
+        (0.29, -0.30, 100),
+        (0.29, -0.30, 1000),
+        (0.08, -0.0815, 100),
+        (0.08, -0.0815, 1000),
+    ] {
+        assert!(
+            presets.contains(&expected),
+            "A3 lacks {expected:?}: {presets:?}"
+        );
+    }
+    assert!(presets.iter().any(|&(l, m, _)| (l, m) == (0.33, -0.34)));
+}
+
+#[test]
+fn cancel_stops_a_long_run() {
+    let a2 = lessons::find("a2").unwrap();
+    let mut params = Params::defaults(a2.params());
+    params
+        .set_pair("a2", a2.params(), "iterations=100000")
+        .unwrap();
+    let progress = Progress::default();
+    progress.cancel();
+    let r = a2.run(&inputs("builtin:bumpy"), &params, &progress);
+    assert!(matches!(r, Err(lessons::LessonError::Cancelled)));
+}
+
+/// Dense reference Laplacian built from the definition, not from geolab's operator.
+fn dense_uniform_laplacian(mesh: &TriMesh) -> DMatrix<f64> {
+    let topo = Topology::new(mesh);
+    let n = mesh.vertex_count();
+    let mut l = DMatrix::zeros(n, n);
+    for i in 0..n {
+        let ring = topo.neighbors(i);
+        if ring.is_empty() {
+            continue;
+        }
+        l[(i, i)] = 1.0;
+        for &j in ring {
+            l[(i, j as usize)] -= 1.0 / ring.len() as f64;
+        }
+    }
+    l
+}
+
+fn positions_matrix(p: &[DVec3]) -> DMatrix<f64> {
+    DMatrix::from_fn(p.len(), 3, |i, k| p[i][k])
+}
+
+/// Volume by tetrahedra from the centroid (not the origin): the same quantity by
+/// another formula.
+fn reference_volume(p: &DMatrix<f64>, faces: &[[u32; 3]]) -> f64 {
+    let c = DVec3::new(p.column(0).mean(), p.column(1).mean(), p.column(2).mean());
+    let v = |i: u32| DVec3::new(p[(i as usize, 0)], p[(i as usize, 1)], p[(i as usize, 2)]) - c;
+    faces
+        .iter()
+        .map(|&[a, b, c]| v(a).cross(v(b)).dot(v(c)) / 6.0)
+        .sum()
+}
+
+fn assert_close(a: f64, b: f64, scale: f64, what: &str) {
+    assert!(
+        (a - b).abs() <= 1e-9 * scale,
+        "{what}: {a} vs {b} (relative {})",
+        (a - b).abs() / scale
+    );
+}
+
+fn check_against_dense(spec: &str, mesh: TriMesh) {
+    let input = Inputs::new(mesh, spec);
+    let mesh = &input.mesh;
+    let l = dense_uniform_laplacian(mesh);
+    let v = positions_matrix(mesh.positions());
+    let scale = v.amax();
+
+    // A1: δ = L·V.
+    let delta = differential_coordinates(&Laplacian::new(mesh, Weights::Uniform), mesh.positions());
+    let reference = &l * &v;
+    for (i, d) in delta.iter().enumerate() {
+        for k in 0..3 {
+            assert_close(d[k], reference[(i, k)], scale, "δ");
+        }
+    }
+
+    // A2 and A3 through the lessons: final positions and volumes.
+    for (id, sets, factors) in [
+        ("a2", vec!["lambda=0.3", "iterations=20"], vec![0.3]),
+        (
+            "a3",
+            vec!["lambda=0.33", "mu=-0.34", "iterations=10", "spectrum=false"],
+            vec![0.33, -0.34],
+        ),
+    ] {
+        let lesson = lessons::find(id).unwrap();
+        let mut params = Params::defaults(lesson.params());
+        for s in sets {
+            params.set_pair(id, lesson.params(), s).unwrap();
+        }
+        let outcome = lesson.run(&input, &params, &Progress::default()).unwrap();
+        let iterations = params.int("iterations");
+        let mut p = v.clone();
+        let mut volumes = vec![reference_volume(&p, mesh.faces())];
+        for _ in 0..iterations {
+            for &s in &factors {
+                p = &p - (&l * &p) * s;
+            }
+            volumes.push(reference_volume(&p, mesh.faces()));
+        }
+        let smoothed = outcome.output_mesh.as_ref().unwrap();
+        for (i, q) in smoothed.positions().iter().enumerate() {
+            for k in 0..3 {
+                assert_close(q[k], p[(i, k)], scale, id);
+            }
+        }
+        let series = outcome.series_named("volume").unwrap();
+        assert_eq!(series.points.len(), volumes.len());
+        let vscale = volumes[0].abs();
+        for (pt, vol) in series.points.iter().zip(&volumes) {
+            assert_close(pt[1], *vol, vscale, "volume series");
+        }
+        assert_close(
+            outcome.metric_value("volume_final").unwrap(),
+            volumes[volumes.len() - 1],
+            vscale,
+            "volume_final",
+        );
+    }
+}
+
+#[test]
+fn lessons_agree_with_dense_references_on_builtins() {
+    check_against_dense("builtin:bumpy", procedural::bumpy());
+    check_against_dense("builtin:torus", procedural::torus());
+}
+
+#[test]
+fn lessons_agree_with_dense_references_on_armadillo_low_low() {
+    let Some(path) = common::shared_mesh("armadillo_low_low.obj") else {
+        return;
+    };
+    let mesh = geolab::mesh::read_obj(&path).unwrap();
+    check_against_dense(&path.to_string_lossy(), mesh);
+}
+
+#[test]
+fn invariants_on_every_mesh() {
+    let mut meshes: Vec<(String, TriMesh)> = procedural::BUILTINS
+        .iter()
+        .map(|(n, _)| (n.to_string(), procedural::builtin(n).unwrap()))
+        .collect();
+    for name in [
+        "armadillo_low_low.obj",
+        "cube_no_bottom.obj",
+        "stanford_dragon_res4.obj",
+        "spot.obj",
+    ] {
+        if let Some(p) = common::shared_mesh(name) {
+            meshes.push((name.to_owned(), geolab::mesh::read_obj(&p).unwrap()));
+        }
+    }
+    for (name, mesh) in &meshes {
+        for weights in [Weights::Uniform, Weights::Cotangent] {
+            let lap = Laplacian::new(mesh, weights);
+            let ones = vec![DVec3::ONE; mesh.vertex_count()];
+            let l1 = differential_coordinates(&lap, &ones);
+            assert!(
+                l1.iter().all(|d| d.length() < 1e-12),
+                "{name} {weights:?}: L·1 ≠ 0"
+            );
+        }
+        let report = geolab::mesh::health_report(mesh);
+        if report.is_closed && report.is_oriented {
+            let shifted: Vec<DVec3> = mesh
+                .positions()
+                .iter()
+                .map(|p| *p + DVec3::new(3.0, -7.0, 11.0))
+                .collect();
+            let a = geolab::mesh::signed_volume(mesh);
+            let b = geolab::mesh::volume_of(&shifted, mesh.faces());
+            assert!(
+                (a - b).abs() < 1e-9 * a.abs(),
+                "{name}: volume moved with the mesh"
+            );
+        }
+    }
+}
