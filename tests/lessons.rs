@@ -269,3 +269,40 @@ fn invariants_on_every_mesh() {
         }
     }
 }
+
+/// The figures the lesson texts quote for the lab's armadillo are what the code
+/// measures (the texts are checked, not just written).
+#[test]
+fn lesson_texts_quote_measured_figures() {
+    let Some(path) = common::shared_mesh("armadillo_low_low.obj") else {
+        return;
+    };
+    let input = Inputs::new(
+        geolab::mesh::read_obj(&path).unwrap(),
+        path.to_string_lossy(),
+    );
+    let metric = |id: &str, step: usize, name: &str| -> f64 {
+        let lesson = lessons::find(id).unwrap();
+        let params = lesson.params_for_step(Some(step)).unwrap();
+        let outcome = lesson.run(&input, &params, &Progress::default()).unwrap();
+        outcome.metric_value(name).unwrap()
+    };
+    let close = |got: f64, quoted: f64, tol: f64| {
+        assert!(
+            (got - quoted).abs() <= tol,
+            "text says {quoted}, code gives {got}"
+        );
+    };
+    close(metric("a1", 1, "delta_norm_mean"), 1.16, 0.005);
+    close(metric("a1", 2, "delta_norm_mean"), 0.50, 0.005);
+    close(metric("a1", 2, "delta_norm_max"), 2.62, 0.005);
+    assert!(metric("a1", 3, "reconstruction_max_error") < 1e-8);
+    close(metric("a2", 1, "volume_ratio"), 0.16, 0.005);
+    close(metric("a2", 4, "volume_final"), 26_011.0, 1.0);
+    close(metric("a2", 6, "volume_final"), 0.39, 0.005);
+    close(metric("a3", 1, "volume_ratio"), 1.012, 0.0005);
+    close(metric("a3", 2, "volume_ratio"), 1.31, 0.005);
+    close(metric("a3", 4, "volume_ratio"), 1.056, 0.0005);
+    close(metric("a3", 5, "eigenvalues_below_pass_band"), 52.0, 0.0);
+    close(metric("a3", 5, "eigenvalue_max"), 1.47, 0.005);
+}

@@ -1,0 +1,380 @@
+//! The `geolab` command end to end: outputs, files, exit codes and error messages.
+
+#![expect(
+    clippy::unwrap_used,
+    reason = "test helpers panic on failure by design"
+)]
+
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn geolab(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_geolab"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs and expects exit status 2 with every `needle` in stderr.
+fn fails_with(args: &[&str], needles: &[&str]) {
+    let o = geolab(args);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+    let err = stderr(&o);
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: stderr lacks `{n}`:\n{err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", stderr(o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn list_prints_one_line_per_lesson() {
+    let o = geolab(&["list"]);
+    assert!(o.status.success());
+    let lines: Vec<String> = stdout(&o).lines().map(str::to_owned).collect();
+    assert_eq!(lines.len(), 3);
+    assert!(lines[0].starts_with("a1\t") && lines[2].starts_with("a3\t"));
+}
+
+#[test]
+fn info_json_has_every_key() {
+    let r = json(&geolab(&["info", "builtin:cube", "--json"]));
+    for key in [
+        "vertices",
+        "faces",
+        "boundary_edges",
+        "boundary_loops",
+        "non_manifold_edges",
+        "duplicate_faces",
+        "degenerate_faces",
+        "unreferenced_vertices",
+        "components",
+        "is_closed",
+        "is_oriented",
+        "euler_characteristic",
+        "genus",
+        "volume",
+        "area",
+        "bbox_min",
+        "bbox_max",
+    ] {
+        assert!(r.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(r["volume"].as_f64(), Some(8.0));
+    assert_eq!(r["genus"].as_i64(), Some(0));
+    assert_eq!(r["bbox_min"][0].as_f64(), Some(-1.0));
+}
+
+#[test]
+fn info_of_an_open_mesh_has_null_genus() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("tri.obj");
+    std::fs::write(&p, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let r = json(&geolab(&["info", p.to_str().unwrap(), "--json"]));
+    assert!(r["genus"].is_null());
+    assert_eq!(r["boundary_edges"].as_u64(), Some(3));
+    assert_eq!(r["boundary_loops"].as_u64(), Some(1));
+}
+
+#[test]
+fn bad_mesh_files_are_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, bytes: &[u8]| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, bytes).unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    fails_with(&["info", "/no/such/mesh.obj"], &["/no/such/mesh.obj"]);
+    let p = write("range.obj", b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n");
+    fails_with(
+        &["info", &p],
+        &["range.obj:4", "out of range", "3 vertices"],
+    );
+    let p = write("nan.obj", b"v 0 0 0\nv inf 0 0\nv 0 1 0\nf 1 2 3\n");
+    fails_with(&["info", &p], &["nan.obj:2", "not finite"]);
+    let p = write("binary.obj", &[0x7f, b'E', b'L', b'F', 0xff, 0xfe, 0, 1]);
+    fails_with(&["info", &p], &["binary.obj:1", "not a text file"]);
+    let p = write("mesh.ply", b"ply\nformat ascii 1.0\nend_header\n");
+    fails_with(&["info", &p], &["mesh.ply:1", "does not look like an OBJ"]);
+    let p = write("points.obj", b"v 0 0 0\nv 1 0 0\n");
+    fails_with(&["info", &p], &["no faces"]);
+    fails_with(&["run", "a2", "--mesh", &p], &["no faces"]);
+    fails_with(&["info", "builtin:teapot"], &["teapot", "icosphere"]);
+}
+
+#[test]
+fn run_json_has_the_documented_shape() {
+    let r = json(&geolab(&[
+        "run",
+        "a3",
+        "--mesh",
+        "builtin:bumpy",
+        "--set",
+        "iterations=10",
+        "--json",
+    ]));
+    assert_eq!(r["lesson"], "a3");
+    assert_eq!(r["mesh"], "builtin:bumpy");
+    assert_eq!(r["params"]["lambda"].as_f64(), Some(0.33));
+    assert_eq!(r["params"]["iterations"].as_i64(), Some(10));
+    for key in [
+        "volume_initial",
+        "volume_final",
+        "volume_ratio",
+        "bbox_diagonal_initial",
+        "bbox_diagonal_final",
+        "pass_band",
+    ] {
+        assert!(r["metrics"][key].is_f64(), "missing metric {key}");
+    }
+    assert!(
+        (r["metrics"]["pass_band"].as_f64().unwrap() - (1.0 / 0.33 - 1.0 / 0.34)).abs() < 1e-12
+    );
+    assert!(r["timings"]["smoothing"].as_f64().unwrap() >= 0.0);
+}
+
+#[test]
+fn run_out_writes_every_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = geolab(&[
+        "run",
+        "a2",
+        "--mesh",
+        "builtin:bumpy",
+        "--set",
+        "lambda=0.3",
+        "--set",
+        "iterations=7",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("run.json")).unwrap()).unwrap();
+    assert_eq!(run["params"]["iterations"].as_i64(), Some(7));
+    let volume = std::fs::read_to_string(out.join("series-volume.csv")).unwrap();
+    assert_eq!(volume.lines().next(), Some("iteration,volume"));
+    assert_eq!(volume.lines().count(), 1 + 8);
+    let samples = std::fs::read_to_string(out.join("samples.csv")).unwrap();
+    assert_eq!(samples.lines().count(), 1 + 2562);
+    let mesh = geolab::mesh::read_obj(&out.join("mesh.obj")).unwrap();
+    assert_eq!(mesh.vertex_count(), 2562);
+    let final_volume = run["metrics"]["volume_final"].as_f64().unwrap();
+    assert!((geolab::mesh::signed_volume(&mesh) - final_volume).abs() < 1e-12 * final_volume);
+}
+
+#[test]
+fn a1_samples_have_the_documented_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = geolab(&[
+        "run",
+        "a1",
+        "--mesh",
+        "builtin:cube",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let samples = std::fs::read_to_string(dir.path().join("samples.csv")).unwrap();
+    let mut lines = samples.lines();
+    assert_eq!(
+        lines.next(),
+        Some("vertex,x,y,z,delta_x,delta_y,delta_z,delta_norm")
+    );
+    let first: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(first[0], "0");
+    assert_eq!(samples.lines().count(), 1 + 26);
+}
+
+#[test]
+fn bad_parameters_name_the_parameter_and_its_range() {
+    fails_with(
+        &["run", "a2", "--set", "lambda=2"],
+        &["lambda", "0.0001 to 1"],
+    );
+    fails_with(&["run", "a2", "--set", "lambda=abc"], &["lambda", "`abc`"]);
+    fails_with(
+        &["run", "a2", "--set", "iterations=-5"],
+        &["iterations", "0 to 100000"],
+    );
+    fails_with(
+        &["run", "a2", "--set", "iterations=2.5"],
+        &["iterations", "whole number"],
+    );
+    fails_with(&["run", "a3", "--set", "mu=0.3"], &["mu", "-1 to -0.0001"]);
+    fails_with(
+        &["run", "a2", "--set", "sigma=1"],
+        &["unknown parameter `sigma`", "lambda"],
+    );
+    fails_with(
+        &["run", "a1", "--set", "weights=cubic"],
+        &["weights", "uniform, cotangent"],
+    );
+    fails_with(&["run", "a2", "--set", "lambda"], &["KEY=VALUE"]);
+    fails_with(&["run", "z9"], &["unknown lesson `z9`", "a1"]);
+    fails_with(&["run", "a2", "--step", "99"], &["no step 99"]);
+    fails_with(&["frobnicate"], &[]);
+}
+
+#[test]
+fn steps_apply_their_presets() {
+    let r = json(&geolab(&[
+        "run",
+        "a2",
+        "--step",
+        "1",
+        "--set",
+        "iterations=3",
+        "--json",
+    ]));
+    assert_eq!(r["params"]["lambda"].as_f64(), Some(0.8));
+    assert_eq!(
+        r["params"]["iterations"].as_i64(),
+        Some(3),
+        "--set applies after --step"
+    );
+}
+
+#[test]
+fn sweep_writes_one_row_per_combination() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sweep.csv");
+    let o = geolab(&[
+        "sweep",
+        "a3",
+        "--mesh",
+        "builtin:icosphere:2",
+        "--vary",
+        "lambda=0.2,0.3",
+        "--vary",
+        "iterations=1:3:3",
+        "--set",
+        "mu=-0.35",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(rows.len(), 1 + 6);
+    let header: Vec<&str> = rows[0].split(',').collect();
+    assert_eq!(
+        &header[..5],
+        ["lambda", "mu", "iterations", "weights", "spectrum"]
+    );
+    assert!(header.contains(&"volume_ratio") && header.contains(&"smoothing_secs"));
+    assert!(rows[1].starts_with("0.2,-0.35,1,uniform,false,"));
+    assert!(rows[6].starts_with("0.3,-0.35,3,uniform,false,"));
+}
+
+#[test]
+fn sweep_validates_before_running() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("s.csv");
+    let csv = csv.to_str().unwrap();
+    fails_with(
+        &["sweep", "a2", "--vary", "lambda=0.1,5", "--out", csv],
+        &["lambda", "`5`"],
+    );
+    fails_with(
+        &["sweep", "a2", "--vary", "lambda=0.1:0.2", "--out", csv],
+        &["start:stop:count"],
+    );
+    fails_with(
+        &["sweep", "a2", "--vary", "nope=1,2", "--out", csv],
+        &["unknown parameter `nope`"],
+    );
+    assert!(
+        !Path::new(csv).exists(),
+        "nothing is written for a bad sweep"
+    );
+}
+
+#[test]
+fn bench_smooth_prints_and_writes_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("bench.csv");
+    let o = geolab(&[
+        "bench",
+        "smooth",
+        "builtin:icosphere:3",
+        "--iterations",
+        "5",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text, stdout(&o));
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        rows[0],
+        "operation,vertices,repeats,median_secs,min_secs,max_secs"
+    );
+    assert!(rows[1].starts_with("laplacian_build,642,5,"));
+    assert!(rows[2].starts_with("laplacian_iteration,642,5,"));
+    assert!(rows[3].starts_with("taubin_iteration,642,5,"));
+    fails_with(
+        &["bench", "smooth", "builtin:cube", "--iterations", "0"],
+        &["--iterations"],
+    );
+    fails_with(
+        &["bench", "smooth", "builtin:cube", "--weights", "x"],
+        &["--weights"],
+    );
+}
+
+#[test]
+fn an_unwritable_output_is_status_1() {
+    let o = geolab(&[
+        "run",
+        "a2",
+        "--set",
+        "iterations=1",
+        "--out",
+        "/proc/geolab-cannot-write",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("/proc/geolab-cannot-write"));
+}
+
+/// The README's own example on the lab's mesh.
+#[test]
+fn readme_example_on_armadillo_low_low() {
+    let Some(mesh) = common::shared_mesh("armadillo_low_low.obj") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let o = geolab(&[
+        "run",
+        "a2",
+        "--mesh",
+        mesh.to_str().unwrap(),
+        "--set",
+        "lambda=0.3",
+        "--set",
+        "iterations=100",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let smoothed = geolab::mesh::read_obj(&dir.path().join("mesh.obj")).unwrap();
+    assert_eq!(smoothed.vertex_count(), 2002);
+    let ratio = geolab::mesh::signed_volume(&smoothed) / 68_203.17;
+    assert!((ratio - 0.3814).abs() < 1e-3, "{ratio}");
+}
