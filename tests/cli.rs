@@ -174,6 +174,10 @@ fn run_out_writes_every_file() {
     assert_eq!(samples.lines().count(), 1 + 2562);
     let mesh = geolab::mesh::read_obj(&out.join("mesh.obj")).unwrap();
     assert_eq!(mesh.vertex_count(), 2562);
+    let ply = std::fs::read_to_string(out.join("mesh.ply")).unwrap();
+    assert!(
+        ply.contains("element vertex 2562\n") && ply.contains("property double displacement\n")
+    );
     let final_volume = run["metrics"]["volume_final"].as_f64().unwrap();
     assert!((geolab::mesh::signed_volume(&mesh) - final_volume).abs() < 1e-12 * final_volume);
 }
@@ -280,6 +284,31 @@ fn sweep_writes_one_row_per_combination() {
     assert!(header.contains(&"volume_ratio") && header.contains(&"smoothing_secs"));
     assert!(rows[1].starts_with("0.2,-0.35,1,uniform,false,"));
     assert!(rows[6].starts_with("0.3,-0.35,3,uniform,false,"));
+}
+
+#[test]
+fn sweep_columns_cover_metrics_that_appear_in_later_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("sweep.csv");
+    let o = geolab(&[
+        "sweep",
+        "a3",
+        "--mesh",
+        "builtin:icosphere:2",
+        "--vary",
+        "spectrum=false,true",
+        "--set",
+        "iterations=2",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+    let column = rows[0].iter().position(|h| *h == "eigenvalue_max").unwrap();
+    assert_eq!(rows[1][column], "", "no spectrum in the first run");
+    assert!(rows[2][column].parse::<f64>().unwrap() > 1.0);
+    assert!(rows[0].contains(&"spectrum_secs"));
 }
 
 #[test]

@@ -110,6 +110,87 @@ fn cancel_stops_a_long_run() {
     assert!(matches!(r, Err(lessons::LessonError::Cancelled)));
 }
 
+#[test]
+fn cancel_mid_run_stops_soon_after() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+    let a2 = lessons::find("a2").unwrap();
+    let mut params = Params::defaults(a2.params());
+    params
+        .set_pair("a2", a2.params(), "iterations=100000")
+        .unwrap();
+    let cancel = Arc::new(AtomicBool::new(false));
+    let reports = Arc::new(AtomicUsize::new(0));
+    let (flag, count) = (Arc::clone(&cancel), Arc::clone(&reports));
+    // Cancel from inside the run, at the third progress report (3 % done).
+    let progress = Progress::new(
+        cancel,
+        Arc::new(move |_, _| {
+            if count.fetch_add(1, Ordering::SeqCst) == 2 {
+                flag.store(true, Ordering::SeqCst);
+            }
+        }),
+    );
+    let r = a2.run(&inputs("builtin:icosphere:2"), &params, &progress);
+    assert!(matches!(r, Err(lessons::LessonError::Cancelled)));
+    assert_eq!(
+        reports.load(Ordering::SeqCst),
+        3,
+        "stopped at the next iteration"
+    );
+}
+
+#[test]
+fn unstable_taubin_parameters_warn_and_blow_up_with_a_clear_error() {
+    let a3 = lessons::find("a3").unwrap();
+    let mut params = Params::defaults(a3.params());
+    for pair in ["lambda=1", "mu=-1", "iterations=10"] {
+        params.set_pair("a3", a3.params(), pair).unwrap();
+    }
+    let outcome = a3
+        .run(&inputs("builtin:bumpy"), &params, &Progress::default())
+        .unwrap();
+    assert!(
+        outcome.notes.iter().any(|n| n.contains("unstable")),
+        "{:?}",
+        outcome.notes
+    );
+    params
+        .set_pair("a3", a3.params(), "iterations=100000")
+        .unwrap();
+    let e = a3
+        .run(
+            &inputs("builtin:icosphere:1"),
+            &params,
+            &Progress::default(),
+        )
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("diverged") && e.contains("λ"), "{e}");
+}
+
+#[test]
+fn a1_statistics_ignore_unreferenced_vertices() {
+    let cube = procedural::cube();
+    let mut positions = cube.positions().to_vec();
+    positions.push(DVec3::splat(100.0)); // in no face
+    let padded = TriMesh::new(positions, cube.faces().to_vec()).unwrap();
+    let a1 = lessons::find("a1").unwrap();
+    let params = Params::defaults(a1.params());
+    let run = |m: TriMesh| {
+        a1.run(&Inputs::new(m, "t"), &params, &Progress::default())
+            .unwrap()
+    };
+    let (a, b) = (run(cube), run(padded));
+    for name in [
+        "delta_norm_mean",
+        "delta_norm_max",
+        "reconstruction_anchors",
+    ] {
+        assert_eq!(a.metric_value(name), b.metric_value(name), "{name}");
+    }
+}
+
 /// Dense reference Laplacian built from the definition, not from geolab's operator.
 fn dense_uniform_laplacian(mesh: &TriMesh) -> DMatrix<f64> {
     let topo = Topology::new(mesh);

@@ -188,6 +188,7 @@ fn info(spec: &str, json: bool) -> CliResult {
     );
     println!("non-manifold edges     {}", r.non_manifold_edges);
     println!("duplicate faces        {}", r.duplicate_faces);
+    println!("non-manifold vertices  {}", r.non_manifold_vertices);
     println!("degenerate faces       {}", r.degenerate_faces);
     println!("unreferenced vertices  {}", r.unreferenced_vertices);
     println!("components             {}", r.components);
@@ -196,7 +197,18 @@ fn info(spec: &str, json: bool) -> CliResult {
     println!("Euler characteristic   {}", r.euler_characteristic);
     match r.genus {
         Some(g) => println!("genus                  {g}"),
-        None => println!("genus                  - (not closed)"),
+        None => {
+            let why = if !r.is_closed {
+                "not closed"
+            } else if !r.is_oriented {
+                "not oriented"
+            } else if r.non_manifold_vertices > 0 {
+                "non-manifold vertices"
+            } else {
+                "2c − χ is odd"
+            };
+            println!("genus                  - ({why})");
+        }
     }
     println!("volume                 {}", r.volume);
     println!("area                   {}", r.area);
@@ -211,16 +223,46 @@ pub(crate) fn run_lesson(
     inputs: &Inputs,
     params: &Params,
 ) -> anyhow::Result<Outcome> {
+    run_lesson_with(lesson, inputs, params, &Progress::default())
+}
+
+fn run_lesson_with(
+    lesson: &dyn Lesson,
+    inputs: &Inputs,
+    params: &Params,
+    progress: &Progress,
+) -> anyhow::Result<Outcome> {
     lesson
-        .run(inputs, params, &Progress::default())
+        .run(inputs, params, progress)
         .with_context(|| format!("lesson {} on {}", lesson.id(), inputs.mesh_name))
+}
+
+/// A progress bar on stderr (drawn only when stderr is a terminal) fed by the lesson.
+fn progress_bar() -> (indicatif::ProgressBar, Progress) {
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}%  {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let feed = bar.clone();
+    let progress = Progress::new(
+        std::sync::Arc::default(),
+        std::sync::Arc::new(move |fraction: f64, message: &str| {
+            feed.set_position((fraction * 1000.0) as u64);
+            feed.set_message(message.to_owned());
+        }),
+    );
+    (bar, progress)
 }
 
 fn run(args: &RunArgs) -> CliResult {
     let lesson = find_lesson(&args.lesson)?;
     let params = build_params(lesson.as_ref(), args.step, &args.set)?;
     let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref())?;
-    let outcome = run_lesson(lesson.as_ref(), &inputs, &params)?;
+    let (bar, progress) = progress_bar();
+    let outcome = run_lesson_with(lesson.as_ref(), &inputs, &params, &progress);
+    bar.finish_and_clear();
+    let outcome = outcome?;
     let run = report::run_json(lesson.id(), &inputs.mesh_name, &params, &outcome);
     let written = match &args.out {
         Some(dir) => {

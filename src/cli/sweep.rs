@@ -70,12 +70,19 @@ pub(crate) fn parse_vary(spec: &str) -> anyhow::Result<(String, Vec<String>)> {
         })?;
         let values = (0..count)
             .map(|i| {
-                let t = if count == 1 {
-                    0.0
-                } else {
-                    i as f64 / (count - 1) as f64
+                // Exact endpoints: `stop` itself, not start + (stop − start), which can
+                // land just outside a parameter's range.
+                let value = match i {
+                    0 => start,
+                    i if i == count - 1 => stop,
+                    i => {
+                        let t = i as f64 / (count - 1) as f64;
+                        start * (1.0 - t) + stop * t
+                    }
                 };
-                crate::report::format_number(start + (stop - start) * t)
+                // 12 significant digits: 0.5, not 0.49999999999999994.
+                let value: f64 = format!("{value:.11e}").parse().unwrap_or(value);
+                crate::report::format_number(value)
             })
             .collect();
         Ok((key, values))
@@ -133,13 +140,25 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     for params in &runs {
-        let outcome = run_lesson(lesson.as_ref(), &inputs, params)?;
+        let outcome = match run_lesson(lesson.as_ref(), &inputs, params) {
+            Ok(o) => o,
+            Err(e) => {
+                // Keep the rows that finished, then report the failing run.
+                bar.finish_and_clear();
+                let kept = writer.finish().map_err(|w| Failure::Output(w.into()))?;
+                return Err(Failure::Input(e.context(format!(
+                    "sweep stopped; {kept} finished rows are in {}",
+                    args.out.display()
+                ))));
+            }
+        };
         writer
             .push(params, &outcome)
             .map_err(|e| Failure::Output(e.into()))?;
         bar.inc(1);
     }
     bar.finish_and_clear();
+    writer.finish().map_err(|e| Failure::Output(e.into()))?;
     eprintln!("wrote {} rows to {}", runs.len(), args.out.display());
     Ok(())
 }
@@ -156,6 +175,10 @@ mod tests {
         );
         let (_, v) = parse_vary("iterations=10:50:5").unwrap();
         assert_eq!(v, ["10", "20", "30", "40", "50"]);
+        let (_, v) = parse_vary("mu=-1:-0.0001:5").unwrap();
+        assert_eq!(v.last().map(String::as_str), Some("-0.0001"));
+        let (_, v) = parse_vary("lambda=0.3:0.9:4").unwrap();
+        assert_eq!(v, ["0.3", "0.5", "0.7", "0.9"]);
         assert!(parse_vary("lambda").is_err());
         assert!(parse_vary("lambda=1:2").is_err());
         assert!(parse_vary("lambda=1:2:0").is_err());

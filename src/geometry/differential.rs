@@ -53,6 +53,13 @@ pub fn reconstruct(
     if anchors.is_empty() {
         return Err(GeometryError::NoAnchors);
     }
+    if delta.len() != n || targets.len() != n {
+        return Err(GeometryError::LengthMismatch {
+            vertices: n,
+            delta: delta.len(),
+            targets: targets.len(),
+        });
+    }
     if let Some(&index) = anchors.iter().find(|&&a| a >= n) {
         return Err(GeometryError::AnchorOutOfRange { index, vertices: n });
     }
@@ -262,17 +269,24 @@ mod tests {
 
     #[test]
     fn a_moved_anchor_deforms_smoothly() {
-        // Move one anchor: the solution follows it partly (least squares), and the
-        // far side stays put.
+        // Move one of two anchors: the least-squares solution keeps δ almost exactly,
+        // so the surface follows the moved anchor and the far side stays put.
         let mesh = procedural::icosphere(3);
         let lap = Laplacian::new(&mesh, Weights::Uniform);
         let delta = differential_coordinates(&lap, mesh.positions());
         let anchors = farthest_point_anchors(&mesh, 2);
         let mut targets = mesh.positions().to_vec();
-        targets[anchors[1]] += DVec3::splat(0.3);
+        let shift = DVec3::splat(0.3);
+        targets[anchors[1]] += shift;
         let rec = reconstruct(&lap, &delta, &targets, &anchors).unwrap();
-        let moved = rec.positions[anchors[1]].distance(mesh.positions()[anchors[1]]);
-        assert!(moved > 0.05 && moved < 0.52, "{moved}");
+        let moved = |i: usize| rec.positions[i].distance(mesh.positions()[i]);
+        let full = shift.length();
+        // Measured: the anchor goes 99 % of the way, its neighbours follow, the far
+        // anchor moves by 1 % of the shift: δ is kept, the surface deforms smoothly.
+        assert!(moved(anchors[1]) > 0.9 * full && moved(anchors[1]) <= full);
+        let near = lap.row_neighbors(anchors[1])[0] as usize;
+        assert!(moved(near) > 0.8 * moved(anchors[1]));
+        assert!(moved(anchors[0]) < 0.05 * full, "{}", moved(anchors[0]));
     }
 
     #[test]
@@ -291,11 +305,41 @@ mod tests {
     }
 
     #[test]
-    fn rcm_is_a_permutation() {
-        let lap = Laplacian::new(&procedural::torus(), Weights::Uniform);
-        let m = lap.matrix();
-        let mut order = reverse_cuthill_mckee(&m);
-        order.sort_unstable();
-        assert!(order.iter().enumerate().all(|(i, &o)| i == o));
+    fn rcm_is_a_permutation_that_narrows_the_band() {
+        // Shuffle the torus's vertices so its natural order is lost, then check that
+        // RCM gives a permutation with a much smaller bandwidth.
+        let torus = procedural::torus();
+        let n = torus.vertex_count();
+        let shuffle: Vec<u32> = (0..n as u64)
+            .map(|i| ((i * 7919) % n as u64) as u32)
+            .collect();
+        let faces: Vec<[u32; 3]> = torus
+            .faces()
+            .iter()
+            .map(|f| f.map(|v| shuffle[v as usize]))
+            .collect();
+        let mut positions = vec![DVec3::ZERO; n];
+        for (old, &new) in shuffle.iter().enumerate() {
+            positions[new as usize] = torus.positions()[old];
+        }
+        let mesh = TriMesh::new(positions, faces).unwrap();
+        let m = Laplacian::new(&mesh, Weights::Uniform).matrix();
+        let order = reverse_cuthill_mckee(&m);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert!(sorted.iter().enumerate().all(|(i, &o)| i == o));
+        let mut position_of = vec![0; n];
+        for (new, &old) in order.iter().enumerate() {
+            position_of[old] = new;
+        }
+        let bandwidth = |pos: &dyn Fn(usize) -> usize| {
+            m.triplet_iter()
+                .map(|(i, j, _)| pos(i).abs_diff(pos(j)))
+                .max()
+                .unwrap_or(0)
+        };
+        let before = bandwidth(&|i| i);
+        let after = bandwidth(&|i| position_of[i]);
+        assert!(after * 4 < before, "bandwidth {before} → {after}");
     }
 }

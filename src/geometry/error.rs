@@ -16,6 +16,18 @@ pub enum GeometryError {
         /// Number of vertices.
         vertices: usize,
     },
+    /// δ or the targets do not have one entry per vertex.
+    #[error(
+        "reconstruction needs one δ and one target per vertex ({vertices}); got {delta} and {targets}"
+    )]
+    LengthMismatch {
+        /// Vertices of the operator.
+        vertices: usize,
+        /// Length of δ.
+        delta: usize,
+        /// Length of the targets.
+        targets: usize,
+    },
     /// The least-squares system was not positive definite.
     #[error(
         "the reconstruction system is not positive definite ({0}); every connected component needs an anchor"

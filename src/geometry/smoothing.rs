@@ -6,7 +6,8 @@
 //! (λ > 0, shrink) then a μ pass (μ < −λ < 0, inflate) [G. Taubin, "Curve and surface
 //! smoothing without shrinkage", ICCV 1995]. For an eigenvector of L with eigenvalue
 //! (frequency) k, one iteration scales it by `f(k) = (1 − λk)(1 − μk)`; f = 1 at the
-//! pass-band frequency `k_PB = 1/λ + 1/μ`, f > 1 below it, |f| < 1 above it (up to 2).
+//! pass-band frequency `k_PB = 1/λ + 1/μ`, f > 1 below it, f < 1 above it; the filter
+//! is stable while f(2) = (1 − 2λ)(1 − 2μ) ≥ −1 (k ≤ 2 for positive weights).
 
 use rayon::prelude::*;
 
@@ -47,8 +48,16 @@ impl Smoother {
     }
 
     /// One pass `p ← p − factor · L p` over all vertices (#V positions), in parallel.
+    ///
+    /// # Panics
+    /// If `positions` does not have one entry per vertex of the operator.
     pub fn pass(&mut self, positions: &mut Vec<DVec3>, factor: f64) {
         let laplacian = &self.laplacian;
+        assert_eq!(
+            positions.len(),
+            laplacian.vertex_count(),
+            "one position per vertex"
+        );
         let source: &[DVec3] = positions;
         self.scratch.resize(source.len(), DVec3::ZERO);
         self.scratch

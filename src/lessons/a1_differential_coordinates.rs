@@ -75,9 +75,14 @@ impl Lesson for DifferentialCoordinates {
         progress.check()?;
 
         let norms: Vec<f64> = delta.iter().map(|d| d.length()).collect();
-        let n = norms.len().max(1) as f64;
-        let mean = norms.iter().sum::<f64>() / n;
-        let max = norms.iter().copied().fold(0.0, f64::max);
+        // Statistics over vertices with neighbours: an unreferenced vertex has δ = 0 by
+        // definition and says nothing about the surface.
+        let referenced: Vec<f64> = (0..norms.len())
+            .filter(|&i| !laplacian.row_neighbors(i).is_empty())
+            .map(|i| norms[i])
+            .collect();
+        let mean = referenced.iter().sum::<f64>() / referenced.len().max(1) as f64;
+        let max = referenced.iter().copied().fold(0.0, f64::max);
         outcome.metric("delta_norm_mean", mean, "units");
         outcome.metric("delta_norm_max", max, "units");
         let topo = Topology::new(mesh);
@@ -99,10 +104,9 @@ impl Lesson for DifferentialCoordinates {
         } else if params.flag("reconstruct") {
             progress.report(0.5, "reconstructing V from δ and anchors");
             let count = usize::try_from(params.int("anchors")).unwrap_or(1);
-            let (reconstruction, secs) = timed(|| {
-                let anchors = farthest_point_anchors(mesh, count);
-                reconstruct(&laplacian, &delta, mesh.positions(), &anchors)
-            });
+            let anchors = farthest_point_anchors(mesh, count);
+            let (reconstruction, secs) =
+                timed(|| reconstruct(&laplacian, &delta, mesh.positions(), &anchors));
             let reconstruction = reconstruction?;
             outcome.timing("reconstruction", secs);
             let error = reconstruction
@@ -112,11 +116,9 @@ impl Lesson for DifferentialCoordinates {
                 .map(|(a, b)| a.distance(*b))
                 .fold(0.0, f64::max);
             outcome.metric("reconstruction_max_error", error, "units");
-            outcome.metric(
-                "reconstruction_anchors",
-                reconstruction.anchors.len() as f64,
-                "vertices",
-            );
+            // The anchors asked for (more when the mesh has more components); vertices
+            // with no neighbours are pinned too but not counted here.
+            outcome.metric("reconstruction_anchors", anchors.len() as f64, "vertices");
             output_positions = Some(reconstruction.positions);
         }
 
@@ -126,7 +128,7 @@ impl Lesson for DifferentialCoordinates {
             1.0
         };
         let mut counts = [0usize; HISTOGRAM_BINS];
-        for &v in &norms {
+        for &v in &referenced {
             counts[((v / width) as usize).min(HISTOGRAM_BINS - 1)] += 1;
         }
         outcome.series.push(Series {
@@ -163,10 +165,12 @@ impl Lesson for DifferentialCoordinates {
             name: "mesh".into(),
             mesh: Arc::clone(mesh),
             scalars: Some(VertexScalars {
+                id: "delta_norm",
                 name: "|δ|".into(),
                 values: norms,
                 is_signed: false,
             }),
+            world_from_body: crate::math::DMat4::IDENTITY,
         });
         outcome.scene.arrows.push(Arrows {
             name: "δ".into(),

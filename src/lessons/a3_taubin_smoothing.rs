@@ -92,6 +92,12 @@ impl Lesson for TaubinSmoothing {
                 "k_PB = 1/λ + 1/μ = {k_pb:.4} ≤ 0: with μ ≥ −λ there is no pass band and the filter shrinks like Laplacian smoothing; choose μ < −λ"
             ));
         }
+        let f2 = transfer_function(lambda, mu, 2.0);
+        if f2 < -1.0 {
+            outcome.notes.push(format!(
+                "unstable: f(2) = {f2:.3}, so the highest frequencies grow by |f| > 1 every iteration (the mesh will roughen and eventually blow up); keep (1 − 2λ)(1 − 2μ) ≥ −1"
+            ));
+        }
         let run = run_smoothing(
             input,
             weights,

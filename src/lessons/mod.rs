@@ -58,6 +58,9 @@ pub enum LessonError {
     /// A geometry computation failed.
     #[error(transparent)]
     Geometry(#[from] GeometryError),
+    /// An iteration blew up: the positions stopped being finite numbers.
+    #[error("{0}")]
+    Diverged(String),
     /// The run was cancelled through its [`Progress`].
     #[error("cancelled")]
     Cancelled,

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::math::DVec3;
+use crate::math::{DMat4, DQuat, DVec3};
 use crate::mesh::TriMesh;
 
 /// Everything a run of a lesson produced.
@@ -99,6 +99,84 @@ pub struct Scene {
     pub meshes: Vec<SceneMesh>,
     /// Vector fields to draw as arrows.
     pub arrows: Vec<Arrows>,
+    /// Planes of samples coloured by value (signed distance in B1).
+    pub planes: Vec<SamplePlane>,
+    /// Motion of the meshes over time (B3/B4), if any.
+    pub animation: Option<Animation>,
+}
+
+/// A rectangular grid of samples `origin + (i/(nu−1))·u + (j/(nv−1))·v`.
+#[derive(Debug, Clone)]
+pub struct SamplePlane {
+    /// Label.
+    pub name: String,
+    /// Corner of the grid.
+    pub origin: DVec3,
+    /// Full extent along the first grid axis.
+    pub u: DVec3,
+    /// Full extent along the second grid axis.
+    pub v: DVec3,
+    /// Samples along u and v (each ≥ 2).
+    pub resolution: [usize; 2],
+    /// `nu · nv` values, `values[j · nu + i]`.
+    pub values: Vec<f64>,
+    /// Whether the values are signed (diverging colour map centred on 0).
+    pub is_signed: bool,
+}
+
+/// Rigid motion of scene meshes over time.
+#[derive(Debug, Clone)]
+pub struct Animation {
+    /// Length of the timeline in seconds.
+    pub duration_secs: f64,
+    /// One track per moving mesh.
+    pub tracks: Vec<Track>,
+}
+
+/// The keyed poses of one scene mesh.
+#[derive(Debug, Clone)]
+pub struct Track {
+    /// Index into [`Scene::meshes`].
+    pub mesh: usize,
+    /// Keys sorted by time.
+    pub keys: Vec<PoseKey>,
+}
+
+/// A pose at a time: `world_from_body = T(translation) · R(rotation)`.
+#[derive(Debug, Clone, Copy)]
+pub struct PoseKey {
+    /// Time in seconds.
+    pub time_secs: f64,
+    /// Orientation.
+    pub rotation: DQuat,
+    /// Position of the body origin.
+    pub translation: DVec3,
+}
+
+impl Track {
+    /// The pose at time `t`: linear in translation, spherical in rotation between keys,
+    /// held before the first and after the last.
+    pub fn pose_at(&self, t: f64) -> DMat4 {
+        let Some(first) = self.keys.first() else {
+            return DMat4::IDENTITY;
+        };
+        let k = self.keys.partition_point(|k| k.time_secs <= t);
+        let (a, b) = match k {
+            0 => (first, first),
+            k if k >= self.keys.len() => (&self.keys[k - 1], &self.keys[k - 1]),
+            k => (&self.keys[k - 1], &self.keys[k]),
+        };
+        let span = b.time_secs - a.time_secs;
+        let s = if span > 0.0 {
+            ((t - a.time_secs) / span).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        DMat4::from_rotation_translation(
+            a.rotation.slerp(b.rotation, s),
+            a.translation.lerp(b.translation, s),
+        )
+    }
 }
 
 /// A mesh with an optional per-vertex scalar for colouring.
@@ -110,12 +188,16 @@ pub struct SceneMesh {
     pub mesh: Arc<TriMesh>,
     /// Per-vertex values (#V) to colour by.
     pub scalars: Option<VertexScalars>,
+    /// Placement in the world (identity for a mesh that does not move).
+    pub world_from_body: DMat4,
 }
 
 /// Per-vertex scalar data.
 #[derive(Debug, Clone)]
 pub struct VertexScalars {
-    /// What the values are (`|δ|`).
+    /// Identifier for files (`delta_norm`): letters, digits and `_`.
+    pub id: &'static str,
+    /// What the values are, for display (`|δ|`).
     pub name: String,
     /// One value per vertex (#V).
     pub values: Vec<f64>,
@@ -134,4 +216,35 @@ pub struct Arrows {
     pub vectors: Vec<DVec3>,
     /// Suggested drawing scale.
     pub scale: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tracks_interpolate_and_hold() {
+        let track = Track {
+            mesh: 0,
+            keys: vec![
+                PoseKey {
+                    time_secs: 1.0,
+                    rotation: DQuat::IDENTITY,
+                    translation: DVec3::ZERO,
+                },
+                PoseKey {
+                    time_secs: 3.0,
+                    rotation: DQuat::from_rotation_y(std::f64::consts::FRAC_PI_2),
+                    translation: DVec3::new(2.0, 0.0, 0.0),
+                },
+            ],
+        };
+        let at = |t: f64| track.pose_at(t).transform_point3(DVec3::ZERO);
+        assert_eq!(at(0.0), DVec3::ZERO);
+        assert!((at(2.0) - DVec3::new(1.0, 0.0, 0.0)).length() < 1e-12);
+        assert!((at(9.0) - DVec3::new(2.0, 0.0, 0.0)).length() < 1e-12);
+        let half = track.pose_at(2.0).transform_vector3(DVec3::X);
+        let expected = DQuat::from_rotation_y(std::f64::consts::FRAC_PI_4) * DVec3::X;
+        assert!((half - expected).length() < 1e-12);
+    }
 }

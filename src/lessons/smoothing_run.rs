@@ -109,6 +109,12 @@ pub(crate) fn describe_smoothing(
             m.bbox_diagonal
         }));
 
+    if let Some(i) = run.positions.iter().position(|p| !p.is_finite()) {
+        return Err(LessonError::Diverged(format!(
+            "smoothing diverged: vertex {i} is no longer finite after {} iterations; the parameters amplify some frequency (|f(k)| > 1 above the pass band): use smaller |λ|, |μ| or fewer iterations",
+            run.history.len() - 1
+        )));
+    }
     let original = input.mesh.positions();
     let displacement: Vec<f64> = run
         .positions
@@ -134,10 +140,12 @@ pub(crate) fn describe_smoothing(
         name: "smoothed".into(),
         mesh: Arc::clone(&smoothed),
         scalars: Some(VertexScalars {
+            id: "displacement",
             name: "displacement".into(),
             values: displacement,
             is_signed: false,
         }),
+        world_from_body: crate::math::DMat4::IDENTITY,
     });
     outcome.output_mesh = Some(smoothed);
     Ok(())

@@ -79,13 +79,16 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
     let mut face_lines: Vec<u32> = Vec::new();
     let mut polygon: Vec<i64> = Vec::new();
 
+    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes); // UTF-8 byte-order mark
     for (line_index, raw) in bytes.split(|&b| b == b'\n').enumerate() {
         let line_no = line_index + 1;
-        let text = std::str::from_utf8(raw).map_err(|_| MeshError::NotText {
+        // Comments are cut off before decoding: exporters write them in any encoding.
+        let code = raw.split(|&b| b == b'#').next().unwrap_or(&[]);
+        let text = std::str::from_utf8(code).map_err(|_| MeshError::NotText {
             path: path.to_owned(),
             line: line_no,
         })?;
-        let text = text.split('#').next().unwrap_or("").trim();
+        let text = text.trim();
         if text.is_empty() {
             continue;
         }
@@ -304,6 +307,16 @@ mod tests {
         assert!(e.contains("no faces"), "{e}");
         let err = parse_obj(b"v 0 0 0\n\xff\xfe\x00\n", Path::new("t.obj")).unwrap_err();
         assert!(matches!(err, MeshError::NotText { line: 2, .. }), "{err}");
+    }
+
+    #[test]
+    fn latin1_comments_and_a_byte_order_mark_are_fine() {
+        let m = parse_obj(
+            b"\xEF\xBB\xBF# Cr\xe9\xe9 par Blender\nv 0 0 0 # coin\xe9\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+            Path::new("t.obj"),
+        )
+        .unwrap();
+        assert_eq!(m.vertex_count(), 3);
     }
 
     #[test]

@@ -13,8 +13,13 @@
 //!   vertices connected through edges;
 //! - the mesh is *oriented* when no directed edge `a → b` is used by two faces
 //!   (neighbouring faces traverse their shared edge in opposite directions);
+//! - a referenced vertex is *non-manifold* when its incident faces do not form one fan
+//!   (its link — the edges opposite it — is not connected), e.g. two spheres touching at
+//!   a vertex;
 //! - χ = V − E + F over referenced vertices; for a closed mesh (no boundary and no
-//!   non-manifold edge) with c components, `genus = (2c − χ) / 2`.
+//!   non-manifold edge) with c components, `genus = (2c − χ) / 2`, reported only when
+//!   the mesh is also oriented and every vertex is manifold (otherwise the formula
+//!   does not describe a surface's handles).
 
 use serde::Serialize;
 
@@ -120,6 +125,8 @@ pub struct HealthReport {
     pub non_manifold_edges: usize,
     /// Faces whose vertex set repeats an earlier face's.
     pub duplicate_faces: usize,
+    /// Referenced vertices whose faces do not form a single fan.
+    pub non_manifold_vertices: usize,
     /// Faces of zero area: a repeated index, or ‖e1 × e2‖ ≤ 1e-12 · (longest edge)².
     pub degenerate_faces: usize,
     /// Vertices no face uses.
@@ -132,7 +139,7 @@ pub struct HealthReport {
     pub is_oriented: bool,
     /// χ = V − E + F over referenced vertices.
     pub euler_characteristic: i64,
-    /// `(2c − χ) / 2`, only for closed meshes (and when that is a whole number).
+    /// `(2c − χ) / 2`, only for closed, oriented meshes whose vertices are all manifold.
     pub genus: Option<i64>,
     /// Signed volume (divergence theorem).
     pub volume: f64,
@@ -189,6 +196,39 @@ fn is_degenerate(mesh: &TriMesh, f: usize) -> bool {
     (p1 - p0).cross(p2 - p0).length() <= 1e-12 * longest
 }
 
+/// Counts referenced vertices whose link (the edges opposite them in their faces) is
+/// not connected. Faces with a repeated index are left out.
+fn count_non_manifold_vertices(mesh: &TriMesh) -> usize {
+    let mut corners: Vec<[u32; 3]> = mesh
+        .faces()
+        .iter()
+        .filter(|[a, b, c]| a != b && b != c && a != c)
+        .flat_map(|&[a, b, c]| [[a, b, c], [b, c, a], [c, a, b]])
+        .collect();
+    corners.sort_unstable_by_key(|c| c[0]);
+    let mut count = 0;
+    let mut local: Vec<u32> = Vec::new();
+    for fan in corners.chunk_by(|x, y| x[0] == y[0]) {
+        // Union–find over the link vertices of this one vertex.
+        local.clear();
+        local.extend(fan.iter().flat_map(|c| [c[1], c[2]]));
+        local.sort_unstable();
+        local.dedup();
+        let mut sets = DisjointSets::new(local.len());
+        let id = |v: u32| local.binary_search(&v).unwrap_or(0) as u32;
+        for c in fan {
+            sets.union(id(c[1]), id(c[2]));
+        }
+        let roots = (0..local.len() as u32)
+            .filter(|&i| sets.find(i) == i)
+            .count();
+        if roots > 1 {
+            count += 1;
+        }
+    }
+    count
+}
+
 /// The full health report of a mesh.
 pub fn health_report(mesh: &TriMesh) -> HealthReport {
     let topo = Topology::new(mesh);
@@ -225,8 +265,16 @@ pub fn health_report(mesh: &TriMesh) -> HealthReport {
         .faces()
         .iter()
         .map(|f| {
+            // The vertex *set*: [0, 0, 1] and [0, 1, 1] are both {0, 1}.
             let mut s = *f;
             s.sort_unstable();
+            if s[1] == s[2] {
+                s[2] = u32::MAX;
+            }
+            if s[0] == s[1] {
+                s[1] = s[2];
+                s[2] = u32::MAX;
+            }
             s
         })
         .collect();
@@ -246,11 +294,14 @@ pub fn health_report(mesh: &TriMesh) -> HealthReport {
         .filter(|&f| is_degenerate(mesh, f))
         .count();
 
+    let non_manifold_vertices = count_non_manifold_vertices(mesh);
+
     let euler_characteristic =
         referenced_count as i64 - topo.edges.len() as i64 + mesh.face_count() as i64;
     let is_closed = boundary_edges == 0 && non_manifold_edges == 0;
     let twice_genus = 2 * component_count as i64 - euler_characteristic;
-    let genus = (is_closed && twice_genus % 2 == 0).then_some(twice_genus / 2);
+    let is_surface = is_closed && is_oriented && non_manifold_vertices == 0;
+    let genus = (is_surface && twice_genus % 2 == 0).then_some(twice_genus / 2);
     let bbox = mesh.bounding_box();
 
     HealthReport {
@@ -260,6 +311,7 @@ pub fn health_report(mesh: &TriMesh) -> HealthReport {
         boundary_loops,
         non_manifold_edges,
         duplicate_faces,
+        non_manifold_vertices,
         degenerate_faces,
         unreferenced_vertices: n - referenced_count,
         components: component_count,
@@ -338,6 +390,39 @@ mod tests {
         let sphere = health_report(&procedural::icosphere(2));
         assert_eq!(sphere.genus, Some(0));
         assert_eq!(sphere.vertices, 162);
+    }
+
+    #[test]
+    fn bowtie_vertex_is_non_manifold_and_has_no_genus() {
+        // Two tetrahedra sharing vertex 0 only: closed, oriented, but not a surface.
+        let mut positions = vec![DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+        positions.extend([-DVec3::X, -DVec3::Y, -DVec3::Z]);
+        let faces = vec![
+            [0, 2, 1],
+            [0, 1, 3],
+            [1, 2, 3],
+            [0, 3, 2],
+            [0, 5, 4],
+            [0, 4, 6],
+            [4, 5, 6],
+            [0, 6, 5],
+        ];
+        let r = health_report(&TriMesh::new(positions, faces).unwrap());
+        assert!(r.is_closed);
+        assert_eq!(r.non_manifold_vertices, 1);
+        assert_eq!(r.components, 1);
+        assert_eq!(r.genus, None);
+        assert_eq!(health_report(&tetra()).non_manifold_vertices, 0);
+    }
+
+    #[test]
+    fn duplicates_compare_vertex_sets() {
+        let m = TriMesh::new(
+            vec![DVec3::ZERO, DVec3::X, DVec3::Y],
+            vec![[0, 1, 2], [2, 0, 1], [0, 0, 1], [0, 1, 1]],
+        )
+        .unwrap();
+        assert_eq!(health_report(&m).duplicate_faces, 2);
     }
 
     #[test]

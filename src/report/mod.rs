@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use serde_json::{Map, Value as Json, json};
 
 use crate::lessons::{Outcome, Params, Table};
-use crate::mesh::write_obj;
+use crate::mesh::{write_obj, write_ply};
 use crate::write_atomic;
 
 /// A failed export, naming the file.
@@ -100,9 +100,24 @@ pub fn format_number(v: f64) -> String {
     }
 }
 
+/// The per-vertex scalars of the scene that fit a mesh of `vertices` vertices, with
+/// their file identifiers as PLY property names.
+pub fn ply_scalars(outcome: &Outcome, vertices: usize) -> Vec<(&str, &[f64])> {
+    outcome
+        .scene
+        .meshes
+        .iter()
+        .filter_map(|m| m.scalars.as_ref())
+        .filter(|s| s.values.len() == vertices)
+        .map(|s| (s.id, s.values.as_slice()))
+        .take(1)
+        .collect()
+}
+
 /// Writes everything a run produced into `dir` (created if missing): `run.json`,
-/// `series-NAME.csv` per series, `samples.csv`, and `mesh.obj` when there is an
-/// output mesh. Returns the files written.
+/// `series-NAME.csv` per series, `samples.csv`, and `mesh.obj` plus `mesh.ply` (with
+/// the scene's per-vertex scalar) when there is an output mesh. Returns the files
+/// written.
 pub fn write_run(dir: &Path, run: &Json, outcome: &Outcome) -> Result<Vec<PathBuf>, ReportError> {
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     let mut written = Vec::new();
@@ -131,84 +146,122 @@ pub fn write_run(dir: &Path, run: &Json, outcome: &Outcome) -> Result<Vec<PathBu
         let path = dir.join("mesh.obj");
         write_obj(&path, mesh)?;
         written.push(path);
+        let path = dir.join("mesh.ply");
+        write_ply(&path, mesh, &ply_scalars(outcome, mesh.vertex_count()))?;
+        written.push(path);
     }
     Ok(written)
 }
 
-/// One CSV file of sweep results: a header of parameters, metrics and timings, then
-/// one row per run. Rows are appended as runs finish and flushed, so an interrupted
-/// sweep keeps the rows it finished.
+/// One CSV file of sweep results: a header of parameters, then every metric and every
+/// timing that any run produced (a run that lacks one leaves its cell empty), then one
+/// row per run.
+///
+/// The file is rewritten atomically with all rows so far at most every
+/// [`SWEEP_CHECKPOINT_SECS`] and by [`SweepWriter::finish`], so an interrupted or
+/// failed sweep keeps the rows it finished, and a late run that adds a metric (say
+/// `spectrum=true`) adds its column to every row.
 pub struct SweepWriter {
     path: PathBuf,
-    csv: csv::Writer<std::fs::File>,
-    metric_names: Vec<String>,
-    timing_names: Vec<String>,
+    param_names: Vec<&'static str>,
+    metric_names: Vec<&'static str>,
+    timing_names: Vec<&'static str>,
+    rows: Vec<SweepRow>,
+    last_write: Option<std::time::Instant>,
+}
+
+/// Seconds between checkpoints of a running sweep.
+pub const SWEEP_CHECKPOINT_SECS: f64 = 2.0;
+
+struct SweepRow {
+    params: Vec<String>,
+    metrics: Vec<(&'static str, f64)>,
+    timings: Vec<(&'static str, f64)>,
 }
 
 impl SweepWriter {
-    /// Creates the file; the header is written with the first row.
+    /// Prepares `path` (creating its folder); nothing is written before the first run.
     pub fn create(path: &Path) -> Result<Self, ReportError> {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
             std::fs::create_dir_all(parent).map_err(io_error(parent))?;
         }
-        let file = std::fs::File::create(path).map_err(io_error(path))?;
         Ok(Self {
             path: path.to_owned(),
-            csv: csv::Writer::from_writer(file),
+            param_names: Vec::new(),
             metric_names: Vec::new(),
             timing_names: Vec::new(),
+            rows: Vec::new(),
+            last_write: None,
         })
     }
 
-    /// Appends one run.
+    /// Adds one run; checkpoints the file when the last write is old enough.
     pub fn push(&mut self, params: &Params, outcome: &Outcome) -> Result<(), ReportError> {
-        let path = self.path.clone();
-        let first = self.metric_names.is_empty() && self.timing_names.is_empty();
-        if first {
-            self.metric_names = outcome.metrics.iter().map(|m| m.name.to_owned()).collect();
-            self.timing_names = outcome
-                .timings
-                .iter()
-                .map(|t| format!("{}_secs", t.name))
-                .collect();
-            let header: Vec<String> = params
-                .iter()
-                .map(|(id, _)| id.to_owned())
-                .chain(self.metric_names.iter().cloned())
-                .chain(self.timing_names.iter().cloned())
-                .collect();
-            self.csv
-                .write_record(&header)
-                .map_err(|e| csv_error(&path, e))?;
+        if self.param_names.is_empty() {
+            self.param_names = params.iter().map(|(id, _)| id).collect();
         }
-        let mut row: Vec<String> = params.iter().map(|(_, v)| v.to_string()).collect();
-        for name in &self.metric_names {
-            row.push(
-                outcome
-                    .metric_value(name)
-                    .map(format_number)
-                    .unwrap_or_default(),
-            );
+        for m in &outcome.metrics {
+            if !self.metric_names.contains(&m.name) {
+                self.metric_names.push(m.name);
+            }
         }
-        for name in &self.timing_names {
-            let secs = outcome
-                .timings
-                .iter()
-                .find(|t| format!("{}_secs", t.name) == *name)
-                .map(|t| format_number(t.secs));
-            row.push(secs.unwrap_or_default());
+        for t in &outcome.timings {
+            if !self.timing_names.contains(&t.name) {
+                self.timing_names.push(t.name);
+            }
         }
-        self.csv
-            .write_record(&row)
-            .map_err(|e| csv_error(&path, e))?;
-        self.csv.flush().map_err(io_error(&path))
+        self.rows.push(SweepRow {
+            params: params.iter().map(|(_, v)| v.to_string()).collect(),
+            metrics: outcome.metrics.iter().map(|m| (m.name, m.value)).collect(),
+            timings: outcome.timings.iter().map(|t| (t.name, t.secs)).collect(),
+        });
+        let due = self
+            .last_write
+            .is_none_or(|t| t.elapsed().as_secs_f64() >= SWEEP_CHECKPOINT_SECS);
+        if due { self.write() } else { Ok(()) }
     }
-}
 
-fn csv_error(path: &Path, e: csv::Error) -> ReportError {
-    ReportError::Io {
-        path: path.to_owned(),
-        source: std::io::Error::other(e),
+    /// Writes every row so far.
+    pub fn finish(mut self) -> Result<usize, ReportError> {
+        self.write()?;
+        Ok(self.rows.len())
+    }
+
+    fn write(&mut self) -> Result<(), ReportError> {
+        let header: Vec<String> = self
+            .param_names
+            .iter()
+            .map(|s| (*s).to_owned())
+            .chain(self.metric_names.iter().map(|s| (*s).to_owned()))
+            .chain(self.timing_names.iter().map(|t| format!("{t}_secs")))
+            .collect();
+        let cell = |pairs: &[(&'static str, f64)], name: &str| {
+            pairs
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, v)| format_number(*v))
+                .unwrap_or_default()
+        };
+        let rows = &self.rows;
+        let (metric_names, timing_names) = (&self.metric_names, &self.timing_names);
+        write_atomic(&self.path, |w| {
+            let mut csv = csv::Writer::from_writer(w);
+            csv.write_record(&header)?;
+            for row in rows {
+                let record: Vec<String> = row
+                    .params
+                    .iter()
+                    .cloned()
+                    .chain(metric_names.iter().map(|n| cell(&row.metrics, n)))
+                    .chain(timing_names.iter().map(|n| cell(&row.timings, n)))
+                    .collect();
+                csv.write_record(&record)?;
+            }
+            csv.flush()
+        })
+        .map_err(io_error(&self.path))?;
+        self.last_write = Some(std::time::Instant::now());
+        Ok(())
     }
 }
 
