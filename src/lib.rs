@@ -8,6 +8,7 @@
 //! distance negative inside; the umbrella Laplacian `Δp = mean(neighbours) − p` and
 //! `L = I − D⁻¹A = −Δ`; times in seconds.
 
+pub mod app;
 mod atomic;
 pub mod cli;
 pub mod geometry;

@@ -19,14 +19,16 @@ use crate::report;
 #[derive(Debug, Parser)]
 #[command(name = "geolab", version, about, long_about = None)]
 pub struct Cli {
-    /// What to do.
+    /// What to do (none: open the desktop lab).
     #[command(subcommand)]
-    pub command: Command,
+    pub command: Option<Command>,
 }
 
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// Open the desktop lab (the default when no command is given).
+    Gui(GuiArgs),
     /// List the lessons: id and title, one per line.
     List,
     /// List the built-in meshes (`builtin:NAME`).
@@ -51,6 +53,29 @@ pub enum Command {
     /// Time the algorithms (CSV: operation,vertices,repeats,median_secs,min_secs,max_secs).
     #[command(subcommand)]
     Bench(bench::BenchCommand),
+}
+
+/// `geolab gui`.
+#[derive(Debug, Default, clap::Args)]
+pub struct GuiArgs {
+    /// Lesson to open.
+    #[arg(long)]
+    pub lesson: Option<String>,
+    /// An OBJ path or `builtin:NAME`.
+    #[arg(long)]
+    pub mesh: Option<String>,
+    /// Apply the preset of step N (1-based).
+    #[arg(long)]
+    pub step: Option<usize>,
+    /// Set a parameter (repeatable; applied after --step).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Save a PNG of the window once the run is shown, then exit.
+    #[arg(long, value_name = "FILE.png")]
+    pub screenshot: Option<PathBuf>,
+    /// Folder for exports (default: geolab-export).
+    #[arg(long, value_name = "DIR")]
+    pub export_dir: Option<PathBuf>,
 }
 
 /// `geolab run`.
@@ -108,8 +133,10 @@ pub fn main() -> ExitCode {
     }
 }
 
-fn run_command(command: Command) -> CliResult {
+fn run_command(command: Option<Command>) -> CliResult {
+    let command = command.unwrap_or(Command::Gui(GuiArgs::default()));
     match command {
+        Command::Gui(args) => gui(args),
         Command::List => {
             for lesson in lessons::all() {
                 println!("{}\t{}", lesson.id(), lesson.title());
@@ -139,6 +166,27 @@ fn run_command(command: Command) -> CliResult {
         Command::Run(args) => run(&args),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::Bench(command) => bench::bench(&command),
+    }
+}
+
+fn gui(args: GuiArgs) -> CliResult {
+    let options = crate::app::GuiOptions {
+        ignore_storage: args.screenshot.is_some(),
+        lesson: args.lesson,
+        mesh: args.mesh,
+        step: args.step,
+        set: args.set,
+        screenshot: args.screenshot,
+        export_dir: args.export_dir,
+    };
+    match crate::app::run(options)? {
+        0 => Ok(()),
+        1 => Err(Failure::Output(anyhow::anyhow!(
+            "the screenshot could not be saved"
+        ))),
+        _ => Err(Failure::Input(anyhow::anyhow!(
+            "the lesson could not be shown"
+        ))),
     }
 }
 

@@ -18,7 +18,8 @@ pub use a1_differential_coordinates::DifferentialCoordinates;
 pub use a2_laplacian_smoothing::LaplacianSmoothing;
 pub use a3_taubin_smoothing::TaubinSmoothing;
 pub use outcome::{
-    Arrows, Metric, Outcome, Scene, SceneMesh, Series, Table, Timing, VertexScalars,
+    Animation, Arrows, Metric, Outcome, PoseKey, SamplePlane, Scene, SceneMesh, Series, Table,
+    Timing, Track, VertexScalars,
 };
 pub use params::{ParamError, ParamKind, ParamSpec, Params, Value};
 pub use progress::{Progress, ProgressFn};

@@ -1,0 +1,217 @@
+//! Background jobs: every lesson run and mesh load happens on a named thread; the UI
+//! polls for results and never blocks. Starting a job supersedes (cancels) the one
+//! running, and a superseded job's result is dropped.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError, channel};
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use crate::lessons::{Inputs, Lesson, LessonError, Outcome, Params, Progress};
+use crate::mesh::{MeshError, TriMesh, load_mesh};
+
+/// What a finished lesson job hands back.
+pub struct RunResult {
+    /// The lesson's id.
+    pub lesson: &'static str,
+    /// The parameters it ran with.
+    pub params: Params,
+    /// The outcome of the last repeat, or the error.
+    pub outcome: Result<Outcome, LessonError>,
+    /// Each timing phase's seconds over all repeats (one entry per repeat).
+    pub repeat_timings: Vec<(&'static str, Vec<f64>)>,
+    /// Wall-clock seconds of the whole job.
+    pub elapsed_secs: f64,
+}
+
+/// A running job: its cancel flag, its latest progress, and where its result arrives.
+struct Running<T> {
+    cancel: Arc<AtomicBool>,
+    progress: Arc<Mutex<(f64, String)>>,
+    receiver: Receiver<T>,
+}
+
+/// One slot for one kind of job: at most one runs at a time; a new one supersedes it.
+pub struct JobSlot<T> {
+    running: Option<Running<T>>,
+    counter: u64,
+    name: &'static str,
+}
+
+impl<T: Send + 'static> JobSlot<T> {
+    /// A slot whose threads are named `geolab-NAME-N`.
+    pub fn new(name: &'static str) -> Self {
+        Self {
+            running: None,
+            counter: 0,
+            name,
+        }
+    }
+
+    /// Starts `work` on a new thread, cancelling the job that was running. `repaint`
+    /// is called when progress is reported and when the result is ready.
+    pub fn start(
+        &mut self,
+        repaint: impl Fn() + Send + Sync + 'static,
+        work: impl FnOnce(&Progress) -> T + Send + 'static,
+    ) -> std::io::Result<()> {
+        self.cancel();
+        self.counter += 1;
+        let cancel = Arc::new(AtomicBool::new(false));
+        let progress_state = Arc::new(Mutex::new((0.0, String::from("starting"))));
+        let (sender, receiver) = channel();
+        let repaint = Arc::new(repaint);
+        let (state, wake) = (Arc::clone(&progress_state), Arc::clone(&repaint));
+        let progress = Progress::new(
+            Arc::clone(&cancel),
+            Arc::new(move |fraction, message: &str| {
+                if let Ok(mut s) = state.lock() {
+                    *s = (fraction, message.to_owned());
+                }
+                wake();
+            }),
+        );
+        std::thread::Builder::new()
+            .name(format!("geolab-{}-{}", self.name, self.counter))
+            .spawn(move || {
+                let result = work(&progress);
+                // The receiver is gone when the job was superseded: nothing to do.
+                let _ = sender.send(result);
+                repaint();
+            })?;
+        self.running = Some(Running {
+            cancel,
+            progress: progress_state,
+            receiver,
+        });
+        Ok(())
+    }
+
+    /// Asks the running job to stop and forgets it.
+    pub fn cancel(&mut self) {
+        if let Some(r) = self.running.take() {
+            r.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Whether a job is running.
+    pub fn is_running(&self) -> bool {
+        self.running.is_some()
+    }
+
+    /// The running job's latest progress.
+    pub fn progress(&self) -> Option<(f64, String)> {
+        let r = self.running.as_ref()?;
+        r.progress.lock().ok().map(|p| p.clone())
+    }
+
+    /// The result, once the job has finished.
+    pub fn poll(&mut self) -> Option<T> {
+        let r = self.running.as_ref()?;
+        match r.receiver.try_recv() {
+            Ok(result) => {
+                self.running = None;
+                Some(result)
+            }
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => {
+                // The thread died without a result (a panic, i.e. a bug): stop waiting.
+                self.running = None;
+                None
+            }
+        }
+    }
+}
+
+/// Runs `lesson` `repeats` times (≥ 1) and gathers the timings of every repeat.
+pub fn run_lesson_job(
+    lesson: Arc<dyn Lesson>,
+    inputs: Inputs,
+    params: Params,
+    repeats: usize,
+    progress: &Progress,
+) -> RunResult {
+    let start = Instant::now();
+    let mut repeat_timings: Vec<(&'static str, Vec<f64>)> = Vec::new();
+    let mut outcome = Err(LessonError::Cancelled);
+    for _ in 0..repeats.max(1) {
+        outcome = lesson.run(&inputs, &params, progress);
+        match &outcome {
+            Ok(o) => {
+                for t in &o.timings {
+                    match repeat_timings.iter_mut().find(|(n, _)| *n == t.name) {
+                        Some((_, v)) => v.push(t.secs),
+                        None => repeat_timings.push((t.name, vec![t.secs])),
+                    }
+                }
+            }
+            Err(_) => break,
+        }
+    }
+    RunResult {
+        lesson: lesson.id(),
+        params,
+        outcome,
+        repeat_timings,
+        elapsed_secs: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// A mesh loaded in the background: its spec and the mesh or the error.
+pub struct MeshResult {
+    /// What was asked (`builtin:…` or a path).
+    pub spec: String,
+    /// The mesh, or why it could not be loaded.
+    pub mesh: Result<TriMesh, MeshError>,
+}
+
+/// Loads `spec` (for a [`JobSlot`]).
+pub fn load_mesh_job(spec: String) -> MeshResult {
+    let mesh = load_mesh(&spec);
+    MeshResult { spec, mesh }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::time::Duration;
+
+    fn wait<T: Send + 'static>(slot: &mut JobSlot<T>) -> Option<T> {
+        for _ in 0..500 {
+            if let Some(r) = slot.poll() {
+                return Some(r);
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        None
+    }
+
+    #[test]
+    fn a_new_job_supersedes_the_running_one() {
+        let mut slot: JobSlot<u32> = JobSlot::new("test");
+        slot.start(
+            || {},
+            |p: &Progress| {
+                while !p.is_cancelled() {
+                    std::thread::sleep(Duration::from_millis(1));
+                }
+                1
+            },
+        )
+        .unwrap();
+        slot.start(|| {}, |_: &Progress| 2).unwrap();
+        assert_eq!(wait(&mut slot), Some(2));
+        assert!(!slot.is_running());
+    }
+
+    #[test]
+    fn jobs_run_on_named_threads() {
+        let mut slot: JobSlot<String> = JobSlot::new("probe");
+        slot.start(
+            || {},
+            |_: &Progress| std::thread::current().name().unwrap_or("").to_owned(),
+        )
+        .unwrap();
+        assert_eq!(wait(&mut slot).as_deref(), Some("geolab-probe-1"));
+    }
+}

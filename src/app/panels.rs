@@ -1,0 +1,564 @@
+//! The panels around the viewport, all generic over the lesson contract:
+//! `lessons_ui` (left), `params_ui`, `metrics_ui`, `timings_ui`, `export_ui` (right),
+//! `text_ui` and `plots_ui` (bottom), the viewport toolbar and the help overlay.
+
+use egui::{Color32, RichText};
+use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points, VLine};
+
+use super::GeolabApp;
+use crate::lessons::{ParamKind, Value};
+use crate::mesh::{BUILTIN_PREFIX, procedural};
+
+const ERROR_COLOR: Color32 = Color32::from_rgb(230, 90, 80);
+
+/// Median, min and max of samples.
+fn summary(samples: &[f64]) -> (f64, f64, f64) {
+    let mut s = samples.to_vec();
+    s.sort_by(f64::total_cmp);
+    let n = s.len();
+    if n == 0 {
+        return (f64::NAN, f64::NAN, f64::NAN);
+    }
+    let median = if n % 2 == 1 {
+        s[n / 2]
+    } else {
+        0.5 * (s[n / 2 - 1] + s[n / 2])
+    };
+    (median, s[0], s[n - 1])
+}
+
+/// Seconds in a readable unit.
+fn format_secs(secs: f64) -> String {
+    if secs >= 1.0 {
+        format!("{secs:.3} s")
+    } else if secs >= 1e-3 {
+        format!("{:.3} ms", secs * 1e3)
+    } else {
+        format!("{:.1} µs", secs * 1e6)
+    }
+}
+
+impl GeolabApp {
+    /// Lays out every panel.
+    pub(super) fn panels_ui(&mut self, ui: &mut egui::Ui) {
+        egui::Panel::left("lessons")
+            .resizable(true)
+            .default_size(230.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| self.lessons_ui(ui));
+            });
+        egui::Panel::right("parameters")
+            .resizable(true)
+            .default_size(300.0)
+            .show(ui, |ui| {
+                egui::ScrollArea::vertical().show(ui, |ui| {
+                    self.params_ui(ui);
+                    ui.separator();
+                    self.metrics_ui(ui);
+                    ui.separator();
+                    self.timings_ui(ui);
+                    ui.separator();
+                    self.export_ui(ui);
+                });
+            });
+        egui::Panel::bottom("text")
+            .resizable(true)
+            .default_size(250.0)
+            .show(ui, |ui| {
+                ui.columns(2, |columns| {
+                    egui::ScrollArea::vertical()
+                        .id_salt("lesson text")
+                        .show(&mut columns[0], |ui| self.text_ui(ui));
+                    egui::ScrollArea::vertical()
+                        .id_salt("plots")
+                        .show(&mut columns[1], |ui| self.plots_ui(ui));
+                });
+            });
+        egui::CentralPanel::default().show(ui, |ui| {
+            self.toolbar_ui(ui);
+            if self.has_gpu {
+                self.viewport.ui(ui);
+            } else {
+                ui.centered_and_justified(|ui| {
+                    ui.label(
+                        "No wgpu renderer: the 3D view is unavailable (the panels still work).",
+                    );
+                });
+            }
+        });
+        if self.show_help {
+            self.help_ui(ui.ctx());
+        }
+    }
+
+    fn lessons_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Lessons");
+        let mut chosen = None;
+        for (i, lesson) in self.lessons.iter().enumerate() {
+            let text = format!("{} — {}", lesson.id(), lesson.title());
+            if ui.selectable_label(i == self.current, text).clicked() {
+                chosen = Some(i);
+            }
+        }
+        if let Some(i) = chosen {
+            let ctx = ui.ctx().clone();
+            self.select_lesson(&ctx, i);
+        }
+        ui.separator();
+        ui.heading("Mesh");
+        match &self.inputs {
+            Some(inputs) => ui.label(format!(
+                "{}\n{} vertices, {} faces",
+                inputs.mesh_name,
+                inputs.mesh.vertex_count(),
+                inputs.mesh.face_count()
+            )),
+            None => ui.label("loading…"),
+        };
+        if self.loads.is_running() {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("loading mesh");
+            });
+        }
+        if let Some(e) = &self.mesh_error {
+            ui.label(RichText::new(e).color(ERROR_COLOR));
+        }
+        let ctx = ui.ctx().clone();
+        ui.label("Built-in:");
+        ui.horizontal_wrapped(|ui| {
+            for (name, about) in procedural::BUILTINS {
+                if ui.button(*name).on_hover_text(*about).clicked() {
+                    self.load_mesh(&ctx, format!("{BUILTIN_PREFIX}{name}"));
+                }
+            }
+        });
+        ui.label("Path or builtin:NAME:");
+        ui.horizontal(|ui| {
+            let edit = ui.add(
+                egui::TextEdit::singleline(&mut self.mesh_path_text)
+                    .desired_width(140.0)
+                    .hint_text("mesh.obj"),
+            );
+            let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+            if ui.button("Load").clicked() || enter {
+                let spec = self.mesh_path_text.trim().to_owned();
+                self.load_mesh(&ctx, spec);
+            }
+        });
+        if ui.button("Open file…").clicked() {
+            self.open_file_dialog(&ctx);
+        }
+        ui.label("Mesh folder:");
+        ui.horizontal(|ui| {
+            ui.add(egui::TextEdit::singleline(&mut self.mesh_folder_text).desired_width(140.0));
+            if ui.button("List").clicked() {
+                self.mesh_folder = self.mesh_folder_text.trim().into();
+                self.refresh_folder();
+            }
+        });
+        if self.folder_entries.is_empty() {
+            ui.label(RichText::new("(no .obj files there)").weak());
+        }
+        let mut picked = None;
+        for path in &self.folder_entries {
+            let name = path
+                .file_name()
+                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+            if ui
+                .selectable_label(self.mesh_spec == path.display().to_string(), name)
+                .clicked()
+            {
+                picked = Some(path.display().to_string());
+            }
+        }
+        if let Some(spec) = picked {
+            self.load_mesh(&ctx, spec);
+        }
+        ui.label(RichText::new("Or drop an OBJ file on the window.").weak());
+    }
+
+    fn params_ui(&mut self, ui: &mut egui::Ui) {
+        let lesson = std::sync::Arc::clone(&self.lessons[self.current]);
+        ui.heading(format!("{} — {}", lesson.id(), lesson.title()));
+        let mut changed = false;
+        let params = &mut self.params[self.current];
+        egui::Grid::new("params").num_columns(2).show(ui, |ui| {
+            for spec in lesson.params() {
+                ui.label(spec.label).on_hover_text(spec.help);
+                let value = match (&spec.kind, params.get(spec.id)) {
+                    (ParamKind::Float { min, max, log, .. }, Some(Value::Float(v))) => {
+                        let mut v = *v;
+                        let r = ui.add(
+                            egui::Slider::new(&mut v, *min..=*max)
+                                .logarithmic(*log)
+                                .max_decimals(5)
+                                .suffix(if spec.unit.is_empty() {
+                                    String::new()
+                                } else {
+                                    format!(" {}", spec.unit)
+                                }),
+                        );
+                        r.changed().then_some(Value::Float(v))
+                    }
+                    (ParamKind::Int { min, max, .. }, Some(Value::Int(v))) => {
+                        let mut v = *v;
+                        let r = ui.add(
+                            egui::Slider::new(&mut v, *min..=*max).logarithmic(*max - *min > 1000),
+                        );
+                        r.changed().then_some(Value::Int(v))
+                    }
+                    (ParamKind::Choice { options, .. }, Some(Value::Choice(v))) => {
+                        let mut v = v.clone();
+                        let mut picked = false;
+                        egui::ComboBox::from_id_salt(spec.id)
+                            .selected_text(v.clone())
+                            .show_ui(ui, |ui| {
+                                for option in *options {
+                                    picked |= ui
+                                        .selectable_value(&mut v, (*option).to_owned(), *option)
+                                        .changed();
+                                }
+                            });
+                        picked.then_some(Value::Choice(v))
+                    }
+                    (ParamKind::Bool { .. }, Some(Value::Bool(v))) => {
+                        let mut v = *v;
+                        let r = ui.checkbox(&mut v, "");
+                        r.changed().then_some(Value::Bool(v))
+                    }
+                    _ => None,
+                };
+                ui.end_row();
+                if let Some(value) = value {
+                    // The widgets keep values in range; a failure here would be a bug in
+                    // a spec, and then the old value stays.
+                    if params
+                        .set(lesson.id(), lesson.params(), spec.id, value)
+                        .is_ok()
+                    {
+                        changed = true;
+                    }
+                }
+            }
+        });
+        if changed {
+            self.steps[self.current] = None;
+            self.params_changed();
+        }
+        let ctx = ui.ctx().clone();
+        ui.horizontal(|ui| {
+            if ui.button("Run").clicked() {
+                self.start_run(&ctx, 1);
+            }
+            ui.checkbox(&mut self.auto_run, "auto-run");
+            if ui.button("Defaults").clicked() {
+                self.params[self.current] = crate::lessons::Params::defaults(lesson.params());
+                self.steps[self.current] = None;
+                self.params_changed();
+            }
+        });
+        if self.runs.is_running() {
+            let (fraction, message) = self.runs.progress().unwrap_or_default();
+            ui.horizontal(|ui| {
+                ui.add(
+                    egui::ProgressBar::new(fraction as f32)
+                        .text(message)
+                        .desired_width(190.0),
+                );
+                if ui.button("Cancel").clicked() {
+                    self.runs.cancel();
+                }
+            });
+        }
+        if let Some(e) = &self.run_error {
+            ui.label(RichText::new(e).color(ERROR_COLOR));
+        }
+    }
+
+    fn metrics_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Metrics");
+        let Some(outcome) = &self.outcome else {
+            ui.label("no run yet");
+            return;
+        };
+        egui::Grid::new("metrics")
+            .striped(true)
+            .num_columns(2)
+            .show(ui, |ui| {
+                for m in &outcome.metrics {
+                    ui.label(m.name);
+                    ui.label(format!("{:.6e} {}", m.value, m.unit));
+                    ui.end_row();
+                }
+            });
+        for note in &outcome.notes {
+            ui.label(RichText::new(format!("note: {note}")).italics());
+        }
+    }
+
+    fn timings_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Timings");
+        let Some(outcome) = &self.outcome else { return };
+        let repeats = self.repeat_timings.first().map_or(0, |(_, v)| v.len());
+        egui::Grid::new("timings")
+            .striped(true)
+            .num_columns(2)
+            .show(ui, |ui| {
+                if repeats > 1 {
+                    ui.label("phase");
+                    ui.label(format!("median (min–max) of {repeats}"));
+                    ui.end_row();
+                    for (name, samples) in &self.repeat_timings {
+                        let (median, min, max) = summary(samples);
+                        ui.label(*name);
+                        ui.label(format!(
+                            "{} ({} – {})",
+                            format_secs(median),
+                            format_secs(min),
+                            format_secs(max)
+                        ));
+                        ui.end_row();
+                    }
+                } else {
+                    for t in &outcome.timings {
+                        ui.label(t.name);
+                        ui.label(format_secs(t.secs));
+                        ui.end_row();
+                    }
+                }
+            });
+        let bars: Vec<Bar> = outcome
+            .timings
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let secs = self
+                    .repeat_timings
+                    .iter()
+                    .find(|(n, _)| *n == t.name)
+                    .map_or(t.secs, |(_, s)| summary(s).0);
+                Bar::new(i as f64, secs * 1e3).name(t.name).width(0.7)
+            })
+            .collect();
+        let names: Vec<&'static str> = outcome.timings.iter().map(|t| t.name).collect();
+        Plot::new("timing bars")
+            .height(110.0)
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .y_axis_label("ms")
+            .x_axis_formatter(move |mark, _| {
+                let i = mark.value.round();
+                if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
+                    names
+                        .get(i as usize)
+                        .map_or(String::new(), |n| (*n).to_owned())
+                } else {
+                    String::new()
+                }
+            })
+            .show(ui, |plot| plot.bar_chart(BarChart::new("timings", bars)));
+        let ctx = ui.ctx().clone();
+        ui.horizontal(|ui| {
+            ui.add(
+                egui::DragValue::new(&mut self.repeat_count)
+                    .range(2..=1000)
+                    .prefix("× "),
+            );
+            if ui
+                .button("Repeat")
+                .on_hover_text("run again N times; report median and min–max")
+                .clicked()
+            {
+                let n = self.repeat_count;
+                self.start_run(&ctx, n);
+            }
+        });
+        ui.label(RichText::new(format!("whole run: {}", format_secs(self.last_run_secs))).weak());
+    }
+
+    fn export_ui(&mut self, ui: &mut egui::Ui) {
+        ui.heading("Export");
+        ui.horizontal(|ui| {
+            ui.label("folder");
+            ui.add(egui::TextEdit::singleline(&mut self.export_dir_text).desired_width(170.0));
+        });
+        let ctx = ui.ctx().clone();
+        if ui.button("Export (Ctrl+E)").clicked() {
+            self.export(&ctx);
+        }
+        match &self.export_status {
+            Some(Ok(m)) => {
+                ui.label(m);
+            }
+            Some(Err(e)) => {
+                ui.label(RichText::new(e).color(ERROR_COLOR));
+            }
+            None => {}
+        }
+    }
+
+    fn text_ui(&mut self, ui: &mut egui::Ui) {
+        let ctx = ui.ctx().clone();
+        let count = self.texts[self.current].steps.len();
+        let step = self.steps[self.current];
+        ui.horizontal(|ui| {
+            if ui
+                .add_enabled(step.is_some_and(|s| s > 0), egui::Button::new("< Previous"))
+                .clicked()
+            {
+                self.step_by(&ctx, -1);
+            }
+            let label = step.map_or_else(
+                || format!("introduction ({count} steps)"),
+                |s| format!("step {} of {count}", s + 1),
+            );
+            ui.label(label);
+            if ui
+                .add_enabled(
+                    step.is_none_or(|s| s + 1 < count),
+                    egui::Button::new("Next >"),
+                )
+                .clicked()
+            {
+                self.step_by(&ctx, 1);
+            }
+        });
+        let text = &self.texts[self.current];
+        let markdown = match step.and_then(|s| text.steps.get(s)) {
+            Some(s) => format!("## {}\n\n{}", s.title, s.body),
+            None => {
+                let list: String = text
+                    .steps
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| format!("{}. {}\n", i + 1, s.title))
+                    .collect();
+                format!(
+                    "# {}\n\n{}\n\n**Steps** (Next > or the → key):\n\n{list}",
+                    text.title, text.intro
+                )
+            }
+        };
+        egui_commonmark::CommonMarkViewer::new().show(ui, &mut self.markdown, &markdown);
+    }
+
+    fn plots_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(outcome) = &self.outcome else {
+            ui.label("plots appear after a run");
+            return;
+        };
+        let pass_band = outcome.metric_value("pass_band");
+        for series in &outcome.series {
+            ui.label(
+                RichText::new(format!(
+                    "{} ({} vs {})",
+                    series.name, series.y_label, series.x_label
+                ))
+                .strong(),
+            );
+            let points: Vec<[f64; 2]> = series
+                .points
+                .iter()
+                .copied()
+                .filter(|p| p[1].is_finite())
+                .collect();
+            Plot::new(series.name)
+                .height(140.0)
+                .legend(Legend::default())
+                .x_axis_label(series.x_label)
+                .show(ui, |plot| {
+                    if series.name == "spectrum" {
+                        plot.points(Points::new(series.name, PlotPoints::from(points)).radius(2.0));
+                    } else {
+                        plot.line(Line::new(series.name, PlotPoints::from(points)));
+                    }
+                    if let (Some(k), "k") = (pass_band, series.x_label) {
+                        plot.vline(VLine::new("k_PB", k));
+                    }
+                });
+        }
+    }
+
+    fn toolbar_ui(&mut self, ui: &mut egui::Ui) {
+        ui.horizontal(|ui| {
+            let flags = &mut self.viewport.flags;
+            ui.checkbox(&mut flags.solid, "solid (S)");
+            ui.checkbox(&mut flags.wireframe, "wireframe (W)");
+            ui.checkbox(&mut flags.points, "points (P)");
+            ui.checkbox(&mut flags.axes, "axes (A)");
+            if ui.button("Fit (F)").clicked() {
+                self.viewport.fit();
+            }
+            let has_arrows = self
+                .outcome
+                .as_ref()
+                .is_some_and(|o| !o.scene.arrows.is_empty());
+            if has_arrows {
+                let mut scale = self.viewport.settings.arrow_scale;
+                let r = ui.add(
+                    egui::Slider::new(&mut scale, 0.1..=20.0)
+                        .logarithmic(true)
+                        .text("arrows"),
+                );
+                if r.changed() {
+                    self.viewport.settings.arrow_scale = scale;
+                    if let Some(o) = &self.outcome {
+                        self.viewport.set_scene(&o.scene, false);
+                    }
+                }
+            }
+            if ui.button("?").on_hover_text("keyboard (F1)").clicked() {
+                self.show_help = !self.show_help;
+            }
+        });
+        if let Some(duration) = self.viewport.animation.as_ref().map(|a| a.duration_secs) {
+            ui.horizontal(|ui| {
+                let label = if self.viewport.playing {
+                    "Pause (Space)"
+                } else {
+                    "Play (Space)"
+                };
+                if ui.button(label).clicked() {
+                    self.viewport.playing = !self.viewport.playing;
+                }
+                ui.add(
+                    egui::Slider::new(&mut self.viewport.time_secs, 0.0..=duration).text("t (s)"),
+                );
+            });
+        }
+    }
+
+    fn help_ui(&mut self, ctx: &egui::Context) {
+        let mut open = true;
+        egui::Window::new("Keyboard")
+            .open(&mut open)
+            .collapsible(false)
+            .resizable(false)
+            .show(ctx, |ui| {
+                egui::Grid::new("keys").num_columns(2).show(ui, |ui| {
+                    for (key, what) in [
+                        ("W", "wireframe on/off"),
+                        ("S", "solid on/off"),
+                        ("A", "axes on/off"),
+                        ("P", "points on/off"),
+                        ("R", "reload the mesh"),
+                        ("F", "fit the view"),
+                        ("Space", "play / pause the motion"),
+                        ("← / →", "previous / next step"),
+                        ("Ctrl+E", "export the run"),
+                        ("F1 / ?", "this help"),
+                        ("drag", "orbit; right drag or Shift+drag pans; scroll zooms"),
+                    ] {
+                        ui.label(RichText::new(key).strong());
+                        ui.label(what);
+                        ui.end_row();
+                    }
+                });
+            });
+        if !open {
+            self.show_help = false;
+        }
+    }
+}

@@ -1,0 +1,257 @@
+//! The 3D viewport widget: an orbit camera driven by the mouse, the scene rendered by
+//! wgpu through an egui_wgpu paint callback, and a colour bar drawn by egui on top.
+
+mod camera;
+pub mod geometry;
+mod gpu;
+
+use eframe::egui_wgpu;
+use egui::{Color32, Rect, Sense, Vec2};
+use glam::Mat4;
+
+pub use camera::OrbitCamera;
+pub use geometry::{GeometrySettings, SceneGeometry, build_geometry};
+pub use gpu::{FrameParams, ViewportCallback, install};
+
+use crate::app::colormap::{self, Colormap};
+use crate::lessons::{Animation, Scene};
+
+/// What to draw and how (the `W`, `S`, `A` toggles and friends).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct DisplayFlags {
+    /// Filled, lit triangles.
+    pub solid: bool,
+    /// Edges on top.
+    pub wireframe: bool,
+    /// Vertices as points.
+    pub points: bool,
+    /// World axes at the origin (x red, y green, z blue).
+    pub axes: bool,
+}
+
+impl Default for DisplayFlags {
+    fn default() -> Self {
+        Self {
+            solid: true,
+            wireframe: false,
+            points: false,
+            axes: false,
+        }
+    }
+}
+
+/// Viewport state: camera, display flags, the uploaded geometry and the timeline.
+pub struct Viewport {
+    /// The camera.
+    pub camera: OrbitCamera,
+    /// Display toggles.
+    pub flags: DisplayFlags,
+    /// Settings that need a re-upload when changed.
+    pub settings: GeometrySettings,
+    geometry: SceneGeometry,
+    version: u64,
+    uploaded_version: u64,
+    /// The animation of the current scene, if it has one.
+    pub animation: Option<Animation>,
+    /// Timeline position, seconds.
+    pub time_secs: f64,
+    /// Whether the timeline plays.
+    pub playing: bool,
+    /// The screen rectangle of the last frame (for screenshots).
+    pub rect: Option<Rect>,
+    /// Pixels per point of the last frame.
+    pub pixels_per_point: f32,
+    /// Last frame's parameters (tests read the draw state from here).
+    pub last_frame: Option<FrameParams>,
+}
+
+impl Default for Viewport {
+    fn default() -> Self {
+        Self {
+            camera: OrbitCamera::default(),
+            flags: DisplayFlags::default(),
+            settings: GeometrySettings::default(),
+            geometry: SceneGeometry::default(),
+            version: 1,
+            uploaded_version: 0,
+            animation: None,
+            time_secs: 0.0,
+            playing: false,
+            rect: None,
+            pixels_per_point: 1.0,
+            last_frame: None,
+        }
+    }
+}
+
+impl Viewport {
+    /// Shows a new scene; `fit` also moves the camera to frame it.
+    pub fn set_scene(&mut self, scene: &Scene, fit: bool) {
+        self.geometry = build_geometry(scene, &self.settings);
+        self.animation = scene.animation.clone();
+        self.time_secs = 0.0;
+        self.playing = false;
+        self.version += 1;
+        if fit {
+            self.fit();
+        }
+    }
+
+    /// Frames the whole scene.
+    pub fn fit(&mut self) {
+        if let Some(b) = &self.geometry.bounds {
+            self.camera.fit(b);
+        }
+    }
+
+    /// The uploaded geometry.
+    pub fn geometry(&self) -> &SceneGeometry {
+        &self.geometry
+    }
+
+    /// Uploads the geometry if it changed (needs the app's wgpu state).
+    pub fn upload(&mut self, render_state: &egui_wgpu::RenderState) {
+        if self.uploaded_version == self.version {
+            return;
+        }
+        let mut renderer = render_state.renderer.write();
+        if let Some(res) = renderer
+            .callback_resources
+            .get_mut::<gpu::ViewportResources>()
+        {
+            res.upload(&render_state.device, &self.geometry, self.version);
+            self.uploaded_version = self.version;
+        }
+    }
+
+    /// Poses of the scene meshes at the current time, per geometry object.
+    fn models(&self) -> Vec<Mat4> {
+        self.geometry
+            .objects
+            .iter()
+            .map(|o| {
+                let pose = o.scene_mesh.and_then(|m| {
+                    let animation = self.animation.as_ref()?;
+                    let track = animation.tracks.iter().find(|t| t.mesh == m)?;
+                    Some(track.pose_at(self.time_secs))
+                });
+                pose.map_or(Mat4::IDENTITY, |p| p.as_mat4())
+            })
+            .collect()
+    }
+
+    /// Draws the viewport into the whole of `ui`'s available space and handles the
+    /// mouse: left drag orbits, right or middle drag (or shift + left) pans, scroll
+    /// zooms, double-click fits.
+    pub fn ui(&mut self, ui: &mut egui::Ui) {
+        let size = ui.available_size().max(Vec2::splat(64.0));
+        let (rect, response) = ui.allocate_exact_size(size, Sense::click_and_drag());
+        response.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Canvas, true, "3D viewport"));
+        let delta = response.drag_delta();
+        let shift = ui.input(|i| i.modifiers.shift);
+        if response.dragged_by(egui::PointerButton::Primary) && !shift {
+            self.camera.orbit(delta.x * 0.01, delta.y * 0.01);
+        } else if response.dragged_by(egui::PointerButton::Secondary)
+            || response.dragged_by(egui::PointerButton::Middle)
+            || (response.dragged_by(egui::PointerButton::Primary) && shift)
+        {
+            self.camera
+                .pan(delta.x / rect.height(), delta.y / rect.height());
+        }
+        if response.hovered() {
+            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            if scroll != 0.0 {
+                self.camera.zoom((-scroll * 0.002).exp());
+            }
+        }
+        if response.double_clicked() {
+            self.fit();
+        }
+        if self.playing {
+            if let Some(animation) = &self.animation {
+                let dt = ui.input(|i| f64::from(i.stable_dt));
+                self.time_secs = (self.time_secs + dt) % animation.duration_secs.max(1e-9);
+                ui.ctx().request_repaint();
+            }
+        }
+        let ppp = ui.ctx().pixels_per_point();
+        let px = [
+            ((rect.width() * ppp).round() as u32).max(1),
+            ((rect.height() * ppp).round() as u32).max(1),
+        ];
+        let frame = FrameParams {
+            size: px,
+            clip_from_world: self
+                .camera
+                .clip_from_world(rect.width() / rect.height().max(1.0)),
+            eye: self.camera.eye().to_array(),
+            models: self.models(),
+            solid: self.flags.solid,
+            wireframe: self.flags.wireframe,
+            points: self.flags.points,
+            axes: self.flags.axes,
+            background: [0.11, 0.12, 0.14],
+            geometry_version: self.version,
+        };
+        self.last_frame = Some(frame.clone());
+        self.rect = Some(rect);
+        self.pixels_per_point = ppp;
+        ui.painter().add(egui_wgpu::Callback::new_paint_callback(
+            rect,
+            ViewportCallback { frame },
+        ));
+        if let Some((name, range, map)) = &self.geometry.colorbar {
+            colorbar_ui(ui, rect, name, *range, *map);
+        }
+    }
+}
+
+/// A vertical colour bar in the viewport's top-right corner, with its range.
+fn colorbar_ui(ui: &egui::Ui, viewport: Rect, name: &str, range: (f64, f64), map: Colormap) {
+    let bar = Rect::from_min_size(
+        viewport.right_top() + egui::vec2(-34.0, 28.0),
+        egui::vec2(14.0, (viewport.height() * 0.4).max(60.0)),
+    );
+    let painter = ui.painter_at(viewport);
+    let steps = 32;
+    let mut mesh = egui::Mesh::default();
+    for k in 0..=steps {
+        let t = k as f64 / steps as f64;
+        let value = range.1 + (range.0 - range.1) * t;
+        let [r, g, b] = colormap::color(map, value, range);
+        let color = Color32::from_rgb((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8);
+        let y = bar.top() + bar.height() * t as f32;
+        mesh.colored_vertex(egui::pos2(bar.left(), y), color);
+        mesh.colored_vertex(egui::pos2(bar.right(), y), color);
+        if k > 0 {
+            let i = 2 * k as u32;
+            mesh.add_triangle(i - 2, i - 1, i);
+            mesh.add_triangle(i - 1, i + 1, i);
+        }
+    }
+    painter.add(egui::Shape::mesh(mesh));
+    let text = |pos: egui::Pos2, s: String, align: egui::Align2| {
+        painter.text(
+            pos,
+            align,
+            s,
+            egui::FontId::proportional(12.0),
+            Color32::LIGHT_GRAY,
+        );
+    };
+    text(
+        bar.left_top() + egui::vec2(-4.0, 0.0),
+        format!("{:.3e}", range.1),
+        egui::Align2::RIGHT_TOP,
+    );
+    text(
+        bar.left_bottom() + egui::vec2(-4.0, 0.0),
+        format!("{:.3e}", range.0),
+        egui::Align2::RIGHT_BOTTOM,
+    );
+    text(
+        bar.center_top() + egui::vec2(0.0, -4.0),
+        name.to_owned(),
+        egui::Align2::RIGHT_BOTTOM,
+    );
+}
