@@ -109,6 +109,7 @@ impl GeolabApp {
     /// Builds the app: installs the viewport's GPU resources, restores the persisted
     /// state (unless told not to), applies the options and starts loading the mesh.
     pub fn new(cc: &eframe::CreationContext<'_>, options: GuiOptions) -> anyhow::Result<Self> {
+        install_fonts(&cc.egui_ctx);
         let has_gpu = match &cc.wgpu_render_state {
             Some(rs) => {
                 viewport::install(rs);
@@ -618,8 +619,10 @@ impl GeolabApp {
         if self.pending_png.is_none() || self.automation.is_some() {
             return;
         }
-        let image = self.screenshot_image.lock().ok().and_then(|mut i| i.take());
-        if let (Some(image), Some(path)) = (image, self.pending_png.take()) {
+        let Some(image) = self.screenshot_image.lock().ok().and_then(|mut i| i.take()) else {
+            return;
+        };
+        if let Some(path) = self.pending_png.take() {
             let crop = self
                 .viewport
                 .rect
@@ -653,6 +656,34 @@ impl eframe::App for GeolabApp {
         if self.automation.is_none() {
             eframe::set_value(storage, STORAGE_KEY, &self.persisted());
         }
+    }
+}
+
+/// Adds DejaVu Sans (and Mono) as fallback fonts: egui's own font lacks many of the
+/// mathematical symbols the lesson texts use (∈, ⁻, ≤, Σ …). DejaVu's licence is in
+/// `assets/fonts/DejaVu-LICENSE.txt`.
+fn install_fonts(ctx: &egui::Context) {
+    use egui::epaint::text::{FontInsert, FontPriority, InsertFontFamily};
+    for (name, data, family) in [
+        (
+            "DejaVuSans",
+            &include_bytes!("../../assets/fonts/DejaVuSans.ttf")[..],
+            egui::FontFamily::Proportional,
+        ),
+        (
+            "DejaVuSansMono",
+            &include_bytes!("../../assets/fonts/DejaVuSansMono.ttf")[..],
+            egui::FontFamily::Monospace,
+        ),
+    ] {
+        ctx.add_font(FontInsert::new(
+            name,
+            egui::FontData::from_static(data),
+            vec![InsertFontFamily {
+                family,
+                priority: FontPriority::Lowest,
+            }],
+        ));
     }
 }
 

@@ -133,13 +133,15 @@ impl GeolabApp {
                 }
             }
         });
-        ui.label("Path or builtin:NAME:");
+        let path_label = ui.label("Path or builtin:NAME:");
         ui.horizontal(|ui| {
-            let edit = ui.add(
-                egui::TextEdit::singleline(&mut self.mesh_path_text)
-                    .desired_width(140.0)
-                    .hint_text("mesh.obj"),
-            );
+            let edit = ui
+                .add(
+                    egui::TextEdit::singleline(&mut self.mesh_path_text)
+                        .desired_width(140.0)
+                        .hint_text("mesh.obj"),
+                )
+                .labelled_by(path_label.id);
             let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
             if ui.button("Load").clicked() || enter {
                 let spec = self.mesh_path_text.trim().to_owned();
@@ -149,9 +151,10 @@ impl GeolabApp {
         if ui.button("Open file…").clicked() {
             self.open_file_dialog(&ctx);
         }
-        ui.label("Mesh folder:");
+        let folder_label = ui.label("Mesh folder:");
         ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut self.mesh_folder_text).desired_width(140.0));
+            ui.add(egui::TextEdit::singleline(&mut self.mesh_folder_text).desired_width(140.0))
+                .labelled_by(folder_label.id);
             if ui.button("List").clicked() {
                 self.mesh_folder = self.mesh_folder_text.trim().into();
                 self.refresh_folder();
@@ -185,7 +188,7 @@ impl GeolabApp {
         let params = &mut self.params[self.current];
         egui::Grid::new("params").num_columns(2).show(ui, |ui| {
             for spec in lesson.params() {
-                ui.label(spec.label).on_hover_text(spec.help);
+                let label = ui.label(spec.label).on_hover_text(spec.help);
                 let value = match (&spec.kind, params.get(spec.id)) {
                     (ParamKind::Float { min, max, log, .. }, Some(Value::Float(v))) => {
                         let mut v = *v;
@@ -199,33 +202,32 @@ impl GeolabApp {
                                     format!(" {}", spec.unit)
                                 }),
                         );
-                        r.changed().then_some(Value::Float(v))
+                        r.labelled_by(label.id).changed().then_some(Value::Float(v))
                     }
                     (ParamKind::Int { min, max, .. }, Some(Value::Int(v))) => {
                         let mut v = *v;
                         let r = ui.add(
                             egui::Slider::new(&mut v, *min..=*max).logarithmic(*max - *min > 1000),
                         );
-                        r.changed().then_some(Value::Int(v))
+                        r.labelled_by(label.id).changed().then_some(Value::Int(v))
                     }
                     (ParamKind::Choice { options, .. }, Some(Value::Choice(v))) => {
                         let mut v = v.clone();
                         let mut picked = false;
-                        egui::ComboBox::from_id_salt(spec.id)
-                            .selected_text(v.clone())
-                            .show_ui(ui, |ui| {
-                                for option in *options {
-                                    picked |= ui
-                                        .selectable_value(&mut v, (*option).to_owned(), *option)
-                                        .changed();
-                                }
-                            });
+                        // A row of toggle buttons: the choices are few, all stay visible.
+                        ui.horizontal(|ui| {
+                            for option in *options {
+                                picked |= ui
+                                    .selectable_value(&mut v, (*option).to_owned(), *option)
+                                    .changed();
+                            }
+                        });
                         picked.then_some(Value::Choice(v))
                     }
                     (ParamKind::Bool { .. }, Some(Value::Bool(v))) => {
                         let mut v = *v;
                         let r = ui.checkbox(&mut v, "");
-                        r.changed().then_some(Value::Bool(v))
+                        r.labelled_by(label.id).changed().then_some(Value::Bool(v))
                     }
                     _ => None,
                 };
@@ -381,8 +383,9 @@ impl GeolabApp {
     fn export_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Export");
         ui.horizontal(|ui| {
-            ui.label("folder");
-            ui.add(egui::TextEdit::singleline(&mut self.export_dir_text).desired_width(170.0));
+            let label = ui.label("folder");
+            ui.add(egui::TextEdit::singleline(&mut self.export_dir_text).desired_width(170.0))
+                .labelled_by(label.id);
         });
         let ctx = ui.ctx().clone();
         if ui.button("Export (Ctrl+E)").clicked() {

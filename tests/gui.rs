@@ -1,0 +1,238 @@
+//! The real app driven headless by egui_kittest on wgpu (lavapipe on a machine without
+//! a GPU: `mesa-vulkan-drivers`, which `.ci/run` installs).
+
+#![expect(
+    clippy::unwrap_used,
+    reason = "test helpers panic on failure by design"
+)]
+
+use std::time::{Duration, Instant};
+
+use egui::Role;
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use geolab::app::{GeolabApp, GuiOptions};
+
+fn harness(options: GuiOptions) -> Harness<'static, GeolabApp> {
+    let options = GuiOptions {
+        ignore_storage: true,
+        ..options
+    };
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(move |cc| GeolabApp::new(cc, options).unwrap());
+    settle(&mut h);
+    h
+}
+
+/// Steps frames until no job runs and a result is shown (or fails after 60 s).
+fn settle(h: &mut Harness<'static, GeolabApp>) {
+    let start = Instant::now();
+    loop {
+        h.step();
+        let app = h.state();
+        if !app.is_busy() && app.outcome().is_some() {
+            h.run_steps(2);
+            return;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the app did not settle"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+fn wait_until(h: &mut Harness<'static, GeolabApp>, what: &str, done: impl Fn(&GeolabApp) -> bool) {
+    let start = Instant::now();
+    while !done(h.state()) {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "timed out waiting for {what}"
+        );
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    h.run_steps(2);
+}
+
+#[test]
+fn every_lesson_can_be_selected_run_and_shows_its_metrics() {
+    let mut h = harness(GuiOptions::default());
+    for (label, metric) in [
+        ("a2 — Laplacian smoothing and its shrinkage", "volume_ratio"),
+        ("a3 — Taubin λ|μ smoothing", "pass_band"),
+        ("a1 — Differential coordinates", "delta_norm_mean"),
+    ] {
+        h.get_by_label(label).click();
+        h.step();
+        settle(&mut h);
+        let id = &label[..2];
+        assert_eq!(h.state().lesson().id(), id);
+        assert!(h.state().outcome().unwrap().metric_value(metric).is_some());
+        h.get_by_label(metric);
+    }
+}
+
+#[test]
+fn changing_a_slider_reruns_the_lesson() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a3".into()),
+        ..Default::default()
+    });
+    let before = h
+        .state()
+        .outcome()
+        .unwrap()
+        .metric_value("pass_band")
+        .unwrap();
+    // The first slider of A3 is λ.
+    h.get_all_by_role(Role::Slider)
+        .next()
+        .unwrap()
+        .set_value_accesskit(0.29);
+    h.step();
+    wait_until(&mut h, "the re-run", |app| {
+        !app.is_busy() && app.outcome().and_then(|o| o.metric_value("pass_band")) != Some(before)
+    });
+    assert_eq!(h.state().params().float("lambda"), 0.29);
+    let k = h
+        .state()
+        .outcome()
+        .unwrap()
+        .metric_value("pass_band")
+        .unwrap();
+    assert!((k - (1.0 / 0.29 - 1.0 / 0.34)).abs() < 1e-12);
+}
+
+#[test]
+fn next_applies_the_step_preset() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a2".into()),
+        ..Default::default()
+    });
+    h.get_by_label("Next >").click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().params().float("lambda"), 0.8);
+    assert_eq!(h.state().params().int("iterations"), 100);
+    h.get_by_label("step 1 of 6");
+    // The right-arrow key goes on to step 2.
+    h.key_press(egui::Key::ArrowRight);
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().params().float("lambda"), 0.3);
+    assert_eq!(h.state().params().int("iterations"), 20);
+}
+
+#[test]
+fn a_bad_mesh_shows_its_error_and_keeps_the_old_mesh() {
+    let mut h = harness(GuiOptions::default());
+    let before = h.state().inputs().unwrap().mesh_name.clone();
+    let label = "Path or builtin:NAME:";
+    h.get_by_role_and_label(Role::TextInput, label).focus();
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.step();
+    h.get_by_role_and_label(Role::TextInput, label)
+        .type_text("/no/such/mesh.obj");
+    h.step();
+    h.get_by_label("Load").click();
+    h.step();
+    wait_until(&mut h, "the load error", |app| app.mesh_error().is_some());
+    let error = h.state().mesh_error().unwrap().to_owned();
+    assert!(error.contains("/no/such/mesh.obj"), "{error}");
+    h.get_by_label_contains("cannot read mesh file");
+    assert_eq!(h.state().inputs().unwrap().mesh_name, before);
+}
+
+#[test]
+fn export_writes_every_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(GuiOptions {
+        lesson: Some("a2".into()),
+        export_dir: Some(dir.path().to_owned()),
+        ..Default::default()
+    });
+    h.get_by_label("Export (Ctrl+E)").click();
+    h.step();
+    wait_until(&mut h, "the PNG", |app| match app.export_status() {
+        Some(Ok(m)) => m.contains("viewport.png"),
+        Some(Err(e)) => panic!("{e}"),
+        None => false,
+    });
+    let folder = std::fs::read_dir(dir.path())
+        .unwrap()
+        .next()
+        .unwrap()
+        .unwrap()
+        .path();
+    for file in [
+        "run.json",
+        "metrics.csv",
+        "series-volume.csv",
+        "samples.csv",
+        "mesh.obj",
+        "mesh.ply",
+        "viewport.png",
+    ] {
+        assert!(
+            folder.join(file).is_file(),
+            "{file} missing in {}",
+            folder.display()
+        );
+    }
+    let metrics = std::fs::read_to_string(folder.join("metrics.csv")).unwrap();
+    assert!(
+        metrics.starts_with("lambda,iterations,weights,volume_initial"),
+        "{metrics}"
+    );
+    let png = image::open(folder.join("viewport.png")).unwrap();
+    assert!(png.width() > 100 && png.height() > 100);
+}
+
+#[test]
+fn keys_toggle_the_view_and_the_help() {
+    let mut h = harness(GuiOptions::default());
+    assert!(!h.state().viewport().flags.wireframe);
+    h.key_press(egui::Key::W);
+    h.step();
+    assert!(h.state().viewport().flags.wireframe);
+    h.key_press(egui::Key::A);
+    h.step();
+    assert!(h.state().viewport().flags.axes);
+    h.key_press(egui::Key::F1);
+    h.run_steps(2);
+    h.get_by_label("wireframe on/off");
+}
+
+#[test]
+fn the_viewport_draws_the_mesh() {
+    let mut h = harness(GuiOptions {
+        mesh: Some("builtin:torus".into()),
+        ..Default::default()
+    });
+    let image = h.render().unwrap();
+    let rect = h.state().viewport().rect.unwrap();
+    let ppp = h.state().viewport().pixels_per_point;
+    let (cx, cy) = (
+        (rect.center().x * ppp) as u32,
+        (rect.center().y * ppp) as u32,
+    );
+    // Sample a horizontal line through the middle: the torus's ring crosses it, so
+    // some pixels differ clearly from the background.
+    let background = image.get_pixel((rect.left() * ppp) as u32 + 5, cy);
+    let differing = (rect.left() as u32 + 5..rect.right() as u32 - 5)
+        .map(|x| image.get_pixel((x as f32 * ppp) as u32, cy))
+        .filter(|p| {
+            p.0.iter()
+                .zip(background.0)
+                .any(|(a, b)| a.abs_diff(b) > 30)
+        })
+        .count();
+    assert!(
+        differing > 50,
+        "only {differing} pixels differ from the background at y = {cy} (x centre {cx})"
+    );
+}
