@@ -407,3 +407,18 @@ fn readme_example_on_armadillo_low_low() {
     let ratio = geolab::mesh::signed_volume(&smoothed) / 68_203.17;
     assert!((ratio - 0.3814).abs() < 1e-3, "{ratio}");
 }
+
+/// `assets/meshes` (the GUI's default mesh folder) holds exactly the built-in meshes,
+/// as `geolab meshes --write assets/meshes` writes them.
+#[test]
+fn shipped_assets_are_the_builtin_meshes() {
+    let assets = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/meshes");
+    for (name, _) in geolab::mesh::procedural::BUILTINS {
+        let shipped = geolab::mesh::read_obj(&assets.join(format!("{name}.obj"))).unwrap();
+        let built = geolab::mesh::procedural::builtin(name).unwrap();
+        assert_eq!(
+            shipped, built,
+            "{name}.obj differs: regenerate with geolab meshes --write assets/meshes"
+        );
+    }
+}

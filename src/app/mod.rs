@@ -44,6 +44,9 @@ pub struct GuiOptions {
     pub export_dir: Option<PathBuf>,
     /// Ignore the persisted state (tests, automation).
     pub ignore_storage: bool,
+    /// Orbit the camera for this many frames once the run is shown, print the frame
+    /// times, then quit (a benchmark of the viewport).
+    pub frame_stats: Option<u32>,
 }
 
 /// What survives a restart (eframe storage).
@@ -64,6 +67,8 @@ enum Automation {
     WaitingForRun { path: PathBuf, frames_shown: u32 },
     /// Screenshot requested; waiting for the image.
     WaitingForImage { path: PathBuf },
+    /// Orbiting and timing frames.
+    Measuring { frames: u32, stamps: Vec<Instant> },
 }
 
 /// The whole app.
@@ -160,24 +165,27 @@ impl GeolabApp {
             export_status: None,
             pending_png: None,
             screenshot_image: Arc::default(),
-            automation: options
-                .screenshot
-                .clone()
-                .map(|path| Automation::WaitingForRun {
-                    path,
+            automation: match (&options.screenshot, options.frame_stats) {
+                (Some(path), _) => Some(Automation::WaitingForRun {
+                    path: path.clone(),
                     frames_shown: 0,
                 }),
+                (None, Some(frames)) => Some(Automation::Measuring {
+                    frames: frames.max(2),
+                    stamps: Vec::new(),
+                }),
+                (None, None) => None,
+            },
             exit_code: Arc::new(Mutex::new(0)),
             has_gpu,
             markdown: egui_commonmark::CommonMarkCache::default(),
         };
-        if !options.ignore_storage {
-            if let Some(state) = cc
+        if !options.ignore_storage
+            && let Some(state) = cc
                 .storage
                 .and_then(|s| eframe::get_value::<PersistedState>(s, STORAGE_KEY))
-            {
-                app.restore(state);
-            }
+        {
+            app.restore(state);
         }
         app.apply_options(&options)?;
         app.refresh_folder();
@@ -568,6 +576,37 @@ impl GeolabApp {
                     }
                 }
             }
+            Some(Automation::Measuring { frames, mut stamps }) => {
+                if idle {
+                    stamps.push(Instant::now());
+                    self.viewport.camera.orbit(0.02, 0.0);
+                }
+                if stamps.len() > frames as usize {
+                    let mut ms: Vec<f64> = stamps
+                        .windows(2)
+                        .map(|w| (w[1] - w[0]).as_secs_f64() * 1e3)
+                        .collect();
+                    ms.sort_by(f64::total_cmp);
+                    let (faces, name) = self
+                        .inputs
+                        .as_ref()
+                        .map_or((0, ""), |i| (i.mesh.face_count(), i.mesh_name.as_str()));
+                    let size = self.viewport.last_frame.as_ref().map_or([0, 0], |f| f.size);
+                    println!(
+                        "frame time over {} orbiting frames: median {:.1} ms, min {:.1} ms, max {:.1} ms ({name}, {faces} faces, viewport {}×{} px)",
+                        ms.len(),
+                        ms[ms.len() / 2],
+                        ms[0],
+                        ms[ms.len() - 1],
+                        size[0],
+                        size[1]
+                    );
+                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+                } else {
+                    self.automation = Some(Automation::Measuring { frames, stamps });
+                }
+                ctx.request_repaint();
+            }
             None => {}
         }
     }
@@ -708,7 +747,7 @@ pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
         renderer: eframe::Renderer::Wgpu,
         depth_buffer: 0,
         multisampling: 1,
-        persist_window: options.screenshot.is_none(),
+        persist_window: options.screenshot.is_none() && options.frame_stats.is_none(),
         viewport: egui::ViewportBuilder::default()
             .with_title("geolab")
             .with_inner_size([1280.0, 800.0])

@@ -31,8 +31,12 @@ pub enum Command {
     Gui(GuiArgs),
     /// List the lessons: id and title, one per line.
     List,
-    /// List the built-in meshes (`builtin:NAME`).
-    Meshes,
+    /// List the built-in meshes (`builtin:NAME`); `--write DIR` saves each as OBJ.
+    Meshes {
+        /// Write `NAME.obj` for every built-in mesh into this folder.
+        #[arg(long, value_name = "DIR")]
+        write: Option<PathBuf>,
+    },
     /// Print a lesson's text with its numbered steps and their presets.
     Text {
         /// Lesson id (`a1`, `a2`, `a3`).
@@ -76,6 +80,9 @@ pub struct GuiArgs {
     /// Folder for exports (default: geolab-export).
     #[arg(long, value_name = "DIR")]
     pub export_dir: Option<PathBuf>,
+    /// Orbit the view for N frames, print the frame times and exit (benchmark).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=100_000))]
+    pub frame_stats: Option<u32>,
 }
 
 /// `geolab run`.
@@ -143,9 +150,20 @@ fn run_command(command: Option<Command>) -> CliResult {
             }
             Ok(())
         }
-        Command::Meshes => {
+        Command::Meshes { write } => {
             for (name, about) in procedural::BUILTINS {
                 println!("builtin:{name}\t{about}");
+            }
+            if let Some(dir) = write {
+                std::fs::create_dir_all(&dir)
+                    .with_context(|| format!("cannot create {}", dir.display()))
+                    .map_err(Failure::Output)?;
+                for (name, _) in procedural::BUILTINS {
+                    let mesh = procedural::builtin(name).map_err(anyhow::Error::from)?;
+                    let path = dir.join(format!("{name}.obj"));
+                    crate::mesh::write_obj(&path, &mesh).map_err(|e| Failure::Output(e.into()))?;
+                    eprintln!("wrote {}", path.display());
+                }
             }
             Ok(())
         }
@@ -171,7 +189,8 @@ fn run_command(command: Option<Command>) -> CliResult {
 
 fn gui(args: GuiArgs) -> CliResult {
     let options = crate::app::GuiOptions {
-        ignore_storage: args.screenshot.is_some(),
+        ignore_storage: args.screenshot.is_some() || args.frame_stats.is_some(),
+        frame_stats: args.frame_stats,
         lesson: args.lesson,
         mesh: args.mesh,
         step: args.step,

@@ -167,12 +167,12 @@ impl Viewport {
         if response.double_clicked() {
             self.fit();
         }
-        if self.playing {
-            if let Some(animation) = &self.animation {
-                let dt = ui.input(|i| f64::from(i.stable_dt));
-                self.time_secs = (self.time_secs + dt) % animation.duration_secs.max(1e-9);
-                ui.ctx().request_repaint();
-            }
+        if self.playing
+            && let Some(animation) = &self.animation
+        {
+            let dt = ui.input(|i| f64::from(i.stable_dt));
+            self.time_secs = (self.time_secs + dt) % animation.duration_secs.max(1e-9);
+            ui.ctx().request_repaint();
         }
         let ppp = ui.ctx().pixels_per_point();
         let px = [

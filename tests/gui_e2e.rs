@@ -1,0 +1,154 @@
+//! The real binary with a real window: `geolab gui --screenshot` under a display
+//! (Xvfb, started here when none is set; `.ci/run` installs it), and the no-display
+//! message.
+
+#![expect(
+    clippy::unwrap_used,
+    reason = "test helpers panic on failure by design"
+)]
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const GEOLAB: &str = env!("CARGO_BIN_EXE_geolab");
+
+/// An Xvfb server that is stopped when dropped.
+struct Xvfb(Child);
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// A display to run on: `$DISPLAY`, or a private Xvfb. `None` (skip) only outside CI.
+fn display() -> Option<(String, Option<Xvfb>)> {
+    if let Ok(d) = std::env::var("DISPLAY")
+        && !d.is_empty()
+    {
+        return Some((d, None));
+    }
+    let number = 90 + std::process::id() % 800;
+    let spawned = Command::new("Xvfb")
+        .args([
+            format!(":{number}").as_str(),
+            "-screen",
+            "0",
+            "1280x800x24",
+            "-nolisten",
+            "tcp",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn();
+    let child = match spawned {
+        Ok(c) => c,
+        Err(e) => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI must provide Xvfb (apt-get install xvfb): {e}"
+            );
+            eprintln!("SKIPPED: no DISPLAY and no Xvfb ({e}); install xvfb to run this test");
+            return None;
+        }
+    };
+    let server = Xvfb(child);
+    let socket = format!("/tmp/.X11-unix/X{number}");
+    let start = Instant::now();
+    while !Path::new(&socket).exists() {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "Xvfb did not start"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Some((format!(":{number}"), Some(server)))
+}
+
+/// Runs geolab with a deadline; returns (status code, stderr).
+fn run_with_deadline(mut command: Command, deadline: Duration) -> (Option<i32>, String) {
+    let mut child = command
+        .stderr(Stdio::piped())
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            let mut err = String::new();
+            use std::io::Read;
+            child
+                .stderr
+                .take()
+                .unwrap()
+                .read_to_string(&mut err)
+                .unwrap();
+            return (status.code(), err);
+        }
+        if start.elapsed() > deadline {
+            let _ = child.kill();
+            panic!("geolab did not finish within {deadline:?}");
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+}
+
+#[test]
+fn screenshot_of_lesson_a3_is_a_real_picture() {
+    let Some((display, _server)) = display() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("a3.png");
+    let mut command = Command::new(GEOLAB);
+    command
+        .args([
+            "gui",
+            "--lesson",
+            "a3",
+            "--mesh",
+            "builtin:bumpy",
+            "--screenshot",
+        ])
+        .arg(&png)
+        .env("DISPLAY", display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_RUNTIME_DIR", dir.path());
+    let (code, err) = run_with_deadline(command, Duration::from_secs(180));
+    assert_eq!(code, Some(0), "{err}");
+    let image = image::open(&png).unwrap().to_rgba8();
+    assert!(
+        image.width() >= 800 && image.height() >= 600,
+        "{}×{}",
+        image.width(),
+        image.height()
+    );
+    // Not blank: many colours, and the most common one (the background) is far from
+    // covering everything.
+    let mut counts: HashMap<[u8; 4], usize> = HashMap::new();
+    for p in image.pixels() {
+        *counts.entry(p.0).or_default() += 1;
+    }
+    let total = (image.width() * image.height()) as usize;
+    let most = counts.values().copied().max().unwrap();
+    assert!(counts.len() > 500, "only {} colours", counts.len());
+    assert!(
+        most < total * 7 / 10,
+        "one colour covers {most} of {total} pixels"
+    );
+}
+
+#[test]
+fn without_a_display_the_gui_says_how_to_use_the_cli() {
+    let mut command = Command::new(GEOLAB);
+    command.env_remove("DISPLAY").env_remove("WAYLAND_DISPLAY");
+    let (code, err) = run_with_deadline(command, Duration::from_secs(30));
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains("no display") && err.contains("geolab run"),
+        "{err}"
+    );
+}
