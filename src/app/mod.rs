@@ -790,3 +790,78 @@ fn validate_options(options: &GuiOptions) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn app(options: GuiOptions) -> egui_kittest::Harness<'static, GeolabApp> {
+        egui_kittest::Harness::builder()
+            .wgpu()
+            .build_eframe(move |cc| GeolabApp::new(cc, options).unwrap())
+    }
+
+    #[test]
+    fn persisted_state_round_trips() {
+        let options = GuiOptions {
+            lesson: Some("a3".into()),
+            set: vec!["lambda=0.29".into(), "mu=-0.3".into()],
+            mesh: Some("builtin:torus".into()),
+            ignore_storage: true,
+            ..Default::default()
+        };
+        let mut first = app(options);
+        first.state_mut().viewport.camera.yaw = 1.25;
+        first.state_mut().mesh_folder = PathBuf::from("/tmp/meshes");
+        let saved = first.state().persisted();
+        // Through the same serialisation eframe's storage uses.
+        let text = serde_json::to_string(&saved).unwrap();
+        let restored_state: PersistedState = serde_json::from_str(&text).unwrap();
+        let mut second = app(GuiOptions {
+            ignore_storage: true,
+            ..Default::default()
+        });
+        second.state_mut().restore(restored_state);
+        let b = second.state();
+        assert_eq!(b.lesson().id(), "a3");
+        assert_eq!(b.params().float("lambda"), 0.29);
+        assert_eq!(b.params().float("mu"), -0.3);
+        assert_eq!(b.viewport.camera.yaw, 1.25);
+        assert_eq!(b.mesh_folder, PathBuf::from("/tmp/meshes"));
+        assert_eq!(b.mesh_spec, "builtin:torus");
+    }
+
+    #[test]
+    fn bad_options_are_errors_not_panics() {
+        let bad = |o: GuiOptions| validate_options(&o).unwrap_err().to_string();
+        assert!(
+            bad(GuiOptions {
+                lesson: Some("zz".into()),
+                ..Default::default()
+            })
+            .contains("unknown lesson")
+        );
+        assert!(
+            bad(GuiOptions {
+                set: vec!["lambda=9".into()],
+                lesson: Some("a2".into()),
+                ..Default::default()
+            })
+            .contains("lambda")
+        );
+        assert!(
+            bad(GuiOptions {
+                step: Some(40),
+                ..Default::default()
+            })
+            .contains("no step 40")
+        );
+        assert!(
+            bad(GuiOptions {
+                mesh: Some("/no/such.obj".into()),
+                ..Default::default()
+            })
+            .contains("does not exist")
+        );
+    }
+}
