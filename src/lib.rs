@@ -16,5 +16,7 @@ pub mod lessons;
 pub mod math;
 pub mod mesh;
 pub mod report;
+pub mod sdf;
+pub mod spatial;
 
 pub use atomic::write_atomic;

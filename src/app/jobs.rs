@@ -16,6 +16,8 @@ pub struct RunResult {
     pub lesson: &'static str,
     /// The parameters it ran with.
     pub params: Params,
+    /// The mesh it ran on.
+    pub mesh_name: String,
     /// The outcome of the last repeat, or the error.
     pub outcome: Result<Outcome, LessonError>,
     /// Each timing phase's seconds over all repeats (one entry per repeat).
@@ -23,6 +25,11 @@ pub struct RunResult {
     /// Wall-clock seconds of the whole job.
     pub elapsed_secs: f64,
 }
+
+/// A job's thread ended without a result (it panicked).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the {0} job stopped unexpectedly (an internal error); please report it")]
+pub struct JobDied(pub &'static str);
 
 /// A running job: its cancel flag, its latest progress, and where its result arrives.
 struct Running<T> {
@@ -105,19 +112,19 @@ impl<T: Send + 'static> JobSlot<T> {
         r.progress.lock().ok().map(|p| p.clone())
     }
 
-    /// The result, once the job has finished.
-    pub fn poll(&mut self) -> Option<T> {
+    /// The result, once the job has finished; `Err` when its thread died without one
+    /// (a panic: a bug, reported rather than waited for forever).
+    pub fn poll(&mut self) -> Option<Result<T, JobDied>> {
         let r = self.running.as_ref()?;
         match r.receiver.try_recv() {
             Ok(result) => {
                 self.running = None;
-                Some(result)
+                Some(Ok(result))
             }
             Err(TryRecvError::Empty) => None,
             Err(TryRecvError::Disconnected) => {
-                // The thread died without a result (a panic, i.e. a bug): stop waiting.
                 self.running = None;
-                None
+                Some(Err(JobDied(self.name)))
             }
         }
     }
@@ -133,6 +140,7 @@ pub fn run_lesson_job(
 ) -> RunResult {
     let start = Instant::now();
     let mut repeat_timings: Vec<(&'static str, Vec<f64>)> = Vec::new();
+    let mesh_name = inputs.mesh_name.clone();
     let mut outcome = Err(LessonError::Cancelled);
     for _ in 0..repeats.max(1) {
         outcome = lesson.run(&inputs, &params, progress);
@@ -151,6 +159,7 @@ pub fn run_lesson_job(
     RunResult {
         lesson: lesson.id(),
         params,
+        mesh_name,
         outcome,
         repeat_timings,
         elapsed_secs: start.elapsed().as_secs_f64(),
@@ -179,7 +188,7 @@ mod tests {
     fn wait<T: Send + 'static>(slot: &mut JobSlot<T>) -> Option<T> {
         for _ in 0..500 {
             if let Some(r) = slot.poll() {
-                return Some(r);
+                return r.ok();
             }
             std::thread::sleep(Duration::from_millis(10));
         }
@@ -202,6 +211,22 @@ mod tests {
         slot.start(|| {}, |_: &Progress| 2).unwrap();
         assert_eq!(wait(&mut slot), Some(2));
         assert!(!slot.is_running());
+    }
+
+    #[test]
+    fn a_panicking_job_is_reported() {
+        let mut slot: JobSlot<u32> = JobSlot::new("boom");
+        slot.start(|| {}, |_: &Progress| -> u32 { panic!("deliberate") })
+            .unwrap();
+        let start = Instant::now();
+        loop {
+            if let Some(r) = slot.poll() {
+                assert_eq!(r, Err(JobDied("boom")));
+                break;
+            }
+            assert!(start.elapsed() < Duration::from_secs(5));
+            std::thread::sleep(Duration::from_millis(5));
+        }
     }
 
     #[test]

@@ -88,6 +88,10 @@ pub struct GeolabApp {
     run_error: Option<String>,
     outcome: Option<Outcome>,
     outcome_lesson: Option<&'static str>,
+    outcome_params: Option<Params>,
+    outcome_mesh: String,
+    keep_camera: bool,
+    png_requested_at: Option<Instant>,
     repeat_timings: Vec<(&'static str, Vec<f64>)>,
     last_run_secs: f64,
     runs: JobSlot<RunResult>,
@@ -145,6 +149,10 @@ impl GeolabApp {
             run_error: None,
             outcome: None,
             outcome_lesson: None,
+            outcome_params: None,
+            outcome_mesh: String::new(),
+            keep_camera: false,
+            png_requested_at: None,
             repeat_timings: Vec::new(),
             last_run_secs: 0.0,
             runs: JobSlot::new("run"),
@@ -215,6 +223,7 @@ impl GeolabApp {
         self.viewport.camera = state.camera;
         self.viewport.flags = state.flags;
         self.fit_on_next_scene = false;
+        self.keep_camera = true;
         self.mesh_folder_text = state.mesh_folder.display().to_string();
         self.mesh_folder = state.mesh_folder;
         self.mesh_spec = state.mesh;
@@ -242,6 +251,7 @@ impl GeolabApp {
         if let Some(mesh) = &options.mesh {
             self.mesh_spec = mesh.clone();
             self.fit_on_next_scene = true;
+            self.keep_camera = false;
         }
         Ok(())
     }
@@ -340,6 +350,8 @@ impl GeolabApp {
 
     /// Marks the parameters as changed: re-run after [`DEBOUNCE`] if auto-run is on.
     fn params_changed(&mut self) {
+        // The running job computes with stale parameters: stop it now.
+        self.runs.cancel();
         if self.auto_run {
             self.pending_run = Some(Instant::now());
         }
@@ -350,6 +362,9 @@ impl GeolabApp {
         if index < self.lessons.len() && index != self.current {
             self.current = index;
             self.fit_on_next_scene = false;
+            // The previous lesson's numbers must not appear under this one.
+            self.outcome = None;
+            self.repeat_timings.clear();
             self.start_run(ctx, 1);
         }
     }
@@ -376,6 +391,11 @@ impl GeolabApp {
         let next = match self.steps[self.current] {
             None if delta > 0 => 0,
             None => return,
+            Some(0) if delta < 0 => {
+                // Back to the introduction; the parameters stay as they are.
+                self.steps[self.current] = None;
+                return;
+            }
             Some(i) => i.saturating_add_signed(delta).min(count - 1),
         };
         if Some(next) != self.steps[self.current] {
@@ -398,14 +418,15 @@ impl GeolabApp {
     }
 
     fn poll_jobs(&mut self, ctx: &egui::Context) {
-        if let Some(result) = self.loads.poll() {
-            match result.mesh {
+        match self.loads.poll() {
+            Some(Ok(result)) => match result.mesh {
                 Ok(mesh) => {
                     self.mesh_error = None;
                     self.mesh_path_text = result.spec.clone();
                     self.mesh_spec = result.spec.clone();
                     self.inputs = Some(Inputs::new(mesh, result.spec));
-                    self.fit_on_next_scene = true;
+                    // A restored camera is kept for the first mesh; later loads refit.
+                    self.fit_on_next_scene = !std::mem::take(&mut self.keep_camera);
                     self.start_run(ctx, 1);
                 }
                 Err(e) => {
@@ -417,30 +438,44 @@ impl GeolabApp {
                             self.load_mesh(ctx, fallback);
                         }
                     }
-                    self.fail_automation(&format!("mesh: {e}"));
+                    self.fail_automation(ctx, &format!("mesh: {e}"));
+                }
+            },
+            Some(Err(died)) => {
+                self.mesh_error = Some(died.to_string());
+                self.fail_automation(ctx, &died.to_string());
+            }
+            None => {}
+        }
+        match self.runs.poll() {
+            Some(Ok(result)) => {
+                self.last_run_secs = result.elapsed_secs;
+                match result.outcome {
+                    Ok(outcome) => {
+                        self.run_error = None;
+                        self.viewport
+                            .set_scene(&outcome.scene, self.fit_on_next_scene);
+                        self.fit_on_next_scene = false;
+                        self.repeat_timings = result.repeat_timings;
+                        self.outcome_lesson = Some(result.lesson);
+                        self.outcome_params = Some(result.params);
+                        self.outcome_mesh = result.mesh_name;
+                        self.outcome = Some(outcome);
+                    }
+                    Err(lessons::LessonError::Cancelled) => {}
+                    Err(e) => {
+                        self.show_failed_run(e.to_string());
+                        self.fail_automation(ctx, &format!("lesson: {e}"));
+                    }
                 }
             }
-        }
-        if let Some(result) = self.runs.poll() {
-            self.last_run_secs = result.elapsed_secs;
-            match result.outcome {
-                Ok(outcome) => {
-                    self.run_error = None;
-                    self.viewport
-                        .set_scene(&outcome.scene, self.fit_on_next_scene);
-                    self.fit_on_next_scene = false;
-                    self.repeat_timings = result.repeat_timings;
-                    self.outcome_lesson = Some(result.lesson);
-                    self.outcome = Some(outcome);
-                }
-                Err(lessons::LessonError::Cancelled) => {}
-                Err(e) => {
-                    self.run_error = Some(e.to_string());
-                    self.fail_automation(&format!("lesson: {e}"));
-                }
+            Some(Err(died)) => {
+                self.show_failed_run(died.to_string());
+                self.fail_automation(ctx, &died.to_string());
             }
+            None => {}
         }
-        if let Some(Some(path)) = self.dialog.poll() {
+        if let Some(Ok(Some(path))) = self.dialog.poll() {
             self.load_mesh(ctx, path.display().to_string());
         }
         if let Some(t) = self.pending_run {
@@ -452,12 +487,32 @@ impl GeolabApp {
         }
     }
 
-    fn fail_automation(&mut self, message: &str) {
+    /// A run failed: show the error and the bare mesh, not a previous lesson's result.
+    fn show_failed_run(&mut self, message: String) {
+        self.run_error = Some(message);
+        self.outcome = None;
+        if let Some(inputs) = &self.inputs {
+            let scene = crate::lessons::Scene {
+                meshes: vec![crate::lessons::SceneMesh {
+                    name: inputs.mesh_name.clone(),
+                    mesh: Arc::clone(&inputs.mesh),
+                    scalars: None,
+                    world_from_body: crate::math::DMat4::IDENTITY,
+                }],
+                ..Default::default()
+            };
+            self.viewport.set_scene(&scene, false);
+        }
+    }
+
+    /// In `--screenshot` mode a failure ends the program with status 2.
+    fn fail_automation(&mut self, ctx: &egui::Context, message: &str) {
         if self.automation.take().is_some() {
             eprintln!("error: {message}");
             if let Ok(mut code) = self.exit_code.lock() {
                 *code = 2;
             }
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
     }
 
@@ -480,7 +535,7 @@ impl GeolabApp {
     }
 
     fn handle_keys(&mut self, ctx: &egui::Context) {
-        if ctx.egui_wants_keyboard_input() {
+        if ctx.text_edit_focused() {
             return;
         }
         use egui::{Key, Modifiers};
@@ -634,12 +689,13 @@ impl GeolabApp {
         };
         let lesson = self.outcome_lesson.unwrap_or(self.lesson().id());
         let base = PathBuf::from(self.export_dir_text.trim());
-        let mesh = self.inputs.as_ref().map_or("", |i| i.mesh_name.as_str());
+        // The parameters and mesh the shown outcome was computed with, not the current
+        // (possibly edited, not yet run) ones.
+        let mesh = self.outcome_mesh.as_str();
         let params = self
-            .lessons
-            .iter()
-            .position(|l| l.id() == lesson)
-            .map_or_else(|| self.params().clone(), |i| self.params[i].clone());
+            .outcome_params
+            .clone()
+            .unwrap_or_else(|| self.params().clone());
         match export::export_run(&base, lesson, mesh, &params, outcome) {
             Ok((dir, files)) => {
                 self.export_status = Some(Ok(format!(
@@ -648,6 +704,7 @@ impl GeolabApp {
                     dir.display()
                 )));
                 self.pending_png = Some(dir.join("viewport.png"));
+                self.png_requested_at = Some(Instant::now());
                 self.request_screenshot(ctx);
             }
             Err(e) => self.export_status = Some(Err(format!("export failed: {e:#}"))),
@@ -659,6 +716,15 @@ impl GeolabApp {
             return;
         }
         let Some(image) = self.screenshot_image.lock().ok().and_then(|mut i| i.take()) else {
+            if self
+                .png_requested_at
+                .is_some_and(|t| t.elapsed() > Duration::from_secs(10))
+            {
+                self.pending_png = None;
+                self.export_status = Some(Err(
+                    "the data files were exported, but the viewport picture did not arrive (no renderer?)".into(),
+                ));
+            }
             return;
         };
         if let Some(path) = self.pending_png.take() {
@@ -728,6 +794,9 @@ fn install_fonts(ctx: &egui::Context) {
 
 /// Whether a display server is reachable (X11 or Wayland).
 fn has_display() -> bool {
+    if cfg!(any(target_os = "windows", target_os = "macos")) {
+        return true;
+    }
     ["DISPLAY", "WAYLAND_DISPLAY"]
         .iter()
         .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
@@ -772,6 +841,10 @@ pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
 
 /// Checks lesson, step and parameters the way the app will apply them.
 fn validate_options(options: &GuiOptions) -> anyhow::Result<()> {
+    anyhow::ensure!(
+        options.lesson.is_some() || (options.set.is_empty() && options.step.is_none()),
+        "--set and --step need --lesson (they apply to that lesson's parameters)"
+    );
     let id = options.lesson.as_deref().unwrap_or("a1");
     let lesson = lessons::find(id).with_context(|| {
         let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
@@ -852,9 +925,17 @@ mod tests {
         assert!(
             bad(GuiOptions {
                 step: Some(40),
+                lesson: Some("a1".into()),
                 ..Default::default()
             })
             .contains("no step 40")
+        );
+        assert!(
+            bad(GuiOptions {
+                step: Some(1),
+                ..Default::default()
+            })
+            .contains("need --lesson")
         );
         assert!(
             bad(GuiOptions {

@@ -408,7 +408,7 @@ impl GeolabApp {
         let step = self.steps[self.current];
         ui.horizontal(|ui| {
             if ui
-                .add_enabled(step.is_some_and(|s| s > 0), egui::Button::new("< Previous"))
+                .add_enabled(step.is_some(), egui::Button::new("< Previous"))
                 .clicked()
             {
                 self.step_by(&ctx, -1);

@@ -34,6 +34,9 @@ pub enum BenchCommand {
         #[arg(long, value_name = "FILE.csv")]
         out: Option<PathBuf>,
     },
+    /// Every distance method × sign method on one query set: median and min–max time,
+    /// and the largest difference from bvh + pseudonormal.
+    Sdf(super::sdf::BenchSdfArgs),
 }
 
 /// Timing statistics of one operation.
@@ -126,6 +129,7 @@ pub fn bench_csv(rows: &[BenchRow]) -> String {
 
 pub(crate) fn bench(command: &BenchCommand) -> CliResult {
     match command {
+        BenchCommand::Sdf(args) => super::sdf::bench_sdf(args),
         BenchCommand::Smooth {
             mesh,
             iterations,

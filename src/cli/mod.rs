@@ -3,6 +3,7 @@
 //! be written; messages go to stderr.
 
 mod bench;
+mod sdf;
 mod sweep;
 
 use std::path::PathBuf;
@@ -52,6 +53,8 @@ pub enum Command {
     },
     /// Run one lesson headless and print or export its results.
     Run(RunArgs),
+    /// Signed distance from a mesh to query points (CSV: x,y,z,sdf,closest_*,feature,index).
+    Sdf(sdf::SdfArgs),
     /// Run a lesson over a grid of parameter values, one CSV row per run.
     Sweep(sweep::SweepArgs),
     /// Time the algorithms (CSV: operation,vertices,repeats,median_secs,min_secs,max_secs).
@@ -182,6 +185,7 @@ fn run_command(command: Option<Command>) -> CliResult {
         }
         Command::Info { mesh, json } => info(&mesh, json),
         Command::Run(args) => run(&args),
+        Command::Sdf(args) => sdf::sdf_command(&args),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::Bench(command) => bench::bench(&command),
     }

@@ -29,7 +29,7 @@ impl GpuVertex {
 }
 
 /// One drawable.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct GeometryObject {
     /// Vertices.
     pub vertices: Vec<GpuVertex>,
@@ -41,6 +41,21 @@ pub struct GeometryObject {
     pub is_lines: bool,
     /// Index into `Scene::meshes` whose pose this object follows.
     pub scene_mesh: Option<usize>,
+    /// Placement when no animation moves it.
+    pub world_from_body: glam::Mat4,
+}
+
+impl Default for GeometryObject {
+    fn default() -> Self {
+        Self {
+            vertices: Vec::new(),
+            triangles: Vec::new(),
+            edges: Vec::new(),
+            is_lines: false,
+            scene_mesh: None,
+            world_from_body: glam::Mat4::IDENTITY,
+        }
+    }
 }
 
 /// Everything to upload, and what the colour bar shows.
@@ -138,6 +153,7 @@ fn mesh_object(
         edges,
         is_lines: false,
         scene_mesh,
+        world_from_body: glam::Mat4::IDENTITY,
     }
 }
 
@@ -159,7 +175,10 @@ pub fn build_geometry(scene: &Scene, settings: &GeometrySettings) -> SceneGeomet
             }
             _ => mesh_object(&m.mesh, &|_| settings.base_color, Some(index)),
         };
-        out.objects.push(object);
+        out.objects.push(GeometryObject {
+            world_from_body: m.world_from_body.as_mat4(),
+            ..object
+        });
     }
     for plane in &scene.planes {
         let [nu, nv] = plane.resolution;
@@ -207,19 +226,31 @@ pub fn build_geometry(scene: &Scene, settings: &GeometrySettings) -> SceneGeomet
     };
     for set in &scene.arrows {
         let scale = set.scale * settings.arrow_scale;
+        let (tail, bright) = ([0.45, 0.18, 0.02, 1.0], [1.0, 0.62, 0.1, 1.0]);
+        let line = |arrows: &mut GeometryObject, a: DVec3, b: DVec3, ca: [f32; 4], cb: [f32; 4]| {
+            arrows.vertices.push(GpuVertex {
+                position: f32x3(a),
+                normal: [0.0; 3],
+                color: ca,
+            });
+            arrows.vertices.push(GpuVertex {
+                position: f32x3(b),
+                normal: [0.0; 3],
+                color: cb,
+            });
+        };
         for (o, v) in set.origins.iter().zip(&set.vectors) {
-            let tip = *o + *v * scale;
-            // Dark at the tail, bright at the tip: the direction reads without heads.
-            arrows.vertices.push(GpuVertex {
-                position: f32x3(*o),
-                normal: [0.0; 3],
-                color: [0.45, 0.18, 0.02, 1.0],
-            });
-            arrows.vertices.push(GpuVertex {
-                position: f32x3(tip),
-                normal: [0.0; 3],
-                color: [1.0, 0.62, 0.1, 1.0],
-            });
+            let shaft = *v * scale;
+            let tip = *o + shaft;
+            line(&mut arrows, *o, tip, tail, bright);
+            // A head: two short barbs at 25 % of the length, in a plane through the shaft.
+            let length = shaft.length();
+            if length > 0.0 {
+                let side = shaft.any_orthonormal_vector() * (0.12 * length);
+                let back = tip - shaft * 0.25;
+                line(&mut arrows, tip, back + side, bright, bright);
+                line(&mut arrows, tip, back - side, bright, bright);
+            }
         }
     }
     if !arrows.vertices.is_empty() {
@@ -284,6 +315,7 @@ mod tests {
         };
         let g = build_geometry(&scene, &GeometrySettings::default());
         assert_eq!(g.objects.len(), 3);
+        assert_eq!(g.objects[0].world_from_body, glam::Mat4::IDENTITY);
         assert_eq!(g.objects[0].vertices.len(), 26);
         assert_eq!(g.objects[0].triangles.len(), 48 * 3);
         assert_eq!(g.objects[1].triangles.len(), 2 * 3 * 6);

@@ -236,8 +236,35 @@ impl ViewportResources {
         }
     }
 
-    /// Replaces the scene's buffers (called only when the scene changes).
-    pub fn upload(&mut self, device: &wgpu::Device, geometry: &SceneGeometry, version: u64) {
+    /// Replaces the scene's buffers (called only when the scene changes). A scene whose
+    /// buffers exceed the device's limits is not uploaded (the view is cleared) and the
+    /// reason returned, rather than tripping a wgpu validation panic.
+    pub fn upload(
+        &mut self,
+        device: &wgpu::Device,
+        geometry: &SceneGeometry,
+        version: u64,
+    ) -> Result<(), String> {
+        let limit = device.limits().max_buffer_size;
+        let largest = geometry
+            .objects
+            .iter()
+            .map(|o| {
+                (o.vertices.len() * std::mem::size_of::<GpuVertex>())
+                    .max(o.triangles.len() * 4)
+                    .max(o.edges.len() * 4) as u64
+            })
+            .max()
+            .unwrap_or(0);
+        if largest > limit {
+            self.objects.clear();
+            self.axes_object = None;
+            self.geometry_version = version;
+            self.last_frame = None;
+            return Err(format!(
+                "this scene needs a {largest}-byte GPU buffer; this device allows {limit}: the view is off, the numbers are still computed"
+            ));
+        }
         let uniform = |label: &str| {
             let buffer = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(label),
@@ -292,9 +319,12 @@ impl ViewportResources {
         self.axes_object = geometry.axes_object;
         self.geometry_version = version;
         self.last_frame = None;
+        Ok(())
     }
 
     fn ensure_targets(&mut self, device: &wgpu::Device, size: [u32; 2]) {
+        let max = device.limits().max_texture_dimension_2d;
+        let size = [size[0].clamp(1, max), size[1].clamp(1, max)];
         if self.targets.as_ref().is_some_and(|t| t.size == size) {
             return;
         }

@@ -63,6 +63,8 @@ pub struct Viewport {
     pub pixels_per_point: f32,
     /// Last frame's parameters (tests read the draw state from here).
     pub last_frame: Option<FrameParams>,
+    /// Why the scene could not be uploaded (too large for the GPU's limits).
+    pub upload_error: Option<String>,
 }
 
 impl Default for Viewport {
@@ -80,6 +82,7 @@ impl Default for Viewport {
             rect: None,
             pixels_per_point: 1.0,
             last_frame: None,
+            upload_error: None,
         }
     }
 }
@@ -88,9 +91,16 @@ impl Viewport {
     /// Shows a new scene; `fit` also moves the camera to frame it.
     pub fn set_scene(&mut self, scene: &Scene, fit: bool) {
         self.geometry = build_geometry(scene, &self.settings);
+        // Keep the timeline going across re-runs; start over only for a new duration.
+        let same_timeline = match (&self.animation, &scene.animation) {
+            (Some(a), Some(b)) => a.duration_secs == b.duration_secs,
+            _ => false,
+        };
+        if !same_timeline {
+            self.time_secs = 0.0;
+            self.playing = false;
+        }
         self.animation = scene.animation.clone();
-        self.time_secs = 0.0;
-        self.playing = false;
         self.version += 1;
         if fit {
             self.fit();
@@ -119,7 +129,9 @@ impl Viewport {
             .callback_resources
             .get_mut::<gpu::ViewportResources>()
         {
-            res.upload(&render_state.device, &self.geometry, self.version);
+            self.upload_error = res
+                .upload(&render_state.device, &self.geometry, self.version)
+                .err();
             self.uploaded_version = self.version;
         }
     }
@@ -135,7 +147,7 @@ impl Viewport {
                     let track = animation.tracks.iter().find(|t| t.mesh == m)?;
                     Some(track.pose_at(self.time_secs))
                 });
-                pose.map_or(Mat4::IDENTITY, |p| p.as_mat4())
+                pose.map_or(o.world_from_body, |p| p.as_mat4())
             })
             .collect()
     }
@@ -202,6 +214,15 @@ impl Viewport {
         ));
         if let Some((name, range, map)) = &self.geometry.colorbar {
             colorbar_ui(ui, rect, name, *range, *map);
+        }
+        if let Some(e) = &self.upload_error {
+            ui.painter_at(rect).text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                e,
+                egui::FontId::proportional(14.0),
+                Color32::from_rgb(230, 90, 80),
+            );
         }
     }
 }

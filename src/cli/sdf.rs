@@ -1,0 +1,342 @@
+//! `geolab sdf` and `geolab bench sdf`: signed distance from the command line.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, anyhow, bail};
+
+use crate::math::DVec3;
+use crate::mesh::{TriMesh, load_mesh};
+use crate::sdf::{self, SdfMethod, SdfSample, Sign};
+use crate::write_atomic;
+
+use super::{CliResult, Failure};
+
+/// `geolab sdf`.
+#[derive(Debug, clap::Args)]
+pub struct SdfArgs {
+    /// An OBJ path or `builtin:NAME`.
+    pub mesh: String,
+    /// Query points from a CSV file with an `x,y,z` header.
+    #[arg(long, value_name = "FILE.csv", conflicts_with_all = ["plane", "grid"])]
+    pub points: Option<PathBuf>,
+    /// A plane of queries, `AXIS=OFFSET` (e.g. `y=0`).
+    #[arg(long, value_name = "AXIS=OFFSET", conflicts_with = "grid")]
+    pub plane: Option<String>,
+    /// Samples per side of the plane.
+    #[arg(long, default_value_t = 100)]
+    pub resolution: usize,
+    /// A 3D grid of N × N × N queries.
+    #[arg(long, value_name = "N")]
+    pub grid: Option<usize>,
+    /// Grow the mesh's box by this fraction of its diagonal on every side.
+    #[arg(long, default_value_t = 0.1)]
+    pub margin: f64,
+    /// brute, kdtree (nearest vertex: the lab's method) or bvh.
+    #[arg(long, default_value = "bvh")]
+    pub method: String,
+    /// none, parity, vote, pseudonormal, winding or fast-winding.
+    #[arg(long, default_value = "pseudonormal")]
+    pub sign: String,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// The CSV to write: x,y,z,sdf,closest_x,closest_y,closest_z,feature,index.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+    /// Print the timings as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub(crate) fn parse_method(id: &str) -> anyhow::Result<SdfMethod> {
+    SdfMethod::from_id(id).ok_or_else(|| anyhow!("unknown method `{id}`; use brute, kdtree or bvh"))
+}
+
+pub(crate) fn parse_sign(id: &str) -> anyhow::Result<Sign> {
+    Sign::from_id(id).ok_or_else(|| {
+        anyhow!(
+            "unknown sign `{id}`; use none, parity, vote, pseudonormal, winding or fast-winding"
+        )
+    })
+}
+
+/// Runs `f` on a pool of `threads` threads (or the global pool).
+pub(crate) fn with_threads<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> anyhow::Result<T> {
+    match threads {
+        None => Ok(f()),
+        Some(n) => {
+            if !(1..=256).contains(&n) {
+                bail!("--threads must be from 1 to 256, got {n}");
+            }
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .context("cannot start the thread pool")?;
+            Ok(pool.install(f))
+        }
+    }
+}
+
+fn parse_plane(text: &str) -> anyhow::Result<(usize, f64)> {
+    let (axis, offset) = text
+        .split_once('=')
+        .ok_or_else(|| anyhow!("--plane `{text}` is not AXIS=OFFSET (e.g. y=0)"))?;
+    let axis = match axis.trim() {
+        "x" => 0,
+        "y" => 1,
+        "z" => 2,
+        other => bail!("--plane axis `{other}` must be x, y or z"),
+    };
+    let offset: f64 = offset
+        .trim()
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite())
+        .ok_or_else(|| anyhow!("--plane offset `{offset}` is not a finite number"))?;
+    Ok((axis, offset))
+}
+
+fn queries(args: &SdfArgs, mesh: &TriMesh) -> anyhow::Result<Vec<DVec3>> {
+    let b = mesh.bounding_box();
+    Ok(match (&args.points, &args.plane, args.grid) {
+        (Some(path), _, _) => sdf::read_points_csv(path)?,
+        (None, Some(plane), _) => {
+            let (axis, offset) = parse_plane(plane)?;
+            sdf::plane_queries(&b, axis, offset, args.resolution, args.margin)?.0
+        }
+        (None, None, Some(n)) => sdf::grid_queries(&b, n, args.margin)?,
+        (None, None, None) => {
+            bail!("say where to query: --points FILE.csv, --plane y=0 or --grid N")
+        }
+    })
+}
+
+fn write_samples(
+    path: &std::path::Path,
+    queries: &[DVec3],
+    samples: &[SdfSample],
+) -> std::io::Result<()> {
+    write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record([
+            "x",
+            "y",
+            "z",
+            "sdf",
+            "closest_x",
+            "closest_y",
+            "closest_z",
+            "feature",
+            "index",
+        ])?;
+        for (q, s) in queries.iter().zip(samples) {
+            csv.write_record([
+                q.x.to_string(),
+                q.y.to_string(),
+                q.z.to_string(),
+                s.sdf.to_string(),
+                s.closest.x.to_string(),
+                s.closest.y.to_string(),
+                s.closest.z.to_string(),
+                s.feature.name().to_owned(),
+                s.index.to_string(),
+            ])?;
+        }
+        csv.flush()
+    })
+}
+
+pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
+    let method = parse_method(&args.method)?;
+    let sign = parse_sign(&args.sign)?;
+    let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
+    let q = queries(args, &mesh)?;
+    let (samples, timings) = with_threads(args.threads, || {
+        sdf::signed_distance(&mesh, &q, method, sign)
+    })?;
+    write_samples(&args.out, &q, &samples)
+        .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", args.out.display())))?;
+    let total = timings.total_secs();
+    let report = serde_json::json!({
+        "build_secs": timings.build_secs,
+        "distance_secs": timings.distance_secs,
+        "sign_secs": timings.sign_secs,
+        "total_secs": total,
+        "queries": q.len(),
+        "queries_per_sec": q.len() as f64 / (timings.distance_secs + timings.sign_secs).max(1e-12),
+    });
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.into()))?
+        );
+    } else {
+        println!(
+            "{} queries on {} ({} faces), {} + {}: build {:.4} s, distance {:.4} s, sign {:.4} s",
+            q.len(),
+            args.mesh,
+            mesh.face_count(),
+            method.id(),
+            sign.id(),
+            timings.build_secs,
+            timings.distance_secs,
+            timings.sign_secs
+        );
+    }
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}
+
+/// `geolab bench sdf`.
+#[derive(Debug, clap::Args)]
+pub struct BenchSdfArgs {
+    /// An OBJ path or `builtin:NAME`.
+    pub mesh: String,
+    /// Number of query points.
+    #[arg(long, default_value_t = 200_000)]
+    pub queries: usize,
+    /// Query near the surface: offsets within ±BAND × diagonal of random surface points
+    /// (default: uniform in the box grown by 10 %).
+    #[arg(long, value_name = "BAND")]
+    pub near: Option<f64>,
+    /// Comma-separated methods.
+    #[arg(long, default_value = "bvh,kdtree")]
+    pub methods: String,
+    /// Comma-separated signs.
+    #[arg(long, default_value = "none,pseudonormal,fast-winding")]
+    pub signs: String,
+    /// Timed repeats of each combination.
+    #[arg(long, default_value_t = 3)]
+    pub repeats: usize,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// The CSV to write.
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+}
+
+/// Deterministic query points: uniform in the grown box, or near the surface.
+pub fn bench_queries(mesh: &TriMesh, n: usize, near: Option<f64>) -> Vec<DVec3> {
+    let mut seed = 0x5EED_u64;
+    let mut next = move || {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let b = mesh.bounding_box();
+    let diag = b.diagonal();
+    match near {
+        None => {
+            let pad = DVec3::splat(0.1 * diag);
+            let (lo, hi) = (b.min - pad, b.max + pad);
+            (0..n)
+                .map(|_| lo + (hi - lo) * DVec3::new(next(), next(), next()))
+                .collect()
+        }
+        Some(band) => (0..n)
+            .map(|_| {
+                let f = ((next() * mesh.face_count() as f64) as usize).min(mesh.face_count() - 1);
+                let [a, bb, c] = mesh.triangle(f);
+                let (mut u, mut v) = (next(), next());
+                if u + v > 1.0 {
+                    (u, v) = (1.0 - u, 1.0 - v);
+                }
+                let p = a + (bb - a) * u + (c - a) * v;
+                let n = (bb - a).cross(c - a).normalize_or_zero();
+                p + n * ((2.0 * next() - 1.0) * band * diag)
+            })
+            .collect(),
+    }
+}
+
+pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
+    let methods = args
+        .methods
+        .split(',')
+        .map(|m| parse_method(m.trim()))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let signs = args
+        .signs
+        .split(',')
+        .map(|s| parse_sign(s.trim()))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if !(1..=10_000_000).contains(&args.queries) {
+        return Err(anyhow!("--queries must be from 1 to 10000000, got {}", args.queries).into());
+    }
+    if !(1..=1000).contains(&args.repeats) {
+        return Err(anyhow!("--repeats must be from 1 to 1000, got {}", args.repeats).into());
+    }
+    if let Some(band) = args.near
+        && !(band.is_finite() && (0.0..=1.0).contains(&band))
+    {
+        return Err(
+            anyhow!("--near must be from 0 to 1 (a fraction of the diagonal), got {band}").into(),
+        );
+    }
+    let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
+    let q = bench_queries(&mesh, args.queries, args.near);
+    let diag = mesh.bounding_box().diagonal();
+    let (reference, _) = with_threads(args.threads, || {
+        sdf::signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::Pseudonormal)
+    })?;
+    let mut text = String::from(
+        "method,sign,queries,repeats,build_secs,median_secs,min_secs,max_secs,queries_per_sec,max_abs_diff,max_rel_diff\n",
+    );
+    for &method in &methods {
+        for &sign in &signs {
+            let mut times = Vec::with_capacity(args.repeats);
+            let mut build = 0.0;
+            let mut last = Vec::new();
+            for _ in 0..args.repeats {
+                let start = Instant::now();
+                let (samples, t) = with_threads(args.threads, || {
+                    sdf::signed_distance(&mesh, &q, method, sign)
+                })?;
+                let _ = start;
+                times.push(t.distance_secs + t.sign_secs);
+                build = t.build_secs;
+                last = samples;
+            }
+            times.sort_by(f64::total_cmp);
+            let median = times[times.len() / 2];
+            let diff = last
+                .iter()
+                .zip(&reference)
+                .map(|(a, b)| {
+                    if sign == Sign::None {
+                        (a.sdf - b.sdf.abs()).abs()
+                    } else {
+                        (a.sdf - b.sdf).abs()
+                    }
+                })
+                .fold(0.0, f64::max);
+            let line = format!(
+                "{},{},{},{},{:e},{:e},{:e},{:e},{:.0},{:e},{:e}\n",
+                method.id(),
+                sign.id(),
+                q.len(),
+                args.repeats,
+                build,
+                median,
+                times[0],
+                times[times.len() - 1],
+                q.len() as f64 / median.max(1e-12),
+                diff,
+                diff / diag
+            );
+            eprint!("{line}");
+            text.push_str(&line);
+        }
+    }
+    print!("{text}");
+    write_atomic(&args.out, |w| w.write_all(text.as_bytes()))
+        .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", args.out.display())))?;
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}

@@ -1,0 +1,296 @@
+//! Signed distance to a triangle mesh, negative inside. Exact point–triangle distance
+//! after Ericson, *Real-Time Collision Detection* §5.1.5, by brute force or over a BVH;
+//! the lab's nearest-vertex distance over a kd-tree; and the sign methods of [`Sign`].
+
+mod point_triangle;
+mod queries;
+mod sign;
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::math::DVec3;
+use crate::mesh::TriMesh;
+use crate::spatial::{Bvh, VertexKdTree};
+
+pub use point_triangle::{ClosestPoint, Feature, closest_point_triangle};
+pub use queries::{QueryError, grid_queries, plane_queries, read_points_csv};
+pub use sign::{FAST_WINDING_BETA, Sign, Signer, solid_angle};
+
+/// How the unsigned distance is found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum SdfMethod {
+    /// Every triangle, exactly (the oracle; parallel over queries).
+    BruteForce,
+    /// Distance to the nearest *vertex* by kd-tree (the lab's method; not the distance
+    /// to the surface: too large by up to about half an edge).
+    NearestVertexKdTree,
+    /// Exact, over a bounding volume hierarchy of the triangles.
+    Bvh,
+}
+
+impl SdfMethod {
+    /// Every method, in the CLI's order.
+    pub const ALL: [SdfMethod; 3] = [Self::BruteForce, Self::NearestVertexKdTree, Self::Bvh];
+
+    /// The CLI name.
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::BruteForce => "brute",
+            Self::NearestVertexKdTree => "kdtree",
+            Self::Bvh => "bvh",
+        }
+    }
+
+    /// Parses a CLI name.
+    pub fn from_id(id: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.id() == id)
+    }
+}
+
+/// One query's answer.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SdfSample {
+    /// Signed distance (negative inside; unsigned with [`Sign::None`]).
+    pub sdf: f64,
+    /// The closest point found (a vertex for the kd-tree method).
+    pub closest: DVec3,
+    /// The feature it lies on (always a vertex for the kd-tree method).
+    pub feature: Feature,
+    /// The face (exact methods) or the vertex (kd-tree) it belongs to.
+    pub index: u32,
+}
+
+/// Where the time went, in seconds.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SdfTimings {
+    /// Building the kd-tree or BVH and the sign data.
+    pub build_secs: f64,
+    /// Unsigned distances.
+    pub distance_secs: f64,
+    /// Signs.
+    pub sign_secs: f64,
+}
+
+impl SdfTimings {
+    /// The sum.
+    pub fn total_secs(&self) -> f64 {
+        self.build_secs + self.distance_secs + self.sign_secs
+    }
+}
+
+/// Queries per parallel task.
+const CHUNK: usize = 256;
+
+/// The exact closest point on the whole mesh by checking every face.
+pub fn closest_brute_force(mesh: &TriMesh, p: DVec3) -> (u32, ClosestPoint) {
+    let mut best = (0u32, closest_point_triangle(p, mesh.triangle(0)));
+    for f in 1..mesh.face_count() {
+        let c = closest_point_triangle(p, mesh.triangle(f));
+        if c.distance_squared < best.1.distance_squared {
+            best = (f as u32, c);
+        }
+    }
+    best
+}
+
+/// Signed distance of every point of `queries` to `mesh`, in query order, with the time
+/// of each phase. Uses rayon's current thread pool.
+pub fn signed_distance(
+    mesh: &TriMesh,
+    queries: &[DVec3],
+    method: SdfMethod,
+    sign: Sign,
+) -> (Vec<SdfSample>, SdfTimings) {
+    let mut timings = SdfTimings::default();
+    let start = Instant::now();
+    let bvh = (method == SdfMethod::Bvh || sign == Sign::FastWinding).then(|| Bvh::new(mesh));
+    let kdtree = (method == SdfMethod::NearestVertexKdTree).then(|| VertexKdTree::new(mesh));
+    let signer = (sign != Sign::None).then(|| Signer::new(mesh, bvh.as_ref()));
+    timings.build_secs = start.elapsed().as_secs_f64();
+
+    let start = Instant::now();
+    let unsigned: Vec<SdfSample> = queries
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            chunk.iter().map(|&p| match method {
+                SdfMethod::BruteForce => {
+                    let (face, c) = closest_brute_force(mesh, p);
+                    sample(c, face)
+                }
+                SdfMethod::Bvh => match bvh.as_ref().and_then(|b| b.closest(p)) {
+                    Some(hit) => sample(hit.closest, hit.face),
+                    None => unreachable!("a TriMesh has at least one face"),
+                },
+                SdfMethod::NearestVertexKdTree => {
+                    match kdtree.as_ref().and_then(|t| t.nearest(p)) {
+                        Some((v, q, d2)) => SdfSample {
+                            sdf: d2.sqrt(),
+                            closest: q,
+                            feature: Feature::Vertex(0),
+                            index: v,
+                        },
+                        None => unreachable!("a TriMesh has at least one referenced vertex"),
+                    }
+                }
+            })
+        })
+        .collect();
+    timings.distance_secs = start.elapsed().as_secs_f64();
+
+    let start = Instant::now();
+    let Some(signer) = signer else {
+        return (unsigned, timings);
+    };
+    let signed = queries
+        .par_chunks(CHUNK)
+        .zip(unsigned.par_chunks(CHUNK))
+        .flat_map_iter(|(points, samples)| {
+            points.iter().zip(samples).map(|(&p, s)| {
+                let inside = match (sign, method) {
+                    (Sign::Pseudonormal, SdfMethod::NearestVertexKdTree) => {
+                        (p - s.closest).dot(signer.vertex_normal(s.index)) < 0.0
+                    }
+                    _ => signer.is_inside(sign, p, Some((s.index, s.feature, s.closest))),
+                };
+                SdfSample {
+                    sdf: if inside { -s.sdf } else { s.sdf },
+                    ..*s
+                }
+            })
+        })
+        .collect();
+    timings.sign_secs = start.elapsed().as_secs_f64();
+    (signed, timings)
+}
+
+fn sample(c: ClosestPoint, face: u32) -> SdfSample {
+    SdfSample {
+        sdf: c.distance_squared.sqrt(),
+        closest: c.point,
+        feature: c.feature,
+        index: face,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::procedural;
+
+    fn box_points(mesh: &TriMesh, n: usize) -> Vec<DVec3> {
+        let b = mesh.bounding_box();
+        let mut seed = 99u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n)
+            .map(|_| {
+                let t = DVec3::new(next(), next(), next()) * 1.2 - DVec3::splat(0.1);
+                b.min + (b.max - b.min) * t
+            })
+            .collect()
+    }
+
+    #[test]
+    fn bvh_agrees_with_brute_force_and_signs_agree_on_a_closed_mesh() {
+        let mesh = procedural::bumpy();
+        let q = box_points(&mesh, 400);
+        let (brute, _) = signed_distance(&mesh, &q, SdfMethod::BruteForce, Sign::WindingNumber);
+        let diag = mesh.bounding_box().diagonal();
+        for sign in [
+            Sign::Pseudonormal,
+            Sign::WindingNumber,
+            Sign::FastWinding,
+            Sign::RayVote,
+            Sign::RayParity,
+        ] {
+            let (bvh, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, sign);
+            for (a, b) in brute.iter().zip(&bvh) {
+                assert!(
+                    (a.sdf - b.sdf).abs() <= 1e-12 * diag,
+                    "{sign:?}: {} vs {}",
+                    a.sdf,
+                    b.sdf
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn analytic_sphere_and_cube() {
+        let cube = procedural::cube();
+        let q = [
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(0.5, 0.2, -0.1),
+            DVec3::new(2.0, 2.0, 2.0),
+        ];
+        let (s, _) = signed_distance(&cube, &q, SdfMethod::Bvh, Sign::Pseudonormal);
+        let expected = [-1.0, 1.0, -0.5, 3f64.sqrt()];
+        for (got, want) in s.iter().zip(expected) {
+            assert!((got.sdf - want).abs() < 1e-12, "{} vs {want}", got.sdf);
+        }
+        // On the surface: exactly 0, never NaN.
+        let (s, _) = signed_distance(
+            &cube,
+            &[DVec3::new(1.0, 0.3, 0.2), DVec3::ONE],
+            SdfMethod::Bvh,
+            Sign::Pseudonormal,
+        );
+        assert!(s.iter().all(|x| x.sdf == 0.0), "{s:?}");
+        let sphere = procedural::icosphere(5);
+        let (s, _) = signed_distance(
+            &sphere,
+            &[DVec3::ZERO, DVec3::new(0.0, 3.0, 0.0)],
+            SdfMethod::Bvh,
+            Sign::WindingNumber,
+        );
+        assert!(
+            (s[0].sdf + 1.0).abs() < 1e-3 && (s[1].sdf - 2.0).abs() < 1e-3,
+            "{s:?}"
+        );
+    }
+
+    #[test]
+    fn nearest_vertex_overestimates_the_distance() {
+        let mesh = procedural::torus();
+        let q = box_points(&mesh, 300);
+        let (exact, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::None);
+        let (vertex, _) = signed_distance(&mesh, &q, SdfMethod::NearestVertexKdTree, Sign::None);
+        let mut worse = 0;
+        for (e, v) in exact.iter().zip(&vertex) {
+            assert!(v.sdf >= e.sdf - 1e-12);
+            if v.sdf > e.sdf + 1e-6 {
+                worse += 1;
+            }
+        }
+        assert!(worse > 100, "{worse}");
+    }
+
+    #[test]
+    fn winding_numbers_work_on_an_open_mesh() {
+        // The cube without its bottom: points well inside are inside by winding number.
+        let cube = procedural::cube();
+        let faces: Vec<[u32; 3]> = cube
+            .faces()
+            .iter()
+            .copied()
+            .filter(|f| !f.iter().all(|&v| cube.positions()[v as usize].y == -1.0))
+            .collect();
+        assert_eq!(faces.len(), 40);
+        let open = TriMesh::new(cube.positions().to_vec(), faces).unwrap();
+        let signer = Signer::new(&open, None);
+        let inside = DVec3::new(0.1, 0.3, -0.2);
+        let w = signer.winding_number(inside);
+        assert!(w > 0.5 && w < 1.0, "{w}");
+        assert!(signer.winding_number(DVec3::new(3.0, 0.0, 0.0)).abs() < 0.05);
+        let bvh = Bvh::new(&open);
+        let fast = Signer::new(&open, Some(&bvh)).fast_winding_number(inside);
+        assert!((fast - w).abs() < 0.05, "{fast} vs {w}");
+    }
+}

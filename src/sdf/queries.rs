@@ -1,0 +1,210 @@
+//! Query point sets: a plane of samples through the mesh, a 3D grid, or points from a
+//! CSV file with an `x,y,z` header.
+
+use std::path::Path;
+
+use crate::math::{Aabb, DVec3};
+
+/// A bad query set, naming the file and line where there is one.
+#[derive(Debug, thiserror::Error)]
+pub enum QueryError {
+    /// The file could not be read.
+    #[error("cannot read {path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// What the OS said.
+        source: std::io::Error,
+    },
+    /// A malformed row or header.
+    #[error("{path}:{line}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// Bad parameters.
+    #[error("{0}")]
+    Invalid(String),
+}
+
+/// The box `bounds` grown by `margin` times its diagonal on every side.
+fn grown(bounds: &Aabb, margin: f64) -> Aabb {
+    let pad = DVec3::splat(bounds.diagonal() * margin);
+    Aabb {
+        min: bounds.min - pad,
+        max: bounds.max + pad,
+    }
+}
+
+/// A `resolution × resolution` plane of points at `axis = offset` (axis 0, 1, 2 for x,
+/// y, z) covering the mesh's box grown by `margin` × diagonal. Returns the points
+/// (row-major: the second in-plane axis is the slow one), the corner and the two
+/// extents.
+pub fn plane_queries(
+    bounds: &Aabb,
+    axis: usize,
+    offset: f64,
+    resolution: usize,
+    margin: f64,
+) -> Result<(Vec<DVec3>, DVec3, DVec3, DVec3), QueryError> {
+    if axis > 2 {
+        return Err(QueryError::Invalid(format!(
+            "the plane axis must be x, y or z, got {axis}"
+        )));
+    }
+    if !(2..=4096).contains(&resolution) {
+        return Err(QueryError::Invalid(format!(
+            "the plane resolution must be from 2 to 4096, got {resolution}"
+        )));
+    }
+    if !(margin.is_finite() && (0.0..=10.0).contains(&margin) && offset.is_finite()) {
+        return Err(QueryError::Invalid(format!(
+            "margin must be from 0 to 10 and the offset finite (got margin {margin}, offset {offset})"
+        )));
+    }
+    let b = grown(bounds, margin);
+    let (u_axis, v_axis) = ((axis + 1) % 3, (axis + 2) % 3);
+    let mut origin = b.min;
+    origin[axis] = offset;
+    let mut u = DVec3::ZERO;
+    u[u_axis] = b.max[u_axis] - b.min[u_axis];
+    let mut v = DVec3::ZERO;
+    v[v_axis] = b.max[v_axis] - b.min[v_axis];
+    let step = 1.0 / (resolution - 1) as f64;
+    let points = (0..resolution)
+        .flat_map(|j| {
+            (0..resolution).map(move |i| origin + u * (i as f64 * step) + v * (j as f64 * step))
+        })
+        .collect();
+    Ok((points, origin, u, v))
+}
+
+/// An `n × n × n` grid over the box grown by `margin` × diagonal (x fastest).
+pub fn grid_queries(bounds: &Aabb, n: usize, margin: f64) -> Result<Vec<DVec3>, QueryError> {
+    if !(2..=512).contains(&n) {
+        return Err(QueryError::Invalid(format!(
+            "the grid size must be from 2 to 512, got {n}"
+        )));
+    }
+    if !(margin.is_finite() && (0.0..=10.0).contains(&margin)) {
+        return Err(QueryError::Invalid(format!(
+            "margin must be from 0 to 10, got {margin}"
+        )));
+    }
+    let b = grown(bounds, margin);
+    let d = (b.max - b.min) / (n - 1) as f64;
+    Ok((0..n)
+        .flat_map(|k| {
+            (0..n).flat_map(move |j| {
+                (0..n).map(move |i| b.min + d * DVec3::new(i as f64, j as f64, k as f64))
+            })
+        })
+        .collect())
+}
+
+/// Points from a CSV file whose header has `x`, `y` and `z` columns (others ignored).
+pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
+    let name = path.display().to_string();
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| QueryError::Io {
+            path: name.clone(),
+            source: std::io::Error::other(e),
+        })?;
+    let headers = reader.headers().map_err(|e| QueryError::Parse {
+        path: name.clone(),
+        line: 1,
+        message: e.to_string(),
+    })?;
+    let column = |c: &str| {
+        headers
+            .iter()
+            .position(|h| h == c)
+            .ok_or_else(|| QueryError::Parse {
+                path: name.clone(),
+                line: 1,
+                message: format!("no `{c}` column: the header must name x, y and z"),
+            })
+    };
+    let (xi, yi, zi) = (column("x")?, column("y")?, column("z")?);
+    let mut points = Vec::new();
+    for (row, record) in reader.records().enumerate() {
+        let line = row + 2;
+        let record = record.map_err(|e| QueryError::Parse {
+            path: name.clone(),
+            line,
+            message: e.to_string(),
+        })?;
+        let mut xyz = [0.0; 3];
+        for (slot, i) in xyz.iter_mut().zip([xi, yi, zi]) {
+            let text = record.get(i).unwrap_or("");
+            *slot = text
+                .parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| QueryError::Parse {
+                    path: name.clone(),
+                    line,
+                    message: format!("`{text}` is not a finite number"),
+                })?;
+        }
+        points.push(DVec3::from_array(xyz));
+    }
+    if points.is_empty() {
+        return Err(QueryError::Parse {
+            path: name,
+            line: 1,
+            message: "no points".into(),
+        });
+    }
+    Ok(points)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plane_and_grid_shapes() {
+        let b = Aabb::from_points(&[DVec3::splat(-1.0), DVec3::ONE]);
+        let (p, origin, u, v) = plane_queries(&b, 1, 0.0, 3, 0.0).unwrap();
+        assert_eq!(p.len(), 9);
+        assert_eq!(origin, DVec3::new(-1.0, 0.0, -1.0));
+        assert_eq!(
+            (u, v),
+            (DVec3::new(0.0, 0.0, 2.0), DVec3::new(2.0, 0.0, 0.0))
+        );
+        assert!(p.iter().all(|q| q.y == 0.0));
+        assert_eq!(grid_queries(&b, 4, 0.1).unwrap().len(), 64);
+        assert!(plane_queries(&b, 3, 0.0, 3, 0.0).is_err());
+        assert!(plane_queries(&b, 0, 0.0, 1, 0.0).is_err());
+        assert!(grid_queries(&b, 1000, 0.0).is_err());
+    }
+
+    #[test]
+    fn csv_points_and_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("q.csv");
+        std::fs::write(&p, "id,x,y,z\n1,0,0,0\n2, 1.5 ,2,3\n").unwrap();
+        assert_eq!(read_points_csv(&p).unwrap()[1], DVec3::new(1.5, 2.0, 3.0));
+        std::fs::write(&p, "x,y\n1,2\n").unwrap();
+        assert!(
+            read_points_csv(&p)
+                .unwrap_err()
+                .to_string()
+                .contains("no `z` column")
+        );
+        std::fs::write(&p, "x,y,z\n1,2,3\n1,nan,3\n").unwrap();
+        assert!(
+            read_points_csv(&p)
+                .unwrap_err()
+                .to_string()
+                .contains("q.csv:3")
+        );
+    }
+}

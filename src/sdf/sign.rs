@@ -1,0 +1,321 @@
+//! Inside/outside tests for signed distance (negative inside): one ray's crossing
+//! parity (the lab's method), a vote of three rays, angle-weighted pseudonormals
+//! [Bærentzen & Aanæs 2005], the generalized winding number [Jacobson et al. 2013] and
+//! its hierarchical dipole approximation [Barill et al. 2018].
+
+use std::collections::HashMap;
+use std::f64::consts::PI;
+
+use crate::math::DVec3;
+use crate::mesh::TriMesh;
+use crate::spatial::Bvh;
+
+use super::Feature;
+
+/// Ray directions: irrational-looking so they rarely graze an edge or vertex exactly.
+const RAYS: [DVec3; 3] = [
+    DVec3::new(0.863_721_0, 0.391_322_4, 0.317_828_1),
+    DVec3::new(-0.271_828_2, 0.857_142_9, -0.437_593_1),
+    DVec3::new(0.123_456_7, -0.577_215_7, 0.807_412_3),
+];
+
+/// Accuracy parameter β of the fast winding number: a node is used as one dipole when
+/// the query is farther than β times its radius.
+pub const FAST_WINDING_BETA: f64 = 2.0;
+
+/// How the sign of the distance is decided.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Sign {
+    /// Unsigned distance.
+    None,
+    /// One ray, odd number of crossings = inside (the lab's method; fails on grazing rays
+    /// and open meshes).
+    RayParity,
+    /// Three rays, majority of parities.
+    RayVote,
+    /// The angle-weighted pseudonormal at the closest feature [Bærentzen & Aanæs 2005].
+    Pseudonormal,
+    /// Generalized winding number, exact sum of solid angles; inside when w > ½.
+    WindingNumber,
+    /// Winding number by a hierarchical dipole approximation over the BVH.
+    FastWinding,
+}
+
+impl Sign {
+    /// Every method, in the CLI's order.
+    pub const ALL: [Sign; 6] = [
+        Sign::None,
+        Sign::RayParity,
+        Sign::RayVote,
+        Sign::Pseudonormal,
+        Sign::WindingNumber,
+        Sign::FastWinding,
+    ];
+
+    /// The CLI name.
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::None => "none",
+            Self::RayParity => "parity",
+            Self::RayVote => "vote",
+            Self::Pseudonormal => "pseudonormal",
+            Self::WindingNumber => "winding",
+            Self::FastWinding => "fast-winding",
+        }
+    }
+
+    /// Parses a CLI name.
+    pub fn from_id(id: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.id() == id)
+    }
+}
+
+/// Möller–Trumbore: the ray parameter t > 0 where `origin + t·dir` crosses the triangle.
+fn ray_hits(origin: DVec3, dir: DVec3, [a, b, c]: [DVec3; 3]) -> bool {
+    let e1 = b - a;
+    let e2 = c - a;
+    let h = dir.cross(e2);
+    let det = e1.dot(h);
+    if det.abs() < 1e-300 {
+        return false;
+    }
+    let inv = 1.0 / det;
+    let s = origin - a;
+    let u = inv * s.dot(h);
+    if !(0.0..=1.0).contains(&u) {
+        return false;
+    }
+    let q = s.cross(e1);
+    let v = inv * dir.dot(q);
+    if v < 0.0 || u + v > 1.0 {
+        return false;
+    }
+    inv * e2.dot(q) > 0.0
+}
+
+/// Solid angle of triangle `[a, b, c]` seen from `p`, signed by orientation
+/// (Van Oosterom & Strackee 1983).
+pub fn solid_angle(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+    let (a, b, c) = (a - p, b - p, c - p);
+    let (la, lb, lc) = (a.length(), b.length(), c.length());
+    let numerator = a.dot(b.cross(c));
+    let denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
+    2.0 * numerator.atan2(denominator)
+}
+
+/// Per-node dipole of the fast winding number.
+#[derive(Debug, Clone, Copy)]
+struct Dipole {
+    /// Σ area · unit normal of the node's triangles (= ½ Σ e1 × e2).
+    normal: DVec3,
+    /// Area-weighted centre.
+    center: DVec3,
+    /// Radius around `center` that holds every corner.
+    radius: f64,
+}
+
+/// Precomputed data for every sign method over one mesh.
+pub struct Signer<'a> {
+    mesh: &'a TriMesh,
+    face_normals: Vec<DVec3>,
+    /// Pseudonormal of each face's edge k at `3·face + k`.
+    edge_normals: Vec<DVec3>,
+    vertex_normals: Vec<DVec3>,
+    bvh: Option<&'a Bvh>,
+    dipoles: Vec<Dipole>,
+}
+
+impl std::fmt::Debug for Signer<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Signer")
+            .field("faces", &self.face_normals.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl<'a> Signer<'a> {
+    /// Precomputes normals; `bvh` (built over the same mesh) enables `FastWinding`.
+    pub fn new(mesh: &'a TriMesh, bvh: Option<&'a Bvh>) -> Self {
+        let n = mesh.vertex_count();
+        let mut face_normals = Vec::with_capacity(mesh.face_count());
+        let mut vertex_normals = vec![DVec3::ZERO; n];
+        let mut edge_sums: HashMap<(u32, u32), DVec3> =
+            HashMap::with_capacity(mesh.face_count() * 2);
+        for (f, &face) in mesh.faces().iter().enumerate() {
+            let t = mesh.triangle(f);
+            let normal = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+            face_normals.push(normal);
+            for k in 0..3 {
+                let (u, v) = (face[k], face[(k + 1) % 3]);
+                *edge_sums.entry((u.min(v), u.max(v))).or_default() += normal;
+                // Angle at corner k, for the angle-weighted vertex normal.
+                let (p, q, r) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                let angle = (q - p).angle_between(r - p);
+                if angle.is_finite() {
+                    vertex_normals[face[k] as usize] += normal * angle;
+                }
+            }
+        }
+        let edge_normals = mesh
+            .faces()
+            .iter()
+            .flat_map(|face| {
+                (0..3).map(|k| {
+                    let (u, v) = (face[k], face[(k + 1) % 3]);
+                    edge_sums
+                        .get(&(u.min(v), u.max(v)))
+                        .copied()
+                        .unwrap_or_default()
+                })
+            })
+            .collect::<Vec<_>>();
+        let dipoles = bvh.map(dipoles_of).unwrap_or_default();
+        Self {
+            mesh,
+            face_normals,
+            edge_normals,
+            vertex_normals,
+            bvh,
+            dipoles,
+        }
+    }
+
+    /// The pseudonormal at feature `feature` of face `face` (not normalised).
+    pub fn pseudonormal(&self, face: u32, feature: Feature) -> DVec3 {
+        let f = face as usize;
+        match feature {
+            Feature::Face => self.face_normals[f],
+            Feature::Edge(k) => self.edge_normals[3 * f + k as usize],
+            Feature::Vertex(k) => self.vertex_normals[self.mesh.faces()[f][k as usize] as usize],
+        }
+    }
+
+    /// The angle-weighted normal of vertex `v` (not normalised).
+    pub fn vertex_normal(&self, v: u32) -> DVec3 {
+        self.vertex_normals[v as usize]
+    }
+
+    /// Crossings of the ray from `p` along `dir` (brute force over every face).
+    pub fn crossings(&self, p: DVec3, dir: DVec3) -> usize {
+        (0..self.mesh.face_count())
+            .filter(|&f| ray_hits(p, dir, self.mesh.triangle(f)))
+            .count()
+    }
+
+    /// Exact generalized winding number at `p` (1 inside a closed outward mesh, 0 outside).
+    pub fn winding_number(&self, p: DVec3) -> f64 {
+        (0..self.mesh.face_count())
+            .map(|f| solid_angle(p, self.mesh.triangle(f)))
+            .sum::<f64>()
+            / (4.0 * PI)
+    }
+
+    /// Winding number by dipoles: far nodes as one dipole, near leaves exactly.
+    pub fn fast_winding_number(&self, p: DVec3) -> f64 {
+        let Some(bvh) = self.bvh else {
+            return self.winding_number(p);
+        };
+        let nodes = bvh.nodes();
+        if nodes.is_empty() {
+            return 0.0;
+        }
+        let mut total = 0.0;
+        let mut stack = vec![0u32];
+        while let Some(i) = stack.pop() {
+            let node = &nodes[i as usize];
+            let d = self.dipoles[i as usize];
+            let r = d.center - p;
+            let dist = r.length();
+            if dist > FAST_WINDING_BETA * d.radius {
+                total += d.normal.dot(r) / (4.0 * PI * dist * dist * dist);
+                continue;
+            }
+            if node.is_leaf() {
+                let first = node.start_or_right as usize;
+                for k in first..first + node.count as usize {
+                    total += solid_angle(p, bvh.leaf_triangle(k).1) / (4.0 * PI);
+                }
+            } else {
+                stack.push(i + 1);
+                stack.push(node.start_or_right);
+            }
+        }
+        total
+    }
+
+    /// Whether `p` is inside by `sign`; `closest` is the closest face and feature (for
+    /// `Pseudonormal`) and the closest point.
+    pub fn is_inside(&self, sign: Sign, p: DVec3, closest: Option<(u32, Feature, DVec3)>) -> bool {
+        match sign {
+            Sign::None => false,
+            Sign::RayParity => self.crossings(p, RAYS[0]) % 2 == 1,
+            Sign::RayVote => {
+                RAYS.iter()
+                    .filter(|d| self.crossings(p, **d) % 2 == 1)
+                    .count()
+                    >= 2
+            }
+            Sign::Pseudonormal => closest.is_some_and(|(face, feature, point)| {
+                (p - point).dot(self.pseudonormal(face, feature)) < 0.0
+            }),
+            Sign::WindingNumber => self.winding_number(p) > 0.5,
+            Sign::FastWinding => self.fast_winding_number(p) > 0.5,
+        }
+    }
+}
+
+/// Dipoles for every node, children before parents (nodes are in depth-first order).
+fn dipoles_of(bvh: &Bvh) -> Vec<Dipole> {
+    let nodes = bvh.nodes();
+    let mut area_normal = vec![DVec3::ZERO; nodes.len()];
+    let mut weighted_center = vec![DVec3::ZERO; nodes.len()];
+    let mut area = vec![0.0; nodes.len()];
+    for i in (0..nodes.len()).rev() {
+        let node = &nodes[i];
+        if node.is_leaf() {
+            let first = node.start_or_right as usize;
+            for k in first..first + node.count as usize {
+                let t = bvh.leaf_triangle(k).1;
+                let cross = (t[1] - t[0]).cross(t[2] - t[0]);
+                let a = cross.length() * 0.5;
+                area_normal[i] += cross * 0.5;
+                weighted_center[i] += (t[0] + t[1] + t[2]) / 3.0 * a;
+                area[i] += a;
+            }
+        } else {
+            for c in [i + 1, node.start_or_right as usize] {
+                let (n, w, a) = (area_normal[c], weighted_center[c], area[c]);
+                area_normal[i] += n;
+                weighted_center[i] += w;
+                area[i] += a;
+            }
+        }
+    }
+    (0..nodes.len())
+        .map(|i| {
+            let node = &nodes[i];
+            let center = if area[i] > 0.0 {
+                weighted_center[i] / area[i]
+            } else {
+                (node.min + node.max) * 0.5
+            };
+            // The box's farthest corner from the centre bounds every triangle corner.
+            let far = DVec3::new(
+                (center.x - node.min.x)
+                    .abs()
+                    .max((node.max.x - center.x).abs()),
+                (center.y - node.min.y)
+                    .abs()
+                    .max((node.max.y - center.y).abs()),
+                (center.z - node.min.z)
+                    .abs()
+                    .max((node.max.z - center.z).abs()),
+            );
+            Dipole {
+                normal: area_normal[i],
+                center,
+                radius: far.length(),
+            }
+        })
+        .collect()
+}

@@ -1,0 +1,352 @@
+//! A bounding volume hierarchy over the triangles of a mesh: binned surface-area
+//! heuristic build, compact nodes in depth-first order (a node's left child follows it),
+//! triangles copied into leaf order for locality, and closest-first nearest-triangle
+//! queries that prune by squared box distance.
+
+use crate::math::{Aabb, DVec3};
+use crate::mesh::TriMesh;
+use crate::sdf::{ClosestPoint, closest_point_triangle};
+
+/// Triangles per leaf at most.
+const MAX_LEAF: usize = 4;
+/// Bins of the SAH sweep per axis.
+const BINS: usize = 12;
+
+/// One node: a box, and either two children or a run of triangles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BvhNode {
+    /// Box corners.
+    pub min: DVec3,
+    /// Box corners.
+    pub max: DVec3,
+    /// Leaf: first triangle (into the leaf-ordered arrays). Inner: right child index
+    /// (the left child is the next node).
+    pub start_or_right: u32,
+    /// Leaf: number of triangles (> 0). Inner: 0.
+    pub count: u32,
+}
+
+impl BvhNode {
+    /// Whether the node is a leaf.
+    pub fn is_leaf(&self) -> bool {
+        self.count > 0
+    }
+
+    /// Squared distance from `p` to the box (0 inside).
+    #[inline]
+    pub fn distance_squared(&self, p: DVec3) -> f64 {
+        let d = (self.min - p).max(p - self.max).max(DVec3::ZERO);
+        d.length_squared()
+    }
+}
+
+/// The result of a closest-triangle query.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClosestHit {
+    /// The face (index into the mesh's faces).
+    pub face: u32,
+    /// Closest point, feature and squared distance.
+    pub closest: ClosestPoint,
+}
+
+/// A BVH over a mesh's triangles.
+#[derive(Debug, Clone)]
+pub struct Bvh {
+    nodes: Vec<BvhNode>,
+    /// Face index of each leaf-ordered triangle.
+    faces: Vec<u32>,
+    /// Corner positions of each leaf-ordered triangle.
+    triangles: Vec<[DVec3; 3]>,
+}
+
+struct Item {
+    face: u32,
+    bounds: Aabb,
+    centroid: DVec3,
+}
+
+fn surface_area(b: &Aabb) -> f64 {
+    if b.is_empty() {
+        return 0.0;
+    }
+    let d = b.max - b.min;
+    2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+}
+
+fn union(a: Aabb, b: Aabb) -> Aabb {
+    Aabb {
+        min: a.min.min(b.min),
+        max: a.max.max(b.max),
+    }
+}
+
+impl Bvh {
+    /// Builds the hierarchy (O(F log F)).
+    pub fn new(mesh: &TriMesh) -> Self {
+        let mut items: Vec<Item> = (0..mesh.face_count())
+            .map(|f| {
+                let t = mesh.triangle(f);
+                let bounds = Aabb::from_points(&t);
+                Item {
+                    face: f as u32,
+                    bounds,
+                    centroid: (t[0] + t[1] + t[2]) / 3.0,
+                }
+            })
+            .collect();
+        let mut bvh = Self {
+            nodes: Vec::with_capacity(2 * items.len() / MAX_LEAF + 1),
+            faces: Vec::with_capacity(items.len()),
+            triangles: Vec::with_capacity(items.len()),
+        };
+        if !items.is_empty() {
+            let n = items.len();
+            bvh.build(mesh, &mut items, 0, n);
+        }
+        bvh
+    }
+
+    /// Builds the subtree over `items[start..end]`; returns its node index.
+    fn build(&mut self, mesh: &TriMesh, items: &mut [Item], start: usize, end: usize) -> u32 {
+        let bounds = items[start..end]
+            .iter()
+            .fold(Aabb::EMPTY, |b, it| union(b, it.bounds));
+        let index = self.nodes.len() as u32;
+        self.nodes.push(BvhNode {
+            min: bounds.min,
+            max: bounds.max,
+            start_or_right: 0,
+            count: 0,
+        });
+        let count = end - start;
+        let split = if count <= MAX_LEAF {
+            None
+        } else {
+            self.sah_split(&mut items[start..end]).map(|m| start + m)
+        };
+        match split {
+            None => {
+                let first = self.faces.len() as u32;
+                for it in &items[start..end] {
+                    self.faces.push(it.face);
+                    self.triangles.push(mesh.triangle(it.face as usize));
+                }
+                let node = &mut self.nodes[index as usize];
+                node.start_or_right = first;
+                node.count = count as u32;
+            }
+            Some(mid) => {
+                self.build(mesh, items, start, mid);
+                let right = self.build(mesh, items, mid, end);
+                self.nodes[index as usize].start_or_right = right;
+            }
+        }
+        index
+    }
+
+    /// Partitions `items` by the best binned-SAH plane; returns the split position, or
+    /// `None` when a leaf is cheaper (or all centroids coincide).
+    fn sah_split(&self, items: &mut [Item]) -> Option<usize> {
+        let centroids = Aabb::from_points(items.iter().map(|it| &it.centroid));
+        let extent = centroids.max - centroids.min;
+        let mut best: Option<(f64, usize, f64)> = None; // (cost, axis, plane)
+        for axis in 0..3 {
+            if extent[axis].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+                continue;
+            }
+            let mut bins = [(Aabb::EMPTY, 0usize); BINS];
+            let scale = BINS as f64 / extent[axis];
+            let bin_of = |c: f64| (((c - centroids.min[axis]) * scale) as usize).min(BINS - 1);
+            for it in items.iter() {
+                let b = &mut bins[bin_of(it.centroid[axis])];
+                b.0 = union(b.0, it.bounds);
+                b.1 += 1;
+            }
+            // Sweep: cost of splitting after bin k.
+            let mut left = [(0.0, 0usize); BINS - 1];
+            let (mut acc, mut n) = (Aabb::EMPTY, 0);
+            for k in 0..BINS - 1 {
+                acc = union(acc, bins[k].0);
+                n += bins[k].1;
+                left[k] = (surface_area(&acc), n);
+            }
+            let (mut acc, mut n) = (Aabb::EMPTY, 0);
+            for k in (1..BINS).rev() {
+                acc = union(acc, bins[k].0);
+                n += bins[k].1;
+                let (la, ln) = left[k - 1];
+                if ln == 0 || n == 0 {
+                    continue;
+                }
+                let cost = la * ln as f64 + surface_area(&acc) * n as f64;
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    let plane = centroids.min[axis] + k as f64 / scale;
+                    best = Some((cost, axis, plane));
+                }
+            }
+        }
+        let (cost, axis, plane) = best?;
+        let parent =
+            Aabb::from_points(items.iter().flat_map(|it| [&it.bounds.min, &it.bounds.max]));
+        let leaf_cost = surface_area(&parent) * items.len() as f64;
+        if cost >= leaf_cost && items.len() <= 2 * MAX_LEAF {
+            return None;
+        }
+        // Partition in place.
+        let mut mid = 0;
+        for i in 0..items.len() {
+            if items[i].centroid[axis] < plane {
+                items.swap(i, mid);
+                mid += 1;
+            }
+        }
+        if mid == 0 || mid == items.len() {
+            // All on one side (bins rounding): split in the middle by that axis.
+            items.sort_unstable_by(|a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+            mid = items.len() / 2;
+        }
+        Some(mid)
+    }
+
+    /// The nodes, root first.
+    pub fn nodes(&self) -> &[BvhNode] {
+        &self.nodes
+    }
+
+    /// Face index and corners of the `i`-th leaf-ordered triangle.
+    pub fn leaf_triangle(&self, i: usize) -> (u32, [DVec3; 3]) {
+        (self.faces[i], self.triangles[i])
+    }
+
+    /// The closest triangle to `p` (None only for an empty hierarchy).
+    pub fn closest(&self, p: DVec3) -> Option<ClosestHit> {
+        self.closest_within(p, f64::INFINITY)
+    }
+
+    /// The closest triangle to `p` among those closer than `sqrt(bound2)`.
+    pub fn closest_within(&self, p: DVec3, bound2: f64) -> Option<ClosestHit> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut best: Option<ClosestHit> = None;
+        let mut best2 = bound2;
+        let mut stack: [(u32, f64); 64] = [(0, 0.0); 64];
+        let mut top = 1;
+        stack[0] = (0, self.nodes[0].distance_squared(p));
+        while top > 0 {
+            top -= 1;
+            let (index, d2) = stack[top];
+            if d2 >= best2 {
+                continue;
+            }
+            let node = &self.nodes[index as usize];
+            if node.is_leaf() {
+                let first = node.start_or_right as usize;
+                for i in first..first + node.count as usize {
+                    let c = closest_point_triangle(p, self.triangles[i]);
+                    if c.distance_squared < best2 {
+                        best2 = c.distance_squared;
+                        best = Some(ClosestHit {
+                            face: self.faces[i],
+                            closest: c,
+                        });
+                    }
+                }
+                continue;
+            }
+            let (left, right) = (index + 1, node.start_or_right);
+            let dl = self.nodes[left as usize].distance_squared(p);
+            let dr = self.nodes[right as usize].distance_squared(p);
+            // Push the farther child first so the nearer one is visited next.
+            let (near, dn, far, df) = if dl <= dr {
+                (left, dl, right, dr)
+            } else {
+                (right, dr, left, dl)
+            };
+            if df < best2 && top < stack.len() {
+                stack[top] = (far, df);
+                top += 1;
+            }
+            if dn < best2 && top < stack.len() {
+                stack[top] = (near, dn);
+                top += 1;
+            }
+        }
+        best
+    }
+
+    /// Panics unless every node's box contains its children's boxes and its triangles,
+    /// every face appears in exactly one leaf, and the tree is within the traversal
+    /// stack's depth.
+    pub fn assert_well_formed(&self, mesh: &TriMesh) {
+        let mut seen = vec![false; mesh.face_count()];
+        let contains = |outer: &BvhNode, min: DVec3, max: DVec3| {
+            outer.min.cmple(min).all() && outer.max.cmpge(max).all()
+        };
+        let mut stack = vec![(0usize, 1usize)];
+        while let Some((i, depth)) = stack.pop() {
+            assert!(depth < 64, "tree deeper than the traversal stack");
+            let node = &self.nodes[i];
+            if node.is_leaf() {
+                let first = node.start_or_right as usize;
+                for k in first..first + node.count as usize {
+                    let (face, t) = (self.faces[k], self.triangles[k]);
+                    assert_eq!(t, mesh.triangle(face as usize), "leaf copy of face {face}");
+                    let b = Aabb::from_points(&t);
+                    assert!(
+                        contains(node, b.min, b.max),
+                        "node {i} does not contain face {face}"
+                    );
+                    assert!(!seen[face as usize], "face {face} in two leaves");
+                    seen[face as usize] = true;
+                }
+            } else {
+                for child in [i + 1, node.start_or_right as usize] {
+                    let c = &self.nodes[child];
+                    assert!(
+                        contains(node, c.min, c.max),
+                        "node {i} does not contain child {child}"
+                    );
+                    stack.push((child, depth + 1));
+                }
+            }
+        }
+        assert!(seen.iter().all(|&s| s), "some face is in no leaf");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::procedural;
+
+    #[test]
+    fn well_formed_and_exact_against_brute_force() {
+        for mesh in [
+            procedural::bumpy(),
+            procedural::torus(),
+            procedural::cube(),
+            procedural::skittle(),
+        ] {
+            let bvh = Bvh::new(&mesh);
+            bvh.assert_well_formed(&mesh);
+            let b = mesh.bounding_box();
+            let mut seed = 7u64;
+            let mut next = || {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                (seed >> 11) as f64 / (1u64 << 53) as f64
+            };
+            for _ in 0..300 {
+                let t = DVec3::new(next(), next(), next()) * 1.4 - DVec3::splat(0.2);
+                let p = b.min + (b.max - b.min) * t;
+                let hit = bvh.closest(p).unwrap();
+                let brute = (0..mesh.face_count())
+                    .map(|f| closest_point_triangle(p, mesh.triangle(f)).distance_squared)
+                    .fold(f64::INFINITY, f64::min);
+                assert_eq!(hit.closest.distance_squared, brute, "at {p}");
+            }
+        }
+    }
+}
