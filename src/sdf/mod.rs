@@ -111,32 +111,31 @@ pub fn signed_distance(
     timings.build_secs = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let unsigned: Vec<SdfSample> = queries
-        .par_chunks(CHUNK)
-        .flat_map_iter(|chunk| {
-            chunk.iter().map(|&p| match method {
-                SdfMethod::BruteForce => {
-                    let (face, c) = closest_brute_force(mesh, p);
-                    sample(c, face)
-                }
-                SdfMethod::Bvh => match bvh.as_ref().and_then(|b| b.closest(p)) {
-                    Some(hit) => sample(hit.closest, hit.face),
-                    None => unreachable!("a TriMesh has at least one face"),
-                },
-                SdfMethod::NearestVertexKdTree => {
-                    match kdtree.as_ref().and_then(|t| t.nearest(p)) {
-                        Some((v, q, d2)) => SdfSample {
-                            sdf: d2.sqrt(),
-                            closest: q,
-                            feature: Feature::Vertex(0),
-                            index: v,
-                        },
-                        None => unreachable!("a TriMesh has at least one referenced vertex"),
+    let unsigned: Vec<SdfSample> = match (method, &bvh) {
+        (SdfMethod::Bvh, Some(bvh)) => bvh_distances(bvh, queries),
+        _ => queries
+            .par_chunks(CHUNK)
+            .flat_map_iter(|chunk| {
+                chunk.iter().map(|&p| match method {
+                    SdfMethod::NearestVertexKdTree => {
+                        match kdtree.as_ref().and_then(|t| t.nearest(p)) {
+                            Some((v, q, d2)) => SdfSample {
+                                sdf: d2.sqrt(),
+                                closest: q,
+                                feature: Feature::Vertex(0),
+                                index: v,
+                            },
+                            None => unreachable!("a TriMesh has at least one referenced vertex"),
+                        }
                     }
-                }
+                    _ => {
+                        let (face, c) = closest_brute_force(mesh, p);
+                        sample(c, face)
+                    }
+                })
             })
-        })
-        .collect();
+            .collect(),
+    };
     timings.distance_secs = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
@@ -163,6 +162,66 @@ pub fn signed_distance(
         .collect();
     timings.sign_secs = start.elapsed().as_secs_f64();
     (signed, timings)
+}
+
+/// Interleaves the bits of three 21-bit integers (a Morton / Z-order key).
+fn morton(x: u64, y: u64, z: u64) -> u64 {
+    fn spread(mut v: u64) -> u64 {
+        v &= 0x1f_ffff;
+        v = (v | v << 32) & 0x1f_0000_0000_ffff;
+        v = (v | v << 16) & 0x1f_0000_ff00_00ff;
+        v = (v | v << 8) & 0x100f_00f0_0f00_f00f;
+        v = (v | v << 4) & 0x10c3_0c30_c30c_30c3;
+        (v | v << 2) & 0x1249_2492_4924_9249
+    }
+    spread(x) | spread(y) << 1 | spread(z) << 2
+}
+
+/// Exact distances over the BVH. Queries are visited in Morton order so that each one
+/// starts from the previous query's closest triangle, which bounds the search tightly
+/// from the start; results come back in input order.
+fn bvh_distances(bvh: &Bvh, queries: &[DVec3]) -> Vec<SdfSample> {
+    let bounds = crate::math::Aabb::from_points(queries);
+    let extent = (bounds.max - bounds.min).max(DVec3::splat(f64::MIN_POSITIVE));
+    let scale = DVec3::splat(((1u64 << 21) - 1) as f64) / extent;
+    let mut order: Vec<(u64, u32)> = queries
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let g = ((*p - bounds.min) * scale).max(DVec3::ZERO);
+            (morton(g.x as u64, g.y as u64, g.z as u64), i as u32)
+        })
+        .collect();
+    order.par_sort_unstable_by_key(|&(key, _)| key);
+    let mut out = vec![
+        SdfSample {
+            sdf: 0.0,
+            closest: DVec3::ZERO,
+            feature: Feature::Face,
+            index: 0,
+        };
+        queries.len()
+    ];
+    let computed: Vec<(u32, SdfSample)> = order
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            let mut seed = None;
+            chunk.iter().map(move |&(_, i)| {
+                let hit = bvh.closest_seeded(queries[i as usize], seed);
+                match hit {
+                    Some(h) => {
+                        seed = Some(h.leaf_index);
+                        (i, sample(h.closest, h.face))
+                    }
+                    None => unreachable!("a TriMesh has at least one face"),
+                }
+            })
+        })
+        .collect();
+    for (i, s) in computed {
+        out[i as usize] = s;
+    }
+    out
 }
 
 fn sample(c: ClosestPoint, face: u32) -> SdfSample {

@@ -45,6 +45,8 @@ impl BvhNode {
 pub struct ClosestHit {
     /// The face (index into the mesh's faces).
     pub face: u32,
+    /// Its position in leaf order (a seed for the next, nearby query).
+    pub leaf_index: u32,
     /// Closest point, feature and squared distance.
     pub closest: ClosestPoint,
 }
@@ -220,16 +222,25 @@ impl Bvh {
 
     /// The closest triangle to `p` (None only for an empty hierarchy).
     pub fn closest(&self, p: DVec3) -> Option<ClosestHit> {
-        self.closest_within(p, f64::INFINITY)
+        self.closest_seeded(p, None)
     }
 
-    /// The closest triangle to `p` among those closer than `sqrt(bound2)`.
-    pub fn closest_within(&self, p: DVec3, bound2: f64) -> Option<ClosestHit> {
+    /// The closest triangle to `p`, starting from the leaf-ordered triangle `seed` (for
+    /// example the answer of a nearby query): its distance bounds the search from the
+    /// start, so far fewer nodes are opened. The answer does not depend on the seed
+    /// (up to ties between equally close triangles).
+    pub fn closest_seeded(&self, p: DVec3, seed: Option<u32>) -> Option<ClosestHit> {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut best: Option<ClosestHit> = None;
-        let mut best2 = bound2;
+        let mut best: Option<ClosestHit> = seed
+            .filter(|&s| (s as usize) < self.triangles.len())
+            .map(|s| ClosestHit {
+                face: self.faces[s as usize],
+                leaf_index: s,
+                closest: closest_point_triangle(p, self.triangles[s as usize]),
+            });
+        let mut best2 = best.map_or(f64::INFINITY, |b| b.closest.distance_squared);
         let mut stack: [(u32, f64); 64] = [(0, 0.0); 64];
         let mut top = 1;
         stack[0] = (0, self.nodes[0].distance_squared(p));
@@ -248,6 +259,7 @@ impl Bvh {
                         best2 = c.distance_squared;
                         best = Some(ClosestHit {
                             face: self.faces[i],
+                            leaf_index: i as u32,
                             closest: c,
                         });
                     }
