@@ -21,7 +21,7 @@ fn inputs(spec: &str) -> Inputs {
 #[test]
 fn registry_ids_are_unique_and_in_teaching_order() {
     let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
-    assert_eq!(ids, ["a1", "a2", "a3"]);
+    assert_eq!(ids, ["a1", "a2", "a3", "b1"]);
 }
 
 #[test]
@@ -386,4 +386,34 @@ fn lesson_texts_quote_measured_figures() {
     close(metric("a3", 4, "volume_ratio"), 1.056, 0.0005);
     close(metric("a3", 5, "eigenvalues_below_pass_band"), 52.0, 0.0);
     close(metric("a3", 5, "eigenvalue_max"), 1.47, 0.005);
+    close(metric("b1", 4, "vertex_error_max"), 2.2, 0.005);
+    close(metric("b1", 4, "vertex_error_max_over_edge"), 0.64, 0.005);
+    close(metric("b1", 3, "max_diff_from_exact"), 0.0, 0.0);
+    close(metric("b1", 5, "sign_disagreements"), 0.0, 0.0);
+}
+
+/// B1's claims about the open cube: parity disagrees on 402 of 3,600 samples of the
+/// plane z = 0, and the winding number calls 54 % of them inside.
+#[test]
+fn b1_text_figures_on_the_open_cube() {
+    let Some(path) = common::shared_mesh("cube_no_bottom.obj") else {
+        return;
+    };
+    let input = Inputs::new(
+        geolab::mesh::read_obj(&path).unwrap(),
+        path.to_string_lossy(),
+    );
+    let b1 = lessons::find("b1").unwrap();
+    let run = |pairs: &[&str]| {
+        let mut p = Params::defaults(b1.params());
+        for pair in pairs {
+            p.set_pair("b1", b1.params(), pair).unwrap();
+        }
+        b1.run(&input, &p, &Progress::default()).unwrap()
+    };
+    let o = run(&["axis=z", "resolution=60", "show=sign_disagreement"]);
+    assert_eq!(o.metric_value("sign_disagreements"), Some(402.0));
+    let o = run(&["axis=z", "resolution=60", "sign=winding"]);
+    let inside = o.metric_value("inside_fraction").unwrap();
+    assert!((inside - 0.54).abs() < 0.005, "{inside}");
 }

@@ -5,6 +5,7 @@
 mod a1_differential_coordinates;
 mod a2_laplacian_smoothing;
 mod a3_taubin_smoothing;
+mod b1_signed_distance;
 mod outcome;
 mod params;
 mod progress;
@@ -17,9 +18,10 @@ use std::time::Instant;
 pub use a1_differential_coordinates::DifferentialCoordinates;
 pub use a2_laplacian_smoothing::LaplacianSmoothing;
 pub use a3_taubin_smoothing::TaubinSmoothing;
+pub use b1_signed_distance::SignedDistance;
 pub use outcome::{
-    Animation, Arrows, Metric, Outcome, PoseKey, SamplePlane, Scene, SceneMesh, Series, Table,
-    Timing, Track, VertexScalars,
+    Animation, Arrows, LineSet, Metric, Outcome, PoseKey, SamplePlane, Scene, SceneMesh, Series,
+    Table, Timing, Track, VertexScalars,
 };
 pub use params::{ParamError, ParamKind, ParamSpec, Params, Value};
 pub use progress::{Progress, ProgressFn};
@@ -59,6 +61,9 @@ pub enum LessonError {
     /// A geometry computation failed.
     #[error(transparent)]
     Geometry(#[from] GeometryError),
+    /// A query set could not be made.
+    #[error(transparent)]
+    Query(#[from] crate::sdf::QueryError),
     /// An iteration blew up: the positions stopped being finite numbers.
     #[error("{0}")]
     Diverged(String),
@@ -131,6 +136,7 @@ pub fn all() -> Vec<Box<dyn Lesson>> {
         Box::<DifferentialCoordinates>::default(),
         Box::<LaplacianSmoothing>::default(),
         Box::<TaubinSmoothing>::default(),
+        Box::<SignedDistance>::default(),
     ]
 }
 

@@ -101,8 +101,21 @@ pub struct Scene {
     pub arrows: Vec<Arrows>,
     /// Planes of samples coloured by value (signed distance in B1).
     pub planes: Vec<SamplePlane>,
+    /// Line segments (contours), in world coordinates.
+    pub lines: Vec<LineSet>,
     /// Motion of the meshes over time (B3/B4), if any.
     pub animation: Option<Animation>,
+}
+
+/// Line segments drawn in one colour.
+#[derive(Debug, Clone)]
+pub struct LineSet {
+    /// Label.
+    pub name: String,
+    /// Segments as end-point pairs.
+    pub segments: Vec<[DVec3; 2]>,
+    /// sRGB colour.
+    pub color: [f32; 3],
 }
 
 /// A rectangular grid of samples `origin + (i/(nu−1))·u + (j/(nv−1))·v`.

@@ -253,6 +253,18 @@ pub fn build_geometry(scene: &Scene, settings: &GeometrySettings) -> SceneGeomet
             }
         }
     }
+    for set in &scene.lines {
+        let [r, g, b] = set.color;
+        for [a, c] in &set.segments {
+            for p in [a, c] {
+                arrows.vertices.push(GpuVertex {
+                    position: f32x3(*p),
+                    normal: [0.0; 3],
+                    color: [r, g, b, 1.0],
+                });
+            }
+        }
+    }
     if !arrows.vertices.is_empty() {
         out.objects.push(arrows);
     }
