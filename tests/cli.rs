@@ -46,8 +46,9 @@ fn list_prints_one_line_per_lesson() {
     let o = geolab(&["list"]);
     assert!(o.status.success());
     let lines: Vec<String> = stdout(&o).lines().map(str::to_owned).collect();
-    assert_eq!(lines.len(), 3);
-    assert!(lines[0].starts_with("a1\t") && lines[2].starts_with("a3\t"));
+    let ids: Vec<&str> = lines.iter().map(|l| l.split('\t').next().unwrap()).collect();
+    assert_eq!(ids, ["a1", "a2", "a3", "b1"]);
+    assert!(lines.iter().all(|l| l.split('\t').nth(1).is_some_and(|t| !t.is_empty())));
 }
 
 #[test]
