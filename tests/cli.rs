@@ -46,9 +46,16 @@ fn list_prints_one_line_per_lesson() {
     let o = geolab(&["list"]);
     assert!(o.status.success());
     let lines: Vec<String> = stdout(&o).lines().map(str::to_owned).collect();
-    let ids: Vec<&str> = lines.iter().map(|l| l.split('\t').next().unwrap()).collect();
-    assert_eq!(ids, ["a1", "a2", "a3", "b1"]);
-    assert!(lines.iter().all(|l| l.split('\t').nth(1).is_some_and(|t| !t.is_empty())));
+    let ids: Vec<&str> = lines
+        .iter()
+        .map(|l| l.split('\t').next().unwrap())
+        .collect();
+    assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2"]);
+    assert!(
+        lines
+            .iter()
+            .all(|l| l.split('\t').nth(1).is_some_and(|t| !t.is_empty()))
+    );
 }
 
 #[test]

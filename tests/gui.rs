@@ -64,6 +64,8 @@ fn every_lesson_can_be_selected_run_and_shows_its_metrics() {
         ("a2 — Laplacian smoothing and its shrinkage", "volume_ratio"),
         ("a3 — Taubin λ|μ smoothing", "pass_band"),
         ("a1 — Differential coordinates", "delta_norm_mean"),
+        ("b1 — Signed distance fields", "queries_per_sec"),
+        ("b2 — Vertex normals as a vector field", "angle_mean_deg"),
     ] {
         h.get_by_label(label).click();
         h.step();

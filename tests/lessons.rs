@@ -21,7 +21,7 @@ fn inputs(spec: &str) -> Inputs {
 #[test]
 fn registry_ids_are_unique_and_in_teaching_order() {
     let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
-    assert_eq!(ids, ["a1", "a2", "a3", "b1"]);
+    assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2"]);
 }
 
 #[test]
@@ -390,6 +390,14 @@ fn lesson_texts_quote_measured_figures() {
     close(metric("b1", 4, "vertex_error_max_over_edge"), 0.64, 0.005);
     close(metric("b1", 3, "max_diff_from_exact"), 0.0, 0.0);
     close(metric("b1", 5, "sign_disagreements"), 0.0, 0.0);
+    close(metric("b2", 1, "angle_mean_deg"), 5.0, 0.05);
+    close(metric("b2", 1, "angle_max_deg"), 46.0, 0.1);
+    close(metric("b2", 2, "angle_mean_deg"), 4.4, 0.05);
+    close(metric("b2", 2, "angle_max_deg"), 41.0, 0.5);
+    close(metric("b2", 4, "angle_mean_deg"), 9.7, 0.05);
+    close(metric("b2", 4, "angle_max_deg"), 87.0, 0.2);
+    close(metric("b2", 5, "inside_vertices"), 459.0, 0.0);
+    close(metric("b2", 5, "deepest_sdf"), -22.2, 0.05);
 }
 
 /// B1's claims about the open cube: parity disagrees on 402 of 3,600 samples of the

@@ -44,12 +44,14 @@ impl GeolabApp {
         egui::Panel::left("lessons")
             .resizable(true)
             .default_size(230.0)
+            .size_range(160.0..=400.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| self.lessons_ui(ui));
             });
         egui::Panel::right("parameters")
             .resizable(true)
-            .default_size(300.0)
+            .default_size(340.0)
+            .size_range(260.0..=600.0)
             .show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     self.params_ui(ui);
@@ -214,8 +216,9 @@ impl GeolabApp {
                     (ParamKind::Choice { options, .. }, Some(Value::Choice(v))) => {
                         let mut v = v.clone();
                         let mut picked = false;
-                        // A row of toggle buttons: the choices are few, all stay visible.
-                        ui.horizontal(|ui| {
+                        // A row of toggle buttons (wrapping, so long lists do not widen
+                        // the panel): the choices are few, all stay visible.
+                        ui.horizontal_wrapped(|ui| {
                             for option in *options {
                                 picked |= ui
                                     .selectable_value(&mut v, (*option).to_owned(), *option)

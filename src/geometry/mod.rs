@@ -10,6 +10,7 @@ mod differential;
 mod error;
 mod laplacian;
 mod measures;
+mod normals;
 mod smoothing;
 mod spectrum;
 
@@ -19,5 +20,6 @@ pub use differential::{
 pub use error::GeometryError;
 pub use laplacian::{Laplacian, Weights, cotangent_weight_matrix};
 pub use measures::{Measures, measures};
+pub use normals::{NormalWeights, vertex_normals};
 pub use smoothing::{Smoother, laplacian_smooth, pass_band, taubin_smooth, transfer_function};
 pub use spectrum::{MAX_SPECTRUM_VERTICES, symmetric_spectrum};

@@ -6,6 +6,7 @@ mod a1_differential_coordinates;
 mod a2_laplacian_smoothing;
 mod a3_taubin_smoothing;
 mod b1_signed_distance;
+mod b2_normals_field;
 mod outcome;
 mod params;
 mod progress;
@@ -19,6 +20,7 @@ pub use a1_differential_coordinates::DifferentialCoordinates;
 pub use a2_laplacian_smoothing::LaplacianSmoothing;
 pub use a3_taubin_smoothing::TaubinSmoothing;
 pub use b1_signed_distance::SignedDistance;
+pub use b2_normals_field::NormalsField;
 pub use outcome::{
     Animation, Arrows, LineSet, Metric, Outcome, PoseKey, SamplePlane, Scene, SceneMesh, Series,
     Table, Timing, Track, VertexScalars,
@@ -137,6 +139,7 @@ pub fn all() -> Vec<Box<dyn Lesson>> {
         Box::<LaplacianSmoothing>::default(),
         Box::<TaubinSmoothing>::default(),
         Box::<SignedDistance>::default(),
+        Box::<NormalsField>::default(),
     ]
 }
 

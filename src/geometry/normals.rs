@@ -1,0 +1,119 @@
+//! Vertex normals as weighted sums of the unit normals of the incident faces.
+//!
+//! `n_v ∝ Σ_f w_f n_f` over the faces f around v, then normalised. Weights: uniform
+//! (w = 1), area (w = face area), angle (w = the corner angle θ at v; Thürmer &
+//! Wüthrich 1998) and Max's (w = sin θ / (‖e1‖ ‖e2‖), e1 and e2 the two edges at v;
+//! N. Max, "Weights for computing vertex normals from facet normals", 1999 — exact for
+//! vertices on a sphere). Faces are CCW seen from outside, so normals point outward.
+
+use crate::math::DVec3;
+use crate::mesh::TriMesh;
+
+/// A normal weighting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum NormalWeights {
+    /// Every face counts the same.
+    Uniform,
+    /// By face area.
+    Area,
+    /// By the corner angle at the vertex.
+    Angle,
+    /// Max's sin θ / (‖e1‖ ‖e2‖), the lab's choice.
+    Max,
+}
+
+impl NormalWeights {
+    /// Every weighting.
+    pub const ALL: [Self; 4] = [Self::Uniform, Self::Area, Self::Angle, Self::Max];
+
+    /// The parameter value.
+    pub fn id(self) -> &'static str {
+        match self {
+            Self::Uniform => "uniform",
+            Self::Area => "area",
+            Self::Angle => "angle",
+            Self::Max => "max",
+        }
+    }
+
+    /// Parses a parameter value.
+    pub fn from_id(id: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|w| w.id() == id)
+    }
+}
+
+/// Unit vertex normals (#V); zero for a vertex in no (non-degenerate) face.
+pub fn vertex_normals(mesh: &TriMesh, weights: NormalWeights) -> Vec<DVec3> {
+    let mut sums = vec![DVec3::ZERO; mesh.vertex_count()];
+    for (f, face) in mesh.faces().iter().enumerate() {
+        let t = mesh.triangle(f);
+        let cross = (t[1] - t[0]).cross(t[2] - t[0]);
+        let area2 = cross.length();
+        if area2 == 0.0 {
+            continue;
+        }
+        let n = cross / area2;
+        for k in 0..3 {
+            let (e1, e2) = (t[(k + 1) % 3] - t[k], t[(k + 2) % 3] - t[k]);
+            let w = match weights {
+                NormalWeights::Uniform => 1.0,
+                NormalWeights::Area => 0.5 * area2,
+                NormalWeights::Angle => e1.angle_between(e2),
+                NormalWeights::Max => {
+                    let (l1, l2) = (e1.length_squared(), e2.length_squared());
+                    // sin θ / (|e1||e2|) = |e1 × e2| / (|e1|² |e2|²).
+                    e1.cross(e2).length() / (l1 * l2)
+                }
+            };
+            if w.is_finite() {
+                sums[face[k] as usize] += n * w;
+            }
+        }
+    }
+    sums.iter().map(|s| s.normalize_or_zero()).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::procedural;
+
+    #[test]
+    fn max_weights_are_exact_on_a_sphere_and_others_close() {
+        let sphere = procedural::icosphere(3);
+        for weights in NormalWeights::ALL {
+            let normals = vertex_normals(&sphere, weights);
+            let worst = sphere
+                .positions()
+                .iter()
+                .zip(&normals)
+                .map(|(p, n)| {
+                    // sin of the angle (acos is too coarse near 0); both are unit.
+                    assert!(n.dot(*p) > 0.0, "{weights:?} points inwards");
+                    p.normalize().cross(*n).length()
+                })
+                .fold(0.0, f64::max);
+            let limit = if weights == NormalWeights::Max {
+                1e-12
+            } else {
+                0.05
+            };
+            assert!(worst < limit, "{weights:?}: {worst} rad");
+        }
+    }
+
+    #[test]
+    fn cube_corner_normals_depend_on_the_weighting() {
+        let cube = procedural::cube();
+        let corner = cube
+            .positions()
+            .iter()
+            .position(|p| *p == DVec3::ONE)
+            .unwrap();
+        let angle = vertex_normals(&cube, NormalWeights::Angle)[corner];
+        // Three right angles, one per face: the diagonal.
+        assert!((angle - DVec3::ONE.normalize()).length() < 1e-12);
+        let uniform = vertex_normals(&cube, NormalWeights::Uniform)[corner];
+        assert!(uniform.is_normalized());
+    }
+}

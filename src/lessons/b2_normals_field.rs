@@ -1,0 +1,273 @@
+//! B2 — vertex normals as a vector field: four weightings compared, the lab's
+//! "normals where one mesh is inside another", and the SDF gradient beside them.
+
+use std::sync::Arc;
+
+use crate::geometry::{NormalWeights, vertex_normals};
+use crate::math::{DMat4, DVec3};
+use crate::mesh::{TriMesh, procedural};
+use crate::sdf::{self, SdfMethod, Sign};
+
+use super::{
+    Arrows, Inputs, Lesson, LessonError, LineSet, Outcome, ParamKind, ParamSpec, Params, Progress,
+    SceneMesh, Table, VertexScalars, timed,
+};
+
+/// Lesson B2: vertex normals with their weighting's effect measured.
+#[derive(Debug, Default)]
+pub struct NormalsField;
+
+/// Samples per side of the gradient plane.
+const GRADIENT_SAMPLES: usize = 24;
+
+const WEIGHTS: &[&str] = &["uniform", "area", "angle", "max"];
+
+const PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        id: "weights",
+        label: "weighting",
+        unit: "",
+        kind: ParamKind::Choice {
+            options: WEIGHTS,
+            default: "max",
+        },
+        help: "how face normals are weighted: uniform, area, corner angle, or Max's sin θ/(|e1||e2|) (the lab's)",
+    },
+    ParamSpec {
+        id: "compare",
+        label: "compare with",
+        unit: "",
+        kind: ParamKind::Choice {
+            options: WEIGHTS,
+            default: "angle",
+        },
+        help: "the mesh is coloured by the angle between the two weightings' normals",
+    },
+    ParamSpec {
+        id: "mode",
+        label: "vertices",
+        unit: "",
+        kind: ParamKind::Choice {
+            options: &["all", "inside_other"],
+            default: "all",
+        },
+        help: "all vertices, or only those inside a second mesh (negative SDF), as the lab showed them",
+    },
+    ParamSpec {
+        id: "other",
+        label: "second mesh",
+        unit: "",
+        kind: ParamKind::Choice {
+            options: &["icosphere", "cube", "torus"],
+            default: "icosphere",
+        },
+        help: "a built-in mesh placed at the centre, 0.6 × the half-diagonal in size",
+    },
+    ParamSpec {
+        id: "gradient",
+        label: "SDF gradient plane",
+        unit: "",
+        kind: ParamKind::Bool { default: false },
+        help: "also draw ∇SDF on a plane through the centre: it equals the normal at the surface",
+    },
+];
+
+fn weights_param(params: &Params, id: &str) -> NormalWeights {
+    NormalWeights::from_id(params.choice(id)).unwrap_or(NormalWeights::Max)
+}
+
+/// The second mesh of "inside_other", scaled and placed in `host`'s box.
+fn other_mesh(name: &str, host: &TriMesh) -> Result<TriMesh, LessonError> {
+    let base = procedural::builtin(name)?;
+    let b = host.bounding_box();
+    let scale = 0.6 * 0.5 * b.diagonal() / (0.5 * base.bounding_box().diagonal()).max(1e-12);
+    let center = b.center();
+    Ok(base.with_positions(
+        base.positions()
+            .iter()
+            .map(|p| center + *p * scale)
+            .collect(),
+    )?)
+}
+
+impl Lesson for NormalsField {
+    fn id(&self) -> &'static str {
+        "b2"
+    }
+    fn title(&self) -> &'static str {
+        "Vertex normals as a vector field"
+    }
+    fn params(&self) -> &'static [ParamSpec] {
+        PARAMS
+    }
+    fn markdown(&self) -> &'static str {
+        include_str!("../../lessons/b2_normals_field.md")
+    }
+    fn run(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+    ) -> Result<Outcome, LessonError> {
+        let mesh = &input.mesh;
+        let mut outcome = Outcome::default();
+        let (wa, wb) = (
+            weights_param(params, "weights"),
+            weights_param(params, "compare"),
+        );
+        let (normals, secs) = timed(|| vertex_normals(mesh, wa));
+        outcome.timing("normals", secs);
+        let other_normals = vertex_normals(mesh, wb);
+        progress.check()?;
+        let angles: Vec<f64> = normals
+            .iter()
+            .zip(&other_normals)
+            .map(|(a, b)| {
+                if *a == DVec3::ZERO || *b == DVec3::ZERO {
+                    0.0
+                } else {
+                    a.angle_between(*b).to_degrees()
+                }
+            })
+            .collect();
+        let used: Vec<f64> = angles
+            .iter()
+            .zip(&normals)
+            .filter(|(_, n)| **n != DVec3::ZERO)
+            .map(|(a, _)| *a)
+            .collect();
+        outcome.metric(
+            "angle_mean_deg",
+            used.iter().sum::<f64>() / used.len().max(1) as f64,
+            "°",
+        );
+        outcome.metric(
+            "angle_max_deg",
+            used.iter().copied().fold(0.0, f64::max),
+            "°",
+        );
+
+        let edge = {
+            let topo = crate::mesh::Topology::new(mesh);
+            topo.edges
+                .iter()
+                .map(|&[a, b]| mesh.positions()[a as usize].distance(mesh.positions()[b as usize]))
+                .sum::<f64>()
+                / topo.edges.len().max(1) as f64
+        };
+        let mut shown: Vec<usize> = (0..mesh.vertex_count())
+            .filter(|&i| normals[i] != DVec3::ZERO)
+            .collect();
+        let mut scalars = VertexScalars {
+            id: "angle_deg",
+            name: format!("angle {} vs {} (°)", wa.id(), wb.id()),
+            values: angles.clone(),
+            is_signed: false,
+        };
+        let mut inside_sdf = vec![f64::NAN; mesh.vertex_count()];
+        if params.choice("mode") == "inside_other" {
+            let other = other_mesh(params.choice("other"), mesh)?;
+            let (samples, t) =
+                sdf::signed_distance(&other, mesh.positions(), SdfMethod::Bvh, Sign::Pseudonormal);
+            outcome.timing("sdf", t.distance_secs + t.sign_secs);
+            for (i, s) in samples.iter().enumerate() {
+                inside_sdf[i] = s.sdf;
+            }
+            shown.retain(|&i| inside_sdf[i] < 0.0);
+            outcome.metric("inside_vertices", shown.len() as f64, "vertices");
+            outcome.metric(
+                "deepest_sdf",
+                shown.iter().map(|&i| inside_sdf[i]).fold(0.0, f64::min),
+                "units",
+            );
+            scalars = VertexScalars {
+                id: "sdf",
+                name: "SDF to the second mesh".into(),
+                values: inside_sdf
+                    .iter()
+                    .map(|&v| if v < 0.0 { v } else { 0.0 })
+                    .collect(),
+                is_signed: true,
+            };
+            // The second mesh as a wire cage, so the vertices inside it stay visible.
+            let topo = crate::mesh::Topology::new(&other);
+            outcome.scene.lines.push(LineSet {
+                name: format!("second mesh ({})", params.choice("other")),
+                segments: topo
+                    .edges
+                    .iter()
+                    .map(|&[a, b]| [other.positions()[a as usize], other.positions()[b as usize]])
+                    .collect(),
+                color: [0.55, 0.6, 0.7],
+            });
+        }
+        outcome.scene.meshes.insert(
+            0,
+            SceneMesh {
+                name: input.mesh_name.clone(),
+                mesh: Arc::clone(mesh),
+                scalars: Some(scalars),
+                world_from_body: DMat4::IDENTITY,
+            },
+        );
+        outcome.scene.arrows.push(Arrows {
+            name: format!("normals ({})", wa.id()),
+            origins: shown.iter().map(|&i| mesh.positions()[i]).collect(),
+            vectors: shown.iter().map(|&i| normals[i]).collect(),
+            scale: 2.0 * edge,
+        });
+
+        if params.flag("gradient") {
+            progress.report(0.7, "SDF gradient");
+            let b = mesh.bounding_box();
+            let (queries, ..) = sdf::plane_queries(&b, 1, b.center().y, GRADIENT_SAMPLES, 0.1)?;
+            let (samples, _) =
+                sdf::signed_distance(mesh, &queries, SdfMethod::Bvh, Sign::Pseudonormal);
+            // ∇SDF = ±(p − closest)/|p − closest|: a unit vector away from the surface.
+            let (origins, vectors): (Vec<DVec3>, Vec<DVec3>) = queries
+                .iter()
+                .zip(&samples)
+                .filter(|(_, s)| s.sdf != 0.0)
+                .map(|(p, s)| (*p, (*p - s.closest).normalize_or_zero() * s.sdf.signum()))
+                .unzip();
+            outcome.metric("gradient_samples", origins.len() as f64, "");
+            outcome.scene.arrows.push(Arrows {
+                name: "∇SDF".into(),
+                origins,
+                vectors,
+                scale: 0.4 * b.diagonal() / GRADIENT_SAMPLES as f64,
+            });
+        }
+
+        outcome.samples = Some(Table {
+            columns: vec![
+                "vertex",
+                "x",
+                "y",
+                "z",
+                "nx",
+                "ny",
+                "nz",
+                "angle_deg",
+                "sdf_other",
+            ],
+            rows: (0..mesh.vertex_count())
+                .map(|i| {
+                    let (p, n) = (mesh.positions()[i], normals[i]);
+                    vec![
+                        i as f64,
+                        p.x,
+                        p.y,
+                        p.z,
+                        n.x,
+                        n.y,
+                        n.z,
+                        angles[i],
+                        inside_sdf[i],
+                    ]
+                })
+                .collect(),
+        });
+        Ok(outcome)
+    }
+}
