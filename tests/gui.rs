@@ -238,3 +238,37 @@ fn the_viewport_draws_the_mesh() {
         "only {differing} pixels differ from the background at y = {cy} (x centre {cx})"
     );
 }
+
+#[test]
+fn clicking_a_plane_sample_probes_it() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("b1".into()),
+        mesh: Some("builtin:cube".into()),
+        set: vec!["resolution=21".into(), "heights=false".into()],
+        ..Default::default()
+    });
+    // The cube's centre is the middle sample of the plane y = 0.
+    let pos = h
+        .state()
+        .viewport()
+        .project(geolab::math::DVec3::ZERO)
+        .unwrap();
+    h.input_mut().events.push(egui::Event::PointerMoved(pos));
+    h.step();
+    for pressed in [true, false] {
+        h.input_mut().events.push(egui::Event::PointerButton {
+            pos,
+            button: egui::PointerButton::Primary,
+            pressed,
+            modifiers: egui::Modifiers::NONE,
+        });
+        h.step();
+    }
+    h.run_steps(2);
+    let info = h.state().probe().expect("the click probed a sample");
+    assert!(info.point.length() < 0.25, "{:?}", info.point);
+    assert!((info.value - -1.0).abs() < 0.25, "{}", info.value);
+    assert_eq!(info.crossings % 2, 1);
+    assert!(info.winding > 0.99);
+    h.get_by_label("winding number");
+}

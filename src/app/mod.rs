@@ -7,6 +7,7 @@ pub mod colormap;
 mod export;
 pub mod jobs;
 mod panels;
+pub mod probe;
 pub mod viewport;
 
 use std::path::{Path, PathBuf};
@@ -111,6 +112,8 @@ pub struct GeolabApp {
     /// Exit status for `--screenshot` runs (0 unless the run or the save failed).
     pub exit_code: Arc<Mutex<i32>>,
     has_gpu: bool,
+    prober: probe::Prober,
+    probe: Option<probe::ProbeInfo>,
     markdown: egui_commonmark::CommonMarkCache,
 }
 
@@ -186,6 +189,8 @@ impl GeolabApp {
             },
             exit_code: Arc::new(Mutex::new(0)),
             has_gpu,
+            prober: probe::Prober::default(),
+            probe: None,
             markdown: egui_commonmark::CommonMarkCache::default(),
         };
         if !options.ignore_storage
@@ -301,6 +306,11 @@ impl GeolabApp {
     /// The error of the last failed mesh load, if the panel shows one.
     pub fn mesh_error(&self) -> Option<&str> {
         self.mesh_error.as_deref()
+    }
+
+    /// The last probe result, if the probe window is open.
+    pub fn probe(&self) -> Option<&probe::ProbeInfo> {
+        self.probe.as_ref()
     }
 
     /// The viewport state.

@@ -80,6 +80,7 @@ impl GeolabApp {
             self.toolbar_ui(ui);
             if self.has_gpu {
                 self.viewport.ui(ui);
+                self.probe_ui(ui);
             } else {
                 ui.centered_and_justified(|ui| {
                     ui.label(
@@ -536,6 +537,80 @@ impl GeolabApp {
         }
     }
 
+    /// A click on a plane sample probes it; the result is drawn over the view (sample,
+    /// closest point, pseudonormal) and listed in a small window.
+    fn probe_ui(&mut self, ui: &mut egui::Ui) {
+        if let Some((origin, dir)) = self.viewport.take_click()
+            && let Some(outcome) = &self.outcome
+        {
+            self.probe = self.prober.probe(&outcome.scene, origin, dir);
+        }
+        let Some(info) = self.probe.clone() else {
+            return;
+        };
+        let painter = ui.painter();
+        let stroke = egui::Stroke::new(2.0, Color32::from_rgb(250, 220, 60));
+        let at = |p| self.viewport.project(p);
+        if let (Some(a), Some(b)) = (at(info.point), at(info.closest)) {
+            painter.line_segment([a, b], stroke);
+            painter.circle_stroke(a, 5.0, stroke);
+            painter.circle_filled(b, 4.0, Color32::from_rgb(250, 220, 60));
+            let tip = info.closest + info.pseudonormal * (0.5 * info.distance.max(1e-9));
+            if let Some(t) = at(tip) {
+                painter.arrow(
+                    b,
+                    t - b,
+                    egui::Stroke::new(2.0, Color32::from_rgb(90, 220, 255)),
+                );
+            }
+        }
+        let mut open = true;
+        egui::Window::new("Probe")
+            .open(&mut open)
+            .resizable(false)
+            .default_pos(ui.max_rect().left_top() + egui::vec2(12.0, 40.0))
+            .show(ui.ctx(), |ui| {
+                egui::Grid::new("probe").num_columns(2).show(ui, |ui| {
+                    let v3 =
+                        |p: crate::math::DVec3| format!("({:.4}, {:.4}, {:.4})", p.x, p.y, p.z);
+                    for (k, v) in [
+                        (
+                            "sample",
+                            format!("{} at [{}, {}]", v3(info.point), info.cell[0], info.cell[1]),
+                        ),
+                        ("value", format!("{:.6}", info.value)),
+                        ("distance", format!("{:.6}", info.distance)),
+                        ("closest point", v3(info.closest)),
+                        (
+                            "feature",
+                            format!("{} of face {}", info.feature.name(), info.face),
+                        ),
+                        ("pseudonormal", v3(info.pseudonormal)),
+                        (
+                            "ray crossings",
+                            format!(
+                                "{} ({})",
+                                info.crossings,
+                                if info.crossings % 2 == 1 {
+                                    "inside"
+                                } else {
+                                    "outside"
+                                }
+                            ),
+                        ),
+                        ("winding number", format!("{:.4}", info.winding)),
+                    ] {
+                        ui.label(k);
+                        ui.label(v);
+                        ui.end_row();
+                    }
+                });
+            });
+        if !open {
+            self.probe = None;
+        }
+    }
+
     fn help_ui(&mut self, ctx: &egui::Context) {
         let mut open = true;
         egui::Window::new("Keyboard")
@@ -556,6 +631,10 @@ impl GeolabApp {
                         ("Ctrl+E", "export the run"),
                         ("F1 / ?", "this help"),
                         ("drag", "orbit; right drag or Shift+drag pans; scroll zooms"),
+                        (
+                            "click",
+                            "probe a plane sample (closest point, feature, normal, sign tests)",
+                        ),
                     ] {
                         ui.label(RichText::new(key).strong());
                         ui.label(what);

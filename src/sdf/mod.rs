@@ -16,7 +16,7 @@ use crate::spatial::{Bvh, VertexKdTree};
 
 pub use point_triangle::{ClosestPoint, Feature, closest_point_triangle};
 pub use queries::{QueryError, grid_queries, plane_queries, read_points_csv};
-pub use sign::{FAST_WINDING_BETA, Sign, Signer, solid_angle};
+pub use sign::{FAST_WINDING_BETA, PARITY_RAY, Sign, Signer, solid_angle};
 
 /// How the unsigned distance is found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]

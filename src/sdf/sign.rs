@@ -19,6 +19,9 @@ const RAYS: [DVec3; 3] = [
     DVec3::new(0.123_456_7, -0.577_215_7, 0.807_412_3),
 ];
 
+/// The ray of `RayParity`, for tools that show its crossings.
+pub const PARITY_RAY: DVec3 = RAYS[0];
+
 /// Accuracy parameter β of the fast winding number: a node is used as one dipole when
 /// the query is farther than β times its radius.
 pub const FAST_WINDING_BETA: f64 = 2.0;

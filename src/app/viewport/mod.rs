@@ -65,6 +65,8 @@ pub struct Viewport {
     pub last_frame: Option<FrameParams>,
     /// Why the scene could not be uploaded (too large for the GPU's limits).
     pub upload_error: Option<String>,
+    /// The world ray under the last click (origin, unit direction), until taken.
+    clicked_ray: Option<(crate::math::DVec3, crate::math::DVec3)>,
 }
 
 impl Default for Viewport {
@@ -83,6 +85,7 @@ impl Default for Viewport {
             pixels_per_point: 1.0,
             last_frame: None,
             upload_error: None,
+            clicked_ray: None,
         }
     }
 }
@@ -117,6 +120,25 @@ impl Viewport {
     /// The uploaded geometry.
     pub fn geometry(&self) -> &SceneGeometry {
         &self.geometry
+    }
+
+    /// The world ray of the last click in the view, once.
+    pub fn take_click(&mut self) -> Option<(crate::math::DVec3, crate::math::DVec3)> {
+        self.clicked_ray.take()
+    }
+
+    /// Where a world point appears on screen in the last frame (None behind the eye).
+    pub fn project(&self, p: crate::math::DVec3) -> Option<egui::Pos2> {
+        let (frame, rect) = (self.last_frame.as_ref()?, self.rect?);
+        let clip = frame.clip_from_world * p.as_vec3().extend(1.0);
+        if clip.w <= 0.0 {
+            return None;
+        }
+        let ndc = clip.truncate() / clip.w;
+        Some(egui::pos2(
+            rect.left() + (ndc.x + 1.0) * 0.5 * rect.width(),
+            rect.top() + (1.0 - ndc.y) * 0.5 * rect.height(),
+        ))
     }
 
     /// Uploads the geometry if it changed (needs the app's wgpu state).
@@ -178,6 +200,25 @@ impl Viewport {
         }
         if response.double_clicked() {
             self.fit();
+        } else if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let clip = self
+                .camera
+                .clip_from_world(rect.width() / rect.height().max(1.0));
+            let x = (pos.x - rect.left()) / rect.width() * 2.0 - 1.0;
+            let y = 1.0 - (pos.y - rect.top()) / rect.height() * 2.0;
+            let inverse = clip.inverse();
+            let near = inverse
+                .project_point3(glam::Vec3::new(x, y, 0.0))
+                .as_dvec3();
+            let far = inverse
+                .project_point3(glam::Vec3::new(x, y, 1.0))
+                .as_dvec3();
+            let dir = (far - near).normalize_or_zero();
+            if dir != crate::math::DVec3::ZERO {
+                self.clicked_ray = Some((near, dir));
+            }
         }
         if self.playing
             && let Some(animation) = &self.animation
