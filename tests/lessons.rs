@@ -388,7 +388,7 @@ fn lesson_texts_quote_measured_figures() {
     close(metric("a3", 5, "eigenvalue_max"), 1.47, 0.005);
     close(metric("b1", 4, "vertex_error_max"), 2.2, 0.005);
     close(metric("b1", 4, "vertex_error_max_over_edge"), 0.64, 0.005);
-    close(metric("b1", 3, "max_diff_from_exact"), 0.0, 0.0);
+    close(metric("b1", 3, "max_diff_from_brute"), 0.0, 0.0);
     close(metric("b1", 5, "sign_disagreements"), 0.0, 0.0);
     close(metric("b2", 1, "angle_mean_deg"), 5.0, 0.05);
     close(metric("b2", 1, "angle_max_deg"), 46.0, 0.1);

@@ -42,7 +42,9 @@ fn exact_methods_agree_with_brute_force_on_every_closed_shared_mesh() {
         if !health_report(&mesh).is_closed {
             continue;
         }
-        let q = box_points(&mesh, 60, 3);
+        // Fewer queries on the 467k-face mesh: brute force is O(F) per query.
+        let n = if mesh.face_count() > 200_000 { 12 } else { 60 };
+        let q = box_points(&mesh, n, 3);
         let diag = mesh.bounding_box().diagonal();
         let (brute, _) = signed_distance(&mesh, &q, SdfMethod::BruteForce, Sign::WindingNumber);
         let (bvh, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::Pseudonormal);
@@ -57,33 +59,41 @@ fn exact_methods_agree_with_brute_force_on_every_closed_shared_mesh() {
         }
         checked += 1;
     }
-    assert!(checked >= 8, "only {checked} closed meshes checked");
+    assert!(checked >= 9, "only {checked} closed meshes checked");
 }
 
 #[test]
-fn sign_methods_agree_on_a_closed_mesh_except_at_ties() {
-    let Some(path) = common::shared_mesh("spot.obj") else {
-        return;
-    };
-    let mesh = read_obj(&path).unwrap();
-    let q = box_points(&mesh, 300, 11);
-    let (reference, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::WindingNumber);
-    for sign in [
-        Sign::Pseudonormal,
-        Sign::FastWinding,
-        Sign::RayVote,
-        Sign::RayParity,
+fn sign_methods_agree_on_closed_meshes_except_at_ties() {
+    for name in [
+        "spot.obj",
+        "torus.obj",
+        "skull.obj",
+        "armadillo_low_low.obj",
+        "bunny_closed.obj",
     ] {
-        let (s, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, sign);
-        let disagree = s
-            .iter()
-            .zip(&reference)
-            .filter(|(a, b)| a.sdf.signum() != b.sdf.signum())
-            .count();
-        assert!(
-            disagree <= 1,
-            "{sign:?} disagrees with the winding number on {disagree} of 300 points"
-        );
+        let Some(path) = common::shared_mesh(name) else {
+            continue;
+        };
+        let mesh = read_obj(&path).unwrap();
+        let q = box_points(&mesh, 200, 11);
+        let (reference, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::WindingNumber);
+        for sign in [
+            Sign::Pseudonormal,
+            Sign::FastWinding,
+            Sign::RayVote,
+            Sign::RayParity,
+        ] {
+            let (s, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, sign);
+            let disagree = s
+                .iter()
+                .zip(&reference)
+                .filter(|(a, b)| a.sdf.signum() != b.sdf.signum())
+                .count();
+            assert!(
+                disagree <= 1,
+                "{name}: {sign:?} disagrees with the winding number on {disagree} of 200 points"
+            );
+        }
     }
 }
 

@@ -81,6 +81,21 @@ pub(crate) fn with_threads<T: Send>(
     }
 }
 
+/// Refuses runs whose O(F)-per-query parts would take far too long.
+fn check_work(queries: usize, mesh: &TriMesh, method: SdfMethod, sign: Sign) -> anyhow::Result<()> {
+    let work = sdf::brute_work(queries, mesh.face_count(), method, sign);
+    if work > sdf::MAX_BRUTE_WORK {
+        bail!(
+            "{} + {} on {queries} queries and {} faces needs {work:.1e} triangle tests (more than {:.0e}): use --method bvh with --sign pseudonormal or fast-winding, or fewer queries",
+            method.id(),
+            sign.id(),
+            mesh.face_count(),
+            sdf::MAX_BRUTE_WORK
+        );
+    }
+    Ok(())
+}
+
 fn parse_plane(text: &str) -> anyhow::Result<(usize, f64)> {
     let (axis, offset) = text
         .split_once('=')
@@ -155,6 +170,7 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
     let sign = parse_sign(&args.sign)?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
     let q = queries(args, &mesh)?;
+    check_work(q.len(), &mesh, method, sign)?;
     let (samples, timings) = with_threads(args.threads, || {
         sdf::signed_distance(&mesh, &q, method, sign)
     })?;
@@ -280,6 +296,11 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
         );
     }
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
+    for &method in &methods {
+        for &sign in &signs {
+            check_work(args.queries * args.repeats, &mesh, method, sign)?;
+        }
+    }
     let q = bench_queries(&mesh, args.queries, args.near);
     let diag = mesh.bounding_box().diagonal();
     let (reference, _) = with_threads(args.threads, || {

@@ -113,7 +113,19 @@ mod tests {
         let angle = vertex_normals(&cube, NormalWeights::Angle)[corner];
         // Three right angles, one per face: the diagonal.
         assert!((angle - DVec3::ONE.normalize()).length() < 1e-12);
-        let uniform = vertex_normals(&cube, NormalWeights::Uniform)[corner];
-        assert!(uniform.is_normalized());
+        // Two right-angled faces at vertex 0: a large one facing +z, a small one
+        // facing +x. Uniform and angle weights split evenly; area leans to +z; Max's
+        // 1/(|e1||e2|) favours the short edges of the small face: +x.
+        let fan = TriMesh::new(
+            vec![DVec3::ZERO, DVec3::X * 10.0, DVec3::Y * 10.0, DVec3::Z],
+            vec![[0, 1, 2], [0, 2, 3]],
+        )
+        .unwrap();
+        let n = |w| vertex_normals(&fan, w)[0];
+        let even = DVec3::new(1.0, 0.0, 1.0).normalize();
+        assert!((n(NormalWeights::Uniform) - even).length() < 1e-12);
+        assert!((n(NormalWeights::Angle) - even).length() < 1e-12);
+        assert!(n(NormalWeights::Area).z > 0.99);
+        assert!(n(NormalWeights::Max).x > 0.99);
     }
 }

@@ -219,6 +219,16 @@ impl Lesson for SignedDistance {
         let (queries, origin, u, v) =
             sdf::plane_queries(&bounds, axis, offset, n, params.float("margin"))?;
 
+        let work = sdf::brute_work(queries.len(), mesh.face_count(), method, sign);
+        if work > MAX_DISAGREEMENT_WORK * 10.0 {
+            return Err(LessonError::TooLarge(format!(
+                "{} + {} on {} samples and {} faces needs {work:.1e} triangle tests: lower the samples per side, or use bvh with pseudonormal or fast-winding",
+                method.id(),
+                sign.id(),
+                queries.len(),
+                mesh.face_count()
+            )));
+        }
         progress.report(0.1, "signed distance");
         let (samples, t) = sdf::signed_distance(mesh, &queries, method, sign);
         progress.check()?;
@@ -277,14 +287,21 @@ impl Lesson for SignedDistance {
             vertex_error.iter().sum::<f64>() / q,
             "units",
         );
-        outcome.metric("vertex_error_max_over_edge", error_max / edge, "");
-        if method != SdfMethod::NearestVertexKdTree {
-            let worst = values
-                .iter()
-                .zip(&exact)
-                .map(|(a, b)| (a.abs() - b).abs())
+        if edge > 0.0 {
+            outcome.metric("vertex_error_max_over_edge", error_max / edge, "");
+        }
+        let _ = exact;
+        if method != SdfMethod::BruteForce {
+            // The method against brute force on up to 400 evenly spread samples.
+            let stride = (queries.len() / 400).max(1);
+            let worst = (0..queries.len())
+                .step_by(stride)
+                .map(|i| {
+                    let (_, c) = sdf::closest_brute_force(mesh, queries[i]);
+                    (values[i].abs() - c.distance_squared.sqrt()).abs()
+                })
                 .fold(0.0, f64::max);
-            outcome.metric("max_diff_from_exact", worst, "units");
+            outcome.metric("max_diff_from_brute", worst, "units");
         }
 
         let show = params.choice("show");

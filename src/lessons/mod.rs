@@ -66,6 +66,9 @@ pub enum LessonError {
     /// A query set could not be made.
     #[error(transparent)]
     Query(#[from] crate::sdf::QueryError),
+    /// The run would take far too long (an O(F)-per-query method on a large set).
+    #[error("{0}")]
+    TooLarge(String),
     /// An iteration blew up: the positions stopped being finite numbers.
     #[error("{0}")]
     Diverged(String),

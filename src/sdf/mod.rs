@@ -24,7 +24,7 @@ pub enum SdfMethod {
     /// Every triangle, exactly (the oracle; parallel over queries).
     BruteForce,
     /// Distance to the nearest *vertex* by kd-tree (the lab's method; not the distance
-    /// to the surface: too large by up to about half an edge).
+    /// to the surface: too large by up to the triangles' circumradius).
     NearestVertexKdTree,
     /// Exact, over a bounding volume hierarchy of the triangles.
     Bvh,
@@ -79,6 +79,22 @@ impl SdfTimings {
         self.build_secs + self.distance_secs + self.sign_secs
     }
 }
+
+/// Triangle tests that the O(F)-per-query parts of a run need: brute-force distance,
+/// and the parity, vote and exact winding signs (the BVH, kd-tree, pseudonormal and fast
+/// winding parts are not counted).
+pub fn brute_work(queries: usize, faces: usize, method: SdfMethod, sign: Sign) -> f64 {
+    let per_query = f64::from(u8::from(method == SdfMethod::BruteForce))
+        + match sign {
+            Sign::RayParity | Sign::WindingNumber => 1.0,
+            Sign::RayVote => 3.0,
+            _ => 0.0,
+        };
+    per_query * queries as f64 * faces as f64
+}
+
+/// The most O(F) triangle tests one run may ask for (minutes of work on 2 cores).
+pub const MAX_BRUTE_WORK: f64 = 2e10;
 
 /// Queries per parallel task.
 const CHUNK: usize = 256;

@@ -134,12 +134,12 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
     let (xi, yi, zi) = (column("x")?, column("y")?, column("z")?);
     let mut points = Vec::new();
     for (row, record) in reader.records().enumerate() {
-        let line = row + 2;
         let record = record.map_err(|e| QueryError::Parse {
             path: name.clone(),
-            line,
+            line: e.position().map_or(row + 2, |p| p.line() as usize),
             message: e.to_string(),
         })?;
+        let line = record.position().map_or(row + 2, |p| p.line() as usize);
         let mut xyz = [0.0; 3];
         for (slot, i) in xyz.iter_mut().zip([xi, yi, zi]) {
             let text = record.get(i).unwrap_or("");

@@ -79,7 +79,8 @@ fn ray_hits(origin: DVec3, dir: DVec3, [a, b, c]: [DVec3; 3]) -> bool {
     let e2 = c - a;
     let h = dir.cross(e2);
     let det = e1.dot(h);
-    if det.abs() < 1e-300 {
+    // Parallel to the plane, relative to the triangle's scale (dir is unit).
+    if det.abs() <= 1e-14 * e1.length() * e2.length() {
         return false;
     }
     let inv = 1.0 / det;

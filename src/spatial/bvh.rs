@@ -11,6 +11,24 @@ use crate::sdf::{ClosestPoint, closest_point_triangle};
 const MAX_LEAF: usize = 4;
 /// Bins of the SAH sweep per axis.
 const BINS: usize = 12;
+/// Below this depth the build splits by SAH, then by the median.
+const SAH_DEPTH: usize = 40;
+
+/// Sorts `items` along the widest axis of their centroids and returns the middle.
+fn median_split(items: &mut [Item]) -> usize {
+    let c = Aabb::from_points(items.iter().map(|it| &it.centroid));
+    let e = c.max - c.min;
+    let axis = if e.x >= e.y && e.x >= e.z {
+        0
+    } else if e.y >= e.z {
+        1
+    } else {
+        2
+    };
+    let mid = items.len() / 2;
+    items.select_nth_unstable_by(mid, |a, b| a.centroid[axis].total_cmp(&b.centroid[axis]));
+    mid
+}
 
 /// One node: a box, and either two children or a run of triangles.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -103,13 +121,20 @@ impl Bvh {
         };
         if !items.is_empty() {
             let n = items.len();
-            bvh.build(mesh, &mut items, 0, n);
+            bvh.build(mesh, &mut items, 0, n, 0);
         }
         bvh
     }
 
     /// Builds the subtree over `items[start..end]`; returns its node index.
-    fn build(&mut self, mesh: &TriMesh, items: &mut [Item], start: usize, end: usize) -> u32 {
+    fn build(
+        &mut self,
+        mesh: &TriMesh,
+        items: &mut [Item],
+        start: usize,
+        end: usize,
+        depth: usize,
+    ) -> u32 {
         let bounds = items[start..end]
             .iter()
             .fold(Aabb::EMPTY, |b, it| union(b, it.bounds));
@@ -123,6 +148,11 @@ impl Bvh {
         let count = end - start;
         let split = if count <= MAX_LEAF {
             None
+        } else if depth >= SAH_DEPTH {
+            // Deep trees come from SAH peeling a few triangles per level off graded
+            // meshes: from here on, split at the median of the widest axis, which
+            // bounds the depth by log2(F) more levels.
+            Some(start + median_split(&mut items[start..end]))
         } else {
             self.sah_split(&mut items[start..end]).map(|m| start + m)
         };
@@ -138,8 +168,8 @@ impl Bvh {
                 node.count = count as u32;
             }
             Some(mid) => {
-                self.build(mesh, items, start, mid);
-                let right = self.build(mesh, items, mid, end);
+                self.build(mesh, items, start, mid, depth + 1);
+                let right = self.build(mesh, items, mid, end, depth + 1);
                 self.nodes[index as usize].start_or_right = right;
             }
         }
@@ -241,12 +271,10 @@ impl Bvh {
                 closest: closest_point_triangle(p, self.triangles[s as usize]),
             });
         let mut best2 = best.map_or(f64::INFINITY, |b| b.closest.distance_squared);
-        let mut stack: [(u32, f64); 64] = [(0, 0.0); 64];
-        let mut top = 1;
-        stack[0] = (0, self.nodes[0].distance_squared(p));
-        while top > 0 {
-            top -= 1;
-            let (index, d2) = stack[top];
+        // A growable stack: no node is ever dropped, however deep the tree.
+        let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
+        stack.push((0, self.nodes[0].distance_squared(p)));
+        while let Some((index, d2)) = stack.pop() {
             if d2 >= best2 {
                 continue;
             }
@@ -275,21 +303,18 @@ impl Bvh {
             } else {
                 (right, dr, left, dl)
             };
-            if df < best2 && top < stack.len() {
-                stack[top] = (far, df);
-                top += 1;
+            if df < best2 {
+                stack.push((far, df));
             }
-            if dn < best2 && top < stack.len() {
-                stack[top] = (near, dn);
-                top += 1;
+            if dn < best2 {
+                stack.push((near, dn));
             }
         }
         best
     }
 
     /// Panics unless every node's box contains its children's boxes and its triangles,
-    /// every face appears in exactly one leaf, and the tree is within the traversal
-    /// stack's depth.
+    /// every face appears in exactly one leaf, and the depth stays bounded.
     pub fn assert_well_formed(&self, mesh: &TriMesh) {
         let mut seen = vec![false; mesh.face_count()];
         let contains = |outer: &BvhNode, min: DVec3, max: DVec3| {
@@ -297,7 +322,10 @@ impl Bvh {
         };
         let mut stack = vec![(0usize, 1usize)];
         while let Some((i, depth)) = stack.pop() {
-            assert!(depth < 64, "tree deeper than the traversal stack");
+            assert!(
+                depth < SAH_DEPTH + 64,
+                "tree deeper than the median fallback allows"
+            );
             let node = &self.nodes[i];
             if node.is_leaf() {
                 let first = node.start_or_right as usize;
@@ -333,6 +361,35 @@ mod tests {
     use crate::mesh::procedural;
 
     #[test]
+    fn graded_meshes_stay_shallow_and_exact() {
+        // A strip of triangles whose sizes halve one after another: SAH peels them off
+        // one per level; the median fallback keeps the tree shallow.
+        let mut positions = Vec::new();
+        let mut faces = Vec::new();
+        let mut x = 0.0;
+        for k in 0..300u32 {
+            let w = 0.5f64.powi((k % 60) as i32) + 1e-3;
+            positions.extend([
+                DVec3::new(x, 0.0, 0.0),
+                DVec3::new(x + w, 0.0, 0.0),
+                DVec3::new(x, 1.0, 0.1 * k as f64),
+            ]);
+            faces.push([3 * k, 3 * k + 1, 3 * k + 2]);
+            x += w;
+        }
+        let mesh = TriMesh::new(positions, faces).unwrap();
+        let bvh = Bvh::new(&mesh);
+        bvh.assert_well_formed(&mesh);
+        for k in 0..50 {
+            let p = DVec3::new(k as f64 * 0.1, 0.5, 3.0);
+            let brute = (0..mesh.face_count())
+                .map(|f| closest_point_triangle(p, mesh.triangle(f)).distance_squared)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(bvh.closest(p).unwrap().closest.distance_squared, brute);
+        }
+    }
+
+    #[test]
     fn well_formed_and_exact_against_brute_force() {
         for mesh in [
             procedural::bumpy(),
@@ -354,6 +411,12 @@ mod tests {
                 let t = DVec3::new(next(), next(), next()) * 1.4 - DVec3::splat(0.2);
                 let p = b.min + (b.max - b.min) * t;
                 let hit = bvh.closest(p).unwrap();
+                // Any seed gives the same distance, to the bit.
+                let seeded = bvh.closest_seeded(p, Some(17)).unwrap();
+                assert_eq!(
+                    seeded.closest.distance_squared,
+                    hit.closest.distance_squared
+                );
                 let brute = (0..mesh.face_count())
                     .map(|f| closest_point_triangle(p, mesh.triangle(f)).distance_squared)
                     .fold(f64::INFINITY, f64::min);

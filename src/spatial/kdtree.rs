@@ -66,13 +66,17 @@ mod tests {
 
     #[test]
     fn nearest_vertex_matches_brute_force() {
-        let mesh = procedural::bumpy();
+        // An unreferenced vertex right at the queries' centre must never be returned.
+        let bumpy = procedural::bumpy();
+        let mut positions = bumpy.positions().to_vec();
+        positions.push(DVec3::ZERO);
+        let mesh = TriMesh::new(positions, bumpy.faces().to_vec()).unwrap();
         let tree = VertexKdTree::new(&mesh);
         for k in 0..200 {
             let t = k as f64 * 0.37;
             let p = DVec3::new(t.sin() * 1.3, (t * 1.7).cos() * 1.2, (t * 0.3).sin());
             let (v, _, d2) = tree.nearest(p).unwrap();
-            let brute = mesh
+            let brute = bumpy
                 .positions()
                 .iter()
                 .map(|q| q.distance_squared(p))
