@@ -46,6 +46,12 @@ fn exact_methods_agree_with_brute_force_on_every_closed_shared_mesh() {
         let n = if mesh.face_count() > 200_000 { 12 } else { 60 };
         let q = box_points(&mesh, n, 3);
         let diag = mesh.bounding_box().diagonal();
+        // Unsigned: the same minimum over the same triangles, to the bit.
+        let (brute_u, _) = signed_distance(&mesh, &q, SdfMethod::BruteForce, Sign::None);
+        let (bvh_u, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::None);
+        for (a, b) in brute_u.iter().zip(&bvh_u) {
+            assert_eq!(a.sdf.to_bits(), b.sdf.to_bits(), "{}", path.display());
+        }
         let (brute, _) = signed_distance(&mesh, &q, SdfMethod::BruteForce, Sign::WindingNumber);
         let (bvh, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::Pseudonormal);
         for (i, (a, b)) in brute.iter().zip(&bvh).enumerate() {
