@@ -4,7 +4,6 @@
 use std::sync::Arc;
 
 use crate::geometry::{Laplacian, differential_coordinates, farthest_point_anchors, reconstruct};
-use crate::mesh::Topology;
 
 use super::{
     Arrows, Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress,
@@ -85,13 +84,7 @@ impl Lesson for DifferentialCoordinates {
         let max = referenced.iter().copied().fold(0.0, f64::max);
         outcome.metric("delta_norm_mean", mean, "units");
         outcome.metric("delta_norm_max", max, "units");
-        let topo = Topology::new(mesh);
-        let edge_length_mean = topo
-            .edges
-            .iter()
-            .map(|&[a, b]| mesh.positions()[a as usize].distance(mesh.positions()[b as usize]))
-            .sum::<f64>()
-            / topo.edges.len().max(1) as f64;
+        let edge_length_mean = crate::mesh::mean_edge_length(mesh);
         outcome.metric("edge_length_mean", edge_length_mean, "units");
         outcome.metric("delta_norm_mean_relative", mean / edge_length_mean, "");
 

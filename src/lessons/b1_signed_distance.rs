@@ -279,7 +279,7 @@ impl Lesson for SignedDistance {
             (err, exact)
         });
         outcome.timing("error_map", secs);
-        let edge = mean_edge_length(mesh);
+        let edge = crate::mesh::mean_edge_length(mesh);
         let error_max = vertex_error.iter().copied().fold(0.0, f64::max);
         outcome.metric("vertex_error_max", error_max, "units");
         outcome.metric(
@@ -406,15 +406,6 @@ impl Lesson for SignedDistance {
         });
         Ok(outcome)
     }
-}
-
-fn mean_edge_length(mesh: &TriMesh) -> f64 {
-    let topo = crate::mesh::Topology::new(mesh);
-    topo.edges
-        .iter()
-        .map(|&[a, b]| mesh.positions()[a as usize].distance(mesh.positions()[b as usize]))
-        .sum::<f64>()
-        / topo.edges.len().max(1) as f64
 }
 
 /// For each sample, how many of parity, vote, pseudonormal and fast winding disagree

@@ -147,14 +147,7 @@ impl Lesson for NormalsField {
             "°",
         );
 
-        let edge = {
-            let topo = crate::mesh::Topology::new(mesh);
-            topo.edges
-                .iter()
-                .map(|&[a, b]| mesh.positions()[a as usize].distance(mesh.positions()[b as usize]))
-                .sum::<f64>()
-                / topo.edges.len().max(1) as f64
-        };
+        let edge = crate::mesh::mean_edge_length(mesh);
         let mut shown: Vec<usize> = (0..mesh.vertex_count())
             .filter(|&i| normals[i] != DVec3::ZERO)
             .collect();

@@ -84,6 +84,18 @@ pub fn centroid_of(positions: &[DVec3], faces: &[[u32; 3]]) -> DVec3 {
     }
 }
 
+/// Mean length of the mesh's unique edges (0 for a mesh whose faces are all
+/// degenerate to points).
+pub fn mean_edge_length(mesh: &TriMesh) -> f64 {
+    let topo = super::Topology::new(mesh);
+    let p = mesh.positions();
+    topo.edges
+        .iter()
+        .map(|&[a, b]| p[a as usize].distance(p[b as usize]))
+        .sum::<f64>()
+        / topo.edges.len().max(1) as f64
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -95,6 +107,14 @@ mod tests {
         assert!((signed_volume(&cube) - 8.0).abs() < 1e-12);
         assert!((area(&cube) - 24.0).abs() < 1e-12);
         assert!(centroid(&cube).length() < 1e-12);
+    }
+
+    #[test]
+    fn mean_edge_of_the_cube() {
+        // 2 × 2 grid per side: 48 unit edges and 24 face diagonals of √2 … the mean of
+        // the 72 unique edges is (48 + 24√2) / 72.
+        let expected = (48.0 + 24.0 * 2f64.sqrt()) / 72.0;
+        assert!((mean_edge_length(&procedural::cube()) - expected).abs() < 1e-12);
     }
 
     #[test]

@@ -14,7 +14,9 @@ mod topology;
 mod trimesh;
 
 pub use error::MeshError;
-pub use measure::{area, area_of, centroid, centroid_of, face_area, signed_volume, volume_of};
+pub use measure::{
+    area, area_of, centroid, centroid_of, face_area, mean_edge_length, signed_volume, volume_of,
+};
 pub use obj::{parse_obj, read_obj, write_obj};
 pub use ply::write_ply;
 pub use source::{BUILTIN_PREFIX, load_mesh};
