@@ -127,27 +127,15 @@ pub fn signed_distance(
     timings.build_secs = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let unsigned: Vec<SdfSample> = match (method, &bvh) {
-        (SdfMethod::Bvh, Some(bvh)) => bvh_distances(bvh, queries),
+    let unsigned: Vec<SdfSample> = match (method, &bvh, &kdtree) {
+        (SdfMethod::Bvh, Some(bvh), _) => bvh_distances(bvh, queries),
+        (SdfMethod::NearestVertexKdTree, _, Some(tree)) => kdtree_distances(tree, queries),
         _ => queries
             .par_chunks(CHUNK)
             .flat_map_iter(|chunk| {
-                chunk.iter().map(|&p| match method {
-                    SdfMethod::NearestVertexKdTree => {
-                        match kdtree.as_ref().and_then(|t| t.nearest(p)) {
-                            Some((v, q, d2)) => SdfSample {
-                                sdf: d2.sqrt(),
-                                closest: q,
-                                feature: Feature::Vertex(0),
-                                index: v,
-                            },
-                            None => unreachable!("a TriMesh has at least one referenced vertex"),
-                        }
-                    }
-                    _ => {
-                        let (face, c) = closest_brute_force(mesh, p);
-                        sample(c, face)
-                    }
+                chunk.iter().map(|&p| {
+                    let (face, c) = closest_brute_force(mesh, p);
+                    sample(c, face)
                 })
             })
             .collect(),
@@ -193,14 +181,14 @@ fn morton(x: u64, y: u64, z: u64) -> u64 {
     spread(x) | spread(y) << 1 | spread(z) << 2
 }
 
-/// Exact distances over the BVH. Queries are visited in Morton order so that each one
-/// starts from the previous query's closest triangle, which bounds the search tightly
-/// from the start; results come back in input order.
-fn bvh_distances(bvh: &Bvh, queries: &[DVec3]) -> Vec<SdfSample> {
+/// The query indices sorted along a Morton (Z-order) curve: consecutive queries are
+/// close in space, so they touch the same parts of a tree (cache) and the previous
+/// answer is a good start for the next.
+fn morton_order(queries: &[DVec3]) -> Vec<u32> {
     let bounds = crate::math::Aabb::from_points(queries);
     let extent = (bounds.max - bounds.min).max(DVec3::splat(f64::MIN_POSITIVE));
     let scale = DVec3::splat(((1u64 << 21) - 1) as f64) / extent;
-    let mut order: Vec<(u64, u32)> = queries
+    let mut keyed: Vec<(u64, u32)> = queries
         .iter()
         .enumerate()
         .map(|(i, p)| {
@@ -208,7 +196,27 @@ fn bvh_distances(bvh: &Bvh, queries: &[DVec3]) -> Vec<SdfSample> {
             (morton(g.x as u64, g.y as u64, g.z as u64), i as u32)
         })
         .collect();
-    order.par_sort_unstable_by_key(|&(key, _)| key);
+    keyed.par_sort_unstable_by_key(|&(key, _)| key);
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// Runs `answer(query, state)` over the queries in Morton order, in parallel chunks that
+/// each carry a `state` from one query to the next; results come back in input order.
+fn in_morton_order<S: Default>(
+    queries: &[DVec3],
+    answer: impl Fn(DVec3, &mut S) -> SdfSample + Sync,
+) -> Vec<SdfSample> {
+    let order = morton_order(queries);
+    let computed: Vec<(u32, SdfSample)> = order
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            let mut state = S::default();
+            let answer = &answer;
+            chunk
+                .iter()
+                .map(move |&i| (i, answer(queries[i as usize], &mut state)))
+        })
+        .collect();
     let mut out = vec![
         SdfSample {
             sdf: 0.0,
@@ -218,26 +226,37 @@ fn bvh_distances(bvh: &Bvh, queries: &[DVec3]) -> Vec<SdfSample> {
         };
         queries.len()
     ];
-    let computed: Vec<(u32, SdfSample)> = order
-        .par_chunks(CHUNK)
-        .flat_map_iter(|chunk| {
-            let mut seed = None;
-            chunk.iter().map(move |&(_, i)| {
-                let hit = bvh.closest_seeded(queries[i as usize], seed);
-                match hit {
-                    Some(h) => {
-                        seed = Some(h.leaf_index);
-                        (i, sample(h.closest, h.face))
-                    }
-                    None => unreachable!("a TriMesh has at least one face"),
-                }
-            })
-        })
-        .collect();
     for (i, s) in computed {
         out[i as usize] = s;
     }
     out
+}
+
+/// Exact distances over the BVH, each query starting from the previous (Morton-ordered)
+/// query's closest triangle, which bounds the search tightly from the start.
+fn bvh_distances(bvh: &Bvh, queries: &[DVec3]) -> Vec<SdfSample> {
+    in_morton_order(queries, |p, seed: &mut Option<u32>| {
+        match bvh.closest_seeded(p, *seed) {
+            Some(h) => {
+                *seed = Some(h.leaf_index);
+                sample(h.closest, h.face)
+            }
+            None => unreachable!("a TriMesh has at least one face"),
+        }
+    })
+}
+
+/// Nearest-vertex distances over the kd-tree, in Morton order for cache locality.
+fn kdtree_distances(tree: &VertexKdTree, queries: &[DVec3]) -> Vec<SdfSample> {
+    in_morton_order(queries, |p, _: &mut ()| match tree.nearest(p) {
+        Some((v, q, d2)) => SdfSample {
+            sdf: d2.sqrt(),
+            closest: q,
+            feature: Feature::Vertex(0),
+            index: v,
+        },
+        None => unreachable!("a TriMesh has at least one referenced vertex"),
+    })
 }
 
 fn sample(c: ClosestPoint, face: u32) -> SdfSample {
