@@ -1,0 +1,59 @@
+//! Criterion benches: BVH build and signed distance (bvh + pseudonormal, bvh +
+//! fast-winding, kd-tree) on 20,000 deterministic queries in the box grown by 10 %, on a
+//! built-in mesh and on `../shared/meshes/armadillo.obj` when present.
+
+use std::hint::black_box;
+use std::path::Path;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use geolab::math::DVec3;
+use geolab::mesh::{TriMesh, load_mesh};
+use geolab::sdf::{SdfMethod, Sign, signed_distance};
+use geolab::spatial::Bvh;
+
+fn queries(mesh: &TriMesh, n: usize) -> Vec<DVec3> {
+    let b = mesh.bounding_box();
+    let pad = DVec3::splat(0.1 * b.diagonal());
+    let (lo, hi) = (b.min - pad, b.max + pad);
+    let mut s = 0x5EEDu64;
+    let mut next = move || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    (0..n)
+        .map(|_| lo + (hi - lo) * DVec3::new(next(), next(), next()))
+        .collect()
+}
+
+fn sdf(c: &mut Criterion) {
+    let mut meshes = Vec::new();
+    if let Ok(m) = load_mesh("builtin:skittle") {
+        meshes.push(("skittle".to_owned(), m));
+    }
+    let arm = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/meshes/armadillo.obj");
+    match load_mesh(&arm.to_string_lossy()) {
+        Ok(m) => meshes.push(("armadillo".to_owned(), m)),
+        Err(e) => eprintln!("skipping armadillo ({e})"),
+    }
+    for (name, mesh) in &meshes {
+        let q = queries(mesh, 20_000);
+        c.bench_function(&format!("bvh_build/{name}"), |b| {
+            b.iter(|| black_box(Bvh::new(mesh)))
+        });
+        for (method, sign) in [
+            (SdfMethod::Bvh, Sign::Pseudonormal),
+            (SdfMethod::Bvh, Sign::FastWinding),
+            (SdfMethod::NearestVertexKdTree, Sign::None),
+        ] {
+            c.bench_function(
+                &format!("sdf_20k/{}+{}/{name}", method.id(), sign.id()),
+                |b| b.iter(|| black_box(signed_distance(mesh, &q, method, sign))),
+            );
+        }
+    }
+}
+
+criterion_group!(benches, sdf);
+criterion_main!(benches);
