@@ -8,23 +8,11 @@ use std::path::Path;
 use criterion::{Criterion, criterion_group, criterion_main};
 use geolab::math::DVec3;
 use geolab::mesh::{TriMesh, load_mesh};
-use geolab::sdf::{SdfMethod, Sign, signed_distance};
+use geolab::sdf::{SdfMethod, Sign, box_queries, signed_distance};
 use geolab::spatial::Bvh;
 
 fn queries(mesh: &TriMesh, n: usize) -> Vec<DVec3> {
-    let b = mesh.bounding_box();
-    let pad = DVec3::splat(0.1 * b.diagonal());
-    let (lo, hi) = (b.min - pad, b.max + pad);
-    let mut s = 0x5EEDu64;
-    let mut next = move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
-    (0..n)
-        .map(|_| lo + (hi - lo) * DVec3::new(next(), next(), next()))
-        .collect()
+    box_queries(&mesh.bounding_box(), n, 0x5EED)
 }
 
 fn sdf(c: &mut Criterion) {

@@ -10,19 +10,7 @@ use geolab::spatial::Bvh;
 
 /// Deterministic points in the box grown by 10 %.
 fn box_points(mesh: &TriMesh, n: usize, seed: u64) -> Vec<DVec3> {
-    let b = mesh.bounding_box();
-    let pad = DVec3::splat(0.1 * b.diagonal());
-    let (lo, hi) = (b.min - pad, b.max + pad);
-    let mut s = seed;
-    let mut next = move || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
-    (0..n)
-        .map(|_| lo + (hi - lo) * DVec3::new(next(), next(), next()))
-        .collect()
+    geolab::sdf::box_queries(&mesh.bounding_box(), n, seed)
 }
 
 #[test]

@@ -236,39 +236,30 @@ pub struct BenchSdfArgs {
     pub out: PathBuf,
 }
 
-/// Deterministic query points: uniform in the grown box, or near the surface.
+/// Deterministic query points: uniform in the box grown by 10 %, or within ±`near` ×
+/// diagonal of random surface points.
 pub fn bench_queries(mesh: &TriMesh, n: usize, near: Option<f64>) -> Vec<DVec3> {
-    let mut seed = 0x5EED_u64;
-    let mut next = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64
-    };
+    const SEED: u64 = 0x5EED;
     let b = mesh.bounding_box();
+    let Some(band) = near else {
+        return sdf::box_queries(&b, n, SEED);
+    };
     let diag = b.diagonal();
-    match near {
-        None => {
-            let pad = DVec3::splat(0.1 * diag);
-            let (lo, hi) = (b.min - pad, b.max + pad);
-            (0..n)
-                .map(|_| lo + (hi - lo) * DVec3::new(next(), next(), next()))
-                .collect()
-        }
-        Some(band) => (0..n)
-            .map(|_| {
-                let f = ((next() * mesh.face_count() as f64) as usize).min(mesh.face_count() - 1);
-                let [a, bb, c] = mesh.triangle(f);
-                let (mut u, mut v) = (next(), next());
-                if u + v > 1.0 {
-                    (u, v) = (1.0 - u, 1.0 - v);
-                }
-                let p = a + (bb - a) * u + (c - a) * v;
-                let n = (bb - a).cross(c - a).normalize_or_zero();
-                p + n * ((2.0 * next() - 1.0) * band * diag)
-            })
-            .collect(),
-    }
+    let mut random = sdf::UnitRandom::new(SEED);
+    (0..n)
+        .map(|_| {
+            let f = ((random.next_f64() * mesh.face_count() as f64) as usize)
+                .min(mesh.face_count() - 1);
+            let [a, bb, c] = mesh.triangle(f);
+            let (mut u, mut v) = (random.next_f64(), random.next_f64());
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            let p = a + (bb - a) * u + (c - a) * v;
+            let n = (bb - a).cross(c - a).normalize_or_zero();
+            p + n * ((2.0 * random.next_f64() - 1.0) * band * diag)
+        })
+        .collect()
 }
 
 pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {

@@ -15,7 +15,9 @@ use crate::mesh::TriMesh;
 use crate::spatial::{Bvh, VertexKdTree};
 
 pub use point_triangle::{ClosestPoint, Feature, closest_point_triangle};
-pub use queries::{QueryError, grid_queries, plane_queries, read_points_csv};
+pub use queries::{
+    QueryError, UnitRandom, box_queries, grid_queries, plane_queries, read_points_csv,
+};
 pub use sign::{FAST_WINDING_BETA, PARITY_RAY, Sign, Signer, solid_angle};
 
 /// How the unsigned distance is found.

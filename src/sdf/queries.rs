@@ -31,6 +31,41 @@ pub enum QueryError {
     Invalid(String),
 }
 
+/// Deterministic uniform numbers in [0, 1) from a 64-bit linear congruential generator
+/// (Knuth's MMIX constants): reproducible query sets for benches and tests without a
+/// random-number crate.
+#[derive(Debug, Clone)]
+pub struct UnitRandom(u64);
+
+impl UnitRandom {
+    /// A generator starting from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// The next number in [0, 1) (53 random bits).
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// `n` deterministic points, uniform in `bounds` grown by 10 % of its diagonal on every
+/// side (the query set of the speed targets).
+pub fn box_queries(bounds: &Aabb, n: usize, seed: u64) -> Vec<DVec3> {
+    let b = grown(bounds, 0.1);
+    let mut random = UnitRandom::new(seed);
+    (0..n)
+        .map(|_| {
+            let t = DVec3::new(random.next_f64(), random.next_f64(), random.next_f64());
+            b.min + (b.max - b.min) * t
+        })
+        .collect()
+}
+
 /// The box `bounds` grown by `margin` times its diagonal on every side.
 fn grown(bounds: &Aabb, margin: f64) -> Aabb {
     let pad = DVec3::splat(bounds.diagonal() * margin);
