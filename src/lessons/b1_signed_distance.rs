@@ -6,7 +6,7 @@ use std::sync::Arc;
 use crate::math::DVec3;
 use crate::mesh::TriMesh;
 use crate::sdf::{self, SdfMethod, Sign, Signer};
-use crate::spatial::{Bvh, VertexKdTree};
+use crate::spatial::Bvh;
 
 use super::{
     Inputs, Lesson, LessonError, LineSet, Outcome, ParamKind, ParamSpec, Params, Progress,
@@ -261,22 +261,26 @@ impl Lesson for SignedDistance {
 
         // The lab's nearest-vertex distance against the exact one, on every sample.
         progress.report(0.4, "nearest-vertex error map");
-        let ((vertex_error, exact), secs) = timed(|| {
-            let bvh = Bvh::new(mesh);
-            let tree = VertexKdTree::new(mesh);
-            let exact: Vec<f64> = queries
-                .iter()
-                .map(|&p| {
-                    bvh.closest(p)
-                        .map_or(f64::NAN, |h| h.closest.distance_squared.sqrt())
-                })
-                .collect();
-            let err = queries
+        // The run already has one of the two distances (exact, or nearest vertex); only
+        // the other one is computed.
+        let (vertex_error, secs) = timed(|| {
+            let unsigned = |m| -> Vec<f64> {
+                sdf::signed_distance(mesh, &queries, m, Sign::None)
+                    .0
+                    .iter()
+                    .map(|s| s.sdf)
+                    .collect()
+            };
+            let own: Vec<f64> = values.iter().map(|v| v.abs()).collect();
+            let (exact, nearest_vertex) = match method {
+                SdfMethod::NearestVertexKdTree => (unsigned(SdfMethod::Bvh), own),
+                _ => (own, unsigned(SdfMethod::NearestVertexKdTree)),
+            };
+            nearest_vertex
                 .iter()
                 .zip(&exact)
-                .map(|(&p, e)| tree.nearest(p).map_or(f64::NAN, |(_, _, d2)| d2.sqrt() - e))
-                .collect::<Vec<f64>>();
-            (err, exact)
+                .map(|(v, e)| v - e)
+                .collect::<Vec<f64>>()
         });
         outcome.timing("error_map", secs);
         let edge = crate::mesh::mean_edge_length(mesh);
@@ -290,7 +294,6 @@ impl Lesson for SignedDistance {
         if edge > 0.0 {
             outcome.metric("vertex_error_max_over_edge", error_max / edge, "");
         }
-        let _ = exact;
         if method != SdfMethod::BruteForce {
             // The method against brute force on up to 400 evenly spread samples.
             let stride = (queries.len() / 400).max(1);
