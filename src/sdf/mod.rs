@@ -12,9 +12,11 @@ use rayon::prelude::*;
 
 use crate::math::DVec3;
 use crate::mesh::TriMesh;
-use crate::spatial::{Bvh, VertexKdTree};
+use crate::spatial::{Bvh, QueryScratch, VertexKdTree};
 
-pub use point_triangle::{ClosestPoint, Feature, closest_point_triangle};
+pub use point_triangle::{
+    ClosestPoint, Feature, closest_point_regular, closest_point_triangle, is_degenerate,
+};
 pub use queries::{
     QueryError, UnitRandom, box_queries, grid_queries, plane_queries, read_points_csv,
 };
@@ -237,15 +239,18 @@ fn in_morton_order<S: Default>(
 /// Exact distances over the BVH, each query starting from the previous (Morton-ordered)
 /// query's closest triangle, which bounds the search tightly from the start.
 fn bvh_distances(bvh: &Bvh, queries: &[DVec3]) -> Vec<SdfSample> {
-    in_morton_order(queries, |p, seed: &mut Option<u32>| {
-        match bvh.closest_seeded(p, *seed) {
+    in_morton_order(
+        queries,
+        |p, (seed, scratch): &mut (Option<u32>, QueryScratch)| match bvh
+            .closest_with(p, *seed, scratch)
+        {
             Some(h) => {
                 *seed = Some(h.leaf_index);
                 sample(h.closest, h.face)
             }
             None => unreachable!("a TriMesh has at least one face"),
-        }
-    })
+        },
+    )
 }
 
 /// Nearest-vertex distances over the kd-tree, in Morton order for cache locality.

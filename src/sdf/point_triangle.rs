@@ -90,7 +90,16 @@ fn closest_on_edges(p: DVec3, corners: [DVec3; 3]) -> ClosestPoint {
 /// assert_eq!(c.feature, Feature::Face);
 /// assert_eq!(c.distance_squared, 4.0);
 /// ```
-pub fn closest_point_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> ClosestPoint {
+pub fn closest_point_triangle(p: DVec3, triangle: [DVec3; 3]) -> ClosestPoint {
+    if is_degenerate(triangle) {
+        return closest_on_edges(p, triangle);
+    }
+    closest_point_regular(p, triangle)
+}
+
+/// Whether the triangle has zero or nearly zero area, where the Voronoi tests of
+/// [`closest_point_regular`] would divide by about 0 (NaN also counts as degenerate).
+pub fn is_degenerate([a, b, c]: [DVec3; 3]) -> bool {
     let ab = b - a;
     let ac = c - a;
     let normal2 = ab.cross(ac).length_squared();
@@ -98,11 +107,14 @@ pub fn closest_point_triangle(p: DVec3, [a, b, c]: [DVec3; 3]) -> ClosestPoint {
         .length_squared()
         .max(ac.length_squared())
         .max((c - b).length_squared());
-    // Zero or nearly zero area: the Voronoi tests below would divide by ~0.
-    // (Written so that NaN also takes the safe path.)
-    if normal2.partial_cmp(&(1e-24 * scale2 * scale2)) != Some(std::cmp::Ordering::Greater) {
-        return closest_on_edges(p, [a, b, c]);
-    }
+    normal2.partial_cmp(&(1e-24 * scale2 * scale2)) != Some(std::cmp::Ordering::Greater)
+}
+
+/// [`closest_point_triangle`] for a triangle known not to be [degenerate](is_degenerate)
+/// (for callers that checked once, ahead of many queries). Same result, to the bit.
+pub fn closest_point_regular(p: DVec3, [a, b, c]: [DVec3; 3]) -> ClosestPoint {
+    let ab = b - a;
+    let ac = c - a;
     let ap = p - a;
     let d1 = ab.dot(ap);
     let d2 = ac.dot(ap);

@@ -1,16 +1,19 @@
 //! A bounding volume hierarchy over the triangles of a mesh: binned surface-area
 //! heuristic build, compact nodes in depth-first order (a node's left child follows it),
 //! triangles copied into leaf order for locality, and closest-first nearest-triangle
-//! queries that prune by squared box distance.
+//! queries that prune by squared box distance. Queries run on a four-wide `f32` copy of
+//! the tree ([`super::wide`]), which gives the same answers faster.
 
 use crate::math::{Aabb, DVec3};
 use crate::mesh::TriMesh;
 use crate::sdf::{ClosestPoint, closest_point_triangle};
 
+use super::wide::{F32_SAFE, WideBvh};
+
 /// Triangles per leaf at most.
 const MAX_LEAF: usize = 4;
 /// Bins of the SAH sweep per axis.
-const BINS: usize = 12;
+const BINS: usize = 32;
 /// Below this depth the build splits by SAH, then by the median.
 const SAH_DEPTH: usize = 40;
 
@@ -77,6 +80,16 @@ pub struct Bvh {
     faces: Vec<u32>,
     /// Corner positions of each leaf-ordered triangle.
     triangles: Vec<[DVec3; 3]>,
+    /// The four-wide copy that answers queries (empty when the mesh's coordinates
+    /// exceed [`F32_SAFE`]).
+    wide: WideBvh,
+}
+
+/// Reusable memory for [`Bvh::closest_with`]: keep one per thread and pass it to every
+/// query, so that queries allocate nothing.
+#[derive(Debug, Default, Clone)]
+pub struct QueryScratch {
+    stack: Vec<u64>,
 }
 
 struct Item {
@@ -118,10 +131,19 @@ impl Bvh {
             nodes: Vec::with_capacity(2 * items.len() / MAX_LEAF + 1),
             faces: Vec::with_capacity(items.len()),
             triangles: Vec::with_capacity(items.len()),
+            wide: WideBvh::default(),
         };
         if !items.is_empty() {
             let n = items.len();
             bvh.build(mesh, &mut items, 0, n, 0);
+            let root = &bvh.nodes[0];
+            let reach = root.min.abs().max(root.max.abs()).max_element();
+            if reach <= F32_SAFE {
+                // 2⁻²⁰ of the largest coordinate: many times the f32 rounding of the
+                // boxes and of the queries (see `wide`).
+                let pad = reach * (1.0 / 1_048_576.0);
+                bvh.wide = WideBvh::new(&bvh.nodes, &bvh.triangles, pad);
+            }
         }
         bvh
     }
@@ -260,16 +282,47 @@ impl Bvh {
     /// start, so far fewer nodes are opened. The answer does not depend on the seed
     /// (up to ties between equally close triangles).
     pub fn closest_seeded(&self, p: DVec3, seed: Option<u32>) -> Option<ClosestHit> {
-        if self.nodes.is_empty() {
-            return None;
+        self.closest_with(p, seed, &mut QueryScratch::default())
+    }
+
+    /// [`Bvh::closest_seeded`] with reusable memory (for many queries in a row).
+    pub fn closest_with(
+        &self,
+        p: DVec3,
+        seed: Option<u32>,
+        scratch: &mut QueryScratch,
+    ) -> Option<ClosestHit> {
+        let fits = self.wide.is_built() && p.is_finite() && p.abs().max_element() <= F32_SAFE;
+        if !fits {
+            return self.closest_binary(p, seed);
         }
-        let mut best: Option<ClosestHit> = seed
-            .filter(|&s| (s as usize) < self.triangles.len())
+        let start = self.seed_hit(p, seed).map(|h| (h.leaf_index, h.closest));
+        self.wide
+            .closest(&self.triangles, p, start, &mut scratch.stack)
+            .map(|(i, closest)| ClosestHit {
+                face: self.faces[i as usize],
+                leaf_index: i,
+                closest,
+            })
+    }
+
+    /// The seed's triangle as a first answer, when the seed is in range.
+    fn seed_hit(&self, p: DVec3, seed: Option<u32>) -> Option<ClosestHit> {
+        seed.filter(|&s| (s as usize) < self.triangles.len())
             .map(|s| ClosestHit {
                 face: self.faces[s as usize],
                 leaf_index: s,
                 closest: closest_point_triangle(p, self.triangles[s as usize]),
-            });
+            })
+    }
+
+    /// The query on the binary tree in f64 (for coordinates beyond `f32`, and as the
+    /// reference of the wide tree's tests).
+    fn closest_binary(&self, p: DVec3, seed: Option<u32>) -> Option<ClosestHit> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut best = self.seed_hit(p, seed);
         let mut best2 = best.map_or(f64::INFINITY, |b| b.closest.distance_squared);
         // A growable stack: no node is ever dropped, however deep the tree.
         let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
@@ -423,5 +476,89 @@ mod tests {
                 assert_eq!(hit.closest.distance_squared, brute, "at {p}");
             }
         }
+    }
+
+    /// Deterministic points in `[0, 1)³`.
+    fn unit_points(n: usize, mut seed: u64) -> Vec<DVec3> {
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..n).map(|_| DVec3::new(next(), next(), next())).collect()
+    }
+
+    #[test]
+    fn the_wide_tree_gives_the_binary_trees_answers() {
+        // A mesh far from the origin (f32 has about one unit of precision at 1e7, so
+        // the wide tree's boxes are padded by many triangle sizes), degenerate
+        // triangles, and queries on the surface, near it, far away and beyond f32.
+        let bumpy = procedural::bumpy();
+        let offset = DVec3::new(1e7, -3e6, 0.5);
+        let shifted = TriMesh::new(
+            bumpy.positions().iter().map(|p| *p + offset).collect(),
+            bumpy.faces().to_vec(),
+        )
+        .unwrap();
+        let mut positions = procedural::torus().positions().to_vec();
+        let mut faces = procedural::torus().faces().to_vec();
+        let n = positions.len() as u32;
+        positions.extend([DVec3::ZERO, DVec3::X, DVec3::X * 2.0, DVec3::Y * 1e-9]);
+        faces.extend([[n, n + 1, n + 2], [n, n, n + 3], [n + 1, n + 3, n]]);
+        let degenerate = TriMesh::new(positions, faces).unwrap();
+        for mesh in [
+            procedural::skittle(),
+            procedural::cube(),
+            shifted,
+            degenerate,
+        ] {
+            let bvh = Bvh::new(&mesh);
+            assert!(bvh.wide.is_built());
+            let b = mesh.bounding_box();
+            let mut queries: Vec<DVec3> = unit_points(500, 3)
+                .into_iter()
+                .map(|t| b.min + (b.max - b.min) * (t * 1.6 - DVec3::splat(0.3)))
+                .collect();
+            queries.extend(mesh.positions().iter().take(50));
+            queries.extend((0..20).map(|f| {
+                let t = mesh.triangle(f);
+                (t[0] + t[1] + t[2]) / 3.0
+            }));
+            queries.extend([
+                DVec3::splat(1e6),
+                DVec3::new(-3e17, 1.0, 2.0),
+                DVec3::splat(1e20),
+            ]);
+            let mut scratch = QueryScratch::default();
+            let mut seed = None;
+            for p in queries {
+                let binary = bvh.closest_binary(p, None).unwrap();
+                let wide = bvh.closest_with(p, seed, &mut scratch).unwrap();
+                seed = Some(wide.leaf_index);
+                assert_eq!(
+                    wide.closest.distance_squared, binary.closest.distance_squared,
+                    "at {p}"
+                );
+                assert_eq!(
+                    bvh.triangles[wide.leaf_index as usize],
+                    mesh.triangle(wide.face as usize)
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn meshes_beyond_f32_use_the_binary_tree() {
+        let cube = procedural::cube();
+        let huge = TriMesh::new(
+            cube.positions().iter().map(|p| *p * 1e20).collect(),
+            cube.faces().to_vec(),
+        )
+        .unwrap();
+        let bvh = Bvh::new(&huge);
+        assert!(!bvh.wide.is_built());
+        let hit = bvh.closest(DVec3::new(3e20, 0.0, 0.0)).unwrap();
+        assert_eq!(hit.closest.distance_squared, 4e40);
     }
 }

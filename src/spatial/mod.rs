@@ -3,6 +3,7 @@
 
 mod bvh;
 mod kdtree;
+mod wide;
 
-pub use bvh::{Bvh, BvhNode, ClosestHit};
+pub use bvh::{Bvh, BvhNode, ClosestHit, QueryScratch};
 pub use kdtree::VertexKdTree;
