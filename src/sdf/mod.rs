@@ -130,10 +130,25 @@ pub fn signed_distance(
     let signer = (sign != Sign::None).then(|| Signer::new(mesh, bvh.as_ref()));
     timings.build_secs = start.elapsed().as_secs_f64();
 
+    // The tree methods answer in Morton order (see `morton_order`); the sign pass then
+    // visits the same triangles in the same order, and one last pass puts the answers
+    // back in query order.
     let start = Instant::now();
-    let unsigned: Vec<SdfSample> = match (method, &bvh, &kdtree) {
-        (SdfMethod::Bvh, Some(bvh), _) => bvh_distances(bvh, queries),
-        (SdfMethod::NearestVertexKdTree, _, Some(tree)) => kdtree_distances(tree, queries),
+    let order = match (method, &bvh, &kdtree) {
+        (SdfMethod::Bvh, Some(_), _) | (SdfMethod::NearestVertexKdTree, _, Some(_)) => {
+            Some(morton_order(queries))
+        }
+        _ => None,
+    };
+    let point = |i: usize| match &order {
+        Some(order) => queries[order[i] as usize],
+        None => queries[i],
+    };
+    let unsigned: Vec<SdfSample> = match (method, &bvh, &kdtree, &order) {
+        (SdfMethod::Bvh, Some(bvh), _, Some(order)) => bvh_distances(bvh, queries, order),
+        (SdfMethod::NearestVertexKdTree, _, Some(tree), Some(order)) => {
+            kdtree_distances(tree, queries, order)
+        }
         _ => queries
             .par_chunks(CHUNK)
             .flat_map_iter(|chunk| {
@@ -144,32 +159,49 @@ pub fn signed_distance(
             })
             .collect(),
     };
+    let Some(signer) = signer else {
+        let unsigned = in_query_order(unsigned, order.as_deref());
+        timings.distance_secs = start.elapsed().as_secs_f64();
+        return (unsigned, timings);
+    };
     timings.distance_secs = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let Some(signer) = signer else {
-        return (unsigned, timings);
-    };
-    let signed = queries
-        .par_chunks(CHUNK)
-        .zip(unsigned.par_chunks(CHUNK))
-        .flat_map_iter(|(points, samples)| {
-            points.iter().zip(samples).map(|(&p, s)| {
-                let inside = match (sign, method) {
-                    (Sign::Pseudonormal, SdfMethod::NearestVertexKdTree) => {
-                        (p - s.closest).dot(signer.vertex_normal(s.index)) < 0.0
-                    }
-                    _ => signer.is_inside(sign, p, Some((s.index, s.feature, s.closest))),
-                };
-                SdfSample {
-                    sdf: if inside { -s.sdf } else { s.sdf },
-                    ..*s
+    let signed: Vec<SdfSample> = unsigned
+        .par_iter()
+        .with_min_len(CHUNK)
+        .enumerate()
+        .map(|(k, s)| {
+            let p = point(k);
+            let inside = match (sign, method) {
+                (Sign::Pseudonormal, SdfMethod::NearestVertexKdTree) => {
+                    (p - s.closest).dot(signer.vertex_normal(s.index)) < 0.0
                 }
-            })
+                _ => signer.is_inside(sign, p, Some((s.index, s.feature, s.closest))),
+            };
+            SdfSample {
+                sdf: if inside { -s.sdf } else { s.sdf },
+                ..*s
+            }
         })
         .collect();
+    let signed = in_query_order(signed, order.as_deref());
     timings.sign_secs = start.elapsed().as_secs_f64();
     (signed, timings)
+}
+
+/// Answers listed in `order` (answer k is for query `order[k]`) put back in query
+/// order; unchanged without an order.
+fn in_query_order(samples: Vec<SdfSample>, order: Option<&[u32]>) -> Vec<SdfSample> {
+    let Some(order) = order else {
+        return samples;
+    };
+    // Gather through the inverse permutation: parallel, and no placeholder values.
+    let mut position = vec![0u32; order.len()];
+    for (k, &i) in order.iter().enumerate() {
+        position[i as usize] = k as u32;
+    }
+    position.par_iter().map(|&k| samples[k as usize]).collect()
 }
 
 /// Interleaves the bits of three 21-bit integers (a Morton / Z-order key).
@@ -204,43 +236,27 @@ fn morton_order(queries: &[DVec3]) -> Vec<u32> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
-/// Runs `answer(query, state)` over the queries in Morton order, in parallel chunks that
-/// each carry a `state` from one query to the next; results come back in input order.
-fn in_morton_order<S: Default>(
+/// Runs `answer(query, state)` over the queries in `order`, in parallel chunks that
+/// each carry a `state` from one query to the next; answers come back in `order`.
+fn in_order<S: Default>(
     queries: &[DVec3],
+    order: &[u32],
     answer: impl Fn(DVec3, &mut S) -> SdfSample + Sync,
 ) -> Vec<SdfSample> {
-    let order = morton_order(queries);
-    let computed: Vec<(u32, SdfSample)> = order
-        .par_chunks(CHUNK)
-        .flat_map_iter(|chunk| {
-            let mut state = S::default();
-            let answer = &answer;
-            chunk
-                .iter()
-                .map(move |&i| (i, answer(queries[i as usize], &mut state)))
-        })
-        .collect();
-    let mut out = vec![
-        SdfSample {
-            sdf: 0.0,
-            closest: DVec3::ZERO,
-            feature: Feature::Face,
-            index: 0,
-        };
-        queries.len()
-    ];
-    for (i, s) in computed {
-        out[i as usize] = s;
-    }
-    out
+    // Each rayon job takes a run of at least CHUNK consecutive queries, with one state.
+    order
+        .par_iter()
+        .with_min_len(CHUNK)
+        .map_init(S::default, |state, &i| answer(queries[i as usize], state))
+        .collect()
 }
 
-/// Exact distances over the BVH, each query starting from the previous (Morton-ordered)
-/// query's closest triangle, which bounds the search tightly from the start.
-fn bvh_distances(bvh: &Bvh, queries: &[DVec3]) -> Vec<SdfSample> {
-    in_morton_order(
+/// Exact distances over the BVH, in `order` (Morton), each query starting from the
+/// previous query's closest triangle, which bounds the search tightly from the start.
+fn bvh_distances(bvh: &Bvh, queries: &[DVec3], order: &[u32]) -> Vec<SdfSample> {
+    in_order(
         queries,
+        order,
         |p, (seed, scratch): &mut (Option<u32>, QueryScratch)| match bvh
             .closest_with(p, *seed, scratch)
         {
@@ -253,9 +269,9 @@ fn bvh_distances(bvh: &Bvh, queries: &[DVec3]) -> Vec<SdfSample> {
     )
 }
 
-/// Nearest-vertex distances over the kd-tree, in Morton order for cache locality.
-fn kdtree_distances(tree: &VertexKdTree, queries: &[DVec3]) -> Vec<SdfSample> {
-    in_morton_order(queries, |p, _: &mut ()| match tree.nearest(p) {
+/// Nearest-vertex distances over the kd-tree, in `order` (Morton) for cache locality.
+fn kdtree_distances(tree: &VertexKdTree, queries: &[DVec3], order: &[u32]) -> Vec<SdfSample> {
+    in_order(queries, order, |p, _: &mut ()| match tree.nearest(p) {
         Some((v, q, d2)) => SdfSample {
             sdf: d2.sqrt(),
             closest: q,

@@ -112,6 +112,7 @@ pub fn is_degenerate([a, b, c]: [DVec3; 3]) -> bool {
 
 /// [`closest_point_triangle`] for a triangle known not to be [degenerate](is_degenerate)
 /// (for callers that checked once, ahead of many queries). Same result, to the bit.
+#[inline]
 pub fn closest_point_regular(p: DVec3, [a, b, c]: [DVec3; 3]) -> ClosestPoint {
     let ab = b - a;
     let ac = c - a;

@@ -230,14 +230,11 @@ impl WideBvh {
         if stack.len() < self.max_stack + 4 {
             stack.resize(self.max_stack + 4, 0);
         }
-        stack[0] = 0;
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let key = stack[top];
-            if f32::from_bits((key >> 32) as u32) >= limit {
-                continue;
-            }
+        // `key` is the entry being visited: the nearest open child of the last inner
+        // node goes straight on (no trip through the stack), the rest wait there.
+        let mut key = 0u64;
+        let mut top = 0;
+        loop {
             let entry = key as u32;
             if entry & LEAF_BIT != 0 {
                 let leaf = &self.leaves[(entry & !LEAF_BIT) as usize];
@@ -258,30 +255,50 @@ impl WideBvh {
                         }
                     }
                 }
-                continue;
+            } else {
+                let node = &self.nodes[entry as usize];
+                let d = node.boxes.distances_squared(q);
+                // Children worth opening get their key, the others 0 (which sorts
+                // last: no real child is entry 0, the root).
+                let mut keys = [0u64; 4];
+                let mut open = 0;
+                for k in 0..4 {
+                    let is_open = d[k] < limit;
+                    open += usize::from(is_open);
+                    let key = (u64::from(d[k].to_bits()) << 32) | u64::from(node.child[k]);
+                    keys[k] = if is_open { key } else { 0 };
+                }
+                // Largest first: the nearest child is the last open one.
+                sort4(&mut keys);
+                if open > 0 {
+                    stack[top..top + 4].copy_from_slice(&keys);
+                    top += open - 1;
+                    key = keys[open - 1];
+                    continue;
+                }
             }
-            let node = &self.nodes[entry as usize];
-            let d = node.boxes.distances_squared(q);
-            // Children worth opening get their key, the others 0 (which sorts last:
-            // no real child is entry 0, the root).
-            let mut keys = [0u64; 4];
-            let mut open = 0;
-            for k in 0..4 {
-                let is_open = d[k] < limit;
-                open += usize::from(is_open);
-                let key = (u64::from(d[k].to_bits()) << 32) | u64::from(node.child[k]);
-                keys[k] = if is_open { key } else { 0 };
+            // Next: the nearest waiting entry that may still hold something closer.
+            loop {
+                if top == 0 {
+                    return best;
+                }
+                top -= 1;
+                key = stack[top];
+                if f32::from_bits((key >> 32) as u32) < limit {
+                    break;
+                }
             }
-            // Sorting network, largest first: the nearest child ends on top.
-            for (a, b) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
-                let (x, y) = (keys[a], keys[b]);
-                keys[a] = x.max(y);
-                keys[b] = x.min(y);
-            }
-            stack[top..top + 4].copy_from_slice(&keys);
-            top += open;
         }
-        best
+    }
+}
+
+/// Sorts four keys, largest first, without branches (a sorting network).
+#[inline(always)]
+fn sort4(keys: &mut [u64; 4]) {
+    for (a, b) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
+        let (x, y) = (keys[a], keys[b]);
+        keys[a] = x.max(y);
+        keys[b] = x.min(y);
     }
 }
 
