@@ -99,12 +99,83 @@ fn ray_hits(origin: DVec3, dir: DVec3, [a, b, c]: [DVec3; 3]) -> bool {
 
 /// Solid angle of triangle `[a, b, c]` seen from `p`, signed by orientation
 /// (Van Oosterom & Strackee 1983).
-pub fn solid_angle(p: DVec3, [a, b, c]: [DVec3; 3]) -> f64 {
+pub fn solid_angle(p: DVec3, triangle: [DVec3; 3]) -> f64 {
+    let (numerator, denominator) = half_solid_angle_parts(p, triangle);
+    2.0 * numerator.atan2(denominator)
+}
+
+/// The solid angle of `triangle` seen from `p` is `2 · atan2(numerator, denominator)`
+/// of these.
+fn half_solid_angle_parts(p: DVec3, [a, b, c]: [DVec3; 3]) -> (f64, f64) {
     let (a, b, c) = (a - p, b - p, c - p);
     let (la, lb, lc) = (a.length(), b.length(), c.length());
     let numerator = a.dot(b.cross(c));
     let denominator = la * lb * lc + a.dot(b) * lc + a.dot(c) * lb + b.dot(c) * la;
-    2.0 * numerator.atan2(denominator)
+    (numerator, denominator)
+}
+
+/// A sum of many `atan2(y_k, x_k)` with a single `atan2`: the running product of the
+/// complex numbers `x_k + i·y_k` carries the sum of their angles modulo 2π, and the
+/// whole turns are counted as the product crosses the negative real axis. (An atan2
+/// costs several times a complex product; the near field of the fast winding number
+/// and the exact winding number each add up thousands of them.)
+#[derive(Debug, Clone, Copy)]
+struct AngleSum {
+    /// The running product, rescaled now and then (only its angle matters).
+    x: f64,
+    y: f64,
+    turns: i64,
+    steps: u32,
+}
+
+impl AngleSum {
+    const ZERO: Self = Self {
+        x: 1.0,
+        y: 0.0,
+        turns: 0,
+        steps: 0,
+    };
+
+    /// Adds `atan2(y, x)` (a zero pair, whose angle is undefined, adds 0).
+    #[inline]
+    fn add(&mut self, y: f64, x: f64) {
+        let norm = x.abs() + y.abs();
+        if !(norm > 0.0 && norm.is_finite()) {
+            return;
+        }
+        let (x, y) = (x / norm, y / norm);
+        let (zx, zy) = (self.x, self.y);
+        let (nx, ny) = (zx * x - zy * y, zx * y + zy * x);
+        // Angles in [0, π] (sign bit of y clear) or [−π, 0) (set), as atan2 reads ±0.
+        let upper = !zy.is_sign_negative();
+        if upper != y.is_sign_negative() {
+            // Both in the same half: the sum may have left (−π, π]. Near the positive
+            // real axis, the sum is near 0 unless both angles are beyond ±π/2; elsewhere
+            // the half the product lands in tells.
+            let wrapped = if nx > 0.0 {
+                zx < 0.0 && x < 0.0
+            } else {
+                ny.is_sign_negative() == upper
+            };
+            if wrapped {
+                self.turns += if upper { 1 } else { -1 };
+            }
+        }
+        self.x = nx;
+        self.y = ny;
+        self.steps += 1;
+        if self.steps.is_multiple_of(256) {
+            // |x + iy| ≥ 1/√2 per factor: rescale long before it could underflow.
+            let m = nx.abs() + ny.abs();
+            self.x = nx / m;
+            self.y = ny / m;
+        }
+    }
+
+    /// The sum of the angles added.
+    fn total(&self) -> f64 {
+        self.y.atan2(self.x) + std::f64::consts::TAU * self.turns as f64
+    }
 }
 
 /// Per-node dipole of the fast winding number.
@@ -114,8 +185,46 @@ struct Dipole {
     normal: DVec3,
     /// Area-weighted centre.
     center: DVec3,
-    /// Radius around `center` that holds every corner.
-    radius: f64,
+    /// (β · radius)², where the radius around `center` holds every corner of the node's
+    /// triangles: beyond it, the node counts as one dipole.
+    far2: f64,
+}
+
+/// A depth-first stack of node indices that needs no allocation for any tree the
+/// BVH builds (its depth stays below 128), and grows on the heap beyond that.
+struct NodeStack {
+    fixed: [u32; 128],
+    len: usize,
+    more: Vec<u32>,
+}
+
+impl Default for NodeStack {
+    fn default() -> Self {
+        Self {
+            fixed: [0; 128],
+            len: 0,
+            more: Vec::new(),
+        }
+    }
+}
+
+impl NodeStack {
+    fn push(&mut self, i: u32) {
+        if self.len < self.fixed.len() {
+            self.fixed[self.len] = i;
+            self.len += 1;
+        } else {
+            self.more.push(i);
+        }
+    }
+
+    fn pop(&mut self) -> Option<u32> {
+        if let Some(i) = self.more.pop() {
+            return Some(i);
+        }
+        self.len = self.len.checked_sub(1)?;
+        Some(self.fixed[self.len])
+    }
 }
 
 /// Precomputed data for every sign method over one mesh.
@@ -208,10 +317,12 @@ impl<'a> Signer<'a> {
 
     /// Exact generalized winding number at `p` (1 inside a closed outward mesh, 0 outside).
     pub fn winding_number(&self, p: DVec3) -> f64 {
-        (0..self.mesh.face_count())
-            .map(|f| solid_angle(p, self.mesh.triangle(f)))
-            .sum::<f64>()
-            / (4.0 * PI)
+        let mut half_angles = AngleSum::ZERO;
+        for f in 0..self.mesh.face_count() {
+            let (y, x) = half_solid_angle_parts(p, self.mesh.triangle(f));
+            half_angles.add(y, x);
+        }
+        half_angles.total() / (2.0 * PI)
     }
 
     /// Winding number by dipoles: far nodes as one dipole, near leaves exactly.
@@ -223,28 +334,32 @@ impl<'a> Signer<'a> {
         if nodes.is_empty() {
             return 0.0;
         }
-        let mut total = 0.0;
-        let mut stack = vec![0u32];
+        // Half solid angles of the near triangles, and dipole terms (divided by 4π
+        // once at the end).
+        let (mut half_angles, mut dipole) = (AngleSum::ZERO, 0.0);
+        let mut stack = NodeStack::default();
+        stack.push(0);
         while let Some(i) = stack.pop() {
             let node = &nodes[i as usize];
-            let d = self.dipoles[i as usize];
+            let d = &self.dipoles[i as usize];
             let r = d.center - p;
-            let dist = r.length();
-            if dist > FAST_WINDING_BETA * d.radius {
-                total += d.normal.dot(r) / (4.0 * PI * dist * dist * dist);
+            let dist2 = r.length_squared();
+            if dist2 > d.far2 {
+                dipole += d.normal.dot(r) / (dist2 * dist2.sqrt());
                 continue;
             }
             if node.is_leaf() {
                 let first = node.start_or_right as usize;
                 for k in first..first + node.count as usize {
-                    total += solid_angle(p, bvh.leaf_triangle(k).1) / (4.0 * PI);
+                    let (y, x) = half_solid_angle_parts(p, bvh.leaf_triangle(k).1);
+                    half_angles.add(y, x);
                 }
             } else {
                 stack.push(i + 1);
                 stack.push(node.start_or_right);
             }
         }
-        total
+        half_angles.total() / (2.0 * PI) + dipole / (4.0 * PI)
     }
 
     /// Whether `p` is inside by `sign`; `closest` is the closest face and feature (for
@@ -304,22 +419,63 @@ fn dipoles_of(bvh: &Bvh) -> Vec<Dipole> {
                 (node.min + node.max) * 0.5
             };
             // The box's farthest corner from the centre bounds every triangle corner.
-            let far = DVec3::new(
-                (center.x - node.min.x)
-                    .abs()
-                    .max((node.max.x - center.x).abs()),
-                (center.y - node.min.y)
-                    .abs()
-                    .max((node.max.y - center.y).abs()),
-                (center.z - node.min.z)
-                    .abs()
-                    .max((node.max.z - center.z).abs()),
-            );
+            // (A radius over the corners themselves is tighter, and about 7 % faster
+            // near the surface, but with β = 2 it flips 34 more samples of the open
+            // cube's plane in lesson B1 against the exact winding number.)
+            let far = (center - node.min).abs().max((node.max - center).abs());
             Dipole {
                 normal: area_normal[i],
                 center,
-                radius: far.length(),
+                far2: FAST_WINDING_BETA * FAST_WINDING_BETA * far.length_squared(),
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn one_atan2_sums_many_angles() {
+        // Angles all over (−π, π], including runs that wind many times either way, the
+        // axes, and signed zeros.
+        let mut seed = 11u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for bias in [-2.5, -0.3, 0.0, 0.3, 2.9] {
+            let mut sum = AngleSum::ZERO;
+            let mut expected = 0.0;
+            for _ in 0..5000 {
+                let angle: f64 = (bias + (next() - 0.5) * 2.0).clamp(1e-5 - PI, PI - 1e-5);
+                let scale = 10f64.powf(next() * 8.0 - 4.0);
+                let (y, x) = (angle.sin() * scale, angle.cos() * scale);
+                sum.add(y, x);
+                expected += y.atan2(x);
+            }
+            for (y, x) in [
+                (0.0, 1.0),
+                (1.0, 0.0),
+                (-0.0, 2.0),
+                (0.0, 0.0),
+                (-1.0, -0.0),
+            ] {
+                sum.add(y, x);
+                expected += if x == 0.0 && y == 0.0 {
+                    0.0
+                } else {
+                    f64::atan2(y, x)
+                };
+            }
+            assert!(
+                (sum.total() - expected).abs() < 1e-9 * expected.abs().max(1.0),
+                "bias {bias}: {} vs {expected}",
+                sum.total()
+            );
+        }
+    }
 }
