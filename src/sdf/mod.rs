@@ -140,14 +140,16 @@ pub fn signed_distance(
         }
         _ => None,
     };
-    let point = |i: usize| match &order {
-        Some(order) => queries[order[i] as usize],
-        None => queries[i],
-    };
-    let unsigned: Vec<SdfSample> = match (method, &bvh, &kdtree, &order) {
-        (SdfMethod::Bvh, Some(bvh), _, Some(order)) => bvh_distances(bvh, queries, order),
-        (SdfMethod::NearestVertexKdTree, _, Some(tree), Some(order)) => {
-            kdtree_distances(tree, queries, order)
+    // The queries themselves in that order: the passes then read them in sequence.
+    let sorted: Option<Vec<DVec3>> = order
+        .as_ref()
+        .map(|order| order.par_iter().map(|&i| queries[i as usize]).collect());
+    let points: &[DVec3] = sorted.as_deref().unwrap_or(queries);
+    let point = |i: usize| points[i];
+    let unsigned: Vec<SdfSample> = match (method, &bvh, &kdtree, &sorted) {
+        (SdfMethod::Bvh, Some(bvh), _, Some(sorted)) => bvh_distances(bvh, sorted),
+        (SdfMethod::NearestVertexKdTree, _, Some(tree), Some(sorted)) => {
+            kdtree_distances(tree, sorted)
         }
         _ => queries
             .par_chunks(CHUNK)
@@ -236,27 +238,25 @@ fn morton_order(queries: &[DVec3]) -> Vec<u32> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
-/// Runs `answer(query, state)` over the queries in `order`, in parallel chunks that
-/// each carry a `state` from one query to the next; answers come back in `order`.
+/// Runs `answer(query, state)` over the (Morton-ordered) `points`, in parallel runs that
+/// each carry a `state` from one query to the next; answers come back in that order.
 fn in_order<S: Default>(
-    queries: &[DVec3],
-    order: &[u32],
+    points: &[DVec3],
     answer: impl Fn(DVec3, &mut S) -> SdfSample + Sync,
 ) -> Vec<SdfSample> {
     // Each rayon job takes a run of at least CHUNK consecutive queries, with one state.
-    order
+    points
         .par_iter()
         .with_min_len(CHUNK)
-        .map_init(S::default, |state, &i| answer(queries[i as usize], state))
+        .map_init(S::default, |state, &p| answer(p, state))
         .collect()
 }
 
 /// Exact distances over the BVH, in `order` (Morton), each query starting from the
 /// previous query's closest triangle, which bounds the search tightly from the start.
-fn bvh_distances(bvh: &Bvh, queries: &[DVec3], order: &[u32]) -> Vec<SdfSample> {
+fn bvh_distances(bvh: &Bvh, points: &[DVec3]) -> Vec<SdfSample> {
     in_order(
-        queries,
-        order,
+        points,
         |p, (seed, scratch): &mut (Option<u32>, QueryScratch)| match bvh
             .closest_with(p, *seed, scratch)
         {
@@ -270,8 +270,8 @@ fn bvh_distances(bvh: &Bvh, queries: &[DVec3], order: &[u32]) -> Vec<SdfSample> 
 }
 
 /// Nearest-vertex distances over the kd-tree, in `order` (Morton) for cache locality.
-fn kdtree_distances(tree: &VertexKdTree, queries: &[DVec3], order: &[u32]) -> Vec<SdfSample> {
-    in_order(queries, order, |p, _: &mut ()| match tree.nearest(p) {
+fn kdtree_distances(tree: &VertexKdTree, points: &[DVec3]) -> Vec<SdfSample> {
+    in_order(points, |p, _: &mut ()| match tree.nearest(p) {
         Some((v, q, d2)) => SdfSample {
             sdf: d2.sqrt(),
             closest: q,
