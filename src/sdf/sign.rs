@@ -8,7 +8,7 @@ use std::f64::consts::PI;
 
 use crate::math::DVec3;
 use crate::mesh::TriMesh;
-use crate::spatial::Bvh;
+use crate::spatial::{Bvh, WideSlot};
 
 use super::Feature;
 
@@ -143,7 +143,9 @@ impl AngleSum {
         if !(norm > 0.0 && norm.is_finite()) {
             return;
         }
-        let (x, y) = (x / norm, y / norm);
+        // Only the angle matters: scale to about 1 so that the product stays in range.
+        let scale = 1.0 / norm;
+        let (x, y) = (x * scale, y * scale);
         let (zx, zy) = (self.x, self.y);
         let (nx, ny) = (zx * x - zy * y, zx * y + zy * x);
         // Angles in [0, π] (sign bit of y clear) or [−π, 0) (set), as atan2 reads ±0.
@@ -236,6 +238,66 @@ pub struct Signer<'a> {
     vertex_normals: Vec<DVec3>,
     bvh: Option<&'a Bvh>,
     dipoles: Vec<Dipole>,
+    /// The dipoles again, four children side by side, along the BVH's four-wide copy.
+    wide_dipoles: Vec<Dipoles4>,
+}
+
+/// The dipoles of a four-wide node's children, structure of arrays (lane = slot), so
+/// that the far test and the dipole term of four children are computed together.
+/// Unused slots have `far2 = +∞` (never far) and an empty slot.
+#[derive(Debug, Clone, Copy)]
+struct Dipoles4 {
+    normal: [[f64; 4]; 3],
+    center: [[f64; 4]; 3],
+    far2: [f64; 4],
+    slots: [WideSlot; 4],
+}
+
+impl Dipoles4 {
+    fn new(slots: [WideSlot; 4], dipoles: &[Dipole]) -> Self {
+        let mut out = Self {
+            normal: [[0.0; 4]; 3],
+            center: [[0.0; 4]; 3],
+            far2: [f64::INFINITY; 4],
+            slots,
+        };
+        for (k, slot) in slots.iter().enumerate() {
+            let binary = match *slot {
+                WideSlot::Empty => continue,
+                WideSlot::Node { binary, .. } | WideSlot::Triangles { binary, .. } => binary,
+            };
+            let d = &dipoles[binary as usize];
+            for axis in 0..3 {
+                out.normal[axis][k] = d.normal[axis];
+                out.center[axis][k] = d.center[axis];
+            }
+            out.far2[k] = d.far2;
+        }
+        out
+    }
+
+    /// For each slot: whether `p` is far from it, and then its dipole term
+    /// `n · r / |r|³` (0 otherwise). Lane by lane, so that it compiles to packed
+    /// instructions; the same arithmetic as the binary walk's, term for term.
+    #[inline(always)]
+    fn far_terms(&self, p: DVec3) -> ([bool; 4], f64) {
+        let mut far = [false; 4];
+        let mut terms = [0.0; 4];
+        for k in 0..4 {
+            let r = [
+                self.center[0][k] - p.x,
+                self.center[1][k] - p.y,
+                self.center[2][k] - p.z,
+            ];
+            let dist2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+            let dot =
+                self.normal[0][k] * r[0] + self.normal[1][k] * r[1] + self.normal[2][k] * r[2];
+            let term = dot / (dist2 * dist2.sqrt());
+            far[k] = dist2 > self.far2[k];
+            terms[k] = if far[k] { term } else { 0.0 };
+        }
+        (far, (terms[0] + terms[1]) + (terms[2] + terms[3]))
+    }
 }
 
 impl std::fmt::Debug for Signer<'_> {
@@ -283,6 +345,13 @@ impl<'a> Signer<'a> {
             })
             .collect::<Vec<_>>();
         let dipoles = bvh.map(dipoles_of).unwrap_or_default();
+        let wide_dipoles = bvh
+            .map(|bvh| {
+                (0..bvh.wide_len())
+                    .map(|i| Dipoles4::new(bvh.wide_slots(i), &dipoles))
+                    .collect()
+            })
+            .unwrap_or_default();
         Self {
             mesh,
             face_normals,
@@ -290,6 +359,7 @@ impl<'a> Signer<'a> {
             vertex_normals,
             bvh,
             dipoles,
+            wide_dipoles,
         }
     }
 
@@ -330,10 +400,50 @@ impl<'a> Signer<'a> {
         let Some(bvh) = self.bvh else {
             return self.winding_number(p);
         };
-        let nodes = bvh.nodes();
-        if nodes.is_empty() {
+        let Some(root) = self.dipoles.first() else {
             return 0.0;
+        };
+        let r = root.center - p;
+        let dist2 = r.length_squared();
+        if dist2 > root.far2 {
+            return root.normal.dot(r) / (dist2 * dist2.sqrt()) / (4.0 * PI);
         }
+        if self.wide_dipoles.is_empty() {
+            return self.fast_winding_binary(bvh, p);
+        }
+        // The same sum over the four-wide copy: four children's far tests and dipole
+        // terms at once, half as many nodes to walk. (A binary node that the wide copy
+        // collapsed away is never used as a dipole itself: its children are, so the
+        // sum is never coarser than the binary walk's.)
+        let (mut half_angles, mut dipole) = (AngleSum::ZERO, 0.0);
+        let mut stack = NodeStack::default();
+        stack.push(0);
+        while let Some(i) = stack.pop() {
+            let node = &self.wide_dipoles[i as usize];
+            let (far, terms) = node.far_terms(p);
+            dipole += terms;
+            for (slot, far) in node.slots.iter().zip(far) {
+                if far {
+                    continue;
+                }
+                match *slot {
+                    WideSlot::Empty => {}
+                    WideSlot::Node { wide, .. } => stack.push(wide),
+                    WideSlot::Triangles { first, count, .. } => {
+                        for k in first..first + count {
+                            let (y, x) = half_solid_angle_parts(p, bvh.leaf_triangle(k as usize).1);
+                            half_angles.add(y, x);
+                        }
+                    }
+                }
+            }
+        }
+        half_angles.total() / (2.0 * PI) + dipole / (4.0 * PI)
+    }
+
+    /// The fast winding number over the binary tree (for meshes without the wide copy).
+    fn fast_winding_binary(&self, bvh: &Bvh, p: DVec3) -> f64 {
+        let nodes = bvh.nodes();
         // Half solid angles of the near triangles, and dipole terms (divided by 4π
         // once at the end).
         let (mut half_angles, mut dipole) = (AngleSum::ZERO, 0.0);
@@ -435,6 +545,45 @@ fn dipoles_of(bvh: &Bvh) -> Vec<Dipole> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_wide_and_binary_walks_approximate_the_winding_number() {
+        use crate::mesh::procedural;
+        for mesh in [
+            procedural::bumpy(),
+            procedural::torus(),
+            procedural::skittle(),
+        ] {
+            let bvh = Bvh::new(&mesh);
+            let signer = Signer::new(&mesh, Some(&bvh));
+            assert!(!signer.wide_dipoles.is_empty());
+            let b = mesh.bounding_box();
+            let mut random = crate::sdf::UnitRandom::new(5);
+            let (mut wide_error, mut binary_error) = (0.0, 0.0);
+            for _ in 0..300 {
+                let t = DVec3::new(random.next_f64(), random.next_f64(), random.next_f64());
+                let p = b.min + (b.max - b.min) * (t * 1.4 - DVec3::splat(0.2));
+                let wide = signer.fast_winding_number(p);
+                let binary = signer.fast_winding_binary(&bvh, p);
+                let exact = signer.winding_number(p);
+                // First order at β = 2: a few hundredths at worst, never near ½ here.
+                assert!(
+                    (wide - exact).abs() < 0.1,
+                    "wide {wide} vs exact {exact} at {p}"
+                );
+                assert!(
+                    (binary - exact).abs() < 0.1,
+                    "binary {binary} vs {exact} at {p}"
+                );
+                assert_eq!(wide > 0.5, exact > 0.5, "at {p}");
+                wide_error += (wide - exact).abs() / 300.0;
+                binary_error += (binary - exact).abs() / 300.0;
+            }
+            // The wide walk never uses a coarser node than the binary one.
+            assert!(wide_error <= binary_error, "{wide_error} vs {binary_error}");
+            assert!(wide_error < 0.05, "{wide_error}");
+        }
+    }
 
     #[test]
     fn one_atan2_sums_many_angles() {

@@ -8,7 +8,7 @@ use crate::math::{Aabb, DVec3};
 use crate::mesh::TriMesh;
 use crate::sdf::{ClosestPoint, closest_point_triangle};
 
-use super::wide::{F32_SAFE, WideBvh};
+use super::wide::{F32_SAFE, WideBvh, WideSlot};
 
 /// Triangles per leaf at most.
 const MAX_LEAF: usize = 4;
@@ -265,6 +265,19 @@ impl Bvh {
     /// The nodes, root first.
     pub fn nodes(&self) -> &[BvhNode] {
         &self.nodes
+    }
+
+    /// Number of nodes of the four-wide copy of the tree (0 when it is not built: for
+    /// meshes with coordinates beyond 1e18).
+    pub fn wide_len(&self) -> usize {
+        self.wide.len()
+    }
+
+    /// The four child slots of node `i` of the four-wide copy (node 0 holds the
+    /// binary root's children, or the root itself when it is a leaf), each with the
+    /// binary node it stands for: for sums over the hierarchy four children at a time.
+    pub fn wide_slots(&self, i: usize) -> [WideSlot; 4] {
+        self.wide.slots(i)
     }
 
     /// Face index and corners of the `i`-th leaf-ordered triangle.

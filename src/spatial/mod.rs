@@ -7,3 +7,4 @@ mod wide;
 
 pub use bvh::{Bvh, BvhNode, ClosestHit, QueryScratch};
 pub use kdtree::VertexKdTree;
+pub use wide::WideSlot;

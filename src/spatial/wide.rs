@@ -98,6 +98,32 @@ fn round_up(x: f64) -> f32 {
 struct Node4 {
     boxes: Boxes4,
     child: [u32; 4],
+    /// The binary node each slot stands for (`EMPTY` for unused slots).
+    binary: [u32; 4],
+}
+
+/// One child slot of a node of the four-wide tree, seen from outside (see
+/// [`Bvh::wide_slots`](super::Bvh::wide_slots)).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WideSlot {
+    /// Unused.
+    Empty,
+    /// Another wide node (by index) that stands for binary node `binary`.
+    Node {
+        /// Index of the wide node.
+        wide: u32,
+        /// The binary node it stands for.
+        binary: u32,
+    },
+    /// A run of leaf-ordered triangles, binary node `binary`'s.
+    Triangles {
+        /// First leaf-ordered triangle.
+        first: u32,
+        /// How many (1 to 4).
+        count: u32,
+        /// The binary node they are the triangles of.
+        binary: u32,
+    },
 }
 
 /// A leaf: up to four consecutive leaf-ordered triangles and their own boxes.
@@ -139,6 +165,35 @@ impl WideBvh {
         wide
     }
 
+    /// Number of wide nodes (0 when not built); node 0 stands for the binary root's
+    /// children.
+    pub(crate) fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    /// The four child slots of wide node `i`.
+    pub(crate) fn slots(&self, i: usize) -> [WideSlot; 4] {
+        let node = &self.nodes[i];
+        std::array::from_fn(|k| {
+            let (child, binary) = (node.child[k], node.binary[k]);
+            if child == EMPTY {
+                WideSlot::Empty
+            } else if child & LEAF_BIT != 0 {
+                let leaf = &self.leaves[(child & !LEAF_BIT) as usize];
+                WideSlot::Triangles {
+                    first: leaf.first,
+                    count: leaf.count,
+                    binary,
+                }
+            } else {
+                WideSlot::Node {
+                    wide: child,
+                    binary,
+                }
+            }
+        })
+    }
+
     /// Whether the tree has been built (it is left empty for meshes beyond `f32`).
     pub(crate) fn is_built(&self) -> bool {
         !self.nodes.is_empty()
@@ -174,6 +229,7 @@ impl WideBvh {
         self.nodes.push(Node4 {
             boxes: Boxes4::EMPTY,
             child: [EMPTY; 4],
+            binary: [EMPTY; 4],
         });
         let mut depth = 0;
         for (k, &c) in children.iter().enumerate() {
@@ -204,6 +260,7 @@ impl WideBvh {
             let wide = &mut self.nodes[me];
             wide.boxes.set(k, node.min, node.max, pad);
             wide.child[k] = slot;
+            wide.binary[k] = c as u32;
         }
         depth + 1
     }
