@@ -7,10 +7,14 @@
 //! The `f32` boxes are *conservative*: every box is grown by a pad and rounded outward,
 //! and the computed squared distances are shrunk by a relative margin before they are
 //! compared with the best squared distance so far. A box is therefore only skipped when
-//! its true distance is at least the best distance, and the answer is the same, to the
-//! bit, as the binary tree's (see `tests::agrees_with_the_binary_tree`). Queries or
-//! meshes with coordinates beyond [`F32_SAFE`] (where `f32` could overflow) take the
-//! binary tree instead.
+//! its true distance is at least the best distance, and the distance found is the same,
+//! to the bit, as the binary tree's (the test `the_wide_tree_gives_the_binary_trees_answers`
+//! in `bvh.rs` checks it, also for a mesh 1e7 from the origin). Queries or meshes with
+//! coordinates beyond [`F32_SAFE`] (where `f32` could overflow) take the binary tree
+//! instead.
+//!
+//! [`WideSlot`] shows the four-wide topology to other sums over the hierarchy: the fast
+//! winding number walks it too.
 
 use crate::math::DVec3;
 use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle, is_degenerate};
