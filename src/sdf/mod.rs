@@ -18,7 +18,8 @@ pub use point_triangle::{
     ClosestPoint, Feature, closest_point_regular, closest_point_triangle, is_degenerate,
 };
 pub use queries::{
-    QueryError, UnitRandom, box_queries, grid_queries, plane_queries, read_points_csv,
+    MAX_COORDINATE, QueryError, UnitRandom, box_queries, grid_queries, plane_queries,
+    read_points_csv,
 };
 pub use sign::{FAST_WINDING_BETA, PARITY_RAY, Sign, Signer, solid_angle};
 

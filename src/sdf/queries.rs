@@ -141,7 +141,12 @@ pub fn grid_queries(bounds: &Aabb, n: usize, margin: f64) -> Result<Vec<DVec3>, 
         .collect())
 }
 
-/// Points from a CSV file whose header has `x`, `y` and `z` columns (others ignored).
+/// The largest query coordinate magnitude accepted from a file: squared distances stay
+/// finite.
+pub const MAX_COORDINATE: f64 = 1e150;
+
+/// Points from a CSV file whose header has `x`, `y` and `z` columns (others ignored),
+/// each coordinate finite and within ±[`MAX_COORDINATE`].
 pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
     let name = path.display().to_string();
     let mut reader = csv::ReaderBuilder::new()
@@ -178,7 +183,7 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
         let mut xyz = [0.0; 3];
         for (slot, i) in xyz.iter_mut().zip([xi, yi, zi]) {
             let text = record.get(i).unwrap_or("");
-            *slot = text
+            let value = text
                 .parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
@@ -187,6 +192,16 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
                     line,
                     message: format!("`{text}` is not a finite number"),
                 })?;
+            if value.abs() > MAX_COORDINATE {
+                return Err(QueryError::Parse {
+                    path: name.clone(),
+                    line,
+                    message: format!(
+                        "`{text}` is too large: coordinates must be within ±{MAX_COORDINATE:e} (squared distances would overflow)"
+                    ),
+                });
+            }
+            *slot = value;
         }
         points.push(DVec3::from_array(xyz));
     }
@@ -234,6 +249,9 @@ mod tests {
                 .to_string()
                 .contains("no `z` column")
         );
+        std::fs::write(&p, "x,y,z\n1,2,3\n1,2,-1e200\n").unwrap();
+        let e = read_points_csv(&p).unwrap_err().to_string();
+        assert!(e.contains("q.csv:3") && e.contains("too large"), "{e}");
         std::fs::write(&p, "x,y,z\n1,2,3\n1,nan,3\n").unwrap();
         assert!(
             read_points_csv(&p)

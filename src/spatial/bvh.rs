@@ -335,7 +335,9 @@ impl Bvh {
         if self.nodes.is_empty() {
             return None;
         }
-        let mut best = self.seed_hit(p, seed);
+        // Without a seed, the first triangle: some answer even when every squared
+        // distance overflows to +∞ (coordinates beyond about 1e154).
+        let mut best = self.seed_hit(p, seed.or(Some(0)));
         let mut best2 = best.map_or(f64::INFINITY, |b| b.closest.distance_squared);
         // A growable stack: no node is ever dropped, however deep the tree.
         let mut stack: Vec<(u32, f64)> = Vec::with_capacity(64);
@@ -559,6 +561,13 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn overflowing_distances_still_give_an_answer() {
+        let bvh = Bvh::new(&procedural::cube());
+        let hit = bvh.closest(DVec3::new(1e200, 0.0, 0.0)).unwrap();
+        assert_eq!(hit.closest.distance_squared, f64::INFINITY);
     }
 
     #[test]
