@@ -139,13 +139,13 @@ impl AngleSum {
     /// Adds `atan2(y, x)` (a zero pair, whose angle is undefined, adds 0).
     #[inline]
     fn add(&mut self, y: f64, x: f64) {
-        let norm = x.abs() + y.abs();
+        // Only the angle matters: scale to a magnitude of 1 to √2 so that the product
+        // stays in range (dividing: a subnormal norm has no finite reciprocal).
+        let norm = x.abs().max(y.abs());
         if !(norm > 0.0 && norm.is_finite()) {
             return;
         }
-        // Only the angle matters: scale to about 1 so that the product stays in range.
-        let scale = 1.0 / norm;
-        let (x, y) = (x * scale, y * scale);
+        let (x, y) = (x / norm, y / norm);
         let (zx, zy) = (self.x, self.y);
         let (nx, ny) = (zx * x - zy * y, zx * y + zy * x);
         // Angles in [0, π] (sign bit of y clear) or [−π, 0) (set), as atan2 reads ±0.
@@ -167,7 +167,7 @@ impl AngleSum {
         self.y = ny;
         self.steps += 1;
         if self.steps.is_multiple_of(256) {
-            // |x + iy| ≥ 1/√2 per factor: rescale long before it could underflow.
+            // 1 ≤ |x + iy| ≤ √2 per factor: rescale long before it could overflow.
             let m = nx.abs() + ny.abs();
             self.x = nx / m;
             self.y = ny / m;

@@ -138,7 +138,11 @@ impl Bvh {
             bvh.build(mesh, &mut items, 0, n, 0);
             let root = &bvh.nodes[0];
             let reach = root.min.abs().max(root.max.abs()).max_element();
-            if reach <= F32_SAFE {
+            // Below 1e-15, f32 squares of the gaps would be subnormal, with an absolute
+            // rounding the pad no longer covers; beyond F32_SAFE they could overflow;
+            // past 2³⁰ faces the leaf indices would not fit. Such meshes keep to f64.
+            let fits = (1e-15..=F32_SAFE).contains(&reach) && mesh.face_count() < 1 << 30;
+            if fits {
                 // 2⁻²⁰ of the largest coordinate: many times the f32 rounding of the
                 // boxes and of the queries (see `wide`).
                 let pad = reach * (1.0 / 1_048_576.0);
@@ -176,7 +180,11 @@ impl Bvh {
             // bounds the depth by log2(F) more levels.
             Some(start + median_split(&mut items[start..end]))
         } else {
-            self.sah_split(&mut items[start..end]).map(|m| start + m)
+            // SAH may prefer one leaf (or find no plane: coincident centroids); a leaf
+            // never holds more than MAX_LEAF (the wide copy's leaves have four slots), so
+            // then the median splits.
+            let sah = self.sah_split(&mut items[start..end]);
+            Some(start + sah.unwrap_or_else(|| median_split(&mut items[start..end])))
         };
         match split {
             None => {
@@ -396,6 +404,11 @@ impl Bvh {
             );
             let node = &self.nodes[i];
             if node.is_leaf() {
+                assert!(
+                    node.count as usize <= MAX_LEAF,
+                    "leaf {i} holds {}",
+                    node.count
+                );
                 let first = node.start_or_right as usize;
                 for k in first..first + node.count as usize {
                     let (face, t) = (self.faces[k], self.triangles[k]);
@@ -561,6 +574,45 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn duplicate_and_collapsed_faces_keep_leaves_small() {
+        // Coincident centroids (no SAH plane) and zero-area triangles (no SAH gain).
+        let cube = procedural::cube();
+        let mut faces = vec![cube.faces()[0]; 9];
+        faces.extend([[0, 0, 0]; 7]);
+        faces.extend([[0, 1, 1]; 6]);
+        let mesh = TriMesh::new(cube.positions().to_vec(), faces).unwrap();
+        let bvh = Bvh::new(&mesh);
+        bvh.assert_well_formed(&mesh);
+        for p in [DVec3::ZERO, DVec3::splat(2.0), DVec3::new(0.3, -1.0, 0.2)] {
+            let brute = (0..mesh.face_count())
+                .map(|f| closest_point_triangle(p, mesh.triangle(f)).distance_squared)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(bvh.closest(p).unwrap().closest.distance_squared, brute);
+        }
+    }
+
+    #[test]
+    fn tiny_meshes_keep_to_f64() {
+        // Gaps whose f32 squares are subnormal: with f32 boxes, face B (the closer)
+        // would be skipped for face A.
+        let s = f64::from(f32::from_bits(1));
+        let (a, g) = ((7.6 * s).sqrt(), (2.51 * s).sqrt());
+        let positions = vec![
+            DVec3::new(a, 0.0, 0.0),
+            DVec3::new(2.0 * a, a, 0.0),
+            DVec3::new(2.0 * a, 0.0, a),
+            DVec3::splat(g),
+            DVec3::new(3.0 * g, g, g),
+            DVec3::new(g, 3.0 * g, g),
+        ];
+        let mesh = TriMesh::new(positions, vec![[0, 1, 2], [3, 4, 5]]).unwrap();
+        let bvh = Bvh::new(&mesh);
+        assert!(!bvh.wide.is_built());
+        let hit = bvh.closest(DVec3::ZERO).unwrap();
+        assert_eq!(hit.face, 1);
     }
 
     #[test]
