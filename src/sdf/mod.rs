@@ -224,19 +224,23 @@ fn morton(x: u64, y: u64, z: u64) -> u64 {
 /// close in space, so they touch the same parts of a tree (cache) and the previous
 /// answer is a good start for the next.
 fn morton_order(queries: &[DVec3]) -> Vec<u32> {
+    // 10 bits per axis (a 1024³ grid over the queries: far finer than their spacing)
+    // leave the low 32 bits of one u64 for the query's index, so the sort moves and
+    // compares single integers.
+    const BITS: u32 = 10;
     let bounds = crate::math::Aabb::from_points(queries);
     let extent = (bounds.max - bounds.min).max(DVec3::splat(f64::MIN_POSITIVE));
-    let scale = DVec3::splat(((1u64 << 21) - 1) as f64) / extent;
-    let mut keyed: Vec<(u64, u32)> = queries
-        .iter()
+    let scale = DVec3::splat(((1u64 << BITS) - 1) as f64) / extent;
+    let mut keyed: Vec<u64> = queries
+        .par_iter()
         .enumerate()
         .map(|(i, p)| {
             let g = ((*p - bounds.min) * scale).max(DVec3::ZERO);
-            (morton(g.x as u64, g.y as u64, g.z as u64), i as u32)
+            (morton(g.x as u64, g.y as u64, g.z as u64) << 32) | i as u64
         })
         .collect();
-    keyed.par_sort_unstable_by_key(|&(key, _)| key);
-    keyed.into_iter().map(|(_, i)| i).collect()
+    keyed.par_sort_unstable();
+    keyed.into_par_iter().map(|k| k as u32).collect()
 }
 
 /// Runs `answer(query, state)` over the (Morton-ordered) `points`, in parallel runs that
