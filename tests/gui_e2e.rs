@@ -8,7 +8,6 @@
 )]
 
 use std::collections::HashMap;
-use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -31,20 +30,23 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     {
         return Some((d, None));
     }
-    let number = 90 + std::process::id() % 800;
+    // `-displayfd 1`: Xvfb picks a free display itself and writes its number to
+    // stdout once it accepts connections (no guessing, no race with stale sockets or
+    // lock files that killed servers leave behind).
     let spawned = Command::new("Xvfb")
         .args([
-            format!(":{number}").as_str(),
+            "-displayfd",
+            "1",
             "-screen",
             "0",
             "1280x800x24",
             "-nolisten",
             "tcp",
         ])
-        .stdout(Stdio::null())
+        .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn();
-    let child = match spawned {
+    let mut child = match spawned {
         Ok(c) => c,
         Err(e) => {
             assert!(
@@ -55,16 +57,21 @@ fn display() -> Option<(String, Option<Xvfb>)> {
             return None;
         }
     };
+    let stdout = child.stdout.take().unwrap();
     let server = Xvfb(child);
-    let socket = format!("/tmp/.X11-unix/X{number}");
-    let start = Instant::now();
-    while !Path::new(&socket).exists() {
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "Xvfb did not start"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    let (sender, receiver) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let mut line = String::new();
+        let _ = std::io::BufRead::read_line(&mut std::io::BufReader::new(stdout), &mut line);
+        let _ = sender.send(line);
+    });
+    let line = receiver
+        .recv_timeout(Duration::from_secs(20))
+        .expect("Xvfb did not report a display within 20 s");
+    let number: u32 = line
+        .trim()
+        .parse()
+        .unwrap_or_else(|_| panic!("Xvfb did not start (it wrote {line:?})"));
     Some((format!(":{number}"), Some(server)))
 }
 

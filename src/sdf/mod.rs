@@ -146,7 +146,6 @@ pub fn signed_distance(
         .as_ref()
         .map(|order| order.par_iter().map(|&i| queries[i as usize]).collect());
     let points: &[DVec3] = sorted.as_deref().unwrap_or(queries);
-    let point = |i: usize| points[i];
     let unsigned: Vec<SdfSample> = match (method, &bvh, &kdtree, &sorted) {
         (SdfMethod::Bvh, Some(bvh), _, Some(sorted)) => bvh_distances(bvh, sorted),
         (SdfMethod::NearestVertexKdTree, _, Some(tree), Some(sorted)) => {
@@ -175,7 +174,7 @@ pub fn signed_distance(
         .with_min_len(CHUNK)
         .enumerate()
         .map(|(k, s)| {
-            let p = point(k);
+            let p = points[k];
             let inside = match (sign, method) {
                 (Sign::Pseudonormal, SdfMethod::NearestVertexKdTree) => {
                     (p - s.closest).dot(signer.vertex_normal(s.index)) < 0.0
@@ -230,12 +229,13 @@ fn morton_order(queries: &[DVec3]) -> Vec<u32> {
     const BITS: u32 = 10;
     let bounds = crate::math::Aabb::from_points(queries);
     let extent = (bounds.max - bounds.min).max(DVec3::splat(f64::MIN_POSITIVE));
-    let scale = DVec3::splat(((1u64 << BITS) - 1) as f64) / extent;
+    let cells = DVec3::splat(((1u64 << BITS) - 1) as f64);
+    let scale = cells / extent;
     let mut keyed: Vec<u64> = queries
         .par_iter()
         .enumerate()
         .map(|(i, p)| {
-            let g = ((*p - bounds.min) * scale).max(DVec3::ZERO);
+            let g = ((*p - bounds.min) * scale).clamp(DVec3::ZERO, cells);
             (morton(g.x as u64, g.y as u64, g.z as u64) << 32) | i as u64
         })
         .collect();
