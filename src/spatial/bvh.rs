@@ -98,7 +98,8 @@ struct Item {
     centroid: DVec3,
 }
 
-fn surface_area(b: &Aabb) -> f64 {
+/// Surface area of a box (0 for the empty box).
+pub(super) fn surface_area(b: &Aabb) -> f64 {
     if b.is_empty() {
         return 0.0;
     }
@@ -507,14 +508,11 @@ mod tests {
     }
 
     /// Deterministic points in `[0, 1)³`.
-    fn unit_points(n: usize, mut seed: u64) -> Vec<DVec3> {
-        let mut next = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
-        (0..n).map(|_| DVec3::new(next(), next(), next())).collect()
+    fn unit_points(n: usize, seed: u64) -> Vec<DVec3> {
+        let mut random = crate::sdf::UnitRandom::new(seed);
+        (0..n)
+            .map(|_| DVec3::new(random.next_f64(), random.next_f64(), random.next_f64()))
+            .collect()
     }
 
     #[test]

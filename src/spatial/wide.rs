@@ -16,10 +16,10 @@
 //! [`WideSlot`] shows the four-wide topology to other sums over the hierarchy: the fast
 //! winding number walks it too.
 
-use crate::math::DVec3;
+use crate::math::{Aabb, DVec3};
 use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle, is_degenerate};
 
-use super::bvh::BvhNode;
+use super::bvh::{BvhNode, surface_area};
 
 /// Coordinates (of the mesh and of a query) up to this magnitude keep every squared
 /// distance below `f32::MAX`; beyond it the `f64` binary tree answers.
@@ -151,9 +151,11 @@ pub(crate) struct WideBvh {
 }
 
 /// Surface area of a binary node's box (to pick which child to open when collapsing).
-fn half_area(n: &BvhNode) -> f64 {
-    let d = (n.max - n.min).max(DVec3::ZERO);
-    d.x * d.y + d.y * d.z + d.z * d.x
+fn area(n: &BvhNode) -> f64 {
+    surface_area(&Aabb {
+        min: n.min,
+        max: n.max,
+    })
 }
 
 impl WideBvh {
@@ -220,7 +222,7 @@ impl WideBvh {
                 .iter()
                 .enumerate()
                 .filter(|(_, c)| !nodes[**c].is_leaf())
-                .max_by(|a, b| half_area(&nodes[*a.1]).total_cmp(&half_area(&nodes[*b.1])))
+                .max_by(|a, b| area(&nodes[*a.1]).total_cmp(&area(&nodes[*b.1])))
                 .map(|(i, _)| i)
             else {
                 break;
