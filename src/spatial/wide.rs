@@ -1,17 +1,21 @@
 //! A four-wide copy of the binary [`Bvh`](super::Bvh) for closest-triangle queries: each
 //! node holds its four children's boxes side by side in `f32` (structure of arrays), so
 //! one visit measures four boxes with a handful of SIMD instructions, and each leaf holds
-//! its triangles' own boxes the same way, so most triangles are rejected before the exact
-//! (f64) point–triangle test.
+//! its triangles in `f32` the same way ([`Tri4`]), so one pass gives a near-exact
+//! distance to all four and most triangles are rejected before the exact (f64)
+//! point–triangle test.
 //!
-//! The `f32` boxes are *conservative*: every box is grown by a pad and rounded outward,
+//! Both `f32` tests are *conservative*. Every box is grown by a pad and rounded outward,
 //! and the computed squared distances are shrunk by a relative margin before they are
-//! compared with the best squared distance so far. A box is therefore only skipped when
-//! its true distance is at least the best distance, and the distance found is the same,
-//! to the bit, as the binary tree's (the test `the_wide_tree_gives_the_binary_trees_answers`
-//! in `bvh.rs` checks it, also for a mesh 1e7 from the origin). Queries or meshes with
-//! coordinates beyond [`F32_SAFE`] (where `f32` could overflow) take the binary tree
-//! instead.
+//! compared with the best squared distance so far: a box is only skipped when its true
+//! distance is at least the best distance. A triangle is only skipped when its `f32`
+//! distance exceeds the best by a slack (2⁻¹⁸ of the largest coordinate, and 2⁻¹⁶ of
+//! the distance); the tests check that half of it covers the `f32` error on random,
+//! sliver and needle triangles from 1e-3 to 1e6 in size. So the
+//! distance found is the same, to the bit, as the binary tree's (the test
+//! `the_wide_tree_gives_the_binary_trees_answers` in `bvh.rs` checks it, also for a mesh
+//! 1e7 from the origin). Queries or meshes with coordinates beyond [`F32_SAFE`] (where
+//! `f32` could overflow) take the binary tree instead.
 //!
 //! [`WideSlot`] shows the four-wide topology to other sums over the hierarchy: the fast
 //! winding number walks it too.
@@ -130,15 +134,129 @@ pub enum WideSlot {
     },
 }
 
-/// A leaf: up to four consecutive leaf-ordered triangles and their own boxes.
+/// A leaf: up to four consecutive leaf-ordered triangles (their f32 copy is the
+/// [`Tri4`] of the same index).
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(32))]
 struct Leaf4 {
-    boxes: Boxes4,
     first: u32,
     count: u32,
     /// Bit k: triangle k is degenerate (takes the careful point–triangle path).
     degenerate: u32,
+    /// Bit k: triangle k is not in the leaf's [`Tri4`] (degenerate, or out of f32's
+    /// comfortable range) and always takes the exact test.
+    exact_only: u32,
+}
+
+/// A leaf's triangles in `f32`, structure of arrays, for a cheap near-exact distance
+/// of all four at once ([`Tri4::distances_squared`]) that spares most exact tests.
+/// Lane `k` holds corner `a`, edges `e[0] = b − a`, `e[1] = c − b`, `e[2] = a − c`,
+/// `inv[i] = 1 / |e[i]|²`, the unit normal `n`, and the dual vectors `u` that give the
+/// barycentric coordinates `(v, w) = (u[0]·(p − a), u[1]·(p − a))` of p's projection
+/// (p' = a + v·(b − a) + w·(c − a)). Unused lanes and lanes marked in
+/// [`Leaf4::exact_only`] hold zeros (their results are never read).
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(64))]
+struct Tri4 {
+    a: [[f32; 4]; 3],
+    e: [[[f32; 4]; 3]; 3],
+    inv: [[f32; 4]; 3],
+    n: [[f32; 4]; 3],
+    u: [[[f32; 4]; 3]; 2],
+}
+
+impl Tri4 {
+    const ZERO: Self = Self {
+        a: [[0.0; 4]; 3],
+        e: [[[0.0; 4]; 3]; 3],
+        inv: [[0.0; 4]; 3],
+        n: [[0.0; 4]; 3],
+        u: [[[0.0; 4]; 3]; 2],
+    };
+
+    /// Sets lane `k` to triangle `t`; returns `false` (lane left as it was) when a
+    /// value does not fit `f32` comfortably (tiny or huge triangles).
+    fn set(&mut self, k: usize, [a, b, c]: [DVec3; 3]) -> bool {
+        let edges = [b - a, c - b, a - c];
+        let (ab, ac) = (b - a, c - a);
+        let normal = ab.cross(ac);
+        let (aa, bb, ab_ac) = (ab.length_squared(), ac.length_squared(), ab.dot(ac));
+        let det = aa * bb - ab_ac * ab_ac;
+        let u = [(ab * bb - ac * ab_ac) / det, (ac * aa - ab * ab_ac) / det];
+        let n = normal / normal.length();
+        let inv = edges.map(|e| 1.0 / e.length_squared());
+        let values = [a, n, u[0], u[1], edges[0], edges[1], edges[2]];
+        let in_range = |x: f64| x.is_finite() && x.abs() <= 1e30 && (x == 0.0 || x.abs() >= 1e-30);
+        if !(values
+            .iter()
+            .all(|v| v.to_array().into_iter().all(in_range))
+            && inv.into_iter().all(in_range))
+        {
+            return false;
+        }
+        for axis in 0..3 {
+            self.a[axis][k] = a[axis] as f32;
+            self.n[axis][k] = n[axis] as f32;
+            for (lanes, edge) in self.e.iter_mut().zip(edges) {
+                lanes[axis][k] = edge[axis] as f32;
+            }
+            for (lanes, dual) in self.u.iter_mut().zip(u) {
+                lanes[axis][k] = dual[axis] as f32;
+            }
+        }
+        for (lanes, inv) in self.inv.iter_mut().zip(inv) {
+            lanes[k] = inv as f32;
+        }
+        true
+    }
+
+    /// Squared distances from `p` to the four triangles in `f32`: the plane's when p
+    /// projects inside the triangle, else the nearest edge's. Within the rounding of
+    /// f32 of the exact value (see [`near_bound`]); never used for an answer, only to
+    /// skip exact tests that cannot win. Written with [`lanes`] so that it compiles to
+    /// packed instructions (about 90 for the four).
+    #[inline(always)]
+    fn distances_squared(&self, p: [f32; 3]) -> [f32; 4] {
+        let ap: [F4; 3] = std::array::from_fn(|axis| lanes(|k| p[axis] - self.a[axis][k]));
+        let s = dot4(&ap, &self.n);
+        let v = dot4(&ap, &self.u[0]);
+        let w = dot4(&ap, &self.u[1]);
+        // Edge i runs from corner i along e[i]; `from` is p minus that corner.
+        let mut from = ap;
+        let mut edge2 = [f32::INFINITY; 4];
+        for i in 0..3 {
+            let e = &self.e[i];
+            let t = lanes(|k| {
+                let t = dot4(&from, e)[k] * self.inv[i][k];
+                let t = if t > 0.0 { t } else { 0.0 };
+                if t < 1.0 { t } else { 1.0 }
+            });
+            let r: [F4; 3] =
+                std::array::from_fn(|axis| lanes(|k| from[axis][k] - t[k] * e[axis][k]));
+            let d2 = dot4(&r, &r);
+            edge2 = lanes(|k| if d2[k] < edge2[k] { d2[k] } else { edge2[k] });
+            from = std::array::from_fn(|axis| lanes(|k| from[axis][k] - e[axis][k]));
+        }
+        lanes(|k| {
+            let inside = (v[k] >= 0.0) & (w[k] >= 0.0) & (v[k] + w[k] <= 1.0);
+            if inside { s[k] * s[k] } else { edge2[k] }
+        })
+    }
+}
+
+/// Four f32 lanes.
+type F4 = [f32; 4];
+
+/// `[f(0), f(1), f(2), f(3)]`: one operation on four lanes, in a shape the compiler
+/// turns into one packed instruction.
+#[inline(always)]
+fn lanes(f: impl Fn(usize) -> f32) -> F4 {
+    [f(0), f(1), f(2), f(3)]
+}
+
+/// Lane-wise dot products of two sets of four 3-vectors (structure of arrays).
+#[inline(always)]
+fn dot4(x: &[F4; 3], y: &[F4; 3]) -> F4 {
+    lanes(|k| x[0][k] * y[0][k] + x[1][k] * y[1][k] + x[2][k] * y[2][k])
 }
 
 /// The four-wide tree. Triangles are those of the binary tree, in its leaf order.
@@ -146,6 +264,10 @@ struct Leaf4 {
 pub(crate) struct WideBvh {
     nodes: Vec<Node4>,
     leaves: Vec<Leaf4>,
+    /// The leaves' triangles in f32, by leaf.
+    tris: Vec<Tri4>,
+    /// The largest coordinate magnitude of the mesh (scales the f32 error bound).
+    reach: f32,
     /// The stack depth a query can need: 3 per level, plus the root.
     max_stack: usize,
 }
@@ -166,6 +288,7 @@ impl WideBvh {
         if nodes.is_empty() {
             return wide;
         }
+        wide.reach = round_up(pad * 1_048_576.0);
         let depth = wide.collapse(nodes, triangles, 0, pad);
         wide.max_stack = 3 * depth + 1;
         wide
@@ -242,21 +365,23 @@ impl WideBvh {
             let node = &nodes[c];
             let slot = if node.is_leaf() {
                 let first = node.start_or_right as usize;
-                let mut boxes = Boxes4::EMPTY;
-                let mut degenerate = 0;
+                let mut tris = Tri4::ZERO;
+                let (mut degenerate, mut exact_only) = (0, 0);
                 for (j, t) in triangles[first..first + node.count as usize]
                     .iter()
                     .enumerate()
                 {
-                    boxes.set(j, t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]), pad);
-                    degenerate |= u32::from(is_degenerate(*t)) << j;
+                    let bad = is_degenerate(*t);
+                    degenerate |= u32::from(bad) << j;
+                    exact_only |= u32::from(bad || !tris.set(j, *t)) << j;
                 }
                 self.leaves.push(Leaf4 {
-                    boxes,
                     first: node.start_or_right,
                     count: node.count,
                     degenerate,
+                    exact_only,
                 });
+                self.tris.push(tris);
                 (self.leaves.len() - 1) as u32 | LEAF_BIT
             } else {
                 let child = self.nodes.len() as u32;
@@ -290,6 +415,8 @@ impl WideBvh {
         let q = [p.x as f32, p.y as f32, p.z as f32];
         let mut best2 = best.map_or(f64::INFINITY, |b| b.1.distance_squared);
         let mut limit = open_below(best2);
+        let slack = near_slack(self.reach, p);
+        let mut near = near_bound(best2, slack);
         if stack.len() < self.max_stack + 4 {
             stack.resize(self.max_stack + 4, 0);
         }
@@ -300,10 +427,12 @@ impl WideBvh {
         loop {
             let entry = key as u32;
             if entry & LEAF_BIT != 0 {
-                let leaf = &self.leaves[(entry & !LEAF_BIT) as usize];
-                let d = leaf.boxes.distances_squared(q);
+                let index = (entry & !LEAF_BIT) as usize;
+                let leaf = &self.leaves[index];
+                let d = self.tris[index].distances_squared(q);
                 for (k, &dk) in d.iter().enumerate().take(leaf.count as usize) {
-                    if dk < limit {
+                    // A NaN lane (which finite input cannot give) takes the exact test.
+                    if dk < near || dk.is_nan() || leaf.exact_only & (1 << k) != 0 {
                         let i = leaf.first + k as u32;
                         let t = triangles[i as usize];
                         let c = if leaf.degenerate & (1 << k) == 0 {
@@ -314,6 +443,7 @@ impl WideBvh {
                         if c.distance_squared < best2 {
                             best2 = c.distance_squared;
                             limit = open_below(best2);
+                            near = near_bound(best2, slack);
                             best = Some((i, c));
                         }
                     }
@@ -332,9 +462,15 @@ impl WideBvh {
                     keys[k] = if is_open { key } else { 0 };
                 }
                 // Largest first: the nearest child is the last open one.
-                sort4(&mut keys);
+                let keys = sort4(keys);
                 if open > 0 {
-                    stack[top..top + 4].copy_from_slice(&keys);
+                    // Stored one by one: a 16-byte copy of the just-written keys would
+                    // stall on store forwarding.
+                    let slots = &mut stack[top..top + 4];
+                    slots[0] = keys[0];
+                    slots[1] = keys[1];
+                    slots[2] = keys[2];
+                    slots[3] = keys[3];
                     top += open - 1;
                     key = keys[open - 1];
                     continue;
@@ -355,14 +491,32 @@ impl WideBvh {
     }
 }
 
-/// Sorts four keys, largest first, without branches (a sorting network).
+/// Sorts four keys, largest first, without branches (a sorting network on values, so
+/// the keys stay in registers).
 #[inline(always)]
-fn sort4(keys: &mut [u64; 4]) {
-    for (a, b) in [(0, 1), (2, 3), (0, 2), (1, 3), (1, 2)] {
-        let (x, y) = (keys[a], keys[b]);
-        keys[a] = x.max(y);
-        keys[b] = x.min(y);
-    }
+fn sort4([k0, k1, k2, k3]: [u64; 4]) -> [u64; 4] {
+    let (k0, k1) = (k0.max(k1), k0.min(k1));
+    let (k2, k3) = (k2.max(k3), k2.min(k3));
+    let (k0, k2) = (k0.max(k2), k0.min(k2));
+    let (k1, k3) = (k1.max(k3), k1.min(k3));
+    let (k1, k2) = (k1.max(k2), k1.min(k2));
+    [k0, k1, k2, k3]
+}
+
+/// How far [`Tri4::distances_squared`] may fall short of the exact distance, as a
+/// distance: 2⁻¹⁸ of the largest coordinate in play, many times the f32 rounding of
+/// the corners, the query and the arithmetic (a few units of 2⁻²⁴ of it).
+#[inline]
+fn near_slack(reach: f32, p: DVec3) -> f64 {
+    (f64::from(reach) + p.abs().max_element()) * (1.0 / 262_144.0)
+}
+
+/// The f32 threshold below which a triangle's f32 squared distance may hide one below
+/// `best2`: `((√best2 + slack)(1 + 2⁻¹⁶))²` rounded up.
+#[inline]
+fn near_bound(best2: f64, slack: f64) -> f32 {
+    let d = (best2.sqrt() + slack) * (1.0 + 1.0 / 65_536.0);
+    round_up(d * d)
 }
 
 /// The f32 threshold below which a computed squared box distance may hide something
@@ -375,6 +529,7 @@ fn open_below(best2: f64) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sdf::closest_point_triangle;
 
     #[test]
     fn rounding_is_outward() {
@@ -382,6 +537,58 @@ mod tests {
             assert!(f64::from(round_down(x)) <= x);
             assert!(f64::from(round_up(x)) >= x);
         }
+    }
+
+    #[test]
+    fn f32_triangle_distances_stay_within_half_the_slack() {
+        // The filter skips a triangle only when its f32 distance clears the best by
+        // the slack; here the f32 distance must be within half of it of the exact one,
+        // on random, sliver and needle triangles, at scales from 1e-3 to 1e6 and
+        // offsets up to 1e7, for queries in the plane, near and far.
+        let mut random = crate::sdf::UnitRandom::new(0x7215);
+        let mut unit = || DVec3::new(random.next_f64(), random.next_f64(), random.next_f64());
+        let mut checked = 0;
+        for round in 0..4000 {
+            let scale = 10f64.powi(round % 10 - 3);
+            let offset = (unit() - DVec3::splat(0.5)) * 10f64.powi(round % 8);
+            let a = offset + unit() * scale;
+            let b = offset + unit() * scale;
+            let c = match round % 4 {
+                // A sliver: c almost on the segment a–b.
+                0 => a + (b - a) * 0.3 + unit() * scale * 1e-4,
+                // A needle: c next to a.
+                1 => a + unit() * scale * 1e-3,
+                _ => offset + unit() * scale,
+            };
+            let t = [a, b, c];
+            let mut tris = Tri4::ZERO;
+            if is_degenerate(t) || !tris.set(round as usize % 4, t) {
+                continue;
+            }
+            let reach = [a, b, c]
+                .iter()
+                .map(|v| v.abs().max_element())
+                .fold(0.0, f64::max);
+            for query in 0..8 {
+                let p = match query {
+                    // In the plane, inside or just outside.
+                    0 => a + (b - a) * 0.4 + (c - a) * 0.3,
+                    1 => a + (b - a) * 1.001 + (c - a) * 0.0005,
+                    2 => b + (a - b).cross(c - a).normalize() * scale * 1e-5,
+                    _ => offset + (unit() * 3.0 - DVec3::ONE) * scale * f64::from(query),
+                };
+                let exact = closest_point_triangle(p, t).distance_squared.sqrt();
+                let q = [p.x as f32, p.y as f32, p.z as f32];
+                let f = f64::from(tris.distances_squared(q)[round as usize % 4]).sqrt();
+                let half = near_slack(round_up(reach), p) / 2.0;
+                assert!(
+                    (f - exact).abs() <= half + exact * (1.0 / 131_072.0),
+                    "triangle {t:?}, query {p}: f32 {f}, exact {exact}, half slack {half}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 20_000, "only {checked} checked");
     }
 
     #[test]
