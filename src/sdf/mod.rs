@@ -169,11 +169,13 @@ pub fn signed_distance(
     timings.distance_secs = start.elapsed().as_secs_f64();
 
     let start = Instant::now();
-    let signed: Vec<SdfSample> = unsigned
-        .par_iter()
+    // In place: a fresh vector would cost its page faults again (milliseconds here).
+    let mut signed = unsigned;
+    signed
+        .par_iter_mut()
         .with_min_len(CHUNK)
         .enumerate()
-        .map(|(k, s)| {
+        .for_each(|(k, s)| {
             let p = points[k];
             let inside = match (sign, method) {
                 (Sign::Pseudonormal, SdfMethod::NearestVertexKdTree) => {
@@ -181,12 +183,10 @@ pub fn signed_distance(
                 }
                 _ => signer.is_inside(sign, p, Some((s.index, s.feature, s.closest))),
             };
-            SdfSample {
-                sdf: if inside { -s.sdf } else { s.sdf },
-                ..*s
+            if inside {
+                s.sdf = -s.sdf;
             }
-        })
-        .collect();
+        });
     let signed = in_query_order(signed, order.as_deref());
     timings.sign_secs = start.elapsed().as_secs_f64();
     (signed, timings)

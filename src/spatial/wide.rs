@@ -425,56 +425,59 @@ impl WideBvh {
         let mut key = 0u64;
         let mut top = 0;
         loop {
-            let entry = key as u32;
-            if entry & LEAF_BIT != 0 {
-                let index = (entry & !LEAF_BIT) as usize;
-                let leaf = &self.leaves[index];
-                let d = self.tris[index].distances_squared(q);
-                for (k, &dk) in d.iter().enumerate().take(leaf.count as usize) {
-                    // A NaN lane (which finite input cannot give) takes the exact test.
-                    if dk < near || dk.is_nan() || leaf.exact_only & (1 << k) != 0 {
-                        let i = leaf.first + k as u32;
-                        let t = triangles[i as usize];
-                        let c = if leaf.degenerate & (1 << k) == 0 {
-                            closest_point_regular(p, t)
-                        } else {
-                            closest_point_triangle(p, t)
-                        };
-                        if c.distance_squared < best2 {
-                            best2 = c.distance_squared;
-                            limit = open_below(best2);
-                            near = near_bound(best2, slack);
-                            best = Some((i, c));
+            let node = &self.nodes[key as u32 as usize];
+            let d = node.boxes.distances_squared(q);
+            // Leaf children right away: they need no ordering, and it spares them a
+            // trip through the stack. (Unused slots are infinitely far: never open.)
+            for k in 0..4 {
+                let child = node.child[k];
+                if child & LEAF_BIT != 0 && d[k] < limit {
+                    let index = (child & !LEAF_BIT) as usize;
+                    let leaf = &self.leaves[index];
+                    let dt = self.tris[index].distances_squared(q);
+                    for (j, &dj) in dt.iter().enumerate().take(leaf.count as usize) {
+                        // A NaN lane (which finite input cannot give) takes the exact test.
+                        if dj < near || dj.is_nan() || leaf.exact_only & (1 << j) != 0 {
+                            let i = leaf.first + j as u32;
+                            let t = triangles[i as usize];
+                            let c = if leaf.degenerate & (1 << j) == 0 {
+                                closest_point_regular(p, t)
+                            } else {
+                                closest_point_triangle(p, t)
+                            };
+                            if c.distance_squared < best2 {
+                                best2 = c.distance_squared;
+                                limit = open_below(best2);
+                                near = near_bound(best2, slack);
+                                best = Some((i, c));
+                            }
                         }
                     }
                 }
-            } else {
-                let node = &self.nodes[entry as usize];
-                let d = node.boxes.distances_squared(q);
-                // Children worth opening get their key, the others 0 (which sorts
-                // last: no real child is entry 0, the root).
-                let mut keys = [0u64; 4];
-                let mut open = 0;
-                for k in 0..4 {
-                    let is_open = d[k] < limit;
-                    open += usize::from(is_open);
-                    let key = (u64::from(d[k].to_bits()) << 32) | u64::from(node.child[k]);
-                    keys[k] = if is_open { key } else { 0 };
-                }
-                // Largest first: the nearest child is the last open one.
-                let keys = sort4(keys);
-                if open > 0 {
-                    // Stored one by one: a 16-byte copy of the just-written keys would
-                    // stall on store forwarding.
-                    let slots = &mut stack[top..top + 4];
-                    slots[0] = keys[0];
-                    slots[1] = keys[1];
-                    slots[2] = keys[2];
-                    slots[3] = keys[3];
-                    top += open - 1;
-                    key = keys[open - 1];
-                    continue;
-                }
+            }
+            // Inner children worth opening get their key, the others 0 (which sorts
+            // last: no real child is entry 0, the root).
+            let mut keys = [0u64; 4];
+            let mut open = 0;
+            for k in 0..4 {
+                let is_open = d[k] < limit && node.child[k] & LEAF_BIT == 0;
+                open += usize::from(is_open);
+                let key = (u64::from(d[k].to_bits()) << 32) | u64::from(node.child[k]);
+                keys[k] = if is_open { key } else { 0 };
+            }
+            // Largest first: the nearest child is the last open one.
+            let keys = sort4(keys);
+            if open > 0 {
+                // Stored one by one: a 16-byte copy of the just-written keys would
+                // stall on store forwarding.
+                let slots = &mut stack[top..top + 4];
+                slots[0] = keys[0];
+                slots[1] = keys[1];
+                slots[2] = keys[2];
+                slots[3] = keys[3];
+                top += open - 1;
+                key = keys[open - 1];
+                continue;
             }
             // Next: the nearest waiting entry that may still hold something closer.
             loop {
