@@ -423,6 +423,9 @@ fn disagreement_map(
     let signer = Signer::new(mesh, Some(&bvh));
     let chunks: Vec<Result<Vec<f64>, LessonError>> = queries
         .par_chunks(256)
+        // One job per chunk: rayon's own splitting leaves a few long runs per thread,
+        // and the samples near the surface cost more.
+        .with_max_len(1)
         .map(|chunk| {
             progress.check()?;
             Ok(chunk

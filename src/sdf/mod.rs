@@ -174,6 +174,7 @@ pub fn signed_distance(
     signed
         .par_iter_mut()
         .with_min_len(CHUNK)
+        .with_max_len(CHUNK)
         .enumerate()
         .for_each(|(k, s)| {
             let p = points[k];
@@ -249,10 +250,14 @@ fn in_order<S: Default>(
     points: &[DVec3],
     answer: impl Fn(DVec3, &mut S) -> SdfSample + Sync,
 ) -> Vec<SdfSample> {
-    // Each rayon job takes a run of at least CHUNK consecutive queries, with one state.
+    // Each rayon job takes a run of CHUNK consecutive queries, with one state. The
+    // upper bound matters as much as the lower: left to itself rayon splits the work
+    // into a few runs per thread only, and as queries near the surface cost several
+    // times the others, one thread could be left with a quarter of the work alone.
     points
         .par_iter()
         .with_min_len(CHUNK)
+        .with_max_len(CHUNK)
         .map_init(S::default, |state, &p| answer(p, state))
         .collect()
 }
