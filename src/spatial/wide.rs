@@ -429,9 +429,8 @@ impl WideBvh {
             let d = node.boxes.distances_squared(q);
             // Leaf children right away: they need no ordering, and it spares them a
             // trip through the stack. (Unused slots are infinitely far: never open.)
-            for k in 0..4 {
-                let child = node.child[k];
-                if child & LEAF_BIT != 0 && d[k] < limit {
+            for (&dk, &child) in d.iter().zip(&node.child) {
+                if child & LEAF_BIT != 0 && dk < limit {
                     let index = (child & !LEAF_BIT) as usize;
                     let leaf = &self.leaves[index];
                     let dt = self.tris[index].distances_squared(q);
