@@ -225,8 +225,9 @@ impl Tri4 {
         let mut edge2 = [f32::INFINITY; 4];
         for i in 0..3 {
             let e = &self.e[i];
+            let de = dot4(&from, e);
             let t = lanes(|k| {
-                let t = dot4(&from, e)[k] * self.inv[i][k];
+                let t = de[k] * self.inv[i][k];
                 let t = if t > 0.0 { t } else { 0.0 };
                 if t < 1.0 { t } else { 1.0 }
             });
