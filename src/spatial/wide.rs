@@ -21,7 +21,7 @@
 //! winding number walks it too.
 
 use crate::math::{Aabb, DVec3};
-use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle, is_degenerate};
+use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle};
 
 use super::bvh::{BvhNode, surface_area};
 
@@ -284,13 +284,18 @@ fn area(n: &BvhNode) -> f64 {
 impl WideBvh {
     /// Collapses the binary tree `nodes` (root first, left child next to its parent)
     /// over the leaf-ordered `triangles`. `pad` grows every box (see the module docs).
-    pub(crate) fn new(nodes: &[BvhNode], triangles: &[[DVec3; 3]], pad: f64) -> Self {
+    pub(crate) fn new(
+        nodes: &[BvhNode],
+        triangles: &[[DVec3; 3]],
+        degenerate: &[bool],
+        pad: f64,
+    ) -> Self {
         let mut wide = Self::default();
         if nodes.is_empty() {
             return wide;
         }
         wide.reach = round_up(pad * 1_048_576.0);
-        let depth = wide.collapse(nodes, triangles, 0, pad);
+        let depth = wide.collapse(nodes, triangles, degenerate, 0, pad);
         wide.max_stack = 3 * depth + 1;
         wide
     }
@@ -335,6 +340,7 @@ impl WideBvh {
         &mut self,
         nodes: &[BvhNode],
         triangles: &[[DVec3; 3]],
+        degenerate_triangle: &[bool],
         index: usize,
         pad: f64,
     ) -> usize {
@@ -372,7 +378,7 @@ impl WideBvh {
                     .iter()
                     .enumerate()
                 {
-                    let bad = is_degenerate(*t);
+                    let bad = degenerate_triangle[first + j];
                     degenerate |= u32::from(bad) << j;
                     exact_only |= u32::from(bad || !tris.set(j, *t)) << j;
                 }
@@ -386,7 +392,7 @@ impl WideBvh {
                 (self.leaves.len() - 1) as u32 | LEAF_BIT
             } else {
                 let child = self.nodes.len() as u32;
-                depth = depth.max(self.collapse(nodes, triangles, c, pad));
+                depth = depth.max(self.collapse(nodes, triangles, degenerate_triangle, c, pad));
                 child
             };
             let wide = &mut self.nodes[me];
@@ -532,7 +538,7 @@ fn open_below(best2: f64) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sdf::closest_point_triangle;
+    use crate::sdf::{closest_point_triangle, is_degenerate};
 
     #[test]
     fn rounding_is_outward() {
