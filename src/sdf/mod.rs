@@ -15,7 +15,8 @@ use crate::mesh::TriMesh;
 use crate::spatial::{Bvh, QueryScratch, VertexKdTree};
 
 pub use point_triangle::{
-    ClosestPoint, Feature, closest_point_regular, closest_point_triangle, is_degenerate,
+    ClosestPoint, Feature, closest_point_regular, closest_point_thin, closest_point_triangle,
+    is_degenerate, is_thin,
 };
 pub use queries::{
     MAX_COORDINATE, QueryError, UnitRandom, box_queries, grid_queries, plane_queries,

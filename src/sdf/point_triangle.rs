@@ -91,15 +91,25 @@ fn closest_on_edges(p: DVec3, corners: [DVec3; 3]) -> ClosestPoint {
 /// assert_eq!(c.distance_squared, 4.0);
 /// ```
 pub fn closest_point_triangle(p: DVec3, triangle: [DVec3; 3]) -> ClosestPoint {
-    if is_degenerate(triangle) {
-        return closest_on_edges(p, triangle);
+    let ratio2 = height_ratio_squared(triangle);
+    // NaN (from NaN corners) counts as degenerate.
+    if ratio2.is_nan() || ratio2 <= DEGENERATE_RATIO * DEGENERATE_RATIO {
+        closest_on_edges(p, triangle)
+    } else if ratio2 < THIN_RATIO * THIN_RATIO {
+        closest_point_thin(p, triangle)
+    } else {
+        closest_point_regular(p, triangle)
     }
-    closest_point_regular(p, triangle)
 }
 
-/// Whether the triangle has zero or nearly zero area, where the Voronoi tests of
-/// [`closest_point_regular`] would divide by about 0 (NaN also counts as degenerate).
-pub fn is_degenerate([a, b, c]: [DVec3; 3]) -> bool {
+/// Height over the longest edge below which a triangle is [degenerate](is_degenerate).
+const DEGENERATE_RATIO: f64 = 1e-8;
+/// Height over the longest edge below which a triangle is [thin](is_thin).
+const THIN_RATIO: f64 = 0.05;
+
+/// (Height over the longest edge)², from |ab × ac|² = (height · longest)² (NaN for
+/// NaN corners).
+fn height_ratio_squared([a, b, c]: [DVec3; 3]) -> f64 {
     let ab = b - a;
     let ac = c - a;
     let normal2 = ab.cross(ac).length_squared();
@@ -107,11 +117,86 @@ pub fn is_degenerate([a, b, c]: [DVec3; 3]) -> bool {
         .length_squared()
         .max(ac.length_squared())
         .max((c - b).length_squared());
-    normal2.partial_cmp(&(1e-24 * scale2 * scale2)) != Some(std::cmp::Ordering::Greater)
+    normal2 / (scale2 * scale2)
 }
 
-/// [`closest_point_triangle`] for a triangle known not to be [degenerate](is_degenerate)
-/// (for callers that checked once, ahead of many queries). Same result, to the bit.
+/// Whether the triangle is thinner than 1 : 20 (height over longest edge), where
+/// [`closest_point_regular`] could lose more than 400 ε of its size; [`closest_point_triangle`]
+/// then takes [`closest_point_thin`] (or the edges, when degenerate). Degenerate
+/// triangles are thin too.
+pub fn is_thin(triangle: [DVec3; 3]) -> bool {
+    let ratio2 = height_ratio_squared(triangle);
+    ratio2.is_nan() || ratio2 < THIN_RATIO * THIN_RATIO
+}
+
+/// Whether the triangle has zero or nearly zero area: its height is at most 1e-8 of its
+/// longest edge (NaN also counts). There the plane of [`closest_point_thin`] is
+/// known to no better than the edges are: the closest of the three edges is within
+/// that height of the exact answer.
+pub fn is_degenerate(triangle: [DVec3; 3]) -> bool {
+    let ratio2 = height_ratio_squared(triangle);
+    ratio2.is_nan() || ratio2 <= DEGENERATE_RATIO * DEGENERATE_RATIO
+}
+
+/// The closest point on a [thin](is_thin) (but not degenerate) triangle, accurate where
+/// [`closest_point_regular`]'s Voronoi tests are not.
+///
+/// The point is inside the face's prism when it is on the inner side of all three
+/// edges, tested with the in-plane edge normals `N × e`: then the answer is its
+/// projection on the plane. Otherwise it is the closest point of the edges it lies
+/// outside of (the boundary of a convex polygon is nearest on an edge that faces the
+/// point). `N` is taken at the largest angle, opposite the longest edge, where the
+/// cross product loses least: its direction is good to about ε / sin of that angle,
+/// so slivers keep an accurate answer. (Ericson's barycentric Voronoi tests lose
+/// about ε / sin² instead, and on a sliver with sin 5e-9 put the closest point 0.05
+/// off on a unit triangle.) About twice Ericson's cost.
+pub fn closest_point_thin(p: DVec3, [a, b, c]: [DVec3; 3]) -> ClosestPoint {
+    let corners = [a, b, c];
+    let edges = [b - a, c - b, a - c];
+    let lengths = edges.map(DVec3::length_squared);
+    // Edge k runs from corner k to corner k + 1; the angle at corner k is between
+    // edge k and the reversed edge k − 1. The largest angle faces the longest edge.
+    let normal = if lengths[1] >= lengths[0] && lengths[1] >= lengths[2] {
+        edges[0].cross(-edges[2])
+    } else if lengths[2] >= lengths[0] {
+        edges[1].cross(-edges[0])
+    } else {
+        edges[2].cross(-edges[1])
+    };
+    let mut best: Option<ClosestPoint> = None;
+    for k in 0..3u8 {
+        let (from, to) = (corners[k as usize], corners[(k as usize + 1) % 3]);
+        // The in-plane normal N × e points into the triangle.
+        if normal.cross(edges[k as usize]).dot(p - from) >= 0.0 {
+            continue;
+        }
+        let t = segment_parameter(p, from, to);
+        let candidate = if t <= 0.0 {
+            result(p, from, Feature::Vertex(k))
+        } else if t >= 1.0 {
+            result(p, to, Feature::Vertex((k + 1) % 3))
+        } else {
+            result(p, from + edges[k as usize] * t, Feature::Edge(k))
+        };
+        if best.is_none_or(|b| candidate.distance_squared < b.distance_squared) {
+            best = Some(candidate);
+        }
+    }
+    best.unwrap_or_else(|| {
+        // Measured from the nearest corner: least rounding, and exactly 0 at a corner.
+        let corner = corners
+            .into_iter()
+            .min_by(|x, y| p.distance_squared(*x).total_cmp(&p.distance_squared(*y)))
+            .unwrap_or(a);
+        let height = normal.dot(p - corner) / normal.length_squared();
+        result(p, p - normal * height, Feature::Face)
+    })
+}
+
+/// [`closest_point_triangle`] for a triangle known not to be [thin](is_thin) (for
+/// callers that checked once, ahead of many queries): Ericson's Voronoi-region tests.
+/// Same result, to the bit. Their 2 × 2 determinants lose about ε / (height /
+/// longest edge)² to cancellation: at most 400 ε of the triangle's size here.
 #[inline]
 pub fn closest_point_regular(p: DVec3, [a, b, c]: [DVec3; 3]) -> ClosestPoint {
     let ab = b - a;
@@ -232,6 +317,55 @@ mod tests {
             let grid = sampled(p, tri);
             assert!(exact <= grid + 1e-12, "exact {exact} above sampled {grid}");
             assert!(grid - exact < 2e-4, "exact {exact}, sampled {grid}");
+        }
+    }
+
+    #[test]
+    fn slivers_and_needles_keep_an_accurate_answer() {
+        // Built in a local frame where the answers are known (the plane z = 0, the
+        // long edge on the x axis, height `sine` over it), then turned and moved.
+        // Turning rounds the corners by about 1e-16, which tilts the plane by about
+        // that over the height: the tolerance. (Ericson's barycentric tests failed
+        // this by up to 0.05 at sine 1e-7.)
+        let mut seed = 99u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for round in 0..120 {
+            // Regular (Ericson's path) and thin ones (the careful path).
+            let sine = [0.2, 0.06, 0.04, 1e-3, 1e-5, 1e-7][round % 6];
+            let tip = if round / 18 % 2 == 0 { 0.4 } else { 1.0 }; // sliver, needle
+            let x = DVec3::new(next(), next(), next()).normalize();
+            let y = x.cross(DVec3::new(next(), next(), next())).normalize();
+            let z = x.cross(y);
+            let origin = DVec3::new(next(), next(), next()) * 4.0;
+            let world = |l: DVec3| origin + x * l.x + y * l.y + z * l.z;
+            let local = [DVec3::ZERO, DVec3::X, DVec3::new(tip, sine, 0.0)];
+            // Every labelling of the corners.
+            let t = match round / 6 % 3 {
+                0 => local.map(world),
+                1 => [local[1], local[2], local[0]].map(world),
+                _ => [local[2], local[0], local[1]].map(world),
+            };
+            let centroid = DVec3::new((1.0 + tip) / 3.0, sine / 3.0, 0.0);
+            let cases = [
+                (centroid + DVec3::Z * 0.3, 0.3),
+                (centroid, 0.0),
+                (DVec3::new(0.5, -0.2, 0.1), 0.05f64.sqrt()),
+                (DVec3::new(-0.3, 0.0, 0.4), 0.5),
+            ];
+            let tolerance = 1e-14 / sine;
+            for (q, expected) in cases {
+                let got = closest_point_triangle(world(q), t).distance_squared.sqrt();
+                assert!(
+                    (got - expected).abs() <= tolerance,
+                    "sine {sine:e}, labelling {}, local query {q}: {got} instead of {expected}",
+                    round / 6 % 3
+                );
+            }
         }
     }
 

@@ -6,7 +6,7 @@
 
 use crate::math::{Aabb, DVec3};
 use crate::mesh::TriMesh;
-use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle, is_degenerate};
+use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle, is_thin};
 
 use super::wide::{F32_SAFE, WideBvh, WideSlot};
 
@@ -80,9 +80,9 @@ pub struct Bvh {
     faces: Vec<u32>,
     /// Corner positions of each leaf-ordered triangle.
     triangles: Vec<[DVec3; 3]>,
-    /// Whether each leaf-ordered triangle is [degenerate](is_degenerate) (takes the
-    /// careful point–triangle path).
-    degenerate: Vec<bool>,
+    /// Whether each leaf-ordered triangle is [thin](is_thin) (takes the careful
+    /// point–triangle path, not Ericson's).
+    thin: Vec<bool>,
     /// The four-wide copy that answers queries (empty when the mesh's coordinates
     /// exceed [`F32_SAFE`]).
     wide: WideBvh,
@@ -135,13 +135,13 @@ impl Bvh {
             nodes: Vec::with_capacity(2 * items.len() / MAX_LEAF + 1),
             faces: Vec::with_capacity(items.len()),
             triangles: Vec::with_capacity(items.len()),
-            degenerate: Vec::new(),
+            thin: Vec::new(),
             wide: WideBvh::default(),
         };
         if !items.is_empty() {
             let n = items.len();
             bvh.build(mesh, &mut items, 0, n, 0);
-            bvh.degenerate = bvh.triangles.iter().map(|t| is_degenerate(*t)).collect();
+            bvh.thin = bvh.triangles.iter().map(|t| is_thin(*t)).collect();
             let root = &bvh.nodes[0];
             let reach = root.min.abs().max(root.max.abs()).max_element();
             // Below 1e-15, f32 squares of the gaps would be subnormal, with an absolute
@@ -152,7 +152,7 @@ impl Bvh {
                 // 2⁻²⁰ of the largest coordinate: many times the f32 rounding of the
                 // boxes and of the queries (see `wide`).
                 let pad = reach * (1.0 / 1_048_576.0);
-                bvh.wide = WideBvh::new(&bvh.nodes, &bvh.triangles, &bvh.degenerate, pad);
+                bvh.wide = WideBvh::new(&bvh.nodes, &bvh.triangles, &bvh.thin, pad);
             }
         }
         bvh
@@ -339,7 +339,7 @@ impl Bvh {
             .map(|s| ClosestHit {
                 face: self.faces[s as usize],
                 leaf_index: s,
-                closest: if self.degenerate[s as usize] {
+                closest: if self.thin[s as usize] {
                     closest_point_triangle(p, self.triangles[s as usize])
                 } else {
                     closest_point_regular(p, self.triangles[s as usize])

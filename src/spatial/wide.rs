@@ -21,7 +21,7 @@
 //! winding number walks it too.
 
 use crate::math::{Aabb, DVec3};
-use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle};
+use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle, is_degenerate};
 
 use super::bvh::{BvhNode, surface_area};
 
@@ -140,8 +140,9 @@ pub enum WideSlot {
 struct Leaf4 {
     first: u32,
     count: u32,
-    /// Bit k: triangle k is degenerate (takes the careful point–triangle path).
-    degenerate: u32,
+    /// Bit k: triangle k is [thin](crate::sdf::is_thin) (takes the careful
+    /// point–triangle path).
+    careful: u32,
     /// Bit k: triangle k is not in the leaf's [`Tri4`] (degenerate, or out of f32's
     /// comfortable range) and always takes the exact test.
     exact_only: u32,
@@ -149,7 +150,8 @@ struct Leaf4 {
 
 /// A leaf's triangles in `f32`, structure of arrays, for a cheap near-exact distance
 /// of all four at once ([`Tri4::distances_squared`]) that spares most exact tests.
-/// Lane `k` holds corner `a`, edges `e[0] = b − a`, `e[1] = c − b`, `e[2] = a − c`,
+/// Lane `k` holds corner `a` (the triangle's largest angle: corners are relabelled),
+/// edges `e[0] = b − a`, `e[1] = c − b`, `e[2] = a − c`,
 /// `inv[i] = 1 / |e[i]|²`, the unit normal `n`, and the dual vectors `u` that give the
 /// barycentric coordinates `(v, w) = (u[0]·(p − a), u[1]·(p − a))` of p's projection
 /// (p' = a + v·(b − a) + w·(c − a)). Unused lanes and lanes marked in
@@ -173,16 +175,38 @@ impl Tri4 {
         u: [[[0.0; 4]; 3]; 2],
     };
 
-    /// Sets lane `k` to triangle `t`; returns `false` (lane left as it was) when a
-    /// value does not fit `f32` comfortably (tiny or huge triangles).
+    /// Sets lane `k` to the (non-[degenerate](crate::sdf::is_degenerate)) triangle
+    /// `t`; returns `false` (lane left as it was) when a value does not fit `f32`
+    /// comfortably (tiny or huge triangles): such a triangle always takes the exact
+    /// test.
+    ///
+    /// The corners are relabelled (orientation kept) so that `a` is the largest
+    /// angle: the normal `ab × ac` and the dual vectors, all from cross products, are
+    /// then off by about ε₆₄ / sin A in direction, which stays tiny for any triangle
+    /// that is not degenerate. (Taken at a tiny angle they would be off by up to
+    /// 100 %, and the f32 distance with them.)
     fn set(&mut self, k: usize, [a, b, c]: [DVec3; 3]) -> bool {
+        // The largest angle is opposite the longest edge.
+        let opposite = [
+            (b - c).length_squared(),
+            (c - a).length_squared(),
+            (a - b).length_squared(),
+        ];
+        let [a, b, c] = if opposite[1] > opposite[0] && opposite[1] >= opposite[2] {
+            [b, c, a]
+        } else if opposite[2] > opposite[0] && opposite[2] > opposite[1] {
+            [c, a, b]
+        } else {
+            [a, b, c]
+        };
         let edges = [b - a, c - b, a - c];
         let (ab, ac) = (b - a, c - a);
         let normal = ab.cross(ac);
-        let (aa, bb, ab_ac) = (ab.length_squared(), ac.length_squared(), ab.dot(ac));
-        let det = aa * bb - ab_ac * ab_ac;
-        let u = [(ab * bb - ac * ab_ac) / det, (ac * aa - ab * ab_ac) / det];
-        let n = normal / normal.length();
+        let normal2 = normal.length_squared();
+        // u[0]·ab = 1, u[0]·ac = 0 and u[1]·ac = 1, u[1]·ab = 0, both in the plane:
+        // (ac × N)·ab = (N × ab)·ac = |N|².
+        let u = [ac.cross(normal) / normal2, normal.cross(ab) / normal2];
+        let n = normal / normal2.sqrt();
         let inv = edges.map(|e| 1.0 / e.length_squared());
         let values = [a, n, u[0], u[1], edges[0], edges[1], edges[2]];
         let in_range = |x: f64| x.is_finite() && x.abs() <= 1e30 && (x == 0.0 || x.abs() >= 1e-30);
@@ -287,7 +311,7 @@ impl WideBvh {
     pub(crate) fn new(
         nodes: &[BvhNode],
         triangles: &[[DVec3; 3]],
-        degenerate: &[bool],
+        thin: &[bool],
         pad: f64,
     ) -> Self {
         let mut wide = Self::default();
@@ -295,7 +319,7 @@ impl WideBvh {
             return wide;
         }
         wide.reach = round_up(pad * 1_048_576.0);
-        let depth = wide.collapse(nodes, triangles, degenerate, 0, pad);
+        let depth = wide.collapse(nodes, triangles, thin, 0, pad);
         wide.max_stack = 3 * depth + 1;
         wide
     }
@@ -340,7 +364,7 @@ impl WideBvh {
         &mut self,
         nodes: &[BvhNode],
         triangles: &[[DVec3; 3]],
-        degenerate_triangle: &[bool],
+        thin: &[bool],
         index: usize,
         pad: f64,
     ) -> usize {
@@ -373,26 +397,25 @@ impl WideBvh {
             let slot = if node.is_leaf() {
                 let first = node.start_or_right as usize;
                 let mut tris = Tri4::ZERO;
-                let (mut degenerate, mut exact_only) = (0, 0);
+                let (mut careful, mut exact_only) = (0, 0);
                 for (j, t) in triangles[first..first + node.count as usize]
                     .iter()
                     .enumerate()
                 {
-                    let bad = degenerate_triangle[first + j];
-                    degenerate |= u32::from(bad) << j;
-                    exact_only |= u32::from(bad || !tris.set(j, *t)) << j;
+                    careful |= u32::from(thin[first + j]) << j;
+                    exact_only |= u32::from(is_degenerate(*t) || !tris.set(j, *t)) << j;
                 }
                 self.leaves.push(Leaf4 {
                     first: node.start_or_right,
                     count: node.count,
-                    degenerate,
+                    careful,
                     exact_only,
                 });
                 self.tris.push(tris);
                 (self.leaves.len() - 1) as u32 | LEAF_BIT
             } else {
                 let child = self.nodes.len() as u32;
-                depth = depth.max(self.collapse(nodes, triangles, degenerate_triangle, c, pad));
+                depth = depth.max(self.collapse(nodes, triangles, thin, c, pad));
                 child
             };
             let wide = &mut self.nodes[me];
@@ -446,7 +469,7 @@ impl WideBvh {
                         if dj < near || dj.is_nan() || leaf.exact_only & (1 << j) != 0 {
                             let i = leaf.first + j as u32;
                             let t = triangles[i as usize];
-                            let c = if leaf.degenerate & (1 << j) == 0 {
+                            let c = if leaf.careful & (1 << j) == 0 {
                                 closest_point_regular(p, t)
                             } else {
                                 closest_point_triangle(p, t)
@@ -538,7 +561,7 @@ fn open_below(best2: f64) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sdf::{closest_point_triangle, is_degenerate};
+    use crate::sdf::closest_point_triangle;
 
     #[test]
     fn rounding_is_outward() {
@@ -598,6 +621,66 @@ mod tests {
             }
         }
         assert!(checked > 20_000, "only {checked} checked");
+    }
+
+    #[test]
+    fn thin_triangles_keep_to_the_exact_test_or_stay_within_the_slack() {
+        // Slivers and needles at every orientation, with the small angle at each
+        // corner in turn and its sine from 1e-12 to 1e-4: a triangle is degenerate
+        // (exact test only) or its f32 distance is within half the slack. (With the
+        // normal taken at a tiny angle, this failed by up to 5.6 slacks.)
+        let mut random = crate::sdf::UnitRandom::new(0x5111);
+        let mut unit = || DVec3::new(random.next_f64(), random.next_f64(), random.next_f64());
+        let (mut accepted, mut degenerate) = (0, 0);
+        for round in 0..3000 {
+            let sine = 10f64.powf(-12.0 + 8.0 * (round % 100) as f64 / 100.0);
+            let apex = unit() * 2.0 - DVec3::ONE;
+            let d1 = (unit() - DVec3::splat(0.5)).normalize();
+            let side = d1.cross(unit() - DVec3::splat(0.5)).normalize();
+            let d2 = (d1 + side * sine).normalize();
+            let (l1, l2) = (0.5 + unit().x, 0.5 + unit().y);
+            let (p1, p2) = (apex + d1 * l1, apex + d2 * l2);
+            // A needle (two long sides) or, every other round, a sliver (c near a–b).
+            let corners = if round % 2 == 0 {
+                [apex, p1, p2]
+            } else {
+                [apex, p1, apex + (p1 - apex) * 0.4 + side * sine * l1]
+            };
+            let t = match round % 3 {
+                0 => corners,
+                1 => [corners[1], corners[2], corners[0]],
+                _ => [corners[2], corners[0], corners[1]],
+            };
+            if is_degenerate(t) {
+                degenerate += 1;
+                continue;
+            }
+            let mut tris = Tri4::ZERO;
+            assert!(tris.set(0, t), "{t:?}");
+            accepted += 1;
+            let reach = t.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max);
+            let [a, b, c] = t;
+            for p in [
+                a + (b - a) * 0.7 + (c - a) * 0.05,
+                a + (b - a) * 0.3 + (c - a) * 0.3 + (b - a).cross(c - a).normalize() * 1e-7,
+                (a + b + c) / 3.0,
+                b + (unit() - DVec3::splat(0.5)) * 1e-3,
+                a + (unit() - DVec3::splat(0.5)) * 2.0,
+            ] {
+                let exact = closest_point_triangle(p, t).distance_squared.sqrt();
+                let q = [p.x as f32, p.y as f32, p.z as f32];
+                let f = f64::from(tris.distances_squared(q)[0]).sqrt();
+                let half = near_slack(round_up(reach), p) / 2.0;
+                assert!(
+                    (f - exact).abs() <= half + exact * (1.0 / 131_072.0),
+                    "sine {sine:e}, triangle {t:?}, query {p}: f32 {f}, exact {exact}"
+                );
+            }
+        }
+        assert!(
+            accepted > 500 && degenerate > 500,
+            "{accepted} accepted, {degenerate} degenerate"
+        );
     }
 
     #[test]
