@@ -251,10 +251,10 @@ fn in_order<S: Default>(
     points: &[DVec3],
     answer: impl Fn(DVec3, &mut S) -> SdfSample + Sync,
 ) -> Vec<SdfSample> {
-    // Each rayon job takes a run of CHUNK consecutive queries, with one state. The
-    // upper bound matters as much as the lower: left to itself rayon splits the work
-    // into a few runs per thread only, and as queries near the surface cost several
-    // times the others, one thread could be left with a quarter of the work alone.
+    // Each rayon job takes a run of CHUNK to 2·CHUNK − 1 consecutive queries, with one
+    // state. The upper bound matters as much as the lower: left to itself rayon splits
+    // the work into a few runs per thread only, and as queries near the surface cost
+    // several times the others, one thread could be left with a quarter of the work.
     points
         .par_iter()
         .with_min_len(CHUNK)

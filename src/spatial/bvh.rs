@@ -84,7 +84,8 @@ pub struct Bvh {
     /// point–triangle path, not Ericson's).
     thin: Vec<bool>,
     /// The four-wide copy that answers queries (empty when the mesh's coordinates
-    /// exceed [`F32_SAFE`]).
+    /// exceed [`F32_SAFE`], all lie within 1e-15 of the origin, or it has 2³⁰ faces
+    /// or more).
     wide: WideBvh,
 }
 
@@ -152,7 +153,7 @@ impl Bvh {
                 // 2⁻²⁰ of the largest coordinate: many times the f32 rounding of the
                 // boxes and of the queries (see `wide`).
                 let pad = reach * (1.0 / 1_048_576.0);
-                bvh.wide = WideBvh::new(&bvh.nodes, &bvh.triangles, &bvh.thin, pad);
+                bvh.wide = WideBvh::new(&bvh.nodes, &bvh.triangles, &bvh.thin, reach, pad);
             }
         }
         bvh
@@ -282,7 +283,8 @@ impl Bvh {
     }
 
     /// Number of nodes of the four-wide copy of the tree (0 when it is not built: for
-    /// meshes with coordinates beyond 1e18).
+    /// meshes with coordinates beyond 1e18, all within 1e-15 of the origin, or with
+    /// 2³⁰ faces or more).
     pub fn wide_len(&self) -> usize {
         self.wide.len()
     }

@@ -312,13 +312,14 @@ impl WideBvh {
         nodes: &[BvhNode],
         triangles: &[[DVec3; 3]],
         thin: &[bool],
+        reach: f64,
         pad: f64,
     ) -> Self {
         let mut wide = Self::default();
         if nodes.is_empty() {
             return wide;
         }
-        wide.reach = round_up(pad * 1_048_576.0);
+        wide.reach = round_up(reach);
         let depth = wide.collapse(nodes, triangles, thin, 0, pad);
         wide.max_stack = 3 * depth + 1;
         wide
@@ -427,7 +428,8 @@ impl WideBvh {
     }
 
     /// The closest leaf-ordered triangle to `p`, starting from the bound `best`
-    /// (leaf index, closest point) when given. Same answer as the binary tree's.
+    /// (leaf index, closest point) when given. Same distance as the binary tree's (of
+    /// equally close triangles, either may be returned).
     /// Returns `(leaf index, closest point)`; `None` only for an empty tree.
     ///
     /// The stack holds `(f32 squared distance bits << 32) | entry`: positive floats
@@ -465,8 +467,10 @@ impl WideBvh {
                     let leaf = &self.leaves[index];
                     let dt = self.tris[index].distances_squared(q);
                     for (j, &dj) in dt.iter().enumerate().take(leaf.count as usize) {
-                        // A NaN lane (which finite input cannot give) takes the exact test.
-                        if dj < near || dj.is_nan() || leaf.exact_only & (1 << j) != 0 {
+                        // Always finite: lane values stay within 1e30 and queries within
+                        // 1e18, an overflowing dual product only ever says "outside",
+                        // and the clamp turns a NaN edge parameter into 0.
+                        if dj < near || leaf.exact_only & (1 << j) != 0 {
                             let i = leaf.first + j as u32;
                             let t = triangles[i as usize];
                             let c = if leaf.careful & (1 << j) == 0 {
