@@ -90,15 +90,12 @@ fn closest_on_edges(p: DVec3, corners: [DVec3; 3]) -> ClosestPoint {
 /// assert_eq!(c.feature, Feature::Face);
 /// assert_eq!(c.distance_squared, 4.0);
 /// ```
+#[inline]
 pub fn closest_point_triangle(p: DVec3, triangle: [DVec3; 3]) -> ClosestPoint {
-    let ratio2 = height_ratio_squared(triangle);
-    // NaN (from NaN corners) counts as degenerate.
-    if ratio2.is_nan() || ratio2 <= DEGENERATE_RATIO * DEGENERATE_RATIO {
-        closest_on_edges(p, triangle)
-    } else if ratio2 < THIN_RATIO * THIN_RATIO {
-        closest_point_thin(p, triangle)
-    } else {
-        closest_point_regular(p, triangle)
+    match shape(triangle) {
+        Shape::Regular => closest_point_regular(p, triangle),
+        Shape::Thin => closest_point_thin(p, triangle),
+        Shape::Degenerate => closest_on_edges(p, triangle),
     }
 }
 
@@ -107,9 +104,22 @@ const DEGENERATE_RATIO: f64 = 1e-8;
 /// Height over the longest edge below which a triangle is [thin](is_thin).
 const THIN_RATIO: f64 = 0.05;
 
-/// (Height over the longest edge)², from |ab × ac|² = (height · longest)² (NaN for
-/// NaN corners).
-fn height_ratio_squared([a, b, c]: [DVec3; 3]) -> f64 {
+/// Which point–triangle path a triangle takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Shape {
+    /// Ericson's Voronoi tests.
+    Regular,
+    /// [`closest_point_thin`].
+    Thin,
+    /// The closest of the edges.
+    Degenerate,
+}
+
+/// The triangle's [`Shape`] from its height over its longest edge, compared squared
+/// and without a division: |ab × ac|² = (height · longest)² against (ratio ·
+/// longest²)². NaN corners make it degenerate.
+#[inline]
+fn shape([a, b, c]: [DVec3; 3]) -> Shape {
     let ab = b - a;
     let ac = c - a;
     let normal2 = ab.cross(ac).length_squared();
@@ -117,7 +127,14 @@ fn height_ratio_squared([a, b, c]: [DVec3; 3]) -> f64 {
         .length_squared()
         .max(ac.length_squared())
         .max((c - b).length_squared());
-    normal2 / (scale2 * scale2)
+    let scale4 = scale2 * scale2;
+    if normal2 >= THIN_RATIO * THIN_RATIO * scale4 {
+        Shape::Regular
+    } else if normal2 > DEGENERATE_RATIO * DEGENERATE_RATIO * scale4 {
+        Shape::Thin
+    } else {
+        Shape::Degenerate
+    }
 }
 
 /// Whether the triangle is thinner than 1 : 20 (height over longest edge), where
@@ -125,8 +142,7 @@ fn height_ratio_squared([a, b, c]: [DVec3; 3]) -> f64 {
 /// then takes [`closest_point_thin`] (or the edges, when degenerate). Degenerate
 /// triangles are thin too.
 pub fn is_thin(triangle: [DVec3; 3]) -> bool {
-    let ratio2 = height_ratio_squared(triangle);
-    ratio2.is_nan() || ratio2 < THIN_RATIO * THIN_RATIO
+    shape(triangle) != Shape::Regular
 }
 
 /// Whether the triangle has zero or nearly zero area: its height is at most 1e-8 of its
@@ -134,8 +150,7 @@ pub fn is_thin(triangle: [DVec3; 3]) -> bool {
 /// known to no better than the edges are: the closest of the three edges is within
 /// that height of the exact answer.
 pub fn is_degenerate(triangle: [DVec3; 3]) -> bool {
-    let ratio2 = height_ratio_squared(triangle);
-    ratio2.is_nan() || ratio2 <= DEGENERATE_RATIO * DEGENERATE_RATIO
+    shape(triangle) == Shape::Degenerate
 }
 
 /// The closest point on a [thin](is_thin) (but not degenerate) triangle, accurate where
@@ -150,6 +165,7 @@ pub fn is_degenerate(triangle: [DVec3; 3]) -> bool {
 /// so slivers keep an accurate answer. (Ericson's barycentric Voronoi tests lose
 /// about ε / sin² instead, and on a sliver with sin 5e-9 put the closest point 0.05
 /// off on a unit triangle.) About twice Ericson's cost.
+#[inline(never)] // rare: kept out of the callers' hot loops
 pub fn closest_point_thin(p: DVec3, [a, b, c]: [DVec3; 3]) -> ClosestPoint {
     let corners = [a, b, c];
     let edges = [b - a, c - b, a - c];
