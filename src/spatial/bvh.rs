@@ -544,11 +544,31 @@ mod tests {
         positions.extend([DVec3::ZERO, DVec3::X, DVec3::X * 2.0, DVec3::Y * 1e-9]);
         faces.extend([[n, n + 1, n + 2], [n, n, n + 3], [n + 1, n + 3, n]]);
         let degenerate = TriMesh::new(positions, faces).unwrap();
+        // Turned slivers and needles, from 1 : 20 down to sines of 1e-11, stacked a
+        // little apart: their f32 copies (corners relabelled) must not hide the
+        // closest one.
+        let (mut positions, mut faces) = (Vec::new(), Vec::new());
+        for (k, t) in unit_points(60, 7).into_iter().enumerate() {
+            let x = (t - DVec3::splat(0.5)).normalize();
+            let y = x.any_orthonormal_vector();
+            let sine = 10f64.powi(-(k as i32 % 11)) * 0.05;
+            let tip = if k % 2 == 0 { 0.4 } else { 1.0 };
+            let origin = DVec3::new(0.0, 0.0, k as f64 * 0.01);
+            let n = positions.len() as u32;
+            positions.extend([origin, origin + x, origin + (x * tip + y * sine)]);
+            faces.push([
+                n + (k as u32 % 3),
+                n + (k as u32 + 1) % 3,
+                n + (k as u32 + 2) % 3,
+            ]);
+        }
+        let thin = TriMesh::new(positions, faces).unwrap();
         for mesh in [
             procedural::skittle(),
             procedural::cube(),
             shifted,
             degenerate,
+            thin,
         ] {
             let bvh = Bvh::new(&mesh);
             assert!(bvh.wide.is_built());
