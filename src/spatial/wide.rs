@@ -183,9 +183,8 @@ impl Tri4 {
     /// The corners are relabelled (orientation kept) so that `a` is the largest
     /// angle, and the normal `ab × ac` and the dual vectors come from cross products:
     /// their directions are then good to about ε₆₄ / sin A. (The Gram determinant
-    /// `|ab|²|ac|² − (ab·ac)²` at a tiny angle would lose ε₆₄ / sin² A; with the
-    /// reviewer's sliver of sine 2e-12 — degenerate now — that put the f32 distance
-    /// 5.6 slacks off.) Where the inside test still errs, near an edge or on a very
+    /// `|ab|²|ac|² − (ab·ac)²` at a tiny angle would lose ε₆₄ / sin² A: on a needle
+    /// of sine 2e-12, degenerate now, that put the f32 distance 5.6 slacks off.) Where the inside test still errs, near an edge or on a very
     /// thin triangle, it costs at most the triangle's width there.
     fn set(&mut self, k: usize, [a, b, c]: [DVec3; 3]) -> bool {
         // The largest angle is opposite the longest edge.
