@@ -1,7 +1,6 @@
 //! `geolab sdf` and `geolab bench sdf`: signed distance from the command line.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 use anyhow::{Context, anyhow, bail};
 
@@ -306,11 +305,9 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
             let mut build = 0.0;
             let mut last = Vec::new();
             for _ in 0..args.repeats {
-                let start = Instant::now();
                 let (samples, t) = with_threads(args.threads, || {
                     sdf::signed_distance(&mesh, &q, method, sign)
                 })?;
-                let _ = start;
                 times.push(t.distance_secs + t.sign_secs);
                 build = t.build_secs;
                 last = samples;
