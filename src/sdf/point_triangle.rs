@@ -342,14 +342,9 @@ mod tests {
         // long edge on the x axis, height `sine` over it), then turned and moved.
         // Turning rounds the corners by about 1e-16, which tilts the plane by about
         // that over the height: the tolerance. (Ericson's barycentric tests failed
-        // this by up to 0.05 at sine 1e-7.)
-        let mut seed = 99u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        // it, 9e-8 off already at sine 1e-5.)
+        let mut random = crate::sdf::UnitRandom::new(99);
+        let mut next = || random.next_f64() - 0.5;
         for round in 0..120 {
             // Regular (Ericson's path) and thin ones (the careful path).
             let sine = [0.2, 0.06, 0.04, 1e-3, 1e-5, 1e-7][round % 6];
