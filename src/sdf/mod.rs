@@ -309,13 +309,8 @@ mod tests {
 
     fn box_points(mesh: &TriMesh, n: usize) -> Vec<DVec3> {
         let b = mesh.bounding_box();
-        let mut seed = 99u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut random = UnitRandom::new(99);
+        let mut next = || random.next_f64();
         (0..n)
             .map(|_| {
                 let t = DVec3::new(next(), next(), next()) * 1.2 - DVec3::splat(0.1);

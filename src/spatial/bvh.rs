@@ -452,6 +452,7 @@ impl Bvh {
 mod tests {
     use super::*;
     use crate::mesh::procedural;
+    use crate::sdf::closest_brute_force;
 
     #[test]
     fn graded_meshes_stay_shallow_and_exact() {
@@ -475,9 +476,7 @@ mod tests {
         bvh.assert_well_formed(&mesh);
         for k in 0..50 {
             let p = DVec3::new(k as f64 * 0.1, 0.5, 3.0);
-            let brute = (0..mesh.face_count())
-                .map(|f| closest_point_triangle(p, mesh.triangle(f)).distance_squared)
-                .fold(f64::INFINITY, f64::min);
+            let brute = closest_brute_force(&mesh, p).1.distance_squared;
             assert_eq!(bvh.closest(p).unwrap().closest.distance_squared, brute);
         }
     }
@@ -493,13 +492,8 @@ mod tests {
             let bvh = Bvh::new(&mesh);
             bvh.assert_well_formed(&mesh);
             let b = mesh.bounding_box();
-            let mut seed = 7u64;
-            let mut next = || {
-                seed = seed
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                (seed >> 11) as f64 / (1u64 << 53) as f64
-            };
+            let mut random = crate::sdf::UnitRandom::new(7);
+            let mut next = || random.next_f64();
             for _ in 0..300 {
                 let t = DVec3::new(next(), next(), next()) * 1.4 - DVec3::splat(0.2);
                 let p = b.min + (b.max - b.min) * t;
@@ -510,9 +504,7 @@ mod tests {
                     seeded.closest.distance_squared,
                     hit.closest.distance_squared
                 );
-                let brute = (0..mesh.face_count())
-                    .map(|f| closest_point_triangle(p, mesh.triangle(f)).distance_squared)
-                    .fold(f64::INFINITY, f64::min);
+                let brute = closest_brute_force(&mesh, p).1.distance_squared;
                 assert_eq!(hit.closest.distance_squared, brute, "at {p}");
             }
         }
@@ -616,9 +608,7 @@ mod tests {
         let bvh = Bvh::new(&mesh);
         bvh.assert_well_formed(&mesh);
         for p in [DVec3::ZERO, DVec3::splat(2.0), DVec3::new(0.3, -1.0, 0.2)] {
-            let brute = (0..mesh.face_count())
-                .map(|f| closest_point_triangle(p, mesh.triangle(f)).distance_squared)
-                .fold(f64::INFINITY, f64::min);
+            let brute = closest_brute_force(&mesh, p).1.distance_squared;
             assert_eq!(bvh.closest(p).unwrap().closest.distance_squared, brute);
         }
     }
