@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# The one check that CI runs: format, lints, tests, docs. Run from anywhere.
+# The one check that CI runs: layer order, format, lints, tests, docs. Run from anywhere.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+echo "== layer order"
+python3 scripts/layers.py --self-test
+python3 scripts/layers.py
 echo "== cargo fmt --check"
 cargo fmt --check
 echo "== cargo clippy --all-targets -- -D warnings"

@@ -1,8 +1,24 @@
 //! geolab: a lab for computational geometry lessons.
 //!
-//! Layers, dependencies pointing down only: [`mesh`] → [`geometry`] → [`lessons`] →
-//! [`report`] → [`cli`]. A lesson is a pure function from parameters to an
-//! [`lessons::Outcome`]; the CLI, the tests and (later) the GUI all run the same code.
+//! A lesson is a pure function from parameters to an [`lessons::Outcome`]; the CLI, the
+//! tests and the GUI all run the same code.
+//!
+//! Layers, bottom to top; a module imports only from layers below it, and only those
+//! its row allows (`scripts/layers.py` checks every `crate::` path outside tests):
+//!
+//! | layer | may import |
+//! |---|---|
+//! | [`math`] (with the atomic writes, [`write_atomic`]) | — |
+//! | [`mesh`] | math |
+//! | [`primitives`] | math |
+//! | [`geometry`] | math, mesh |
+//! | [`spatial`] | math, mesh, primitives |
+//! | [`sdf`] | math, mesh, primitives, spatial |
+//! | physics, neural (lessons B3–B5) | the layers above, up to sdf |
+//! | [`lessons`] | every layer above |
+//! | [`report`] | math, mesh, lessons |
+//! | [`app`] | math, mesh, lessons, report (no algorithm layer: no lesson is named there) |
+//! | [`cli`] | everything |
 //!
 //! Conventions: geometry in f64; faces counter-clockwise seen from outside; signed
 //! distance negative inside; the umbrella Laplacian `Δp = mean(neighbours) − p` and
@@ -15,6 +31,7 @@ pub mod geometry;
 pub mod lessons;
 pub mod math;
 pub mod mesh;
+pub mod primitives;
 pub mod report;
 pub mod sdf;
 pub mod spatial;

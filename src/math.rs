@@ -1,4 +1,5 @@
-//! The shared numeric vocabulary: geometry in f64 (`DVec3`), imported everywhere.
+//! The shared numeric vocabulary: geometry in f64 (`DVec3`), imported everywhere; the
+//! axis-aligned box and the seeded generator that tests, benches and query sets share.
 
 pub use glam::{DMat3, DMat4, DQuat, DVec3};
 
@@ -49,6 +50,28 @@ impl Aabb {
     /// Centre of the box.
     pub fn center(&self) -> DVec3 {
         (self.min + self.max) * 0.5
+    }
+}
+
+/// Deterministic uniform numbers in [0, 1) from a 64-bit linear congruential generator
+/// (Knuth's MMIX constants): reproducible query sets for benches and tests without a
+/// random-number crate.
+#[derive(Debug, Clone)]
+pub struct UnitRandom(u64);
+
+impl UnitRandom {
+    /// A generator starting from `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// The next number in [0, 1) (53 random bits).
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
 }
 

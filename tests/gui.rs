@@ -265,10 +265,30 @@ fn clicking_a_plane_sample_probes_it() {
         h.step();
     }
     h.run_steps(2);
-    let info = h.state().probe().expect("the click probed a sample");
-    assert!(info.point.length() < 0.25, "{:?}", info.point);
-    assert!((info.value - -1.0).abs() < 0.25, "{}", info.value);
-    assert_eq!(info.crossings % 2, 1);
-    assert!(info.winding > 0.99);
+    let probe = h.state().probe().expect("the click probed a sample");
+    let row = |label: &str| {
+        probe
+            .rows
+            .iter()
+            .find(|r| r.label == label)
+            .map(|r| r.value.clone())
+            .unwrap_or_else(|| panic!("no row {label}: {:?}", probe.rows))
+    };
+    // The sample nearest the cube's centre, inside: its value is about −1.
+    let value: f64 = row("value").parse().unwrap();
+    assert!((value - -1.0).abs() < 0.25, "{value}");
+    assert!(
+        row("ray crossings").ends_with("(inside)"),
+        "{}",
+        row("ray crossings")
+    );
+    let winding: f64 = row("winding number")
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(winding > 0.99, "{winding}");
+    assert!(probe.markers[0].length() < 0.25, "{:?}", probe.markers[0]);
     h.get_by_label("winding number");
 }

@@ -49,9 +49,13 @@ fn display() -> Option<(String, Option<Xvfb>)> {
     let mut child = match spawned {
         Ok(c) => c,
         Err(e) => {
+            // `.ci/run` sets GEOLAB_REQUIRE_GUI=1: there a missing X server is a failure,
+            // not a skip.
+            let required = std::env::var("GEOLAB_REQUIRE_GUI").is_ok_and(|v| v == "1")
+                || std::env::var_os("CI").is_some();
             assert!(
-                std::env::var_os("CI").is_none(),
-                "CI must provide Xvfb (apt-get install xvfb): {e}"
+                !required,
+                "GEOLAB_REQUIRE_GUI=1 (or CI) needs Xvfb: apt-get install xvfb ({e})"
             );
             eprintln!("SKIPPED: no DISPLAY and no Xvfb ({e}); install xvfb to run this test");
             return None;

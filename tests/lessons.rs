@@ -9,7 +9,7 @@
 mod common;
 
 use geolab::geometry::{Laplacian, Weights, differential_coordinates};
-use geolab::lessons::{self, Inputs, Params, Progress};
+use geolab::lessons::{self, Inputs, ParamKind, Params, Progress};
 use geolab::math::DVec3;
 use geolab::mesh::{Topology, TriMesh, load_mesh, procedural};
 use nalgebra::DMatrix;
@@ -40,9 +40,11 @@ fn every_step_of_every_lesson_runs_headless() {
             assert!(!outcome.timings.is_empty());
             assert!(!outcome.scene.meshes.is_empty());
             for m in &outcome.metrics {
+                // Present (finite) on the lesson's own mesh: absent values are for
+                // what a mesh cannot give, not for the steps' own examples.
                 assert!(
-                    m.value.is_finite(),
-                    "{} step {step}: {} = {}",
+                    m.value.is_some_and(f64::is_finite),
+                    "{} step {step}: {} = {:?}",
                     lesson.id(),
                     m.name,
                     m.value
@@ -52,6 +54,89 @@ fn every_step_of_every_lesson_runs_headless() {
         assert!(lesson.params_for_step(Some(text.steps.len() + 1)).is_err());
         assert!(lesson.params_for_step(Some(0)).is_err());
     }
+}
+
+/// Every option of every choice parameter is one that the lesson's code handles: the
+/// option lists are built from the enums, and a drift would be an error here, not a
+/// silent fallback to some default.
+#[test]
+fn every_choice_of_every_lesson_runs() {
+    // A small closed mesh keeps the O(F) sign methods and the spectrum cheap.
+    let input = Inputs::new(procedural::icosphere(1), "builtin:icosphere:1");
+    let mut runs = 0;
+    for lesson in lessons::all() {
+        for spec in lesson.params() {
+            let ParamKind::Choice { options, .. } = spec.kind else {
+                continue;
+            };
+            for option in options {
+                let mut params = Params::defaults(lesson.params());
+                params
+                    .set_pair(
+                        lesson.id(),
+                        lesson.params(),
+                        &format!("{}={option}", spec.id),
+                    )
+                    .unwrap();
+                if lesson.id() == "b1" {
+                    params
+                        .set_pair("b1", lesson.params(), "resolution=12")
+                        .unwrap();
+                }
+                match lesson.run(&input, &params, &Progress::default()) {
+                    Ok(_) => runs += 1,
+                    Err(e) => panic!("{} {}={option}: {e}", lesson.id(), spec.id),
+                }
+            }
+        }
+    }
+    assert!(runs >= 25, "only {runs} choices ran");
+}
+
+/// The app is generic over the lesson contract: no lesson id, metric name or series
+/// name appears in `src/app` outside its tests (what a lesson knows travels with its
+/// data).
+#[test]
+fn the_app_names_no_lesson_metric_or_series() {
+    let input = Inputs::new(procedural::icosphere(2), "builtin:icosphere:2");
+    let mut names: Vec<String> = Vec::new();
+    for lesson in lessons::all() {
+        names.push(lesson.id().to_owned());
+        for step in 1..=lesson.text().steps.len() {
+            let params = lesson.params_for_step(Some(step)).unwrap();
+            let outcome = lesson.run(&input, &params, &Progress::default()).unwrap();
+            names.extend(outcome.metrics.iter().map(|m| m.name.to_owned()));
+            names.extend(outcome.series.iter().map(|s| s.name.to_owned()));
+        }
+    }
+    names.sort();
+    names.dedup();
+    assert!(names.len() > 30, "{names:?}");
+    let app = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/app");
+    let mut files = vec![app];
+    let mut checked = 0;
+    while let Some(path) = files.pop() {
+        if path.is_dir() {
+            files.extend(std::fs::read_dir(&path).unwrap().map(|e| e.unwrap().path()));
+            continue;
+        }
+        if path.extension().is_none_or(|e| e != "rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        // Tests sit at the bottom of a file, after `#[cfg(test)]`; they may name lessons.
+        let code = text.split("#[cfg(test)]").next().unwrap_or("");
+        for name in &names {
+            let quoted = format!("\"{name}\"");
+            assert!(
+                !code.contains(&quoted),
+                "{} names {quoted}: the app must stay generic over the lessons",
+                path.display()
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked >= 8, "only {checked} app files read");
 }
 
 #[test]
@@ -314,16 +399,20 @@ fn invariants_on_every_mesh() {
         .iter()
         .map(|(n, _)| (n.to_string(), procedural::builtin(n).unwrap()))
         .collect();
-    for name in [
+    let names = [
         "armadillo_low_low.obj",
         "cube_no_bottom.obj",
         "stanford_dragon_res4.obj",
         "spot.obj",
-    ] {
+    ];
+    let mut shared = 0;
+    for name in names {
         if let Some(p) = common::shared_mesh(name) {
             meshes.push((name.to_owned(), geolab::mesh::read_obj(&p).unwrap()));
+            shared += 1;
         }
     }
+    common::assert_checked("invariants", shared, names.len());
     for (name, mesh) in &meshes {
         for weights in [Weights::Uniform, Weights::Cotangent] {
             let lap = Laplacian::new(mesh, weights);

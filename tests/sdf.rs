@@ -16,7 +16,6 @@ fn box_points(mesh: &TriMesh, n: usize, seed: u64) -> Vec<DVec3> {
 #[test]
 fn exact_methods_agree_with_brute_force_on_every_closed_shared_mesh() {
     let Some(dir) = common::shared_meshes() else {
-        eprintln!("SKIPPED: ../shared/meshes is absent");
         return;
     };
     let mut checked = 0;
@@ -58,16 +57,19 @@ fn exact_methods_agree_with_brute_force_on_every_closed_shared_mesh() {
 
 #[test]
 fn sign_methods_agree_on_closed_meshes_except_at_ties() {
-    for name in [
+    let names = [
         "spot.obj",
         "torus.obj",
         "skull.obj",
         "armadillo_low_low.obj",
         "bunny_closed.obj",
-    ] {
+    ];
+    let mut checked = 0;
+    for name in names {
         let Some(path) = common::shared_mesh(name) else {
             continue;
         };
+        checked += 1;
         let mesh = read_obj(&path).unwrap();
         let q = box_points(&mesh, 200, 11);
         let (reference, _) = signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::WindingNumber);
@@ -89,6 +91,7 @@ fn sign_methods_agree_on_closed_meshes_except_at_ties() {
             );
         }
     }
+    common::assert_checked("sign methods", checked, names.len());
 }
 
 #[test]

@@ -7,29 +7,25 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use anyhow::Context as _;
 
-use crate::lessons::{Outcome, Params};
 use crate::report::{self, SweepWriter};
 use crate::write_atomic;
 
+use super::jobs::ShownRun;
+
 /// Writes everything but the PNG into a new folder under `base`; returns the folder
 /// and the number of files written.
-pub fn export_run(
-    base: &Path,
-    lesson: &str,
-    mesh: &str,
-    params: &Params,
-    outcome: &Outcome,
-) -> anyhow::Result<(PathBuf, usize)> {
+pub fn export_run(base: &Path, shown: &ShownRun) -> anyhow::Result<(PathBuf, usize)> {
+    let (lesson, params, outcome) = (shown.lesson.id(), &shown.params, &shown.outcome);
     let stamp = SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map_or(0, |d| d.as_millis());
     let dir = base.join(format!("{lesson}-{stamp}"));
-    let run = report::run_json(lesson, mesh, params, outcome);
+    let run = report::run_json(lesson, &shown.inputs, params, outcome);
     let mut files = report::write_run(&dir, &run, outcome)
         .with_context(|| format!("exporting to {}", dir.display()))?
         .len();
     let mut metrics = SweepWriter::create(&dir.join("metrics.csv"))?;
-    metrics.push(params, outcome)?;
+    metrics.push(&shown.inputs, params, outcome)?;
     metrics.finish()?;
     files += 1;
     Ok((dir, files))

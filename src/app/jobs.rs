@@ -10,21 +10,26 @@ use std::time::Instant;
 use crate::lessons::{Inputs, Lesson, LessonError, Outcome, Params, Progress};
 use crate::mesh::{MeshError, TriMesh, load_mesh};
 
-/// What a finished lesson job hands back.
-pub struct RunResult {
-    /// The lesson's id.
-    pub lesson: &'static str,
+/// A finished run as the app shows it: what it was computed from, what came out, and
+/// the timings of its repeats.
+#[derive(Clone)]
+pub struct ShownRun {
+    /// The lesson that ran.
+    pub lesson: Arc<dyn Lesson>,
+    /// What it ran on (the mesh and its name).
+    pub inputs: Inputs,
     /// The parameters it ran with.
     pub params: Params,
-    /// The mesh it ran on.
-    pub mesh_name: String,
-    /// The outcome of the last repeat, or the error.
-    pub outcome: Result<Outcome, LessonError>,
+    /// The outcome of the last repeat.
+    pub outcome: Outcome,
     /// Each timing phase's seconds over all repeats (one entry per repeat).
     pub repeat_timings: Vec<(&'static str, Vec<f64>)>,
     /// Wall-clock seconds of the whole job.
     pub elapsed_secs: f64,
 }
+
+/// What a finished lesson job hands back: the run, or why there is none.
+pub type RunResult = Result<ShownRun, LessonError>;
 
 /// A job's thread ended without a result (it panicked).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
@@ -140,30 +145,26 @@ pub fn run_lesson_job(
 ) -> RunResult {
     let start = Instant::now();
     let mut repeat_timings: Vec<(&'static str, Vec<f64>)> = Vec::new();
-    let mesh_name = inputs.mesh_name.clone();
-    let mut outcome = Err(LessonError::Cancelled);
+    let mut last = None;
     for _ in 0..repeats.max(1) {
-        outcome = lesson.run(&inputs, &params, progress);
-        match &outcome {
-            Ok(o) => {
-                for t in &o.timings {
-                    match repeat_timings.iter_mut().find(|(n, _)| *n == t.name) {
-                        Some((_, v)) => v.push(t.secs),
-                        None => repeat_timings.push((t.name, vec![t.secs])),
-                    }
-                }
+        let outcome = lesson.run(&inputs, &params, progress)?;
+        for t in &outcome.timings {
+            match repeat_timings.iter_mut().find(|(n, _)| *n == t.name) {
+                Some((_, v)) => v.push(t.secs),
+                None => repeat_timings.push((t.name, vec![t.secs])),
             }
-            Err(_) => break,
         }
+        last = Some(outcome);
     }
-    RunResult {
-        lesson: lesson.id(),
+    let outcome = last.ok_or(LessonError::Cancelled)?;
+    Ok(ShownRun {
+        lesson,
+        inputs,
         params,
-        mesh_name,
         outcome,
         repeat_timings,
         elapsed_secs: start.elapsed().as_secs_f64(),
-    }
+    })
 }
 
 /// A mesh loaded in the background: its spec and the mesh or the error.

@@ -18,7 +18,7 @@ use anyhow::Context as _;
 
 use crate::lessons::{self, Inputs, Lesson, LessonText, Outcome, Params};
 use crate::mesh::procedural;
-use jobs::{JobSlot, MeshResult, RunResult};
+use jobs::{JobSlot, MeshResult, RunResult, ShownRun};
 use viewport::{DisplayFlags, OrbitCamera, Viewport};
 
 /// How long parameters must stay unchanged before an automatic re-run.
@@ -87,14 +87,10 @@ pub struct GeolabApp {
     folder_entries: Vec<PathBuf>,
     mesh_error: Option<String>,
     run_error: Option<String>,
-    outcome: Option<Outcome>,
-    outcome_lesson: Option<&'static str>,
-    outcome_params: Option<Params>,
-    outcome_mesh: String,
+    /// The run on screen (its lesson, inputs, parameters, outcome and timings).
+    shown: Option<ShownRun>,
     keep_camera: bool,
     png_requested_at: Option<Instant>,
-    repeat_timings: Vec<(&'static str, Vec<f64>)>,
-    last_run_secs: f64,
     runs: JobSlot<RunResult>,
     loads: JobSlot<MeshResult>,
     dialog: JobSlot<Option<PathBuf>>,
@@ -112,8 +108,7 @@ pub struct GeolabApp {
     /// Exit status for `--screenshot` runs (0 unless the run or the save failed).
     pub exit_code: Arc<Mutex<i32>>,
     has_gpu: bool,
-    prober: probe::Prober,
-    probe: Option<probe::ProbeInfo>,
+    probe: Option<probe::ShownProbe>,
     markdown: egui_commonmark::CommonMarkCache,
 }
 
@@ -150,14 +145,9 @@ impl GeolabApp {
             folder_entries: Vec::new(),
             mesh_error: None,
             run_error: None,
-            outcome: None,
-            outcome_lesson: None,
-            outcome_params: None,
-            outcome_mesh: String::new(),
+            shown: None,
             keep_camera: false,
             png_requested_at: None,
-            repeat_timings: Vec::new(),
-            last_run_secs: 0.0,
             runs: JobSlot::new("run"),
             loads: JobSlot::new("load"),
             dialog: JobSlot::new("dialog"),
@@ -189,7 +179,6 @@ impl GeolabApp {
             },
             exit_code: Arc::new(Mutex::new(0)),
             has_gpu,
-            prober: probe::Prober::default(),
             probe: None,
             markdown: egui_commonmark::CommonMarkCache::default(),
         };
@@ -295,7 +284,7 @@ impl GeolabApp {
 
     /// The last outcome shown.
     pub fn outcome(&self) -> Option<&Outcome> {
-        self.outcome.as_ref()
+        self.shown.as_ref().map(|s| &s.outcome)
     }
 
     /// The mesh in use and where it came from.
@@ -308,9 +297,9 @@ impl GeolabApp {
         self.mesh_error.as_deref()
     }
 
-    /// The last probe result, if the probe window is open.
-    pub fn probe(&self) -> Option<&probe::ProbeInfo> {
-        self.probe.as_ref()
+    /// The probe on screen, if its window is open.
+    pub fn probe(&self) -> Option<&crate::lessons::Probe> {
+        self.probe.as_ref().map(|p| &p.probe)
     }
 
     /// The viewport state.
@@ -373,8 +362,8 @@ impl GeolabApp {
             self.current = index;
             self.fit_on_next_scene = false;
             // The previous lesson's numbers must not appear under this one.
-            self.outcome = None;
-            self.repeat_timings.clear();
+            self.shown = None;
+            self.probe = None;
             self.start_run(ctx, 1);
         }
     }
@@ -458,27 +447,22 @@ impl GeolabApp {
             None => {}
         }
         match self.runs.poll() {
-            Some(Ok(result)) => {
-                self.last_run_secs = result.elapsed_secs;
-                match result.outcome {
-                    Ok(outcome) => {
-                        self.run_error = None;
-                        self.viewport
-                            .set_scene(&outcome.scene, self.fit_on_next_scene);
-                        self.fit_on_next_scene = false;
-                        self.repeat_timings = result.repeat_timings;
-                        self.outcome_lesson = Some(result.lesson);
-                        self.outcome_params = Some(result.params);
-                        self.outcome_mesh = result.mesh_name;
-                        self.outcome = Some(outcome);
-                    }
-                    Err(lessons::LessonError::Cancelled) => {}
-                    Err(e) => {
-                        self.show_failed_run(e.to_string());
-                        self.fail_automation(ctx, &format!("lesson: {e}"));
-                    }
+            Some(Ok(result)) => match result {
+                Ok(run) => {
+                    self.run_error = None;
+                    self.viewport
+                        .set_scene(&run.outcome.scene, self.fit_on_next_scene);
+                    self.fit_on_next_scene = false;
+                    // A probe answers for the run it was asked of.
+                    self.probe = None;
+                    self.shown = Some(run);
                 }
-            }
+                Err(lessons::LessonError::Cancelled) => {}
+                Err(e) => {
+                    self.show_failed_run(e.to_string());
+                    self.fail_automation(ctx, &format!("lesson: {e}"));
+                }
+            },
             Some(Err(died)) => {
                 self.show_failed_run(died.to_string());
                 self.fail_automation(ctx, &died.to_string());
@@ -500,7 +484,8 @@ impl GeolabApp {
     /// A run failed: show the error and the bare mesh, not a previous lesson's result.
     fn show_failed_run(&mut self, message: String) {
         self.run_error = Some(message);
-        self.outcome = None;
+        self.shown = None;
+        self.probe = None;
         if let Some(inputs) = &self.inputs {
             let scene = crate::lessons::Scene {
                 meshes: vec![crate::lessons::SceneMesh {
@@ -608,7 +593,7 @@ impl GeolabApp {
     /// Drives `--screenshot`: once the first run is shown and drawn, request the image;
     /// when it arrives, save it and close.
     fn drive_automation(&mut self, ctx: &egui::Context) {
-        let idle = !self.is_busy() && self.outcome.is_some();
+        let idle = !self.is_busy() && self.shown.is_some();
         match self.automation.take() {
             Some(Automation::WaitingForRun { path, frames_shown }) => {
                 if idle && frames_shown >= 3 {
@@ -693,20 +678,14 @@ impl GeolabApp {
     /// metrics CSV, every series, the samples, run.json, the result mesh as OBJ and PLY,
     /// and a PNG of the viewport (written when the screenshot arrives).
     pub fn export(&mut self, ctx: &egui::Context) {
-        let Some(outcome) = &self.outcome else {
+        let Some(shown) = &self.shown else {
             self.export_status = Some(Err("nothing to export yet: run the lesson first".into()));
             return;
         };
-        let lesson = self.outcome_lesson.unwrap_or(self.lesson().id());
         let base = PathBuf::from(self.export_dir_text.trim());
-        // The parameters and mesh the shown outcome was computed with, not the current
-        // (possibly edited, not yet run) ones.
-        let mesh = self.outcome_mesh.as_str();
-        let params = self
-            .outcome_params
-            .clone()
-            .unwrap_or_else(|| self.params().clone());
-        match export::export_run(&base, lesson, mesh, &params, outcome) {
+        // The lesson, parameters and mesh the shown outcome was computed with, not the
+        // current (possibly edited, not yet run) ones.
+        match export::export_run(&base, shown) {
             Ok((dir, files)) => {
                 self.export_status = Some(Ok(format!(
                     "exported {} files to {} (the viewport PNG follows)",
@@ -855,11 +834,16 @@ fn validate_options(options: &GuiOptions) -> anyhow::Result<()> {
         options.lesson.is_some() || (options.set.is_empty() && options.step.is_none()),
         "--set and --step need --lesson (they apply to that lesson's parameters)"
     );
-    let id = options.lesson.as_deref().unwrap_or("a1");
-    let lesson = lessons::find(id).with_context(|| {
-        let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
-        format!("unknown lesson `{id}`; the lessons are {}", ids.join(", "))
-    })?;
+    // Without --lesson the app opens the first lesson (or the restored one).
+    let Some(lesson) = (match &options.lesson {
+        Some(id) => Some(lessons::find(id).with_context(|| {
+            let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
+            format!("unknown lesson `{id}`; the lessons are {}", ids.join(", "))
+        })?),
+        None => lessons::all().into_iter().next(),
+    }) else {
+        anyhow::bail!("this build has no lessons");
+    };
     let mut params = lesson.params_for_step(options.step)?;
     for pair in &options.set {
         params.set_pair(lesson.id(), lesson.params(), pair)?;

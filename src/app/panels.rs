@@ -6,7 +6,7 @@ use egui::{Color32, RichText};
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points, VLine};
 
 use super::GeolabApp;
-use crate::lessons::{ParamKind, Value};
+use crate::lessons::{ParamKind, SeriesStyle, Value};
 use crate::mesh::{BUILTIN_PREFIX, procedural};
 
 const ERROR_COLOR: Color32 = Color32::from_rgb(230, 90, 80);
@@ -284,7 +284,7 @@ impl GeolabApp {
 
     fn metrics_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Metrics");
-        let Some(outcome) = &self.outcome else {
+        let Some(outcome) = self.shown.as_ref().map(|s| &s.outcome) else {
             ui.label("no run yet");
             return;
         };
@@ -294,7 +294,11 @@ impl GeolabApp {
             .show(ui, |ui| {
                 for m in &outcome.metrics {
                     ui.label(m.name);
-                    ui.label(format!("{:.6e} {}", m.value, m.unit));
+                    let exact = m
+                        .value
+                        .map_or("not computed".to_owned(), |v| format!("{v:e}"));
+                    ui.label(format!("{} {}", m.display(), m.unit))
+                        .on_hover_text(exact);
                     ui.end_row();
                 }
             });
@@ -305,8 +309,9 @@ impl GeolabApp {
 
     fn timings_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Timings");
-        let Some(outcome) = &self.outcome else { return };
-        let repeats = self.repeat_timings.first().map_or(0, |(_, v)| v.len());
+        let Some(shown) = &self.shown else { return };
+        let outcome = &shown.outcome;
+        let repeats = shown.repeat_timings.first().map_or(0, |(_, v)| v.len());
         egui::Grid::new("timings")
             .striped(true)
             .num_columns(2)
@@ -315,7 +320,7 @@ impl GeolabApp {
                     ui.label("phase");
                     ui.label(format!("median (min–max) of {repeats}"));
                     ui.end_row();
-                    for (name, samples) in &self.repeat_timings {
+                    for (name, samples) in &shown.repeat_timings {
                         let (median, min, max) = summary(samples);
                         ui.label(*name);
                         ui.label(format!(
@@ -339,7 +344,7 @@ impl GeolabApp {
             .iter()
             .enumerate()
             .map(|(i, t)| {
-                let secs = self
+                let secs = shown
                     .repeat_timings
                     .iter()
                     .find(|(n, _)| *n == t.name)
@@ -365,6 +370,7 @@ impl GeolabApp {
                 }
             })
             .show(ui, |plot| plot.bar_chart(BarChart::new("timings", bars)));
+        let whole_run = shown.elapsed_secs;
         let ctx = ui.ctx().clone();
         ui.horizontal(|ui| {
             ui.add(
@@ -381,7 +387,7 @@ impl GeolabApp {
                 self.start_run(&ctx, n);
             }
         });
-        ui.label(RichText::new(format!("whole run: {}", format_secs(self.last_run_secs))).weak());
+        ui.label(RichText::new(format!("whole run: {}", format_secs(whole_run))).weak());
     }
 
     fn export_ui(&mut self, ui: &mut egui::Ui) {
@@ -452,11 +458,10 @@ impl GeolabApp {
     }
 
     fn plots_ui(&mut self, ui: &mut egui::Ui) {
-        let Some(outcome) = &self.outcome else {
+        let Some(outcome) = self.shown.as_ref().map(|s| &s.outcome) else {
             ui.label("plots appear after a run");
             return;
         };
-        let pass_band = outcome.metric_value("pass_band");
         for series in &outcome.series {
             ui.label(
                 RichText::new(format!(
@@ -465,26 +470,37 @@ impl GeolabApp {
                 ))
                 .strong(),
             );
+            // A log axis plots log10(y) of the positive values, labelled as powers of 10.
             let points: Vec<[f64; 2]> = series
                 .points
                 .iter()
-                .copied()
-                .filter(|p| p[1].is_finite())
+                .filter(|p| p[1].is_finite() && (!series.log_y || p[1] > 0.0))
+                .map(|&[x, y]| [x, if series.log_y { y.log10() } else { y }])
                 .collect();
-            Plot::new(series.name)
+            let mut plot = Plot::new(series.name)
                 .height(140.0)
                 .legend(Legend::default())
                 .x_axis_label(series.x_label)
-                .show(ui, |plot| {
-                    if series.name == "spectrum" {
-                        plot.points(Points::new(series.name, PlotPoints::from(points)).radius(2.0));
-                    } else {
-                        plot.line(Line::new(series.name, PlotPoints::from(points)));
+                .y_axis_label(series.y_label);
+            if series.log_y {
+                plot = plot.y_axis_formatter(|mark, _| format!("1e{:.0}", mark.value));
+            }
+            plot.show(ui, |plot| {
+                let data = PlotPoints::from(points);
+                match series.style {
+                    SeriesStyle::Points => {
+                        plot.points(Points::new(series.name, data).radius(2.5));
                     }
-                    if let (Some(k), "k") = (pass_band, series.x_label) {
-                        plot.vline(VLine::new("k_PB", k));
-                    }
-                });
+                    SeriesStyle::Line => plot.line(Line::new(series.name, data)),
+                }
+                for marker in &series.markers {
+                    plot.vline(
+                        VLine::new(marker.label.as_str(), marker.x)
+                            .color(Color32::from_rgb(230, 150, 40))
+                            .width(1.5),
+                    );
+                }
+            });
         }
     }
 
@@ -499,9 +515,9 @@ impl GeolabApp {
                 self.viewport.fit();
             }
             let has_arrows = self
-                .outcome
+                .shown
                 .as_ref()
-                .is_some_and(|o| !o.scene.arrows.is_empty());
+                .is_some_and(|s| !s.outcome.scene.arrows.is_empty());
             if has_arrows {
                 let mut scale = self.viewport.settings.arrow_scale;
                 let r = ui.add(
@@ -511,7 +527,7 @@ impl GeolabApp {
                 );
                 if r.changed() {
                     self.viewport.settings.arrow_scale = scale;
-                    if let Some(o) = &self.outcome {
+                    if let Some(o) = self.shown.as_ref().map(|s| &s.outcome) {
                         self.viewport.set_scene(&o.scene, false);
                     }
                 }
@@ -537,76 +553,21 @@ impl GeolabApp {
         }
     }
 
-    /// A click on a plane sample probes it; the result is drawn over the view (sample,
-    /// closest point, pseudonormal) and listed in a small window.
+    /// A click on a plane sample asks the shown run's lesson for a probe; the answer
+    /// stays on screen until the window is closed or a new run arrives.
     fn probe_ui(&mut self, ui: &mut egui::Ui) {
         if let Some((origin, dir)) = self.viewport.take_click()
-            && let Some(outcome) = &self.outcome
+            && let Some(shown) = &self.shown
+            && let Some(at) = crate::lessons::pick_plane_sample(&shown.outcome.scene, origin, dir)
         {
-            self.probe = self.prober.probe(&outcome.scene, origin, dir);
+            self.probe = shown
+                .lesson
+                .probe(&shown.inputs, &shown.params, &shown.outcome, &at)
+                .map(|probe| super::probe::ShownProbe { at, probe });
         }
-        let Some(info) = self.probe.clone() else {
-            return;
-        };
-        let painter = ui.painter();
-        let stroke = egui::Stroke::new(2.0, Color32::from_rgb(250, 220, 60));
-        let at = |p| self.viewport.project(p);
-        if let (Some(a), Some(b)) = (at(info.point), at(info.closest)) {
-            painter.line_segment([a, b], stroke);
-            painter.circle_stroke(a, 5.0, stroke);
-            painter.circle_filled(b, 4.0, Color32::from_rgb(250, 220, 60));
-            let tip = info.closest + info.pseudonormal * (0.5 * info.distance.max(1e-9));
-            if let Some(t) = at(tip) {
-                painter.arrow(
-                    b,
-                    t - b,
-                    egui::Stroke::new(2.0, Color32::from_rgb(90, 220, 255)),
-                );
-            }
-        }
-        let mut open = true;
-        egui::Window::new("Probe")
-            .open(&mut open)
-            .resizable(false)
-            .default_pos(ui.max_rect().left_top() + egui::vec2(12.0, 40.0))
-            .show(ui.ctx(), |ui| {
-                egui::Grid::new("probe").num_columns(2).show(ui, |ui| {
-                    let v3 =
-                        |p: crate::math::DVec3| format!("({:.4}, {:.4}, {:.4})", p.x, p.y, p.z);
-                    for (k, v) in [
-                        (
-                            "sample",
-                            format!("{} at [{}, {}]", v3(info.point), info.cell[0], info.cell[1]),
-                        ),
-                        ("value", format!("{:.6}", info.value)),
-                        ("distance", format!("{:.6}", info.distance)),
-                        ("closest point", v3(info.closest)),
-                        (
-                            "feature",
-                            format!("{} of face {}", info.feature.name(), info.face),
-                        ),
-                        ("pseudonormal", v3(info.pseudonormal)),
-                        (
-                            "ray crossings",
-                            format!(
-                                "{} ({})",
-                                info.crossings,
-                                if info.crossings % 2 == 1 {
-                                    "inside"
-                                } else {
-                                    "outside"
-                                }
-                            ),
-                        ),
-                        ("winding number", format!("{:.4}", info.winding)),
-                    ] {
-                        ui.label(k);
-                        ui.label(v);
-                        ui.end_row();
-                    }
-                });
-            });
-        if !open {
+        if let Some(shown) = &self.probe
+            && !super::probe::probe_ui(ui, &self.viewport, shown)
+        {
             self.probe = None;
         }
     }

@@ -334,7 +334,7 @@ fn run(args: &RunArgs) -> CliResult {
     let outcome = run_lesson_with(lesson.as_ref(), &inputs, &params, &progress);
     bar.finish_and_clear();
     let outcome = outcome?;
-    let run = report::run_json(lesson.id(), &inputs.mesh_name, &params, &outcome);
+    let run = report::run_json(lesson.id(), &inputs, &params, &outcome);
     let written = match &args.out {
         Some(dir) => {
             report::write_run(dir, &run, &outcome).map_err(|e| Failure::Output(e.into()))?
@@ -365,12 +365,7 @@ fn print_outcome(lesson: &dyn Lesson, inputs: &Inputs, params: &Params, outcome:
     println!("params: {}", p.join(" "));
     println!("\nmetrics:");
     for m in &outcome.metrics {
-        println!(
-            "  {:<30} {:>16} {}",
-            m.name,
-            format!("{:.6e}", m.value),
-            m.unit
-        );
+        println!("  {:<30} {:>16} {}", m.name, m.display(), m.unit);
     }
     println!("\ntimings (s):");
     for t in &outcome.timings {

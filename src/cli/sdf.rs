@@ -243,22 +243,7 @@ pub fn bench_queries(mesh: &TriMesh, n: usize, near: Option<f64>) -> Vec<DVec3> 
     let Some(band) = near else {
         return sdf::box_queries(&b, n, SEED);
     };
-    let diag = b.diagonal();
-    let mut random = sdf::UnitRandom::new(SEED);
-    (0..n)
-        .map(|_| {
-            let f = ((random.next_f64() * mesh.face_count() as f64) as usize)
-                .min(mesh.face_count() - 1);
-            let [a, bb, c] = mesh.triangle(f);
-            let (mut u, mut v) = (random.next_f64(), random.next_f64());
-            if u + v > 1.0 {
-                (u, v) = (1.0 - u, 1.0 - v);
-            }
-            let p = a + (bb - a) * u + (c - a) * v;
-            let n = (bb - a).cross(c - a).normalize_or_zero();
-            p + n * ((2.0 * random.next_f64() - 1.0) * band * diag)
-        })
-        .collect()
+    sdf::near_surface_queries(mesh, n, band, SEED)
 }
 
 pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {

@@ -153,7 +153,7 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
             }
         };
         writer
-            .push(params, &outcome)
+            .push(&inputs, params, &outcome)
             .map_err(|e| Failure::Output(e.into()))?;
         bar.inc(1);
     }

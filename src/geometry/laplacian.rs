@@ -27,8 +27,14 @@ pub enum Weights {
 }
 
 impl Weights {
+    /// Every weighting.
+    pub const ALL: [Self; 2] = [Self::Uniform, Self::Cotangent];
+
+    /// The parameter values of [`Weights::ALL`], in that order (the lessons' choices).
+    pub const IDS: [&'static str; 2] = [Self::ALL[0].id(), Self::ALL[1].id()];
+
     /// The parameter value (`uniform`, `cotangent`).
-    pub fn id(self) -> &'static str {
+    pub const fn id(self) -> &'static str {
         match self {
             Self::Uniform => "uniform",
             Self::Cotangent => "cotangent",
@@ -37,11 +43,7 @@ impl Weights {
 
     /// Parses a parameter value.
     pub fn from_id(id: &str) -> Option<Self> {
-        match id {
-            "uniform" => Some(Self::Uniform),
-            "cotangent" => Some(Self::Cotangent),
-            _ => None,
-        }
+        Self::ALL.into_iter().find(|w| w.id() == id)
     }
 }
 

@@ -26,8 +26,17 @@ impl NormalWeights {
     /// Every weighting.
     pub const ALL: [Self; 4] = [Self::Uniform, Self::Area, Self::Angle, Self::Max];
 
+    /// The parameter values of [`NormalWeights::ALL`], in that order (the lessons'
+    /// choices).
+    pub const IDS: [&'static str; 4] = [
+        Self::ALL[0].id(),
+        Self::ALL[1].id(),
+        Self::ALL[2].id(),
+        Self::ALL[3].id(),
+    ];
+
     /// The parameter value.
-    pub fn id(self) -> &'static str {
+    pub const fn id(self) -> &'static str {
         match self {
             Self::Uniform => "uniform",
             Self::Area => "area",

@@ -29,6 +29,7 @@ const PARAMS: &[ParamSpec] = &[
             default: 10,
         },
         help: "anchor vertices (farthest-point samples) for reconstructing V from δ",
+        display_only: false,
     },
     ParamSpec {
         id: "reconstruct",
@@ -36,6 +37,7 @@ const PARAMS: &[ParamSpec] = &[
         unit: "",
         kind: ParamKind::Bool { default: true },
         help: "solve the least-squares inverse problem (meshes up to 50,000 vertices)",
+        display_only: false,
     },
 ];
 
@@ -64,7 +66,7 @@ impl Lesson for DifferentialCoordinates {
     ) -> Result<Outcome, LessonError> {
         let mesh = &input.mesh;
         let mut outcome = Outcome::default();
-        let weights = weights_of(params);
+        let weights = weights_of(params)?;
 
         progress.report(0.0, "building L");
         let (laplacian, secs) = timed(|| Laplacian::new(mesh, weights));
@@ -111,7 +113,7 @@ impl Lesson for DifferentialCoordinates {
             outcome.metric("reconstruction_max_error", error, "units");
             // The anchors asked for (more when the mesh has more components); vertices
             // with no neighbours are pinned too but not counted here.
-            outcome.metric("reconstruction_anchors", anchors.len() as f64, "vertices");
+            outcome.count("reconstruction_anchors", anchors.len(), "vertices");
             output_positions = Some(reconstruction.positions);
         }
 
@@ -124,16 +126,16 @@ impl Lesson for DifferentialCoordinates {
         for &v in &referenced {
             counts[((v / width) as usize).min(HISTOGRAM_BINS - 1)] += 1;
         }
-        outcome.series.push(Series {
-            name: "delta_norm_histogram",
-            x_label: "delta_norm",
-            y_label: "vertices",
-            points: counts
+        outcome.series.push(Series::line(
+            "delta_norm_histogram",
+            "delta_norm",
+            "vertices",
+            counts
                 .iter()
                 .enumerate()
                 .map(|(b, &c)| [(b as f64 + 0.5) * width, c as f64])
                 .collect(),
-        });
+        ));
 
         outcome.samples = Some(Table {
             columns: vec![

@@ -23,6 +23,7 @@ const PARAMS: &[ParamSpec] = &[
             log: false,
         },
         help: "step towards the neighbours' mean per iteration (0 < λ ≤ 1)",
+        display_only: false,
     },
     ParamSpec {
         id: "iterations",
@@ -34,6 +35,7 @@ const PARAMS: &[ParamSpec] = &[
             default: 100,
         },
         help: "how many λ passes",
+        display_only: false,
     },
     WEIGHTS_PARAM,
 ];
@@ -62,7 +64,7 @@ impl Lesson for LaplacianSmoothing {
         let iterations = usize::try_from(params.int("iterations")).unwrap_or(0);
         let run = run_smoothing(
             input,
-            weights_of(params),
+            weights_of(params)?,
             &[lambda],
             iterations,
             progress,

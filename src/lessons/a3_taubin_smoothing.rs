@@ -29,6 +29,7 @@ const PARAMS: &[ParamSpec] = &[
             log: false,
         },
         help: "shrink factor of the first pass (λ > 0)",
+        display_only: false,
     },
     ParamSpec {
         id: "mu",
@@ -41,6 +42,7 @@ const PARAMS: &[ParamSpec] = &[
             log: false,
         },
         help: "inflate factor of the second pass (μ < 0; Taubin needs μ < −λ)",
+        display_only: false,
     },
     ParamSpec {
         id: "iterations",
@@ -52,6 +54,7 @@ const PARAMS: &[ParamSpec] = &[
             default: 100,
         },
         help: "how many λ|μ iterations (two passes each)",
+        display_only: false,
     },
     WEIGHTS_PARAM,
     ParamSpec {
@@ -60,6 +63,7 @@ const PARAMS: &[ParamSpec] = &[
         unit: "",
         kind: ParamKind::Bool { default: false },
         help: "compute the eigenvalues of L (meshes up to 3,000 vertices; a dense solve of a few seconds)",
+        display_only: false,
     },
 ];
 
@@ -85,7 +89,7 @@ impl Lesson for TaubinSmoothing {
         let mut outcome = Outcome::default();
         let (lambda, mu) = (params.float("lambda"), params.float("mu"));
         let iterations = usize::try_from(params.int("iterations")).unwrap_or(0);
-        let weights = weights_of(params);
+        let weights = weights_of(params)?;
         let k_pb = pass_band(lambda, mu);
         if k_pb <= 0.0 {
             outcome.notes.push(format!(
@@ -118,18 +122,20 @@ impl Lesson for TaubinSmoothing {
                 })
                 .collect()
         };
-        outcome.series.push(Series {
-            name: "transfer",
-            x_label: "k",
-            y_label: "f(k)",
-            points: curve(1),
-        });
-        outcome.series.push(Series {
-            name: "transfer_iterated",
-            x_label: "k",
-            y_label: "f(k)^N",
-            points: curve(i32::try_from(iterations).unwrap_or(i32::MAX)),
-        });
+        let pass_band_label = format!("k_PB = {k_pb:.4}");
+        outcome.series.push(
+            Series::line("transfer", "k", "f(k)", curve(1))
+                .with_marker(k_pb, pass_band_label.clone()),
+        );
+        outcome.series.push(
+            Series::line(
+                "transfer_iterated",
+                "k",
+                "f(k)^N",
+                curve(i32::try_from(iterations).unwrap_or(i32::MAX)),
+            )
+            .with_marker(k_pb, pass_band_label.clone()),
+        );
 
         if params.flag("spectrum") {
             let n = input.mesh.vertex_count();
@@ -145,21 +151,21 @@ impl Lesson for TaubinSmoothing {
                 match spectrum {
                     Ok(values) => {
                         let below = values.iter().filter(|&&k| k > 1e-9 && k < k_pb).count();
-                        outcome.metric("eigenvalues_below_pass_band", below as f64, "");
+                        outcome.count("eigenvalues_below_pass_band", below, "");
                         outcome.metric(
                             "eigenvalue_max",
                             values.last().copied().unwrap_or(f64::NAN),
                             "",
                         );
-                        outcome.series.push(Series {
-                            name: "spectrum",
-                            x_label: "k",
-                            y_label: "f(k)",
-                            points: values
-                                .iter()
-                                .map(|&k| [k, transfer_function(lambda, mu, k)])
-                                .collect(),
-                        });
+                        let points = values
+                            .iter()
+                            .map(|&k| [k, transfer_function(lambda, mu, k)])
+                            .collect();
+                        outcome.series.push(
+                            Series::line("spectrum", "k", "f(k)", points)
+                                .as_points()
+                                .with_marker(k_pb, pass_band_label),
+                        );
                     }
                     Err(e) => outcome.notes.push(format!("spectrum skipped: {e}")),
                 }

@@ -1,7 +1,7 @@
 //! B1 — the signed distance field of a mesh on a plane of samples: the lab's nearest
 //! vertex + ray parity beside exact distance (brute force, BVH) and robust signs.
 
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use crate::math::DVec3;
 use crate::mesh::TriMesh;
@@ -9,13 +9,22 @@ use crate::sdf::{self, SdfMethod, Sign, Signer};
 use crate::spatial::Bvh;
 
 use super::{
-    Inputs, Lesson, LessonError, LineSet, Outcome, ParamKind, ParamSpec, Params, Progress,
-    SamplePlane, SceneMesh, Table, VertexScalars, timed,
+    Arrows, Inputs, Lesson, LessonError, LessonState, LineSet, Outcome, ParamKind, ParamSpec,
+    Params, Probe, ProbePoint, Progress, SamplePlane, SceneMesh, Table, VertexScalars, timed,
 };
 
 /// Lesson B1: a plane of signed distances, with the timing split and the error maps.
 #[derive(Debug, Default)]
 pub struct SignedDistance;
+
+/// What a run keeps ([`Outcome::state`]): the mesh it ran on, its BVH for the probe
+/// (built at the first click and kept for the next ones), and the field it computed.
+#[derive(Clone)]
+struct B1State {
+    mesh: Arc<TriMesh>,
+    bvh: Arc<OnceLock<Bvh>>,
+    field: Arc<Field>,
+}
 
 /// Above this many (query × face) ray and solid-angle tests the disagreement map is
 /// not computed (it runs every O(F) sign method on every sample).
@@ -27,27 +36,22 @@ const PARAMS: &[ParamSpec] = &[
         label: "distance",
         unit: "",
         kind: ParamKind::Choice {
-            options: &["brute", "kdtree", "bvh"],
+            options: &SdfMethod::IDS,
             default: "bvh",
         },
         help: "brute: every triangle; kdtree: nearest vertex (the lab's method); bvh: exact over a hierarchy",
+        display_only: false,
     },
     ParamSpec {
         id: "sign",
         label: "sign",
         unit: "",
         kind: ParamKind::Choice {
-            options: &[
-                "none",
-                "parity",
-                "vote",
-                "pseudonormal",
-                "winding",
-                "fast-winding",
-            ],
+            options: &Sign::IDS,
             default: "pseudonormal",
         },
         help: "how inside is decided (negative inside)",
+        display_only: false,
     },
     ParamSpec {
         id: "axis",
@@ -58,6 +62,7 @@ const PARAMS: &[ParamSpec] = &[
             default: "y",
         },
         help: "the axis the sample plane is perpendicular to",
+        display_only: false,
     },
     ParamSpec {
         id: "offset",
@@ -70,6 +75,7 @@ const PARAMS: &[ParamSpec] = &[
             log: false,
         },
         help: "from the box's low side (−1) through its centre (0) to its high side (1)",
+        display_only: false,
     },
     ParamSpec {
         id: "resolution",
@@ -81,6 +87,7 @@ const PARAMS: &[ParamSpec] = &[
             default: 120,
         },
         help: "the plane has resolution² samples",
+        display_only: false,
     },
     ParamSpec {
         id: "margin",
@@ -93,16 +100,18 @@ const PARAMS: &[ParamSpec] = &[
             log: false,
         },
         help: "how far the plane reaches beyond the mesh's box",
+        display_only: false,
     },
     ParamSpec {
         id: "show",
         label: "colour by",
         unit: "",
         kind: ParamKind::Choice {
-            options: &["sdf", "vertex_error", "sign_disagreement"],
+            options: &Shown::IDS,
             default: "sdf",
         },
         help: "sdf; nearest-vertex distance minus the exact distance; how many sign methods disagree with the winding number",
+        display_only: true,
     },
     ParamSpec {
         id: "heights",
@@ -110,78 +119,196 @@ const PARAMS: &[ParamSpec] = &[
         unit: "",
         kind: ParamKind::Bool { default: true },
         help: "also show the values as heights on a second plane below the mesh, as the lab did",
+        display_only: true,
     },
 ];
 
-fn method_of(params: &Params) -> SdfMethod {
-    SdfMethod::from_id(params.choice("method")).unwrap_or(SdfMethod::Bvh)
+fn method_of(params: &Params) -> Result<SdfMethod, LessonError> {
+    Ok(params.choice_as("method", SdfMethod::from_id)?)
 }
 
-fn sign_of(params: &Params) -> Sign {
-    Sign::from_id(params.choice("sign")).unwrap_or(Sign::Pseudonormal)
+fn sign_of(params: &Params) -> Result<Sign, LessonError> {
+    Ok(params.choice_as("sign", Sign::from_id)?)
 }
 
-/// Marching squares: the zero level set of `values` (row-major `nu × nv` over `point`).
-fn zero_contour(
-    values: &[f64],
-    nu: usize,
-    nv: usize,
-    point: &dyn Fn(f64, f64) -> DVec3,
-) -> Vec<[DVec3; 2]> {
-    let mut segments = Vec::new();
-    let at = |i: usize, j: usize| values[j * nu + i];
-    for j in 0..nv - 1 {
-        for i in 0..nu - 1 {
-            let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
-            let mut crossings = Vec::with_capacity(4);
-            for k in 0..4 {
-                let (a, b) = (corners[k], corners[(k + 1) % 4]);
-                let (va, vb) = (at(a.0, a.1), at(b.0, b.1));
-                if (va < 0.0) != (vb < 0.0) && va.is_finite() && vb.is_finite() {
-                    let t = va / (va - vb);
-                    let x = a.0 as f64 + (b.0 as f64 - a.0 as f64) * t;
-                    let y = a.1 as f64 + (b.1 as f64 - a.1 as f64) * t;
-                    crossings.push(point(x, y));
-                }
-            }
-            for pair in crossings.chunks_exact(2) {
-                segments.push([pair[0], pair[1]]);
-            }
-        }
+/// The `axis` choice as 0, 1 or 2.
+fn axis_of(params: &Params) -> Result<usize, LessonError> {
+    let axis = params.choice_as("axis", |a| ["x", "y", "z"].iter().position(|x| *x == a))?;
+    Ok(axis)
+}
+
+/// What the plane is coloured by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Shown {
+    Sdf,
+    VertexError,
+    SignDisagreement,
+}
+
+impl Shown {
+    const IDS: [&'static str; 3] = ["sdf", "vertex_error", "sign_disagreement"];
+
+    fn from_id(id: &str) -> Option<Self> {
+        let all = [Self::Sdf, Self::VertexError, Self::SignDisagreement];
+        Self::IDS.iter().position(|x| *x == id).map(|k| all[k])
     }
-    segments
 }
 
-/// A grid mesh over the plane, displaced along its normal by the values.
-fn heights_mesh(
+/// What the non-display parameters determine: the plane's samples, their signed and
+/// nearest-vertex distances, and the metrics and timings of computing them. Kept in the
+/// run's state, so that a change of a display parameter re-draws from it.
+struct Field {
+    /// The non-display parameters it was computed with.
+    key: Vec<(String, String)>,
+    queries: Vec<DVec3>,
+    samples: Vec<sdf::SdfSample>,
+    values: Vec<f64>,
+    vertex_error: Vec<f64>,
+    /// The plane: corner, extents, samples per side, normal axis.
     origin: DVec3,
     u: DVec3,
     v: DVec3,
-    nu: usize,
-    nv: usize,
-    values: &[f64],
-) -> Result<TriMesh, LessonError> {
-    let normal = u.cross(v).normalize_or_zero();
-    let positions = (0..nv)
-        .flat_map(|j| (0..nu).map(move |i| (i, j)))
-        .map(|(i, j)| {
-            let h = values[j * nu + i];
-            origin
-                + u * (i as f64 / (nu - 1) as f64)
-                + v * (j as f64 / (nv - 1) as f64)
-                + normal * if h.is_finite() { h } else { 0.0 }
-        })
-        .collect();
-    let mut faces = Vec::with_capacity(2 * (nu - 1) * (nv - 1));
-    for j in 0..nv - 1 {
-        for i in 0..nu - 1 {
-            let a = (j * nu + i) as u32;
-            let (b, c, d) = (a + 1, a + 1 + nu as u32, a + nu as u32);
-            faces.push([a, b, c]);
-            faces.push([a, c, d]);
-        }
+    n: usize,
+    axis: usize,
+    sign: Sign,
+    metrics: Vec<super::Metric>,
+    timings: Vec<super::Timing>,
+    /// How many sign methods disagree with the winding number per sample, once some
+    /// run asked for it (it costs every O(F) sign method on every sample).
+    disagreement: std::sync::Mutex<Option<Arc<Vec<f64>>>>,
+}
+
+/// The non-display parameters, as `(id, value)` text.
+fn field_key(params: &Params) -> Vec<(String, String)> {
+    params
+        .iter()
+        .filter(|(id, _)| PARAMS.iter().any(|p| p.id == *id && !p.display_only))
+        .map(|(id, v)| (id.to_owned(), v.to_string()))
+        .collect()
+}
+
+/// Computes the field on the plane (the expensive part of a run).
+fn compute_field(
+    input: &Inputs,
+    params: &Params,
+    progress: &Progress,
+) -> Result<Field, LessonError> {
+    let mesh = &input.mesh;
+    // Metrics and timings go to a scratch outcome, kept with the field.
+    let mut outcome = Outcome::default();
+    let (method, sign, axis) = (method_of(params)?, sign_of(params)?, axis_of(params)?);
+    let bounds = mesh.bounding_box();
+    let center = bounds.center();
+    let half = (bounds.max - bounds.min) * 0.5;
+    let offset = center[axis] + params.float("offset") * half[axis];
+    let n = usize::try_from(params.int("resolution")).unwrap_or(120);
+    let (queries, origin, u, v) =
+        sdf::plane_queries(&bounds, axis, offset, n, params.float("margin"))?;
+
+    let work = sdf::brute_work(queries.len(), mesh.face_count(), method, sign);
+    if work > MAX_DISAGREEMENT_WORK * 10.0 {
+        return Err(LessonError::TooLarge(format!(
+            "{} + {} on {} samples and {} faces needs {work:.1e} triangle tests: lower the samples per side, or use bvh with pseudonormal or fast-winding",
+            method.id(),
+            sign.id(),
+            queries.len(),
+            mesh.face_count()
+        )));
     }
-    Ok(TriMesh::new(positions, faces)?)
+    progress.report(0.1, "signed distance");
+    let (samples, t) = sdf::signed_distance(mesh, &queries, method, sign);
+    progress.check()?;
+    outcome.timing("build", t.build_secs);
+    outcome.timing("distance", t.distance_secs);
+    outcome.timing("sign", t.sign_secs);
+    let values: Vec<f64> = samples.iter().map(|s| s.sdf).collect();
+    let q = queries.len() as f64;
+    outcome.count("queries", queries.len(), "");
+    outcome.metric(
+        "queries_per_sec",
+        q / (t.distance_secs + t.sign_secs).max(1e-12),
+        "1/s",
+    );
+    outcome.metric(
+        "sdf_min",
+        values.iter().copied().fold(f64::INFINITY, f64::min),
+        "units",
+    );
+    outcome.metric(
+        "sdf_max",
+        values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        "units",
+    );
+    outcome.metric(
+        "inside_fraction",
+        values.iter().filter(|v| **v < 0.0).count() as f64 / q,
+        "",
+    );
+
+    // The lab's nearest-vertex distance against the exact one, on every sample.
+    progress.report(0.4, "nearest-vertex error map");
+    // The run already has one of the two distances (exact, or nearest vertex); only
+    // the other one is computed.
+    let (vertex_error, secs) = timed(|| {
+        let unsigned = |m| -> Vec<f64> {
+            sdf::signed_distance(mesh, &queries, m, Sign::None)
+                .0
+                .iter()
+                .map(|s| s.sdf)
+                .collect()
+        };
+        let own: Vec<f64> = values.iter().map(|v| v.abs()).collect();
+        let (exact, nearest_vertex) = match method {
+            SdfMethod::NearestVertexKdTree => (unsigned(SdfMethod::Bvh), own),
+            _ => (own, unsigned(SdfMethod::NearestVertexKdTree)),
+        };
+        nearest_vertex
+            .iter()
+            .zip(&exact)
+            .map(|(v, e)| v - e)
+            .collect::<Vec<f64>>()
+    });
+    outcome.timing("error_map", secs);
+    let edge = crate::mesh::mean_edge_length(mesh);
+    let error_max = vertex_error.iter().copied().fold(0.0, f64::max);
+    outcome.metric("vertex_error_max", error_max, "units");
+    outcome.metric(
+        "vertex_error_mean",
+        vertex_error.iter().sum::<f64>() / q,
+        "units",
+    );
+    if edge > 0.0 {
+        outcome.metric("vertex_error_max_over_edge", error_max / edge, "");
+    }
+    if method != SdfMethod::BruteForce {
+        // The method against brute force on up to 400 evenly spread samples.
+        let stride = (queries.len() / 400).max(1);
+        let worst = (0..queries.len())
+            .step_by(stride)
+            .map(|i| {
+                let (_, c) = sdf::closest_brute_force(mesh, queries[i]);
+                (values[i].abs() - c.distance_squared.sqrt()).abs()
+            })
+            .fold(0.0, f64::max);
+        outcome.metric("max_diff_from_brute", worst, "units");
+    }
+
+    Ok(Field {
+        key: field_key(params),
+        queries,
+        samples,
+        values,
+        vertex_error,
+        origin,
+        u,
+        v,
+        n,
+        axis,
+        sign,
+        metrics: outcome.metrics,
+        timings: outcome.timings,
+        disagreement: std::sync::Mutex::new(None),
+    })
 }
 
 impl Lesson for SignedDistance {
@@ -197,6 +324,16 @@ impl Lesson for SignedDistance {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/b1_signed_distance.md")
     }
+    fn probe(
+        &self,
+        _input: &Inputs,
+        _params: &Params,
+        outcome: &Outcome,
+        at: &ProbePoint,
+    ) -> Option<Probe> {
+        Self::probe_sample(outcome.state.as_ref()?.get::<B1State>()?, at)
+    }
+
     fn run(
         &self,
         input: &Inputs,
@@ -204,143 +341,91 @@ impl Lesson for SignedDistance {
         progress: &Progress,
     ) -> Result<Outcome, LessonError> {
         let mesh = &input.mesh;
+        let show = params.choice_as("show", Shown::from_id)?;
+        let key = field_key(params);
+        // The previous run's field, when only display parameters changed on the same
+        // mesh: re-drawn, not recomputed.
+        let previous = input
+            .previous
+            .as_ref()
+            .and_then(|s| s.get::<B1State>())
+            .filter(|s| Arc::ptr_eq(&s.mesh, mesh) && s.field.key == key)
+            .cloned();
         let mut outcome = Outcome::default();
-        let (method, sign) = (method_of(params), sign_of(params));
-        let axis = match params.choice("axis") {
-            "x" => 0,
-            "z" => 2,
-            _ => 1,
+        let state = match previous {
+            Some(state) => {
+                outcome.notes.push(
+                    "re-drawn from the previous run's field: only display parameters changed (its timings are shown)".into(),
+                );
+                state
+            }
+            None => B1State {
+                mesh: Arc::clone(mesh),
+                bvh: Arc::new(OnceLock::new()),
+                field: Arc::new(compute_field(input, params, progress)?),
+            },
         };
+        let field = Arc::clone(&state.field);
+        outcome.metrics.extend(field.metrics.iter().cloned());
+        outcome.timings.extend(field.timings.iter().cloned());
+        let (queries, samples, values, vertex_error) = (
+            &field.queries,
+            &field.samples,
+            &field.values,
+            &field.vertex_error,
+        );
+        let (origin, u, v, n, axis, sign) = (
+            field.origin,
+            field.u,
+            field.v,
+            field.n,
+            field.axis,
+            field.sign,
+        );
         let bounds = mesh.bounding_box();
-        let center = bounds.center();
-        let half = (bounds.max - bounds.min) * 0.5;
-        let offset = center[axis] + params.float("offset") * half[axis];
-        let n = usize::try_from(params.int("resolution")).unwrap_or(120);
-        let (queries, origin, u, v) =
-            sdf::plane_queries(&bounds, axis, offset, n, params.float("margin"))?;
-
-        let work = sdf::brute_work(queries.len(), mesh.face_count(), method, sign);
-        if work > MAX_DISAGREEMENT_WORK * 10.0 {
-            return Err(LessonError::TooLarge(format!(
-                "{} + {} on {} samples and {} faces needs {work:.1e} triangle tests: lower the samples per side, or use bvh with pseudonormal or fast-winding",
-                method.id(),
-                sign.id(),
-                queries.len(),
-                mesh.face_count()
-            )));
-        }
-        progress.report(0.1, "signed distance");
-        let (samples, t) = sdf::signed_distance(mesh, &queries, method, sign);
-        progress.check()?;
-        outcome.timing("build", t.build_secs);
-        outcome.timing("distance", t.distance_secs);
-        outcome.timing("sign", t.sign_secs);
-        let values: Vec<f64> = samples.iter().map(|s| s.sdf).collect();
-        let q = queries.len() as f64;
-        outcome.metric("queries", q, "");
-        outcome.metric(
-            "queries_per_sec",
-            q / (t.distance_secs + t.sign_secs).max(1e-12),
-            "1/s",
-        );
-        outcome.metric(
-            "sdf_min",
-            values.iter().copied().fold(f64::INFINITY, f64::min),
-            "units",
-        );
-        outcome.metric(
-            "sdf_max",
-            values.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-            "units",
-        );
-        outcome.metric(
-            "inside_fraction",
-            values.iter().filter(|v| **v < 0.0).count() as f64 / q,
-            "",
-        );
-
-        // The lab's nearest-vertex distance against the exact one, on every sample.
-        progress.report(0.4, "nearest-vertex error map");
-        // The run already has one of the two distances (exact, or nearest vertex); only
-        // the other one is computed.
-        let (vertex_error, secs) = timed(|| {
-            let unsigned = |m| -> Vec<f64> {
-                sdf::signed_distance(mesh, &queries, m, Sign::None)
-                    .0
-                    .iter()
-                    .map(|s| s.sdf)
-                    .collect()
-            };
-            let own: Vec<f64> = values.iter().map(|v| v.abs()).collect();
-            let (exact, nearest_vertex) = match method {
-                SdfMethod::NearestVertexKdTree => (unsigned(SdfMethod::Bvh), own),
-                _ => (own, unsigned(SdfMethod::NearestVertexKdTree)),
-            };
-            nearest_vertex
-                .iter()
-                .zip(&exact)
-                .map(|(v, e)| v - e)
-                .collect::<Vec<f64>>()
-        });
-        outcome.timing("error_map", secs);
-        let edge = crate::mesh::mean_edge_length(mesh);
-        let error_max = vertex_error.iter().copied().fold(0.0, f64::max);
-        outcome.metric("vertex_error_max", error_max, "units");
-        outcome.metric(
-            "vertex_error_mean",
-            vertex_error.iter().sum::<f64>() / q,
-            "units",
-        );
-        if edge > 0.0 {
-            outcome.metric("vertex_error_max_over_edge", error_max / edge, "");
-        }
-        if method != SdfMethod::BruteForce {
-            // The method against brute force on up to 400 evenly spread samples.
-            let stride = (queries.len() / 400).max(1);
-            let worst = (0..queries.len())
-                .step_by(stride)
-                .map(|i| {
-                    let (_, c) = sdf::closest_brute_force(mesh, queries[i]);
-                    (values[i].abs() - c.distance_squared.sqrt()).abs()
-                })
-                .fold(0.0, f64::max);
-            outcome.metric("max_diff_from_brute", worst, "units");
-        }
-
-        let show = params.choice("show");
         let mut disagreement = Vec::new();
-        if show == "sign_disagreement" {
+        if show == Shown::SignDisagreement {
+            let q = queries.len() as f64;
             let work = q * mesh.face_count() as f64 * 6.0;
-            if work > MAX_DISAGREEMENT_WORK {
+            let cached = field.disagreement.lock().ok().and_then(|d| d.clone());
+            if let Some(d) = cached {
+                disagreement = d.to_vec();
+            } else if work > MAX_DISAGREEMENT_WORK {
                 outcome.notes.push(format!(
                     "the disagreement map needs {work:.1e} triangle tests (every O(F) sign method on every sample), more than {MAX_DISAGREEMENT_WORK:.0e}: lower the resolution"
                 ));
             } else {
                 progress.report(0.6, "sign disagreement map");
-                let (d, secs) = timed(|| disagreement_map(mesh, &queries, progress));
+                let (d, secs) = timed(|| disagreement_map(mesh, queries, progress));
                 disagreement = d?;
                 outcome.timing("disagreement_map", secs);
-                outcome.metric(
+                if let Ok(mut slot) = field.disagreement.lock() {
+                    *slot = Some(Arc::new(disagreement.clone()));
+                }
+            }
+            if !disagreement.is_empty() {
+                outcome.count(
                     "sign_disagreements",
-                    disagreement.iter().filter(|&&k| k > 0.0).count() as f64,
+                    disagreement.iter().filter(|&&k| k > 0.0).count(),
                     "samples",
                 );
             }
         }
 
         let (shown, name, is_signed) = match show {
-            "vertex_error" => (vertex_error.clone(), "nearest-vertex error", false),
-            "sign_disagreement" if !disagreement.is_empty() => {
+            Shown::VertexError => (vertex_error.clone(), "nearest-vertex error", false),
+            Shown::SignDisagreement if !disagreement.is_empty() => {
                 (disagreement.clone(), "sign methods disagreeing", false)
             }
-            _ => (values.clone(), "signed distance", sign != Sign::None),
+            // Without the disagreement map (too much work: a note says so), the field.
+            Shown::Sdf | Shown::SignDisagreement => {
+                (values.clone(), "signed distance", sign != Sign::None)
+            }
         };
-        let nu = n;
-        let point = |x: f64, y: f64| origin + u * (x / (nu - 1) as f64) + v * (y / (nu - 1) as f64);
         if sign != Sign::None {
             outcome.scene.lines.push(LineSet {
                 name: "zero contour".into(),
-                segments: zero_contour(&values, n, n, &point),
+                segments: sdf::zero_contour(values, [n, n], origin, u, v),
                 color: [0.05, 0.05, 0.05],
             });
         }
@@ -354,7 +439,7 @@ impl Lesson for SignedDistance {
             let extent = bounds.max[axis] - bounds.min[axis];
             let mut below = origin;
             below[axis] = bounds.min[axis] - 0.6 * extent;
-            let heights = heights_mesh(below, u, v, n, n, &shown)?;
+            let heights = sdf::heights_mesh(below, u, v, [n, n], &shown)?;
             outcome.scene.meshes.push(SceneMesh {
                 name: "heights".into(),
                 mesh: Arc::new(heights),
@@ -390,8 +475,8 @@ impl Lesson for SignedDistance {
             ],
             rows: queries
                 .iter()
-                .zip(&samples)
-                .zip(&vertex_error)
+                .zip(samples)
+                .zip(vertex_error)
                 .map(|((p, s), e)| {
                     vec![
                         p.x,
@@ -407,7 +492,68 @@ impl Lesson for SignedDistance {
                 })
                 .collect(),
         });
+        outcome.state = Some(LessonState::new(state));
         Ok(outcome)
+    }
+}
+
+impl SignedDistance {
+    /// The probe: at a plane sample, the closest point on the mesh and its feature, the
+    /// pseudonormal there, the crossings of the lab's ray and the winding number, with
+    /// the sample–closest segment and the pseudonormal drawn over the view.
+    fn probe_sample(state: &B1State, at: &ProbePoint) -> Option<Probe> {
+        let mesh = &state.mesh;
+        let bvh = state.bvh.get_or_init(|| Bvh::new(mesh));
+        let hit = bvh.closest(at.point)?;
+        let signer = Signer::new(mesh, Some(bvh));
+        let closest = hit.closest.point;
+        let distance = hit.closest.distance_squared.sqrt();
+        let normal = signer
+            .pseudonormal(hit.face, hit.closest.feature)
+            .normalize_or_zero();
+        let crossings = signer.crossings(at.point, sdf::PARITY_RAY);
+        let winding = signer.winding_number(at.point);
+        let v3 = |p: DVec3| format!("({:.4}, {:.4}, {:.4})", p.x, p.y, p.z);
+        let mut probe = Probe {
+            title: "Probe: signed distance".into(),
+            markers: vec![at.point, closest],
+            lines: vec![LineSet {
+                name: "to the closest point".into(),
+                segments: vec![[at.point, closest]],
+                color: [0.98, 0.86, 0.24],
+            }],
+            arrows: vec![Arrows {
+                name: "pseudonormal".into(),
+                origins: vec![closest],
+                vectors: vec![normal],
+                scale: 0.5 * distance.max(1e-9),
+            }],
+            ..Probe::default()
+        };
+        probe.row(
+            "sample",
+            format!("{} at [{}, {}]", v3(at.point), at.cell[0], at.cell[1]),
+        );
+        probe.row("value", format!("{:.6}", at.value));
+        probe.row("distance", format!("{distance:.6}"));
+        probe.row("closest point", v3(closest));
+        probe.row(
+            "feature",
+            format!("{} of face {}", hit.closest.feature.name(), hit.face),
+        );
+        probe.row("pseudonormal", v3(normal));
+        let parity = if crossings % 2 == 1 {
+            "inside"
+        } else {
+            "outside"
+        };
+        probe.row("ray crossings", format!("{crossings} ({parity})"));
+        let by_winding = if winding > 0.5 { "inside" } else { "outside" };
+        probe.row(
+            "winding number",
+            format!("{winding:.4} ({by_winding}: inside when w > ½)"),
+        );
+        Some(probe)
     }
 }
 
@@ -453,4 +599,50 @@ fn disagreement_map(
         out.extend(c?);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lessons::pick_plane_sample;
+    use crate::mesh::procedural;
+
+    #[test]
+    fn probing_the_cube_centre() {
+        let lesson = SignedDistance;
+        let input = Inputs::new(procedural::cube(), "builtin:cube");
+        let mut params = lesson.params_for_step(None).unwrap();
+        params
+            .set_pair("b1", lesson.params(), "resolution=11")
+            .unwrap();
+        let outcome = lesson.run(&input, &params, &Progress::default()).unwrap();
+        // Looking straight down the y axis at the plane's centre (the plane is y = 0).
+        let at = pick_plane_sample(&outcome.scene, DVec3::new(0.01, 5.0, -0.01), -DVec3::Y)
+            .expect("the ray hits the plane");
+        assert_eq!(at.cell, [5, 5]);
+        assert!(at.point.length() < 1e-12, "{}", at.point);
+        assert_eq!(at.value, -1.0);
+        let probe = lesson.probe(&input, &params, &outcome, &at).unwrap();
+        let row = |label: &str| {
+            probe
+                .rows
+                .iter()
+                .find(|r| r.label == label)
+                .map(|r| r.value.clone())
+                .unwrap()
+        };
+        assert_eq!(row("distance"), "1.000000");
+        assert!(
+            row("ray crossings").ends_with("(inside)"),
+            "{}",
+            row("ray crossings")
+        );
+        assert!(
+            row("winding number").starts_with("1.0000"),
+            "{}",
+            row("winding number")
+        );
+        assert_eq!(probe.markers.len(), 2);
+        assert_eq!(probe.arrows[0].vectors[0].length(), 1.0);
+    }
 }

@@ -20,7 +20,7 @@ pub struct NormalsField;
 /// Samples per side of the gradient plane.
 const GRADIENT_SAMPLES: usize = 24;
 
-const WEIGHTS: &[&str] = &["uniform", "area", "angle", "max"];
+const WEIGHTS: &[&str] = &NormalWeights::IDS;
 
 const PARAMS: &[ParamSpec] = &[
     ParamSpec {
@@ -32,6 +32,7 @@ const PARAMS: &[ParamSpec] = &[
             default: "max",
         },
         help: "how face normals are weighted: uniform, area, corner angle, or Max's sin θ/(|e1||e2|) (the lab's)",
+        display_only: false,
     },
     ParamSpec {
         id: "compare",
@@ -42,6 +43,7 @@ const PARAMS: &[ParamSpec] = &[
             default: "angle",
         },
         help: "the mesh is coloured by the angle between the two weightings' normals",
+        display_only: false,
     },
     ParamSpec {
         id: "mode",
@@ -52,6 +54,7 @@ const PARAMS: &[ParamSpec] = &[
             default: "all",
         },
         help: "all vertices, or only those inside a second mesh (negative SDF), as the lab showed them",
+        display_only: false,
     },
     ParamSpec {
         id: "other",
@@ -62,6 +65,7 @@ const PARAMS: &[ParamSpec] = &[
             default: "icosphere",
         },
         help: "a built-in mesh placed at the centre, 0.6 × the half-diagonal in size",
+        display_only: false,
     },
     ParamSpec {
         id: "gradient",
@@ -69,11 +73,12 @@ const PARAMS: &[ParamSpec] = &[
         unit: "",
         kind: ParamKind::Bool { default: false },
         help: "also draw ∇SDF on a plane through the centre: it equals the normal at the surface",
+        display_only: false,
     },
 ];
 
-fn weights_param(params: &Params, id: &str) -> NormalWeights {
-    NormalWeights::from_id(params.choice(id)).unwrap_or(NormalWeights::Max)
+fn weights_param(params: &Params, id: &str) -> Result<NormalWeights, LessonError> {
+    Ok(params.choice_as(id, NormalWeights::from_id)?)
 }
 
 /// The second mesh of "inside_other", scaled and placed in `host`'s box.
@@ -112,8 +117,8 @@ impl Lesson for NormalsField {
         let mesh = &input.mesh;
         let mut outcome = Outcome::default();
         let (wa, wb) = (
-            weights_param(params, "weights"),
-            weights_param(params, "compare"),
+            weights_param(params, "weights")?,
+            weights_param(params, "compare")?,
         );
         let (normals, secs) = timed(|| vertex_normals(mesh, wa));
         outcome.timing("normals", secs);
@@ -158,7 +163,12 @@ impl Lesson for NormalsField {
             is_signed: false,
         };
         let mut inside_sdf = vec![f64::NAN; mesh.vertex_count()];
-        if params.choice("mode") == "inside_other" {
+        let inside_only = params.choice_as("mode", |m| match m {
+            "all" => Some(false),
+            "inside_other" => Some(true),
+            _ => None,
+        })?;
+        if inside_only {
             let other = other_mesh(params.choice("other"), mesh)?;
             let (samples, t) =
                 sdf::signed_distance(&other, mesh.positions(), SdfMethod::Bvh, Sign::Pseudonormal);
@@ -167,7 +177,7 @@ impl Lesson for NormalsField {
                 inside_sdf[i] = s.sdf;
             }
             shown.retain(|&i| inside_sdf[i] < 0.0);
-            outcome.metric("inside_vertices", shown.len() as f64, "vertices");
+            outcome.count("inside_vertices", shown.len(), "vertices");
             outcome.metric(
                 "deepest_sdf",
                 shown.iter().map(|&i| inside_sdf[i]).fold(0.0, f64::min),
@@ -223,7 +233,7 @@ impl Lesson for NormalsField {
                 .filter(|(_, s)| s.sdf != 0.0)
                 .map(|(p, s)| (*p, (*p - s.closest).normalize_or_zero() * s.sdf.signum()))
                 .unzip();
-            outcome.metric("gradient_samples", origins.len() as f64, "");
+            outcome.count("gradient_samples", origins.len(), "");
             outcome.scene.arrows.push(Arrows {
                 name: "∇SDF".into(),
                 origins,

@@ -9,6 +9,7 @@ mod b1_signed_distance;
 mod b2_normals_field;
 mod outcome;
 mod params;
+mod probe;
 mod progress;
 mod smoothing_run;
 mod steps;
@@ -22,10 +23,11 @@ pub use a3_taubin_smoothing::TaubinSmoothing;
 pub use b1_signed_distance::SignedDistance;
 pub use b2_normals_field::NormalsField;
 pub use outcome::{
-    Animation, Arrows, LineSet, Metric, Outcome, PoseKey, SamplePlane, Scene, SceneMesh, Series,
-    Table, Timing, Track, VertexScalars,
+    Animation, Arrows, LineSet, Marker, Metric, MetricKind, Outcome, PoseKey, SamplePlane, Scene,
+    SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars,
 };
 pub use params::{ParamError, ParamKind, ParamSpec, Params, Value};
+pub use probe::{LessonState, Probe, ProbePoint, ProbeRow, pick_plane_sample};
 pub use progress::{Progress, ProgressFn};
 pub use steps::{LessonText, Step, parse_lesson_text};
 
@@ -39,6 +41,10 @@ pub struct Inputs {
     pub mesh: Arc<TriMesh>,
     /// Where it came from (`builtin:bumpy`, a path), for reports.
     pub mesh_name: String,
+    /// The state of the previous run of the same lesson on the same mesh, when there is
+    /// one ([`Outcome::state`]): a lesson may reuse what it built (a tree, a field whose
+    /// parameters did not change). Lessons check that it is theirs and still fits.
+    pub previous: Option<LessonState>,
 }
 
 impl Inputs {
@@ -47,6 +53,7 @@ impl Inputs {
         Self {
             mesh: Arc::new(mesh),
             mesh_name: mesh_name.into(),
+            previous: None,
         }
     }
 }
@@ -109,6 +116,20 @@ pub trait Lesson: Send + Sync {
         progress: &Progress,
     ) -> Result<Outcome, LessonError>;
 
+    /// What the lesson says about the plane sample `at` of `outcome` (a run of this
+    /// lesson with `params` on `input`): rows and overlay primitives, or None when the
+    /// lesson has nothing to say there (the default).
+    fn probe(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        outcome: &Outcome,
+        at: &ProbePoint,
+    ) -> Option<Probe> {
+        let _ = (input, params, outcome, at);
+        None
+    }
+
     /// The parsed text and steps.
     fn text(&self) -> LessonText {
         parse_lesson_text(self.markdown())
@@ -164,14 +185,14 @@ pub(crate) const WEIGHTS_PARAM: ParamSpec = ParamSpec {
     label: "Laplacian weights",
     unit: "",
     kind: ParamKind::Choice {
-        options: &["uniform", "cotangent"],
+        options: &crate::geometry::Weights::IDS,
         default: "uniform",
     },
     help: "uniform: w_ij = 1 (the lab's umbrella operator); cotangent: w_ij = (cot α + cot β)/2, row-normalised",
+    display_only: false,
 };
 
 /// The `weights` parameter as the geometry enum.
-pub(crate) fn weights_of(params: &Params) -> crate::geometry::Weights {
-    crate::geometry::Weights::from_id(params.choice("weights"))
-        .unwrap_or(crate::geometry::Weights::Uniform)
+pub(crate) fn weights_of(params: &Params) -> Result<crate::geometry::Weights, ParamError> {
+    params.choice_as("weights", crate::geometry::Weights::from_id)
 }

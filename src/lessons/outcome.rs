@@ -23,12 +23,30 @@ pub struct Outcome {
     pub output_mesh: Option<Arc<TriMesh>>,
     /// Remarks for the user (e.g. a step skipped because the mesh is too large).
     pub notes: Vec<String>,
+    /// The lesson's own state (opaque here: what its probe needs, such as a BVH).
+    pub state: Option<super::LessonState>,
 }
 
 impl Outcome {
-    /// Adds a metric.
+    /// Adds a real-valued metric; a non-finite `value` is recorded as absent (shown
+    /// as "—", null in JSON, an empty CSV cell), never as NaN.
     pub fn metric(&mut self, name: &'static str, value: f64, unit: &'static str) {
-        self.metrics.push(Metric { name, value, unit });
+        self.metrics.push(Metric {
+            name,
+            value: value.is_finite().then_some(value),
+            unit,
+            kind: MetricKind::Real,
+        });
+    }
+
+    /// Adds a count (an integer in JSON and CSV, digit-grouped in the GUI).
+    pub fn count(&mut self, name: &'static str, value: usize, unit: &'static str) {
+        self.metrics.push(Metric {
+            name,
+            value: Some(value as f64),
+            unit,
+            kind: MetricKind::Count,
+        });
     }
 
     /// Adds a timing in seconds.
@@ -36,12 +54,12 @@ impl Outcome {
         self.timings.push(Timing { name, secs });
     }
 
-    /// The value of metric `name`.
+    /// The value of metric `name` (None when there is no such metric, or it is absent).
     pub fn metric_value(&self, name: &str) -> Option<f64> {
         self.metrics
             .iter()
             .find(|m| m.name == name)
-            .map(|m| m.value)
+            .and_then(|m| m.value)
     }
 
     /// The series `name`.
@@ -55,10 +73,73 @@ impl Outcome {
 pub struct Metric {
     /// Identifier (`volume_ratio`): CSV column and JSON key.
     pub name: &'static str,
-    /// The value.
-    pub value: f64,
+    /// The value; None when it could not be computed (finite whenever present).
+    pub value: Option<f64>,
     /// Unit, or "" for a pure number.
     pub unit: &'static str,
+    /// Whether it counts things (a whole number) or measures a real quantity.
+    pub kind: MetricKind,
+}
+
+/// What kind of number a [`Metric`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MetricKind {
+    /// A whole number of things (`queries`, `inside_vertices`).
+    Count,
+    /// A real quantity (`volume_ratio`).
+    Real,
+}
+
+impl Metric {
+    /// The value for a person: "—" when absent; a count with digit grouping
+    /// (`14,400`); a real with 4 significant digits, plain when 1e-3 ≤ |x| < 1e6
+    /// (`0.1623`, `5.036`), else in scientific notation (`1.234e-7`).
+    pub fn display(&self) -> String {
+        match (self.value, self.kind) {
+            (None, _) => "—".to_owned(),
+            (Some(v), MetricKind::Count) => group_digits(v),
+            (Some(v), MetricKind::Real) => format_real(v),
+        }
+    }
+}
+
+/// A whole number with a comma every three digits (`-1,234,567`).
+fn group_digits(v: f64) -> String {
+    let digits = format!("{:.0}", v.abs());
+    let mut out = String::new();
+    for (k, c) in digits.chars().enumerate() {
+        if k > 0 && (digits.len() - k).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    if v < 0.0 { format!("-{out}") } else { out }
+}
+
+/// 4 significant digits; plain for 1e-3 ≤ |x| < 1e6 (trailing zeros kept: they say
+/// the precision), scientific otherwise; 0 as `0`.
+fn format_real(v: f64) -> String {
+    if v == 0.0 {
+        return "0".to_owned();
+    }
+    let magnitude = v.abs();
+    if (1e-3..1e6).contains(&magnitude) {
+        let exponent = magnitude.log10().floor() as i32;
+        let decimals = (3 - exponent).max(0) as usize;
+        let text = format!("{v:.decimals$}");
+        // Rounding may carry into one more digit (9.9996 → 10.000): drop one decimal.
+        let carried = text
+            .trim_start_matches('-')
+            .split('.')
+            .next()
+            .map_or(0, str::len);
+        if decimals > 0 && carried > (exponent + 1).max(1) as usize {
+            return format!("{v:.prec$}", prec = decimals - 1);
+        }
+        text
+    } else {
+        format!("{v:.3e}")
+    }
 }
 
 /// A named duration.
@@ -70,7 +151,7 @@ pub struct Timing {
     pub secs: f64,
 }
 
-/// x/y data for a plot.
+/// x/y data for a plot, with how the lesson wants it drawn.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Series {
     /// Identifier (`volume`): the file `series-volume.csv`.
@@ -81,6 +162,74 @@ pub struct Series {
     pub y_label: &'static str,
     /// The points.
     pub points: Vec<[f64; 2]>,
+    /// A line through the points, or the points alone.
+    pub style: SeriesStyle,
+    /// Vertical lines to mark on the x axis (`k_PB`).
+    pub markers: Vec<Marker>,
+    /// Whether the y axis should be logarithmic.
+    pub log_y: bool,
+}
+
+impl Series {
+    /// A series drawn as a line, with no markers and a linear y axis.
+    pub fn line(
+        name: &'static str,
+        x_label: &'static str,
+        y_label: &'static str,
+        points: Vec<[f64; 2]>,
+    ) -> Self {
+        Self {
+            name,
+            x_label,
+            y_label,
+            points,
+            style: SeriesStyle::Line,
+            markers: Vec::new(),
+            log_y: false,
+        }
+    }
+
+    /// The same series drawn as separate points (a spectrum, a scatter).
+    #[must_use]
+    pub fn as_points(mut self) -> Self {
+        self.style = SeriesStyle::Points;
+        self
+    }
+
+    /// The same series with a vertical marker at `x`.
+    #[must_use]
+    pub fn with_marker(mut self, x: f64, label: impl Into<String>) -> Self {
+        self.markers.push(Marker {
+            x,
+            label: label.into(),
+        });
+        self
+    }
+
+    /// The same series on a logarithmic y axis.
+    #[must_use]
+    pub fn with_log_y(mut self) -> Self {
+        self.log_y = true;
+        self
+    }
+}
+
+/// How a [`Series`] is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SeriesStyle {
+    /// A polyline through the points in order.
+    Line,
+    /// Each point as a mark.
+    Points,
+}
+
+/// A vertical line on a plot, with its label.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Marker {
+    /// Where, on the x axis.
+    pub x: f64,
+    /// What it marks (`k_PB = 0.1`).
+    pub label: String,
 }
 
 /// A table of numbers with named columns.
@@ -234,6 +383,37 @@ pub struct Arrows {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn metrics_read_at_a_glance() {
+        let m = |value, kind| Metric {
+            name: "x",
+            value,
+            unit: "",
+            kind,
+        };
+        let real = |v| m(Some(v), MetricKind::Real).display();
+        assert_eq!(m(Some(14400.0), MetricKind::Count).display(), "14,400");
+        assert_eq!(m(Some(52.0), MetricKind::Count).display(), "52");
+        assert_eq!(m(Some(1234567.0), MetricKind::Count).display(), "1,234,567");
+        assert_eq!(m(None, MetricKind::Real).display(), "—");
+        assert_eq!(real(5.035883), "5.036");
+        assert_eq!(real(0.16232), "0.1623");
+        assert_eq!(real(-55.91), "-55.91");
+        assert_eq!(real(1.0), "1.000");
+        assert_eq!(real(0.0015), "0.001500");
+        assert_eq!(real(9.99996), "10.00");
+        assert_eq!(real(123456.7), "123457");
+        assert_eq!(real(1.5e6), "1.500e6");
+        assert_eq!(real(2.5e-7), "2.500e-7");
+        assert_eq!(real(0.0), "0");
+        let mut o = Outcome::default();
+        o.metric("nan", f64::NAN, "");
+        o.count("n", 3, "");
+        assert_eq!(o.metrics[0].value, None);
+        assert_eq!(o.metric_value("nan"), None);
+        assert_eq!(o.metric_value("n"), Some(3.0));
+    }
 
     #[test]
     fn tracks_interpolate_and_hold() {

@@ -56,6 +56,10 @@ pub struct ParamSpec {
     pub kind: ParamKind,
     /// One line of help.
     pub help: &'static str,
+    /// Whether the parameter only changes how the last result is shown (the colouring,
+    /// an extra view): a change re-draws from the run's state at once, without the
+    /// debounce and without recomputing what the other parameters determine.
+    pub display_only: bool,
 }
 
 impl ParamSpec {
@@ -283,6 +287,23 @@ impl Params {
         }
     }
 
+    /// A choice as the enum it names, through `parse` (an enum's `from_id`). A choice
+    /// that `parse` refuses means the option list and the enum drifted apart (the
+    /// options are built from the enum, and a test runs every option of every lesson):
+    /// an error, never a silent fallback.
+    pub fn choice_as<T>(
+        &self,
+        id: &str,
+        parse: impl FnOnce(&str) -> Option<T>,
+    ) -> Result<T, ParamError> {
+        let value = self.choice(id);
+        parse(value).ok_or_else(|| ParamError::Invalid {
+            id: id.to_owned(),
+            value: value.to_owned(),
+            allowed: "an option that this lesson handles (its option list and its code disagree: please report it)".to_owned(),
+        })
+    }
+
     /// A flag.
     pub fn flag(&self, id: &str) -> bool {
         matches!(self.values.get(id), Some(Value::Bool(true)))
@@ -331,6 +352,7 @@ mod tests {
                 log: false,
             },
             help: "",
+            display_only: false,
         },
         ParamSpec {
             id: "iterations",
@@ -342,6 +364,7 @@ mod tests {
                 default: 10,
             },
             help: "",
+            display_only: false,
         },
         ParamSpec {
             id: "weights",
@@ -352,6 +375,7 @@ mod tests {
                 default: "uniform",
             },
             help: "",
+            display_only: false,
         },
     ];
 

@@ -86,16 +86,17 @@ pub(crate) fn describe_smoothing(
         "units",
     );
 
-    let per_iteration = |name, y_label, f: fn(&Measures) -> f64| Series {
-        name,
-        x_label: "iteration",
-        y_label,
-        points: run
-            .history
-            .iter()
-            .enumerate()
-            .map(|(i, m)| [i as f64, f(m)])
-            .collect(),
+    let per_iteration = |name, y_label, f: fn(&Measures) -> f64| {
+        Series::line(
+            name,
+            "iteration",
+            y_label,
+            run.history
+                .iter()
+                .enumerate()
+                .map(|(i, m)| [i as f64, f(m)])
+                .collect(),
+        )
     };
     outcome
         .series

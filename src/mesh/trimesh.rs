@@ -96,11 +96,61 @@ impl TriMesh {
     pub fn bounding_box(&self) -> Aabb {
         Aabb::from_points(&self.positions)
     }
+
+    /// A 64-bit FNV-1a hash of the positions (their f64 bits) and the faces, in order:
+    /// equal for the same mesh read twice, different after any change to a coordinate
+    /// or a face (with overwhelming odds). Not cryptographic: it identifies a mesh in
+    /// exports and saved models.
+    pub fn content_hash(&self) -> u64 {
+        const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+        const PRIME: u64 = 0x0000_0100_0000_01b3;
+        let mut h = OFFSET;
+        let mut eat = |bytes: &[u8]| {
+            for &b in bytes {
+                h = (h ^ u64::from(b)).wrapping_mul(PRIME);
+            }
+        };
+        eat(&(self.positions.len() as u64).to_le_bytes());
+        for p in &self.positions {
+            for c in p.to_array() {
+                eat(&c.to_bits().to_le_bytes());
+            }
+        }
+        eat(&(self.faces.len() as u64).to_le_bytes());
+        for f in &self.faces {
+            for v in f {
+                eat(&v.to_le_bytes());
+            }
+        }
+        h
+    }
+
+    /// [`TriMesh::content_hash`] as 16 hex digits (`fnv1a64:0123456789abcdef`).
+    pub fn content_hash_hex(&self) -> String {
+        format!("fnv1a64:{:016x}", self.content_hash())
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn content_hash_tells_meshes_apart() {
+        let tri = |z: f64| {
+            TriMesh::new(
+                vec![DVec3::ZERO, DVec3::X, DVec3::new(0.0, 1.0, z)],
+                vec![[0, 1, 2]],
+            )
+            .unwrap()
+        };
+        assert_eq!(tri(0.0).content_hash(), tri(0.0).content_hash());
+        assert_ne!(tri(0.0).content_hash(), tri(1e-300).content_hash());
+        // The empty input of FNV-1a is its offset; anything else moves it.
+        assert_ne!(tri(0.0).content_hash(), 0xcbf2_9ce4_8422_2325);
+        assert!(tri(0.0).content_hash_hex().starts_with("fnv1a64:"));
+        assert_eq!(tri(0.0).content_hash_hex().len(), 8 + 16);
+    }
 
     #[test]
     fn rejects_bad_construction() {

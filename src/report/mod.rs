@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use serde_json::{Map, Value as Json, json};
 
-use crate::lessons::{Outcome, Params, Table};
+use crate::lessons::{Inputs, Metric, MetricKind, Outcome, Params, Table};
 use crate::mesh::{write_obj, write_ply};
 use crate::write_atomic;
 
@@ -37,9 +37,22 @@ fn number(v: f64) -> Json {
     serde_json::Number::from_f64(v).map_or(Json::Null, Json::Number)
 }
 
-/// The run object: `{"lesson", "mesh", "params", "metrics", "timings", "notes"}`
-/// (timings in seconds; non-finite metrics are null).
-pub fn run_json(lesson: &str, mesh: &str, params: &Params, outcome: &Outcome) -> Json {
+/// This build's version (`0.1.0`), recorded in every export.
+pub const GEOLAB_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// A metric as JSON: an integer for a count, a number for a real, null when absent.
+fn metric_json(m: &Metric) -> Json {
+    match (m.value, m.kind) {
+        (None, _) => Json::Null,
+        (Some(v), MetricKind::Count) if v.abs() < 9e15 => json!(v as i64),
+        (Some(v), _) => number(v),
+    }
+}
+
+/// The run object: `{"geolab_version", "lesson", "mesh", "mesh_hash", "params",
+/// "metrics", "timings", "notes"}` (timings in seconds; counts are integers, absent
+/// metrics null; `mesh_hash` is [`crate::mesh::TriMesh::content_hash`] in hex).
+pub fn run_json(lesson: &str, inputs: &Inputs, params: &Params, outcome: &Outcome) -> Json {
     let mut p = Map::new();
     for (id, value) in params.iter() {
         p.insert(id.to_owned(), json!(value));
@@ -47,7 +60,7 @@ pub fn run_json(lesson: &str, mesh: &str, params: &Params, outcome: &Outcome) ->
     let metrics: Map<String, Json> = outcome
         .metrics
         .iter()
-        .map(|m| (m.name.to_owned(), number(m.value)))
+        .map(|m| (m.name.to_owned(), metric_json(m)))
         .collect();
     let timings: Map<String, Json> = outcome
         .timings
@@ -55,8 +68,10 @@ pub fn run_json(lesson: &str, mesh: &str, params: &Params, outcome: &Outcome) ->
         .map(|t| (t.name.to_owned(), number(t.secs)))
         .collect();
     json!({
+        "geolab_version": GEOLAB_VERSION,
         "lesson": lesson,
-        "mesh": mesh,
+        "mesh": inputs.mesh_name,
+        "mesh_hash": inputs.mesh.content_hash_hex(),
         "params": p,
         "metrics": metrics,
         "timings": timings,
@@ -175,8 +190,9 @@ pub const SWEEP_CHECKPOINT_SECS: f64 = 2.0;
 
 struct SweepRow {
     params: Vec<String>,
-    metrics: Vec<(&'static str, f64)>,
-    timings: Vec<(&'static str, f64)>,
+    metrics: Vec<(&'static str, Option<f64>)>,
+    timings: Vec<(&'static str, Option<f64>)>,
+    mesh_hash: String,
 }
 
 impl SweepWriter {
@@ -195,8 +211,14 @@ impl SweepWriter {
         })
     }
 
-    /// Adds one run; checkpoints the file when the last write is old enough.
-    pub fn push(&mut self, params: &Params, outcome: &Outcome) -> Result<(), ReportError> {
+    /// Adds one run (on `inputs`' mesh); checkpoints the file when the last write is
+    /// old enough.
+    pub fn push(
+        &mut self,
+        inputs: &Inputs,
+        params: &Params,
+        outcome: &Outcome,
+    ) -> Result<(), ReportError> {
         if self.param_names.is_empty() {
             self.param_names = params.iter().map(|(id, _)| id).collect();
         }
@@ -213,7 +235,12 @@ impl SweepWriter {
         self.rows.push(SweepRow {
             params: params.iter().map(|(_, v)| v.to_string()).collect(),
             metrics: outcome.metrics.iter().map(|m| (m.name, m.value)).collect(),
-            timings: outcome.timings.iter().map(|t| (t.name, t.secs)).collect(),
+            timings: outcome
+                .timings
+                .iter()
+                .map(|t| (t.name, Some(t.secs)))
+                .collect(),
+            mesh_hash: inputs.mesh.content_hash_hex(),
         });
         let due = self
             .last_write
@@ -234,12 +261,14 @@ impl SweepWriter {
             .map(|s| (*s).to_owned())
             .chain(self.metric_names.iter().map(|s| (*s).to_owned()))
             .chain(self.timing_names.iter().map(|t| format!("{t}_secs")))
+            .chain(["geolab_version".to_owned(), "mesh_hash".to_owned()])
             .collect();
-        let cell = |pairs: &[(&'static str, f64)], name: &str| {
+        // An absent value, or a metric a run did not produce, is an empty cell.
+        let cell = |pairs: &[(&'static str, Option<f64>)], name: &str| {
             pairs
                 .iter()
                 .find(|(n, _)| *n == name)
-                .map(|(_, v)| format_number(*v))
+                .and_then(|(_, v)| v.map(format_number))
                 .unwrap_or_default()
         };
         let rows = &self.rows;
@@ -254,6 +283,7 @@ impl SweepWriter {
                     .cloned()
                     .chain(metric_names.iter().map(|n| cell(&row.metrics, n)))
                     .chain(timing_names.iter().map(|n| cell(&row.timings, n)))
+                    .chain([GEOLAB_VERSION.to_owned(), row.mesh_hash.clone()])
                     .collect();
                 csv.write_record(&record)?;
             }

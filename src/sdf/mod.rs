@@ -2,7 +2,8 @@
 //! after Ericson, *Real-Time Collision Detection* §5.1.5, by brute force or over a BVH;
 //! the lab's nearest-vertex distance over a kd-tree; and the sign methods of [`Sign`].
 
-mod point_triangle;
+mod field;
+mod plane;
 mod queries;
 mod sign;
 
@@ -12,17 +13,17 @@ use rayon::prelude::*;
 
 use crate::math::DVec3;
 use crate::mesh::TriMesh;
-use crate::spatial::{Bvh, QueryScratch, VertexKdTree};
+use crate::primitives::closest_point_triangle;
+use crate::spatial::{Bvh, QueryScratch, VertexKdTree, morton_order};
 
-pub use point_triangle::{
-    ClosestPoint, Feature, closest_point_regular, closest_point_thin, closest_point_triangle,
-    is_degenerate, is_thin,
-};
+pub use crate::primitives::{ClosestPoint, Feature};
+pub use field::{DistanceField, ExactField};
+pub use plane::{heights_mesh, zero_contour};
 pub use queries::{
-    MAX_COORDINATE, QueryError, UnitRandom, box_queries, grid_queries, plane_queries,
+    MAX_COORDINATE, QueryError, box_queries, grid_queries, near_surface_queries, plane_queries,
     read_points_csv,
 };
-pub use sign::{FAST_WINDING_BETA, PARITY_RAY, Sign, Signer, solid_angle};
+pub use sign::{FAST_WINDING_BETA, PARITY_RAY, Sign, Signer};
 
 /// How the unsigned distance is found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -40,8 +41,11 @@ impl SdfMethod {
     /// Every method, in the CLI's order.
     pub const ALL: [SdfMethod; 3] = [Self::BruteForce, Self::NearestVertexKdTree, Self::Bvh];
 
+    /// The CLI names of [`SdfMethod::ALL`], in that order (the lessons' choice lists).
+    pub const IDS: [&'static str; 3] = [Self::ALL[0].id(), Self::ALL[1].id(), Self::ALL[2].id()];
+
     /// The CLI name.
-    pub fn id(self) -> &'static str {
+    pub const fn id(self) -> &'static str {
         match self {
             Self::BruteForce => "brute",
             Self::NearestVertexKdTree => "kdtree",
@@ -208,43 +212,6 @@ fn in_query_order(samples: Vec<SdfSample>, order: Option<&[u32]>) -> Vec<SdfSamp
     position.par_iter().map(|&k| samples[k as usize]).collect()
 }
 
-/// Interleaves the bits of three 21-bit integers (a Morton / Z-order key).
-fn morton(x: u64, y: u64, z: u64) -> u64 {
-    fn spread(mut v: u64) -> u64 {
-        v &= 0x1f_ffff;
-        v = (v | v << 32) & 0x1f_0000_0000_ffff;
-        v = (v | v << 16) & 0x1f_0000_ff00_00ff;
-        v = (v | v << 8) & 0x100f_00f0_0f00_f00f;
-        v = (v | v << 4) & 0x10c3_0c30_c30c_30c3;
-        (v | v << 2) & 0x1249_2492_4924_9249
-    }
-    spread(x) | spread(y) << 1 | spread(z) << 2
-}
-
-/// The query indices sorted along a Morton (Z-order) curve: consecutive queries are
-/// close in space, so they touch the same parts of a tree (cache) and the previous
-/// answer is a good start for the next.
-fn morton_order(queries: &[DVec3]) -> Vec<u32> {
-    // 10 bits per axis (a 1024³ grid over the queries: far finer than their spacing)
-    // leave the low 32 bits of one u64 for the query's index, so the sort moves and
-    // compares single integers.
-    const BITS: u32 = 10;
-    let bounds = crate::math::Aabb::from_points(queries);
-    let extent = (bounds.max - bounds.min).max(DVec3::splat(f64::MIN_POSITIVE));
-    let cells = DVec3::splat(((1u64 << BITS) - 1) as f64);
-    let scale = cells / extent;
-    let mut keyed: Vec<u64> = queries
-        .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let g = ((*p - bounds.min) * scale).clamp(DVec3::ZERO, cells);
-            (morton(g.x as u64, g.y as u64, g.z as u64) << 32) | i as u64
-        })
-        .collect();
-    keyed.par_sort_unstable();
-    keyed.into_par_iter().map(|k| k as u32).collect()
-}
-
 /// Runs `answer(query, state)` over the (Morton-ordered) `points`, in parallel runs that
 /// each carry a `state` from one query to the next; answers come back in that order.
 fn in_order<S: Default>(
@@ -309,7 +276,7 @@ mod tests {
 
     fn box_points(mesh: &TriMesh, n: usize) -> Vec<DVec3> {
         let b = mesh.bounding_box();
-        let mut random = UnitRandom::new(99);
+        let mut random = crate::math::UnitRandom::new(99);
         let mut next = || random.next_f64();
         (0..n)
             .map(|_| {

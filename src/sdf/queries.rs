@@ -3,7 +3,8 @@
 
 use std::path::Path;
 
-use crate::math::{Aabb, DVec3};
+use crate::math::{Aabb, DVec3, UnitRandom};
+use crate::mesh::TriMesh;
 
 /// A bad query set, naming the file and line where there is one.
 #[derive(Debug, thiserror::Error)]
@@ -31,28 +32,6 @@ pub enum QueryError {
     Invalid(String),
 }
 
-/// Deterministic uniform numbers in [0, 1) from a 64-bit linear congruential generator
-/// (Knuth's MMIX constants): reproducible query sets for benches and tests without a
-/// random-number crate.
-#[derive(Debug, Clone)]
-pub struct UnitRandom(u64);
-
-impl UnitRandom {
-    /// A generator starting from `seed`.
-    pub fn new(seed: u64) -> Self {
-        Self(seed)
-    }
-
-    /// The next number in [0, 1) (53 random bits).
-    pub fn next_f64(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// `n` deterministic points, uniform in `bounds` grown by 10 % of its diagonal on every
 /// side (the query set of the speed targets).
 pub fn box_queries(bounds: &Aabb, n: usize, seed: u64) -> Vec<DVec3> {
@@ -67,6 +46,29 @@ pub fn box_queries(bounds: &Aabb, n: usize, seed: u64) -> Vec<DVec3> {
 }
 
 /// The box `bounds` grown by `margin` times its diagonal on every side.
+/// `n` deterministic points near the surface: each a uniform point of a random face
+/// (faces drawn uniformly, not by area) moved along the face normal by a uniform offset
+/// within ±`band` × the bounding-box diagonal (the `--near` query set of the speed
+/// targets; degenerate faces give points on the face).
+pub fn near_surface_queries(mesh: &TriMesh, n: usize, band: f64, seed: u64) -> Vec<DVec3> {
+    let diag = mesh.bounding_box().diagonal();
+    let mut random = UnitRandom::new(seed);
+    (0..n)
+        .map(|_| {
+            let f = ((random.next_f64() * mesh.face_count() as f64) as usize)
+                .min(mesh.face_count() - 1);
+            let [a, b, c] = mesh.triangle(f);
+            let (mut u, mut v) = (random.next_f64(), random.next_f64());
+            if u + v > 1.0 {
+                (u, v) = (1.0 - u, 1.0 - v);
+            }
+            let p = a + (b - a) * u + (c - a) * v;
+            let normal = (b - a).cross(c - a).normalize_or_zero();
+            p + normal * ((2.0 * random.next_f64() - 1.0) * band * diag)
+        })
+        .collect()
+}
+
 fn grown(bounds: &Aabb, margin: f64) -> Aabb {
     let pad = DVec3::splat(bounds.diagonal() * margin);
     Aabb {
@@ -218,6 +220,32 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn near_surface_points_lie_within_the_band() {
+        // On the cube of side 2 (diagonal 2√3), every point is within the band of a
+        // face plane and inside the face's square.
+        let cube = crate::mesh::procedural::cube();
+        let band = 0.01;
+        let reach = band * cube.bounding_box().diagonal();
+        let q = near_surface_queries(&cube, 2000, band, 7);
+        assert_eq!(q.len(), 2000);
+        let mut off_surface = 0;
+        for p in &q {
+            let m = p.abs();
+            // Distance to the cube's surface: |max coordinate − 1| for points near a face.
+            let gap = (m.max_element() - 1.0).abs();
+            assert!(
+                gap <= reach * (1.0 + 1e-12),
+                "{p} is {gap} off, band {reach}"
+            );
+            assert!(m.min_element() <= 1.0 + 1e-12, "{p}");
+            off_surface += usize::from(gap > 0.1 * reach);
+        }
+        // Offsets are uniform in the band: about 90 % beyond a tenth of it.
+        assert!(off_surface > 1600, "{off_surface}");
+        assert_eq!(q, near_surface_queries(&cube, 2000, band, 7));
+    }
 
     #[test]
     fn plane_and_grid_shapes() {

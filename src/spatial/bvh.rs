@@ -6,9 +6,9 @@
 
 use crate::math::{Aabb, DVec3};
 use crate::mesh::TriMesh;
-use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle, is_thin};
+use crate::primitives::{ClosestPoint, closest_point_regular, closest_point_triangle, is_thin};
 
-use super::wide::{F32_SAFE, WideBvh, WideSlot};
+use super::wide::{F32_SAFE, WideBvh};
 
 /// Triangles per leaf at most.
 const MAX_LEAF: usize = 4;
@@ -35,27 +35,27 @@ fn median_split(items: &mut [Item]) -> usize {
 
 /// One node: a box, and either two children or a run of triangles.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct BvhNode {
+pub(super) struct BvhNode {
     /// Box corners.
-    pub min: DVec3,
+    pub(super) min: DVec3,
     /// Box corners.
-    pub max: DVec3,
+    pub(super) max: DVec3,
     /// Leaf: first triangle (into the leaf-ordered arrays). Inner: right child index
     /// (the left child is the next node).
-    pub start_or_right: u32,
+    pub(super) start_or_right: u32,
     /// Leaf: number of triangles (> 0). Inner: 0.
-    pub count: u32,
+    pub(super) count: u32,
 }
 
 impl BvhNode {
     /// Whether the node is a leaf.
-    pub fn is_leaf(&self) -> bool {
+    pub(super) fn is_leaf(&self) -> bool {
         self.count > 0
     }
 
     /// Squared distance from `p` to the box (0 inside).
     #[inline]
-    pub fn distance_squared(&self, p: DVec3) -> f64 {
+    pub(super) fn distance_squared(&self, p: DVec3) -> f64 {
         let d = (self.min - p).max(p - self.max).max(DVec3::ZERO);
         d.length_squared()
     }
@@ -75,18 +75,18 @@ pub struct ClosestHit {
 /// A BVH over a mesh's triangles.
 #[derive(Debug, Clone)]
 pub struct Bvh {
-    nodes: Vec<BvhNode>,
+    pub(super) nodes: Vec<BvhNode>,
     /// Face index of each leaf-ordered triangle.
     faces: Vec<u32>,
     /// Corner positions of each leaf-ordered triangle.
-    triangles: Vec<[DVec3; 3]>,
+    pub(super) triangles: Vec<[DVec3; 3]>,
     /// Whether each leaf-ordered triangle is [thin](is_thin) (takes the careful
     /// point–triangle path, not Ericson's).
     thin: Vec<bool>,
     /// The four-wide copy that answers queries (empty when the mesh's coordinates
     /// exceed [`F32_SAFE`], all lie within 1e-15 of the origin, or it has 2³⁰ faces
     /// or more).
-    wide: WideBvh,
+    pub(super) wide: WideBvh,
 }
 
 /// Reusable memory for [`Bvh::closest_with`]: keep one per thread and pass it to every
@@ -275,30 +275,6 @@ impl Bvh {
             mid = items.len() / 2;
         }
         Some(mid)
-    }
-
-    /// The nodes, root first.
-    pub fn nodes(&self) -> &[BvhNode] {
-        &self.nodes
-    }
-
-    /// Number of nodes of the four-wide copy of the tree (0 when it is not built: for
-    /// meshes with coordinates beyond 1e18, all within 1e-15 of the origin, or with
-    /// 2³⁰ faces or more).
-    pub fn wide_len(&self) -> usize {
-        self.wide.len()
-    }
-
-    /// The four child slots of node `i` of the four-wide copy (node 0 holds the
-    /// binary root's children, or the root itself when it is a leaf), each with the
-    /// binary node it stands for: for sums over the hierarchy four children at a time.
-    pub fn wide_slots(&self, i: usize) -> [WideSlot; 4] {
-        self.wide.slots(i)
-    }
-
-    /// Face index and corners of the `i`-th leaf-ordered triangle.
-    pub fn leaf_triangle(&self, i: usize) -> (u32, [DVec3; 3]) {
-        (self.faces[i], self.triangles[i])
     }
 
     /// The closest triangle to `p` (None only for an empty hierarchy).
@@ -492,7 +468,7 @@ mod tests {
             let bvh = Bvh::new(&mesh);
             bvh.assert_well_formed(&mesh);
             let b = mesh.bounding_box();
-            let mut random = crate::sdf::UnitRandom::new(7);
+            let mut random = crate::math::UnitRandom::new(7);
             let mut next = || random.next_f64();
             for _ in 0..300 {
                 let t = DVec3::new(next(), next(), next()) * 1.4 - DVec3::splat(0.2);
@@ -512,7 +488,7 @@ mod tests {
 
     /// Deterministic points in `[0, 1)³`.
     fn unit_points(n: usize, seed: u64) -> Vec<DVec3> {
-        let mut random = crate::sdf::UnitRandom::new(seed);
+        let mut random = crate::math::UnitRandom::new(seed);
         (0..n)
             .map(|_| DVec3::new(random.next_f64(), random.next_f64(), random.next_f64()))
             .collect()

@@ -21,7 +21,9 @@
 //! winding number walks it too.
 
 use crate::math::{Aabb, DVec3};
-use crate::sdf::{ClosestPoint, closest_point_regular, closest_point_triangle, is_degenerate};
+use crate::primitives::{
+    ClosestPoint, closest_point_regular, closest_point_triangle, is_degenerate,
+};
 
 use super::bvh::{BvhNode, surface_area};
 
@@ -111,9 +113,9 @@ struct Node4 {
 }
 
 /// One child slot of a node of the four-wide tree, seen from outside (see
-/// [`Bvh::wide_slots`](super::Bvh::wide_slots)).
+/// [`Bvh::wide_values`](super::Bvh::wide_values)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WideSlot {
+pub(super) enum WideSlot {
     /// Unused.
     Empty,
     /// Another wide node (by index) that stands for binary node `binary`.
@@ -140,7 +142,7 @@ pub enum WideSlot {
 struct Leaf4 {
     first: u32,
     count: u32,
-    /// Bit k: triangle k is [thin](crate::sdf::is_thin) (takes the careful
+    /// Bit k: triangle k is [thin](crate::primitives::is_thin) (takes the careful
     /// point–triangle path).
     careful: u32,
     /// Bit k: triangle k is not in the leaf's [`Tri4`] (degenerate, or out of f32's
@@ -175,7 +177,7 @@ impl Tri4 {
         u: [[[0.0; 4]; 3]; 2],
     };
 
-    /// Sets lane `k` to the (non-[degenerate](crate::sdf::is_degenerate)) triangle
+    /// Sets lane `k` to the (non-[degenerate](crate::primitives::is_degenerate)) triangle
     /// `t`; returns `false` (lane left as it was) when a value does not fit `f32`
     /// comfortably (tiny or huge triangles): such a triangle always takes the exact
     /// test.
@@ -566,7 +568,7 @@ fn open_below(best2: f64) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sdf::closest_point_triangle;
+    use crate::primitives::closest_point_triangle;
 
     #[test]
     fn rounding_is_outward() {
@@ -582,7 +584,7 @@ mod tests {
         // the slack; here the f32 distance must be within half of it of the exact one,
         // on random, sliver and needle triangles, at scales from 1e-3 to 1e6 and
         // offsets up to 1e7, for queries in the plane, near and far.
-        let mut random = crate::sdf::UnitRandom::new(0x7215);
+        let mut random = crate::math::UnitRandom::new(0x7215);
         let mut unit = || DVec3::new(random.next_f64(), random.next_f64(), random.next_f64());
         let mut checked = 0;
         for round in 0..4000 {
@@ -634,7 +636,7 @@ mod tests {
         // corner in turn and its sine from 1e-12 to 1e-4: a triangle is degenerate
         // (exact test only) or its f32 distance is within half the slack. (With the
         // normal taken at a tiny angle, this failed by up to 5.6 slacks.)
-        let mut random = crate::sdf::UnitRandom::new(0x5111);
+        let mut random = crate::math::UnitRandom::new(0x5111);
         let mut unit = || DVec3::new(random.next_f64(), random.next_f64(), random.next_f64());
         let (mut accepted, mut degenerate) = (0, 0);
         for round in 0..3000 {

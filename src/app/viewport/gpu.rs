@@ -7,7 +7,7 @@ use eframe::egui_wgpu::{self, CallbackResources, CallbackTrait, ScreenDescriptor
 use glam::Mat4;
 use wgpu::util::DeviceExt;
 
-use super::geometry::{GpuVertex, SceneGeometry};
+use super::buffers::{GpuVertex, SceneGeometry};
 
 /// Samples per pixel of the offscreen target.
 pub const MSAA_SAMPLES: u32 = 4;

@@ -1,16 +1,16 @@
 //! The 3D viewport widget: an orbit camera driven by the mouse, the scene rendered by
 //! wgpu through an egui_wgpu paint callback, and a colour bar drawn by egui on top.
 
+pub mod buffers;
 mod camera;
-pub mod geometry;
 mod gpu;
 
 use eframe::egui_wgpu;
 use egui::{Color32, Rect, Sense, Vec2};
 use glam::Mat4;
 
+pub use buffers::{GeometrySettings, SceneGeometry, build_geometry};
 pub use camera::OrbitCamera;
-pub use geometry::{GeometrySettings, SceneGeometry, build_geometry};
 pub use gpu::{FrameParams, ViewportCallback, install};
 
 use crate::app::colormap::{self, Colormap};

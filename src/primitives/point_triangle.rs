@@ -83,7 +83,7 @@ fn closest_on_edges(p: DVec3, corners: [DVec3; 3]) -> ClosestPoint {
 ///
 /// ```
 /// # use geolab::math::DVec3;
-/// # use geolab::sdf::{closest_point_triangle, Feature};
+/// # use geolab::primitives::{closest_point_triangle, Feature};
 /// // Above the middle of the unit right triangle: the foot of the perpendicular.
 /// let c = closest_point_triangle(DVec3::new(0.25, 0.25, 2.0), [DVec3::ZERO, DVec3::X, DVec3::Y]);
 /// assert_eq!(c.point, DVec3::new(0.25, 0.25, 0.0));
@@ -343,7 +343,7 @@ mod tests {
         // Turning rounds the corners by about 1e-16, which tilts the plane by about
         // that over the height: the tolerance. (Ericson's barycentric tests failed
         // it, 9e-8 off already at sine 1e-5.)
-        let mut random = crate::sdf::UnitRandom::new(99);
+        let mut random = crate::math::UnitRandom::new(99);
         let mut next = || random.next_f64() - 0.5;
         for round in 0..120 {
             // Regular (Ericson's path) and thin ones (the careful path).

@@ -1,0 +1,262 @@
+//! Walks over a [`Bvh`] with a caller-supplied node test, as parry's `point_trimesh`
+//! plugs a query into its tree: the tree knows no query, the query knows no node
+//! layout. Values are first attached to the nodes bottom-up ([`Bvh::fold_up`]: the
+//! dipoles of the fast winding number, for example), then a walk asks the caller at
+//! each node whether to open it, and hands over the triangles of the leaves it opens.
+
+use crate::math::{Aabb, DVec3};
+
+use super::Bvh;
+use super::wide::WideSlot;
+
+/// One value per node of a [`Bvh`], made by [`Bvh::fold_up`].
+#[derive(Debug, Clone)]
+pub struct NodeValues<T> {
+    /// Indexed like the binary nodes (root first).
+    binary: Vec<T>,
+}
+
+impl<T> NodeValues<T> {
+    /// The root's value (None for an empty tree).
+    pub fn root(&self) -> Option<&T> {
+        self.binary.first()
+    }
+
+    /// Number of values (one per binary node).
+    pub fn len(&self) -> usize {
+        self.binary.len()
+    }
+
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.binary.is_empty()
+    }
+
+    /// Another value per node, computed from this one's.
+    pub fn map<U>(&self, f: impl FnMut(&T) -> U) -> NodeValues<U> {
+        NodeValues {
+            binary: self.binary.iter().map(f).collect(),
+        }
+    }
+}
+
+/// Values arranged four children at a time along the four-wide copy of a [`Bvh`], made
+/// by [`Bvh::wide_values`] for [`Bvh::visit_wide`].
+#[derive(Debug, Clone)]
+pub struct WideValues<L> {
+    /// One entry per wide node: the caller's lanes and the node's four slots.
+    nodes: Vec<(L, [WideSlot; 4])>,
+}
+
+impl<L> WideValues<L> {
+    /// Whether there are none (the wide copy is not built for this mesh).
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+}
+
+/// A depth-first stack of node indices that needs no allocation for any tree the
+/// BVH builds (its depth stays below 128), and grows on the heap beyond that.
+struct NodeStack {
+    fixed: [u32; 128],
+    len: usize,
+    more: Vec<u32>,
+}
+
+impl NodeStack {
+    fn with_root() -> Self {
+        Self {
+            fixed: [0; 128],
+            len: 1,
+            more: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, i: u32) {
+        if self.len < self.fixed.len() {
+            self.fixed[self.len] = i;
+            self.len += 1;
+        } else {
+            self.more.push(i);
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<u32> {
+        if let Some(i) = self.more.pop() {
+            return Some(i);
+        }
+        self.len = self.len.checked_sub(1)?;
+        Some(self.fixed[self.len])
+    }
+}
+
+impl Bvh {
+    /// Attaches a value to every node, children before parents: `leaf(bounds,
+    /// triangles)` for a leaf (its one to four triangles), `inner(bounds, left, right)`
+    /// for an inner node from its children's values. `bounds` is the node's box.
+    pub fn fold_up<T: Default + Clone>(
+        &self,
+        mut leaf: impl FnMut(&Aabb, &[[DVec3; 3]]) -> T,
+        mut inner: impl FnMut(&Aabb, &T, &T) -> T,
+    ) -> NodeValues<T> {
+        let mut binary = vec![T::default(); self.nodes.len()];
+        // Depth-first order puts every child after its parent.
+        for i in (0..self.nodes.len()).rev() {
+            let node = &self.nodes[i];
+            let bounds = Aabb {
+                min: node.min,
+                max: node.max,
+            };
+            binary[i] = if node.is_leaf() {
+                let first = node.start_or_right as usize;
+                leaf(&bounds, &self.triangles[first..first + node.count as usize])
+            } else {
+                inner(
+                    &bounds,
+                    &binary[i + 1],
+                    &binary[node.start_or_right as usize],
+                )
+            };
+        }
+        NodeValues { binary }
+    }
+
+    /// Arranges `values` for [`Bvh::visit_wide`]: `lanes(children)` receives the values
+    /// of one wide node's four children (None for an unused slot) and packs them, for
+    /// example as a structure of arrays that one test handles four at a time. Empty
+    /// when the wide copy is not built (coordinates beyond 1e18, all within 1e-15 of
+    /// the origin, or 2³⁰ faces or more): walk with [`Bvh::visit`] then.
+    pub fn wide_values<T, L>(
+        &self,
+        values: &NodeValues<T>,
+        mut lanes: impl FnMut([Option<&T>; 4]) -> L,
+    ) -> WideValues<L> {
+        let nodes = (0..self.wide.len())
+            .map(|i| {
+                let slots = self.wide.slots(i);
+                let children = slots.map(|slot| match slot {
+                    WideSlot::Empty => None,
+                    WideSlot::Node { binary, .. } | WideSlot::Triangles { binary, .. } => {
+                        values.binary.get(binary as usize)
+                    }
+                });
+                (lanes(children), slots)
+            })
+            .collect();
+        WideValues { nodes }
+    }
+
+    /// Depth-first walk of the binary tree from the root: `open(value)` is asked at
+    /// each node reached; a node it opens passes its triangles to `triangle` (a leaf)
+    /// or has its children reached next (an inner node).
+    pub fn visit<T>(
+        &self,
+        values: &NodeValues<T>,
+        mut open: impl FnMut(&T) -> bool,
+        mut triangle: impl FnMut(&[DVec3; 3]),
+    ) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = NodeStack::with_root();
+        while let Some(i) = stack.pop() {
+            if !open(&values.binary[i as usize]) {
+                continue;
+            }
+            let node = &self.nodes[i as usize];
+            if node.is_leaf() {
+                let first = node.start_or_right as usize;
+                self.triangles[first..first + node.count as usize]
+                    .iter()
+                    .for_each(&mut triangle);
+            } else {
+                stack.push(i + 1);
+                stack.push(node.start_or_right);
+            }
+        }
+    }
+
+    /// The same walk over the four-wide copy, four children at a time: `open(lanes)`
+    /// is asked at each wide node reached (starting with the one that holds the
+    /// root's children, or the root itself when it is a leaf) and says which of its
+    /// four children to open. The root itself is not asked: test it apart
+    /// ([`NodeValues::root`]). Does nothing when `values` is empty.
+    pub fn visit_wide<L>(
+        &self,
+        values: &WideValues<L>,
+        mut open: impl FnMut(&L) -> [bool; 4],
+        mut triangle: impl FnMut(&[DVec3; 3]),
+    ) {
+        if values.nodes.is_empty() {
+            return;
+        }
+        let mut stack = NodeStack::with_root();
+        while let Some(i) = stack.pop() {
+            let (lanes, slots) = &values.nodes[i as usize];
+            for (slot, opened) in slots.iter().zip(open(lanes)) {
+                if !opened {
+                    continue;
+                }
+                match *slot {
+                    WideSlot::Empty => {}
+                    WideSlot::Node { wide, .. } => stack.push(wide),
+                    WideSlot::Triangles { first, count, .. } => self.triangles
+                        [first as usize..(first + count) as usize]
+                        .iter()
+                        .for_each(&mut triangle),
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::procedural;
+
+    #[test]
+    fn walks_that_open_everything_see_every_triangle_once() {
+        let mesh = procedural::bumpy();
+        let bvh = Bvh::new(&mesh);
+        // Count triangles bottom-up, then walk everything: the counts must agree.
+        let counts = bvh.fold_up(|_, t| t.len(), |_, l, r| l + r);
+        assert_eq!(counts.root(), Some(&mesh.face_count()));
+        let mut seen = 0;
+        bvh.visit(&counts, |_| true, |_| seen += 1);
+        assert_eq!(seen, mesh.face_count());
+        let wide = bvh.wide_values(&counts, |c| c.map(|v| v.copied().unwrap_or(0)));
+        assert!(!wide.is_empty());
+        let mut seen_wide = 0;
+        bvh.visit_wide(&wide, |_| [true; 4], |_| seen_wide += 1);
+        assert_eq!(seen_wide, mesh.face_count());
+        // Each wide node's lanes add up to the triangles below it: the root's do.
+        let mut lanes_root = 0;
+        bvh.visit_wide(
+            &wide,
+            |lanes| {
+                if lanes_root == 0 {
+                    lanes_root = lanes.iter().sum();
+                }
+                [false; 4]
+            },
+            |_| {},
+        );
+        assert_eq!(lanes_root, mesh.face_count());
+    }
+
+    #[test]
+    fn a_walk_that_opens_nothing_sees_no_triangle() {
+        let mesh = procedural::torus();
+        let bvh = Bvh::new(&mesh);
+        let boxes = bvh.fold_up(|b, _| Some(*b), |b, _, _| Some(*b));
+        let mut seen = 0;
+        bvh.visit(&boxes, |_| false, |_| seen += 1);
+        let wide = bvh.wide_values(&boxes, |_| ());
+        bvh.visit_wide(&wide, |()| [false; 4], |_| seen += 1);
+        assert_eq!(seen, 0);
+        assert_eq!(boxes.len(), boxes.binary.len());
+    }
+}
