@@ -268,10 +268,7 @@ fn clicking_a_plane_sample_probes_it() {
     let probe = h.state().probe().expect("the click probed a sample");
     let row = |label: &str| {
         probe
-            .rows
-            .iter()
-            .find(|r| r.label == label)
-            .map(|r| r.value.clone())
+            .value(label)
             .unwrap_or_else(|| panic!("no row {label}: {:?}", probe.rows))
     };
     // The sample nearest the cube's centre, inside: its value is about −1.

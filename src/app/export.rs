@@ -3,14 +3,116 @@
 //! series-*.csv, samples.csv, mesh.obj and mesh.ply, and viewport.png.
 
 use std::path::{Path, PathBuf};
-use std::time::{SystemTime, UNIX_EPOCH};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::Context as _;
+use egui::RichText;
 
 use crate::report::{self, SweepWriter};
 use crate::write_atomic;
 
+use super::ERROR_COLOR;
+use super::automation::ScreenshotSlot;
 use super::jobs::ShownRun;
+use super::viewport::Viewport;
+
+/// The export panel: the folder, the last export's message, and the viewport picture
+/// that follows the data files once the window's screenshot arrives.
+pub struct Exporter {
+    folder_text: String,
+    status: Option<Result<String, String>>,
+    /// Where the viewport PNG goes, and when its screenshot was requested.
+    pending_png: Option<(PathBuf, Instant)>,
+}
+
+impl Exporter {
+    /// An exporter writing under `folder`.
+    pub fn new(folder: &Path) -> Self {
+        Self {
+            folder_text: folder.display().to_string(),
+            status: None,
+            pending_png: None,
+        }
+    }
+
+    /// The last export's message (Ok) or error.
+    pub fn status(&self) -> Option<&Result<String, String>> {
+        self.status.as_ref()
+    }
+
+    /// Exports `shown` (the run on screen) to a new folder under the export folder and
+    /// requests the viewport picture.
+    pub fn export(
+        &mut self,
+        ctx: &egui::Context,
+        shown: Option<&ShownRun>,
+        screenshots: &ScreenshotSlot,
+    ) {
+        let Some(shown) = shown else {
+            self.status = Some(Err("nothing to export yet: run the lesson first".into()));
+            return;
+        };
+        let base = PathBuf::from(self.folder_text.trim());
+        // The lesson, parameters and mesh the shown outcome was computed with, not the
+        // current (possibly edited, not yet run) ones.
+        match export_run(&base, shown) {
+            Ok((dir, files)) => {
+                self.status = Some(Ok(format!(
+                    "exported {} files to {} (the viewport PNG follows)",
+                    files,
+                    dir.display()
+                )));
+                self.pending_png = Some((dir.join("viewport.png"), Instant::now()));
+                screenshots.request(ctx);
+            }
+            Err(e) => self.status = Some(Err(format!("export failed: {e:#}"))),
+        }
+    }
+
+    /// Saves the viewport picture of the last export once the screenshot arrived (the
+    /// view's part of it), or gives up after 10 s.
+    pub fn finish_png(&mut self, screenshots: &ScreenshotSlot, viewport: &Viewport) {
+        let Some((path, requested_at)) = self.pending_png.take() else {
+            return;
+        };
+        let Some(image) = screenshots.take() else {
+            if requested_at.elapsed() > Duration::from_secs(10) {
+                self.status = Some(Err(
+                    "the data files were exported, but the viewport picture did not arrive (no renderer?)".into(),
+                ));
+            } else {
+                self.pending_png = Some((path, requested_at));
+            }
+            return;
+        };
+        let crop = viewport.rect.map(|r| (r, viewport.pixels_per_point));
+        self.status = Some(match save_png(&path, &image, crop) {
+            Ok(()) => Ok(format!("exported the run and {}", path.display())),
+            Err(e) => Err(format!("cannot write {}: {e}", path.display())),
+        });
+    }
+
+    /// Draws the panel; returns whether Export was clicked.
+    pub fn ui(&mut self, ui: &mut egui::Ui) -> bool {
+        ui.heading("Export");
+        ui.horizontal(|ui| {
+            let label = ui.label("folder");
+            ui.add(egui::TextEdit::singleline(&mut self.folder_text).desired_width(170.0))
+                .labelled_by(label.id);
+        });
+        let clicked = ui.button("Export (Ctrl+E)").clicked();
+        match &self.status {
+            Some(Ok(m)) => {
+                ui.label(m);
+            }
+            Some(Err(e)) => {
+                ui.label(RichText::new(e).color(ERROR_COLOR));
+            }
+            None => {}
+        }
+        clicked
+    }
+}
 
 /// Writes everything but the PNG into a new folder under `base`; returns the folder
 /// and the number of files written.

@@ -1,12 +1,19 @@
 //! The desktop lab: an eframe app over the lesson contract. Every lesson appears with
 //! no lesson-specific UI code: the parameter panel comes from its `ParamSpec`s, the
 //! viewport from its `Scene`, the tables and plots from its metrics, series and
-//! timings. Runs and mesh loads happen on background threads ([`jobs`]).
+//! timings, the probe window from its [`Lesson::probe`]. The app is a few state
+//! structs that own their part and draw it: the lesson book (lessons, parameters,
+//! steps), the runs (the job and the run on screen), the mesh picker, the
+//! exporter, the automation and the persisted state; this file keeps the frame loop
+//! and the launch. Runs and mesh loads happen on background threads ([`jobs`]).
 
+mod automation;
 pub mod colormap;
 mod export;
 pub mod jobs;
+mod mesh_picker;
 mod panels;
+mod persist;
 pub mod probe;
 pub mod viewport;
 
@@ -15,18 +22,25 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
+use egui::Color32;
 
-use crate::lessons::{self, Inputs, Lesson, LessonText, Outcome, Params};
+use crate::lessons::{self, Inputs, Lesson, LessonError, LessonText, Outcome, Params};
 use crate::mesh::procedural;
-use jobs::{JobSlot, MeshResult, RunResult, ShownRun};
-use viewport::{DisplayFlags, OrbitCamera, Viewport};
+use automation::{Automation, ScreenshotSlot};
+use export::Exporter;
+use jobs::{JobSlot, RunResult, ShownRun};
+use mesh_picker::{MeshEvent, MeshPicker};
+use persist::{PersistedState, STORAGE_KEY};
+use viewport::Viewport;
 
 /// How long parameters must stay unchanged before an automatic re-run.
 const DEBOUNCE: Duration = Duration::from_millis(250);
-/// Key of the persisted state in eframe's storage.
-const STORAGE_KEY: &str = "geolab-state";
+/// A run whose last completion (or estimate) took longer is not started at launch.
+const LONG_RUN_SECS: f64 = 3.0;
 /// The default mesh folder, like the original lab's folder of OBJ files.
 pub const DEFAULT_MESH_FOLDER: &str = "assets/meshes";
+/// Colour of error messages in the panels.
+const ERROR_COLOR: Color32 = Color32::from_rgb(230, 90, 80);
 
 /// Start-up options (the `geolab gui` flags).
 #[derive(Debug, Clone, Default)]
@@ -50,65 +64,113 @@ pub struct GuiOptions {
     pub frame_stats: Option<u32>,
 }
 
-/// What survives a restart (eframe storage).
-#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-struct PersistedState {
-    lesson: String,
-    params: Vec<(String, Vec<(String, String)>)>,
-    camera: OrbitCamera,
-    flags: DisplayFlags,
-    mesh_folder: PathBuf,
-    mesh: String,
-}
-
-/// Progress of the `--screenshot` automation.
-#[derive(Debug)]
-enum Automation {
-    /// Waiting for the first run to be shown.
-    WaitingForRun { path: PathBuf, frames_shown: u32 },
-    /// Screenshot requested; waiting for the image.
-    WaitingForImage { path: PathBuf },
-    /// Orbiting and timing frames.
-    Measuring { frames: u32, stamps: Vec<Instant> },
-}
-
-/// The whole app.
-pub struct GeolabApp {
+/// The lessons, each with its parameters, its step and what last ran to completion.
+struct LessonBook {
     lessons: Vec<Arc<dyn Lesson>>,
     texts: Vec<LessonText>,
     current: usize,
     params: Vec<Params>,
+    /// The step each lesson is at (0-based), or None for its introduction.
     steps: Vec<Option<usize>>,
-    inputs: Option<Inputs>,
-    mesh_spec: String,
-    mesh_path_text: String,
-    mesh_folder: PathBuf,
-    mesh_folder_text: String,
-    folder_entries: Vec<PathBuf>,
-    mesh_error: Option<String>,
-    run_error: Option<String>,
-    /// The run on screen (its lesson, inputs, parameters, outcome and timings).
+    /// The parameters of each lesson's last completed run (what a restart restores).
+    completed: Vec<Option<Params>>,
+}
+
+impl LessonBook {
+    fn new() -> Self {
+        let lessons: Vec<Arc<dyn Lesson>> = lessons::all().into_iter().map(Arc::from).collect();
+        let n = lessons.len();
+        Self {
+            texts: lessons.iter().map(|l| l.text()).collect(),
+            params: lessons
+                .iter()
+                .map(|l| Params::defaults(l.params()))
+                .collect(),
+            lessons,
+            current: 0,
+            steps: vec![None; n],
+            completed: vec![None; n],
+        }
+    }
+
+    fn lesson(&self) -> &Arc<dyn Lesson> {
+        &self.lessons[self.current]
+    }
+
+    fn index_of(&self, id: &str) -> Option<usize> {
+        self.lessons.iter().position(|l| l.id() == id)
+    }
+
+    fn ids(&self) -> String {
+        let ids: Vec<_> = self.lessons.iter().map(|l| l.id()).collect();
+        ids.join(", ")
+    }
+}
+
+/// The runs: the job slot, the run on screen, the last run error, auto-run with its
+/// debounce, the repeat count, and how long each lesson's last run took.
+struct Runs {
+    slot: JobSlot<RunResult>,
     shown: Option<ShownRun>,
-    keep_camera: bool,
-    png_requested_at: Option<Instant>,
-    runs: JobSlot<RunResult>,
-    loads: JobSlot<MeshResult>,
-    dialog: JobSlot<Option<PathBuf>>,
+    error: Option<String>,
     auto_run: bool,
-    pending_run: Option<Instant>,
+    /// When the parameters last changed, while a debounced run waits.
+    pending: Option<Instant>,
     repeat_count: usize,
-    fit_on_next_scene: bool,
+    /// Why the run at launch was not started (a long one), until a run starts.
+    held: Option<String>,
+    /// Per lesson id, the seconds of its last completed run (persisted).
+    last_secs: Vec<(String, f64)>,
+}
+
+impl Runs {
+    fn new() -> Self {
+        Self {
+            slot: JobSlot::new("run"),
+            shown: None,
+            error: None,
+            auto_run: true,
+            pending: None,
+            repeat_count: 5,
+            held: None,
+            last_secs: Vec::new(),
+        }
+    }
+
+    fn last_secs_of(&self, id: &str) -> Option<f64> {
+        self.last_secs
+            .iter()
+            .find(|(l, _)| l == id)
+            .map(|(_, s)| *s)
+    }
+
+    fn record_secs(&mut self, id: &str, secs: f64) {
+        match self.last_secs.iter_mut().find(|(l, _)| l == id) {
+            Some(entry) => entry.1 = secs,
+            None => self.last_secs.push((id.to_owned(), secs)),
+        }
+    }
+}
+
+/// The whole app.
+pub struct GeolabApp {
+    book: LessonBook,
+    /// The mesh in use and where it came from.
+    inputs: Option<Inputs>,
+    meshes: MeshPicker,
+    runs: Runs,
     viewport: Viewport,
-    show_help: bool,
-    export_dir_text: String,
-    export_status: Option<Result<String, String>>,
-    pending_png: Option<PathBuf>,
-    screenshot_image: Arc<Mutex<Option<Arc<egui::ColorImage>>>>,
-    automation: Option<Automation>,
-    /// Exit status for `--screenshot` runs (0 unless the run or the save failed).
-    pub exit_code: Arc<Mutex<i32>>,
-    has_gpu: bool,
+    exporter: Exporter,
+    screenshots: ScreenshotSlot,
+    automation: Automation,
     probe: Option<probe::ShownProbe>,
+    /// Keep the restored camera for the first mesh; fit the view on the next scene.
+    keep_camera: bool,
+    fit_on_next_scene: bool,
+    /// Whether the first mesh load (at launch) is still to come.
+    launching: bool,
+    show_help: bool,
+    has_gpu: bool,
     markdown: egui_commonmark::CommonMarkCache,
 }
 
@@ -124,62 +186,25 @@ impl GeolabApp {
             }
             None => false,
         };
-        let lessons: Vec<Arc<dyn Lesson>> = lessons::all().into_iter().map(Arc::from).collect();
-        let texts = lessons.iter().map(|l| l.text()).collect();
-        let params = lessons
-            .iter()
-            .map(|l| Params::defaults(l.params()))
-            .collect();
-        let steps = vec![None; lessons.len()];
+        let export_dir = options
+            .export_dir
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("geolab-export"));
         let mut app = Self {
-            lessons,
-            texts,
-            current: 0,
-            params,
-            steps,
+            book: LessonBook::new(),
             inputs: None,
-            mesh_spec: String::new(),
-            mesh_path_text: String::new(),
-            mesh_folder: PathBuf::from(DEFAULT_MESH_FOLDER),
-            mesh_folder_text: DEFAULT_MESH_FOLDER.to_owned(),
-            folder_entries: Vec::new(),
-            mesh_error: None,
-            run_error: None,
-            shown: None,
-            keep_camera: false,
-            png_requested_at: None,
-            runs: JobSlot::new("run"),
-            loads: JobSlot::new("load"),
-            dialog: JobSlot::new("dialog"),
-            auto_run: true,
-            pending_run: None,
-            repeat_count: 5,
-            fit_on_next_scene: true,
+            meshes: MeshPicker::new(PathBuf::from(DEFAULT_MESH_FOLDER)),
+            runs: Runs::new(),
             viewport: Viewport::default(),
-            show_help: false,
-            export_dir_text: options
-                .export_dir
-                .clone()
-                .unwrap_or_else(|| PathBuf::from("geolab-export"))
-                .display()
-                .to_string(),
-            export_status: None,
-            pending_png: None,
-            screenshot_image: Arc::default(),
-            automation: match (&options.screenshot, options.frame_stats) {
-                (Some(path), _) => Some(Automation::WaitingForRun {
-                    path: path.clone(),
-                    frames_shown: 0,
-                }),
-                (None, Some(frames)) => Some(Automation::Measuring {
-                    frames: frames.max(2),
-                    stamps: Vec::new(),
-                }),
-                (None, None) => None,
-            },
-            exit_code: Arc::new(Mutex::new(0)),
-            has_gpu,
+            exporter: Exporter::new(&export_dir),
+            screenshots: ScreenshotSlot::default(),
+            automation: Automation::new(options.screenshot.clone(), options.frame_stats),
             probe: None,
+            keep_camera: false,
+            fit_on_next_scene: true,
+            launching: true,
+            show_help: false,
+            has_gpu,
             markdown: egui_commonmark::CommonMarkCache::default(),
         };
         if !options.ignore_storage
@@ -190,101 +215,55 @@ impl GeolabApp {
             app.restore(state);
         }
         app.apply_options(&options)?;
-        app.refresh_folder();
-        let spec = if app.mesh_spec.is_empty() {
-            app.lessons[app.current].default_mesh().to_owned()
+        let spec = if app.meshes.spec.is_empty() {
+            app.book.lesson().default_mesh().to_owned()
         } else {
-            app.mesh_spec.clone()
+            app.meshes.spec.clone()
         };
-        app.load_mesh(&cc.egui_ctx, spec);
+        app.meshes.load(&cc.egui_ctx, spec);
         Ok(app)
-    }
-
-    fn restore(&mut self, state: PersistedState) {
-        if let Some(i) = self.lessons.iter().position(|l| l.id() == state.lesson) {
-            self.current = i;
-        }
-        for (id, pairs) in state.params {
-            let Some(i) = self.lessons.iter().position(|l| l.id() == id) else {
-                continue;
-            };
-            let lesson = &self.lessons[i];
-            for (k, v) in pairs {
-                // A stored value that no longer validates is dropped: the default stays.
-                let _ = self.params[i].set_text(lesson.id(), lesson.params(), &k, &v);
-            }
-        }
-        self.viewport.camera = state.camera;
-        self.viewport.flags = state.flags;
-        self.fit_on_next_scene = false;
-        self.keep_camera = true;
-        self.mesh_folder_text = state.mesh_folder.display().to_string();
-        self.mesh_folder = state.mesh_folder;
-        self.mesh_spec = state.mesh;
     }
 
     fn apply_options(&mut self, options: &GuiOptions) -> anyhow::Result<()> {
         if let Some(id) = &options.lesson {
-            self.current = self
-                .lessons
-                .iter()
-                .position(|l| l.id() == id)
-                .with_context(|| {
-                    let ids: Vec<_> = self.lessons.iter().map(|l| l.id()).collect();
-                    format!("unknown lesson `{id}`; the lessons are {}", ids.join(", "))
-                })?;
+            self.book.current = self.book.index_of(id).with_context(|| {
+                format!("unknown lesson `{id}`; the lessons are {}", self.book.ids())
+            })?;
         }
-        let lesson = Arc::clone(&self.lessons[self.current]);
+        let lesson = Arc::clone(self.book.lesson());
+        let i = self.book.current;
         if options.step.is_some() {
-            self.params[self.current] = lesson.params_for_step(options.step)?;
-            self.steps[self.current] = options.step.map(|s| s - 1);
+            self.book.params[i] = lesson.params_for_step(options.step)?;
+            self.book.steps[i] = options.step.map(|s| s - 1);
         }
         for pair in &options.set {
-            self.params[self.current].set_pair(lesson.id(), lesson.params(), pair)?;
+            self.book.params[i].set_pair(lesson.id(), lesson.params(), pair)?;
         }
         if let Some(mesh) = &options.mesh {
-            self.mesh_spec = mesh.clone();
+            self.meshes.spec.clone_from(mesh);
             self.fit_on_next_scene = true;
             self.keep_camera = false;
+        }
+        // Options ask for a run now, whatever the last one took.
+        if options.lesson.is_some() || options.mesh.is_some() {
+            self.launching = false;
         }
         Ok(())
     }
 
-    fn persisted(&self) -> PersistedState {
-        PersistedState {
-            lesson: self.lessons[self.current].id().to_owned(),
-            params: self
-                .lessons
-                .iter()
-                .zip(&self.params)
-                .map(|(l, p)| {
-                    let pairs = p
-                        .iter()
-                        .map(|(k, v)| (k.to_owned(), v.to_string()))
-                        .collect();
-                    (l.id().to_owned(), pairs)
-                })
-                .collect(),
-            camera: self.viewport.camera,
-            flags: self.viewport.flags,
-            mesh_folder: self.mesh_folder.clone(),
-            mesh: self.mesh_spec.clone(),
-        }
-    }
-
     /// The lesson on screen.
     pub fn lesson(&self) -> &dyn Lesson {
-        self.lessons[self.current].as_ref()
+        self.book.lesson().as_ref()
     }
 
     /// The parameters of the lesson on screen.
     pub fn params(&self) -> &Params {
-        &self.params[self.current]
+        &self.book.params[self.book.current]
     }
 
     /// The last outcome shown.
     pub fn outcome(&self) -> Option<&Outcome> {
-        self.shown.as_ref().map(|s| &s.outcome)
+        self.runs.shown.as_ref().map(|s| &s.outcome)
     }
 
     /// The mesh in use and where it came from.
@@ -294,12 +273,17 @@ impl GeolabApp {
 
     /// The error of the last failed mesh load, if the panel shows one.
     pub fn mesh_error(&self) -> Option<&str> {
-        self.mesh_error.as_deref()
+        self.meshes.error()
     }
 
     /// The probe on screen, if its window is open.
     pub fn probe(&self) -> Option<&crate::lessons::Probe> {
         self.probe.as_ref().map(|p| &p.probe)
+    }
+
+    /// Why the run at launch was held back (a long run), while it is.
+    pub fn held_run(&self) -> Option<&str> {
+        self.runs.held.as_deref()
     }
 
     /// The viewport state.
@@ -309,170 +293,183 @@ impl GeolabApp {
 
     /// Whether a run or a mesh load is in progress.
     pub fn is_busy(&self) -> bool {
-        self.runs.is_running() || self.loads.is_running() || self.pending_run.is_some()
+        self.runs.slot.is_running() || self.meshes.is_loading() || self.runs.pending.is_some()
     }
 
     /// The last export's message (Ok) or error.
     pub fn export_status(&self) -> Option<&Result<String, String>> {
-        self.export_status.as_ref()
+        self.exporter.status()
     }
 
     /// Starts loading a mesh in the background; the current one stays until it works.
     pub fn load_mesh(&mut self, ctx: &egui::Context, spec: String) {
-        let ctx = ctx.clone();
-        let started = self.loads.start(
-            move || ctx.request_repaint(),
-            move |_| jobs::load_mesh_job(spec),
-        );
-        if let Err(e) = started {
-            self.mesh_error = Some(format!("cannot start a thread to load the mesh: {e}"));
-        }
+        self.meshes.load(ctx, spec);
     }
 
-    /// Starts a run of the current lesson with its parameters, `repeats` times.
+    /// Starts a run of the current lesson with its parameters, `repeats` times. A
+    /// previous run of the same lesson on the same mesh hands its state on (the lesson
+    /// may reuse a tree or a field).
     pub fn start_run(&mut self, ctx: &egui::Context, repeats: usize) {
-        self.pending_run = None;
-        let Some(inputs) = self.inputs.clone() else {
+        self.runs.pending = None;
+        self.runs.held = None;
+        let Some(mut inputs) = self.inputs.clone() else {
             return;
         };
-        let lesson = Arc::clone(&self.lessons[self.current]);
-        let params = self.params[self.current].clone();
+        let lesson = Arc::clone(self.book.lesson());
+        inputs.previous = self
+            .runs
+            .shown
+            .as_ref()
+            .filter(|s| s.lesson.id() == lesson.id() && Arc::ptr_eq(&s.inputs.mesh, &inputs.mesh))
+            .and_then(|s| s.outcome.state.clone());
+        let params = self.book.params[self.book.current].clone();
         let ctx = ctx.clone();
-        let started = self.runs.start(
+        let started = self.runs.slot.start(
             move || ctx.request_repaint(),
             move |progress| jobs::run_lesson_job(lesson, inputs, params, repeats, progress),
         );
         if let Err(e) = started {
-            self.run_error = Some(format!("cannot start a thread for the run: {e}"));
+            self.runs.error = Some(format!("cannot start a thread for the run: {e}"));
         }
     }
 
-    /// Marks the parameters as changed: re-run after [`DEBOUNCE`] if auto-run is on.
-    fn params_changed(&mut self) {
+    /// Marks the parameters as changed: re-run after [`DEBOUNCE`] if auto-run is on, or
+    /// at once when only display parameters changed (the lesson re-draws from its state).
+    fn params_changed(&mut self, ctx: &egui::Context, display_only: bool) {
         // The running job computes with stale parameters: stop it now.
-        self.runs.cancel();
-        if self.auto_run {
-            self.pending_run = Some(Instant::now());
+        self.runs.slot.cancel();
+        if display_only && self.runs.shown.is_some() {
+            self.start_run(ctx, 1);
+        } else if self.runs.auto_run {
+            self.runs.pending = Some(Instant::now());
+        }
+    }
+
+    /// Why the launch run should wait for the user: its last completion, or the
+    /// lesson's estimate, took more than [`LONG_RUN_SECS`].
+    fn launch_hold(&self) -> Option<String> {
+        let lesson = self.book.lesson();
+        let last = self.runs.last_secs_of(lesson.id());
+        let estimate = self
+            .inputs
+            .as_ref()
+            .and_then(|i| lesson.estimated_secs(i, &self.book.params[self.book.current]));
+        match (last, estimate) {
+            (Some(secs), _) if secs > LONG_RUN_SECS => Some(format!(
+                "not run at launch: the last run took {secs:.1} s. Press Run to start it."
+            )),
+            (_, Some(secs)) if secs > LONG_RUN_SECS => Some(format!(
+                "not run at launch: this run is estimated at {secs:.0} s. Press Run to start it."
+            )),
+            _ => None,
         }
     }
 
     /// Switches lesson and runs it.
     pub fn select_lesson(&mut self, ctx: &egui::Context, index: usize) {
-        if index < self.lessons.len() && index != self.current {
-            self.current = index;
+        if index < self.book.lessons.len() && index != self.book.current {
+            self.book.current = index;
             self.fit_on_next_scene = false;
-            // The previous lesson's numbers must not appear under this one.
-            self.shown = None;
+            // The previous lesson's numbers and views must not appear under this one.
+            self.runs.shown = None;
             self.probe = None;
+            self.show_bare_mesh();
             self.start_run(ctx, 1);
         }
     }
 
     /// Applies step `index` (0-based) of the lesson text and runs it.
     pub fn go_to_step(&mut self, ctx: &egui::Context, index: usize) {
-        let lesson = Arc::clone(&self.lessons[self.current]);
+        let lesson = Arc::clone(self.book.lesson());
         match lesson.params_for_step(Some(index + 1)) {
             Ok(p) => {
-                self.params[self.current] = p;
-                self.steps[self.current] = Some(index);
-                self.run_error = None;
+                let i = self.book.current;
+                self.book.params[i] = p;
+                self.book.steps[i] = Some(index);
+                self.runs.error = None;
                 self.start_run(ctx, 1);
             }
-            Err(e) => self.run_error = Some(e.to_string()),
+            Err(e) => self.runs.error = Some(e.to_string()),
         }
     }
 
     fn step_by(&mut self, ctx: &egui::Context, delta: isize) {
-        let count = self.texts[self.current].steps.len();
+        let i = self.book.current;
+        let count = self.book.texts[i].steps.len();
         if count == 0 {
             return;
         }
-        let next = match self.steps[self.current] {
+        let next = match self.book.steps[i] {
             None if delta > 0 => 0,
             None => return,
             Some(0) if delta < 0 => {
                 // Back to the introduction; the parameters stay as they are.
-                self.steps[self.current] = None;
+                self.book.steps[i] = None;
                 return;
             }
-            Some(i) => i.saturating_add_signed(delta).min(count - 1),
+            Some(s) => s.saturating_add_signed(delta).min(count - 1),
         };
-        if Some(next) != self.steps[self.current] {
+        if Some(next) != self.book.steps[i] {
             self.go_to_step(ctx, next);
         }
     }
 
-    fn refresh_folder(&mut self) {
-        self.folder_entries = std::fs::read_dir(&self.mesh_folder)
-            .map(|entries| {
-                let mut files: Vec<PathBuf> = entries
-                    .filter_map(Result::ok)
-                    .map(|e| e.path())
-                    .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")))
-                    .collect();
-                files.sort();
-                files
-            })
-            .unwrap_or_default();
-    }
-
     fn poll_jobs(&mut self, ctx: &egui::Context) {
-        match self.loads.poll() {
-            Some(Ok(result)) => match result.mesh {
-                Ok(mesh) => {
-                    self.mesh_error = None;
-                    self.mesh_path_text = result.spec.clone();
-                    self.mesh_spec = result.spec.clone();
-                    self.inputs = Some(Inputs::new(mesh, result.spec));
-                    // A restored camera is kept for the first mesh; later loads refit.
-                    self.fit_on_next_scene = !std::mem::take(&mut self.keep_camera);
-                    self.start_run(ctx, 1);
+        match self.meshes.poll(ctx) {
+            Some(MeshEvent::Loaded { spec, mesh }) => {
+                self.inputs = Some(Inputs::new(mesh, spec));
+                // A restored camera is kept for the first mesh; later loads refit.
+                self.fit_on_next_scene = !std::mem::take(&mut self.keep_camera);
+                // The view shows the new mesh at once; the old run's views go.
+                self.runs.shown = None;
+                self.probe = None;
+                self.show_bare_mesh();
+                let hold = std::mem::take(&mut self.launching)
+                    .then(|| self.launch_hold())
+                    .flatten();
+                match hold {
+                    Some(reason) => self.runs.held = Some(reason),
+                    None => self.start_run(ctx, 1),
                 }
-                Err(e) => {
-                    self.mesh_error = Some(e.to_string());
-                    if self.inputs.is_none() {
-                        // Nothing to keep: fall back to the lesson's own mesh.
-                        let fallback = self.lessons[self.current].default_mesh().to_owned();
-                        if fallback != result.spec {
-                            self.load_mesh(ctx, fallback);
-                        }
+            }
+            Some(MeshEvent::Failed { spec, message }) => {
+                if self.inputs.is_none() {
+                    // Nothing to keep: fall back to the lesson's own mesh.
+                    let fallback = self.book.lesson().default_mesh().to_owned();
+                    if fallback != spec {
+                        self.meshes.load(ctx, fallback);
                     }
-                    self.fail_automation(ctx, &format!("mesh: {e}"));
                 }
-            },
-            Some(Err(died)) => {
-                self.mesh_error = Some(died.to_string());
-                self.fail_automation(ctx, &died.to_string());
+                self.automation.fail(ctx, &format!("mesh: {message}"));
             }
             None => {}
         }
-        match self.runs.poll() {
-            Some(Ok(result)) => match result {
-                Ok(run) => {
-                    self.run_error = None;
-                    self.viewport
-                        .set_scene(&run.outcome.scene, self.fit_on_next_scene);
-                    self.fit_on_next_scene = false;
-                    // A probe answers for the run it was asked of.
-                    self.probe = None;
-                    self.shown = Some(run);
+        match self.runs.slot.poll() {
+            Some(Ok(Ok(run))) => {
+                self.runs.error = None;
+                self.viewport
+                    .set_scene(&run.outcome.scene, self.fit_on_next_scene);
+                self.fit_on_next_scene = false;
+                // A probe answers for the run it was asked of.
+                self.probe = None;
+                if let Some(i) = self.book.index_of(run.lesson.id()) {
+                    self.book.completed[i] = Some(run.params.clone());
                 }
-                Err(lessons::LessonError::Cancelled) => {}
-                Err(e) => {
-                    self.show_failed_run(e.to_string());
-                    self.fail_automation(ctx, &format!("lesson: {e}"));
-                }
-            },
+                self.runs.record_secs(run.lesson.id(), run.elapsed_secs);
+                self.runs.shown = Some(run);
+            }
+            Some(Ok(Err(LessonError::Cancelled))) => {}
+            Some(Ok(Err(e))) => {
+                self.show_failed_run(e.to_string());
+                self.automation.fail(ctx, &format!("lesson: {e}"));
+            }
             Some(Err(died)) => {
                 self.show_failed_run(died.to_string());
-                self.fail_automation(ctx, &died.to_string());
+                self.automation.fail(ctx, &died.to_string());
             }
             None => {}
         }
-        if let Some(Ok(Some(path))) = self.dialog.poll() {
-            self.load_mesh(ctx, path.display().to_string());
-        }
-        if let Some(t) = self.pending_run {
+        if let Some(t) = self.runs.pending {
             if t.elapsed() >= DEBOUNCE {
                 self.start_run(ctx, 1);
             } else {
@@ -483,9 +480,14 @@ impl GeolabApp {
 
     /// A run failed: show the error and the bare mesh, not a previous lesson's result.
     fn show_failed_run(&mut self, message: String) {
-        self.run_error = Some(message);
-        self.shown = None;
+        self.runs.error = Some(message);
+        self.runs.shown = None;
         self.probe = None;
+        self.show_bare_mesh();
+    }
+
+    /// The view shows the mesh in use alone (no run's result).
+    fn show_bare_mesh(&mut self) {
         if let Some(inputs) = &self.inputs {
             let scene = crate::lessons::Scene {
                 meshes: vec![crate::lessons::SceneMesh {
@@ -496,36 +498,7 @@ impl GeolabApp {
                 }],
                 ..Default::default()
             };
-            self.viewport.set_scene(&scene, false);
-        }
-    }
-
-    /// In `--screenshot` mode a failure ends the program with status 2.
-    fn fail_automation(&mut self, ctx: &egui::Context, message: &str) {
-        if self.automation.take().is_some() {
-            eprintln!("error: {message}");
-            if let Ok(mut code) = self.exit_code.lock() {
-                *code = 2;
-            }
-            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-        }
-    }
-
-    /// Opens the native file dialog on a thread (it blocks until the user chooses).
-    fn open_file_dialog(&mut self, ctx: &egui::Context) {
-        let ctx = ctx.clone();
-        let folder = self.mesh_folder.clone();
-        let started = self.dialog.start(
-            move || ctx.request_repaint(),
-            move |_| {
-                rfd::FileDialog::new()
-                    .add_filter("Wavefront OBJ", &["obj", "OBJ"])
-                    .set_directory(folder)
-                    .pick_file()
-            },
-        );
-        if let Err(e) = started {
-            self.mesh_error = Some(format!("cannot open the file dialog: {e}"));
+            self.viewport.set_scene(&scene, self.fit_on_next_scene);
         }
     }
 
@@ -538,24 +511,22 @@ impl GeolabApp {
         if ctx.input_mut(|i| i.consume_key(Modifiers::COMMAND, Key::E)) {
             self.export(ctx);
         }
-        if pressed(Key::W) {
-            self.viewport.flags.wireframe = !self.viewport.flags.wireframe;
-        }
-        if pressed(Key::S) {
-            self.viewport.flags.solid = !self.viewport.flags.solid;
-        }
-        if pressed(Key::A) {
-            self.viewport.flags.axes = !self.viewport.flags.axes;
-        }
-        if pressed(Key::P) {
-            self.viewport.flags.points = !self.viewport.flags.points;
+        let flags = &mut self.viewport.flags;
+        for (key, flag) in [
+            (Key::W, &mut flags.wireframe),
+            (Key::S, &mut flags.solid),
+            (Key::A, &mut flags.axes),
+            (Key::P, &mut flags.points),
+        ] {
+            if pressed(key) {
+                *flag = !*flag;
+            }
         }
         if pressed(Key::F) {
             self.viewport.fit();
         }
         if pressed(Key::R) {
-            let spec = self.mesh_spec.clone();
-            self.load_mesh(ctx, spec);
+            self.meshes.reload(ctx);
         }
         if pressed(Key::Space) && self.viewport.animation.is_some() {
             self.viewport.playing = !self.viewport.playing;
@@ -586,146 +557,16 @@ impl GeolabApp {
                 .collect()
         });
         if let Some(path) = dropped.into_iter().next() {
-            self.load_mesh(ctx, path.display().to_string());
+            self.meshes.load(ctx, path.display().to_string());
         }
     }
 
-    /// Drives `--screenshot`: once the first run is shown and drawn, request the image;
-    /// when it arrives, save it and close.
-    fn drive_automation(&mut self, ctx: &egui::Context) {
-        let idle = !self.is_busy() && self.shown.is_some();
-        match self.automation.take() {
-            Some(Automation::WaitingForRun { path, frames_shown }) => {
-                if idle && frames_shown >= 3 {
-                    self.request_screenshot(ctx);
-                    self.automation = Some(Automation::WaitingForImage { path });
-                } else {
-                    let frames_shown = if idle { frames_shown + 1 } else { 0 };
-                    self.automation = Some(Automation::WaitingForRun { path, frames_shown });
-                }
-                ctx.request_repaint();
-            }
-            Some(Automation::WaitingForImage { path }) => {
-                let image = self.screenshot_image.lock().ok().and_then(|mut i| i.take());
-                match image {
-                    Some(image) => {
-                        match export::save_png(&path, &image, None) {
-                            Ok(()) => eprintln!("wrote {}", path.display()),
-                            Err(e) => {
-                                eprintln!("error: cannot write {}: {e}", path.display());
-                                if let Ok(mut code) = self.exit_code.lock() {
-                                    *code = 1;
-                                }
-                            }
-                        }
-                        ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-                    }
-                    None => {
-                        self.automation = Some(Automation::WaitingForImage { path });
-                        ctx.request_repaint_after(Duration::from_millis(20));
-                    }
-                }
-            }
-            Some(Automation::Measuring { frames, mut stamps }) => {
-                if idle {
-                    stamps.push(Instant::now());
-                    self.viewport.camera.orbit(0.02, 0.0);
-                }
-                if stamps.len() > frames as usize {
-                    let mut ms: Vec<f64> = stamps
-                        .windows(2)
-                        .map(|w| (w[1] - w[0]).as_secs_f64() * 1e3)
-                        .collect();
-                    ms.sort_by(f64::total_cmp);
-                    let (faces, name) = self
-                        .inputs
-                        .as_ref()
-                        .map_or((0, ""), |i| (i.mesh.face_count(), i.mesh_name.as_str()));
-                    let size = self.viewport.last_frame.as_ref().map_or([0, 0], |f| f.size);
-                    println!(
-                        "frame time over {} orbiting frames: median {:.1} ms, min {:.1} ms, max {:.1} ms ({name}, {faces} faces, viewport {}×{} px)",
-                        ms.len(),
-                        ms[ms.len() / 2],
-                        ms[0],
-                        ms[ms.len() - 1],
-                        size[0],
-                        size[1]
-                    );
-                    ctx.send_viewport_cmd(egui::ViewportCommand::Close);
-                } else {
-                    self.automation = Some(Automation::Measuring { frames, stamps });
-                }
-                ctx.request_repaint();
-            }
-            None => {}
-        }
-    }
-
-    fn request_screenshot(&self, ctx: &egui::Context) {
-        let slot = Arc::clone(&self.screenshot_image);
-        let wake = ctx.clone();
-        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
-            egui::ScreenshotCallback::new(move |image| {
-                if let Ok(mut s) = slot.lock() {
-                    *s = Some(image);
-                }
-                wake.request_repaint();
-            }),
-        ));
-    }
-
-    /// Exports the current run to a new folder under the export folder: parameters and
-    /// metrics CSV, every series, the samples, run.json, the result mesh as OBJ and PLY,
-    /// and a PNG of the viewport (written when the screenshot arrives).
+    /// Exports the run on screen to a new folder under the export folder: parameters
+    /// and metrics CSV, every series, the samples, run.json, the result mesh as OBJ and
+    /// PLY, and a PNG of the viewport (written when the screenshot arrives).
     pub fn export(&mut self, ctx: &egui::Context) {
-        let Some(shown) = &self.shown else {
-            self.export_status = Some(Err("nothing to export yet: run the lesson first".into()));
-            return;
-        };
-        let base = PathBuf::from(self.export_dir_text.trim());
-        // The lesson, parameters and mesh the shown outcome was computed with, not the
-        // current (possibly edited, not yet run) ones.
-        match export::export_run(&base, shown) {
-            Ok((dir, files)) => {
-                self.export_status = Some(Ok(format!(
-                    "exported {} files to {} (the viewport PNG follows)",
-                    files,
-                    dir.display()
-                )));
-                self.pending_png = Some(dir.join("viewport.png"));
-                self.png_requested_at = Some(Instant::now());
-                self.request_screenshot(ctx);
-            }
-            Err(e) => self.export_status = Some(Err(format!("export failed: {e:#}"))),
-        }
-    }
-
-    fn finish_png_export(&mut self) {
-        if self.pending_png.is_none() || self.automation.is_some() {
-            return;
-        }
-        let Some(image) = self.screenshot_image.lock().ok().and_then(|mut i| i.take()) else {
-            if self
-                .png_requested_at
-                .is_some_and(|t| t.elapsed() > Duration::from_secs(10))
-            {
-                self.pending_png = None;
-                self.export_status = Some(Err(
-                    "the data files were exported, but the viewport picture did not arrive (no renderer?)".into(),
-                ));
-            }
-            return;
-        };
-        if let Some(path) = self.pending_png.take() {
-            let crop = self
-                .viewport
-                .rect
-                .map(|r| (r, self.viewport.pixels_per_point));
-            self.export_status = Some(match export::save_png(&path, &image, crop) {
-                Ok(()) => Ok(format!("exported the run and {}", path.display())),
-                Err(e) => Err(format!("cannot write {}: {e}", path.display())),
-            });
-        }
+        self.exporter
+            .export(ctx, self.runs.shown.as_ref(), &self.screenshots);
     }
 }
 
@@ -739,15 +580,26 @@ impl eframe::App for GeolabApp {
         if let Some(rs) = frame.wgpu_render_state() {
             self.viewport.upload(rs);
         }
-        self.finish_png_export();
-        self.drive_automation(&ctx);
-        if self.runs.is_running() || self.loads.is_running() {
+        // The automation takes the screenshots it asked for; exports take theirs.
+        if self.automation.is_active() {
+            let idle = !self.is_busy() && self.runs.shown.is_some();
+            self.automation.drive(
+                &ctx,
+                idle,
+                &self.screenshots,
+                &mut self.viewport,
+                self.inputs.as_ref(),
+            );
+        } else {
+            self.exporter.finish_png(&self.screenshots, &self.viewport);
+        }
+        if self.runs.slot.is_running() || self.meshes.is_loading() {
             ctx.request_repaint_after(Duration::from_millis(100));
         }
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        if self.automation.is_none() {
+        if !self.automation.is_active() {
             eframe::set_value(storage, STORAGE_KEY, &self.persisted());
         }
     }
@@ -819,7 +671,7 @@ pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
         native,
         Box::new(move |cc| {
             let mut app = GeolabApp::new(cc, options).map_err(|e| e.to_string())?;
-            app.exit_code = shared;
+            app.automation.exit_code = shared;
             Ok(Box::new(app))
         }),
     )
@@ -861,6 +713,7 @@ fn validate_options(options: &GuiOptions) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use egui_kittest::kittest::Queryable as _;
 
     fn app(options: GuiOptions) -> egui_kittest::Harness<'static, GeolabApp> {
         egui_kittest::Harness::builder()
@@ -879,7 +732,10 @@ mod tests {
         };
         let mut first = app(options);
         first.state_mut().viewport.camera.yaw = 1.25;
-        first.state_mut().mesh_folder = PathBuf::from("/tmp/meshes");
+        first
+            .state_mut()
+            .meshes
+            .set_folder(PathBuf::from("/tmp/meshes"));
         let saved = first.state().persisted();
         // Through the same serialisation eframe's storage uses.
         let text = serde_json::to_string(&saved).unwrap();
@@ -894,8 +750,49 @@ mod tests {
         assert_eq!(b.params().float("lambda"), 0.29);
         assert_eq!(b.params().float("mu"), -0.3);
         assert_eq!(b.viewport.camera.yaw, 1.25);
-        assert_eq!(b.mesh_folder, PathBuf::from("/tmp/meshes"));
-        assert_eq!(b.mesh_spec, "builtin:torus");
+        assert_eq!(b.meshes.folder, PathBuf::from("/tmp/meshes"));
+        assert_eq!(b.meshes.spec, "builtin:torus");
+    }
+
+    #[test]
+    fn a_long_run_is_not_started_at_launch() {
+        let mut h = egui_kittest::Harness::builder().wgpu().build_eframe(|cc| {
+            let options = GuiOptions {
+                ignore_storage: true,
+                ..Default::default()
+            };
+            let mut app = GeolabApp::new(cc, options).unwrap();
+            // As if restored: the first lesson's last run took 12 s.
+            let first = app.lesson().id().to_owned();
+            app.runs.last_secs = vec![(first, 12.0)];
+            app
+        });
+        for _ in 0..2000 {
+            h.step();
+            if h.state().inputs().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        h.run_steps(3);
+        let held = h
+            .state()
+            .held_run()
+            .expect("the launch run is held")
+            .to_owned();
+        assert!(held.contains("12.0 s"), "{held}");
+        assert!(!h.state().is_busy() && h.state().outcome().is_none());
+        // The Run button starts it, and the note goes.
+        h.get_by_label("Run").click();
+        for _ in 0..2000 {
+            h.step();
+            if h.state().outcome().is_some() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        assert!(h.state().outcome().is_some());
+        assert!(h.state().held_run().is_none());
     }
 
     #[test]

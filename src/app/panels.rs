@@ -5,11 +5,8 @@
 use egui::{Color32, RichText};
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points, VLine};
 
-use super::GeolabApp;
+use super::{ERROR_COLOR, GeolabApp};
 use crate::lessons::{ParamKind, SeriesStyle, Value};
-use crate::mesh::{BUILTIN_PREFIX, procedural};
-
-const ERROR_COLOR: Color32 = Color32::from_rgb(230, 90, 80);
 
 /// Median, min and max of samples.
 fn summary(samples: &[f64]) -> (f64, f64, f64) {
@@ -97,9 +94,9 @@ impl GeolabApp {
     fn lessons_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Lessons");
         let mut chosen = None;
-        for (i, lesson) in self.lessons.iter().enumerate() {
+        for (i, lesson) in self.book.lessons.iter().enumerate() {
             let text = format!("{} — {}", lesson.id(), lesson.title());
-            if ui.selectable_label(i == self.current, text).clicked() {
+            if ui.selectable_label(i == self.book.current, text).clicked() {
                 chosen = Some(i);
             }
         }
@@ -108,87 +105,15 @@ impl GeolabApp {
             self.select_lesson(&ctx, i);
         }
         ui.separator();
-        ui.heading("Mesh");
-        match &self.inputs {
-            Some(inputs) => ui.label(format!(
-                "{}\n{} vertices, {} faces",
-                inputs.mesh_name,
-                inputs.mesh.vertex_count(),
-                inputs.mesh.face_count()
-            )),
-            None => ui.label("loading…"),
-        };
-        if self.loads.is_running() {
-            ui.horizontal(|ui| {
-                ui.spinner();
-                ui.label("loading mesh");
-            });
-        }
-        if let Some(e) = &self.mesh_error {
-            ui.label(RichText::new(e).color(ERROR_COLOR));
-        }
-        let ctx = ui.ctx().clone();
-        ui.label("Built-in:");
-        ui.horizontal_wrapped(|ui| {
-            for (name, about) in procedural::BUILTINS {
-                if ui.button(*name).on_hover_text(*about).clicked() {
-                    self.load_mesh(&ctx, format!("{BUILTIN_PREFIX}{name}"));
-                }
-            }
-        });
-        let path_label = ui.label("Path or builtin:NAME:");
-        ui.horizontal(|ui| {
-            let edit = ui
-                .add(
-                    egui::TextEdit::singleline(&mut self.mesh_path_text)
-                        .desired_width(140.0)
-                        .hint_text("mesh.obj"),
-                )
-                .labelled_by(path_label.id);
-            let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
-            if ui.button("Load").clicked() || enter {
-                let spec = self.mesh_path_text.trim().to_owned();
-                self.load_mesh(&ctx, spec);
-            }
-        });
-        if ui.button("Open file…").clicked() {
-            self.open_file_dialog(&ctx);
-        }
-        let folder_label = ui.label("Mesh folder:");
-        ui.horizontal(|ui| {
-            ui.add(egui::TextEdit::singleline(&mut self.mesh_folder_text).desired_width(140.0))
-                .labelled_by(folder_label.id);
-            if ui.button("List").clicked() {
-                self.mesh_folder = self.mesh_folder_text.trim().into();
-                self.refresh_folder();
-            }
-        });
-        if self.folder_entries.is_empty() {
-            ui.label(RichText::new("(no .obj files there)").weak());
-        }
-        let mut picked = None;
-        for path in &self.folder_entries {
-            let name = path
-                .file_name()
-                .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
-            if ui
-                .selectable_label(self.mesh_spec == path.display().to_string(), name)
-                .clicked()
-            {
-                picked = Some(path.display().to_string());
-            }
-        }
-        if let Some(spec) = picked {
-            self.load_mesh(&ctx, spec);
-        }
-        ui.label(RichText::new("Or drop an OBJ file on the window.").weak());
+        self.meshes.ui(ui, self.inputs.as_ref());
     }
 
     fn params_ui(&mut self, ui: &mut egui::Ui) {
-        let lesson = std::sync::Arc::clone(&self.lessons[self.current]);
+        let lesson = std::sync::Arc::clone(self.book.lesson());
         ui.heading(format!("{} — {}", lesson.id(), lesson.title()));
-        let mut changed = false;
-        let params = &mut self.params[self.current];
+        // Whether anything changed, and whether everything that changed is display-only.
+        let (mut changed, mut display_only) = (false, true);
+        let params = &mut self.book.params[self.book.current];
         egui::Grid::new("params").num_columns(2).show(ui, |ui| {
             for spec in lesson.params() {
                 let label = ui.label(spec.label).on_hover_text(spec.help);
@@ -244,28 +169,33 @@ impl GeolabApp {
                         .is_ok()
                     {
                         changed = true;
+                        display_only &= spec.display_only;
                     }
                 }
             }
         });
-        if changed {
-            self.steps[self.current] = None;
-            self.params_changed();
-        }
         let ctx = ui.ctx().clone();
+        if changed {
+            self.book.steps[self.book.current] = None;
+            self.params_changed(&ctx, display_only);
+        }
         ui.horizontal(|ui| {
             if ui.button("Run").clicked() {
                 self.start_run(&ctx, 1);
             }
-            ui.checkbox(&mut self.auto_run, "auto-run");
+            ui.checkbox(&mut self.runs.auto_run, "auto-run");
             if ui.button("Defaults").clicked() {
-                self.params[self.current] = crate::lessons::Params::defaults(lesson.params());
-                self.steps[self.current] = None;
-                self.params_changed();
+                let i = self.book.current;
+                self.book.params[i] = crate::lessons::Params::defaults(lesson.params());
+                self.book.steps[i] = None;
+                self.params_changed(&ctx, false);
             }
         });
-        if self.runs.is_running() {
-            let (fraction, message) = self.runs.progress().unwrap_or_default();
+        if let Some(held) = &self.runs.held {
+            ui.label(RichText::new(held).italics());
+        }
+        if self.runs.slot.is_running() {
+            let (fraction, message) = self.runs.slot.progress().unwrap_or_default();
             ui.horizontal(|ui| {
                 ui.add(
                     egui::ProgressBar::new(fraction as f32)
@@ -273,18 +203,18 @@ impl GeolabApp {
                         .desired_width(190.0),
                 );
                 if ui.button("Cancel").clicked() {
-                    self.runs.cancel();
+                    self.runs.slot.cancel();
                 }
             });
         }
-        if let Some(e) = &self.run_error {
+        if let Some(e) = &self.runs.error {
             ui.label(RichText::new(e).color(ERROR_COLOR));
         }
     }
 
     fn metrics_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Metrics");
-        let Some(outcome) = self.shown.as_ref().map(|s| &s.outcome) else {
+        let Some(outcome) = self.runs.shown.as_ref().map(|s| &s.outcome) else {
             ui.label("no run yet");
             return;
         };
@@ -309,7 +239,9 @@ impl GeolabApp {
 
     fn timings_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Timings");
-        let Some(shown) = &self.shown else { return };
+        let Some(shown) = &self.runs.shown else {
+            return;
+        };
         let outcome = &shown.outcome;
         let repeats = shown.repeat_timings.first().map_or(0, |(_, v)| v.len());
         egui::Grid::new("timings")
@@ -374,7 +306,7 @@ impl GeolabApp {
         let ctx = ui.ctx().clone();
         ui.horizontal(|ui| {
             ui.add(
-                egui::DragValue::new(&mut self.repeat_count)
+                egui::DragValue::new(&mut self.runs.repeat_count)
                     .range(2..=1000)
                     .prefix("× "),
             );
@@ -383,7 +315,7 @@ impl GeolabApp {
                 .on_hover_text("run again N times; report median and min–max")
                 .clicked()
             {
-                let n = self.repeat_count;
+                let n = self.runs.repeat_count;
                 self.start_run(&ctx, n);
             }
         });
@@ -391,31 +323,16 @@ impl GeolabApp {
     }
 
     fn export_ui(&mut self, ui: &mut egui::Ui) {
-        ui.heading("Export");
-        ui.horizontal(|ui| {
-            let label = ui.label("folder");
-            ui.add(egui::TextEdit::singleline(&mut self.export_dir_text).desired_width(170.0))
-                .labelled_by(label.id);
-        });
-        let ctx = ui.ctx().clone();
-        if ui.button("Export (Ctrl+E)").clicked() {
+        if self.exporter.ui(ui) {
+            let ctx = ui.ctx().clone();
             self.export(&ctx);
-        }
-        match &self.export_status {
-            Some(Ok(m)) => {
-                ui.label(m);
-            }
-            Some(Err(e)) => {
-                ui.label(RichText::new(e).color(ERROR_COLOR));
-            }
-            None => {}
         }
     }
 
     fn text_ui(&mut self, ui: &mut egui::Ui) {
         let ctx = ui.ctx().clone();
-        let count = self.texts[self.current].steps.len();
-        let step = self.steps[self.current];
+        let count = self.book.texts[self.book.current].steps.len();
+        let step = self.book.steps[self.book.current];
         ui.horizontal(|ui| {
             if ui
                 .add_enabled(step.is_some(), egui::Button::new("< Previous"))
@@ -438,7 +355,7 @@ impl GeolabApp {
                 self.step_by(&ctx, 1);
             }
         });
-        let text = &self.texts[self.current];
+        let text = &self.book.texts[self.book.current];
         let markdown = match step.and_then(|s| text.steps.get(s)) {
             Some(s) => format!("## {}\n\n{}", s.title, s.body),
             None => {
@@ -458,7 +375,7 @@ impl GeolabApp {
     }
 
     fn plots_ui(&mut self, ui: &mut egui::Ui) {
-        let Some(outcome) = self.shown.as_ref().map(|s| &s.outcome) else {
+        let Some(outcome) = self.runs.shown.as_ref().map(|s| &s.outcome) else {
             ui.label("plots appear after a run");
             return;
         };
@@ -515,6 +432,7 @@ impl GeolabApp {
                 self.viewport.fit();
             }
             let has_arrows = self
+                .runs
                 .shown
                 .as_ref()
                 .is_some_and(|s| !s.outcome.scene.arrows.is_empty());
@@ -527,7 +445,7 @@ impl GeolabApp {
                 );
                 if r.changed() {
                     self.viewport.settings.arrow_scale = scale;
-                    if let Some(o) = self.shown.as_ref().map(|s| &s.outcome) {
+                    if let Some(o) = self.runs.shown.as_ref().map(|s| &s.outcome) {
                         self.viewport.set_scene(&o.scene, false);
                     }
                 }
@@ -557,7 +475,7 @@ impl GeolabApp {
     /// stays on screen until the window is closed or a new run arrives.
     fn probe_ui(&mut self, ui: &mut egui::Ui) {
         if let Some((origin, dir)) = self.viewport.take_click()
-            && let Some(shown) = &self.shown
+            && let Some(shown) = &self.runs.shown
             && let Some(at) = crate::lessons::pick_plane_sample(&shown.outcome.scene, origin, dir)
         {
             self.probe = shown

@@ -53,6 +53,14 @@ impl Lesson for LaplacianSmoothing {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/a2_laplacian_smoothing.md")
     }
+    fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
+        Some(super::smoothing_run::estimated_smoothing_secs(
+            input,
+            params.int("iterations"),
+            1.0,
+        ))
+    }
+
     fn run(
         &self,
         input: &Inputs,

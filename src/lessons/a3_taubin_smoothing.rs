@@ -80,6 +80,14 @@ impl Lesson for TaubinSmoothing {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/a3_taubin_smoothing.md")
     }
+    fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
+        Some(super::smoothing_run::estimated_smoothing_secs(
+            input,
+            params.int("iterations"),
+            2.0,
+        ))
+    }
+
     fn run(
         &self,
         input: &Inputs,

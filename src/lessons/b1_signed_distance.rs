@@ -334,6 +334,20 @@ impl Lesson for SignedDistance {
         Self::probe_sample(outcome.state.as_ref()?.get::<B1State>()?, at)
     }
 
+    fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
+        // The O(F)-per-query parts dominate when there are any: about 8e7 triangle
+        // tests per second on 2 cores (brute force on armadillo.obj).
+        let n = params.int("resolution").max(0) as f64;
+        let (method, sign) = (method_of(params).ok()?, sign_of(params).ok()?);
+        let work = sdf::brute_work(
+            n as usize * n as usize,
+            input.mesh.face_count(),
+            method,
+            sign,
+        );
+        Some(work / 8e7)
+    }
+
     fn run(
         &self,
         input: &Inputs,
@@ -623,14 +637,7 @@ mod tests {
         assert!(at.point.length() < 1e-12, "{}", at.point);
         assert_eq!(at.value, -1.0);
         let probe = lesson.probe(&input, &params, &outcome, &at).unwrap();
-        let row = |label: &str| {
-            probe
-                .rows
-                .iter()
-                .find(|r| r.label == label)
-                .map(|r| r.value.clone())
-                .unwrap()
-        };
+        let row = |label: &str| probe.value(label).unwrap();
         assert_eq!(row("distance"), "1.000000");
         assert!(
             row("ray crossings").ends_with("(inside)"),
@@ -644,5 +651,43 @@ mod tests {
         );
         assert_eq!(probe.markers.len(), 2);
         assert_eq!(probe.arrows[0].vectors[0].length(), 1.0);
+    }
+
+    #[test]
+    fn display_parameters_redraw_from_the_previous_field() {
+        let lesson = SignedDistance;
+        let mut input = Inputs::new(procedural::bumpy(), "builtin:bumpy");
+        let mut params = lesson.params_for_step(None).unwrap();
+        params
+            .set_pair("b1", lesson.params(), "resolution=30")
+            .unwrap();
+        let first = lesson.run(&input, &params, &Progress::default()).unwrap();
+        assert!(first.notes.is_empty(), "{:?}", first.notes);
+        input.previous = first.state.clone();
+        // Only the colouring changes: the field is re-drawn, not recomputed.
+        params
+            .set_pair("b1", lesson.params(), "show=vertex_error")
+            .unwrap();
+        let second = lesson.run(&input, &params, &Progress::default()).unwrap();
+        assert!(
+            second.notes.iter().any(|n| n.contains("re-drawn")),
+            "{:?}",
+            second.notes
+        );
+        assert_eq!(first.timings, second.timings);
+        assert_eq!(first.metrics, second.metrics);
+        assert_eq!(second.scene.planes[0].name, "nearest-vertex error");
+        // A computing parameter changes: computed afresh.
+        params
+            .set_pair("b1", lesson.params(), "offset=0.3")
+            .unwrap();
+        let third = lesson.run(&input, &params, &Progress::default()).unwrap();
+        assert!(third.notes.is_empty(), "{:?}", third.notes);
+        assert_ne!(first.scene.planes[0].origin, third.scene.planes[0].origin);
+        // Another mesh's state is not used.
+        let mut other = Inputs::new(procedural::torus(), "builtin:torus");
+        other.previous = first.state.clone();
+        let fourth = lesson.run(&other, &params, &Progress::default()).unwrap();
+        assert!(fourth.notes.is_empty(), "{:?}", fourth.notes);
     }
 }

@@ -130,6 +130,14 @@ pub trait Lesson: Send + Sync {
         None
     }
 
+    /// A rough estimate of a run's wall-clock seconds on this machine class, when the
+    /// lesson can tell (None: unknown, assumed quick). The GUI does not start a run
+    /// estimated at more than a few seconds at launch.
+    fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
+        let _ = (input, params);
+        None
+    }
+
     /// The parsed text and steps.
     fn text(&self) -> LessonText {
         parse_lesson_text(self.markdown())

@@ -48,6 +48,14 @@ pub struct Probe {
 }
 
 impl Probe {
+    /// The value of the row labelled `label`.
+    pub fn value(&self, label: &str) -> Option<&str> {
+        self.rows
+            .iter()
+            .find(|r| r.label == label)
+            .map(|r| r.value.as_str())
+    }
+
     /// Adds a row.
     pub fn row(&mut self, label: impl Into<String>, value: impl Into<String>) {
         self.rows.push(ProbeRow {

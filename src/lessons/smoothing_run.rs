@@ -151,3 +151,13 @@ pub(crate) fn describe_smoothing(
     outcome.output_mesh = Some(smoothed);
     Ok(())
 }
+
+/// Seconds per vertex per smoothing pass, with the per-iteration measures: about
+/// 4 ns for the pass itself on `armadillo_loop2` (README) and as much again for the
+/// volume, area and box, rounded up for slower machines.
+const SECS_PER_VERTEX_PASS: f64 = 1.2e-8;
+
+/// A run's estimated seconds: `passes` (1 for Laplacian, 2 for Taubin) per iteration.
+pub(crate) fn estimated_smoothing_secs(input: &Inputs, iterations: i64, passes: f64) -> f64 {
+    iterations.max(0) as f64 * passes * input.mesh.vertex_count() as f64 * SECS_PER_VERTEX_PASS
+}

@@ -1,0 +1,256 @@
+//! The mesh picker: built-in meshes, a path, a file dialog and the OBJ files of a mesh
+//! folder, with the background loads they start. It owns its text fields, its folder
+//! listing, its load and dialog jobs and the last load error, and hands a loaded mesh
+//! to the app as a [`MeshEvent`].
+
+use std::path::PathBuf;
+
+use egui::RichText;
+
+use crate::lessons::Inputs;
+use crate::mesh::{BUILTIN_PREFIX, TriMesh, procedural};
+
+use super::ERROR_COLOR;
+use super::jobs::{self, JobSlot, MeshResult};
+
+/// What a finished load means for the app.
+pub enum MeshEvent {
+    /// The mesh `spec` was loaded.
+    Loaded {
+        /// What was asked (`builtin:…` or a path).
+        spec: String,
+        /// The mesh.
+        mesh: TriMesh,
+    },
+    /// The load of `spec` failed (the picker shows why).
+    Failed {
+        /// What was asked.
+        spec: String,
+        /// Why it failed.
+        message: String,
+    },
+}
+
+/// The mesh picker's state.
+pub struct MeshPicker {
+    /// The mesh in use, or the one asked for at start-up (`builtin:NAME` or a path).
+    pub spec: String,
+    path_text: String,
+    /// The folder whose OBJ files are listed.
+    pub folder: PathBuf,
+    folder_text: String,
+    /// The folder's OBJ files, or why there are none to list.
+    entries: Result<Vec<PathBuf>, String>,
+    error: Option<String>,
+    loads: JobSlot<MeshResult>,
+    dialog: JobSlot<Option<PathBuf>>,
+}
+
+impl MeshPicker {
+    /// A picker listing `folder`, with no mesh yet.
+    pub fn new(folder: PathBuf) -> Self {
+        let mut picker = Self {
+            spec: String::new(),
+            path_text: String::new(),
+            folder_text: folder.display().to_string(),
+            folder,
+            entries: Ok(Vec::new()),
+            error: None,
+            loads: JobSlot::new("load"),
+            dialog: JobSlot::new("dialog"),
+        };
+        picker.refresh_folder();
+        picker
+    }
+
+    /// Lists `folder` from now on.
+    pub fn set_folder(&mut self, folder: PathBuf) {
+        self.folder_text = folder.display().to_string();
+        self.folder = folder;
+        self.refresh_folder();
+    }
+
+    /// The error of the last failed load, while the panel shows it.
+    pub fn error(&self) -> Option<&str> {
+        self.error.as_deref()
+    }
+
+    /// Whether a load is in progress.
+    pub fn is_loading(&self) -> bool {
+        self.loads.is_running()
+    }
+
+    /// Starts loading a mesh in the background; the current one stays until it works.
+    pub fn load(&mut self, ctx: &egui::Context, spec: String) {
+        let ctx = ctx.clone();
+        let started = self.loads.start(
+            move || ctx.request_repaint(),
+            move |_| jobs::load_mesh_job(spec),
+        );
+        if let Err(e) = started {
+            self.error = Some(format!("cannot start a thread to load the mesh: {e}"));
+        }
+    }
+
+    /// Reloads the mesh in use.
+    pub fn reload(&mut self, ctx: &egui::Context) {
+        let spec = self.spec.clone();
+        self.load(ctx, spec);
+    }
+
+    /// A finished load or file dialog, if any: a dialog's choice starts a load.
+    pub fn poll(&mut self, ctx: &egui::Context) -> Option<MeshEvent> {
+        if let Some(Ok(Some(path))) = self.dialog.poll() {
+            self.load(ctx, path.display().to_string());
+        }
+        match self.loads.poll()? {
+            Ok(MeshResult {
+                spec,
+                mesh: Ok(mesh),
+            }) => {
+                self.error = None;
+                self.path_text.clone_from(&spec);
+                self.spec.clone_from(&spec);
+                Some(MeshEvent::Loaded { spec, mesh })
+            }
+            Ok(MeshResult { spec, mesh: Err(e) }) => {
+                let message = e.to_string();
+                self.error = Some(message.clone());
+                Some(MeshEvent::Failed { spec, message })
+            }
+            Err(died) => {
+                let message = died.to_string();
+                self.error = Some(message.clone());
+                Some(MeshEvent::Failed {
+                    spec: String::new(),
+                    message,
+                })
+            }
+        }
+    }
+
+    fn refresh_folder(&mut self) {
+        let folder = &self.folder;
+        self.entries = match std::fs::read_dir(folder) {
+            Ok(entries) => {
+                let mut files: Vec<PathBuf> = entries
+                    .filter_map(Result::ok)
+                    .map(|e| e.path())
+                    .filter(|p| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("obj")))
+                    .collect();
+                files.sort();
+                Ok(files)
+            }
+            Err(e) => {
+                let shown = std::path::absolute(folder).unwrap_or_else(|_| folder.clone());
+                Err(match e.kind() {
+                    std::io::ErrorKind::NotFound => {
+                        format!("folder not found: {}", shown.display())
+                    }
+                    _ => format!("cannot list {}: {e}", shown.display()),
+                })
+            }
+        };
+    }
+
+    /// Opens the native file dialog on a thread (it blocks until the user chooses).
+    fn open_file_dialog(&mut self, ctx: &egui::Context) {
+        let ctx = ctx.clone();
+        let folder = self.folder.clone();
+        let started = self.dialog.start(
+            move || ctx.request_repaint(),
+            move |_| {
+                rfd::FileDialog::new()
+                    .add_filter("Wavefront OBJ", &["obj", "OBJ"])
+                    .set_directory(folder)
+                    .pick_file()
+            },
+        );
+        if let Err(e) = started {
+            self.error = Some(format!("cannot open the file dialog: {e}"));
+        }
+    }
+
+    /// Draws the picker; `inputs` is the mesh in use.
+    pub fn ui(&mut self, ui: &mut egui::Ui, inputs: Option<&Inputs>) {
+        ui.heading("Mesh");
+        match inputs {
+            Some(inputs) => ui.label(format!(
+                "{}\n{} vertices, {} faces",
+                inputs.mesh_name,
+                inputs.mesh.vertex_count(),
+                inputs.mesh.face_count()
+            )),
+            None => ui.label("loading…"),
+        };
+        if self.loads.is_running() {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("loading mesh");
+            });
+        }
+        if let Some(e) = &self.error {
+            ui.label(RichText::new(e).color(ERROR_COLOR));
+        }
+        let ctx = ui.ctx().clone();
+        ui.label("Built-in:");
+        ui.horizontal_wrapped(|ui| {
+            for (name, about) in procedural::BUILTINS {
+                if ui.button(*name).on_hover_text(*about).clicked() {
+                    self.load(&ctx, format!("{BUILTIN_PREFIX}{name}"));
+                }
+            }
+        });
+        let path_label = ui.label("Path or builtin:NAME:");
+        ui.horizontal(|ui| {
+            let edit = ui
+                .add(
+                    egui::TextEdit::singleline(&mut self.path_text)
+                        .desired_width(140.0)
+                        .hint_text("mesh.obj"),
+                )
+                .labelled_by(path_label.id);
+            let enter = edit.lost_focus() && ui.input(|i| i.key_pressed(egui::Key::Enter));
+            if ui.button("Load").clicked() || enter {
+                let spec = self.path_text.trim().to_owned();
+                self.load(&ctx, spec);
+            }
+        });
+        if ui.button("Open file…").clicked() {
+            self.open_file_dialog(&ctx);
+        }
+        let folder_label = ui.label("Mesh folder:");
+        ui.horizontal(|ui| {
+            ui.add(egui::TextEdit::singleline(&mut self.folder_text).desired_width(140.0))
+                .labelled_by(folder_label.id);
+            if ui.button("List").clicked() {
+                self.folder = self.folder_text.trim().into();
+                self.refresh_folder();
+            }
+        });
+        let mut picked = None;
+        match &self.entries {
+            Err(why) => {
+                ui.label(RichText::new(why).weak());
+            }
+            Ok(files) if files.is_empty() => {
+                ui.label(RichText::new("(no .obj files there)").weak());
+            }
+            Ok(files) => {
+                for path in files {
+                    let name = path
+                        .file_name()
+                        .map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+                    let spec = path.display().to_string();
+                    if ui.selectable_label(self.spec == spec, name).clicked() {
+                        picked = Some(spec);
+                    }
+                }
+            }
+        }
+        if let Some(spec) = picked {
+            self.load(&ctx, spec);
+        }
+        ui.label(RichText::new("Or drop an OBJ file on the window.").weak());
+    }
+}
