@@ -23,7 +23,7 @@ from pathlib import Path
 # physics, neural → lessons → report → app, cli.
 # A module may be named here before it exists; a module that exists must be named here.
 LAYERS = {
-    "math": ["atomic"],
+    "math": [],
     "atomic": ["math"],
     "mesh": ["math", "atomic"],
     "primitives": ["math"],
@@ -113,12 +113,14 @@ def drop_cfg_test(code):
     return code
 
 
-def crate_paths(code):
-    """(offset, first name after `crate::`) for each crate path; a group gives each name."""
+def crate_paths(code, top_level=False):
+    """(offset, first name after `crate::`) for each crate path; a group gives each name.
+    In a module's top file (`src/m.rs`, `src/m/mod.rs`) `super::` is the crate root."""
     for m in PATH.finditer(code):
-        if m[1] == "super":
-            if m[2] == "super":
-                yield m.start(), "super::super"
+        if m[1] == "super" and m[2] == "super":
+            yield m.start(), "super::super"
+        elif m[1] == "super" and not top_level:
+            continue  # the file's own module
         elif m[2] != "{":
             yield m.start(2), m[2]
         else:
@@ -138,12 +140,13 @@ def crate_paths(code):
                     start = j + 1
 
 
-def check(module, src):
-    """Number of crate paths in one file of `module`, and its (line, message) problems."""
+def check(module, src, top_level=False):
+    """Number of crate paths in one file of `module`, and its (line, message) problems;
+    `top_level` for the module's top file, where `super::` names the crate root."""
     code = drop_cfg_test(strip_literals(src))
     allowed = LAYERS[module]
     count, problems = 0, []
-    for offset, name in crate_paths(code):
+    for offset, name in crate_paths(code, top_level):
         line = code.count("\n", 0, offset) + 1
         count += 1
         target = REEXPORTS.get(name, name)
@@ -173,7 +176,8 @@ def main():
                 problems.append(f"src/{rel.parts[0]}: module `{module}` is not in the "
                                 "layer table of scripts/layers.py")
             continue
-        count, found = check(module, path.read_text(encoding="utf-8"))
+        top_level = len(rel.parts) == 1 or (len(rel.parts) == 2 and rel.name == "mod.rs")
+        count, found = check(module, path.read_text(encoding="utf-8"), top_level)
         files, paths = files + 1, paths + count
         problems += [f"src/{rel.as_posix()}:{line}: {message}" for line, message in found]
     for problem in problems:
@@ -184,7 +188,10 @@ def main():
     return 0
 
 
-SELF_TESTS = [  # (module, snippet, [(line, part of the message)]); no entry: no problem
+SELF_TESTS = [  # (module, snippet, [(line, part of the message)][, top-level file]);
+    # no entry: no problem. In a module's top file, `super::` is the crate root.
+    ("app", "use super::sdf::Signer;\nuse super::lessons::X;\n", [(1, "`crate::sdf`")], True),
+    ("app", "use super::sdf::Signer;\n", [], False),
     ("spatial", "use crate::math::DVec3;\nuse crate::sdf::Signer;\n", [(2, "`crate::sdf`")]),
     ("spatial", "use crate::{\n    mesh::TriMesh,\n    sdf::{Sign,\n        Signer},\n"
                 "    math,\n};\n", [(3, "`crate::sdf`")]),
@@ -210,8 +217,8 @@ SELF_TESTS = [  # (module, snippet, [(line, part of the message)]); no entry: no
 
 def self_test():
     failures = 0
-    for number, (module, snippet, expected) in enumerate(SELF_TESTS, 1):
-        _, found = check(module, snippet)
+    for number, (module, snippet, expected, *top) in enumerate(SELF_TESTS, 1):
+        _, found = check(module, snippet, bool(top and top[0]))
         ok = len(found) == len(expected) and all(
             line == want_line and part in message
             for (line, message), (want_line, part) in zip(found, expected))

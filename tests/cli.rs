@@ -292,6 +292,78 @@ fn sweep_writes_one_row_per_combination() {
     assert!(header.contains(&"volume_ratio") && header.contains(&"smoothing_secs"));
     assert!(rows[1].starts_with("0.2,-0.35,1,uniform,false,"));
     assert!(rows[6].starts_with("0.3,-0.35,3,uniform,false,"));
+    // Every row records the version and the mesh it ran on (the last two columns).
+    assert_eq!(&header[header.len() - 2..], ["geolab_version", "mesh_hash"]);
+    let hash = json(&geolab(&[
+        "run",
+        "a3",
+        "--mesh",
+        "builtin:icosphere:2",
+        "--json",
+    ]))["mesh_hash"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    for row in &rows[1..] {
+        let cells: Vec<&str> = row.split(',').collect();
+        assert_eq!(cells[cells.len() - 2], env!("CARGO_PKG_VERSION"));
+        assert_eq!(cells[cells.len() - 1], hash);
+    }
+}
+
+/// `run --json`: the version and the mesh's hash, counts as integers, absent metrics
+/// as null (never NaN), reals as numbers.
+#[test]
+fn run_json_records_provenance_and_metric_kinds() {
+    let r = json(&geolab(&[
+        "run",
+        "a1",
+        "--mesh",
+        "builtin:icosphere:2",
+        "--set",
+        "reconstruct=true",
+        "--json",
+    ]));
+    assert_eq!(r["geolab_version"], env!("CARGO_PKG_VERSION"));
+    let hash = r["mesh_hash"].as_str().unwrap();
+    assert!(hash.starts_with("fnv1a64:") && hash.len() == 24, "{hash}");
+    // The same mesh gives the same hash; another mesh another.
+    let again = json(&geolab(&[
+        "run",
+        "a1",
+        "--mesh",
+        "builtin:icosphere:2",
+        "--json",
+    ]));
+    assert_eq!(again["mesh_hash"], hash);
+    let other = json(&geolab(&[
+        "run",
+        "a1",
+        "--mesh",
+        "builtin:icosphere:3",
+        "--json",
+    ]));
+    assert_ne!(other["mesh_hash"], hash);
+    assert!(
+        r["metrics"]["reconstruction_anchors"].is_u64(),
+        "{}",
+        r["metrics"]
+    );
+    assert!(r["metrics"]["delta_norm_mean"].is_f64());
+    // B1 on the cube: a count, and a metric the brute-force method has no use for
+    // (its difference from itself) is left out rather than written as NaN.
+    let b1 = json(&geolab(&[
+        "run",
+        "b1",
+        "--mesh",
+        "builtin:cube",
+        "--set",
+        "resolution=12",
+        "--json",
+    ]));
+    assert_eq!(b1["metrics"]["queries"], 144);
+    let text = serde_json::to_string(&b1).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("null"), "{text}");
 }
 
 #[test]

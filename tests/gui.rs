@@ -108,6 +108,106 @@ fn changing_a_slider_reruns_the_lesson() {
     assert!((k - (1.0 / 0.29 - 1.0 / 0.34)).abs() < 1e-12);
 }
 
+/// Exploring around a step's preset keeps the step on screen, marked "modified";
+/// Reset step applies the preset again. The step controls never move.
+#[test]
+fn a_change_keeps_the_step_and_reset_restores_it() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("b1".into()),
+        step: Some(3),
+        mesh: Some("builtin:cube".into()),
+        set: vec!["resolution=20".into()],
+        ..Default::default()
+    });
+    // `--set` after `--step` already moves away from the preset.
+    h.get_by_label("step 3 of 6 · modified");
+    h.get_by_label("Reset step").click();
+    h.step();
+    settle(&mut h);
+    let next = h.get_by_label("Next >").rect();
+    h.get_by_label("step 3 of 6");
+    assert_eq!(h.state().params().int("resolution"), 120);
+    // The plane normal to z: the step stays, the text stays, the run follows.
+    h.get_by_label("z").click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().params().choice("axis"), "z");
+    h.get_by_label("step 3 of 6 · modified");
+    h.get_by_label("Exact distance over a BVH, sign by pseudonormal");
+    assert_eq!(h.get_by_label("Next >").rect(), next, "Next moved");
+    h.get_by_label("Reset step").click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().params().choice("axis"), "y");
+    h.get_by_label("step 3 of 6");
+    // On to the next step: the buttons stay where they were.
+    h.get_by_label("Next >").click();
+    h.step();
+    settle(&mut h);
+    h.get_by_label("step 4 of 6");
+    assert_eq!(h.get_by_label("Next >").rect(), next, "Next moved");
+}
+
+/// Stop keeps what a long run has so far, marked "stopped early"; Cancel discards and
+/// the previous result stays, marked as not matching the parameters.
+#[test]
+fn stop_keeps_the_iterations_done_and_cancel_marks_the_old_result() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a2".into()),
+        mesh: Some("builtin:bumpy".into()),
+        set: vec!["iterations=10".into()],
+        ..Default::default()
+    });
+    let first = h.state().outcome().unwrap().metric_value("volume_final");
+    // A long run (the second slider is the iteration count): Stop once it runs.
+    h.get_all_by_role(Role::Slider)
+        .nth(1)
+        .unwrap()
+        .set_value_accesskit(100_000.0);
+    h.step();
+    h.get_by_label("from the previous run: the parameters changed; the new run is on its way");
+    wait_for_button(&mut h, "Stop");
+    h.get_by_label("Stop").click();
+    wait_until(&mut h, "the stopped run", |app| {
+        !app.is_busy() && app.outcome().and_then(|o| o.metric_value("volume_final")) != first
+    });
+    let o = h.state().outcome().unwrap();
+    let done = o.metric_value("iterations_done").unwrap();
+    assert!(done > 0.0 && done < 100_000.0, "{done}");
+    assert!(
+        o.notes.iter().any(|n| n.contains("stopped early")),
+        "{:?}",
+        o.notes
+    );
+    assert!(h.state().stale_reason().is_none());
+    // Cancel: the stopped result stays, marked as the previous run's.
+    h.get_all_by_role(Role::Slider)
+        .next()
+        .unwrap()
+        .set_value_accesskit(0.2);
+    h.step();
+    wait_for_button(&mut h, "Cancel");
+    h.get_by_label("Cancel").click();
+    wait_until(&mut h, "the cancel", |app| !app.is_busy());
+    let kept = h.state().outcome().unwrap().metric_value("iterations_done");
+    assert_eq!(kept, Some(done));
+    h.get_by_label("from the previous run: the parameters changed since; press Run");
+}
+
+/// Steps frames until a button labelled `label` is on screen (a run shows Cancel and
+/// Stop only while it runs).
+fn wait_for_button(h: &mut Harness<'static, GeolabApp>, label: &str) {
+    let start = Instant::now();
+    while h.query_by_label(label).is_none() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no {label} button"
+        );
+        h.step();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
 #[test]
 fn next_applies_the_step_preset() {
     let mut h = harness(GuiOptions {
@@ -187,7 +287,7 @@ fn export_writes_every_file() {
     }
     let metrics = std::fs::read_to_string(folder.join("metrics.csv")).unwrap();
     assert!(
-        metrics.starts_with("lambda,iterations,weights,volume_initial"),
+        metrics.starts_with("lambda,iterations,weights,iterations_done,volume_initial"),
         "{metrics}"
     );
     let png = image::open(folder.join("viewport.png")).unwrap();
@@ -272,7 +372,7 @@ fn clicking_a_plane_sample_probes_it() {
             .unwrap_or_else(|| panic!("no row {label}: {:?}", probe.rows))
     };
     // The sample nearest the cube's centre, inside: its value is about −1.
-    let value: f64 = row("value").parse().unwrap();
+    let value: f64 = row("signed distance").parse().unwrap();
     assert!((value - -1.0).abs() < 0.25, "{value}");
     assert!(
         row("ray crossings").ends_with("(inside)"),

@@ -118,10 +118,20 @@ impl Exporter {
 /// and the number of files written.
 pub fn export_run(base: &Path, shown: &ShownRun) -> anyhow::Result<(PathBuf, usize)> {
     let (lesson, params, outcome) = (shown.lesson.id(), &shown.params, &shown.outcome);
-    let stamp = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_millis());
-    let dir = base.join(format!("{lesson}-{stamp}"));
+    let base = std::path::absolute(base).unwrap_or_else(|_| base.to_owned());
+    let stamp = utc_stamp(
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs()),
+    );
+    // Two exports in the same second get -2, -3 …
+    let mut dir = base.join(format!("{stamp}_{lesson}"));
+    for k in 2.. {
+        if !dir.exists() {
+            break;
+        }
+        dir = base.join(format!("{stamp}_{lesson}-{k}"));
+    }
     let run = report::run_json(lesson, &shown.inputs, params, outcome);
     let mut files = report::write_run(&dir, &run, outcome)
         .with_context(|| format!("exporting to {}", dir.display()))?
@@ -131,6 +141,42 @@ pub fn export_run(base: &Path, shown: &ShownRun) -> anyhow::Result<(PathBuf, usi
     metrics.finish()?;
     files += 1;
     Ok((dir, files))
+}
+
+/// The default export folder: `exports` in the platform's data folder for geolab
+/// (`~/.local/share/geolab/exports` on Linux), or `geolab-export` in the working
+/// folder where the platform has none.
+pub fn default_export_folder() -> PathBuf {
+    eframe::storage_dir("geolab").map_or_else(
+        || {
+            let local = PathBuf::from("geolab-export");
+            std::path::absolute(&local).unwrap_or(local)
+        },
+        |d| d.join("exports"),
+    )
+}
+
+/// `YYYY-MM-DD_HHMMSS` (UTC) of `secs` since the Unix epoch, for folder names that
+/// sort by time.
+fn utc_stamp(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rest = secs % 86_400;
+    // Civil date from days since 1970-01-01 (H. Hinnant's `civil_from_days`).
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z.rem_euclid(146_097);
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let day = doy - (153 * mp + 2) / 5 + 1;
+    let month = if mp < 10 { mp + 3 } else { mp - 9 };
+    let year = yoe + era * 400 + i64::from(month <= 2);
+    format!(
+        "{year:04}-{month:02}-{day:02}_{:02}{:02}{:02}",
+        rest / 3600,
+        rest / 60 % 60,
+        rest % 60
+    )
 }
 
 /// Saves `image` as PNG (atomically), cropped to `crop` (in points, with `ppp`
@@ -174,4 +220,18 @@ pub fn save_png(
         w.write_all(cursor.get_ref())
     })
     .with_context(|| format!("cannot write {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn export_folders_are_named_by_utc_time() {
+        assert_eq!(utc_stamp(0), "1970-01-01_000000");
+        // 2026-12-15 13:46:17 UTC, and a leap day.
+        assert_eq!(utc_stamp(1_797_342_377), "2026-12-15_134617");
+        assert_eq!(utc_stamp(951_782_400 + 3_661), "2000-02-29_010101");
+        assert!(default_export_folder().is_absolute());
+    }
 }

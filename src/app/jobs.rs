@@ -26,6 +26,10 @@ pub struct ShownRun {
     pub repeat_timings: Vec<(&'static str, Vec<f64>)>,
     /// Wall-clock seconds of the whole job.
     pub elapsed_secs: f64,
+    /// Wall-clock seconds of one run (the job's over its repeats).
+    pub run_secs: f64,
+    /// Whether the run re-drew from a previous run's results (display-only change).
+    pub redrawn: bool,
 }
 
 /// What a finished lesson job hands back: the run, or why there is none.
@@ -39,6 +43,7 @@ pub struct JobDied(pub &'static str);
 /// A running job: its cancel flag, its latest progress, and where its result arrives.
 struct Running<T> {
     cancel: Arc<AtomicBool>,
+    stop: Arc<AtomicBool>,
     progress: Arc<Mutex<(f64, String)>>,
     receiver: Receiver<T>,
 }
@@ -70,6 +75,7 @@ impl<T: Send + 'static> JobSlot<T> {
         self.cancel();
         self.counter += 1;
         let cancel = Arc::new(AtomicBool::new(false));
+        let stop = Arc::new(AtomicBool::new(false));
         let progress_state = Arc::new(Mutex::new((0.0, String::from("starting"))));
         let (sender, receiver) = channel();
         let repaint = Arc::new(repaint);
@@ -82,7 +88,8 @@ impl<T: Send + 'static> JobSlot<T> {
                 }
                 wake();
             }),
-        );
+        )
+        .with_stop(Arc::clone(&stop));
         std::thread::Builder::new()
             .name(format!("geolab-{}-{}", self.name, self.counter))
             .spawn(move || {
@@ -93,6 +100,7 @@ impl<T: Send + 'static> JobSlot<T> {
             })?;
         self.running = Some(Running {
             cancel,
+            stop,
             progress: progress_state,
             receiver,
         });
@@ -103,6 +111,14 @@ impl<T: Send + 'static> JobSlot<T> {
     pub fn cancel(&mut self) {
         if let Some(r) = self.running.take() {
             r.cancel.store(true, Ordering::Relaxed);
+        }
+    }
+
+    /// Asks the running job to stop early and hand back what it has (a job that cannot
+    /// stop runs to its end).
+    pub fn stop(&self) {
+        if let Some(r) = &self.running {
+            r.stop.store(true, Ordering::Relaxed);
         }
     }
 
@@ -138,7 +154,7 @@ impl<T: Send + 'static> JobSlot<T> {
 /// Runs `lesson` `repeats` times (≥ 1) and gathers the timings of every repeat.
 pub fn run_lesson_job(
     lesson: Arc<dyn Lesson>,
-    inputs: Inputs,
+    mut inputs: Inputs,
     params: Params,
     repeats: usize,
     progress: &Progress,
@@ -157,13 +173,20 @@ pub fn run_lesson_job(
         last = Some(outcome);
     }
     let outcome = last.ok_or(LessonError::Cancelled)?;
+    let elapsed_secs = start.elapsed().as_secs_f64();
+    let redrawn = inputs.redraw_only;
+    // The shown run must not keep the run before it alive.
+    inputs.previous = None;
+    inputs.redraw_only = false;
     Ok(ShownRun {
         lesson,
         inputs,
         params,
         outcome,
         repeat_timings,
-        elapsed_secs: start.elapsed().as_secs_f64(),
+        elapsed_secs,
+        run_secs: elapsed_secs / repeats.max(1) as f64,
+        redrawn,
     })
 }
 

@@ -44,7 +44,13 @@ pub struct MeshPicker {
     error: Option<String>,
     loads: JobSlot<MeshResult>,
     dialog: JobSlot<Option<PathBuf>>,
+    /// When the file dialog was asked for (an answer within a moment means none could
+    /// be shown).
+    dialog_started: Option<std::time::Instant>,
 }
+
+/// A file dialog that answers "nothing chosen" faster than this was never shown.
+const NO_DIALOG_SECS: f64 = 1.0;
 
 impl MeshPicker {
     /// A picker listing `folder`, with no mesh yet.
@@ -58,6 +64,7 @@ impl MeshPicker {
             error: None,
             loads: JobSlot::new("load"),
             dialog: JobSlot::new("dialog"),
+            dialog_started: None,
         };
         picker.refresh_folder();
         picker
@@ -100,8 +107,18 @@ impl MeshPicker {
 
     /// A finished load or file dialog, if any: a dialog's choice starts a load.
     pub fn poll(&mut self, ctx: &egui::Context) -> Option<MeshEvent> {
-        if let Some(Ok(Some(path))) = self.dialog.poll() {
-            self.load(ctx, path.display().to_string());
+        match self.dialog.poll() {
+            Some(Ok(Some(path))) => self.load(ctx, path.display().to_string()),
+            Some(Ok(None))
+                if self
+                    .dialog_started
+                    .is_some_and(|t| t.elapsed().as_secs_f64() < NO_DIALOG_SECS) =>
+            {
+                self.error = Some(
+                    "no file dialog could be shown (geolab asks the desktop portal, xdg-desktop-portal, for one): type the file's path in the box above and press Load, or drop the file on the window".into(),
+                );
+            }
+            _ => {}
         }
         match self.loads.poll()? {
             Ok(MeshResult {
@@ -166,8 +183,9 @@ impl MeshPicker {
                     .pick_file()
             },
         );
-        if let Err(e) = started {
-            self.error = Some(format!("cannot open the file dialog: {e}"));
+        match started {
+            Ok(()) => self.dialog_started = Some(std::time::Instant::now()),
+            Err(e) => self.error = Some(format!("cannot open the file dialog: {e}")),
         }
     }
 

@@ -55,7 +55,8 @@ pub struct GuiOptions {
     pub set: Vec<String>,
     /// Save a PNG of the window once the first run is shown, then quit.
     pub screenshot: Option<PathBuf>,
-    /// Where exports go (default: `geolab-export` in the working folder).
+    /// Where exports go (default: `exports` in the platform's data folder for geolab,
+    /// `~/.local/share/geolab/exports` on Linux).
     pub export_dir: Option<PathBuf>,
     /// Ignore the persisted state (tests, automation).
     pub ignore_storage: bool,
@@ -74,6 +75,9 @@ struct LessonBook {
     steps: Vec<Option<usize>>,
     /// The parameters of each lesson's last completed run (what a restart restores).
     completed: Vec<Option<Params>>,
+    /// The parameters each lesson's current step set (its preset applied to the
+    /// defaults), to tell when the student has explored away from it.
+    step_presets: Vec<Option<Params>>,
 }
 
 impl LessonBook {
@@ -90,7 +94,31 @@ impl LessonBook {
             current: 0,
             steps: vec![None; n],
             completed: vec![None; n],
+            step_presets: vec![None; n],
         }
+    }
+
+    /// Puts the current lesson at step `index` (0-based) with its preset `params`.
+    fn enter_step(&mut self, index: usize, params: Params) {
+        let i = self.current;
+        self.step_presets[i] = Some(params.clone());
+        self.params[i] = params;
+        self.steps[i] = Some(index);
+    }
+
+    /// Back to the current lesson's introduction.
+    fn leave_steps(&mut self) {
+        self.steps[self.current] = None;
+        self.step_presets[self.current] = None;
+    }
+
+    /// Whether the parameters differ from the current step's preset.
+    fn step_modified(&self) -> bool {
+        let i = self.current;
+        self.steps[i].is_some()
+            && self.step_presets[i]
+                .as_ref()
+                .is_some_and(|p| *p != self.params[i])
     }
 
     fn lesson(&self) -> &Arc<dyn Lesson> {
@@ -189,7 +217,7 @@ impl GeolabApp {
         let export_dir = options
             .export_dir
             .clone()
-            .unwrap_or_else(|| PathBuf::from("geolab-export"));
+            .unwrap_or_else(export::default_export_folder);
         let mut app = Self {
             book: LessonBook::new(),
             inputs: None,
@@ -232,9 +260,9 @@ impl GeolabApp {
         }
         let lesson = Arc::clone(self.book.lesson());
         let i = self.book.current;
-        if options.step.is_some() {
-            self.book.params[i] = lesson.params_for_step(options.step)?;
-            self.book.steps[i] = options.step.map(|s| s - 1);
+        if let Some(step) = options.step {
+            let params = lesson.params_for_step(Some(step))?;
+            self.book.enter_step(step - 1, params);
         }
         for pair in &options.set {
             self.book.params[i].set_pair(lesson.id(), lesson.params(), pair)?;
@@ -308,8 +336,17 @@ impl GeolabApp {
 
     /// Starts a run of the current lesson with its parameters, `repeats` times. A
     /// previous run of the same lesson on the same mesh hands its state on (the lesson
-    /// may reuse a tree or a field).
+    /// may reuse a tree); every run computes afresh.
     pub fn start_run(&mut self, ctx: &egui::Context, repeats: usize) {
+        self.start_job(ctx, repeats, false);
+    }
+
+    /// The run after a display-only change: the lesson may re-draw from its results.
+    fn start_redraw(&mut self, ctx: &egui::Context) {
+        self.start_job(ctx, 1, true);
+    }
+
+    fn start_job(&mut self, ctx: &egui::Context, repeats: usize, redraw_only: bool) {
         self.runs.pending = None;
         self.runs.held = None;
         let Some(mut inputs) = self.inputs.clone() else {
@@ -322,6 +359,7 @@ impl GeolabApp {
             .as_ref()
             .filter(|s| s.lesson.id() == lesson.id() && Arc::ptr_eq(&s.inputs.mesh, &inputs.mesh))
             .and_then(|s| s.outcome.state.clone());
+        inputs.redraw_only = redraw_only && inputs.previous.is_some();
         let params = self.book.params[self.book.current].clone();
         let ctx = ctx.clone();
         let started = self.runs.slot.start(
@@ -336,10 +374,12 @@ impl GeolabApp {
     /// Marks the parameters as changed: re-run after [`DEBOUNCE`] if auto-run is on, or
     /// at once when only display parameters changed (the lesson re-draws from its state).
     fn params_changed(&mut self, ctx: &egui::Context, display_only: bool) {
-        // The running job computes with stale parameters: stop it now.
+        // The running job computes with stale parameters: stop it now. A probe answers
+        // for the sample it was asked of, which may have moved.
         self.runs.slot.cancel();
+        self.probe = None;
         if display_only && self.runs.shown.is_some() {
-            self.start_run(ctx, 1);
+            self.start_redraw(ctx);
         } else if self.runs.auto_run {
             self.runs.pending = Some(Instant::now());
         }
@@ -365,6 +405,24 @@ impl GeolabApp {
         }
     }
 
+    /// Why the run on screen is not the result of what the panel shows now (None when
+    /// it is): the view, metrics and plots are marked with it.
+    pub fn stale_reason(&self) -> Option<&'static str> {
+        let shown = self.runs.shown.as_ref()?;
+        let mesh_changed = self
+            .inputs
+            .as_ref()
+            .is_some_and(|i| !Arc::ptr_eq(&i.mesh, &shown.inputs.mesh));
+        let params_changed = shown.params != self.book.params[self.book.current];
+        let busy = self.runs.slot.is_running() || self.runs.pending.is_some();
+        match (mesh_changed || params_changed, busy) {
+            (false, _) => None,
+            (true, true) => Some("the parameters changed; the new run is on its way"),
+            (true, false) if mesh_changed => Some("the mesh changed since; press Run"),
+            (true, false) => Some("the parameters changed since; press Run"),
+        }
+    }
+
     /// Switches lesson and runs it.
     pub fn select_lesson(&mut self, ctx: &egui::Context, index: usize) {
         if index < self.book.lessons.len() && index != self.book.current {
@@ -383,9 +441,7 @@ impl GeolabApp {
         let lesson = Arc::clone(self.book.lesson());
         match lesson.params_for_step(Some(index + 1)) {
             Ok(p) => {
-                let i = self.book.current;
-                self.book.params[i] = p;
-                self.book.steps[i] = Some(index);
+                self.book.enter_step(index, p);
                 self.runs.error = None;
                 self.start_run(ctx, 1);
             }
@@ -404,7 +460,7 @@ impl GeolabApp {
             None => return,
             Some(0) if delta < 0 => {
                 // Back to the introduction; the parameters stay as they are.
-                self.book.steps[i] = None;
+                self.book.leave_steps();
                 return;
             }
             Some(s) => s.saturating_add_signed(delta).min(count - 1),
@@ -455,7 +511,10 @@ impl GeolabApp {
                 if let Some(i) = self.book.index_of(run.lesson.id()) {
                     self.book.completed[i] = Some(run.params.clone());
                 }
-                self.runs.record_secs(run.lesson.id(), run.elapsed_secs);
+                // What one run costs (not a re-draw's, not all repeats together).
+                if !run.redrawn {
+                    self.runs.record_secs(run.lesson.id(), run.run_secs);
+                }
                 self.runs.shown = Some(run);
             }
             Some(Ok(Err(LessonError::Cancelled))) => {}

@@ -6,6 +6,9 @@ use egui::{Color32, RichText};
 use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points, VLine};
 
 use super::{ERROR_COLOR, GeolabApp};
+
+/// Colour of the "from the previous run" marks.
+const STALE_COLOR: Color32 = Color32::from_rgb(235, 180, 70);
 use crate::lessons::{ParamKind, SeriesStyle, Value};
 
 /// Median, min and max of samples.
@@ -65,11 +68,16 @@ impl GeolabApp {
             .default_size(250.0)
             .show(ui, |ui| {
                 ui.columns(2, |columns| {
+                    self.step_controls_ui(&mut columns[0]);
+                    // The scroll areas fill the panel (no shrinking to their content),
+                    // so the panel, and the step buttons at its top, keep their place.
                     egui::ScrollArea::vertical()
                         .id_salt("lesson text")
+                        .auto_shrink([false, false])
                         .show(&mut columns[0], |ui| self.text_ui(ui));
                     egui::ScrollArea::vertical()
                         .id_salt("plots")
+                        .auto_shrink([false, false])
                         .show(&mut columns[1], |ui| self.plots_ui(ui));
                 });
             });
@@ -77,6 +85,7 @@ impl GeolabApp {
             self.toolbar_ui(ui);
             if self.has_gpu {
                 self.viewport.ui(ui);
+                self.stale_view_ui(ui);
                 self.probe_ui(ui);
             } else {
                 ui.centered_and_justified(|ui| {
@@ -175,8 +184,8 @@ impl GeolabApp {
             }
         });
         let ctx = ui.ctx().clone();
+        // Exploring around a step's preset keeps the step (it says "modified").
         if changed {
-            self.book.steps[self.book.current] = None;
             self.params_changed(&ctx, display_only);
         }
         ui.horizontal(|ui| {
@@ -187,7 +196,7 @@ impl GeolabApp {
             if ui.button("Defaults").clicked() {
                 let i = self.book.current;
                 self.book.params[i] = crate::lessons::Params::defaults(lesson.params());
-                self.book.steps[i] = None;
+                self.book.leave_steps();
                 self.params_changed(&ctx, false);
             }
         });
@@ -196,14 +205,26 @@ impl GeolabApp {
         }
         if self.runs.slot.is_running() {
             let (fraction, message) = self.runs.slot.progress().unwrap_or_default();
+            ui.add(
+                egui::ProgressBar::new(fraction as f32)
+                    .text(message)
+                    .desired_width(250.0),
+            );
             ui.horizontal(|ui| {
-                ui.add(
-                    egui::ProgressBar::new(fraction as f32)
-                        .text(message)
-                        .desired_width(190.0),
-                );
-                if ui.button("Cancel").clicked() {
+                if ui
+                    .button("Cancel")
+                    .on_hover_text("discard this run: the previous result stays, marked as not matching the parameters")
+                    .clicked()
+                {
                     self.runs.slot.cancel();
+                }
+                if lesson.can_stop()
+                    && ui
+                        .button("Stop")
+                        .on_hover_text("finish now and keep what the run has so far, marked \"stopped early\"")
+                        .clicked()
+                {
+                    self.runs.slot.stop();
                 }
             });
         }
@@ -214,10 +235,21 @@ impl GeolabApp {
 
     fn metrics_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Metrics");
+        let stale = self.stale_reason();
+        if let Some(why) = stale {
+            ui.label(
+                RichText::new(format!("from the previous run: {why}"))
+                    .italics()
+                    .color(STALE_COLOR),
+            );
+        }
         let Some(outcome) = self.runs.shown.as_ref().map(|s| &s.outcome) else {
             ui.label("no run yet");
             return;
         };
+        if stale.is_some() {
+            ui.set_opacity(0.55);
+        }
         egui::Grid::new("metrics")
             .striped(true)
             .num_columns(2)
@@ -329,32 +361,47 @@ impl GeolabApp {
         }
     }
 
-    fn text_ui(&mut self, ui: &mut egui::Ui) {
+    /// Previous / Next, where the student is, and Reset: fixed sizes at a fixed place
+    /// (above the scrolling text), so that no button moves under the cursor.
+    fn step_controls_ui(&mut self, ui: &mut egui::Ui) {
+        const BUTTON: egui::Vec2 = egui::vec2(92.0, 22.0);
         let ctx = ui.ctx().clone();
         let count = self.book.texts[self.book.current].steps.len();
         let step = self.book.steps[self.book.current];
+        let modified = self.book.step_modified();
         ui.horizontal(|ui| {
-            if ui
-                .add_enabled(step.is_some(), egui::Button::new("< Previous"))
-                .clicked()
-            {
+            let previous = ui.add_enabled_ui(step.is_some(), |ui| {
+                ui.add_sized(BUTTON, egui::Button::new("< Previous"))
+            });
+            if previous.inner.clicked() {
                 self.step_by(&ctx, -1);
             }
-            let label = step.map_or_else(
-                || format!("introduction ({count} steps)"),
-                |s| format!("step {} of {count}", s + 1),
-            );
-            ui.label(label);
-            if ui
-                .add_enabled(
-                    step.is_none_or(|s| s + 1 < count),
-                    egui::Button::new("Next >"),
-                )
-                .clicked()
-            {
+            let label = match step {
+                None => format!("introduction ({count} steps)"),
+                Some(s) if modified => format!("step {} of {count} · modified", s + 1),
+                Some(s) => format!("step {} of {count}", s + 1),
+            };
+            ui.add_sized(egui::vec2(170.0, 22.0), egui::Label::new(label).truncate());
+            let next = ui.add_enabled_ui(step.is_none_or(|s| s + 1 < count), |ui| {
+                ui.add_sized(BUTTON, egui::Button::new("Next >"))
+            });
+            if next.inner.clicked() {
                 self.step_by(&ctx, 1);
             }
+            let reset = ui.add_enabled_ui(modified, |ui| {
+                ui.add_sized(BUTTON, egui::Button::new("Reset step"))
+                    .on_hover_text("apply this step's preset again")
+            });
+            if reset.inner.clicked()
+                && let Some(s) = step
+            {
+                self.go_to_step(&ctx, s);
+            }
         });
+    }
+
+    fn text_ui(&mut self, ui: &mut egui::Ui) {
+        let step = self.book.steps[self.book.current];
         let text = &self.book.texts[self.book.current];
         let markdown = match step.and_then(|s| text.steps.get(s)) {
             Some(s) => format!("## {}\n\n{}", s.title, s.body),
@@ -400,7 +447,15 @@ impl GeolabApp {
                 .x_axis_label(series.x_label)
                 .y_axis_label(series.y_label);
             if series.log_y {
-                plot = plot.y_axis_formatter(|mark, _| format!("1e{:.0}", mark.value));
+                // Only whole powers of ten are labelled.
+                plot = plot.y_axis_formatter(|mark, _| {
+                    let k = mark.value.round();
+                    if (mark.value - k).abs() < 1e-9 {
+                        format!("1e{k:.0}")
+                    } else {
+                        String::new()
+                    }
+                });
             }
             plot.show(ui, |plot| {
                 let data = PlotPoints::from(points);
@@ -471,6 +526,22 @@ impl GeolabApp {
         }
     }
 
+    /// Over the view, when what it shows is not the current parameters' result: says so.
+    fn stale_view_ui(&self, ui: &egui::Ui) {
+        let (Some(why), Some(rect)) = (self.stale_reason(), self.viewport.rect) else {
+            return;
+        };
+        let text = format!("showing the previous run: {why}");
+        let galley =
+            ui.painter()
+                .layout_no_wrap(text, egui::FontId::proportional(14.0), STALE_COLOR);
+        let at = rect.left_bottom() + egui::vec2(8.0, -8.0 - galley.size().y);
+        let back = egui::Rect::from_min_size(at, galley.size()).expand(4.0);
+        ui.painter()
+            .rect_filled(back, 3.0, Color32::from_black_alpha(190));
+        ui.painter().galley(at, galley, STALE_COLOR);
+    }
+
     /// A click on a plane sample asks the shown run's lesson for a probe; the answer
     /// stays on screen until the window is closed or a new run arrives.
     fn probe_ui(&mut self, ui: &mut egui::Ui) {
@@ -512,7 +583,7 @@ impl GeolabApp {
                         ("drag", "orbit; right drag or Shift+drag pans; scroll zooms"),
                         (
                             "click",
-                            "probe a plane sample (closest point, feature, normal, sign tests)",
+                            "ask the lesson about a plane sample (its probe window)",
                         ),
                     ] {
                         ui.label(RichText::new(key).strong());

@@ -52,6 +52,15 @@ impl Smoother {
     /// # Panics
     /// If `positions` does not have one entry per vertex of the operator.
     pub fn pass(&mut self, positions: &mut Vec<DVec3>, factor: f64) {
+        self.pass_with_reach(positions, factor);
+    }
+
+    /// [`Smoother::pass`], returning the largest coordinate magnitude of the new
+    /// positions (+∞ when any is not finite): a divergence check at no extra pass.
+    ///
+    /// # Panics
+    /// If `positions` does not have one entry per vertex of the operator.
+    pub fn pass_with_reach(&mut self, positions: &mut Vec<DVec3>, factor: f64) -> f64 {
         let laplacian = &self.laplacian;
         assert_eq!(
             positions.len(),
@@ -60,18 +69,30 @@ impl Smoother {
         );
         let source: &[DVec3] = positions;
         self.scratch.resize(source.len(), DVec3::ZERO);
-        self.scratch
+        let reach = self
+            .scratch
             .par_chunks_mut(ROWS_PER_TASK)
             .enumerate()
-            .for_each(|(task, out)| {
+            .map(|(task, out)| {
                 let first = task * ROWS_PER_TASK;
+                let mut reach = 0.0f64;
                 for (k, o) in out.iter_mut().enumerate() {
                     let i = first + k;
                     let p = source[i];
                     *o = p + (laplacian.neighbor_mean(i, source) - p) * factor;
+                    // A NaN or infinite coordinate makes the reach infinite.
+                    let m = if o.is_finite() {
+                        o.abs().max_element()
+                    } else {
+                        f64::INFINITY
+                    };
+                    reach = reach.max(m);
                 }
-            });
+                reach
+            })
+            .reduce(|| 0.0, f64::max);
         std::mem::swap(positions, &mut self.scratch);
+        reach
     }
 
     /// One Taubin iteration: a λ pass, then a μ pass.

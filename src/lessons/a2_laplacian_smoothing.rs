@@ -53,6 +53,10 @@ impl Lesson for LaplacianSmoothing {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/a2_laplacian_smoothing.md")
     }
+    fn can_stop(&self) -> bool {
+        true
+    }
+
     fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
         Some(super::smoothing_run::estimated_smoothing_secs(
             input,

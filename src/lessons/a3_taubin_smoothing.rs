@@ -80,12 +80,21 @@ impl Lesson for TaubinSmoothing {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/a3_taubin_smoothing.md")
     }
+    fn can_stop(&self) -> bool {
+        true
+    }
+
     fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
-        Some(super::smoothing_run::estimated_smoothing_secs(
-            input,
-            params.int("iterations"),
-            2.0,
-        ))
+        let smoothing =
+            super::smoothing_run::estimated_smoothing_secs(input, params.int("iterations"), 2.0);
+        // The dense eigen-solve is O(n³): about 10 s for 2,562 vertices here.
+        let n = input.mesh.vertex_count();
+        let spectrum = if params.flag("spectrum") && n <= MAX_SPECTRUM_VERTICES {
+            10.0 * (n as f64 / 2562.0).powi(3)
+        } else {
+            0.0
+        };
+        Some(smoothing + spectrum)
     }
 
     fn run(
@@ -130,20 +139,23 @@ impl Lesson for TaubinSmoothing {
                 })
                 .collect()
         };
-        let pass_band_label = format!("k_PB = {k_pb:.4}");
-        outcome.series.push(
-            Series::line("transfer", "k", "f(k)", curve(1))
-                .with_marker(k_pb, pass_band_label.clone()),
-        );
-        outcome.series.push(
-            Series::line(
-                "transfer_iterated",
-                "k",
-                "f(k)^N",
-                curve(i32::try_from(iterations).unwrap_or(i32::MAX)),
-            )
-            .with_marker(k_pb, pass_band_label.clone()),
-        );
+        // k_PB is marked where it means something: inside the plotted [0, 2].
+        let mark = |series: Series| {
+            if k_pb > 0.0 && k_pb <= 2.0 {
+                series.with_marker(k_pb, format!("k_PB = {k_pb:.4}"))
+            } else {
+                series
+            }
+        };
+        outcome
+            .series
+            .push(mark(Series::line("transfer", "k", "f(k)", curve(1))));
+        outcome.series.push(mark(Series::line(
+            "transfer_iterated",
+            "k",
+            "f(k)^N",
+            curve(i32::try_from(iterations).unwrap_or(i32::MAX)),
+        )));
 
         if params.flag("spectrum") {
             let n = input.mesh.vertex_count();
@@ -169,11 +181,9 @@ impl Lesson for TaubinSmoothing {
                             .iter()
                             .map(|&k| [k, transfer_function(lambda, mu, k)])
                             .collect();
-                        outcome.series.push(
-                            Series::line("spectrum", "k", "f(k)", points)
-                                .as_points()
-                                .with_marker(k_pb, pass_band_label),
-                        );
+                        outcome.series.push(mark(
+                            Series::line("spectrum", "k", "f(k)", points).as_points(),
+                        ));
                     }
                     Err(e) => outcome.notes.push(format!("spectrum skipped: {e}")),
                 }

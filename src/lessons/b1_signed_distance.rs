@@ -58,7 +58,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "plane normal",
         unit: "",
         kind: ParamKind::Choice {
-            options: &["x", "y", "z"],
+            options: &AXES,
             default: "y",
         },
         help: "the axis the sample plane is perpendicular to",
@@ -131,9 +131,12 @@ fn sign_of(params: &Params) -> Result<Sign, LessonError> {
     Ok(params.choice_as("sign", Sign::from_id)?)
 }
 
+/// The plane normal's choices, by axis index.
+const AXES: [&str; 3] = ["x", "y", "z"];
+
 /// The `axis` choice as 0, 1 or 2.
 fn axis_of(params: &Params) -> Result<usize, LessonError> {
-    let axis = params.choice_as("axis", |a| ["x", "y", "z"].iter().position(|x| *x == a))?;
+    let axis = params.choice_as("axis", |a| AXES.iter().position(|x| *x == a))?;
     Ok(axis)
 }
 
@@ -331,20 +334,22 @@ impl Lesson for SignedDistance {
         outcome: &Outcome,
         at: &ProbePoint,
     ) -> Option<Probe> {
-        Self::probe_sample(outcome.state.as_ref()?.get::<B1State>()?, at)
+        Self::probe_sample(outcome.state.as_ref()?.get::<B1State>()?, outcome, at)
     }
 
     fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
         // The O(F)-per-query parts dominate when there are any: about 8e7 triangle
         // tests per second on 2 cores (brute force on armadillo.obj).
-        let n = params.int("resolution").max(0) as f64;
+        let n = usize::try_from(params.int("resolution")).ok()?;
+        let (q, faces) = ((n * n) as f64, input.mesh.face_count() as f64);
         let (method, sign) = (method_of(params).ok()?, sign_of(params).ok()?);
-        let work = sdf::brute_work(
-            n as usize * n as usize,
-            input.mesh.face_count(),
-            method,
-            sign,
-        );
+        let mut work = sdf::brute_work(n * n, input.mesh.face_count(), method, sign);
+        // The check against brute force on up to 400 samples, and the disagreement map
+        // (every O(F) sign method on every sample) when it is shown.
+        work += q.min(400.0) * faces;
+        if params.choice("show") == "sign_disagreement" {
+            work += (q * faces * 6.0).min(MAX_DISAGREEMENT_WORK);
+        }
         Some(work / 8e7)
     }
 
@@ -357,28 +362,29 @@ impl Lesson for SignedDistance {
         let mesh = &input.mesh;
         let show = params.choice_as("show", Shown::from_id)?;
         let key = field_key(params);
-        // The previous run's field, when only display parameters changed on the same
-        // mesh: re-drawn, not recomputed.
+        // The previous run on the same mesh: its BVH (for the probe) is kept; its field
+        // too when only display parameters changed (re-drawn, not recomputed).
         let previous = input
             .previous
             .as_ref()
             .and_then(|s| s.get::<B1State>())
-            .filter(|s| Arc::ptr_eq(&s.mesh, mesh) && s.field.key == key)
-            .cloned();
+            .filter(|s| Arc::ptr_eq(&s.mesh, mesh));
         let mut outcome = Outcome::default();
         let state = match previous {
-            Some(state) => {
+            Some(state) if input.redraw_only && state.field.key == key => {
                 outcome.notes.push(
                     "re-drawn from the previous run's field: only display parameters changed (its timings are shown)".into(),
                 );
-                state
+                state.clone()
             }
-            None => B1State {
+            _ => B1State {
                 mesh: Arc::clone(mesh),
-                bvh: Arc::new(OnceLock::new()),
+                bvh: previous.map_or_else(|| Arc::new(OnceLock::new()), |s| Arc::clone(&s.bvh)),
                 field: Arc::new(compute_field(input, params, progress)?),
             },
         };
+        // The probe's tree is built here, on the run's thread, not at the first click.
+        state.bvh.get_or_init(|| Bvh::new(mesh));
         let field = Arc::clone(&state.field);
         outcome.metrics.extend(field.metrics.iter().cloned());
         outcome.timings.extend(field.timings.iter().cloned());
@@ -515,11 +521,12 @@ impl SignedDistance {
     /// The probe: at a plane sample, the closest point on the mesh and its feature, the
     /// pseudonormal there, the crossings of the lab's ray and the winding number, with
     /// the sample–closest segment and the pseudonormal drawn over the view.
-    fn probe_sample(state: &B1State, at: &ProbePoint) -> Option<Probe> {
+    fn probe_sample(state: &B1State, outcome: &Outcome, at: &ProbePoint) -> Option<Probe> {
         let mesh = &state.mesh;
         let bvh = state.bvh.get_or_init(|| Bvh::new(mesh));
         let hit = bvh.closest(at.point)?;
-        let signer = Signer::new(mesh, Some(bvh));
+        // Without the BVH: the probe needs no dipoles (its winding number is exact).
+        let signer = Signer::new(mesh, None);
         let closest = hit.closest.point;
         let distance = hit.closest.distance_squared.sqrt();
         let normal = signer
@@ -548,7 +555,13 @@ impl SignedDistance {
             "sample",
             format!("{} at [{}, {}]", v3(at.point), at.cell[0], at.cell[1]),
         );
-        probe.row("value", format!("{:.6}", at.value));
+        // The plane's own quantity (the field, the vertex error or the disagreements).
+        let shown = outcome
+            .scene
+            .planes
+            .get(at.plane)
+            .map_or("value", |p| p.name.as_str());
+        probe.row(shown, format!("{:.6}", at.value));
         probe.row("distance", format!("{distance:.6}"));
         probe.row("closest point", v3(closest));
         probe.row(
@@ -664,6 +677,10 @@ mod tests {
         let first = lesson.run(&input, &params, &Progress::default()).unwrap();
         assert!(first.notes.is_empty(), "{:?}", first.notes);
         input.previous = first.state.clone();
+        // A Run with the same parameters computes afresh.
+        let again = lesson.run(&input, &params, &Progress::default()).unwrap();
+        assert!(again.notes.is_empty(), "{:?}", again.notes);
+        input.redraw_only = true;
         // Only the colouring changes: the field is re-drawn, not recomputed.
         params
             .set_pair("b1", lesson.params(), "show=vertex_error")

@@ -22,6 +22,12 @@ const GRADIENT_SAMPLES: usize = 24;
 
 const WEIGHTS: &[&str] = &NormalWeights::IDS;
 
+/// The `mode` choices: every vertex (0), or only those inside the second mesh (1).
+const MODES: [&str; 2] = ["all", "inside_other"];
+
+/// The second meshes (built-in meshes).
+const OTHERS: [&str; 3] = ["icosphere", "cube", "torus"];
+
 const PARAMS: &[ParamSpec] = &[
     ParamSpec {
         id: "weights",
@@ -50,7 +56,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "vertices",
         unit: "",
         kind: ParamKind::Choice {
-            options: &["all", "inside_other"],
+            options: &MODES,
             default: "all",
         },
         help: "all vertices, or only those inside a second mesh (negative SDF), as the lab showed them",
@@ -61,7 +67,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "second mesh",
         unit: "",
         kind: ParamKind::Choice {
-            options: &["icosphere", "cube", "torus"],
+            options: &OTHERS,
             default: "icosphere",
         },
         help: "a built-in mesh placed at the centre, 0.6 × the half-diagonal in size",
@@ -163,13 +169,13 @@ impl Lesson for NormalsField {
             is_signed: false,
         };
         let mut inside_sdf = vec![f64::NAN; mesh.vertex_count()];
-        let inside_only = params.choice_as("mode", |m| match m {
-            "all" => Some(false),
-            "inside_other" => Some(true),
-            _ => None,
-        })?;
+        // Every choice is parsed up front, read or not: an option the code does not
+        // handle is an error on any run.
+        let inside_only = params.choice_as("mode", |m| MODES.iter().position(|x| *x == m))? == 1;
+        let other_name =
+            params.choice_as("other", |o| OTHERS.contains(&o).then(|| o.to_owned()))?;
         if inside_only {
-            let other = other_mesh(params.choice("other"), mesh)?;
+            let other = other_mesh(&other_name, mesh)?;
             let (samples, t) =
                 sdf::signed_distance(&other, mesh.positions(), SdfMethod::Bvh, Sign::Pseudonormal);
             outcome.timing("sdf", t.distance_secs + t.sign_secs);

@@ -42,9 +42,13 @@ pub struct Inputs {
     /// Where it came from (`builtin:bumpy`, a path), for reports.
     pub mesh_name: String,
     /// The state of the previous run of the same lesson on the same mesh, when there is
-    /// one ([`Outcome::state`]): a lesson may reuse what it built (a tree, a field whose
-    /// parameters did not change). Lessons check that it is theirs and still fits.
+    /// one ([`Outcome::state`]): a lesson may reuse what it built (a tree). Lessons
+    /// check that it is theirs and still fits.
     pub previous: Option<LessonState>,
+    /// Whether only display parameters changed since the run of `previous`: then a
+    /// lesson may re-draw from its computed results instead of computing them again
+    /// (false for an explicit Run or a Repeat, which must compute).
+    pub redraw_only: bool,
 }
 
 impl Inputs {
@@ -54,6 +58,7 @@ impl Inputs {
             mesh: Arc::new(mesh),
             mesh_name: mesh_name.into(),
             previous: None,
+            redraw_only: false,
         }
     }
 }
@@ -136,6 +141,12 @@ pub trait Lesson: Send + Sync {
     fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
         let _ = (input, params);
         None
+    }
+
+    /// Whether a run can be stopped early and still give a result (see
+    /// [`Progress`]: Stop keeps what a run has, Cancel discards).
+    fn can_stop(&self) -> bool {
+        false
     }
 
     /// The parsed text and steps.

@@ -123,7 +123,8 @@ fn format_real(v: f64) -> String {
         return "0".to_owned();
     }
     let magnitude = v.abs();
-    if (1e-3..1e6).contains(&magnitude) {
+    // Rounding to a whole number may reach 1e6 (999999.6): scientific then.
+    if (1e-3..1e6).contains(&magnitude) && magnitude.round() < 1e6 {
         let exponent = magnitude.log10().floor() as i32;
         let decimals = (3 - exponent).max(0) as usize;
         let text = format!("{v:.decimals$}");
@@ -405,6 +406,7 @@ mod tests {
         assert_eq!(real(9.99996), "10.00");
         assert_eq!(real(123456.7), "123457");
         assert_eq!(real(1.5e6), "1.500e6");
+        assert_eq!(real(999_999.6), "1.000e6");
         assert_eq!(real(2.5e-7), "2.500e-7");
         assert_eq!(real(0.0), "0");
         let mut o = Outcome::default();

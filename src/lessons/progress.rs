@@ -1,4 +1,12 @@
-//! Progress reporting and cancellation for long lesson runs.
+//! Progress reporting, Cancel and Stop for long lesson runs.
+//!
+//! The two ways to end a run early, defined once for every job:
+//! - **Cancel** discards: the run returns [`LessonError::Cancelled`] at its next check,
+//!   and whatever was shown before stays (marked as not matching the parameters).
+//! - **Stop** keeps what the run has so far: a lesson that can stop
+//!   ([`Lesson::can_stop`](super::Lesson::can_stop)) finishes at its next check with a
+//!   result marked "stopped early" (the iterations done, a partial sweep, a partly
+//!   trained model). A lesson that cannot stop ignores it and runs to the end.
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -12,6 +20,7 @@ pub type ProgressFn = dyn Fn(f64, &str) + Send + Sync;
 #[derive(Clone, Default)]
 pub struct Progress {
     cancel: Arc<AtomicBool>,
+    stop: Arc<AtomicBool>,
     report: Option<Arc<ProgressFn>>,
 }
 
@@ -28,8 +37,26 @@ impl Progress {
     pub fn new(cancel: Arc<AtomicBool>, report: Arc<ProgressFn>) -> Self {
         Self {
             cancel,
+            stop: Arc::default(),
             report: Some(report),
         }
+    }
+
+    /// The same, with `stop` as the Stop flag.
+    #[must_use]
+    pub fn with_stop(mut self, stop: Arc<AtomicBool>) -> Self {
+        self.stop = stop;
+        self
+    }
+
+    /// Whether Stop was asked for: finish now with what there is.
+    pub fn is_stop_requested(&self) -> bool {
+        self.stop.load(Ordering::Relaxed)
+    }
+
+    /// Asks the run to stop early and keep what it has.
+    pub fn stop(&self) {
+        self.stop.store(true, Ordering::Relaxed);
     }
 
     /// Reports a fraction done and what is happening.

@@ -1,5 +1,7 @@
 //! The iteration loop shared by A2 (Laplacian) and A3 (Taubin): run a schedule of pass
-//! factors, measure every iteration, honour cancel, and shape the outcome.
+//! factors, measure the mesh as it goes (every iteration, or every k-th on large runs),
+//! honour Cancel and Stop, stop at the first iteration that diverges, and shape the
+//! outcome.
 
 use std::sync::Arc;
 
@@ -10,11 +12,21 @@ use super::{
     Inputs, LessonError, Outcome, Progress, SceneMesh, Series, Table, VertexScalars, timed,
 };
 
-/// Positions after smoothing and the measures of every state (iteration 0 = input).
+/// Positions after smoothing and the measures of the states measured, with their
+/// iteration (iteration 0 = input; the last iteration run is always measured).
 pub(crate) struct SmoothingRun {
     pub positions: Vec<DVec3>,
-    pub history: Vec<Measures>,
+    pub history: Vec<(usize, Measures)>,
 }
+
+/// Vertex-iterations measured one by one; beyond that, every k-th iteration is, so
+/// that measuring never costs more than the smoothing itself on large runs (a measure
+/// costs about as much as a pass: volume, area and box over the whole mesh).
+const MEASURED_VERTEX_ITERATIONS: usize = 20_000_000;
+
+/// A position this many times the input's bounding-box diagonal (plus its largest
+/// coordinate) away from the origin means the iteration diverged.
+const DIVERGENCE_FACTOR: f64 = 1e6;
 
 /// Runs `iterations` iterations, each applying the passes `factors` in order
 /// (`[λ]` for Laplacian smoothing, `[λ, μ]` for Taubin).
@@ -36,21 +48,42 @@ pub(crate) fn run_smoothing(
         ));
     }
     let mut positions = mesh.positions().to_vec();
-    let mut history = Vec::with_capacity(iterations + 1);
-    history.push(measures(&positions, mesh.faces()));
+    let measure_every = (mesh.vertex_count() * iterations)
+        .div_ceil(MEASURED_VERTEX_ITERATIONS)
+        .max(1);
+    let mut history = Vec::with_capacity(iterations / measure_every + 2);
+    history.push((0, measures(&positions, mesh.faces())));
+    let bounds = mesh.bounding_box();
+    let limit = DIVERGENCE_FACTOR * bounds.diagonal()
+        + bounds.min.abs().max(bounds.max.abs()).max_element();
     let (mut smooth_secs, mut measure_secs) = (0.0, 0.0);
     let report_every = (iterations / 100).max(1);
+    let mut done = 0;
     for iteration in 1..=iterations {
         progress.check()?;
-        let ((), secs) = timed(|| {
-            for &factor in factors {
-                smoother.pass(&mut positions, factor);
-            }
+        if progress.is_stop_requested() {
+            break;
+        }
+        let (reach, secs) = timed(|| {
+            factors
+                .iter()
+                .map(|&factor| smoother.pass_with_reach(&mut positions, factor))
+                .fold(0.0, f64::max)
         });
         smooth_secs += secs;
-        let (m, secs) = timed(|| measures(&positions, mesh.faces()));
-        measure_secs += secs;
-        history.push(m);
+        done = iteration;
+        // (The reach is +∞, never NaN, when a coordinate is not finite.)
+        if reach > limit {
+            return Err(LessonError::Diverged(format!(
+                "smoothing diverged at iteration {iteration} of {iterations}: a coordinate reached {reach:.3e}, beyond {DIVERGENCE_FACTOR:.0e} × the mesh's diagonal ({:.4}); the parameters amplify some frequency (|f(k)| > 1): use smaller |λ|, |μ| or fewer iterations",
+                bounds.diagonal()
+            )));
+        }
+        if iteration % measure_every == 0 || iteration == iterations {
+            let (m, secs) = timed(|| measures(&positions, mesh.faces()));
+            measure_secs += secs;
+            history.push((iteration, m));
+        }
         if iteration % report_every == 0 {
             progress.report(
                 iteration as f64 / iterations as f64,
@@ -58,6 +91,22 @@ pub(crate) fn run_smoothing(
             );
         }
     }
+    if done < iterations {
+        // Stopped early: the result is the mesh as it is, measured.
+        if history.last().is_none_or(|(i, _)| *i != done) {
+            history.push((done, measures(&positions, mesh.faces())));
+        }
+        outcome.notes.push(format!(
+            "stopped early after {done} of {iterations} iterations: the result is the mesh at iteration {done}"
+        ));
+    }
+    if measure_every > 1 {
+        outcome.notes.push(format!(
+            "measured every {measure_every} iterations (and the last): measuring each of {iterations} iterations on {} vertices would cost more than the smoothing",
+            mesh.vertex_count()
+        ));
+    }
+    outcome.count("iterations_done", done, "");
     outcome.timing("smoothing", smooth_secs);
     outcome.timing("measures", measure_secs);
     Ok(SmoothingRun { positions, history })
@@ -70,7 +119,7 @@ pub(crate) fn describe_smoothing(
     outcome: &mut Outcome,
 ) -> Result<(), LessonError> {
     let (first, last) = match (run.history.first(), run.history.last()) {
-        (Some(f), Some(l)) => (*f, *l),
+        (Some(f), Some(l)) => (f.1, l.1),
         _ => unreachable!("the history always holds the input state"),
     };
     outcome.metric("volume_initial", first.volume, "units³");
@@ -91,11 +140,7 @@ pub(crate) fn describe_smoothing(
             name,
             "iteration",
             y_label,
-            run.history
-                .iter()
-                .enumerate()
-                .map(|(i, m)| [i as f64, f(m)])
-                .collect(),
+            run.history.iter().map(|(i, m)| [*i as f64, f(m)]).collect(),
         )
     };
     outcome
@@ -113,7 +158,7 @@ pub(crate) fn describe_smoothing(
     if let Some(i) = run.positions.iter().position(|p| !p.is_finite()) {
         return Err(LessonError::Diverged(format!(
             "smoothing diverged: vertex {i} is no longer finite after {} iterations; the parameters amplify some frequency (|f(k)| > 1 above the pass band): use smaller |λ|, |μ| or fewer iterations",
-            run.history.len() - 1
+            run.history.last().map_or(0, |(i, _)| *i)
         )));
     }
     let original = input.mesh.positions();

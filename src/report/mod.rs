@@ -183,6 +183,8 @@ pub struct SweepWriter {
     timing_names: Vec<&'static str>,
     rows: Vec<SweepRow>,
     last_write: Option<std::time::Instant>,
+    /// The last mesh pushed and its hash.
+    last_hash: Option<(std::sync::Arc<crate::mesh::TriMesh>, String)>,
 }
 
 /// Seconds between checkpoints of a running sweep.
@@ -208,6 +210,7 @@ impl SweepWriter {
             timing_names: Vec::new(),
             rows: Vec::new(),
             last_write: None,
+            last_hash: None,
         })
     }
 
@@ -232,6 +235,7 @@ impl SweepWriter {
                 self.timing_names.push(t.name);
             }
         }
+        let mesh_hash = self.hash_of(inputs);
         self.rows.push(SweepRow {
             params: params.iter().map(|(_, v)| v.to_string()).collect(),
             metrics: outcome.metrics.iter().map(|m| (m.name, m.value)).collect(),
@@ -240,12 +244,24 @@ impl SweepWriter {
                 .iter()
                 .map(|t| (t.name, Some(t.secs)))
                 .collect(),
-            mesh_hash: inputs.mesh.content_hash_hex(),
+            mesh_hash,
         });
         let due = self
             .last_write
             .is_none_or(|t| t.elapsed().as_secs_f64() >= SWEEP_CHECKPOINT_SECS);
         if due { self.write() } else { Ok(()) }
+    }
+
+    /// The mesh's hash, computed once per mesh (a sweep runs on one).
+    fn hash_of(&mut self, inputs: &Inputs) -> String {
+        match &self.last_hash {
+            Some((mesh, hash)) if std::sync::Arc::ptr_eq(mesh, &inputs.mesh) => hash.clone(),
+            _ => {
+                let hash = inputs.mesh.content_hash_hex();
+                self.last_hash = Some((std::sync::Arc::clone(&inputs.mesh), hash.clone()));
+                hash
+            }
+        }
     }
 
     /// Writes every row so far.
@@ -305,5 +321,22 @@ mod tests {
         assert_eq!(format_number(0.1), "0.1");
         assert_eq!(format_number(f64::NAN), "");
         assert_eq!(number(f64::INFINITY), Json::Null);
+    }
+
+    #[test]
+    fn run_json_writes_counts_as_integers_and_absent_values_as_null() {
+        let inputs = Inputs::new(crate::mesh::procedural::cube(), "builtin:cube");
+        let mut outcome = Outcome::default();
+        outcome.count("faces", 12, "");
+        outcome.metric("ratio", 0.5, "");
+        outcome.metric("undefined", f64::NAN, "");
+        let specs: &[crate::lessons::ParamSpec] = &[];
+        let run = run_json("x", &inputs, &Params::defaults(specs), &outcome);
+        assert_eq!(run["metrics"]["faces"], json!(12));
+        assert!(run["metrics"]["faces"].is_u64());
+        assert_eq!(run["metrics"]["ratio"], json!(0.5));
+        assert_eq!(run["metrics"]["undefined"], Json::Null);
+        assert_eq!(run["geolab_version"], json!(GEOLAB_VERSION));
+        assert_eq!(run["mesh_hash"], json!(inputs.mesh.content_hash_hex()));
     }
 }

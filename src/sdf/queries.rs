@@ -45,7 +45,6 @@ pub fn box_queries(bounds: &Aabb, n: usize, seed: u64) -> Vec<DVec3> {
         .collect()
 }
 
-/// The box `bounds` grown by `margin` times its diagonal on every side.
 /// `n` deterministic points near the surface: each a uniform point of a random face
 /// (faces drawn uniformly, not by area) moved along the face normal by a uniform offset
 /// within ±`band` × the bounding-box diagonal (the `--near` query set of the speed
@@ -69,6 +68,7 @@ pub fn near_surface_queries(mesh: &TriMesh, n: usize, band: f64, seed: u64) -> V
         .collect()
 }
 
+/// The box `bounds` grown by `margin` times its diagonal on every side.
 fn grown(bounds: &Aabb, margin: f64) -> Aabb {
     let pad = DVec3::splat(bounds.diagonal() * margin);
     Aabb {

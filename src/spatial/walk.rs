@@ -247,16 +247,66 @@ mod tests {
         assert_eq!(lanes_root, mesh.face_count());
     }
 
+    /// A ball query through both walks: nodes whose box is farther than r are not
+    /// opened; the triangles within r (by a corner) must be exactly brute force's.
     #[test]
-    fn a_walk_that_opens_nothing_sees_no_triangle() {
+    fn a_pruning_walk_finds_what_brute_force_finds() {
         let mesh = procedural::torus();
         let bvh = Bvh::new(&mesh);
         let boxes = bvh.fold_up(|b, _| Some(*b), |b, _, _| Some(*b));
+        let box_distance2 = |b: &Option<Aabb>, p: DVec3| {
+            b.map_or(f64::INFINITY, |b| {
+                (b.min - p).max(p - b.max).max(DVec3::ZERO).length_squared()
+            })
+        };
+        let wide = bvh.wide_values(&boxes, |children| children.map(|c| c.copied().flatten()));
+        let mut random = crate::math::UnitRandom::new(3);
+        let bounds = mesh.bounding_box();
+        for _ in 0..50 {
+            let t = DVec3::new(random.next_f64(), random.next_f64(), random.next_f64());
+            let p = bounds.min + (bounds.max - bounds.min) * t;
+            let r2 = 0.3f64.powi(2);
+            let near = |t: &[DVec3; 3]| t.iter().any(|c| c.distance_squared(p) <= r2);
+            let key = |t: &[DVec3; 3]| t.map(|c| c.to_array().map(f64::to_bits));
+            let mut brute: Vec<_> = (0..mesh.face_count())
+                .map(|f| mesh.triangle(f))
+                .filter(|t| near(t))
+                .map(|t| key(&t))
+                .collect();
+            let (mut binary, mut four, mut opened) = (Vec::new(), Vec::new(), 0);
+            bvh.visit(
+                &boxes,
+                |b| {
+                    opened += 1;
+                    box_distance2(b, p) <= r2
+                },
+                |t| {
+                    if near(t) {
+                        binary.push(key(t));
+                    }
+                },
+            );
+            bvh.visit_wide(
+                &wide,
+                |lanes| lanes.map(|b| box_distance2(&b, p) <= r2),
+                |t| {
+                    if near(t) {
+                        four.push(key(t));
+                    }
+                },
+            );
+            brute.sort_unstable();
+            binary.sort_unstable();
+            four.sort_unstable();
+            assert_eq!(binary, brute);
+            assert_eq!(four, brute);
+            // The test prunes: far fewer nodes opened than there are.
+            assert!(opened < boxes.len() / 2, "{opened} of {}", boxes.len());
+        }
+        // A walk that opens nothing sees no triangle.
         let mut seen = 0;
         bvh.visit(&boxes, |_| false, |_| seen += 1);
-        let wide = bvh.wide_values(&boxes, |_| ());
-        bvh.visit_wide(&wide, |()| [false; 4], |_| seen += 1);
+        bvh.visit_wide(&wide, |_| [false; 4], |_| seen += 1);
         assert_eq!(seen, 0);
-        assert_eq!(boxes.len(), boxes.binary.len());
     }
 }

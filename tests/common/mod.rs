@@ -47,16 +47,17 @@ pub fn shared_mesh(name: &str) -> Option<PathBuf> {
     path
 }
 
-/// Asserts that a loop over shared meshes checked `checked` of the `listed` it names:
-/// all of them when the folder is there, none when it is absent (and then says so).
+/// Asserts what a loop over shared meshes checked of the `listed` it names: all of
+/// them under [`shared_required`] (a missing one already failed in [`shared_mesh`]),
+/// at most that many otherwise (the skipped ones said so); and says the count.
 pub fn assert_checked(test: &str, checked: usize, listed: usize) {
-    if shared_meshes().is_some() {
+    if shared_required() {
         assert_eq!(
             checked, listed,
             "{test}: checked {checked} of the {listed} shared meshes it lists"
         );
     } else {
-        assert_eq!(checked, 0, "{test}");
+        assert!(checked <= listed, "{test}: {checked} of {listed}?");
     }
     eprintln!("{test}: checked {checked} of {listed} shared meshes");
 }
