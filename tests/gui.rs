@@ -208,6 +208,114 @@ fn wait_for_button(h: &mut Harness<'static, GeolabApp>, label: &str) {
     }
 }
 
+/// No two widgets of the parameter panel overlap, for every lesson, at the window's
+/// smallest and a large size (a choice row that wrapped drew over the next row, and a
+/// click then picked whatever was underneath).
+#[test]
+fn parameter_widgets_never_overlap() {
+    use egui_kittest::kittest::by;
+    let interactive = [
+        Role::Button,
+        Role::Slider,
+        Role::CheckBox,
+        Role::ComboBox,
+        Role::SpinButton,
+        Role::TextInput,
+    ];
+    let mut checked = 0;
+    for size in [egui::vec2(1280.0, 800.0), egui::vec2(1920.0, 1080.0)] {
+        for lesson in geolab::lessons::all() {
+            let options = GuiOptions {
+                lesson: Some(lesson.id().into()),
+                mesh: Some("builtin:icosphere:2".into()),
+                ignore_storage: true,
+                ..Default::default()
+            };
+            let mut h = Harness::builder()
+                .with_size(size)
+                .wgpu()
+                .build_eframe(move |cc| GeolabApp::new(cc, options).unwrap());
+            settle(&mut h);
+            // The parameter widgets: above the Run button, in the right-hand panel.
+            let run = h.get_by_label("Run").rect();
+            let widgets: Vec<(String, egui::Rect)> = h
+                .query_all(by().predicate(|n| interactive.contains(&n.role())))
+                .map(|n| (format!("{n:?}"), n.rect()))
+                .filter(|(_, r)| r.min.x >= run.min.x - 1.0 && r.max.y <= run.min.y)
+                .collect();
+            assert!(
+                widgets.len() >= lesson.params().len(),
+                "{}: only {} widgets found",
+                lesson.id(),
+                widgets.len()
+            );
+            for (i, (a, ra)) in widgets.iter().enumerate() {
+                for (b, rb) in &widgets[i + 1..] {
+                    let overlap = ra.intersect(*rb);
+                    assert!(
+                        overlap.width() <= 0.5 || overlap.height() <= 0.5,
+                        "{} at {size:?}: {a} overlaps {b}",
+                        lesson.id()
+                    );
+                }
+            }
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 2 * geolab::lessons::all().len());
+}
+
+/// A plot follows new data (a fresh view per run), and the mouse wheel over it neither
+/// zooms nor pans it without Ctrl.
+#[test]
+fn plots_follow_new_data_and_ignore_the_plain_wheel() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a2".into()),
+        mesh: Some("builtin:icosphere:2".into()),
+        set: vec!["iterations=50".into()],
+        ..Default::default()
+    });
+    let bounds = |h: &Harness<'static, GeolabApp>| {
+        let id = h.state().shown_plot_id().unwrap();
+        *egui_plot::PlotMemory::load(&h.ctx, id)
+            .expect("the plot was drawn")
+            .bounds()
+    };
+    let before = bounds(&h);
+    assert!(
+        before.max()[0] >= 50.0 && before.min()[0] <= 0.0,
+        "{before:?}"
+    );
+    // The wheel over the plot: the view stays.
+    // Into the plot, below the row of series buttons.
+    let button = h.get_all_by_label("volume").next().unwrap().rect();
+    let below = button.left_bottom() + egui::vec2(80.0, 80.0);
+    h.input_mut().events.push(egui::Event::PointerMoved(below));
+    h.input_mut().events.push(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Line,
+        delta: egui::vec2(0.0, -5.0),
+        modifiers: egui::Modifiers::NONE,
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Wheel,
+    });
+    h.run_steps(3);
+    assert_eq!(bounds(&h), before, "the wheel moved the plot");
+    // More iterations: the new run's plot shows all of them.
+    h.get_all_by_role(Role::Slider)
+        .nth(1)
+        .unwrap()
+        .set_value_accesskit(400.0);
+    h.step();
+    wait_until(&mut h, "the re-run", |app| {
+        !app.is_busy() && app.params().int("iterations") == 400 && app.stale_reason().is_none()
+    });
+    let after = bounds(&h);
+    assert!(
+        after.max()[0] >= 400.0,
+        "the plot kept the old range: {after:?}"
+    );
+}
+
 #[test]
 fn next_applies_the_step_preset() {
     let mut h = harness(GuiOptions {

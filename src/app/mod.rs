@@ -149,6 +149,15 @@ struct Runs {
     held: Option<String>,
     /// Per lesson id, the seconds of its last completed run (persisted).
     last_secs: Vec<(String, f64)>,
+    /// Counts the runs shown (a new one resets the plots' view).
+    generation: u64,
+}
+
+/// The plot panel's choices: which series, and whether the view is pinned.
+#[derive(Debug, Default)]
+struct Plots {
+    chosen: Option<&'static str>,
+    pinned: bool,
 }
 
 impl Runs {
@@ -162,6 +171,7 @@ impl Runs {
             repeat_count: 5,
             held: None,
             last_secs: Vec::new(),
+            generation: 0,
         }
     }
 
@@ -192,6 +202,7 @@ pub struct GeolabApp {
     screenshots: ScreenshotSlot,
     automation: Automation,
     probe: Option<probe::ShownProbe>,
+    plots: Plots,
     /// Keep the restored camera for the first mesh; fit the view on the next scene.
     keep_camera: bool,
     fit_on_next_scene: bool,
@@ -228,6 +239,7 @@ impl GeolabApp {
             screenshots: ScreenshotSlot::default(),
             automation: Automation::new(options.screenshot.clone(), options.frame_stats),
             probe: None,
+            plots: Plots::default(),
             keep_camera: false,
             fit_on_next_scene: true,
             launching: true,
@@ -307,6 +319,16 @@ impl GeolabApp {
     /// The probe on screen, if its window is open.
     pub fn probe(&self) -> Option<&crate::lessons::Probe> {
         self.probe.as_ref().map(|p| &p.probe)
+    }
+
+    /// The id of the plot on screen (its view is in egui's memory under it), if any.
+    pub fn shown_plot_id(&self) -> Option<egui::Id> {
+        let series = &self.runs.shown.as_ref()?.outcome.series;
+        let chosen = series
+            .iter()
+            .find(|s| Some(s.name) == self.plots.chosen)
+            .or_else(|| series.first())?;
+        Some(self.plot_id(chosen.name))
     }
 
     /// Why the run at launch was held back (a long run), while it is.
@@ -516,6 +538,7 @@ impl GeolabApp {
                     self.runs.record_secs(run.lesson.id(), run.run_secs);
                 }
                 self.runs.shown = Some(run);
+                self.runs.generation += 1;
             }
             Some(Ok(Err(LessonError::Cancelled))) => {}
             Some(Ok(Err(e))) => {

@@ -11,6 +11,12 @@ use super::{ERROR_COLOR, GeolabApp};
 const STALE_COLOR: Color32 = Color32::from_rgb(235, 180, 70);
 use crate::lessons::{ParamKind, SeriesStyle, Value};
 
+/// Whether a choice's options fit side by side in the narrowest parameter panel
+/// (260 points: about 24 characters of buttons beside the labels); else a combo box.
+fn fits_in_a_row(options: &[&str]) -> bool {
+    options.len() <= 3 && options.iter().map(|o| o.chars().count() + 3).sum::<usize>() <= 24
+}
+
 /// Median, min and max of samples.
 fn summary(samples: &[f64]) -> (f64, f64, f64) {
     let mut s = samples.to_vec();
@@ -71,7 +77,8 @@ impl GeolabApp {
                     self.step_controls_ui(&mut columns[0]);
                     // The scroll areas fill the panel (no shrinking to their content),
                     // so the panel, and the step buttons at its top, keep their place.
-                    egui::ScrollArea::vertical()
+                    // Both ways: a wide formula scrolls instead of drawing over the plots.
+                    egui::ScrollArea::both()
                         .id_salt("lesson text")
                         .auto_shrink([false, false])
                         .show(&mut columns[0], |ui| self.text_ui(ui));
@@ -151,15 +158,30 @@ impl GeolabApp {
                     (ParamKind::Choice { options, .. }, Some(Value::Choice(v))) => {
                         let mut v = v.clone();
                         let mut picked = false;
-                        // A row of toggle buttons (wrapping, so long lists do not widen
-                        // the panel): the choices are few, all stay visible.
-                        ui.horizontal_wrapped(|ui| {
-                            for option in *options {
-                                picked |= ui
-                                    .selectable_value(&mut v, (*option).to_owned(), *option)
-                                    .changed();
-                            }
-                        });
+                        if fits_in_a_row(options) {
+                            // A few short choices: a row of toggle buttons, all visible.
+                            // (Never wrapping: a wrapped row inside the grid draws over
+                            // the next one.)
+                            ui.horizontal(|ui| {
+                                for option in *options {
+                                    picked |= ui
+                                        .selectable_value(&mut v, (*option).to_owned(), *option)
+                                        .changed();
+                                }
+                            });
+                        } else {
+                            let combo = egui::ComboBox::from_id_salt(spec.id)
+                                .selected_text(v.clone())
+                                .width(150.0)
+                                .show_ui(ui, |ui| {
+                                    for option in *options {
+                                        picked |= ui
+                                            .selectable_value(&mut v, (*option).to_owned(), *option)
+                                            .changed();
+                                    }
+                                });
+                            combo.response.labelled_by(label.id);
+                        }
                         picked.then_some(Value::Choice(v))
                     }
                     (ParamKind::Bool { .. }, Some(Value::Bool(v))) => {
@@ -316,14 +338,19 @@ impl GeolabApp {
                 Bar::new(i as f64, secs * 1e3).name(t.name).width(0.7)
             })
             .collect();
+        // Horizontal bars, a phase a row, named on the y axis: names under vertical bars
+        // ran into each other.
         let names: Vec<&'static str> = outcome.timings.iter().map(|t| t.name).collect();
+        let rows = names.len().max(1) as f32;
         Plot::new("timing bars")
-            .height(110.0)
+            .height(24.0 * rows + 40.0)
             .allow_drag(false)
             .allow_zoom(false)
             .allow_scroll(false)
-            .y_axis_label("ms")
-            .x_axis_formatter(move |mark, _| {
+            .show_grid([true, false])
+            .x_axis_label("ms")
+            .y_axis_min_width(110.0)
+            .y_axis_formatter(move |mark, _| {
                 let i = mark.value.round();
                 if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
                     names
@@ -333,7 +360,9 @@ impl GeolabApp {
                     String::new()
                 }
             })
-            .show(ui, |plot| plot.bar_chart(BarChart::new("timings", bars)));
+            .show(ui, |plot| {
+                plot.bar_chart(BarChart::new("timings", bars).horizontal());
+            });
         let whole_run = shown.elapsed_secs;
         let ctx = ui.ctx().clone();
         ui.horizontal(|ui| {
@@ -364,11 +393,13 @@ impl GeolabApp {
     /// Previous / Next, where the student is, and Reset: fixed sizes at a fixed place
     /// (above the scrolling text), so that no button moves under the cursor.
     fn step_controls_ui(&mut self, ui: &mut egui::Ui) {
-        const BUTTON: egui::Vec2 = egui::vec2(92.0, 22.0);
+        const BUTTON: egui::Vec2 = egui::vec2(78.0, 22.0);
         let ctx = ui.ctx().clone();
         let count = self.book.texts[self.book.current].steps.len();
         let step = self.book.steps[self.book.current];
         let modified = self.book.step_modified();
+        // Buttons first, each at its own fixed place; where the student is on a line
+        // of its own below, so that its changing text moves nothing.
         ui.horizontal(|ui| {
             let previous = ui.add_enabled_ui(step.is_some(), |ui| {
                 ui.add_sized(BUTTON, egui::Button::new("< Previous"))
@@ -376,12 +407,6 @@ impl GeolabApp {
             if previous.inner.clicked() {
                 self.step_by(&ctx, -1);
             }
-            let label = match step {
-                None => format!("introduction ({count} steps)"),
-                Some(s) if modified => format!("step {} of {count} · modified", s + 1),
-                Some(s) => format!("step {} of {count}", s + 1),
-            };
-            ui.add_sized(egui::vec2(170.0, 22.0), egui::Label::new(label).truncate());
             let next = ui.add_enabled_ui(step.is_none_or(|s| s + 1 < count), |ui| {
                 ui.add_sized(BUTTON, egui::Button::new("Next >"))
             });
@@ -398,6 +423,15 @@ impl GeolabApp {
                 self.go_to_step(&ctx, s);
             }
         });
+        let label = match step {
+            None => format!("introduction ({count} steps)"),
+            Some(s) if modified => format!("step {} of {count} · modified", s + 1),
+            Some(s) => format!("step {} of {count}", s + 1),
+        };
+        ui.add_sized(
+            egui::vec2(ui.available_width(), 18.0),
+            egui::Label::new(RichText::new(label).weak()).truncate(),
+        );
     }
 
     fn text_ui(&mut self, ui: &mut egui::Ui) {
@@ -421,59 +455,88 @@ impl GeolabApp {
         egui_commonmark::CommonMarkViewer::new().show(ui, &mut self.markdown, &markdown);
     }
 
+    /// The id of the plot of `series`: a new run's data starts from a fresh view (a new
+    /// id, so no remembered zoom) unless the view is pinned.
+    pub(super) fn plot_id(&self, series: &str) -> egui::Id {
+        let generation = if self.plots.pinned {
+            0
+        } else {
+            self.runs.generation
+        };
+        egui::Id::unique(("geolab plot", series, generation))
+    }
+
+    /// One plot at a time, chosen from a row of the run's series, filling the panel:
+    /// several stacked plots did not fit at 1280×800. New data resets the view unless
+    /// it is pinned; the wheel zooms only with Ctrl held (else it scrolls the panel).
     fn plots_ui(&mut self, ui: &mut egui::Ui) {
-        let Some(outcome) = self.runs.shown.as_ref().map(|s| &s.outcome) else {
+        let Some(shown) = self.runs.shown.as_ref() else {
             ui.label("plots appear after a run");
             return;
         };
-        for series in &outcome.series {
-            ui.label(
-                RichText::new(format!(
-                    "{} ({} vs {})",
-                    series.name, series.y_label, series.x_label
-                ))
-                .strong(),
-            );
-            // A log axis plots log10(y) of the positive values, labelled as powers of 10.
-            let points: Vec<[f64; 2]> = series
-                .points
-                .iter()
-                .filter(|p| p[1].is_finite() && (!series.log_y || p[1] > 0.0))
-                .map(|&[x, y]| [x, if series.log_y { y.log10() } else { y }])
-                .collect();
-            let mut plot = Plot::new(series.name)
-                .height(140.0)
-                .legend(Legend::default())
-                .x_axis_label(series.x_label)
-                .y_axis_label(series.y_label);
-            if series.log_y {
-                // Only whole powers of ten are labelled.
-                plot = plot.y_axis_formatter(|mark, _| {
-                    let k = mark.value.round();
-                    if (mark.value - k).abs() < 1e-9 {
-                        format!("1e{k:.0}")
-                    } else {
-                        String::new()
-                    }
-                });
-            }
-            plot.show(ui, |plot| {
-                let data = PlotPoints::from(points);
-                match series.style {
-                    SeriesStyle::Points => {
-                        plot.points(Points::new(series.name, data).radius(2.5));
-                    }
-                    SeriesStyle::Line => plot.line(Line::new(series.name, data)),
+        let outcome = &shown.outcome;
+        if outcome.series.is_empty() {
+            ui.label("this run has no series to plot");
+            return;
+        }
+        let chosen = outcome
+            .series
+            .iter()
+            .position(|s| Some(s.name) == self.plots.chosen)
+            .unwrap_or(0);
+        ui.horizontal_wrapped(|ui| {
+            for (i, series) in outcome.series.iter().enumerate() {
+                if ui.selectable_label(i == chosen, series.name).clicked() {
+                    self.plots.chosen = Some(series.name);
                 }
-                for marker in &series.markers {
-                    plot.vline(
-                        VLine::new(marker.label.as_str(), marker.x)
-                            .color(Color32::from_rgb(230, 150, 40))
-                            .width(1.5),
-                    );
+            }
+            ui.checkbox(&mut self.plots.pinned, "pin view")
+                .on_hover_text("keep the zoom and pan when new data arrives");
+        });
+        let series = &outcome.series[chosen];
+        // A log axis plots log10(y) of the positive values, labelled as powers of 10.
+        let points: Vec<[f64; 2]> = series
+            .points
+            .iter()
+            .filter(|p| p[1].is_finite() && (!series.log_y || p[1] > 0.0))
+            .map(|&[x, y]| [x, if series.log_y { y.log10() } else { y }])
+            .collect();
+        let zoom = ui.input(|i| i.modifiers.command);
+        let mut plot = Plot::new(series.name)
+            .id(self.plot_id(series.name))
+            .height((ui.available_height() - 6.0).max(120.0))
+            .legend(Legend::default())
+            .allow_scroll(false)
+            .allow_zoom(zoom)
+            .x_axis_label(series.x_label)
+            .y_axis_label(series.y_label);
+        if series.log_y {
+            // Only whole powers of ten are labelled.
+            plot = plot.y_axis_formatter(|mark, _| {
+                let k = mark.value.round();
+                if (mark.value - k).abs() < 1e-9 {
+                    format!("1e{k:.0}")
+                } else {
+                    String::new()
                 }
             });
         }
+        plot.show(ui, |plot| {
+            let data = PlotPoints::from(points);
+            match series.style {
+                SeriesStyle::Points => {
+                    plot.points(Points::new(series.y_label, data).radius(3.0));
+                }
+                SeriesStyle::Line => plot.line(Line::new(series.y_label, data).width(2.0)),
+            }
+            for marker in &series.markers {
+                plot.vline(
+                    VLine::new(marker.label.as_str(), marker.x)
+                        .color(Color32::from_rgb(240, 160, 40))
+                        .width(2.0),
+                );
+            }
+        });
     }
 
     fn toolbar_ui(&mut self, ui: &mut egui::Ui) {

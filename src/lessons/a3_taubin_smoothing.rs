@@ -177,12 +177,15 @@ impl Lesson for TaubinSmoothing {
                             values.last().copied().unwrap_or(f64::NAN),
                             "",
                         );
+                        // Each eigenvalue as a mark along k, against its rank: the marks
+                        // left of k_PB are the frequencies kept (and counted).
                         let points = values
                             .iter()
-                            .map(|&k| [k, transfer_function(lambda, mu, k)])
+                            .enumerate()
+                            .map(|(i, &k)| [k, (i + 1) as f64])
                             .collect();
                         outcome.series.push(mark(
-                            Series::line("spectrum", "k", "f(k)", points).as_points(),
+                            Series::line("spectrum", "k", "rank", points).as_points(),
                         ));
                     }
                     Err(e) => outcome.notes.push(format!("spectrum skipped: {e}")),
