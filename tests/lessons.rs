@@ -470,6 +470,22 @@ fn lesson_texts_quote_measured_figures() {
     close(metric("a2", 1, "volume_ratio"), 0.16, 0.005);
     close(metric("a2", 4, "volume_final"), 26_011.0, 1.0);
     close(metric("a2", 6, "volume_final"), 0.39, 0.005);
+    close(metric("a2", 6, "volume_ratio"), 5.7e-6, 0.05e-6);
+    close(
+        metric("a2", 6, "bbox_diagonal_final") / metric("a2", 6, "bbox_diagonal_initial"),
+        0.163,
+        0.0005,
+    );
+    close(metric("a2", 6, "spread_major_final"), 7.75, 0.005);
+    close(metric("a2", 6, "spread_minor_final"), 0.088, 0.0005);
+    let first_spreads = geolab::geometry::principal_spreads(input.mesh.positions());
+    for (got, quoted) in first_spreads.iter().zip([29.4, 20.1, 12.6]) {
+        close(*got, quoted, 0.05);
+    }
+    close(metric("a1", 1, "delta_normal_mean"), 0.61, 0.005);
+    close(metric("a1", 1, "delta_tangential_mean"), 0.90, 0.005);
+    close(metric("a1", 2, "delta_normal_mean"), 0.50, 0.005);
+    close(metric("a1", 2, "delta_tangential_mean"), 0.05, 0.005);
     close(metric("a3", 1, "volume_ratio"), 1.012, 0.0005);
     close(metric("a3", 2, "volume_ratio"), 1.31, 0.005);
     close(metric("a3", 4, "volume_ratio"), 1.056, 0.0005);
@@ -513,4 +529,115 @@ fn b1_text_figures_on_the_open_cube() {
     let o = run(&["axis=z", "resolution=60", "sign=winding"]);
     let inside = o.metric_value("inside_fraction").unwrap();
     assert!((inside - 0.54).abs() < 0.005, "{inside}");
+}
+
+/// A3's text derives figures from the transfer function alone: they are checked here
+/// (the measured ones, such as the largest eigenvalue 1.47, by
+/// `lesson_texts_quote_measured_figures`).
+#[test]
+fn a3_text_figures_follow_from_the_transfer_function() {
+    use geolab::geometry::{pass_band, transfer_function as f};
+    let close = |got: f64, quoted: f64, tol: f64| {
+        assert!(
+            (got - quoted).abs() <= tol,
+            "text says {quoted}, math gives {got}"
+        );
+    };
+    // The largest gain below k_PB is at k_PB/2, 1 + λ|μ|k_PB²/4 (sampled, and closed).
+    for (l, m) in [(0.29, -0.30), (0.08, -0.0815)] {
+        let k = pass_band(l, m);
+        let sampled = (0..=10_000)
+            .map(|i| f(l, m, k * f64::from(i) / 1e4))
+            .fold(0.0, f64::max);
+        close(sampled, 1.0 + l * -m * k * k / 4.0, 1e-12);
+        close(f(l, m, k / 2.0), sampled, 1e-12);
+    }
+    close(pass_band(0.29, -0.30), 0.115, 0.0005);
+    close(
+        f(0.29, -0.30, pass_band(0.29, -0.30) / 2.0),
+        1.00029,
+        0.000005,
+    );
+    close(
+        f(0.29, -0.30, pass_band(0.29, -0.30) / 2.0).powi(1000),
+        1.33,
+        0.005,
+    );
+    let k = pass_band(0.08, -0.0815);
+    close(k, 0.230, 0.0005);
+    close(f(0.08, -0.0815, k / 2.0), 1.000_086_3, 5e-8);
+    close(f(0.08, -0.0815, k / 2.0).powi(1000), 1.09, 0.005);
+    close(f(0.08, -0.0815, 1.47), 0.988, 0.0005);
+    close(f(0.08, -0.0815, 1.47).powi(100), 0.30, 0.005);
+    close(f(0.08, -0.0815, 1.0).powi(100), 0.60, 0.005);
+    close(f(0.08, -0.0815, 0.5).powi(100), 0.92, 0.005);
+    close(pass_band(0.6307, -0.6732), 0.1, 0.0005);
+    close(pass_band(0.33, -0.34), 0.089, 0.0005);
+    close(f(0.33, -0.34, 2.0), 0.571, 0.0005);
+}
+
+/// What a mesh's health means is said where it matters: an inside-out closed mesh
+/// (B1's signs, B2's normals), an open one (B1's fragile signs, A2's boundary and
+/// volume), and nothing on a healthy mesh.
+#[test]
+fn notes_say_when_the_mesh_is_inside_out_or_open() {
+    let cube = procedural::cube();
+    let flipped: Vec<[u32; 3]> = cube.faces().iter().map(|&[a, b, c]| [a, c, b]).collect();
+    let inside_out = TriMesh::new(cube.positions().to_vec(), flipped).unwrap();
+    let open_faces: Vec<[u32; 3]> = cube
+        .faces()
+        .iter()
+        .copied()
+        .filter(|f| !f.iter().all(|&v| cube.positions()[v as usize].y == -1.0))
+        .collect();
+    let open = TriMesh::new(cube.positions().to_vec(), open_faces).unwrap();
+    let notes = |id: &str, mesh: &TriMesh, set: &[&str]| {
+        let lesson = lessons::find(id).unwrap();
+        let mut params = Params::defaults(lesson.params());
+        for pair in set {
+            params.set_pair(id, lesson.params(), pair).unwrap();
+        }
+        let input = Inputs::new(mesh.clone(), "test");
+        lesson
+            .run(&input, &params, &Progress::default())
+            .unwrap()
+            .notes
+            .join("\n")
+    };
+    assert!(notes("b1", &inside_out, &["resolution=12"]).contains("inside out"));
+    assert!(notes("b2", &inside_out, &[]).contains("normals point inward"));
+    let b1_open = notes("b1", &open, &["resolution=12", "sign=pseudonormal"]);
+    assert!(
+        b1_open.contains("boundary edges") && b1_open.contains("winding"),
+        "{b1_open}"
+    );
+    assert!(notes("b1", &open, &["resolution=12", "sign=winding"]).is_empty());
+    assert!(notes("a2", &open, &["iterations=2"]).contains("boundary edges"));
+    for id in ["a2", "b1", "b2"] {
+        assert!(
+            notes(id, &cube, &["resolution=12"][..usize::from(id == "b1")]).is_empty(),
+            "{id}"
+        );
+    }
+}
+
+/// A2's resolution figures: the finer `armadillo.obj` keeps more volume under the same
+/// λ and iterations, and about seven times the iterations bring it near the coarse
+/// mesh's figure.
+#[test]
+fn a2_resolution_figures_on_the_finer_armadillo() {
+    let Some(path) = common::shared_mesh("armadillo.obj") else {
+        return;
+    };
+    let input = Inputs::new(geolab::mesh::read_obj(&path).unwrap(), "armadillo.obj");
+    let a2 = lessons::find("a2").unwrap();
+    let ratio = |iterations: &str| {
+        let mut p = Params::defaults(a2.params());
+        p.set_pair("a2", a2.params(), "lambda=0.3").unwrap();
+        p.set_pair("a2", a2.params(), iterations).unwrap();
+        let o = a2.run(&input, &p, &Progress::default()).unwrap();
+        o.metric_value("volume_ratio").unwrap()
+    };
+    assert!((ratio("iterations=100") - 0.82).abs() < 0.005);
+    assert!((ratio("iterations=730") - 0.43).abs() < 0.005);
 }

@@ -14,6 +14,29 @@ pub struct Measures {
     pub centroid: DVec3,
     /// Length of the bounding-box diagonal of all vertices.
     pub bbox_diagonal: f64,
+    /// The principal spreads of the vertices: the standard deviations along the
+    /// principal axes of their covariance, largest first (all vertices, unweighted).
+    /// A shape that flattens shows one of them falling to zero first.
+    pub spreads: [f64; 3],
+}
+
+/// The principal spreads of `positions` (see [`Measures::spreads`]).
+pub fn principal_spreads(positions: &[DVec3]) -> [f64; 3] {
+    let n = positions.len().max(1) as f64;
+    let mean = positions.iter().copied().sum::<DVec3>() / n;
+    let mut c = nalgebra::Matrix3::<f64>::zeros();
+    for p in positions {
+        let d = *p - mean;
+        let d = nalgebra::Vector3::new(d.x, d.y, d.z);
+        c += d * d.transpose();
+    }
+    let eigen = nalgebra::SymmetricEigen::new(c / n);
+    let mut s = [0.0; 3];
+    for (k, v) in eigen.eigenvalues.iter().enumerate() {
+        s[k] = v.max(0.0).sqrt();
+    }
+    s.sort_by(|a, b| b.total_cmp(a));
+    s
 }
 
 /// The measures of `faces` over `positions` (#V), in one pass over the faces (this runs
@@ -43,6 +66,7 @@ pub fn measures(positions: &[DVec3], faces: &[[u32; 3]]) -> Measures {
         area,
         centroid,
         bbox_diagonal: Aabb::from_points(positions).diagonal(),
+        spreads: principal_spreads(positions),
     }
 }
 
@@ -50,6 +74,23 @@ pub fn measures(positions: &[DVec3], faces: &[[u32; 3]]) -> Measures {
 mod tests {
     use super::*;
     use crate::mesh::{area_of, centroid_of, procedural, volume_of};
+
+    #[test]
+    fn principal_spreads_of_a_box_of_points() {
+        // The corners of a 6 × 4 × 2 box: spreads are the half-sides 3, 2, 1, in
+        // any orientation.
+        let rotation = crate::math::DQuat::from_euler(glam::EulerRot::XYZ, 0.3, -1.1, 0.7);
+        let corners: Vec<DVec3> = (0..8)
+            .map(|k| {
+                let s = |bit: u32| if k >> bit & 1 == 1 { 1.0 } else { -1.0 };
+                rotation * DVec3::new(3.0 * s(0), 2.0 * s(1), s(2))
+            })
+            .collect();
+        let s = principal_spreads(&corners);
+        for (got, want) in s.iter().zip([3.0, 2.0, 1.0]) {
+            assert!((got - want).abs() < 1e-12, "{s:?}");
+        }
+    }
 
     #[test]
     fn one_pass_equals_the_separate_measures() {

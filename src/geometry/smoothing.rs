@@ -142,7 +142,7 @@ pub fn transfer_function(lambda: f64, mu: f64, k: f64) -> f64 {
 /// The pass-band frequency `k_PB = 1/λ + 1/μ`, where the transfer function is 1.
 ///
 /// ```
-/// // Taubin's own choice λ = 0.33, μ = −0.34: k_PB = 3.0303 − 2.9412 = 0.0891.
+/// // A common choice, λ = 0.33, μ = −0.34: k_PB = 3.0303 − 2.9412 = 0.0891.
 /// let k = geolab::geometry::pass_band(0.33, -0.34);
 /// assert!((k - 0.089_126_559_714_795).abs() < 1e-12);
 /// assert!((geolab::geometry::transfer_function(0.33, -0.34, k) - 1.0).abs() < 1e-12);

@@ -89,6 +89,23 @@ impl Lesson for DifferentialCoordinates {
         let edge_length_mean = crate::mesh::mean_edge_length(mesh);
         outcome.metric("edge_length_mean", edge_length_mean, "units");
         outcome.metric("delta_norm_mean_relative", mean / edge_length_mean, "");
+        // δ along the vertex normal (shape) and across it (sampling): comparing the
+        // magnitudes of two weightings does not say how much of δ was sampling, this
+        // split does. Angle-weighted normals, as B2 and the pseudonormals use.
+        let normals = crate::geometry::vertex_normals(mesh, crate::geometry::NormalWeights::Angle);
+        let (mut along, mut across, mut counted) = (0.0, 0.0, 0usize);
+        for i in 0..delta.len() {
+            if laplacian.row_neighbors(i).is_empty() || normals[i] == crate::math::DVec3::ZERO {
+                continue;
+            }
+            let normal_part = delta[i].dot(normals[i]);
+            along += normal_part.abs();
+            across += (delta[i] - normals[i] * normal_part).length();
+            counted += 1;
+        }
+        let counted = counted.max(1) as f64;
+        outcome.metric("delta_normal_mean", along / counted, "units");
+        outcome.metric("delta_tangential_mean", across / counted, "units");
 
         let n_vertices = mesh.vertex_count();
         let mut output_positions = None;

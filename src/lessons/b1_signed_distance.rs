@@ -386,6 +386,15 @@ impl Lesson for SignedDistance {
         // The probe's tree is built here, on the run's thread, not at the first click.
         state.bvh.get_or_init(|| Bvh::new(mesh));
         let field = Arc::clone(&state.field);
+        if field.sign != Sign::None {
+            let fragile = matches!(
+                field.sign,
+                Sign::Pseudonormal | Sign::RayParity | Sign::RayVote
+            );
+            outcome
+                .notes
+                .extend(super::orientation_notes(mesh, true, fragile));
+        }
         outcome.metrics.extend(field.metrics.iter().cloned());
         outcome.timings.extend(field.timings.iter().cloned());
         let (queries, samples, values, vertex_error) = (

@@ -122,6 +122,9 @@ impl Lesson for NormalsField {
     ) -> Result<Outcome, LessonError> {
         let mesh = &input.mesh;
         let mut outcome = Outcome::default();
+        outcome
+            .notes
+            .extend(super::orientation_notes(&input.mesh, false, false));
         let (wa, wb) = (
             weights_param(params, "weights")?,
             weights_param(params, "compare")?,

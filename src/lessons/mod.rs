@@ -198,6 +198,35 @@ pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     (value, start.elapsed().as_secs_f64())
 }
 
+/// What the mesh's health means for normals and signs, as notes: an inside-out closed
+/// mesh (consistently oriented but with negative volume: its faces are clockwise seen
+/// from outside) flips every normal and sign; an open or non-manifold one leaves the
+/// pseudonormal and ray signs without a surface to stand on (`fragile_sign`: the run
+/// uses one of those, say so).
+pub(crate) fn orientation_notes(mesh: &TriMesh, signs: bool, fragile_sign: bool) -> Vec<String> {
+    let report = crate::mesh::health_report(mesh);
+    let mut notes = Vec::new();
+    if report.is_closed && report.is_oriented && report.volume < 0.0 {
+        notes.push(format!(
+            "the mesh is inside out: it is closed and consistently oriented, but its signed volume is {:.4e} < 0 (faces clockwise seen from outside), so normals point inward{}; reverse every face's corner order",
+            report.volume,
+            if signs { " and inside and outside swap" } else { "" }
+        ));
+    } else if fragile_sign && !(report.is_closed && report.is_oriented) {
+        let why = if report.non_manifold_edges > 0 {
+            format!("{} non-manifold edges", report.non_manifold_edges)
+        } else if report.boundary_edges > 0 {
+            format!("{} boundary edges (holes)", report.boundary_edges)
+        } else {
+            "inconsistently oriented faces".to_owned()
+        };
+        notes.push(format!(
+            "the mesh is not a closed, consistently oriented surface ({why}): pseudonormal, parity and vote signs are unreliable on it; the winding number (sign=winding or fast-winding) still works"
+        ));
+    }
+    notes
+}
+
 /// The shared `weights` parameter.
 pub(crate) const WEIGHTS_PARAM: ParamSpec = ParamSpec {
     id: "weights",

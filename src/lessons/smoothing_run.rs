@@ -47,6 +47,12 @@ pub(crate) fn run_smoothing(
             smoother.laplacian().fallback_rows()
         ));
     }
+    let boundary = crate::mesh::health_report(mesh).boundary_edges;
+    if boundary > 0 {
+        outcome.notes.push(format!(
+            "the mesh has {boundary} boundary edges: the umbrella operator pulls an open boundary inward (a boundary vertex has neighbours on one side only), and the volume of an open mesh means nothing (the volume figures are only meaningful for closed meshes)"
+        ));
+    }
     let mut positions = mesh.positions().to_vec();
     let measure_every = (mesh.vertex_count() * iterations)
         .div_ceil(MEASURED_VERTEX_ITERATIONS)
@@ -154,6 +160,22 @@ pub(crate) fn describe_smoothing(
         .push(per_iteration("bbox_diagonal", "bbox_diagonal", |m| {
             m.bbox_diagonal
         }));
+    // The principal spreads, on a log axis: a shape that flattens before it shrinks
+    // shows its smallest spread falling first.
+    for (name, f) in [
+        (
+            "spread_major",
+            (|m: &Measures| m.spreads[0]) as fn(&Measures) -> f64,
+        ),
+        ("spread_middle", |m: &Measures| m.spreads[1]),
+        ("spread_minor", |m: &Measures| m.spreads[2]),
+    ] {
+        outcome
+            .series
+            .push(per_iteration(name, "spread", f).with_log_y());
+    }
+    outcome.metric("spread_major_final", last.spreads[0], "units");
+    outcome.metric("spread_minor_final", last.spreads[2], "units");
 
     if let Some(i) = run.positions.iter().position(|p| !p.is_finite()) {
         return Err(LessonError::Diverged(format!(
