@@ -39,8 +39,10 @@ pub fn diverging(s: f32) -> [f32; 3] {
     std::array::from_fn(|i| a[i] + (b[i] - a[i]) * t)
 }
 
-/// The range a colour map spans for `values`: [min, max] for magnitudes, ±max|v| for
-/// signed data (so 0 is white). Non-finite values are ignored.
+/// The range a colour map spans for `values`: [min, max] for magnitudes; for signed
+/// data [min, max] widened to hold 0, each side of 0 scaled to its own extreme (so 0
+/// is white, the deepest inside value full red and the farthest outside full blue,
+/// however unequal they are). Non-finite values are ignored.
 pub fn value_range(values: &[f64], signed: bool) -> (f64, f64) {
     let finite = values.iter().copied().filter(|v| v.is_finite());
     let (lo, hi) = finite.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
@@ -50,8 +52,7 @@ pub fn value_range(values: &[f64], signed: bool) -> (f64, f64) {
         return (0.0, 1.0);
     }
     if signed {
-        let m = lo.abs().max(hi.abs()).max(f64::MIN_POSITIVE);
-        (-m, m)
+        (lo.min(-f64::MIN_POSITIVE), hi.max(f64::MIN_POSITIVE))
     } else if hi > lo {
         (lo, hi)
     } else {
@@ -66,7 +67,10 @@ pub fn color(map: Colormap, value: f64, range: (f64, f64)) -> [f32; 3] {
     }
     match map {
         Colormap::Viridis => viridis(((value - range.0) / (range.1 - range.0)) as f32),
-        Colormap::Diverging => diverging((value / range.1.abs().max(f64::MIN_POSITIVE)) as f32),
+        Colormap::Diverging => {
+            let side = if value < 0.0 { -range.0 } else { range.1 };
+            diverging((value / side.max(f64::MIN_POSITIVE)) as f32)
+        }
     }
 }
 
@@ -81,7 +85,14 @@ mod tests {
         assert!(dark[2] > dark[1] && bright[0] > 0.9 && bright[1] > 0.85);
         assert_eq!(diverging(0.0), [0.97, 0.97, 0.97]);
         assert!(diverging(-1.0)[0] > 0.7 && diverging(1.0)[2] > 0.7);
-        assert_eq!(value_range(&[-2.0, 1.0], true), (-2.0, 2.0));
+        // Each side to its own extreme: −9.6 is as red as 55.9 is blue.
+        let range = value_range(&[-9.6, 55.9], true);
+        assert_eq!(range, (-9.6, 55.9));
+        assert_eq!(color(Colormap::Diverging, -9.6, range), diverging(-1.0));
+        assert_eq!(color(Colormap::Diverging, 55.9, range), diverging(1.0));
+        assert_eq!(color(Colormap::Diverging, -4.8, range), diverging(-0.5));
+        let only_positive = value_range(&[1.0, 2.0], true);
+        assert!(only_positive.0 < 0.0 && only_positive.1 == 2.0);
         assert_eq!(value_range(&[3.0, 3.0], false), (3.0, 4.0));
         assert_eq!(color(Colormap::Viridis, f64::NAN, (0.0, 1.0)), [0.5; 3]);
     }

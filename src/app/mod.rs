@@ -599,6 +599,7 @@ impl GeolabApp {
             (Key::S, &mut flags.solid),
             (Key::A, &mut flags.axes),
             (Key::P, &mut flags.points),
+            (Key::C, &mut flags.cut),
         ] {
             if pressed(key) {
                 *flag = !*flag;

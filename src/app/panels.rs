@@ -546,6 +546,10 @@ impl GeolabApp {
             ui.checkbox(&mut flags.wireframe, "wireframe (W)");
             ui.checkbox(&mut flags.points, "points (P)");
             ui.checkbox(&mut flags.axes, "axes (A)");
+            if self.viewport.can_cut() {
+                ui.checkbox(&mut self.viewport.flags.cut, "cut at plane (C)")
+                    .on_hover_text("cut the mesh open at the plane of samples, on your side");
+            }
             if ui.button("Fit (F)").clicked() {
                 self.viewport.fit();
             }

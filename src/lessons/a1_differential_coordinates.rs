@@ -184,11 +184,19 @@ impl Lesson for DifferentialCoordinates {
             }),
             world_from_body: crate::math::DMat4::IDENTITY,
         });
+        // True length, unless the longest δ would reach past one and a half mean
+        // edges: then shorter, so that neighbouring arrows do not cross into a tangle
+        // (the view's arrow slider scales them).
+        let scale = if max > 0.0 {
+            (1.5 * edge_length_mean / max).min(1.0)
+        } else {
+            1.0
+        };
         outcome.scene.arrows.push(Arrows {
             name: "δ".into(),
             origins: mesh.positions().to_vec(),
             vectors: delta,
-            scale: 1.0,
+            scale,
         });
         if let Some(positions) = output_positions {
             outcome.output_mesh = Some(Arc::new(mesh.with_positions(positions)?));

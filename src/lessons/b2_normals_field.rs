@@ -226,7 +226,9 @@ impl Lesson for NormalsField {
             name: format!("normals ({})", wa.id()),
             origins: shown.iter().map(|&i| mesh.positions()[i]).collect(),
             vectors: shown.iter().map(|&i| normals[i]).collect(),
-            scale: 2.0 * edge,
+            // Shorter than an edge: every vertex has one, and longer arrows bury the
+            // mesh (the view's arrow slider lengthens them).
+            scale: 0.8 * edge,
         });
 
         if params.flag("gradient") {

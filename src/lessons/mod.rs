@@ -24,7 +24,7 @@ pub use b1_signed_distance::SignedDistance;
 pub use b2_normals_field::NormalsField;
 pub use outcome::{
     Animation, Arrows, LineSet, Marker, Metric, MetricKind, Outcome, PoseKey, SamplePlane, Scene,
-    SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars,
+    SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars, readable_number,
 };
 pub use params::{ParamError, ParamKind, ParamSpec, Params, Value};
 pub use probe::{LessonState, Probe, ProbePoint, ProbeRow, pick_plane_sample};

@@ -116,8 +116,14 @@ fn group_digits(v: f64) -> String {
     if v < 0.0 { format!("-{out}") } else { out }
 }
 
-/// 4 significant digits; plain for 1e-3 ≤ |x| < 1e6 (trailing zeros kept: they say
-/// the precision), scientific otherwise; 0 as `0`.
+/// A number for a person at a glance: 4 significant digits; plain for
+/// 1e-3 ≤ |x| < 1e6 (trailing zeros kept: they say the precision), scientific
+/// otherwise; 0 as `0` (what [`Metric::display`] shows for a real).
+pub fn readable_number(v: f64) -> String {
+    format_real(v)
+}
+
+/// See [`readable_number`].
 fn format_real(v: f64) -> String {
     if v == 0.0 {
         return "0".to_owned();

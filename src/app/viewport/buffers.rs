@@ -39,6 +39,9 @@ pub struct GeometryObject {
     pub edges: Vec<u32>,
     /// Whether `vertices` are pairs of line end points.
     pub is_lines: bool,
+    /// Drawn filled whatever the solid / wireframe / points toggles say (planes of
+    /// samples: their colours are the data).
+    pub always_filled: bool,
     /// Index into `Scene::meshes` whose pose this object follows.
     pub scene_mesh: Option<usize>,
     /// Placement when no animation moves it.
@@ -52,6 +55,7 @@ impl Default for GeometryObject {
             triangles: Vec::new(),
             edges: Vec::new(),
             is_lines: false,
+            always_filled: false,
             scene_mesh: None,
             world_from_body: glam::Mat4::IDENTITY,
         }
@@ -69,6 +73,9 @@ pub struct SceneGeometry {
     pub bounds: Option<Aabb>,
     /// The colour bar: name, range, map.
     pub colorbar: Option<(String, (f64, f64), Colormap)>,
+    /// A point and the unit normal of the first plane of samples (where the lesson's
+    /// mesh can be cut open).
+    pub cut_plane: Option<([f32; 3], [f32; 3])>,
 }
 
 /// Display settings that change the geometry (not just the camera).
@@ -152,6 +159,7 @@ fn mesh_object(
         triangles: mesh.faces().iter().flatten().copied().collect(),
         edges,
         is_lines: false,
+        always_filled: false,
         scene_mesh,
         world_from_body: glam::Mat4::IDENTITY,
     }
@@ -195,7 +203,13 @@ pub fn build_geometry(scene: &Scene, settings: &GeometrySettings) -> SceneGeomet
             out.colorbar = Some((plane.name.clone(), range, map));
         }
         let normal = f32x3(plane.u.cross(plane.v).normalize_or_zero());
-        let mut object = GeometryObject::default();
+        if out.cut_plane.is_none() && normal != [0.0; 3] {
+            out.cut_plane = Some((f32x3(plane.origin), normal));
+        }
+        let mut object = GeometryObject {
+            always_filled: true,
+            ..Default::default()
+        };
         for j in 0..nv {
             for i in 0..nu {
                 let p = plane.origin

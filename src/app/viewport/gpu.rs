@@ -22,6 +22,8 @@ struct Uniforms {
     world_from_body: [[f32; 4]; 4],
     override_color: [f32; 4],
     eye: [f32; 4],
+    /// xyz: normal, w: offset; fragments with n · x > w are discarded (all 0: none).
+    clip_plane: [f32; 4],
 }
 
 /// One drawable: triangles with their edges and points, or a set of lines.
@@ -31,6 +33,8 @@ struct GpuObject {
     triangles: Option<(wgpu::Buffer, u32)>,
     edges: Option<(wgpu::Buffer, u32)>,
     is_lines: bool,
+    always_filled: bool,
+    scene_mesh: Option<usize>,
     solid: (wgpu::Buffer, wgpu::BindGroup),
     wire: (wgpu::Buffer, wgpu::BindGroup),
 }
@@ -62,6 +66,8 @@ pub struct FrameParams {
     pub points: bool,
     /// Draw the axes (an object flagged as axes in the geometry).
     pub axes: bool,
+    /// Cut the first scene mesh's objects away where n · x > w (`[n, w]`).
+    pub cut: Option<[f32; 4]>,
     /// Background colour (sRGB).
     pub background: [f32; 3],
     /// Version of the uploaded geometry.
@@ -312,6 +318,8 @@ impl ViewportResources {
                 triangles: index_buffer(&o.triangles, "geolab triangles"),
                 edges: index_buffer(&o.edges, "geolab edges"),
                 is_lines: o.is_lines,
+                always_filled: o.always_filled,
+                scene_mesh: o.scene_mesh,
                 solid: uniform("geolab solid uniforms"),
                 wire: uniform("geolab wire uniforms"),
             })
@@ -380,7 +388,11 @@ impl ViewportResources {
 
     fn render(&self, queue: &wgpu::Queue, encoder: &mut wgpu::CommandEncoder, frame: &FrameParams) {
         let Some(targets) = &self.targets else { return };
-        let write = |buffer: &wgpu::Buffer, model: Mat4, override_color: [f32; 4], lit: bool| {
+        let write = |buffer: &wgpu::Buffer,
+                     model: Mat4,
+                     override_color: [f32; 4],
+                     lit: bool,
+                     clip_plane: [f32; 4]| {
             let u = Uniforms {
                 clip_from_world: frame.clip_from_world.to_cols_array_2d(),
                 world_from_body: model.to_cols_array_2d(),
@@ -391,13 +403,20 @@ impl ViewportResources {
                     frame.eye[2],
                     if lit { 1.0 } else { 0.0 },
                 ],
+                clip_plane,
             };
             queue.write_buffer(buffer, 0, bytemuck::bytes_of(&u));
         };
         for (i, o) in self.objects.iter().enumerate() {
             let model = frame.models.get(i).copied().unwrap_or(Mat4::IDENTITY);
-            write(&o.solid.0, model, [0.0; 4], !o.is_lines);
-            write(&o.wire.0, model, [0.08, 0.08, 0.1, 1.0], false);
+            // Only the lesson's own mesh (scene mesh 0) is cut, not the planes and
+            // the other views.
+            let clip = match (frame.cut, o.scene_mesh) {
+                (Some(plane), Some(0)) => plane,
+                _ => [0.0; 4],
+            };
+            write(&o.solid.0, model, [0.0; 4], !o.is_lines, clip);
+            write(&o.wire.0, model, [0.08, 0.08, 0.1, 1.0], false, clip);
         }
         let [r, g, b] = frame.background.map(|c| f64::from(c).powf(1.0));
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -434,11 +453,14 @@ impl ViewportResources {
                 pass.draw(0..o.vertex_count, 0..1);
                 continue;
             }
-            if let (true, Some((buffer, count))) = (frame.solid, &o.triangles) {
+            if let (true, Some((buffer, count))) = (frame.solid || o.always_filled, &o.triangles) {
                 pass.set_pipeline(&self.mesh_pipeline);
                 pass.set_bind_group(0, &o.solid.1, &[]);
                 pass.set_index_buffer(buffer.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..*count, 0, 0..1);
+            }
+            if o.always_filled {
+                continue;
             }
             if let (true, Some((buffer, count))) = (frame.wireframe, &o.edges) {
                 pass.set_pipeline(&self.line_pipeline);

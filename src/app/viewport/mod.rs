@@ -18,6 +18,7 @@ use crate::lessons::{Animation, Scene};
 
 /// What to draw and how (the `W`, `S`, `A` toggles and friends).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct DisplayFlags {
     /// Filled, lit triangles.
     pub solid: bool,
@@ -27,6 +28,9 @@ pub struct DisplayFlags {
     pub points: bool,
     /// World axes at the origin (x red, y green, z blue).
     pub axes: bool,
+    /// Cut the lesson's mesh at the first plane of samples, on the camera's side, so
+    /// that the mesh does not hide the plane (`C`).
+    pub cut: bool,
 }
 
 impl Default for DisplayFlags {
@@ -36,6 +40,7 @@ impl Default for DisplayFlags {
             wireframe: false,
             points: false,
             axes: false,
+            cut: true,
         }
     }
 }
@@ -91,6 +96,27 @@ impl Default for Viewport {
 }
 
 impl Viewport {
+    /// Whether the scene has a plane to cut the mesh at (the `C` toggle means something).
+    pub fn can_cut(&self) -> bool {
+        self.geometry.cut_plane.is_some()
+    }
+
+    /// The half-space to cut away, `n · x > w` with n towards the eye (None: no cut).
+    fn cut_plane(&self) -> Option<[f32; 4]> {
+        let (point, normal) = self.geometry.cut_plane?;
+        if !self.flags.cut {
+            return None;
+        }
+        let (point, normal) = (glam::Vec3::from(point), glam::Vec3::from(normal));
+        let eye = self.camera.eye();
+        let n = if (eye - point).dot(normal) >= 0.0 {
+            normal
+        } else {
+            -normal
+        };
+        Some([n.x, n.y, n.z, n.dot(point)])
+    }
+
     /// Shows a new scene; `fit` also moves the camera to frame it.
     pub fn set_scene(&mut self, scene: &Scene, fit: bool) {
         self.geometry = build_geometry(scene, &self.settings);
@@ -243,6 +269,7 @@ impl Viewport {
             wireframe: self.flags.wireframe,
             points: self.flags.points,
             axes: self.flags.axes,
+            cut: self.cut_plane(),
             background: [0.11, 0.12, 0.14],
             geometry_version: self.version,
         };
@@ -303,14 +330,26 @@ fn colorbar_ui(ui: &egui::Ui, viewport: Rect, name: &str, range: (f64, f64), map
     };
     text(
         bar.left_top() + egui::vec2(-4.0, 0.0),
-        format!("{:.3e}", range.1),
+        crate::lessons::readable_number(range.1),
         egui::Align2::RIGHT_TOP,
     );
     text(
         bar.left_bottom() + egui::vec2(-4.0, 0.0),
-        format!("{:.3e}", range.0),
+        crate::lessons::readable_number(range.0),
         egui::Align2::RIGHT_BOTTOM,
     );
+    // Where 0 sits on a diverging bar (each side has its own scale).
+    if map == Colormap::Diverging && range.0 < 0.0 && range.1 > 0.0 {
+        let t = (range.1 / (range.1 - range.0)) as f32;
+        let y = bar.top() + bar.height() * t;
+        if y - bar.top() > 14.0 && bar.bottom() - y > 14.0 {
+            text(
+                egui::pos2(bar.left() - 4.0, y),
+                "0".to_owned(),
+                egui::Align2::RIGHT_CENTER,
+            );
+        }
+    }
     text(
         bar.center_top() + egui::vec2(0.0, -4.0),
         name.to_owned(),

@@ -10,6 +10,8 @@ struct Uniforms {
     override_color: vec4<f32>,
     // xyz: eye position (world); w: 1 to light, 0 to draw unlit (lines, points).
     eye: vec4<f32>,
+    // xyz: normal, w: offset; fragments with dot(n, x) > w are cut away (all 0: none).
+    clip_plane: vec4<f32>,
 };
 
 @group(0) @binding(0) var<uniform> u: Uniforms;
@@ -48,6 +50,9 @@ fn to_srgb(c: vec3<f32>) -> vec3<f32> {
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    if (any(u.clip_plane.xyz != vec3<f32>(0.0)) && dot(u.clip_plane.xyz, in.world) > u.clip_plane.w) {
+        discard;
+    }
     if (u.eye.w < 0.5) {
         return in.color;
     }
