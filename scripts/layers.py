@@ -40,7 +40,7 @@ LAYERS = {
             "neural", "lessons", "report", "app"],
 }
 # Root-level re-exports (lib.rs `pub use`) and the module they belong to.
-REEXPORTS = {"write_atomic": "atomic"}
+REEXPORTS = {"write_atomic": "atomic", "output_kind": "atomic", "OutputKind": "atomic"}
 EXEMPT = {"lib.rs", "main.rs"}  # the crate root: it names every module
 
 RAW_STRING = re.compile(r'[bc]?r(#*)"')  # r"..", r#".."#, br"..", cr".."

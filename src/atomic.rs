@@ -1,21 +1,95 @@
-//! Atomic file writes: write beside the target, then rename, so an interrupted export
-//! never leaves a half-written file where a good one was.
+//! Output files that are written safely. A regular file is written atomically: to a
+//! temporary file beside it, which replaces it only once everything was written and
+//! flushed, so an interrupted export never leaves a half-written file where a good one
+//! was. A symbolic link is followed (its target is replaced, the link stays); anything
+//! that is not a regular file (a pipe, `/dev/stdout`, a character device) is written
+//! straight through and never replaced; `-` is standard output.
 
-use std::fs::File;
+use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Writes `path` through `write`, atomically: the data goes to a temporary file in the
-/// same folder, which replaces `path` only once everything was written and flushed.
+/// How an output path will be written.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum OutputKind {
+    /// Standard output (`-`).
+    Stdout,
+    /// A regular file, new or replaced atomically: the resolved path (links followed).
+    File(PathBuf),
+    /// Something else that exists (a pipe, a device): written straight through.
+    Stream(PathBuf),
+}
+
+impl OutputKind {
+    /// Whether rewriting it would append rather than replace (a stream or stdout).
+    pub fn is_stream(&self) -> bool {
+        !matches!(self, Self::File(_))
+    }
+}
+
+/// The path a chain of symbolic links ends at (the path itself when it is not a link;
+/// a dangling link's target, which will be created).
+fn resolve_links(path: &Path) -> std::io::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&p)?;
+                p = if target.is_absolute() {
+                    target
+                } else {
+                    p.parent().unwrap_or(Path::new(".")).join(target)
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(std::io::Error::other(
+        "too many levels of symbolic links (a loop?)",
+    ))
+}
+
+/// How `path` will be written (see the module docs); an error for a folder, or a link
+/// loop. Commands call it before their work, so that a bad output fails at once.
+pub fn output_kind(path: &Path) -> std::io::Result<OutputKind> {
+    if path.as_os_str() == "-" {
+        return Ok(OutputKind::Stdout);
+    }
+    let target = resolve_links(path)?;
+    match std::fs::metadata(&target) {
+        Ok(m) if m.is_dir() => Err(std::io::Error::new(
+            std::io::ErrorKind::IsADirectory,
+            "it is a folder, not a file: name a file in it",
+        )),
+        Ok(m) if !m.is_file() => Ok(OutputKind::Stream(target)),
+        _ => Ok(OutputKind::File(target)),
+    }
+}
+
+/// Writes `path` through `write` (see the module docs for links, pipes, devices and
+/// `-`); a regular file atomically.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
-    let dir = match path.parent() {
+    let target = match output_kind(path)? {
+        OutputKind::Stdout => {
+            let mut w = BufWriter::new(std::io::stdout().lock());
+            write(&mut w)?;
+            return w.flush();
+        }
+        OutputKind::Stream(target) => {
+            let mut w = BufWriter::new(OpenOptions::new().write(true).open(target)?);
+            write(&mut w)?;
+            return w.flush();
+        }
+        OutputKind::File(target) => target,
+    };
+    let dir = match target.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let name = path
+    let name = target
         .file_name()
         .ok_or_else(|| std::io::Error::other("the path names no file"))?;
     let tmp = dir.join(format!(
@@ -28,7 +102,7 @@ pub fn write_atomic(
         write(&mut w)?;
         w.flush()?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, &target)
     })();
     if result.is_err() {
         // Best effort: the temporary file is ours and useless now.
@@ -53,5 +127,55 @@ mod tests {
         assert!(err.is_err());
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "good");
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn links_are_followed_and_streams_written_through() {
+        let dir = tempfile::tempdir().unwrap();
+        let target = dir.path().join("real.csv");
+        std::fs::write(&target, "old").unwrap();
+        let link = dir.path().join("link.csv");
+        std::os::unix::fs::symlink("real.csv", &link).unwrap();
+        write_atomic(&link, |w| w.write_all(b"new")).unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "new");
+        // A dangling link: its target is created, the link kept.
+        let dangling = dir.path().join("dangling.csv");
+        std::os::unix::fs::symlink("made.csv", &dangling).unwrap();
+        write_atomic(&dangling, |w| w.write_all(b"made")).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(dir.path().join("made.csv")).unwrap(),
+            "made"
+        );
+        assert!(
+            std::fs::symlink_metadata(&dangling)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        // A device is written through, not replaced.
+        let null = Path::new("/dev/null");
+        assert_eq!(
+            output_kind(null).unwrap(),
+            OutputKind::Stream(null.to_owned())
+        );
+        write_atomic(null, |w| w.write_all(b"gone")).unwrap();
+        assert!(!std::fs::metadata(null).unwrap().is_file());
+        // A folder is refused; `-` is standard output.
+        assert!(write_atomic(dir.path(), |w| w.write_all(b"x")).is_err());
+        assert_eq!(output_kind(Path::new("-")).unwrap(), OutputKind::Stdout);
+        // Nothing but the files named above was left in the folder.
+        let mut names: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["dangling.csv", "link.csv", "made.csv", "real.csv"]);
     }
 }

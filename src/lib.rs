@@ -36,4 +36,4 @@ pub mod report;
 pub mod sdf;
 pub mod spatial;
 
-pub use atomic::write_atomic;
+pub use atomic::{OutputKind, output_kind, write_atomic};

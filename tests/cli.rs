@@ -502,3 +502,308 @@ fn shipped_assets_are_the_builtin_meshes() {
         );
     }
 }
+
+// ---- Hostile input: every defect of the hostile-input review through the binary ----
+
+/// Unbounded reads: an endless or binary input is refused at its first line.
+#[test]
+fn endless_and_binary_inputs_are_refused_at_once() {
+    let o = geolab(&["info", "/dev/zero"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("/dev/zero:1") && stderr(&o).contains("NUL"),
+        "{}",
+        stderr(&o)
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let o = geolab(&[
+        "sdf",
+        "builtin:cube",
+        "--points",
+        "/dev/zero",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("NUL"), "{}", stderr(&o));
+    assert!(!out.exists());
+}
+
+/// Outputs: a link is followed and kept, a device is written through, `-` is stdout.
+#[cfg(unix)]
+#[test]
+fn outputs_respect_links_devices_and_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let real = dir.path().join("real.csv");
+    std::fs::write(&real, "old").unwrap();
+    let link = dir.path().join("link.csv");
+    std::os::unix::fs::symlink(&real, &link).unwrap();
+    let sdf = |out: &str| {
+        geolab(&[
+            "sdf",
+            "builtin:cube",
+            "--plane",
+            "y=0",
+            "--resolution",
+            "10",
+            "--out",
+            out,
+        ])
+    };
+    let o = sdf(link.to_str().unwrap());
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert!(
+        std::fs::read_to_string(&real)
+            .unwrap()
+            .starts_with("x,y,z,sdf")
+    );
+    let o = sdf("/dev/null");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
+    let o = sdf("-");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = stdout(&o);
+    assert!(csv.starts_with("x,y,z,sdf"), "{csv}");
+    assert_eq!(csv.lines().count(), 1 + 100);
+    assert!(
+        stderr(&o).contains("100 queries"),
+        "the summary goes to stderr"
+    );
+}
+
+/// No non-finite result with exit 0: planes and meshes whose squares overflow are
+/// refused up front; a one-point mesh's relative difference is 0, not NaN.
+#[test]
+fn overflowing_inputs_are_refused_not_written_as_infinity() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let o = geolab(&[
+        "sdf",
+        "builtin:cube",
+        "--plane",
+        "y=1e300",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("1e300") && !out.exists(),
+        "{}",
+        stderr(&o)
+    );
+    let huge = dir.path().join("huge.obj");
+    std::fs::write(&huge, "v 0 0 0\nv 1e200 0 0\nv 0 1e200 0\nf 1 2 3\n").unwrap();
+    let o = geolab(&["info", huge.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("huge.obj:2") && stderr(&o).contains("too large"),
+        "{}",
+        stderr(&o)
+    );
+    // One degenerate triangle (all three corners at one point).
+    let point = dir.path().join("point.obj");
+    std::fs::write(&point, "v 1 1 1\nv 1 1 1\nv 1 1 1\nf 1 2 3\n").unwrap();
+    let bench = dir.path().join("bench.csv");
+    let o = geolab(&[
+        "bench",
+        "sdf",
+        point.to_str().unwrap(),
+        "--queries",
+        "50",
+        "--repeats",
+        "1",
+        "--out",
+        bench.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&bench).unwrap();
+    assert!(
+        !text.to_lowercase().contains("nan") && !text.contains("inf"),
+        "{text}"
+    );
+}
+
+/// Vertex lines take 3, 4 or 6 numbers; a lone CR ends a line.
+#[test]
+fn lenient_vertex_lines_are_refused_and_cr_files_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.obj");
+    std::fs::write(&bad, "v 0 0 0 garbage\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let o = geolab(&["info", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("bad.obj:1"), "{}", stderr(&o));
+    let cr = dir.path().join("cr.obj");
+    std::fs::write(&cr, "v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r").unwrap();
+    let r = json(&geolab(&["info", cr.to_str().unwrap(), "--json"]));
+    assert_eq!(r["faces"], 1);
+}
+
+/// Two --vary for one key are refused.
+#[test]
+fn a_key_varied_twice_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("s.csv");
+    let o = geolab(&[
+        "sweep",
+        "a2",
+        "--vary",
+        "lambda=0.1,0.2",
+        "--vary",
+        "lambda=0.3",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("given twice"), "{}", stderr(&o));
+    assert!(!csv.exists());
+}
+
+/// A run's folder holds that run's files only, and the README's list is true per lesson.
+#[test]
+fn a_run_folder_holds_only_its_own_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let o = geolab(&[
+        "run",
+        "a2",
+        "--mesh",
+        "builtin:icosphere:2",
+        "--set",
+        "iterations=2",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join("mesh.obj").exists() && dir.path().join("series-volume.csv").exists());
+    // A file of the user's own, not listed by any run: it must survive.
+    std::fs::write(dir.path().join("notes.txt"), "mine").unwrap();
+    let o = geolab(&[
+        "run",
+        "b1",
+        "--mesh",
+        "builtin:cube",
+        "--set",
+        "resolution=10",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["notes.txt", "run.json", "samples.csv"]);
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("run.json")).unwrap())
+            .unwrap();
+    assert_eq!(run["files"], serde_json::json!(["run.json", "samples.csv"]));
+    // A run.json that lists a path outside the folder is refused, and nothing removed.
+    std::fs::write(
+        dir.path().join("run.json"),
+        r#"{"files": ["../outside.txt", "samples.csv"]}"#,
+    )
+    .unwrap();
+    let o = geolab(&["run", "a1", "--mesh", "builtin:icosphere:1", "--out", d]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("../outside.txt"), "{}", stderr(&o));
+    assert!(dir.path().join("samples.csv").exists());
+}
+
+/// Messages: an OS error once, counts in the singular when one.
+#[test]
+fn messages_say_things_once_and_in_good_grammar() {
+    let o = geolab(&["info", "/no/such/mesh.obj"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert_eq!(e.matches("No such file").count(), 1, "{e}");
+    assert!(e.contains("/no/such/mesh.obj"), "{e}");
+    let dir = tempfile::tempdir().unwrap();
+    let points = dir.path().join("p.csv");
+    std::fs::write(&points, "x,y,z\n0.1,0.2,0.3\n").unwrap();
+    let out = dir.path().join("o.csv");
+    let o = geolab(&[
+        "sdf",
+        "builtin:cube",
+        "--points",
+        points.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("wrote 1 row to"), "{}", stderr(&o));
+}
+
+/// Outputs are checked before the work: a folder as --out fails at once.
+#[test]
+fn outputs_are_checked_before_the_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path().to_str().unwrap();
+    let start = std::time::Instant::now();
+    let o = geolab(&[
+        "bench",
+        "sdf",
+        "builtin:bumpy",
+        "--queries",
+        "1000000",
+        "--out",
+        d,
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("folder"), "{}", stderr(&o));
+    // Nothing was measured: no CSV row was printed.
+    assert!(!stderr(&o).contains("bvh,"), "{}", stderr(&o));
+    assert!(start.elapsed().as_secs() < 30);
+    let o = geolab(&[
+        "sdf",
+        "builtin:cube",
+        "--grid",
+        "4",
+        "--out",
+        "/no/such/folder/o.csv",
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+}
+
+/// Signs that are unreliable on a bad mesh come with a warning and a suggestion.
+#[test]
+fn fragile_signs_on_an_open_mesh_are_warned_about() {
+    let dir = tempfile::tempdir().unwrap();
+    let open = dir.path().join("open.obj");
+    // A tetrahedron without its last face.
+    std::fs::write(
+        &open,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\n",
+    )
+    .unwrap();
+    let out = dir.path().join("o.csv");
+    let run = |sign: &str| {
+        geolab(&[
+            "sdf",
+            open.to_str().unwrap(),
+            "--grid",
+            "3",
+            "--sign",
+            sign,
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    let o = run("pseudonormal");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("warning") && stderr(&o).contains("winding"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run("winding");
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}

@@ -758,9 +758,39 @@ pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
             Ok(Box::new(app))
         }),
     )
-    .map_err(|e| anyhow::anyhow!("cannot open the window: {e}"))?;
+    .map_err(|e| window_error(&e.to_string()))?;
     let code = exit_code.lock().map_or(1, |c| *c);
     Ok(code)
+}
+
+/// What to tell a user whose window did not open: the display it tried, what the
+/// system said (without the source paths winit puts in its messages), and what to do.
+fn window_error(message: &str) -> anyhow::Error {
+    // "os error at /root/.cargo/registry/…/mod.rs:788: Failed to open …" → the reason.
+    let mut said = message.to_owned();
+    while let Some(at) = said.find(" at /") {
+        let rest = &said[at + 4..];
+        let Some(end) = rest.find(".rs:") else { break };
+        let after = &rest[end + 4..];
+        let digits = after.chars().take_while(char::is_ascii_digit).count();
+        let tail = after[digits..]
+            .trim_start_matches(':')
+            .trim_start()
+            .to_owned();
+        said = format!("{}: {tail}", &said[..at]);
+    }
+    let display = ["WAYLAND_DISPLAY", "DISPLAY"]
+        .iter()
+        .find_map(|v| {
+            std::env::var(v)
+                .ok()
+                .filter(|s| !s.is_empty())
+                .map(|s| format!("{v}={s}"))
+        })
+        .unwrap_or_else(|| "no display".to_owned());
+    anyhow::anyhow!(
+        "cannot open the window on {display} ({said}). Is a display server running there? Start one (for example `Xvfb :99 &` and DISPLAY=:99), or use the command line: `geolab list`, `geolab run a3 --mesh builtin:bumpy`"
+    )
 }
 
 /// Checks lesson, step and parameters the way the app will apply them.
@@ -876,6 +906,17 @@ mod tests {
         }
         assert!(h.state().outcome().is_some());
         assert!(h.state().held_run().is_none());
+    }
+
+    #[test]
+    fn window_errors_name_the_display_not_a_source_path() {
+        let e = window_error(
+            "winit EventLoopError: os error at /root/.cargo/registry/src/x/winit-0.30.13/src/platform_impl/linux/mod.rs:788: Failed to open connection to X server",
+        )
+        .to_string();
+        assert!(!e.contains(".rs:") && !e.contains("/root/.cargo"), "{e}");
+        assert!(e.contains("Failed to open connection to X server"), "{e}");
+        assert!(e.contains("Xvfb") && e.contains("geolab run"), "{e}");
     }
 
     #[test]

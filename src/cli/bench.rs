@@ -139,6 +139,9 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
             let weights = Weights::from_id(weights).ok_or_else(|| {
                 anyhow::anyhow!("--weights must be uniform or cotangent, got `{weights}`")
             })?;
+            if let Some(path) = out {
+                super::check_output(path)?;
+            }
             let rows = bench_smooth(mesh, *iterations, weights)?;
             let text = bench_csv(&rows);
             print!("{text}");

@@ -133,13 +133,73 @@ pub fn main() -> ExitCode {
     match run_command(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::Input(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", describe(&e));
             ExitCode::from(2)
         }
         Err(Failure::Output(e)) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error: {}", describe(&e));
             ExitCode::from(1)
         }
+    }
+}
+
+/// An error and its causes on one line, each cause once: a library error that already
+/// printed its source (`cannot read a.obj: No such file`) is not followed by that
+/// source again.
+pub(crate) fn describe(e: &anyhow::Error) -> String {
+    let mut text = String::new();
+    for cause in e.chain() {
+        let part = cause.to_string();
+        if text.contains(&part) {
+            continue;
+        }
+        if !text.is_empty() {
+            text.push_str(": ");
+        }
+        text.push_str(&part);
+    }
+    text
+}
+
+/// An output path for messages: absolute, or "standard output" for `-`.
+pub(crate) fn shown_path(path: &std::path::Path) -> String {
+    if path.as_os_str() == "-" {
+        return "standard output".to_owned();
+    }
+    std::path::absolute(path)
+        .unwrap_or_else(|_| path.to_owned())
+        .display()
+        .to_string()
+}
+
+/// Checks an output file before any work: `-`, a pipe or device, or a file whose
+/// folder exists (a folder itself, a link loop or a missing folder fail now, with exit
+/// status 1, instead of after minutes of work).
+pub(crate) fn check_output(path: &std::path::Path) -> Result<crate::OutputKind, Failure> {
+    let shown = shown_path(path);
+    let kind = crate::output_kind(path)
+        .map_err(|e| Failure::Output(anyhow::anyhow!("cannot write {shown}: {e}")))?;
+    if let crate::OutputKind::File(target) = &kind {
+        let folder = target
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."));
+        if !folder.is_dir() {
+            return Err(Failure::Output(anyhow::anyhow!(
+                "cannot write {shown}: the folder {} does not exist (create it first)",
+                shown_path(folder)
+            )));
+        }
+    }
+    Ok(kind)
+}
+
+/// `n` and the noun, singular for 1 (`1 row`, `3 rows`).
+pub(crate) fn count_of(n: usize, noun: &str) -> String {
+    if n == 1 {
+        format!("1 {noun}")
+    } else {
+        format!("{n} {noun}s")
     }
 }
 

@@ -105,12 +105,18 @@ fn parse_plane(text: &str) -> anyhow::Result<(usize, f64)> {
         "z" => 2,
         other => bail!("--plane axis `{other}` must be x, y or z"),
     };
-    let offset: f64 = offset
-        .trim()
+    let text = offset.trim();
+    let offset: f64 = text
         .parse()
         .ok()
         .filter(|v: &f64| v.is_finite())
         .ok_or_else(|| anyhow!("--plane offset `{offset}` is not a finite number"))?;
+    if offset.abs() > sdf::MAX_COORDINATE {
+        bail!(
+            "--plane offset `{text}` is too far: squared distances overflow beyond ±{:e}; keep the plane within that",
+            sdf::MAX_COORDINATE
+        );
+    }
     Ok((axis, offset))
 }
 
@@ -167,14 +173,34 @@ fn write_samples(
 pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
     let method = parse_method(&args.method)?;
     let sign = parse_sign(&args.sign)?;
+    let output = super::check_output(&args.out)?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
     let q = queries(args, &mesh)?;
     check_work(q.len(), &mesh, method, sign)?;
+    // Signs that b1 teaches are unreliable on open or non-manifold meshes: say so.
+    if matches!(sign, Sign::Pseudonormal | Sign::RayParity | Sign::RayVote) {
+        for note in crate::lessons::orientation_notes(&mesh, true, true) {
+            eprintln!("warning: {note}");
+        }
+    }
     let (samples, timings) = with_threads(args.threads, || {
         sdf::signed_distance(&mesh, &q, method, sign)
     })?;
-    write_samples(&args.out, &q, &samples)
-        .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", args.out.display())))?;
+    // No non-finite distance is ever written with exit status 0.
+    if let Some((i, s)) = samples.iter().enumerate().find(|(_, s)| !s.sdf.is_finite()) {
+        return Err(Failure::Input(anyhow!(
+            "the distance at query {} ({}) is not finite ({}): the query is too far from the mesh for f64 squares; keep queries within ±1e150",
+            i + 1,
+            q[i],
+            s.sdf
+        )));
+    }
+    write_samples(&args.out, &q, &samples).map_err(|e| {
+        Failure::Output(anyhow!(
+            "cannot write {}: {e}",
+            super::shown_path(&args.out)
+        ))
+    })?;
     let total = timings.total_secs();
     let report = serde_json::json!({
         "build_secs": timings.build_secs,
@@ -184,13 +210,10 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
         "queries": q.len(),
         "queries_per_sec": q.len() as f64 / (timings.distance_secs + timings.sign_secs).max(1e-12),
     });
-    if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.into()))?
-        );
+    let summary = if args.json {
+        serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.into()))?
     } else {
-        println!(
+        format!(
             "{} queries on {} ({} faces), {} + {}: build {:.4} s, distance {:.4} s, sign {:.4} s",
             q.len(),
             args.mesh,
@@ -200,9 +223,19 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
             timings.build_secs,
             timings.distance_secs,
             timings.sign_secs
+        )
+    };
+    // The summary goes to standard output, unless the CSV does.
+    if output == crate::OutputKind::Stdout {
+        eprintln!("{summary}");
+    } else {
+        println!("{summary}");
+        eprintln!(
+            "wrote {} to {}",
+            super::count_of(q.len(), "row"),
+            super::shown_path(&args.out)
         );
     }
-    eprintln!("wrote {}", args.out.display());
     Ok(())
 }
 
@@ -270,6 +303,7 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
             anyhow!("--near must be from 0 to 1 (a fraction of the diagonal), got {band}").into(),
         );
     }
+    super::check_output(&args.out)?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
     for &method in &methods {
         for &sign in &signs {
@@ -322,15 +356,28 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
                 times[times.len() - 1],
                 q.len() as f64 / median.max(1e-12),
                 diff,
-                diff / diag
+                // A mesh of one point has no diagonal: no difference is 0 relative too.
+                if diff == 0.0 {
+                    0.0
+                } else {
+                    diff / diag.max(f64::MIN_POSITIVE)
+                }
             );
             eprint!("{line}");
             text.push_str(&line);
         }
     }
-    print!("{text}");
-    write_atomic(&args.out, |w| w.write_all(text.as_bytes()))
-        .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", args.out.display())))?;
-    eprintln!("wrote {}", args.out.display());
+    if args.out.as_os_str() != "-" {
+        print!("{text}");
+    }
+    write_atomic(&args.out, |w| w.write_all(text.as_bytes())).map_err(|e| {
+        Failure::Output(anyhow!(
+            "cannot write {}: {e}",
+            super::shown_path(&args.out)
+        ))
+    })?;
+    if args.out.as_os_str() != "-" {
+        eprintln!("wrote {}", super::shown_path(&args.out));
+    }
     Ok(())
 }

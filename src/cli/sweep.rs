@@ -130,7 +130,15 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
         .iter()
         .map(|v| parse_vary(v))
         .collect::<anyhow::Result<Vec<_>>>()?;
+    for (i, (key, _)) in axes.iter().enumerate() {
+        ensure_input(!axes[..i].iter().any(|(k, _)| k == key), || {
+            format!(
+                "--vary {key} is given twice: give one --vary per parameter, with all its values (e.g. --vary {key}=0.1,0.2,0.3)"
+            )
+        })?;
+    }
     let runs = grid(lesson.as_ref(), &base, &axes)?;
+    super::check_output(&args.out)?;
     let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref())?;
     let mut writer = SweepWriter::create(&args.out).map_err(|e| Failure::Output(e.into()))?;
 
@@ -159,7 +167,11 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
     }
     bar.finish_and_clear();
     writer.finish().map_err(|e| Failure::Output(e.into()))?;
-    eprintln!("wrote {} rows to {}", runs.len(), args.out.display());
+    eprintln!(
+        "wrote {} to {}",
+        super::count_of(runs.len(), "row"),
+        super::shown_path(&args.out)
+    );
     Ok(())
 }
 

@@ -60,8 +60,11 @@ pub enum MeshError {
         /// Number of vertices.
         vertices: usize,
     },
-    /// A vertex coordinate is NaN or infinite (in-memory construction).
-    #[error("vertex {vertex} has a non-finite coordinate {value:?}")]
+    /// A vertex coordinate is NaN, infinite, or beyond ±[`super::MAX_COORDINATE`]
+    /// (in-memory construction).
+    #[error(
+        "vertex {vertex} is at {value:?}: every coordinate must be a finite number within ±1e100 (squares and cubes of coordinates must not overflow)"
+    )]
     NonFinite {
         /// 0-based vertex index.
         vertex: usize,

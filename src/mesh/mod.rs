@@ -10,6 +10,7 @@ mod obj;
 mod ply;
 pub mod procedural;
 mod source;
+pub mod text;
 mod topology;
 mod trimesh;
 
@@ -21,4 +22,4 @@ pub use obj::{parse_obj, read_obj, write_obj};
 pub use ply::write_ply;
 pub use source::{BUILTIN_PREFIX, load_mesh};
 pub use topology::{HealthReport, Topology, health_report};
-pub use trimesh::TriMesh;
+pub use trimesh::{MAX_COORDINATE, TriMesh};

@@ -15,6 +15,8 @@ use std::path::Path;
 use crate::atomic::write_atomic;
 use crate::math::DVec3;
 
+use super::text::{Lines, NotText};
+use super::trimesh::MAX_COORDINATE;
 use super::{MeshError, TriMesh};
 
 /// OBJ statements that are valid but carry nothing geolab uses.
@@ -56,41 +58,97 @@ const IGNORED_STATEMENTS: &[&str] = &[
     "usemap",
 ];
 
-/// Reads an OBJ file (see the module docs for what is kept and how).
+/// Reads an OBJ file (see the module docs for what is kept and how), streaming: a file
+/// that is not text (a NUL byte, a line over a megabyte: `/dev/zero`, a binary file) is
+/// refused at its first bad line, never read into memory.
 pub fn read_obj(path: &Path) -> Result<TriMesh, MeshError> {
-    let bytes = std::fs::read(path).map_err(|source| MeshError::Io {
+    let io_error = |source| MeshError::Io {
         path: path.to_owned(),
         source,
-    })?;
-    parse_obj(&bytes, path)
+    };
+    let file = std::fs::File::open(path).map_err(io_error)?;
+    let mut lines = Lines::new(file);
+    let mut parser = ObjParser::new(path);
+    loop {
+        match lines.next_line() {
+            Ok(Some((line_no, raw))) => parser.line(line_no, raw)?,
+            Ok(None) => break,
+            Err(e) => {
+                return Err(match NotText::of(&e) {
+                    Some(not_text) => MeshError::Parse {
+                        path: path.to_owned(),
+                        line: not_text.line,
+                        message: not_text.reason.clone(),
+                    },
+                    None => io_error(e),
+                });
+            }
+        }
+    }
+    parser.finish()
 }
 
 /// Parses OBJ text; `path` is only used in error messages.
 pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
-    let parse_error = |line: usize, message: String| MeshError::Parse {
+    let mut lines = Lines::new(bytes);
+    let mut parser = ObjParser::new(path);
+    while let Some((line_no, raw)) = lines.next_line().map_err(|e| MeshError::Parse {
         path: path.to_owned(),
-        line,
-        message,
-    };
-    let mut positions: Vec<DVec3> = Vec::new();
-    // Triangles with 1-based-resolved indices, and the line each came from, checked
-    // against the final vertex count (a face may name a vertex defined further down).
-    let mut faces: Vec<[u32; 3]> = Vec::new();
-    let mut face_lines: Vec<u32> = Vec::new();
-    let mut polygon: Vec<i64> = Vec::new();
+        line: NotText::of(&e).map_or(0, |n| n.line),
+        message: NotText::of(&e).map_or_else(|| e.to_string(), |n| n.reason.clone()),
+    })? {
+        parser.line(line_no, raw)?;
+    }
+    parser.finish()
+}
 
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes); // UTF-8 byte-order mark
-    for (line_index, raw) in bytes.split(|&b| b == b'\n').enumerate() {
-        let line_no = line_index + 1;
+/// The state of a parse, one line at a time.
+struct ObjParser<'a> {
+    path: &'a Path,
+    positions: Vec<DVec3>,
+    /// Triangles with 1-based-resolved indices, and the line each came from, checked
+    /// against the final vertex count (a face may name a vertex defined further down).
+    faces: Vec<[u32; 3]>,
+    face_lines: Vec<u32>,
+    polygon: Vec<i64>,
+}
+
+impl<'a> ObjParser<'a> {
+    fn new(path: &'a Path) -> Self {
+        Self {
+            path,
+            positions: Vec::new(),
+            faces: Vec::new(),
+            face_lines: Vec::new(),
+            polygon: Vec::new(),
+        }
+    }
+
+    fn error(&self, line: usize, message: String) -> MeshError {
+        MeshError::Parse {
+            path: self.path.to_owned(),
+            line,
+            message,
+        }
+    }
+
+    /// One line of the file (without its line end).
+    fn line(&mut self, line_no: usize, raw: &[u8]) -> Result<(), MeshError> {
+        // The UTF-8 byte-order mark of the first line.
+        let raw = if line_no == 1 {
+            raw.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(raw)
+        } else {
+            raw
+        };
         // Comments are cut off before decoding: exporters write them in any encoding.
         let code = raw.split(|&b| b == b'#').next().unwrap_or(&[]);
         let text = std::str::from_utf8(code).map_err(|_| MeshError::NotText {
-            path: path.to_owned(),
+            path: self.path.to_owned(),
             line: line_no,
         })?;
         let text = text.trim();
         if text.is_empty() {
-            continue;
+            return Ok(());
         }
         let mut tokens = text.split_ascii_whitespace();
         let keyword = tokens.next().unwrap_or("");
@@ -99,85 +157,106 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
                 let mut xyz = [0.0; 3];
                 for (axis, slot) in xyz.iter_mut().enumerate() {
                     let token = tokens.next().ok_or_else(|| {
-                        parse_error(
+                        self.error(
                             line_no,
                             format!("vertex has {axis} coordinate(s); a `v` line needs x y z"),
                         )
                     })?;
                     let value: f64 = token.parse().map_err(|_| {
-                        parse_error(
+                        self.error(
                             line_no,
                             format!("vertex coordinate `{token}` is not a number"),
                         )
                     })?;
                     if !value.is_finite() {
-                        return Err(parse_error(
+                        return Err(self.error(
                             line_no,
                             format!(
                                 "vertex coordinate `{token}` is not finite; every coordinate must be a finite number"
                             ),
                         ));
                     }
+                    if value.abs() > MAX_COORDINATE {
+                        return Err(self.error(
+                            line_no,
+                            format!(
+                                "vertex coordinate `{token}` is too large: geolab computes squares and cubes of coordinates (distances, volumes), which overflow beyond ±{MAX_COORDINATE:e}; scale the mesh down"
+                            ),
+                        ));
+                    }
                     *slot = value;
                 }
-                positions.push(DVec3::from_array(xyz));
+                // After x y z: nothing, a weight w, or a colour r g b; all numbers.
+                let rest: Vec<&str> = tokens.collect();
+                if !matches!(rest.len(), 0 | 1 | 3)
+                    || rest.iter().any(|t| t.parse::<f64>().is_err())
+                {
+                    let shown: String = rest.join(" ").chars().take(40).collect();
+                    return Err(self.error(
+                        line_no,
+                        format!(
+                            "a `v` line takes x y z, optionally a weight (x y z w) or a colour (x y z r g b); after the coordinates it has `{shown}`"
+                        ),
+                    ));
+                }
+                self.positions.push(DVec3::from_array(xyz));
             }
             "f" => {
-                polygon.clear();
+                self.polygon.clear();
                 for token in tokens {
                     let index_text = token.split('/').next().unwrap_or("");
                     let index: i64 = index_text.parse().map_err(|_| {
-                        parse_error(line_no, format!("face index `{token}` is not an integer"))
+                        self.error(line_no, format!("face index `{token}` is not an integer"))
                     })?;
                     let resolved = match index {
                         0 => {
-                            return Err(parse_error(
+                            return Err(self.error(
                                 line_no,
                                 "face index 0: OBJ indices start at 1 (or count back from -1)"
                                     .into(),
                             ));
                         }
                         // Negative indices count back from the last vertex read so far.
-                        i if i < 0 => positions.len() as i64 + i + 1,
+                        i if i < 0 => self.positions.len() as i64 + i + 1,
                         i => i,
                     };
                     if resolved < 1 {
-                        return Err(parse_error(
+                        return Err(self.error(
                             line_no,
                             format!(
                                 "face index {index} points before the first vertex ({} vertices read so far)",
-                                positions.len()
+                                self.positions.len()
                             ),
                         ));
                     }
-                    polygon.push(resolved);
+                    self.polygon.push(resolved);
                 }
-                if polygon.len() < 3 {
-                    return Err(parse_error(
+                if self.polygon.len() < 3 {
+                    return Err(self.error(
                         line_no,
                         format!(
                             "face has {} vertex index(es); a face needs at least 3",
-                            polygon.len()
+                            self.polygon.len()
                         ),
                     ));
                 }
                 let line32 = u32::try_from(line_no).unwrap_or(u32::MAX);
-                for k in 1..polygon.len() - 1 {
-                    let tri = [polygon[0], polygon[k], polygon[k + 1]];
+                for k in 1..self.polygon.len() - 1 {
+                    let tri = [self.polygon[0], self.polygon[k], self.polygon[k + 1]];
                     let mut out = [0u32; 3];
                     for (slot, &i) in out.iter_mut().zip(&tri) {
                         *slot = u32::try_from(i - 1).map_err(|_| {
-                            parse_error(line_no, format!("face index {i} is too large"))
+                            self.error(line_no, format!("face index {i} is too large"))
                         })?;
                     }
-                    faces.push(out);
-                    face_lines.push(line32);
+                    self.faces.push(out);
+                    self.face_lines.push(line32);
                 }
             }
             k if IGNORED_STATEMENTS.contains(&k) => {}
             other => {
                 let shown: String = other.chars().take(24).collect();
-                return Err(parse_error(
+                return Err(self.error(
                     line_no,
                     format!(
                         "unknown statement `{shown}`: this does not look like an OBJ file (expected lines such as `v x y z` and `f i j k`)"
@@ -185,33 +264,49 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
                 ));
             }
         }
+        Ok(())
     }
 
-    let vertex_count = positions.len();
-    for (face, line) in faces.iter().zip(&face_lines) {
-        if let Some(&bad) = face.iter().find(|&&i| i as usize >= vertex_count) {
-            return Err(parse_error(
-                *line as usize,
-                format!(
-                    "face index {} is out of range: the file has {vertex_count} vertices",
-                    u64::from(bad) + 1
-                ),
-            ));
+    /// The mesh, once every line was read.
+    fn finish(self) -> Result<TriMesh, MeshError> {
+        let Self {
+            path,
+            positions,
+            faces,
+            face_lines,
+            ..
+        } = self;
+        let parse_error = |line: usize, message: String| MeshError::Parse {
+            path: path.to_owned(),
+            line,
+            message,
+        };
+        let vertex_count = positions.len();
+        for (face, line) in faces.iter().zip(&face_lines) {
+            if let Some(&bad) = face.iter().find(|&&i| i as usize >= vertex_count) {
+                return Err(parse_error(
+                    *line as usize,
+                    format!(
+                        "face index {} is out of range: the file has {vertex_count} vertices",
+                        u64::from(bad) + 1
+                    ),
+                ));
+            }
         }
+        if faces.is_empty() {
+            return Err(MeshError::NoFaces {
+                path: path.to_owned(),
+                vertices: vertex_count,
+            });
+        }
+        TriMesh::new(positions, faces).map_err(|e| match e {
+            MeshError::NoFaces { vertices, .. } => MeshError::NoFaces {
+                path: path.to_owned(),
+                vertices,
+            },
+            other => other,
+        })
     }
-    if faces.is_empty() {
-        return Err(MeshError::NoFaces {
-            path: path.to_owned(),
-            vertices: vertex_count,
-        });
-    }
-    TriMesh::new(positions, faces).map_err(|e| match e {
-        MeshError::NoFaces { vertices, .. } => MeshError::NoFaces {
-            path: path.to_owned(),
-            vertices,
-        },
-        other => other,
-    })
 }
 
 /// Writes `mesh` as OBJ: one `v` line per vertex in the mesh's order, printed with
@@ -306,7 +401,44 @@ mod tests {
         let e = error_text("v 0 0 0\nv 1 0 0\n");
         assert!(e.contains("no faces"), "{e}");
         let err = parse_obj(b"v 0 0 0\n\xff\xfe\x00\n", Path::new("t.obj")).unwrap_err();
+        assert!(
+            err.to_string().contains("t.obj:2") && err.to_string().contains("NUL"),
+            "{err}"
+        );
+        let err = parse_obj(b"v 0 0 0\n\xff\xfe\n", Path::new("t.obj")).unwrap_err();
         assert!(matches!(err, MeshError::NotText { line: 2, .. }), "{err}");
+        // Vertex lines take 3, 4 (a weight) or 6 (a colour) numbers, nothing else.
+        for bad in [
+            "v 0 0 0 garbage",
+            "v 0 0 0 1 0 0 v 5 5 5",
+            "v 0 0 0 1 2",
+            "v 1 2 3 4 5 6 7",
+        ] {
+            let e = error_text(&format!("v 1 1 1\n{bad}\nf 1 2 2\n"));
+            assert!(e.contains("t.obj:2") && e.contains("colour"), "{bad}: {e}");
+        }
+        for good in ["v 0 0 0 1", "v 0 0 0 0.5 0.2 0.9"] {
+            parse(&format!("{good}\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")).unwrap();
+        }
+    }
+
+    #[test]
+    fn lone_carriage_returns_end_lines() {
+        let mesh = parse("v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r").unwrap();
+        assert_eq!((mesh.vertex_count(), mesh.face_count()), (3, 1));
+        let e = error_text("v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 9\r");
+        assert!(e.contains("t.obj:4"), "{e}");
+    }
+
+    #[test]
+    fn endless_or_binary_files_are_refused_at_once() {
+        // /dev/zero is an endless run of NUL bytes: refused on its first line, after
+        // reading one buffer, not after filling the memory.
+        let zero = Path::new("/dev/zero");
+        if zero.exists() {
+            let e = read_obj(zero).unwrap_err().to_string();
+            assert!(e.contains("/dev/zero:1") && e.contains("NUL"), "{e}");
+        }
     }
 
     #[test]

@@ -4,6 +4,10 @@ use crate::math::{Aabb, DVec3};
 
 use super::MeshError;
 
+/// The largest coordinate magnitude a mesh may have: its cube (volumes) stays finite
+/// with room to spare, and so do squared distances to points within ±1e150.
+pub const MAX_COORDINATE: f64 = 1e100;
+
 /// A triangle mesh: f64 positions and `[u32; 3]` faces, validated once on construction
 /// (every index in range, every coordinate finite, at least one face).
 ///
@@ -33,7 +37,11 @@ impl TriMesh {
                 vertices: positions.len(),
             });
         }
-        if let Some((vertex, p)) = positions.iter().enumerate().find(|(_, p)| !p.is_finite()) {
+        if let Some((vertex, p)) = positions
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !(p.is_finite() && p.abs().max_element() <= MAX_COORDINATE))
+        {
             return Err(MeshError::NonFinite {
                 vertex,
                 value: p.to_array(),

@@ -129,16 +129,81 @@ pub fn ply_scalars(outcome: &Outcome, vertices: usize) -> Vec<(&str, &[f64])> {
         .collect()
 }
 
-/// Writes everything a run produced into `dir` (created if missing): `run.json`,
-/// `series-NAME.csv` per series, `samples.csv`, and `mesh.obj` plus `mesh.ply` (with
-/// the scene's per-vertex scalar) when there is an output mesh. Returns the files
-/// written.
+/// The files a run writes into its folder, by name.
+fn run_files(outcome: &Outcome) -> Vec<String> {
+    let mut names = vec!["run.json".to_owned()];
+    names.extend(
+        outcome
+            .series
+            .iter()
+            .map(|s| format!("series-{}.csv", s.name)),
+    );
+    if outcome.samples.is_some() {
+        names.push("samples.csv".to_owned());
+    }
+    if outcome.output_mesh.is_some() {
+        names.extend(["mesh.obj".to_owned(), "mesh.ply".to_owned()]);
+    }
+    names
+}
+
+/// Removes from `dir` what an earlier geolab run wrote there (the `files` its
+/// `run.json` lists) and this run does not write again, so that the folder holds this
+/// run's files only. Only plain file names are touched: a listed name with a path
+/// separator or `..`, or one that is a link or a folder, is refused, and nothing that
+/// run.json does not list is ever removed.
+fn remove_stale_outputs(dir: &Path, keep: &[String]) -> Result<(), ReportError> {
+    let listing = dir.join("run.json");
+    let Ok(text) = std::fs::read_to_string(&listing) else {
+        return Ok(()); // no earlier run here
+    };
+    let Ok(previous) = serde_json::from_str::<Json>(&text) else {
+        return Ok(()); // not one of ours: leave the folder alone
+    };
+    let Some(files) = previous.get("files").and_then(Json::as_array) else {
+        return Ok(());
+    };
+    for name in files.iter().filter_map(Json::as_str) {
+        let plain = !name.is_empty()
+            && !name.contains(['/', '\\'])
+            && name != "."
+            && name != ".."
+            && !name.starts_with("..");
+        let path = dir.join(name);
+        let is_file = std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file());
+        let exists = std::fs::symlink_metadata(&path).is_ok();
+        if !plain || (exists && !is_file) {
+            return Err(ReportError::Io {
+                path: listing.clone(),
+                source: std::io::Error::other(format!(
+                    "it lists `{name}` as an earlier run's file, which is not a plain file in the folder; remove it by hand or choose another folder"
+                )),
+            });
+        }
+        if exists && !keep.iter().any(|k| k == name) {
+            std::fs::remove_file(&path).map_err(io_error(&path))?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes everything a run produced into `dir` (created if missing): `run.json` (which
+/// lists the files in `files`), `series-NAME.csv` per series, `samples.csv`, and
+/// `mesh.obj` plus `mesh.ply` (with the scene's per-vertex scalar) when the lesson
+/// produced a mesh. Files an earlier run wrote there and this one does not are removed
+/// (only plain file names its run.json listed). Returns the files written.
 pub fn write_run(dir: &Path, run: &Json, outcome: &Outcome) -> Result<Vec<PathBuf>, ReportError> {
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
+    let names = run_files(outcome);
+    remove_stale_outputs(dir, &names)?;
+    let mut run = run.clone();
+    if let Some(object) = run.as_object_mut() {
+        object.insert("files".to_owned(), json!(names));
+    }
     let mut written = Vec::new();
     let path = dir.join("run.json");
     write_atomic(&path, |w| {
-        serde_json::to_writer_pretty(&mut *w, run).map_err(std::io::Error::other)?;
+        serde_json::to_writer_pretty(&mut *w, &run).map_err(std::io::Error::other)?;
         writeln!(w)
     })
     .map_err(io_error(&path))?;
@@ -185,6 +250,9 @@ pub struct SweepWriter {
     last_write: Option<std::time::Instant>,
     /// The last mesh pushed and its hash.
     last_hash: Option<(std::sync::Arc<crate::mesh::TriMesh>, String)>,
+    /// Whether the output is a stream (`-`, a pipe): rewriting it would repeat the
+    /// rows, so it is written once, at the end.
+    is_stream: bool,
 }
 
 /// Seconds between checkpoints of a running sweep.
@@ -200,7 +268,10 @@ struct SweepRow {
 impl SweepWriter {
     /// Prepares `path` (creating its folder); nothing is written before the first run.
     pub fn create(path: &Path) -> Result<Self, ReportError> {
-        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        let is_stream = crate::output_kind(path).is_ok_and(|k| k.is_stream());
+        if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty())
+            && !is_stream
+        {
             std::fs::create_dir_all(parent).map_err(io_error(parent))?;
         }
         Ok(Self {
@@ -211,6 +282,7 @@ impl SweepWriter {
             rows: Vec::new(),
             last_write: None,
             last_hash: None,
+            is_stream,
         })
     }
 
@@ -246,9 +318,10 @@ impl SweepWriter {
                 .collect(),
             mesh_hash,
         });
-        let due = self
-            .last_write
-            .is_none_or(|t| t.elapsed().as_secs_f64() >= SWEEP_CHECKPOINT_SECS);
+        let due = !self.is_stream
+            && self
+                .last_write
+                .is_none_or(|t| t.elapsed().as_secs_f64() >= SWEEP_CHECKPOINT_SECS);
         if due { self.write() } else { Ok(()) }
     }
 

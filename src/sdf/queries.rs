@@ -151,18 +151,33 @@ pub const MAX_COORDINATE: f64 = 1e150;
 /// each coordinate finite and within ±[`MAX_COORDINATE`].
 pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
     let name = path.display().to_string();
+    let file = std::fs::File::open(path).map_err(|source| QueryError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    // Streamed through the text guard: a binary or endless file is refused at its
+    // first bad line instead of being read into memory.
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
-        .from_path(path)
-        .map_err(|e| QueryError::Io {
+        .from_reader(crate::mesh::text::TextGuard::new(file));
+    // A csv error: the guard's verdict with its line, or the parser's.
+    let parse_error = |e: csv::Error, fallback_line: usize| {
+        if let csv::ErrorKind::Io(io) = e.kind()
+            && let Some(not_text) = crate::mesh::text::NotText::of(io)
+        {
+            return QueryError::Parse {
+                path: name.clone(),
+                line: not_text.line,
+                message: not_text.reason.clone(),
+            };
+        }
+        QueryError::Parse {
             path: name.clone(),
-            source: std::io::Error::other(e),
-        })?;
-    let headers = reader.headers().map_err(|e| QueryError::Parse {
-        path: name.clone(),
-        line: 1,
-        message: e.to_string(),
-    })?;
+            line: e.position().map_or(fallback_line, |p| p.line() as usize),
+            message: e.to_string(),
+        }
+    };
+    let headers = reader.headers().map_err(|e| parse_error(e, 1))?.clone();
     let column = |c: &str| {
         headers
             .iter()
@@ -176,11 +191,7 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
     let (xi, yi, zi) = (column("x")?, column("y")?, column("z")?);
     let mut points = Vec::new();
     for (row, record) in reader.records().enumerate() {
-        let record = record.map_err(|e| QueryError::Parse {
-            path: name.clone(),
-            line: e.position().map_or(row + 2, |p| p.line() as usize),
-            message: e.to_string(),
-        })?;
+        let record = record.map_err(|e| parse_error(e, row + 2))?;
         let line = record.position().map_or(row + 2, |p| p.line() as usize);
         let mut xyz = [0.0; 3];
         for (slot, i) in xyz.iter_mut().zip([xi, yi, zi]) {
