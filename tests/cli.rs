@@ -9,6 +9,7 @@ mod common;
 
 use std::path::Path;
 use std::process::{Command, Output};
+use std::time::Duration;
 
 fn geolab(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_geolab"))
@@ -806,4 +807,74 @@ fn fragile_signs_on_an_open_mesh_are_warned_about() {
     );
     let o = run("winding");
     assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}
+
+/// Ctrl-C: exit status 130; a sweep keeps its finished rows, other outputs are absent.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_cleanly_with_status_130() {
+    use std::process::Stdio;
+    let dir = tempfile::tempdir().unwrap();
+    let interrupt_after = |args: &[&str], wait: Duration| {
+        let child = Command::new(env!("CARGO_BIN_EXE_geolab"))
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        std::thread::sleep(wait);
+        let sent = Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(sent.success());
+        let start = std::time::Instant::now();
+        let o = child.wait_with_output().unwrap();
+        assert!(start.elapsed() < Duration::from_secs(30), "did not stop");
+        o
+    };
+    // A sweep of long runs: the first finishes, the second is interrupted.
+    let csv = dir.path().join("sweep.csv");
+    let o = interrupt_after(
+        &[
+            "sweep",
+            "a2",
+            "--mesh",
+            "builtin:icosphere:4",
+            "--vary",
+            "iterations=2,100000",
+            "--out",
+            csv.to_str().unwrap(),
+        ],
+        Duration::from_millis(1500),
+    );
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("1 finished row"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&csv).unwrap().lines().count(), 2);
+    // A long brute-force SDF: no output at all.
+    let out = dir.path().join("sdf.csv");
+    let o = interrupt_after(
+        &[
+            "sdf",
+            "builtin:bumpy",
+            "--grid",
+            "60",
+            "--method",
+            "brute",
+            "--sign",
+            "winding",
+            "--threads",
+            "1",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        Duration::from_millis(800),
+    );
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(!out.exists());
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        1,
+        "only the sweep's CSV"
+    );
 }

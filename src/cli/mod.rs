@@ -3,6 +3,7 @@
 //! be written; messages go to stderr.
 
 mod bench;
+mod interrupt;
 mod sdf;
 mod sweep;
 
@@ -117,6 +118,8 @@ pub(crate) enum Failure {
     Input(anyhow::Error),
     /// An output could not be written: status 1.
     Output(anyhow::Error),
+    /// Stopped by Ctrl-C after keeping what it had (a sweep's rows): status 130.
+    Interrupted(String),
 }
 
 impl From<anyhow::Error> for Failure {
@@ -130,8 +133,20 @@ pub(crate) type CliResult = Result<(), Failure>;
 /// Parses the process arguments and runs; returns the exit status.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // The desktop lab handles its own window; every other command stops on Ctrl-C.
+    if !matches!(cli.command, None | Some(Command::Gui(_))) {
+        interrupt::install();
+    }
     match run_command(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Interrupted(message)) => {
+            eprintln!("{message}");
+            ExitCode::from(interrupt::INTERRUPTED_STATUS)
+        }
+        Err(_) if interrupt::interrupted() => {
+            eprintln!("error: interrupted (Ctrl-C); nothing was written");
+            ExitCode::from(interrupt::INTERRUPTED_STATUS)
+        }
         Err(Failure::Input(e)) => {
             eprintln!("error: {}", describe(&e));
             ExitCode::from(2)
@@ -196,10 +211,11 @@ pub(crate) fn check_output(path: &std::path::Path) -> Result<crate::OutputKind, 
 
 /// `n` and the noun, singular for 1 (`1 row`, `3 rows`).
 pub(crate) fn count_of(n: usize, noun: &str) -> String {
-    if n == 1 {
-        format!("1 {noun}")
-    } else {
-        format!("{n} {noun}s")
+    match (n, noun.strip_suffix('y')) {
+        (1, _) => format!("1 {noun}"),
+        // query → queries (a consonant before the y)
+        (_, Some(stem)) if !stem.ends_with(['a', 'e', 'o', 'u']) => format!("{n} {stem}ies"),
+        _ => format!("{n} {noun}s"),
     }
 }
 
@@ -348,16 +364,7 @@ fn info(spec: &str, json: bool) -> CliResult {
     Ok(())
 }
 
-/// Runs a lesson with a progress that never cancels.
-pub(crate) fn run_lesson(
-    lesson: &dyn Lesson,
-    inputs: &Inputs,
-    params: &Params,
-) -> anyhow::Result<Outcome> {
-    run_lesson_with(lesson, inputs, params, &Progress::default())
-}
-
-fn run_lesson_with(
+pub(crate) fn run_lesson_with(
     lesson: &dyn Lesson,
     inputs: &Inputs,
     params: &Params,
@@ -368,29 +375,32 @@ fn run_lesson_with(
         .with_context(|| format!("lesson {} on {}", lesson.id(), inputs.mesh_name))
 }
 
-/// A progress bar on stderr (drawn only when stderr is a terminal) fed by the lesson.
-fn progress_bar() -> (indicatif::ProgressBar, Progress) {
+/// A progress bar on stderr (drawn only when stderr is a terminal) fed by the lesson,
+/// and the job's Ctrl-C registration (keep it while the run goes on).
+fn progress_bar() -> (indicatif::ProgressBar, Progress, interrupt::Cancellable) {
     let bar = indicatif::ProgressBar::new(1000);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}%  {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let feed = bar.clone();
-    let progress = Progress::new(
-        std::sync::Arc::default(),
-        std::sync::Arc::new(move |fraction: f64, message: &str| {
-            feed.set_position((fraction * 1000.0) as u64);
-            feed.set_message(message.to_owned());
-        }),
-    );
-    (bar, progress)
+    let (job, progress) = interrupt::Cancellable::new(|cancel| {
+        Progress::new(
+            cancel,
+            std::sync::Arc::new(move |fraction: f64, message: &str| {
+                feed.set_position((fraction * 1000.0) as u64);
+                feed.set_message(message.to_owned());
+            }),
+        )
+    });
+    (bar, progress, job)
 }
 
 fn run(args: &RunArgs) -> CliResult {
     let lesson = find_lesson(&args.lesson)?;
     let params = build_params(lesson.as_ref(), args.step, &args.set)?;
     let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref())?;
-    let (bar, progress) = progress_bar();
+    let (bar, progress, _job) = progress_bar();
     let outcome = run_lesson_with(lesson.as_ref(), &inputs, &params, &progress);
     bar.finish_and_clear();
     let outcome = outcome?;

@@ -183,9 +183,21 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
             eprintln!("warning: {note}");
         }
     }
-    let (samples, timings) = with_threads(args.threads, || {
+    // A spinner on a terminal (hidden otherwise): the O(F) methods can take minutes.
+    let spinner = indicatif::ProgressBar::new_spinner();
+    spinner.set_message(format!(
+        "{} + {}: {} on {} faces (Ctrl-C stops)",
+        method.id(),
+        sign.id(),
+        super::count_of(q.len(), "query"),
+        mesh.face_count()
+    ));
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    let computed = with_threads(args.threads, || {
         sdf::signed_distance(&mesh, &q, method, sign)
-    })?;
+    });
+    spinner.finish_and_clear();
+    let (samples, timings) = computed?;
     // No non-finite distance is ever written with exit status 0.
     if let Some((i, s)) = samples.iter().enumerate().find(|(_, s)| !s.sdf.is_finite()) {
         return Err(Failure::Input(anyhow!(

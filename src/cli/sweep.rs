@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use crate::lessons::{Lesson, Params};
 use crate::report::SweepWriter;
 
-use super::{CliResult, Failure, build_params, ensure_input, find_lesson, load_inputs, run_lesson};
+use super::{CliResult, Failure, build_params, ensure_input, find_lesson, load_inputs};
 
 /// The most runs one sweep may ask for (a typo like 1:2:100000000 fails fast).
 const MAX_RUNS: usize = 100_000;
@@ -147,17 +147,27 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
         ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed_precise} (eta {eta})")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
+    // Ctrl-C cancels the run in progress; the finished rows are kept.
+    let (_job, progress) = super::interrupt::Cancellable::new(|cancel| {
+        crate::lessons::Progress::new(cancel, std::sync::Arc::new(|_, _: &str| {}))
+    });
     for params in &runs {
-        let outcome = match run_lesson(lesson.as_ref(), &inputs, params) {
+        let outcome = match super::run_lesson_with(lesson.as_ref(), &inputs, params, &progress) {
             Ok(o) => o,
             Err(e) => {
                 // Keep the rows that finished, then report the failing run.
                 bar.finish_and_clear();
                 let kept = writer.finish().map_err(|w| Failure::Output(w.into()))?;
-                return Err(Failure::Input(e.context(format!(
-                    "sweep stopped; {kept} finished rows are in {}",
-                    args.out.display()
-                ))));
+                let rows = super::count_of(kept, "finished row");
+                let shown = super::shown_path(&args.out);
+                if super::interrupt::interrupted() {
+                    return Err(Failure::Interrupted(format!(
+                        "interrupted (Ctrl-C): the sweep stopped; {rows} are in {shown}"
+                    )));
+                }
+                return Err(Failure::Input(
+                    e.context(format!("sweep stopped; {rows} are in {shown}")),
+                ));
             }
         };
         writer
