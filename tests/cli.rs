@@ -823,8 +823,9 @@ fn ctrl_c_stops_cleanly_with_status_130() {
             .spawn()
             .unwrap();
         std::thread::sleep(wait);
-        let sent = Command::new("kill")
-            .args(["-INT", &child.id().to_string()])
+        // The shell's own `kill` (a builtin: no procps needed).
+        let sent = Command::new("sh")
+            .args(["-c", &format!("kill -INT {}", child.id())])
             .status()
             .unwrap();
         assert!(sent.success());
@@ -877,4 +878,28 @@ fn ctrl_c_stops_cleanly_with_status_130() {
         1,
         "only the sweep's CSV"
     );
+}
+
+/// Divergence is found inside the smoothing pass, at its first iteration, not after all
+/// of them.
+#[test]
+fn divergence_is_reported_at_its_iteration() {
+    let start = std::time::Instant::now();
+    let o = geolab(&[
+        "run",
+        "a3",
+        "--mesh",
+        "builtin:bumpy",
+        "--set",
+        "lambda=1",
+        "--set",
+        "mu=-1",
+        "--set",
+        "iterations=100000",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("diverged at iteration") && e.contains("of 100000"), "{e}");
+    // Long before 100,000 iterations (about 20 s) would have run.
+    assert!(start.elapsed() < Duration::from_secs(10));
 }
