@@ -52,8 +52,20 @@ fn resolve_links(path: &Path) -> std::io::Result<PathBuf> {
 /// How `path` will be written (see the module docs); an error for a folder, or a link
 /// loop. Commands call it before their work, so that a bad output fails at once.
 pub fn output_kind(path: &Path) -> std::io::Result<OutputKind> {
-    if path.as_os_str() == "-" {
+    if path.as_os_str() == "-" || path == Path::new("/dev/stdout") {
         return Ok(OutputKind::Stdout);
+    }
+    // The kernel's own links (`/dev/fd/N`, `/proc/self/fd/N`, `/dev/stderr`) name open
+    // files: a pipe, or a file the shell opened for `>` or `>>`. Replacing their target
+    // would destroy what the shell set up: they are written straight through.
+    if path.starts_with("/dev") || path.starts_with("/proc") {
+        return match std::fs::metadata(path) {
+            Ok(m) if m.is_dir() => Err(std::io::Error::new(
+                std::io::ErrorKind::IsADirectory,
+                "it is a folder, not a file: name a file in it",
+            )),
+            _ => Ok(OutputKind::Stream(path.to_owned())),
+        };
     }
     let target = resolve_links(path)?;
     match std::fs::metadata(&target) {
@@ -63,6 +75,25 @@ pub fn output_kind(path: &Path) -> std::io::Result<OutputKind> {
         )),
         Ok(m) if !m.is_file() => Ok(OutputKind::Stream(target)),
         _ => Ok(OutputKind::File(target)),
+    }
+}
+
+/// A new temporary file beside the target, created with `create_new` (never an
+/// existing file or link), under a name no other write uses.
+fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(File, PathBuf)> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static COUNTER: AtomicU64 = AtomicU64::new(0);
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    loop {
+        let k = COUNTER.fetch_add(1, Ordering::Relaxed);
+        let tmp = dir.join(format!(".{name}.tmp-{}-{nanos}-{k}", std::process::id()));
+        match OpenOptions::new().write(true).create_new(true).open(&tmp) {
+            Ok(file) => return Ok((file, tmp)),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
     }
 }
 
@@ -79,7 +110,8 @@ pub fn write_atomic(
             return w.flush();
         }
         OutputKind::Stream(target) => {
-            let mut w = BufWriter::new(OpenOptions::new().write(true).open(target)?);
+            // Appending keeps what a `>>` redirection already holds.
+            let mut w = BufWriter::new(OpenOptions::new().append(true).open(target)?);
             write(&mut w)?;
             return w.flush();
         }
@@ -92,13 +124,11 @@ pub fn write_atomic(
     let name = target
         .file_name()
         .ok_or_else(|| std::io::Error::other("the path names no file"))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
+    // A fresh name each time, created exclusively: a link planted at the temporary
+    // name is never followed.
+    let (file, tmp) = create_temporary(dir, &name.to_string_lossy())?;
     let result = (|| {
-        let mut w = BufWriter::new(File::create(&tmp)?);
+        let mut w = BufWriter::new(file);
         write(&mut w)?;
         w.flush()?;
         w.into_inner().map_err(|e| e.into_error())?.sync_all()?;

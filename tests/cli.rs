@@ -706,16 +706,38 @@ fn a_run_folder_holds_only_its_own_files() {
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("run.json")).unwrap())
             .unwrap();
     assert_eq!(run["files"], serde_json::json!(["run.json", "samples.csv"]));
-    // A run.json that lists a path outside the folder is refused, and nothing removed.
-    std::fs::write(
-        dir.path().join("run.json"),
-        r#"{"files": ["../outside.txt", "samples.csv"]}"#,
-    )
-    .unwrap();
-    let o = geolab(&["run", "a1", "--mesh", "builtin:icosphere:1", "--out", d]);
+    // A run.json that lists a path outside the folder, or a file a run never writes,
+    // is refused before the run, and nothing is removed.
+    for listed in ["../outside.txt", "notes.txt"] {
+        std::fs::write(
+            dir.path().join("run.json"),
+            format!(r#"{{"geolab_version": "0.1.0", "files": ["{listed}", "samples.csv"]}}"#),
+        )
+        .unwrap();
+        let o = geolab(&["run", "a1", "--mesh", "builtin:icosphere:1", "--out", d]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains(listed), "{}", stderr(&o));
+        assert!(dir.path().join("samples.csv").exists() && dir.path().join("notes.txt").exists());
+    }
+    // Another tool's run.json (no geolab_version) is not ours: the folder is left alone.
+    std::fs::write(dir.path().join("run.json"), r#"{"files": ["notes.txt"]}"#).unwrap();
+    let o = geolab(&[
+        "run",
+        "b1",
+        "--mesh",
+        "builtin:cube",
+        "--set",
+        "resolution=10",
+        "--out",
+        d,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.path().join("notes.txt").exists());
+    // A file where the folder should be: refused before the run.
+    let file = dir.path().join("notes.txt");
+    let o = geolab(&["run", "a1", "--out", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("../outside.txt"), "{}", stderr(&o));
-    assert!(dir.path().join("samples.csv").exists());
+    assert!(stderr(&o).contains("not a folder"), "{}", stderr(&o));
 }
 
 /// Messages: an OS error once, counts in the singular when one.
@@ -815,14 +837,18 @@ fn fragile_signs_on_an_open_mesh_are_warned_about() {
 fn ctrl_c_stops_cleanly_with_status_130() {
     use std::process::Stdio;
     let dir = tempfile::tempdir().unwrap();
-    let interrupt_after = |args: &[&str], wait: Duration| {
+    let interrupt_after = |args: &[&str], ready: &dyn Fn() -> bool| {
         let child = Command::new(env!("CARGO_BIN_EXE_geolab"))
             .args(args)
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap();
-        std::thread::sleep(wait);
+        // Signal once the command is where the test wants it (at most 60 s).
+        let start = std::time::Instant::now();
+        while !ready() && start.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(10));
+        }
         // The shell's own `kill` (a builtin: no procps needed).
         let sent = Command::new("sh")
             .args(["-c", &format!("kill -INT {}", child.id())])
@@ -847,7 +873,8 @@ fn ctrl_c_stops_cleanly_with_status_130() {
             "--out",
             csv.to_str().unwrap(),
         ],
-        Duration::from_millis(1500),
+        // The first run's row is written (a checkpoint), the second run is going.
+        &|| std::fs::read_to_string(&csv).is_ok_and(|t| t.lines().count() == 2),
     );
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(stderr(&o).contains("1 finished row"), "{}", stderr(&o));
@@ -869,7 +896,11 @@ fn ctrl_c_stops_cleanly_with_status_130() {
             "--out",
             out.to_str().unwrap(),
         ],
-        Duration::from_millis(800),
+        // The handler is installed before any work; the brute force runs for minutes.
+        &|| {
+            std::thread::sleep(Duration::from_millis(800));
+            true
+        },
     );
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
     assert!(!out.exists());
@@ -899,7 +930,10 @@ fn divergence_is_reported_at_its_iteration() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("diverged at iteration") && e.contains("of 100000"), "{e}");
+    assert!(
+        e.contains("diverged at iteration") && e.contains("of 100000"),
+        "{e}"
+    );
     // Long before 100,000 iterations (about 20 s) would have run.
     assert!(start.elapsed() < Duration::from_secs(10));
 }

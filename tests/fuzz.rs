@@ -119,10 +119,10 @@ fn shipped_meshes() -> Vec<Vec<u8>> {
 #[test]
 fn mutated_meshes_give_an_error_or_finite_answers() {
     let seeds = shipped_meshes();
-    let deadline = Instant::now() + Duration::from_secs(3);
+    // A fixed number of cases: the same cases on every machine.
     let (mut parsed, mut refused, mut cases) = (0, 0, 0u64);
     let queries = [DVec3::ZERO, DVec3::new(0.3, -2.0, 0.7), DVec3::splat(5.0)];
-    while Instant::now() < deadline || cases < 200 {
+    while cases < 1500 {
         let seed = cases;
         cases += 1;
         let mut random = UnitRandom::new(0xF022 + seed);
@@ -155,9 +155,6 @@ fn mutated_meshes_give_an_error_or_finite_answers() {
             parsed += 1;
         } else {
             refused += 1;
-        }
-        if cases > 5000 {
-            break;
         }
     }
     eprintln!("fuzz obj: {cases} cases, {parsed} parsed, {refused} refused");

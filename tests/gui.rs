@@ -167,6 +167,11 @@ fn stop_keeps_the_iterations_done_and_cancel_marks_the_old_result() {
     h.step();
     h.get_by_label("from the previous run: the parameters changed; the new run is on its way");
     wait_for_button(&mut h, "Stop");
+    // Some iterations first (the run reports its progress as it goes).
+    wait_until(&mut h, "some iterations", |app| {
+        app.run_progress()
+            .is_some_and(|(fraction, _)| fraction > 0.0)
+    });
     h.get_by_label("Stop").click();
     wait_until(&mut h, "the stopped run", |app| {
         !app.is_busy() && app.outcome().and_then(|o| o.metric_value("volume_final")) != first

@@ -486,6 +486,19 @@ fn lesson_texts_quote_measured_figures() {
     close(metric("a1", 1, "delta_tangential_mean"), 0.90, 0.005);
     close(metric("a1", 2, "delta_normal_mean"), 0.50, 0.005);
     close(metric("a1", 2, "delta_tangential_mean"), 0.05, 0.005);
+    let a2 = lessons::find("a2").unwrap();
+    let last_middle = a2
+        .run(
+            &input,
+            &a2.params_for_step(Some(6)).unwrap(),
+            &Progress::default(),
+        )
+        .unwrap()
+        .series_named("spread_middle")
+        .and_then(|s| s.points.last().copied())
+        .unwrap();
+    assert_eq!(last_middle[0], 4000.0);
+    close(last_middle[1], 2.20, 0.005);
     close(metric("a3", 1, "volume_ratio"), 1.012, 0.0005);
     close(metric("a3", 2, "volume_ratio"), 1.31, 0.005);
     close(metric("a3", 4, "volume_ratio"), 1.056, 0.0005);
@@ -630,6 +643,15 @@ fn a2_resolution_figures_on_the_finer_armadillo() {
         return;
     };
     let input = Inputs::new(geolab::mesh::read_obj(&path).unwrap(), "armadillo.obj");
+    let Some(coarse) = common::shared_mesh("armadillo_low_low.obj") else {
+        return;
+    };
+    let coarse = geolab::mesh::read_obj(&coarse).unwrap().vertex_count() as f64;
+    let ratio_of_vertices = input.mesh.vertex_count() as f64 / coarse;
+    assert!(
+        (ratio_of_vertices - 7.3).abs() < 0.05,
+        "{ratio_of_vertices}"
+    );
     let a2 = lessons::find("a2").unwrap();
     let ratio = |iterations: &str| {
         let mut p = Params::defaults(a2.params());
@@ -640,4 +662,22 @@ fn a2_resolution_figures_on_the_finer_armadillo() {
     };
     assert!((ratio("iterations=100") - 0.82).abs() < 0.005);
     assert!((ratio("iterations=730") - 0.43).abs() < 0.005);
+}
+
+/// A1's figures for the shipped `builtin:bumpy` (no shared mesh needed).
+#[test]
+fn a1_text_figures_on_bumpy() {
+    let input = inputs("builtin:bumpy");
+    let a1 = lessons::find("a1").unwrap();
+    let o = a1
+        .run(
+            &input,
+            &a1.params_for_step(Some(1)).unwrap(),
+            &Progress::default(),
+        )
+        .unwrap();
+    let along = o.metric_value("delta_normal_mean").unwrap();
+    let across = o.metric_value("delta_tangential_mean").unwrap();
+    assert!((along - 0.0108).abs() < 0.00005, "{along}");
+    assert!((across - 0.0031).abs() < 0.00005, "{across}");
 }

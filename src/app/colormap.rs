@@ -52,7 +52,8 @@ pub fn value_range(values: &[f64], signed: bool) -> (f64, f64) {
         return (0.0, 1.0);
     }
     if signed {
-        (lo.min(-f64::MIN_POSITIVE), hi.max(f64::MIN_POSITIVE))
+        // 0 belongs to a signed range; a side with no values ends at 0 itself.
+        (lo.min(0.0), hi.max(0.0))
     } else if hi > lo {
         (lo, hi)
     } else {
@@ -69,7 +70,11 @@ pub fn color(map: Colormap, value: f64, range: (f64, f64)) -> [f32; 3] {
         Colormap::Viridis => viridis(((value - range.0) / (range.1 - range.0)) as f32),
         Colormap::Diverging => {
             let side = if value < 0.0 { -range.0 } else { range.1 };
-            diverging((value / side.max(f64::MIN_POSITIVE)) as f32)
+            if side > 0.0 {
+                diverging((value / side) as f32)
+            } else {
+                diverging(0.0)
+            }
         }
     }
 }
@@ -92,7 +97,8 @@ mod tests {
         assert_eq!(color(Colormap::Diverging, 55.9, range), diverging(1.0));
         assert_eq!(color(Colormap::Diverging, -4.8, range), diverging(-0.5));
         let only_positive = value_range(&[1.0, 2.0], true);
-        assert!(only_positive.0 < 0.0 && only_positive.1 == 2.0);
+        assert_eq!(only_positive, (0.0, 2.0));
+        assert_eq!(color(Colormap::Diverging, 0.0, (0.0, 0.0)), diverging(0.0));
         assert_eq!(value_range(&[3.0, 3.0], false), (3.0, 4.0));
         assert_eq!(color(Colormap::Viridis, f64::NAN, (0.0, 1.0)), [0.5; 3]);
     }

@@ -28,7 +28,8 @@ pub struct ShownRun {
     pub elapsed_secs: f64,
     /// Wall-clock seconds of one run (the job's over its repeats).
     pub run_secs: f64,
-    /// Whether the run re-drew from a previous run's results (display-only change).
+    /// Whether the run's time says nothing about a whole run: it re-drew from a
+    /// previous run's results (display-only change), or it was stopped early.
     pub redrawn: bool,
 }
 
@@ -164,6 +165,12 @@ pub fn run_lesson_job(
     let mut last = None;
     for _ in 0..repeats.max(1) {
         let outcome = lesson.run(&inputs, &params, progress)?;
+        // Stop ends the repeats too: this run's result is kept, no later repeat runs
+        // (it would stop at once) and its timings, partial, are not counted.
+        if progress.is_stop_requested() {
+            last = Some(outcome);
+            break;
+        }
         for t in &outcome.timings {
             match repeat_timings.iter_mut().find(|(n, _)| *n == t.name) {
                 Some((_, v)) => v.push(t.secs),
@@ -174,7 +181,8 @@ pub fn run_lesson_job(
     }
     let outcome = last.ok_or(LessonError::Cancelled)?;
     let elapsed_secs = start.elapsed().as_secs_f64();
-    let redrawn = inputs.redraw_only;
+    // A stopped run says nothing about how long a whole run takes.
+    let redrawn = inputs.redraw_only || progress.is_stop_requested();
     // The shown run must not keep the run before it alive.
     inputs.previous = None;
     inputs.redraw_only = false;

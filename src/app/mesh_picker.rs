@@ -50,7 +50,7 @@ pub struct MeshPicker {
 }
 
 /// A file dialog that answers "nothing chosen" faster than this was never shown.
-const NO_DIALOG_SECS: f64 = 1.0;
+const NO_DIALOG_SECS: f64 = 0.2;
 
 impl MeshPicker {
     /// A picker listing `folder`, with no mesh yet.

@@ -63,6 +63,8 @@ pub struct GuiOptions {
     /// Orbit the camera for this many frames once the run is shown, print the frame
     /// times, then quit (a benchmark of the viewport).
     pub frame_stats: Option<u32>,
+    /// The window's inner size in points (default 1280 × 800).
+    pub window_size: Option<[f32; 2]>,
 }
 
 /// The lessons, each with its parameters, its step and what last ran to completion.
@@ -329,6 +331,11 @@ impl GeolabApp {
             .find(|s| Some(s.name) == self.plots.chosen)
             .or_else(|| series.first())?;
         Some(self.plot_id(chosen.name))
+    }
+
+    /// The running job's progress (fraction done, what it is doing), while one runs.
+    pub fn run_progress(&self) -> Option<(f64, String)> {
+        self.runs.slot.progress()
     }
 
     /// Why the run at launch was held back (a long run), while it is.
@@ -743,7 +750,7 @@ pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
         persist_window: options.screenshot.is_none() && options.frame_stats.is_none(),
         viewport: egui::ViewportBuilder::default()
             .with_title("geolab")
-            .with_inner_size([1280.0, 800.0])
+            .with_inner_size(options.window_size.unwrap_or([1280.0, 800.0]))
             .with_drag_and_drop(true),
         ..Default::default()
     };

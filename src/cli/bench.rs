@@ -144,12 +144,17 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
             }
             let rows = bench_smooth(mesh, *iterations, weights)?;
             let text = bench_csv(&rows);
-            print!("{text}");
+            let to_stdout = out.as_ref().is_some_and(|p| p.as_os_str() == "-");
+            if !to_stdout {
+                print!("{text}");
+            }
             if let Some(path) = out {
-                write_atomic(path, |w| w.write_all(text.as_bytes())).map_err(|e| {
-                    Failure::Output(anyhow::anyhow!("cannot write {}: {e}", path.display()))
-                })?;
-                eprintln!("wrote {}", path.display());
+                let shown = super::shown_path(path);
+                write_atomic(path, |w| w.write_all(text.as_bytes()))
+                    .map_err(|e| Failure::Output(anyhow::anyhow!("cannot write {shown}: {e}")))?;
+                if !to_stdout {
+                    eprintln!("wrote {shown}");
+                }
             }
             Ok(())
         }

@@ -81,9 +81,13 @@ pub struct GuiArgs {
     /// Save a PNG of the window once the run is shown, then exit.
     #[arg(long, value_name = "FILE.png")]
     pub screenshot: Option<PathBuf>,
-    /// Folder for exports (default: geolab-export).
+    /// Folder for exports (default: `exports` in geolab's data folder,
+    /// ~/.local/share/geolab/exports on Linux).
     #[arg(long, value_name = "DIR")]
     pub export_dir: Option<PathBuf>,
+    /// The window's size in points, WIDTHxHEIGHT (default 1280x800).
+    #[arg(long, value_name = "WxH", value_parser = parse_window_size)]
+    pub window_size: Option<[f32; 2]>,
     /// Orbit the view for N frames, print the frame times and exit (benchmark).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=100_000))]
     pub frame_stats: Option<u32>,
@@ -143,8 +147,14 @@ pub fn main() -> ExitCode {
             eprintln!("{message}");
             ExitCode::from(interrupt::INTERRUPTED_STATUS)
         }
-        Err(_) if interrupt::interrupted() => {
-            eprintln!("error: interrupted (Ctrl-C); nothing was written");
+        Err(e) if interrupt::interrupted() => {
+            let cancelled = matches!(&e, Failure::Input(e) | Failure::Output(e)
+                if e.chain().any(|c| matches!(c.downcast_ref::<lessons::LessonError>(), Some(lessons::LessonError::Cancelled))));
+            if cancelled {
+                eprintln!("error: interrupted (Ctrl-C) before any output was written");
+            } else {
+                eprintln!("error: interrupted (Ctrl-C): {}", describe_failure(&e));
+            }
             ExitCode::from(interrupt::INTERRUPTED_STATUS)
         }
         Err(Failure::Input(e)) => {
@@ -155,6 +165,13 @@ pub fn main() -> ExitCode {
             eprintln!("error: {}", describe(&e));
             ExitCode::from(1)
         }
+    }
+}
+
+fn describe_failure(f: &Failure) -> String {
+    match f {
+        Failure::Input(e) | Failure::Output(e) => describe(e),
+        Failure::Interrupted(m) => m.clone(),
     }
 }
 
@@ -267,6 +284,21 @@ fn run_command(command: Option<Command>) -> CliResult {
     }
 }
 
+/// `WIDTHxHEIGHT` in points, each from 640 to 8192.
+fn parse_window_size(text: &str) -> Result<[f32; 2], String> {
+    let bad =
+        || format!("`{text}` is not WIDTHxHEIGHT with each from 640 to 8192 (e.g. 1920x1080)");
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let side = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|v| (640..=8192).contains(v))
+            .map(|v| v as f32)
+    };
+    Ok([side(w).ok_or_else(bad)?, side(h).ok_or_else(bad)?])
+}
+
 fn gui(args: GuiArgs) -> CliResult {
     let options = crate::app::GuiOptions {
         ignore_storage: args.screenshot.is_some() || args.frame_stats.is_some(),
@@ -277,6 +309,7 @@ fn gui(args: GuiArgs) -> CliResult {
         set: args.set,
         screenshot: args.screenshot,
         export_dir: args.export_dir,
+        window_size: args.window_size,
     };
     match crate::app::run(options)? {
         0 => Ok(()),
@@ -399,11 +432,21 @@ fn progress_bar() -> (indicatif::ProgressBar, Progress, interrupt::Cancellable) 
 fn run(args: &RunArgs) -> CliResult {
     let lesson = find_lesson(&args.lesson)?;
     let params = build_params(lesson.as_ref(), args.step, &args.set)?;
+    if let Some(dir) = &args.out {
+        report::check_run_dir(dir).map_err(|e| Failure::Output(e.into()))?;
+    }
     let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref())?;
-    let (bar, progress, _job) = progress_bar();
+    let (bar, progress, job) = progress_bar();
     let outcome = run_lesson_with(lesson.as_ref(), &inputs, &params, &progress);
     bar.finish_and_clear();
+    // Ctrl-C from here on ends the command at once (the writes are atomic).
+    drop(job);
     let outcome = outcome?;
+    if interrupt::interrupted() {
+        return Err(Failure::Interrupted(
+            "interrupted (Ctrl-C): the run ended before its outputs were written".into(),
+        ));
+    }
     let run = report::run_json(lesson.id(), &inputs, &params, &outcome);
     let written = match &args.out {
         Some(dir) => {

@@ -158,15 +158,18 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
                 // Keep the rows that finished, then report the failing run.
                 bar.finish_and_clear();
                 let kept = writer.finish().map_err(|w| Failure::Output(w.into()))?;
-                let rows = super::count_of(kept, "finished row");
+                let rows = match kept {
+                    1 => "1 finished row is".to_owned(),
+                    n => format!("{n} finished rows are"),
+                };
                 let shown = super::shown_path(&args.out);
                 if super::interrupt::interrupted() {
                     return Err(Failure::Interrupted(format!(
-                        "interrupted (Ctrl-C): the sweep stopped; {rows} are in {shown}"
+                        "interrupted (Ctrl-C): the sweep stopped; {rows} in {shown}"
                     )));
                 }
                 return Err(Failure::Input(
-                    e.context(format!("sweep stopped; {rows} are in {shown}")),
+                    e.context(format!("sweep stopped; {rows} in {shown}")),
                 ));
             }
         };

@@ -30,7 +30,11 @@ pub fn principal_spreads(positions: &[DVec3]) -> [f64; 3] {
         let d = nalgebra::Vector3::new(d.x, d.y, d.z);
         c += d * d.transpose();
     }
-    let eigen = nalgebra::SymmetricEigen::new(c / n);
+    // A bounded solve (nalgebra's unbounded one has known non-terminating inputs): a
+    // covariance that does not converge reports NaN spreads, never hangs.
+    let Some(eigen) = nalgebra::SymmetricEigen::try_new(c / n, f64::EPSILON, 1000) else {
+        return [f64::NAN; 3];
+    };
     let mut s = [0.0; 3];
     for (k, v) in eigen.eigenvalues.iter().enumerate() {
         s[k] = v.max(0.0).sqrt();

@@ -22,7 +22,7 @@ pub(crate) struct SmoothingRun {
 /// Vertex-iterations measured one by one; beyond that, every k-th iteration is, so
 /// that measuring never costs more than the smoothing itself on large runs (a measure
 /// costs about as much as a pass: volume, area and box over the whole mesh).
-const MEASURED_VERTEX_ITERATIONS: usize = 20_000_000;
+const MEASURED_VERTEX_ITERATIONS: usize = 4_000_000;
 
 /// A position this many times the input's bounding-box diagonal (plus its largest
 /// coordinate) away from the origin means the iteration diverged.
@@ -60,8 +60,10 @@ pub(crate) fn run_smoothing(
     let mut history = Vec::with_capacity(iterations / measure_every + 2);
     history.push((0, measures(&positions, mesh.faces())));
     let bounds = mesh.bounding_box();
-    let limit = DIVERGENCE_FACTOR * bounds.diagonal()
-        + bounds.min.abs().max(bounds.max.abs()).max_element();
+    // Never beyond the largest coordinate a mesh may have (volumes must stay finite).
+    let limit = (DIVERGENCE_FACTOR * bounds.diagonal()
+        + bounds.min.abs().max(bounds.max.abs()).max_element())
+    .min(crate::mesh::MAX_COORDINATE);
     let (mut smooth_secs, mut measure_secs) = (0.0, 0.0);
     let report_every = (iterations / 100).max(1);
     let mut done = 0;

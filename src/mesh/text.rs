@@ -34,6 +34,9 @@ pub struct TextGuard<R> {
     line: usize,
     line_bytes: usize,
     after_cr: bool,
+    /// The problem found in the last read, reported by the next one (the bytes before
+    /// it are delivered first, so that earlier lines are read and judged first).
+    pending: Option<NotText>,
 }
 
 impl<R: Read> TextGuard<R> {
@@ -44,14 +47,24 @@ impl<R: Read> TextGuard<R> {
             line: 1,
             line_bytes: 0,
             after_cr: false,
+            pending: None,
         }
     }
 }
 
 impl<R: Read> Read for TextGuard<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if let Some(not_text) = self.pending.take() {
+            return Err(std::io::Error::new(ErrorKind::InvalidData, not_text));
+        }
         let n = self.inner.read(buf)?;
-        for &b in &buf[..n] {
+        for i in 0..n {
+            let b = buf[i];
+            // A lone \r ends a line: handed on as \n, so that readers that count
+            // lines by \n (the csv crate) count the same lines.
+            if b == b'\r' && buf.get(i + 1).is_some_and(|&next| next != b'\n') && i + 1 < n {
+                buf[i] = b'\n';
+            }
             let reason = match b {
                 0 => Some(
                     "a NUL byte: this is binary data, not a text file (OBJ and CSV files are text)"
@@ -79,13 +92,15 @@ impl<R: Read> Read for TextGuard<R> {
                 }
             };
             if let Some(reason) = reason {
-                return Err(std::io::Error::new(
-                    ErrorKind::InvalidData,
-                    NotText {
-                        line: self.line,
-                        reason,
-                    },
-                ));
+                let not_text = NotText {
+                    line: self.line,
+                    reason,
+                };
+                if i == 0 {
+                    return Err(std::io::Error::new(ErrorKind::InvalidData, not_text));
+                }
+                self.pending = Some(not_text);
+                return Ok(i);
             }
         }
         Ok(n)

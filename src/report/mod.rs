@@ -153,22 +153,61 @@ fn run_files(outcome: &Outcome) -> Vec<String> {
 /// separator or `..`, or one that is a link or a folder, is refused, and nothing that
 /// run.json does not list is ever removed.
 fn remove_stale_outputs(dir: &Path, keep: &[String]) -> Result<(), ReportError> {
+    for name in listed_outputs(dir)? {
+        let path = dir.join(&name);
+        if std::fs::symlink_metadata(&path).is_ok() && !keep.contains(&name) {
+            std::fs::remove_file(&path).map_err(io_error(&path))?;
+        }
+    }
+    Ok(())
+}
+
+/// Checks a run folder before the run: a folder or a new path, and an earlier
+/// geolab run's `run.json` there lists only files geolab may remove.
+pub fn check_run_dir(dir: &Path) -> Result<(), ReportError> {
+    if std::fs::metadata(dir).is_ok_and(|m| !m.is_dir()) {
+        return Err(ReportError::Io {
+            path: dir.to_owned(),
+            source: std::io::Error::other(
+                "it is a file, not a folder: name a folder for the run's files",
+            ),
+        });
+    }
+    listed_outputs(dir).map(|_| ())
+}
+
+/// The files an earlier geolab run in `dir` listed in its `run.json`, each checked to
+/// be a plain file of a name a run writes (an error names any other).
+fn listed_outputs(dir: &Path) -> Result<Vec<String>, ReportError> {
     let listing = dir.join("run.json");
-    let Ok(text) = std::fs::read_to_string(&listing) else {
-        return Ok(()); // no earlier run here
-    };
-    let Ok(previous) = serde_json::from_str::<Json>(&text) else {
-        return Ok(()); // not one of ours: leave the folder alone
+    // Only a regular, reasonably small run.json written by geolab (it carries
+    // `geolab_version`) is read; a link, a pipe or another tool's file is left alone.
+    let regular = std::fs::symlink_metadata(&listing)
+        .is_ok_and(|m| m.file_type().is_file() && m.len() < 16 << 20);
+    let Some(previous) = regular
+        .then(|| std::fs::read_to_string(&listing).ok())
+        .flatten()
+        .and_then(|text| serde_json::from_str::<Json>(&text).ok())
+        .filter(|run| run.get("geolab_version").is_some())
+    else {
+        return Ok(Vec::new());
     };
     let Some(files) = previous.get("files").and_then(Json::as_array) else {
-        return Ok(());
+        return Ok(Vec::new());
     };
+    let mut names = Vec::new();
     for name in files.iter().filter_map(Json::as_str) {
-        let plain = !name.is_empty()
-            && !name.contains(['/', '\\'])
-            && name != "."
-            && name != ".."
-            && !name.starts_with("..");
+        // One plain component, and one of the names a run writes.
+        let one_component = matches!(
+            Path::new(name).components().collect::<Vec<_>>().as_slice(),
+            [std::path::Component::Normal(_)]
+        ) && !name.contains(['/', '\\', ':']);
+        let ours = name == "run.json"
+            || name == "samples.csv"
+            || name == "mesh.obj"
+            || name == "mesh.ply"
+            || (name.starts_with("series-") && name.ends_with(".csv"));
+        let plain = one_component && ours;
         let path = dir.join(name);
         let is_file = std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file());
         let exists = std::fs::symlink_metadata(&path).is_ok();
@@ -176,15 +215,13 @@ fn remove_stale_outputs(dir: &Path, keep: &[String]) -> Result<(), ReportError> 
             return Err(ReportError::Io {
                 path: listing.clone(),
                 source: std::io::Error::other(format!(
-                    "it lists `{name}` as an earlier run's file, which is not a plain file in the folder; remove it by hand or choose another folder"
+                    "it lists `{name}` as an earlier run's file, which is not a plain file of a name a run writes; remove it by hand or choose another folder"
                 )),
             });
         }
-        if exists && !keep.iter().any(|k| k == name) {
-            std::fs::remove_file(&path).map_err(io_error(&path))?;
-        }
+        names.push(name.to_owned());
     }
-    Ok(())
+    Ok(names)
 }
 
 /// Writes everything a run produced into `dir` (created if missing): `run.json` (which

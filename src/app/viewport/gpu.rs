@@ -14,7 +14,7 @@ pub const MSAA_SAMPLES: u32 = 4;
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
-/// The uniform block of `shader.wgsl` (144 bytes).
+/// The uniform block of `shader.wgsl` (176 bytes: two 4 × 4 matrices, three vec4).
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct Uniforms {
@@ -25,6 +25,9 @@ struct Uniforms {
     /// xyz: normal, w: offset; fragments with n · x > w are discarded (all 0: none).
     clip_plane: [f32; 4],
 }
+
+// The layout `shader.wgsl` expects.
+const _: () = assert!(std::mem::size_of::<Uniforms>() == 176);
 
 /// One drawable: triangles with their edges and points, or a set of lines.
 struct GpuObject {
