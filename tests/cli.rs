@@ -937,3 +937,36 @@ fn divergence_is_reported_at_its_iteration() {
     // Long before 100,000 iterations (about 20 s) would have run.
     assert!(start.elapsed() < Duration::from_secs(10));
 }
+
+/// `--out /dev/stdout` behind a shell redirection: the redirected file gets the CSV and
+/// is never replaced (`>>` keeps what it held).
+#[cfg(unix)]
+#[test]
+fn dev_stdout_behind_a_redirection_is_written_through() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    std::fs::write(&log, "kept\n").unwrap();
+    let geolab = env!("CARGO_BIN_EXE_geolab");
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "'{geolab}' sdf builtin:cube --grid 2 --out /dev/stdout >> '{}'",
+            log.display()
+        ))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.starts_with("kept\nx,y,z,sdf"), "{text}");
+    assert_eq!(text.lines().count(), 1 + 1 + 8);
+    // Through a pipe, too.
+    let o = Command::new("sh")
+        .arg("-c")
+        .arg(format!(
+            "'{geolab}' sdf builtin:cube --grid 2 --out /dev/stdout | wc -l"
+        ))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).trim(), "9");
+}
