@@ -15,6 +15,7 @@ mod mesh_picker;
 mod panels;
 mod persist;
 pub mod probe;
+mod shown_run;
 pub mod viewport;
 
 use std::path::{Path, PathBuf};

@@ -3,7 +3,7 @@
 //! `text_ui` and `plots_ui` (bottom), the viewport toolbar and the help overlay.
 
 use egui::{Color32, RichText};
-use egui_plot::{Bar, BarChart, Legend, Line, Plot, PlotPoints, Points, VLine};
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
 
 use super::{ERROR_COLOR, GeolabApp};
 
@@ -18,7 +18,7 @@ fn fits_in_a_row(options: &[&str]) -> bool {
 }
 
 /// Median, min and max of samples.
-fn summary(samples: &[f64]) -> (f64, f64, f64) {
+pub(super) fn summary(samples: &[f64]) -> (f64, f64, f64) {
     let mut s = samples.to_vec();
     s.sort_by(f64::total_cmp);
     let n = s.len();
@@ -34,7 +34,7 @@ fn summary(samples: &[f64]) -> (f64, f64, f64) {
 }
 
 /// Seconds in a readable unit.
-fn format_secs(secs: f64) -> String {
+pub(super) fn format_secs(secs: f64) -> String {
     if secs >= 1.0 {
         format!("{secs:.3} s")
     } else if secs >= 1e-3 {
@@ -265,29 +265,11 @@ impl GeolabApp {
                     .color(STALE_COLOR),
             );
         }
-        let Some(outcome) = self.runs.shown.as_ref().map(|s| &s.outcome) else {
-            ui.label("no run yet");
-            return;
-        };
-        if stale.is_some() {
-            ui.set_opacity(0.55);
-        }
-        egui::Grid::new("metrics")
-            .striped(true)
-            .num_columns(2)
-            .show(ui, |ui| {
-                for m in &outcome.metrics {
-                    ui.label(m.name);
-                    let exact = m
-                        .value
-                        .map_or("not computed".to_owned(), |v| format!("{v:e}"));
-                    ui.label(format!("{} {}", m.display(), m.unit))
-                        .on_hover_text(exact);
-                    ui.end_row();
-                }
-            });
-        for note in &outcome.notes {
-            ui.label(RichText::new(format!("note: {note}")).italics());
+        match &self.runs.shown {
+            Some(shown) => shown.metrics_ui(ui, stale.is_some()),
+            None => {
+                ui.label("no run yet");
+            }
         }
     }
 
@@ -296,73 +278,7 @@ impl GeolabApp {
         let Some(shown) = &self.runs.shown else {
             return;
         };
-        let outcome = &shown.outcome;
-        let repeats = shown.repeat_timings.first().map_or(0, |(_, v)| v.len());
-        egui::Grid::new("timings")
-            .striped(true)
-            .num_columns(2)
-            .show(ui, |ui| {
-                if repeats > 1 {
-                    ui.label("phase");
-                    ui.label(format!("median (min–max) of {repeats}"));
-                    ui.end_row();
-                    for (name, samples) in &shown.repeat_timings {
-                        let (median, min, max) = summary(samples);
-                        ui.label(*name);
-                        ui.label(format!(
-                            "{} ({} – {})",
-                            format_secs(median),
-                            format_secs(min),
-                            format_secs(max)
-                        ));
-                        ui.end_row();
-                    }
-                } else {
-                    for t in &outcome.timings {
-                        ui.label(t.name);
-                        ui.label(format_secs(t.secs));
-                        ui.end_row();
-                    }
-                }
-            });
-        let bars: Vec<Bar> = outcome
-            .timings
-            .iter()
-            .enumerate()
-            .map(|(i, t)| {
-                let secs = shown
-                    .repeat_timings
-                    .iter()
-                    .find(|(n, _)| *n == t.name)
-                    .map_or(t.secs, |(_, s)| summary(s).0);
-                Bar::new(i as f64, secs * 1e3).name(t.name).width(0.7)
-            })
-            .collect();
-        // Horizontal bars, a phase a row, named on the y axis: names under vertical bars
-        // ran into each other.
-        let names: Vec<&'static str> = outcome.timings.iter().map(|t| t.name).collect();
-        let rows = names.len().max(1) as f32;
-        Plot::new("timing bars")
-            .height(24.0 * rows + 40.0)
-            .allow_drag(false)
-            .allow_zoom(false)
-            .allow_scroll(false)
-            .show_grid([true, false])
-            .x_axis_label("ms")
-            .y_axis_min_width(110.0)
-            .y_axis_formatter(move |mark, _| {
-                let i = mark.value.round();
-                if (mark.value - i).abs() < 1e-6 && i >= 0.0 {
-                    names
-                        .get(i as usize)
-                        .map_or(String::new(), |n| (*n).to_owned())
-                } else {
-                    String::new()
-                }
-            })
-            .show(ui, |plot| {
-                plot.bar_chart(BarChart::new("timings", bars).horizontal());
-            });
+        shown.timings_ui(ui);
         let whole_run = shown.elapsed_secs;
         let ctx = ui.ctx().clone();
         ui.horizontal(|ui| {

@@ -31,6 +31,11 @@ impl Outcome {
     /// Adds a real-valued metric; a non-finite `value` is recorded as absent (shown
     /// as "—", null in JSON, an empty CSV cell), never as NaN.
     pub fn metric(&mut self, name: &'static str, value: f64, unit: &'static str) {
+        if !value.is_finite() {
+            self.notes.push(format!(
+                "{name} could not be computed here (it came out {value}); it is left empty"
+            ));
+        }
         self.metrics.push(Metric {
             name,
             value: value.is_finite().then_some(value),
@@ -419,6 +424,11 @@ mod tests {
         o.metric("nan", f64::NAN, "");
         o.count("n", 3, "");
         assert_eq!(o.metrics[0].value, None);
+        assert!(
+            o.notes[0].contains("nan could not be computed"),
+            "{:?}",
+            o.notes
+        );
         assert_eq!(o.metric_value("nan"), None);
         assert_eq!(o.metric_value("n"), Some(3.0));
     }
