@@ -321,6 +321,46 @@ fn plots_follow_new_data_and_ignore_the_plain_wheel() {
     );
 }
 
+/// A display-only parameter re-draws from the last run's field at once; Repeat always
+/// computes again (every repeat timed).
+#[test]
+fn display_parameters_redraw_and_repeat_computes() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("b1".into()),
+        mesh: Some("builtin:cube".into()),
+        set: vec!["resolution=20".into()],
+        ..Default::default()
+    });
+    assert!(h.state().outcome().unwrap().notes.is_empty());
+    // "colour by" is a combo box: open it, pick the nearest-vertex error.
+    h.query_all(egui_kittest::kittest::by().role(Role::ComboBox))
+        .find(|n| format!("{n:?}").contains("colour by") || n.value().as_deref() == Some("sdf"))
+        .expect("the colour-by combo box")
+        .click();
+    h.run_steps(2);
+    h.get_by_label("vertex_error").click();
+    h.step();
+    wait_until(&mut h, "the re-draw", |app| {
+        !app.is_busy()
+            && app.params().choice("show") == "vertex_error"
+            && app.stale_reason().is_none()
+    });
+    let o = h.state().outcome().unwrap();
+    assert!(
+        o.notes.iter().any(|n| n.contains("re-drawn")),
+        "{:?}",
+        o.notes
+    );
+    assert_eq!(o.scene.planes[0].name, "nearest-vertex error");
+    // Repeat ×5 (the default count): computed, five timings per phase.
+    h.get_by_label("Repeat").click();
+    h.step();
+    wait_until(&mut h, "the repeats", |app| {
+        !app.is_busy() && app.outcome().is_some_and(|o| o.notes.is_empty())
+    });
+    h.get_by_label("median (min–max) of 5");
+}
+
 #[test]
 fn next_applies_the_step_preset() {
     let mut h = harness(GuiOptions {
