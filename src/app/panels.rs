@@ -408,6 +408,8 @@ impl GeolabApp {
             }
             ui.checkbox(&mut self.plots.pinned, "pin view")
                 .on_hover_text("keep the zoom and pan when new data arrives");
+            ui.label(RichText::new("↕ taller").weak())
+                .on_hover_text("drag the panel's top edge for a taller plot");
         });
         let series = &outcome.series[chosen];
         // A log axis plots log10(y) of the positive values, labelled as powers of 10.
