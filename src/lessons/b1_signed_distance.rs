@@ -175,6 +175,9 @@ struct Field {
     axis: usize,
     sign: Sign,
     metrics: Vec<super::Metric>,
+    /// What the mesh's health means for the chosen sign (computed once per field: a
+    /// health report is O(F) with hashing, too much for every re-draw).
+    health_notes: Vec<String>,
     timings: Vec<super::Timing>,
     /// How many sign methods disagree with the winding number per sample, once some
     /// run asked for it (it costs every O(F) sign method on every sample).
@@ -190,11 +193,13 @@ fn field_key(params: &Params) -> Vec<(String, String)> {
         .collect()
 }
 
-/// Computes the field on the plane (the expensive part of a run).
+/// Computes the field on the plane (the expensive part of a run). `tree` is the run's
+/// BVH slot: the distance pass and the error map share one tree.
 fn compute_field(
     input: &Inputs,
     params: &Params,
     progress: &Progress,
+    tree: &OnceLock<Bvh>,
 ) -> Result<Field, LessonError> {
     let mesh = &input.mesh;
     // Metrics and timings go to a scratch outcome, kept with the field.
@@ -219,7 +224,7 @@ fn compute_field(
         )));
     }
     progress.report(0.1, "signed distance");
-    let (samples, t) = sdf::signed_distance(mesh, &queries, method, sign);
+    let (samples, t) = sdf::signed_distance_with(mesh, &queries, method, sign, tree);
     progress.check()?;
     outcome.timing("build", t.build_secs);
     outcome.timing("distance", t.distance_secs);
@@ -254,7 +259,7 @@ fn compute_field(
     // the other one is computed.
     let (vertex_error, secs) = timed(|| {
         let unsigned = |m| -> Vec<f64> {
-            sdf::signed_distance(mesh, &queries, m, Sign::None)
+            sdf::signed_distance_with(mesh, &queries, m, Sign::None, tree)
                 .0
                 .iter()
                 .map(|s| s.sdf)
@@ -310,6 +315,12 @@ fn compute_field(
         sign,
         metrics: outcome.metrics,
         timings: outcome.timings,
+        health_notes: if sign == Sign::None {
+            Vec::new()
+        } else {
+            let fragile = matches!(sign, Sign::Pseudonormal | Sign::RayParity | Sign::RayVote);
+            super::orientation_notes(mesh, true, fragile)
+        },
         disagreement: std::sync::Mutex::new(None),
     })
 }
@@ -377,24 +388,27 @@ impl Lesson for SignedDistance {
                 );
                 state.clone()
             }
-            _ => B1State {
-                mesh: Arc::clone(mesh),
-                bvh: previous.map_or_else(|| Arc::new(OnceLock::new()), |s| Arc::clone(&s.bvh)),
-                field: Arc::new(compute_field(input, params, progress)?),
-            },
+            _ => {
+                // A fresh tree slot per run (its build is timed as part of the run);
+                // when the run needed no tree, the previous run's (kept for the probe)
+                // serves.
+                let tree = Arc::new(OnceLock::new());
+                let field = Arc::new(compute_field(input, params, progress, &tree)?);
+                let bvh = match previous {
+                    Some(p) if tree.get().is_none() => Arc::clone(&p.bvh),
+                    _ => tree,
+                };
+                B1State {
+                    mesh: Arc::clone(mesh),
+                    bvh,
+                    field,
+                }
+            }
         };
         // The probe's tree is built here, on the run's thread, not at the first click.
-        state.bvh.get_or_init(|| Bvh::new(mesh));
+        let bvh = state.bvh.get_or_init(|| Bvh::new(mesh));
         let field = Arc::clone(&state.field);
-        if field.sign != Sign::None {
-            let fragile = matches!(
-                field.sign,
-                Sign::Pseudonormal | Sign::RayParity | Sign::RayVote
-            );
-            outcome
-                .notes
-                .extend(super::orientation_notes(mesh, true, fragile));
-        }
+        outcome.notes.extend(field.health_notes.iter().cloned());
         outcome.metrics.extend(field.metrics.iter().cloned());
         outcome.timings.extend(field.timings.iter().cloned());
         let (queries, samples, values, vertex_error) = (
@@ -425,7 +439,7 @@ impl Lesson for SignedDistance {
                 ));
             } else {
                 progress.report(0.6, "sign disagreement map");
-                let (d, secs) = timed(|| disagreement_map(mesh, queries, progress));
+                let (d, secs) = timed(|| disagreement_map(mesh, bvh, queries, progress));
                 disagreement = d?;
                 outcome.timing("disagreement_map", secs);
                 if let Ok(mut slot) = field.disagreement.lock() {
@@ -597,12 +611,12 @@ impl SignedDistance {
 /// with the exact winding number (0–4).
 fn disagreement_map(
     mesh: &TriMesh,
+    bvh: &Bvh,
     queries: &[DVec3],
     progress: &Progress,
 ) -> Result<Vec<f64>, LessonError> {
     use rayon::prelude::*;
-    let bvh = Bvh::new(mesh);
-    let signer = Signer::new(mesh, Some(&bvh));
+    let signer = Signer::new(mesh, Some(bvh));
     let chunks: Vec<Result<Vec<f64>, LessonError>> = queries
         .par_chunks(256)
         // One job per chunk: rayon's own splitting leaves a few long runs per thread,

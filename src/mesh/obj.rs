@@ -269,22 +269,10 @@ impl<'a> ObjParser<'a> {
 
     /// The mesh, once every line was read.
     fn finish(self) -> Result<TriMesh, MeshError> {
-        let Self {
-            path,
-            positions,
-            faces,
-            face_lines,
-            ..
-        } = self;
-        let parse_error = |line: usize, message: String| MeshError::Parse {
-            path: path.to_owned(),
-            line,
-            message,
-        };
-        let vertex_count = positions.len();
-        for (face, line) in faces.iter().zip(&face_lines) {
+        let vertex_count = self.positions.len();
+        for (face, line) in self.faces.iter().zip(&self.face_lines) {
             if let Some(&bad) = face.iter().find(|&&i| i as usize >= vertex_count) {
-                return Err(parse_error(
+                return Err(self.error(
                     *line as usize,
                     format!(
                         "face index {} is out of range: the file has {vertex_count} vertices",
@@ -293,6 +281,12 @@ impl<'a> ObjParser<'a> {
                 ));
             }
         }
+        let Self {
+            path,
+            positions,
+            faces,
+            ..
+        } = self;
         if faces.is_empty() {
             return Err(MeshError::NoFaces {
                 path: path.to_owned(),

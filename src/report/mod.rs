@@ -209,9 +209,9 @@ fn listed_outputs(dir: &Path) -> Result<Vec<String>, ReportError> {
             || (name.starts_with("series-") && name.ends_with(".csv"));
         let plain = one_component && ours;
         let path = dir.join(name);
-        let is_file = std::fs::symlink_metadata(&path).is_ok_and(|m| m.file_type().is_file());
-        let exists = std::fs::symlink_metadata(&path).is_ok();
-        if !plain || (exists && !is_file) {
+        // Absent is fine (nothing to remove); present must be a plain file, not a link.
+        let kind = std::fs::symlink_metadata(&path).map(|m| m.file_type());
+        if !plain || kind.is_ok_and(|t| !t.is_file()) {
             return Err(ReportError::Io {
                 path: listing.clone(),
                 source: std::io::Error::other(format!(

@@ -7,6 +7,7 @@ mod plane;
 mod queries;
 mod sign;
 
+use std::sync::OnceLock;
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -129,11 +130,25 @@ pub fn signed_distance(
     method: SdfMethod,
     sign: Sign,
 ) -> (Vec<SdfSample>, SdfTimings) {
+    signed_distance_with(mesh, queries, method, sign, &OnceLock::new())
+}
+
+/// [`signed_distance`] with a BVH slot shared across calls on the same mesh: the tree
+/// is built there the first time a method needs it (and timed in `build_secs`), and
+/// taken from there by later calls, which then build nothing.
+pub fn signed_distance_with(
+    mesh: &TriMesh,
+    queries: &[DVec3],
+    method: SdfMethod,
+    sign: Sign,
+    tree: &OnceLock<Bvh>,
+) -> (Vec<SdfSample>, SdfTimings) {
     let mut timings = SdfTimings::default();
     let start = Instant::now();
-    let bvh = (method == SdfMethod::Bvh || sign == Sign::FastWinding).then(|| Bvh::new(mesh));
+    let bvh = (method == SdfMethod::Bvh || sign == Sign::FastWinding)
+        .then(|| tree.get_or_init(|| Bvh::new(mesh)));
     let kdtree = (method == SdfMethod::NearestVertexKdTree).then(|| VertexKdTree::new(mesh));
-    let signer = (sign != Sign::None).then(|| Signer::new(mesh, bvh.as_ref()));
+    let signer = (sign != Sign::None).then(|| Signer::new(mesh, bvh));
     timings.build_secs = start.elapsed().as_secs_f64();
 
     // The tree methods answer in Morton order (see `morton_order`); the sign pass then
