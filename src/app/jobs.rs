@@ -30,7 +30,7 @@ pub struct ShownRun {
     pub run_secs: f64,
     /// Whether the run's time says nothing about a whole run: it re-drew from a
     /// previous run's results (display-only change), or it was stopped early.
-    pub redrawn: bool,
+    pub partial_time: bool,
 }
 
 /// What a finished lesson job hands back: the run, or why there is none.
@@ -182,7 +182,7 @@ pub fn run_lesson_job(
     let outcome = last.ok_or(LessonError::Cancelled)?;
     let elapsed_secs = start.elapsed().as_secs_f64();
     // A stopped run says nothing about how long a whole run takes.
-    let redrawn = inputs.redraw_only || progress.is_stop_requested();
+    let partial_time = inputs.redraw_only || progress.is_stop_requested();
     // The shown run must not keep the run before it alive.
     inputs.previous = None;
     inputs.redraw_only = false;
@@ -194,7 +194,7 @@ pub fn run_lesson_job(
         repeat_timings,
         elapsed_secs,
         run_secs: elapsed_secs / repeats.max(1) as f64,
-        redrawn,
+        partial_time,
     })
 }
 

@@ -542,7 +542,7 @@ impl GeolabApp {
                     self.book.completed[i] = Some(run.params.clone());
                 }
                 // What one run costs (not a re-draw's, not all repeats together).
-                if !run.redrawn {
+                if !run.partial_time {
                     self.runs.record_secs(run.lesson.id(), run.run_secs);
                 }
                 self.runs.shown = Some(run);
