@@ -970,3 +970,24 @@ fn dev_stdout_behind_a_redirection_is_written_through() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(stdout(&o).trim(), "9");
 }
+
+/// `run --step` loads the step's mesh unless `--mesh` names one; `text` says which.
+#[test]
+fn run_step_uses_the_steps_mesh_and_text_names_it() {
+    let o = geolab(&["run", "b2", "--step", "5", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(v["mesh"], "builtin:bumpy");
+    assert_eq!(v["metrics"]["inside_vertices"].as_f64(), Some(308.0));
+    let o = geolab(&["run", "b2", "--step", "5", "--mesh", "builtin:cube", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(json(&o)["mesh"], "builtin:cube");
+    let o = geolab(&["text", "a2"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    assert!(
+        text.contains("(mesh: builtin:bumpy; the lab's figures: armadillo_low_low.obj)"),
+        "{text}"
+    );
+    assert!(!text.contains("mesh=builtin"), "{text}");
+}

@@ -381,6 +381,51 @@ fn next_applies_the_step_preset() {
     assert_eq!(h.state().params().int("iterations"), 20);
 }
 
+/// A step loads the mesh its figures are for, says so, and keeps the lab's mesh when
+/// that is the one on screen; `--mesh` overrides a `--step`'s mesh.
+#[test]
+fn a_step_loads_its_mesh_unless_the_labs_is_on_screen() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a2".into()),
+        mesh: Some("builtin:torus".into()),
+        ..Default::default()
+    });
+    assert_eq!(h.state().inputs().unwrap().mesh_name, "builtin:torus");
+    h.get_by_label("Next >").click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().inputs().unwrap().mesh_name, "builtin:bumpy");
+    h.get_by_label("Figures for builtin:bumpy (on screen)");
+    h.get_by_label_contains("which is not in the mesh folder");
+    // The run shown is the step's, on the step's mesh.
+    assert_eq!(h.state().params().float("lambda"), 0.8);
+    assert_eq!(h.state().outcome().unwrap().metric_value("iterations_done"), Some(100.0));
+
+    // A file named as the step's lab mesh stays on screen from step to step.
+    let dir = tempfile::tempdir().unwrap();
+    let lab = dir.path().join("armadillo_low_low.obj");
+    geolab::mesh::write_obj(&lab, &geolab::mesh::load_mesh("builtin:icosphere:2").unwrap())
+        .unwrap();
+    let mut h = harness(GuiOptions {
+        lesson: Some("a2".into()),
+        mesh: Some(lab.display().to_string()),
+        step: Some(1),
+        ..Default::default()
+    });
+    assert_eq!(h.state().inputs().unwrap().mesh_name, lab.display().to_string());
+    h.key_press(egui::Key::ArrowRight);
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().params().int("iterations"), 20);
+    assert_eq!(h.state().inputs().unwrap().mesh_name, lab.display().to_string());
+    h.get_by_label("and for the lab's armadillo_low_low.obj (on screen)");
+    h.get_by_label("Load builtin:bumpy").click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(h.state().inputs().unwrap().mesh_name, "builtin:bumpy");
+    assert_eq!(h.state().params().int("iterations"), 20);
+}
+
 #[test]
 fn a_bad_mesh_shows_its_error_and_keeps_the_old_mesh() {
     let mut h = harness(GuiOptions::default());

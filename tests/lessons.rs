@@ -514,8 +514,135 @@ fn lesson_texts_quote_measured_figures() {
     close(metric("b2", 2, "angle_max_deg"), 41.0, 0.5);
     close(metric("b2", 4, "angle_mean_deg"), 9.7, 0.05);
     close(metric("b2", 4, "angle_max_deg"), 87.0, 0.2);
-    close(metric("b2", 5, "inside_vertices"), 459.0, 0.0);
-    close(metric("b2", 5, "deepest_sdf"), -22.2, 0.05);
+    close(metric("b2", 5, "inside_vertices"), 1277.0, 0.0);
+    close(metric("b2", 5, "deepest_sdf"), -37.4, 0.05);
+    let b2 = lessons::find("b2").unwrap();
+    let mut at_default_size = b2.params_for_step(Some(5)).unwrap();
+    at_default_size
+        .set_pair("b2", b2.params(), "other_size=0.6")
+        .unwrap();
+    let o = b2.run(&input, &at_default_size, &Progress::default()).unwrap();
+    close(o.metric_value("inside_vertices").unwrap(), 459.0, 0.0);
+    close(o.metric_value("deepest_sdf").unwrap(), -22.2, 0.05);
+    close(metric("a1", 4, "reconstruction_max_error").log10(), -11.0, 1.0);
+}
+
+/// Every step names the mesh it loads (a shipped one) and the lab's mesh it also quotes.
+#[test]
+fn every_step_names_its_shipped_mesh_and_the_labs() {
+    let mut checked = 0;
+    for lesson in lessons::all() {
+        for (i, step) in lesson.text().steps.iter().enumerate() {
+            let mesh = step
+                .mesh
+                .as_deref()
+                .unwrap_or_else(|| panic!("{} step {} names no mesh=", lesson.id(), i + 1));
+            assert!(mesh.starts_with("builtin:"), "{mesh}");
+            geolab::mesh::load_mesh(mesh).unwrap();
+            assert_eq!(lesson.mesh_for_step(Some(i + 1)), mesh);
+            assert_eq!(step.lab_mesh.as_deref(), Some("armadillo_low_low.obj"));
+            assert!(step.preset.iter().all(|p| !p.starts_with("mesh=")));
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 27);
+}
+
+/// The figures the texts quote for `builtin:bumpy`, the mesh every step loads: what a
+/// student sees on a fresh install (no shared mesh needed).
+#[test]
+fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
+    let input = inputs("builtin:bumpy");
+    // Each (lesson, step, settings) runs once; its metrics are looked up after.
+    let runs = std::cell::RefCell::new(std::collections::HashMap::new());
+    let metric = |id: &str, step: usize, set: &[&str], name: &str| -> f64 {
+        let key = format!("{id} {step} {set:?}");
+        let mut runs = runs.borrow_mut();
+        let outcome = runs.entry(key).or_insert_with(|| {
+            let lesson = lessons::find(id).unwrap();
+            let mut params = lesson.params_for_step(Some(step)).unwrap();
+            for pair in set {
+                params.set_pair(id, lesson.params(), pair).unwrap();
+            }
+            lesson.run(&input, &params, &Progress::default()).unwrap()
+        });
+        outcome.metric_value(name).unwrap()
+    };
+    let close = |got: f64, quoted: f64, tol: f64, what: &str| {
+        assert!(
+            (got - quoted).abs() <= tol,
+            "{what}: text says {quoted}, code gives {got}"
+        );
+    };
+    close(metric("a1", 1, &[], "delta_norm_mean"), 0.0116, 5e-5, "a1 1 mean");
+    close(metric("a1", 1, &[], "delta_norm_max"), 0.0331, 5e-5, "a1 1 max");
+    close(metric("a1", 1, &[], "edge_length_mean"), 0.0776, 5e-5, "edge");
+    close(metric("a1", 2, &[], "delta_norm_mean"), 0.0105, 5e-5, "a1 2 mean");
+    close(metric("a1", 2, &[], "delta_norm_max"), 0.0324, 5e-5, "a1 2 max");
+    close(metric("a1", 2, &[], "delta_normal_mean"), 0.0104, 5e-5, "a1 2 normal");
+    close(metric("a1", 2, &[], "delta_tangential_mean"), 0.0004, 5e-5, "a1 2 tangential");
+    close(metric("a1", 3, &[], "reconstruction_max_error").log10(), -10.0, 1.0, "a1 3");
+    close(metric("a1", 4, &[], "reconstruction_max_error").log10(), -13.0, 1.0, "a1 4");
+    let a2 = [
+        (1, 0.50, 2.110, 2.75),
+        (2, 0.95, 3.970, 3.42),
+        (3, 0.88, 3.673, 3.32),
+        (4, 0.77, 3.231, 3.17),
+        (5, 0.078, 0.326, 1.47),
+    ];
+    for (step, ratio, volume, diagonal) in a2 {
+        let what = format!("a2 step {step}");
+        close(metric("a2", step, &[], "volume_ratio"), ratio, 0.005, &what);
+        close(metric("a2", step, &[], "volume_final"), volume, 0.0005, &what);
+        close(metric("a2", step, &[], "bbox_diagonal_final"), diagonal, 0.005, &what);
+    }
+    close(metric("a2", 1, &[], "volume_initial"), 4.185, 0.0005, "a2 volume");
+    close(metric("a2", 1, &[], "bbox_diagonal_initial"), 3.534, 0.0005, "a2 diagonal");
+    close(metric("a2", 6, &[], "volume_ratio"), 3.7e-5, 0.05e-5, "a2 6");
+    close(metric("a2", 6, &[], "bbox_diagonal_final"), 0.115, 0.0005, "a2 6");
+    close(metric("a2", 6, &[], "spread_major_final"), 0.0194, 0.00005, "a2 6");
+    close(metric("a2", 6, &[], "spread_minor_final"), 0.0192, 0.00005, "a2 6");
+    let a2_lesson = lessons::find("a2").unwrap();
+    let middle = a2_lesson
+        .run(&input, &a2_lesson.params_for_step(Some(6)).unwrap(), &Progress::default())
+        .unwrap()
+        .series_named("spread_middle")
+        .and_then(|s| s.points.last().copied())
+        .unwrap();
+    close(middle[1], 0.0193, 0.00005, "a2 6 middle");
+    let first = geolab::geometry::principal_spreads(input.mesh.positions());
+    for (got, quoted) in first.iter().zip([0.581, 0.577, 0.574]) {
+        close(*got, quoted, 0.0005, "a2 first spreads");
+    }
+    let a3 = [(1, 1.008, 4.220), (2, 1.088, 4.552), (3, 1.001, 4.190), (4, 1.013, 4.240), (5, 1.008, 4.219)];
+    for (step, ratio, volume) in a3 {
+        let what = format!("a3 step {step}");
+        close(metric("a3", step, &[], "volume_ratio"), ratio, 0.0005, &what);
+        close(metric("a3", step, &[], "volume_final"), volume, 0.0005, &what);
+    }
+    close(metric("a3", 1, &[], "bbox_diagonal_final"), 3.510, 0.0005, "a3 1");
+    close(metric("a3", 2, &[], "bbox_diagonal_final"), 3.623, 0.0005, "a3 2");
+    close(metric("a3", 5, &[], "eigenvalues_below_pass_band"), 63.0, 0.0, "a3 5");
+    close(metric("a3", 5, &[], "eigenvalue_max"), 1.50, 0.005, "a3 5");
+    let below = |step| metric("a3", step, &["spectrum=true"], "eigenvalues_below_pass_band");
+    close(below(2), 80.0, 0.0, "a3 2 spectrum");
+    close(below(4), 171.0, 0.0, "a3 4 spectrum");
+    close(metric("a3", 5, &["iterations=1000"], "volume_ratio"), 1.086, 0.0005, "a3 5 drift");
+    close(metric("b1", 3, &[], "max_diff_from_brute"), 0.0, 0.0, "b1 3");
+    close(metric("b1", 4, &[], "vertex_error_max"), 0.045, 0.0005, "b1 4");
+    close(metric("b1", 4, &[], "vertex_error_max_over_edge"), 0.58, 0.005, "b1 4");
+    close(metric("b1", 4, &[], "vertex_error_mean"), 0.0023, 0.00005, "b1 4");
+    close(metric("b1", 5, &[], "sign_disagreements"), 0.0, 0.0, "b1 5");
+    close(metric("b1", 5, &[], "queries"), 3600.0, 0.0, "b1 5");
+    // (step, mean, its tolerance: half a unit of the last digit quoted, max)
+    let b2 = [(1, 0.42, 0.005, 3.0), (2, 0.41, 0.005, 3.0), (4, 1.0, 0.05, 6.8)];
+    for (step, mean, tol, max) in b2 {
+        let what = format!("b2 step {step}");
+        close(metric("b2", step, &[], "angle_mean_deg"), mean, tol, &what);
+        close(metric("b2", step, &[], "angle_max_deg"), max, 0.05, &what);
+    }
+    close(metric("b2", 5, &[], "inside_vertices"), 308.0, 0.0, "b2 5");
+    close(metric("b2", 5, &[], "deepest_sdf"), -0.059, 0.0005, "b2 5");
 }
 
 /// B1's claims about the open cube: parity disagrees on 402 of 3,600 samples of the

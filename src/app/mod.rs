@@ -278,6 +278,15 @@ impl GeolabApp {
         if let Some(step) = options.step {
             let params = lesson.params_for_step(Some(step))?;
             self.book.enter_step(step - 1, params);
+            // The step's own mesh unless one was asked for (`--mesh` overrides it).
+            if options.mesh.is_none() {
+                let text = &self.book.texts[i].steps[step - 1];
+                if !text.is_for_mesh(&self.meshes.spec) {
+                    self.meshes.spec = lesson.mesh_for_step(Some(step));
+                    self.fit_on_next_scene = true;
+                    self.keep_camera = false;
+                }
+            }
         }
         for pair in &options.set {
             self.book.params[i].set_pair(lesson.id(), lesson.params(), pair)?;
@@ -288,7 +297,7 @@ impl GeolabApp {
             self.keep_camera = false;
         }
         // Options ask for a run now, whatever the last one took.
-        if options.lesson.is_some() || options.mesh.is_some() {
+        if options.lesson.is_some() || options.mesh.is_some() || options.step.is_some() {
             self.launching = false;
         }
         Ok(())
@@ -473,7 +482,17 @@ impl GeolabApp {
             Ok(p) => {
                 self.book.enter_step(index, p);
                 self.runs.error = None;
-                self.start_run(ctx, 1);
+                // A step's figures are for its mesh: load it, unless the mesh on screen
+                // is already one the step quotes (its own or the lab's). The run starts
+                // once the mesh is in.
+                let step = self.book.texts[self.book.current].steps.get(index);
+                match step.and_then(|s| s.mesh.clone()) {
+                    Some(mesh) if !step.is_some_and(|s| s.is_for_mesh(&self.meshes.spec)) => {
+                        self.launching = false;
+                        self.load_mesh(ctx, mesh);
+                    }
+                    _ => self.start_run(ctx, 1),
+                }
             }
             Err(e) => self.runs.error = Some(e.to_string()),
         }

@@ -350,7 +350,61 @@ impl GeolabApp {
         );
     }
 
+    /// Which mesh the step's figures are for, with the lab's mesh beside it: a button
+    /// that loads it from the mesh folder, or where to put it when it is not there.
+    fn step_mesh_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(step) = self.book.steps[self.book.current]
+            .and_then(|s| self.book.texts[self.book.current].steps.get(s))
+        else {
+            return;
+        };
+        let (Some(own), lab) = (step.mesh.clone(), step.lab_mesh.clone()) else {
+            return;
+        };
+        let current = self.meshes.spec.clone();
+        let on_screen = if current == own {
+            " (on screen)"
+        } else {
+            ""
+        };
+        ui.label(RichText::new(format!("Figures for {own}{on_screen}")).weak());
+        let Some(lab) = lab else {
+            return;
+        };
+        let path = self.meshes.folder.join(&lab);
+        let shown = std::path::absolute(&path).unwrap_or_else(|_| path.clone());
+        if step.is_for_mesh(&current) && current != own {
+            ui.label(RichText::new(format!("and for the lab's {lab} (on screen)")).weak());
+            if ui.small_button(format!("Load {own}")).clicked() {
+                let ctx = ui.ctx().clone();
+                self.load_mesh(&ctx, own);
+            }
+        } else if path.is_file() {
+            ui.horizontal_wrapped(|ui| {
+                ui.label(RichText::new("and for the lab's").weak());
+                if ui
+                    .small_button(format!("Load {lab}"))
+                    .on_hover_text(shown.display().to_string())
+                    .clicked()
+                {
+                    let ctx = ui.ctx().clone();
+                    self.load_mesh(&ctx, path.display().to_string());
+                }
+            });
+        } else {
+            ui.label(
+                RichText::new(format!(
+                    "and for the lab's {lab}, which is not in the mesh folder ({}): put it there, or open it with \"Open file…\" (the README says where to get it)",
+                    shown.display()
+                ))
+                .weak(),
+            );
+        }
+        ui.add_space(4.0);
+    }
+
     fn text_ui(&mut self, ui: &mut egui::Ui) {
+        self.step_mesh_ui(ui);
         let step = self.book.steps[self.book.current];
         let text = &self.book.texts[self.book.current];
         let markdown = match step.and_then(|s| text.steps.get(s)) {

@@ -272,6 +272,12 @@ fn run_command(command: Option<Command>) -> CliResult {
                 if !step.preset.is_empty() {
                     println!("(preset: {})", step.preset.join(" "));
                 }
+                if let Some(mesh) = &step.mesh {
+                    match &step.lab_mesh {
+                        Some(lab) => println!("(mesh: {mesh}; the lab's figures: {lab})"),
+                        None => println!("(mesh: {mesh})"),
+                    }
+                }
                 println!("\n{}\n", step.body);
             }
             Ok(())
@@ -330,10 +336,15 @@ pub(crate) fn find_lesson(id: &str) -> anyhow::Result<Box<dyn Lesson>> {
     })
 }
 
-/// Loads the mesh for a lesson (`spec` or the lesson's default).
-pub(crate) fn load_inputs(lesson: &dyn Lesson, spec: Option<&str>) -> anyhow::Result<Inputs> {
-    let spec = spec.unwrap_or(lesson.default_mesh());
-    let mesh = load_mesh(spec)?;
+/// Loads the mesh for a lesson: `spec`, else the mesh of `step` (its preset's `mesh=`),
+/// else the lesson's default.
+pub(crate) fn load_inputs(
+    lesson: &dyn Lesson,
+    spec: Option<&str>,
+    step: Option<usize>,
+) -> anyhow::Result<Inputs> {
+    let spec = spec.map_or_else(|| lesson.mesh_for_step(step), str::to_owned);
+    let mesh = load_mesh(&spec)?;
     Ok(Inputs::new(mesh, spec))
 }
 
@@ -435,7 +446,7 @@ fn run(args: &RunArgs) -> CliResult {
     if let Some(dir) = &args.out {
         report::check_run_dir(dir).map_err(|e| Failure::Output(e.into()))?;
     }
-    let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref())?;
+    let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref(), args.step)?;
     let (bar, progress, job) = progress_bar();
     let outcome = run_lesson_with(lesson.as_ref(), &inputs, &params, &progress);
     bar.finish_and_clear();

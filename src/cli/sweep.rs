@@ -139,7 +139,7 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
     }
     let runs = grid(lesson.as_ref(), &base, &axes)?;
     super::check_output(&args.out)?;
-    let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref())?;
+    let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref(), args.step)?;
     let mut writer = SweepWriter::create(&args.out).map_err(|e| Failure::Output(e.into()))?;
 
     let bar = ProgressBar::new(runs.len() as u64);

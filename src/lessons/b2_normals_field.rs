@@ -70,7 +70,20 @@ const PARAMS: &[ParamSpec] = &[
             options: &OTHERS,
             default: "icosphere",
         },
-        help: "a built-in mesh placed at the centre, 0.6 × the half-diagonal in size",
+        help: "a built-in mesh placed at the centre of the mesh's box",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "other_size",
+        label: "second mesh size",
+        unit: "× half-diagonal",
+        kind: ParamKind::Float {
+            min: 0.05,
+            max: 2.0,
+            default: 0.6,
+            log: false,
+        },
+        help: "the second mesh's half-diagonal, as a fraction of the mesh's half-diagonal",
         display_only: false,
     },
     ParamSpec {
@@ -87,11 +100,12 @@ fn weights_param(params: &Params, id: &str) -> Result<NormalWeights, LessonError
     Ok(params.choice_as(id, NormalWeights::from_id)?)
 }
 
-/// The second mesh of "inside_other", scaled and placed in `host`'s box.
-fn other_mesh(name: &str, host: &TriMesh) -> Result<TriMesh, LessonError> {
+/// The second mesh of "inside_other", placed at the centre of `host`'s box with a
+/// half-diagonal `size` times `host`'s.
+fn other_mesh(name: &str, size: f64, host: &TriMesh) -> Result<TriMesh, LessonError> {
     let base = procedural::builtin(name)?;
     let b = host.bounding_box();
-    let scale = 0.6 * 0.5 * b.diagonal() / (0.5 * base.bounding_box().diagonal()).max(1e-12);
+    let scale = size * 0.5 * b.diagonal() / (0.5 * base.bounding_box().diagonal()).max(1e-12);
     let center = b.center();
     Ok(base.with_positions(
         base.positions()
@@ -178,7 +192,7 @@ impl Lesson for NormalsField {
         let other_name =
             params.choice_as("other", |o| OTHERS.contains(&o).then(|| o.to_owned()))?;
         if inside_only {
-            let other = other_mesh(&other_name, mesh)?;
+            let other = other_mesh(&other_name, params.float("other_size"), mesh)?;
             let (samples, t) =
                 sdf::signed_distance(&other, mesh.positions(), SdfMethod::Bvh, Sign::Pseudonormal);
             outcome.timing("sdf", t.distance_secs + t.sign_secs);

@@ -154,6 +154,15 @@ pub trait Lesson: Send + Sync {
         parse_lesson_text(self.markdown())
     }
 
+    /// The mesh step `step` (1-based) loads: its preset's `mesh=`, else the lesson's
+    /// default mesh (also for no step, or one that does not exist).
+    fn mesh_for_step(&self, step: Option<usize>) -> String {
+        step.and_then(|s| s.checked_sub(1))
+            .and_then(|i| self.text().steps.into_iter().nth(i))
+            .and_then(|s| s.mesh)
+            .unwrap_or_else(|| self.default_mesh().to_owned())
+    }
+
     /// Defaults, then the preset of `step` (1-based) if given.
     fn params_for_step(&self, step: Option<usize>) -> Result<Params, LessonError> {
         let mut params = Params::defaults(self.params());

@@ -9,6 +9,11 @@
 //! ```
 //!
 //! (an HTML comment, so Markdown viewers hide it). Steps are numbered from 1.
+//!
+//! Two keys of a preset are not parameters: `mesh=SPEC` names the mesh the step's
+//! figures are for (a shipped `builtin:` mesh, so a fresh install shows what the text
+//! says), and `lab_mesh=FILE` the lab's mesh whose figures the text quotes beside them
+//! (a file name looked up in the mesh folder, e.g. `armadillo_low_low.obj`).
 
 /// One step of a lesson.
 #[derive(Debug, Clone, PartialEq)]
@@ -17,8 +22,27 @@ pub struct Step {
     pub title: String,
     /// The Markdown body (preset line removed).
     pub body: String,
-    /// `KEY=VALUE` pairs to apply before running.
+    /// `KEY=VALUE` parameter pairs to apply before running.
     pub preset: Vec<String>,
+    /// The mesh the step loads and quotes its first figures for (`mesh=`), if named.
+    pub mesh: Option<String>,
+    /// The lab's mesh whose figures the step quotes beside them (`lab_mesh=`), a file
+    /// name in the mesh folder.
+    pub lab_mesh: Option<String>,
+}
+
+impl Step {
+    /// Whether `spec` (a `builtin:` name or a path) is one of the meshes this step's
+    /// figures are for: its own mesh, or a file named as its lab mesh.
+    pub fn is_for_mesh(&self, spec: &str) -> bool {
+        if self.mesh.as_deref() == Some(spec) {
+            return true;
+        }
+        let file_name = std::path::Path::new(spec)
+            .file_name()
+            .and_then(|n| n.to_str());
+        self.lab_mesh.is_some() && file_name == self.lab_mesh.as_deref()
+    }
 }
 
 /// A parsed lesson text.
@@ -52,14 +76,23 @@ pub fn parse_lesson_text(markdown: &str) -> LessonText {
                 title: t.trim().to_owned(),
                 body: String::new(),
                 preset: Vec::new(),
+                mesh: None,
+                lab_mesh: None,
             });
             continue;
         }
         let trimmed = line.trim();
         if let (Some(step), Some(rest)) = (steps.last_mut(), trimmed.strip_prefix(PRESET_OPEN)) {
             let rest = rest.strip_suffix(PRESET_CLOSE).unwrap_or(rest);
-            step.preset
-                .extend(rest.split_whitespace().map(str::to_owned));
+            for pair in rest.split_whitespace() {
+                if let Some(spec) = pair.strip_prefix("mesh=") {
+                    step.mesh = Some(spec.to_owned());
+                } else if let Some(file) = pair.strip_prefix("lab_mesh=") {
+                    step.lab_mesh = Some(file.to_owned());
+                } else {
+                    step.preset.push(pair.to_owned());
+                }
+            }
             continue;
         }
         let target = match steps.last_mut() {
@@ -94,5 +127,21 @@ mod tests {
         assert_eq!(t.steps[0].preset, ["lambda=0.8", "iterations=100"]);
         assert_eq!(t.steps[0].body, "Body **1**.");
         assert!(t.steps[1].preset.is_empty());
+        assert_eq!(t.steps[0].mesh, None);
+    }
+
+    #[test]
+    fn mesh_keys_are_not_parameters() {
+        let t = parse_lesson_text(
+            "# T\n## S\n<!-- preset: mesh=builtin:bumpy lambda=0.3 lab_mesh=armadillo_low_low.obj -->\n",
+        );
+        let step = &t.steps[0];
+        assert_eq!(step.preset, ["lambda=0.3"]);
+        assert_eq!(step.mesh.as_deref(), Some("builtin:bumpy"));
+        assert_eq!(step.lab_mesh.as_deref(), Some("armadillo_low_low.obj"));
+        assert!(step.is_for_mesh("builtin:bumpy"));
+        assert!(step.is_for_mesh("/somewhere/meshes/armadillo_low_low.obj"));
+        assert!(!step.is_for_mesh("builtin:torus"));
+        assert!(!step.is_for_mesh("/somewhere/armadillo.obj"));
     }
 }
