@@ -396,7 +396,7 @@ fn a_step_loads_its_mesh_unless_the_labs_is_on_screen() {
     settle(&mut h);
     assert_eq!(h.state().inputs().unwrap().mesh_name, "builtin:bumpy");
     h.get_by_label("Figures for builtin:bumpy (on screen)");
-    h.get_by_label_contains("which is not in the mesh folder");
+    h.get_by_label_contains("not in the mesh folder; put it there");
     // The run shown is the step's, on the step's mesh.
     assert_eq!(h.state().params().float("lambda"), 0.8);
     assert_eq!(h.state().outcome().unwrap().metric_value("iterations_done"), Some(100.0));

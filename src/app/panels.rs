@@ -394,11 +394,11 @@ impl GeolabApp {
         } else {
             ui.label(
                 RichText::new(format!(
-                    "and for the lab's {lab}, which is not in the mesh folder ({}): put it there, or open it with \"Open file…\" (the README says where to get it)",
-                    shown.display()
+                    "and for the lab's {lab}: not in the mesh folder; put it there or use Open file… (the README says where to get it)"
                 ))
                 .weak(),
-            );
+            )
+            .on_hover_text(format!("looked for {}", shown.display()));
         }
         ui.add_space(4.0);
     }
