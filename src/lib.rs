@@ -31,6 +31,7 @@ pub mod geometry;
 pub mod lessons;
 pub mod math;
 pub mod mesh;
+pub mod physics;
 pub mod primitives;
 pub mod report;
 pub mod sdf;

@@ -991,3 +991,78 @@ fn run_step_uses_the_steps_mesh_and_text_names_it() {
     );
     assert!(!text.contains("mesh=builtin"), "{text}");
 }
+
+/// `geolab collide` as a new user runs it: JSON with the contact, the response and
+/// the ledger; a table of every proxy × method; bad scenarios exit 2 with their line.
+#[test]
+fn collide_prints_the_contact_and_the_ledger() {
+    let o = geolab(&["collide", "builtin:lab", "--method", "ca", "--respond", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(v["hit"], true);
+    let toi = v["toi"].as_f64().unwrap();
+    assert!(toi > 4.0 && toi < 7.0, "{toi}");
+    for key in [
+        "contact_point",
+        "contact_normal",
+        "center_of_mass_1",
+        "center_of_mass_2",
+        "velocity_1",
+        "velocity_2",
+        "angular_velocity_1",
+        "angular_velocity_2",
+        "momentum_before",
+        "momentum_after",
+        "angular_momentum_before",
+        "angular_momentum_after",
+    ] {
+        assert_eq!(v[key].as_array().map(Vec::len), Some(3), "{key}");
+    }
+    assert!(v["impulse"].as_f64().unwrap() >= 0.0);
+    let (e0, e1) = (v["energy_before"].as_f64().unwrap(), v["energy_after"].as_f64().unwrap());
+    assert!((e0 - e1).abs() <= 1e-12 * e0);
+    assert_eq!(v["conservative"], true);
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("table.csv");
+    let trace = dir.path().join("trace.csv");
+    let o = geolab(&[
+        "collide",
+        "builtin:edges",
+        "--table",
+        table.to_str().unwrap(),
+        "--trace",
+        trace.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&table).unwrap();
+    assert_eq!(text.lines().count(), 1 + 12, "{text}");
+    assert!(text.starts_with("proxy,method,toi,compute_secs"), "{text}");
+    assert!(std::fs::read_to_string(&trace).unwrap().starts_with("iteration,t,distance,step"));
+    let bad = dir.path().join("bad.toml");
+    std::fs::write(&bad, "[[body]]\nmesh = \"builtin:cube\"\nspin = 1\n[[body]]\nmesh = \"builtin:cube\"\n").unwrap();
+    fails_with(&["collide", bad.to_str().unwrap()], &["bad.toml:3:", "spin"]);
+    fails_with(&["collide", "builtin:lab", "--proxy", "cone"], &["--proxy cone", "obb"]);
+    fails_with(&["collide", "builtin:lab", "--dt=-1"], &["--dt -1"]);
+    fails_with(&["collide", "builtin:lab", "--tolerance", "0"], &["--tolerance 0"]);
+    fails_with(&["collide", "builtin:nowhere"], &["builtin:lab"]);
+}
+
+/// `info --json` gains the mass properties, or null with a note for an open mesh.
+#[test]
+fn info_reports_mass_properties() {
+    let o = geolab(&["info", "builtin:cube", "--json"]);
+    assert!(o.status.success());
+    let v = json(&o);
+    let mp = &v["mass_properties"];
+    assert!((mp["volume"].as_f64().unwrap() - 8.0).abs() < 1e-12);
+    assert!((mp["inertia"][0][0].as_f64().unwrap() - 16.0 / 3.0).abs() < 1e-12);
+    assert_eq!(mp["principal_axes"].as_array().unwrap().len(), 3);
+    assert!(mp["point_mass_inertia"][1][1].as_f64().unwrap() > 16.0 / 3.0);
+    let dir = tempfile::tempdir().unwrap();
+    let open = dir.path().join("open.obj");
+    std::fs::write(&open, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    let o = geolab(&["info", open.to_str().unwrap(), "--json"]);
+    let v = json(&o);
+    assert!(v["mass_properties"].is_null());
+    assert!(v["mass_properties_note"].as_str().unwrap().contains("not closed"));
+}

@@ -2,6 +2,7 @@
 //! Exit status 0 on success, 2 for bad usage or bad input, 1 when an output could not
 //! be written; messages go to stderr.
 
+mod collide;
 mod bench;
 mod interrupt;
 mod sdf;
@@ -58,6 +59,8 @@ pub enum Command {
     Sdf(sdf::SdfArgs),
     /// Run a lesson over a grid of parameter values, one CSV row per run.
     Sweep(sweep::SweepArgs),
+    /// Time of impact of two moving bodies (and the response, the lab's table).
+    Collide(collide::CollideArgs),
     /// Time the algorithms (CSV: operation,vertices,repeats,median_secs,min_secs,max_secs).
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -283,6 +286,7 @@ fn run_command(command: Option<Command>) -> CliResult {
             Ok(())
         }
         Command::Info { mesh, json } => info(&mesh, json),
+        Command::Collide(args) => collide::collide_command(&args),
         Command::Run(args) => run(&args),
         Command::Sdf(args) => sdf::sdf_command(&args),
         Command::Sweep(args) => sweep::sweep(&args),
@@ -364,8 +368,28 @@ pub(crate) fn build_params(
 fn info(spec: &str, json: bool) -> CliResult {
     let mesh = load_mesh(spec).map_err(anyhow::Error::from)?;
     let r = health_report(&mesh);
+    let mass = match crate::physics::solid_problem(&r) {
+        None => Ok(crate::physics::mass_properties_unchecked(&mesh)),
+        Some(why) => Err(why),
+    };
     if json {
-        let text = serde_json::to_string_pretty(&r).map_err(|e| Failure::Output(e.into()))?;
+        let mut value = serde_json::to_value(&r).map_err(|e| Failure::Output(e.into()))?;
+        if let Some(map) = value.as_object_mut() {
+            match &mass {
+                Ok(mp) => {
+                    let v = serde_json::to_value(mp).map_err(|e| Failure::Output(e.into()))?;
+                    map.insert("mass_properties".into(), v);
+                }
+                Err(why) => {
+                    map.insert("mass_properties".into(), serde_json::Value::Null);
+                    map.insert(
+                        "mass_properties_note".into(),
+                        format!("no mass properties: {why}").into(),
+                    );
+                }
+            }
+        }
+        let text = serde_json::to_string_pretty(&value).map_err(|e| Failure::Output(e.into()))?;
         println!("{text}");
         return Ok(());
     }
@@ -405,6 +429,18 @@ fn info(spec: &str, json: bool) -> CliResult {
     println!("area                   {}", r.area);
     println!("bbox min               {:?}", r.bbox_min);
     println!("bbox max               {:?}", r.bbox_max);
+    match &mass {
+        Ok(mp) => {
+            let c = mp.center_of_mass;
+            println!("centre of mass         ({}, {}, {})", c[0], c[1], c[2]);
+            let m = mp.principal_moments;
+            println!(
+                "principal moments      {}, {}, {} (density 1, about the centre of mass)",
+                m[0], m[1], m[2]
+            );
+        }
+        Err(why) => println!("mass properties        - ({why})"),
+    }
     Ok(())
 }
 

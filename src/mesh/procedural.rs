@@ -28,6 +28,10 @@ pub const BUILTINS: &[(&str, &str)] = &[
         "bumpy",
         "a unit sphere with bumps and deterministic noise (2,562 vertices), for smoothing",
     ),
+    (
+        "plate",
+        "a thin plate [-1, 1] × [-0.01, 0.01] × [-1, 1], for the tunnelling collision",
+    ),
 ];
 
 /// Highest icosphere level (655,362 vertices).
@@ -63,6 +67,7 @@ pub fn builtin(spec: &str) -> Result<TriMesh, MeshError> {
         ("cube", None) => Ok(cube()),
         ("skittle", None) => Ok(skittle()),
         ("bumpy", None) => Ok(bumpy()),
+        ("plate", None) => Ok(plate()),
         (n, Some(_)) if BUILTINS.iter().any(|(b, _)| *b == n) => Err(unknown(format!(
             "only `icosphere` takes a level; write `builtin:{n}`"
         ))),
@@ -170,6 +175,17 @@ pub fn torus() -> TriMesh {
         }
     }
     generated(positions, faces)
+}
+
+/// A thin plate: [`cube`] with y scaled by 0.01 ([-1, 1] × [-0.01, 0.01] × [-1, 1]).
+pub fn plate() -> TriMesh {
+    let c = cube();
+    let positions = c
+        .positions()
+        .iter()
+        .map(|p| DVec3::new(p.x, p.y * 0.01, p.z))
+        .collect();
+    generated(positions, c.faces().to_vec())
 }
 
 /// The cube [-1, 1]³, each side a 2 × 2 grid of quads (8 triangles per side, 26

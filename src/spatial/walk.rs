@@ -310,3 +310,112 @@ mod tests {
         assert_eq!(seen, 0);
     }
 }
+
+impl Bvh {
+    /// A walk over pairs of nodes of `self` and `other` (a simultaneous BVH–BVH walk),
+    /// nearer pairs first: `bound(a, b)` gives a lower bound of what the caller
+    /// measures between any triangle under box `a` (of `self`) and any under box `b`
+    /// (of `other`); a pair whose bound is not below the current limit is not opened.
+    /// `pair(s, t)` receives each pair of triangles reached and returns the new limit
+    /// (the least distance found so far, for a distance query). Starts from `limit`
+    /// and returns the last limit. The boxes are the trees' own: a caller whose
+    /// trees sit in different frames maps one box into the other's frame in `bound`.
+    pub fn visit_pairs(
+        &self,
+        other: &Bvh,
+        mut limit: f64,
+        mut bound: impl FnMut(&Aabb, &Aabb) -> f64,
+        mut pair: impl FnMut(&[DVec3; 3], &[DVec3; 3]) -> f64,
+    ) -> f64 {
+        if self.nodes.is_empty() || other.nodes.is_empty() {
+            return limit;
+        }
+        let node_box = |n: &super::bvh::BvhNode| Aabb {
+            min: n.min,
+            max: n.max,
+        };
+        let mut stack: Vec<(u32, u32, f64)> = Vec::with_capacity(64);
+        let root = bound(&node_box(&self.nodes[0]), &node_box(&other.nodes[0]));
+        stack.push((0, 0, root));
+        while let Some((i, j, b)) = stack.pop() {
+            if b >= limit {
+                continue;
+            }
+            let (a, o) = (&self.nodes[i as usize], &other.nodes[j as usize]);
+            if a.is_leaf() && o.is_leaf() {
+                let (fa, fo) = (a.start_or_right as usize, o.start_or_right as usize);
+                for s in &self.triangles[fa..fa + a.count as usize] {
+                    for t in &other.triangles[fo..fo + o.count as usize] {
+                        limit = pair(s, t);
+                    }
+                }
+                continue;
+            }
+            // Open the node that is not a leaf, the larger one when both are inner.
+            let open_self = !a.is_leaf()
+                && (o.is_leaf()
+                    || super::bvh::surface_area(&node_box(a))
+                        >= super::bvh::surface_area(&node_box(o)));
+            let children = if open_self {
+                [(i + 1, j), (a.start_or_right, j)]
+            } else {
+                [(i, j + 1), (i, o.start_or_right)]
+            };
+            let mut next = children.map(|(ci, cj)| {
+                let bb = bound(
+                    &node_box(&self.nodes[ci as usize]),
+                    &node_box(&other.nodes[cj as usize]),
+                );
+                (ci, cj, bb)
+            });
+            // The nearer pair is popped first.
+            if next[0].2 < next[1].2 {
+                next.swap(0, 1);
+            }
+            stack.extend(next.into_iter().filter(|n| n.2 < limit));
+        }
+        limit
+    }
+}
+
+#[cfg(test)]
+mod pair_tests {
+    use super::*;
+    use crate::mesh::procedural;
+    use crate::primitives::triangle_distance;
+
+    /// The pair walk with a box-gap bound finds the same least triangle–triangle
+    /// distance as all pairs.
+    #[test]
+    fn visit_pairs_finds_the_least_distance_of_all_pairs() {
+        let a = procedural::builtin("icosphere:1").unwrap_or_else(|e| panic!("{e}"));
+        let b0 = procedural::builtin("torus").unwrap_or_else(|e| panic!("{e}"));
+        for shift in [2.6, 1.5, 0.9] {
+            let b = b0
+                .with_positions(
+                    b0.positions()
+                        .iter()
+                        .map(|p| *p + DVec3::new(shift, 0.3, 0.1))
+                        .collect(),
+                )
+                .unwrap_or_else(|e| panic!("{e}"));
+            let (ta, tb) = (Bvh::new(&a), Bvh::new(&b));
+            let gap = |x: &Aabb, y: &Aabb| {
+                let d = (x.min - y.max).max(y.min - x.max).max(DVec3::ZERO);
+                d.length()
+            };
+            let mut best = f64::INFINITY;
+            let walked = ta.visit_pairs(&tb, f64::INFINITY, gap, |s, t| {
+                best = best.min(triangle_distance(*s, *t).distance);
+                best
+            });
+            let mut brute = f64::INFINITY;
+            for f in 0..a.face_count() {
+                for g in 0..b.face_count() {
+                    brute = brute.min(triangle_distance(a.triangle(f), b.triangle(g)).distance);
+                }
+            }
+            assert_eq!(walked, brute, "shift {shift}");
+        }
+    }
+}

@@ -1,0 +1,368 @@
+//! `geolab collide`: the time of impact of two moving bodies, the response, the
+//! lab's proxy × method table.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::anyhow;
+use serde_json::{Value, json};
+
+use crate::math::DVec3;
+use crate::physics::{
+    Body, BodyState, Impact, MotionModel, ProxyKind, Query, Response, Scenario, ToiMethod,
+    ToiSettings, default_settings, respond,
+};
+use crate::write_atomic;
+
+use super::{CliResult, Failure, check_output, shown_path};
+
+/// `geolab collide`.
+#[derive(Debug, clap::Args)]
+pub struct CollideArgs {
+    /// A scenario file (TOML) or builtin:lab, builtin:tunnel, builtin:edges.
+    pub scene: String,
+    /// Use this mesh for body 1 (an OBJ path or builtin:NAME).
+    #[arg(long, value_name = "M")]
+    pub mesh1: Option<String>,
+    /// Use this mesh for body 2.
+    #[arg(long, value_name = "M")]
+    pub mesh2: Option<String>,
+    /// rigid or lab-euler (default: the scenario's).
+    #[arg(long)]
+    pub motion: Option<String>,
+    /// What stands in for body 1: sphere, aabb, obb or mesh.
+    #[arg(long, default_value = "mesh")]
+    pub proxy: String,
+    /// fixed-step, sdf or ca.
+    #[arg(long, default_value = "ca")]
+    pub method: String,
+    /// The fixed step in seconds (default: the scenario's, else sized from the bodies).
+    #[arg(long, value_name = "DT")]
+    pub dt: Option<f64>,
+    /// Contact distance in mesh units (default: the scenario's, else 1e-3 × the
+    /// smaller bounding-box diagonal).
+    #[arg(long, value_name = "T")]
+    pub tolerance: Option<f64>,
+    /// Seconds searched (default: the scenario's, else sized from the bodies).
+    #[arg(long, value_name = "SECS")]
+    pub horizon: Option<f64>,
+    /// Also compute the collision response (impulse, velocities after, ledger).
+    #[arg(long)]
+    pub respond: bool,
+    /// Write every iteration (t, distance, step) to this CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub trace: Option<PathBuf>,
+    /// Run every proxy × method and write the lab's comparison table to this CSV
+    /// (proxy,method,toi,compute_secs,iterations,conservative,distance_at_toi).
+    #[arg(long, value_name = "FILE.csv")]
+    pub table: Option<PathBuf>,
+    /// Print one JSON object instead of a summary.
+    #[arg(long)]
+    pub json: bool,
+}
+
+fn positive(name: &str, v: Option<f64>) -> Result<Option<f64>, Failure> {
+    match v {
+        Some(x) if !(x.is_finite() && x > 0.0) => Err(Failure::Input(anyhow!(
+            "--{name} {x}: must be a positive number"
+        ))),
+        other => Ok(other),
+    }
+}
+
+fn vector(v: DVec3) -> Value {
+    json!([v.x, v.y, v.z])
+}
+
+fn option_vector(v: Option<DVec3>) -> Value {
+    v.map_or(Value::Null, vector)
+}
+
+/// The scenario with the command line's overrides, and its bodies.
+fn prepare(args: &CollideArgs) -> Result<(Scenario, [Body; 2]), Failure> {
+    let mut scenario = Scenario::load(&args.scene).map_err(|e| Failure::Input(e.into()))?;
+    if let Some(m) = &args.motion {
+        scenario.motion = MotionModel::from_id(m)
+            .ok_or_else(|| Failure::Input(anyhow!("--motion {m}: use rigid or lab-euler")))?;
+    }
+    if let Some(dt) = positive("dt", args.dt)? {
+        scenario.dt = Some(dt);
+    }
+    if let Some(t) = positive("tolerance", args.tolerance)? {
+        scenario.tolerance = Some(t);
+    }
+    if let Some(h) = positive("horizon", args.horizon)? {
+        scenario.horizon = Some(h);
+    }
+    let bodies = scenario
+        .build([args.mesh1.as_deref(), args.mesh2.as_deref()])
+        .map_err(|e| Failure::Input(e.into()))?;
+    Ok((scenario, bodies))
+}
+
+/// One search, timed (the proxy's build apart).
+struct Timed {
+    impact: Impact,
+    build_secs: f64,
+    compute_secs: f64,
+}
+
+fn search(bodies: &[Body; 2], proxy: ProxyKind, settings: &ToiSettings) -> Result<Timed, Failure> {
+    if proxy == ProxyKind::Mesh
+        && let Some(why) = &bodies[0].solid_problem
+    {
+        return Err(Failure::Input(anyhow!(
+            "body 1 ({}) cannot be its own proxy: {why}; use --proxy sphere, aabb or obb, or repair the mesh",
+            bodies[0].mesh_name
+        )));
+    }
+    let start = Instant::now();
+    let query = Query::new(&bodies[0], &bodies[1], proxy).map_err(|e| Failure::Input(e.into()))?;
+    let build_secs = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let impact = query
+        .time_of_impact(settings)
+        .map_err(|e| Failure::Input(e.into()))?;
+    Ok(Timed {
+        impact,
+        build_secs,
+        compute_secs: start.elapsed().as_secs_f64(),
+    })
+}
+
+fn response_of(scenario: &Scenario, bodies: &[Body; 2], impact: &Impact) -> Result<Option<Response>, Failure> {
+    let (Some(t), Some(p), Some(n)) = (impact.toi, impact.contact_point, impact.contact_normal) else {
+        return Ok(None);
+    };
+    let state = |k: usize| {
+        BodyState::of(&bodies[k], t).ok_or_else(|| {
+            Failure::Input(anyhow!(
+                "--respond needs the mass of body {}, but its mesh ({}) is not a solid: {}",
+                k + 1,
+                bodies[k].mesh_name,
+                bodies[k].solid_problem.as_deref().unwrap_or("unknown")
+            ))
+        })
+    };
+    let (a, b) = (state(0)?, state(1)?);
+    Ok(Some(respond(&a, &b, p, n, scenario.restitution, scenario.contact_duration)))
+}
+
+fn write_trace(path: &std::path::Path, impact: &Impact) -> std::io::Result<()> {
+    write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record(["iteration", "t", "distance", "step"])?;
+        for (i, row) in impact.trace.iter().enumerate() {
+            csv.write_record([
+                i.to_string(),
+                row.t.to_string(),
+                row.distance.to_string(),
+                row.step.to_string(),
+            ])?;
+        }
+        csv.flush()
+    })
+}
+
+fn write_table(path: &std::path::Path, rows: &[(ProxyKind, ToiMethod, Timed)]) -> std::io::Result<()> {
+    write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record([
+            "proxy",
+            "method",
+            "toi",
+            "compute_secs",
+            "build_secs",
+            "iterations",
+            "conservative",
+            "distance_at_toi",
+            "geolab_version",
+        ])?;
+        let text = |v: Option<f64>| v.map_or_else(String::new, |x| x.to_string());
+        for (proxy, method, t) in rows {
+            csv.write_record([
+                proxy.id().to_owned(),
+                method.id().to_owned(),
+                text(t.impact.toi),
+                t.compute_secs.to_string(),
+                t.build_secs.to_string(),
+                t.impact.iterations.to_string(),
+                t.impact.conservative.to_string(),
+                text(t.impact.distance_at_toi),
+                env!("CARGO_PKG_VERSION").to_owned(),
+            ])?;
+        }
+        csv.flush()
+    })
+}
+
+pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
+    let proxy = ProxyKind::from_id(&args.proxy).ok_or_else(|| {
+        Failure::Input(anyhow!("--proxy {}: use sphere, aabb, obb or mesh", args.proxy))
+    })?;
+    let method = ToiMethod::from_id(&args.method).ok_or_else(|| {
+        Failure::Input(anyhow!("--method {}: use fixed-step, sdf or ca", args.method))
+    })?;
+    for path in [&args.trace, &args.table].into_iter().flatten() {
+        check_output(path)?;
+    }
+    let (scenario, bodies) = prepare(args)?;
+    let settings = default_settings(&scenario, &bodies, method);
+    if let Some(path) = &args.table {
+        let mut rows = Vec::new();
+        for p in ProxyKind::ALL {
+            if p == ProxyKind::Mesh && bodies[0].solid_problem.is_some() {
+                continue;
+            }
+            for m in ToiMethod::ALL {
+                let s = ToiSettings { method: m, ..settings };
+                rows.push((p, m, search(&bodies, p, &s)?));
+            }
+        }
+        write_table(path, &rows)
+            .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", shown_path(path))))?;
+        if !args.json {
+            println!("wrote {} ({} rows)", shown_path(path), rows.len());
+        }
+    }
+    let timed = search(&bodies, proxy, &settings)?;
+    let impact = &timed.impact;
+    if let Some(path) = &args.trace {
+        write_trace(path, impact)
+            .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", shown_path(path))))?;
+    }
+    let response = if args.respond {
+        response_of(&scenario, &bodies, impact)?
+    } else {
+        None
+    };
+    let at = impact.toi.unwrap_or(settings.horizon);
+    let centre = |k: usize| bodies[k].motion.center_of_mass_at(at);
+    if args.json {
+        let mut out = json!({
+            "hit": impact.toi.is_some(),
+            "toi": impact.toi,
+            "contact_point": option_vector(impact.contact_point),
+            "contact_normal": option_vector(impact.contact_normal),
+            "distance_at_toi": impact.distance_at_toi,
+            "iterations": impact.iterations,
+            "compute_secs": timed.compute_secs,
+            "build_secs": timed.build_secs,
+            "method": method.id(),
+            "proxy": proxy.id(),
+            "motion": scenario.motion.id(),
+            "conservative": impact.conservative,
+            "gave_up": impact.gave_up,
+            "horizon": settings.horizon,
+            "tolerance": settings.tolerance,
+            "dt": settings.dt,
+            "mesh_1": bodies[0].mesh_name,
+            "mesh_2": bodies[1].mesh_name,
+            "center_of_mass_1": vector(centre(0)),
+            "center_of_mass_2": vector(centre(1)),
+        });
+        if let (Some(r), Some(map)) = (&response, out.as_object_mut()) {
+            let extra = json!({
+                "impulse": r.impulse,
+                "force": r.force,
+                "restitution": scenario.restitution,
+                "contact_duration": scenario.contact_duration,
+                "mass_1": r.before_1.mass,
+                "mass_2": r.before_2.mass,
+                "velocity_1": vector(r.after_1.velocity),
+                "velocity_2": vector(r.after_2.velocity),
+                "angular_velocity_1": vector(r.after_1.angular_velocity),
+                "angular_velocity_2": vector(r.after_2.angular_velocity),
+                "momentum_before": vector(r.ledger_before.momentum),
+                "momentum_after": vector(r.ledger_after.momentum),
+                "angular_momentum_before": vector(r.ledger_before.angular_momentum),
+                "angular_momentum_after": vector(r.ledger_after.angular_momentum),
+                "energy_before": r.ledger_before.energy,
+                "energy_after": r.ledger_after.energy,
+            });
+            if let Value::Object(e) = extra {
+                map.extend(e);
+            }
+        } else if args.respond && let Some(map) = out.as_object_mut() {
+            map.insert("impulse".into(), Value::Null);
+        }
+        let text = serde_json::to_string_pretty(&out).map_err(|e| Failure::Output(e.into()))?;
+        println!("{text}");
+        return Ok(());
+    }
+    println!(
+        "{}: body 1 {} (proxy {}), body 2 {}, motion {}",
+        scenario.name,
+        bodies[0].mesh_name,
+        proxy.id(),
+        bodies[1].mesh_name,
+        scenario.motion.id()
+    );
+    match impact.toi {
+        Some(t) => {
+            let p = impact.contact_point.unwrap_or_default();
+            let n = impact.contact_normal.unwrap_or_default();
+            println!(
+                "{}: contact at t = {t:.6} s after {} iterations in {:.3} ms (build {:.3} ms){}",
+                method.id(),
+                impact.iterations,
+                timed.compute_secs * 1e3,
+                timed.build_secs * 1e3,
+                if impact.conservative {
+                    ""
+                } else {
+                    "; not conservative: it may report a time after the first contact"
+                }
+            );
+            println!("  point  ({:.6}, {:.6}, {:.6})", p.x, p.y, p.z);
+            println!("  normal ({:.6}, {:.6}, {:.6}), from body 1 towards body 2", n.x, n.y, n.z);
+            println!(
+                "  distance there {:.3e} (tolerance {:.3e})",
+                impact.distance_at_toi.unwrap_or(f64::NAN),
+                settings.tolerance
+            );
+        }
+        None if impact.gave_up => println!(
+            "{}: no contact found before the iteration limit ({} iterations, up to t = {:.6} s)",
+            method.id(),
+            impact.iterations,
+            impact.trace.last().map_or(0.0, |r| r.t)
+        ),
+        None => println!(
+            "{}: no contact within the horizon of {:.6} s ({} iterations, {:.3} ms)",
+            method.id(),
+            settings.horizon,
+            impact.iterations,
+            timed.compute_secs * 1e3
+        ),
+    }
+    if let Some(r) = &response {
+        println!(
+            "response (e = {}): impulse {:.6e}, force {:.6e} over {} s",
+            scenario.restitution, r.impulse, r.force, scenario.contact_duration
+        );
+        let v = |x: DVec3| format!("({:.6}, {:.6}, {:.6})", x.x, x.y, x.z);
+        println!("  body 1 velocity {} → {}", v(r.before_1.velocity), v(r.after_1.velocity));
+        println!("  body 2 velocity {} → {}", v(r.before_2.velocity), v(r.after_2.velocity));
+        println!(
+            "  momentum {} → {}",
+            v(r.ledger_before.momentum),
+            v(r.ledger_after.momentum)
+        );
+        println!(
+            "  angular momentum {} → {}",
+            v(r.ledger_before.angular_momentum),
+            v(r.ledger_after.angular_momentum)
+        );
+        println!(
+            "  kinetic energy {:.9e} → {:.9e}",
+            r.ledger_before.energy, r.ledger_after.energy
+        );
+    } else if args.respond {
+        println!("response: none (no contact)");
+    }
+    if let Some(path) = &args.trace {
+        println!("wrote {}", shown_path(path));
+    }
+    Ok(())
+}

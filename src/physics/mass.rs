@@ -1,0 +1,328 @@
+//! Mass properties of a closed triangle mesh as a solid of uniform density: volume,
+//! centre of mass and inertia tensor, exactly, from surface integrals.
+//!
+//! The divergence theorem turns each volume integral (of 1, x, y, z, x², …, xy, …)
+//! into a sum over the triangles of polynomials in their corners; D. Eberly,
+//! "Polyhedral Mass Properties (Revisited)" (Geometric Tools, 2002) gives the ten sums
+//! with the factors 1/6, 1/24, 1/60 and 1/120 used here (Mirtich 1996 derives the same
+//! for polygons). The inertia is then moved to the centre of mass by the parallel-axis
+//! theorem. Beside it, the lab's model: the mass spread equally over the vertices as
+//! point masses, `I = Σ_k m_k (|r_k|² 𝟙 − r_k r_kᵀ)`, which is a shell of points, not a
+//! solid, and comes out larger.
+
+use nalgebra::{Matrix3, SymmetricEigen};
+use rayon::prelude::*;
+use serde::Serialize;
+
+use crate::math::{DMat3, DVec3};
+use crate::mesh::{HealthReport, TriMesh, health_report};
+
+/// Mass properties at density 1 (mass = volume). Inertia tensors are about the
+/// centre of mass, in the mesh's axes, in units of length⁵ (times the density for a
+/// real mass).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MassProperties {
+    /// Enclosed volume (positive for an outward-oriented closed mesh).
+    pub volume: f64,
+    /// Centre of mass of the solid.
+    pub center_of_mass: [f64; 3],
+    /// Inertia tensor about the centre of mass, rows of a symmetric 3×3.
+    pub inertia: [[f64; 3]; 3],
+    /// Eigenvalues of `inertia`, ascending.
+    pub principal_moments: [f64; 3],
+    /// The unit eigenvector of each moment, one row per axis, in the moments' order.
+    pub principal_axes: [[f64; 3]; 3],
+    /// The lab's inertia: the same mass in equal point masses at the vertices, about
+    /// the vertices' mean.
+    pub point_mass_inertia: [[f64; 3]; 3],
+}
+
+impl MassProperties {
+    /// The centre of mass as a vector.
+    pub fn center(&self) -> DVec3 {
+        DVec3::from_array(self.center_of_mass)
+    }
+
+    /// The solid inertia as a matrix (density 1).
+    pub fn inertia_matrix(&self) -> DMat3 {
+        rows_to_mat(self.inertia)
+    }
+
+    /// The point-mass inertia as a matrix (density 1).
+    pub fn point_mass_matrix(&self) -> DMat3 {
+        rows_to_mat(self.point_mass_inertia)
+    }
+}
+
+fn rows_to_mat(r: [[f64; 3]; 3]) -> DMat3 {
+    DMat3::from_cols_array_2d(&r).transpose()
+}
+
+fn mat_to_rows(m: DMat3) -> [[f64; 3]; 3] {
+    m.transpose().to_cols_array_2d()
+}
+
+/// Why a mesh cannot be treated as a solid (open, non-manifold, inconsistently
+/// oriented, inside out or empty), from its health report; None when it can.
+pub fn solid_problem(report: &HealthReport) -> Option<String> {
+    if report.faces == 0 {
+        return Some("it has no faces".into());
+    }
+    if report.boundary_edges > 0 {
+        return Some(format!(
+            "it is not closed ({} boundary edges in {} holes)",
+            report.boundary_edges, report.boundary_loops
+        ));
+    }
+    if report.non_manifold_edges > 0 {
+        return Some(format!(
+            "it has {} non-manifold edges",
+            report.non_manifold_edges
+        ));
+    }
+    if !report.is_oriented {
+        return Some("its faces are not consistently oriented".into());
+    }
+    if report.volume <= 0.0 {
+        return Some(format!(
+            "its signed volume is {:.4e}: the faces wind clockwise seen from outside (inside out)",
+            report.volume
+        ));
+    }
+    None
+}
+
+/// The mass properties of `mesh`, or why it is not a solid (see [`solid_problem`]).
+pub fn mass_properties(mesh: &TriMesh) -> Result<MassProperties, String> {
+    if let Some(problem) = solid_problem(&health_report(mesh)) {
+        return Err(problem);
+    }
+    Ok(mass_properties_unchecked(mesh))
+}
+
+/// Eberly's subexpressions for one coordinate of a triangle's corners.
+#[inline]
+fn subexpressions(w0: f64, w1: f64, w2: f64) -> (f64, f64, f64, f64, f64, f64) {
+    let temp0 = w0 + w1;
+    let f1 = temp0 + w2;
+    let temp1 = w0 * w0;
+    let temp2 = temp1 + w1 * temp0;
+    let f2 = temp2 + w2 * f1;
+    let f3 = w0 * temp1 + w1 * temp2 + w2 * f2;
+    let g0 = f2 + w0 * (f1 + w0);
+    let g1 = f2 + w1 * (f1 + w1);
+    let g2 = f2 + w2 * (f1 + w2);
+    (f1, f2, f3, g0, g1, g2)
+}
+
+/// The ten surface sums of one triangle (corners relative to the reference point).
+#[inline]
+fn triangle_integrals(p0: DVec3, p1: DVec3, p2: DVec3) -> [f64; 10] {
+    let d = (p1 - p0).cross(p2 - p0);
+    let (f1x, f2x, f3x, g0x, g1x, g2x) = subexpressions(p0.x, p1.x, p2.x);
+    let (_, f2y, f3y, g0y, g1y, g2y) = subexpressions(p0.y, p1.y, p2.y);
+    let (_, f2z, f3z, g0z, g1z, g2z) = subexpressions(p0.z, p1.z, p2.z);
+    [
+        d.x * f1x,
+        d.x * f2x,
+        d.y * f2y,
+        d.z * f2z,
+        d.x * f3x,
+        d.y * f3y,
+        d.z * f3z,
+        d.x * (p0.y * g0x + p1.y * g1x + p2.y * g2x),
+        d.y * (p0.z * g0y + p1.z * g1y + p2.z * g2y),
+        d.z * (p0.x * g0z + p1.x * g1z + p2.x * g2z),
+    ]
+}
+
+fn add(mut a: [f64; 10], b: [f64; 10]) -> [f64; 10] {
+    for (x, y) in a.iter_mut().zip(b) {
+        *x += y;
+    }
+    a
+}
+
+/// The mass properties without the solid check (an open mesh gives numbers that mean
+/// nothing). Corners are taken relative to the box centre, so that a mesh far from
+/// the origin loses no digits.
+pub fn mass_properties_unchecked(mesh: &TriMesh) -> MassProperties {
+    let reference = mesh.bounding_box().center();
+    let positions = mesh.positions();
+    let sums = mesh
+        .faces()
+        .par_chunks(4096)
+        .map(|chunk| {
+            chunk.iter().fold([0.0; 10], |acc, &[a, b, c]| {
+                add(
+                    acc,
+                    triangle_integrals(
+                        positions[a as usize] - reference,
+                        positions[b as usize] - reference,
+                        positions[c as usize] - reference,
+                    ),
+                )
+            })
+        })
+        .reduce(|| [0.0; 10], add);
+    const MULT: [f64; 10] = [
+        1.0 / 6.0,
+        1.0 / 24.0,
+        1.0 / 24.0,
+        1.0 / 24.0,
+        1.0 / 60.0,
+        1.0 / 60.0,
+        1.0 / 60.0,
+        1.0 / 120.0,
+        1.0 / 120.0,
+        1.0 / 120.0,
+    ];
+    let i: Vec<f64> = sums.iter().zip(MULT).map(|(s, m)| s * m).collect();
+    let volume = i[0];
+    let c = if volume != 0.0 {
+        DVec3::new(i[1], i[2], i[3]) / volume
+    } else {
+        DVec3::ZERO
+    };
+    let ixx = i[5] + i[6] - volume * (c.y * c.y + c.z * c.z);
+    let iyy = i[4] + i[6] - volume * (c.z * c.z + c.x * c.x);
+    let izz = i[4] + i[5] - volume * (c.x * c.x + c.y * c.y);
+    let ixy = -(i[7] - volume * c.x * c.y);
+    let iyz = -(i[8] - volume * c.y * c.z);
+    let ixz = -(i[9] - volume * c.z * c.x);
+    let inertia = [[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]];
+    let (principal_moments, principal_axes) = principal(inertia);
+    MassProperties {
+        volume,
+        center_of_mass: (c + reference).to_array(),
+        inertia,
+        principal_moments,
+        principal_axes,
+        point_mass_inertia: mat_to_rows(point_mass_inertia(positions, volume)),
+    }
+}
+
+/// The inertia of `mass` spread equally over `points`, about their mean.
+pub fn point_mass_inertia(points: &[DVec3], mass: f64) -> DMat3 {
+    if points.is_empty() {
+        return DMat3::ZERO;
+    }
+    let mean = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+    let m = mass / points.len() as f64;
+    let mut out = DMat3::ZERO;
+    for p in points {
+        let r = *p - mean;
+        let rr = DMat3::from_cols(r * r.x, r * r.y, r * r.z);
+        out += (DMat3::IDENTITY * r.length_squared() - rr) * m;
+    }
+    out
+}
+
+/// Eigenvalues (ascending) and unit eigenvectors (rows) of a symmetric 3×3.
+fn principal(rows: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
+    let m = Matrix3::from_fn(|r, c| rows[r][c]);
+    let eigen = SymmetricEigen::new(m);
+    let mut order = [0, 1, 2];
+    order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
+    let moments = order.map(|k| eigen.eigenvalues[k]);
+    let axes = order.map(|k| {
+        let v = eigen.eigenvectors.column(k);
+        [v[0], v[1], v[2]]
+    });
+    (moments, axes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::procedural;
+
+    fn close(a: f64, b: f64, rel: f64, what: &str) {
+        assert!(
+            (a - b).abs() <= rel * b.abs().max(1e-300),
+            "{what}: {a} against {b}"
+        );
+    }
+
+    #[test]
+    fn cube_inertia_is_m_l_squared_over_six() {
+        // builtin:cube is [-1, 1]³: l = 2, m = 8, I = m l² / 6 on the diagonal.
+        let mp = mass_properties(&procedural::builtin("cube").unwrap_or_else(|e| panic!("{e}")))
+            .unwrap_or_else(|e| panic!("{e}"));
+        close(mp.volume, 8.0, 1e-14, "volume");
+        let expected = 8.0 * 4.0 / 6.0;
+        for k in 0..3 {
+            close(mp.inertia[k][k], expected, 1e-13, "diagonal");
+            close(mp.principal_moments[k], expected, 1e-13, "moment");
+            for j in 0..3 {
+                if j != k {
+                    assert!(mp.inertia[k][j].abs() < 1e-13);
+                }
+            }
+            assert!(mp.center_of_mass[k].abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn a_moved_cube_keeps_its_inertia_and_moves_its_centre() {
+        let cube = procedural::builtin("cube").unwrap_or_else(|e| panic!("{e}"));
+        let shift = DVec3::new(1e6, -3.0, 7.5);
+        let moved = cube
+            .with_positions(cube.positions().iter().map(|p| *p + shift).collect())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let mp = mass_properties(&moved).unwrap_or_else(|e| panic!("{e}"));
+        close(mp.inertia[0][0], 16.0 / 3.0, 1e-12, "moved inertia");
+        assert!(mp.center().distance(shift) < 1e-9);
+    }
+
+    #[test]
+    fn sphere_and_torus_against_their_closed_forms() {
+        // An icosphere converges to the ball: I = 2/5 m r² (r = 1), to the polyhedron's
+        // own volume (compare against the inscribed polyhedron's moments loosely).
+        let sphere = procedural::builtin("icosphere:6").unwrap_or_else(|e| panic!("{e}"));
+        let mp = mass_properties(&sphere).unwrap_or_else(|e| panic!("{e}"));
+        let ball = 4.0 / 3.0 * std::f64::consts::PI;
+        close(mp.volume, ball, 2e-4, "sphere volume");
+        close(mp.inertia[1][1], 0.4 * ball, 4e-4, "sphere inertia");
+        // Ring torus R = 1, r = 0.25 with Y up: about the axis m(R² + 3/4 r²), about a
+        // diameter m(R²/2 + 5/8 r²); m = 2π² R r².
+        let torus = procedural::builtin("torus").unwrap_or_else(|e| panic!("{e}"));
+        let mp = mass_properties(&torus).unwrap_or_else(|e| panic!("{e}"));
+        let (big, small) = (1.0_f64, 0.25_f64);
+        let m = 2.0 * std::f64::consts::PI.powi(2) * big * small * small;
+        close(mp.volume, m, 0.01, "torus volume");
+        let axis = m * (big * big + 0.75 * small * small);
+        let diameter = m * (0.5 * big * big + 0.625 * small * small);
+        close(mp.principal_moments[2], axis, 0.02, "torus axis");
+        close(mp.principal_moments[0], diameter, 0.02, "torus diameter");
+        // The polyhedron against its own exact value, by the mesh's own tessellation:
+        // the axis moment is the largest, the other two equal.
+        close(mp.principal_moments[0], mp.principal_moments[1], 1e-9, "symmetry");
+    }
+
+    #[test]
+    fn point_masses_overestimate_a_solid() {
+        let cube = procedural::builtin("cube").unwrap_or_else(|e| panic!("{e}"));
+        let mp = mass_properties(&cube).unwrap_or_else(|e| panic!("{e}"));
+        assert!(mp.point_mass_inertia[0][0] > mp.inertia[0][0]);
+    }
+
+    #[test]
+    fn open_and_inside_out_meshes_are_not_solids() {
+        let cube = procedural::builtin("cube").unwrap_or_else(|e| panic!("{e}"));
+        let open = TriMesh::new(
+            cube.positions().to_vec(),
+            cube.faces()[1..].to_vec(),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let e = mass_properties(&open).unwrap_err();
+        assert!(e.contains("not closed"), "{e}");
+        let flipped = TriMesh::new(
+            cube.positions().to_vec(),
+            cube.faces().iter().map(|&[a, b, c]| [a, c, b]).collect(),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let e = mass_properties(&flipped).unwrap_err();
+        assert!(e.contains("inside out"), "{e}");
+    }
+}
