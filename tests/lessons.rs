@@ -21,7 +21,7 @@ fn inputs(spec: &str) -> Inputs {
 #[test]
 fn registry_ids_are_unique_and_in_teaching_order() {
     let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
-    assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2"]);
+    assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2", "b3", "b4"]);
 }
 
 #[test]
@@ -39,11 +39,14 @@ fn every_step_of_every_lesson_runs_headless() {
             assert!(!outcome.metrics.is_empty());
             assert!(!outcome.timings.is_empty());
             assert!(!outcome.scene.meshes.is_empty());
+            // A step that shows a search finding nothing (B3's tunnelling) says so.
+            let no_contact = outcome.notes.iter().any(|n| n.contains("no contact within"));
             for m in &outcome.metrics {
                 // Present (finite) on the lesson's own mesh: absent values are for
                 // what a mesh cannot give, not for the steps' own examples.
+                let explained = no_contact && m.name.contains("toi");
                 assert!(
-                    m.value.is_some_and(f64::is_finite),
+                    explained || m.value.is_some_and(f64::is_finite),
                     "{} step {step}: {} = {:?}",
                     lesson.id(),
                     m.name,
@@ -545,7 +548,7 @@ fn every_step_names_its_shipped_mesh_and_the_labs() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 27);
+    assert_eq!(checked, 37);
 }
 
 /// The figures the texts quote for `builtin:bumpy`, the mesh every step loads: what a
@@ -807,4 +810,128 @@ fn a1_text_figures_on_bumpy() {
     let across = o.metric_value("delta_tangential_mean").unwrap();
     assert!((along - 0.0108).abs() < 0.00005, "{along}");
     assert!((across - 0.0031).abs() < 0.00005, "{across}");
+}
+
+/// Runs `lesson` at `step` with extra settings on `input` and returns its outcome.
+fn run_step(input: &Inputs, id: &str, step: usize, set: &[&str]) -> geolab::lessons::Outcome {
+    let lesson = lessons::find(id).unwrap();
+    let mut params = lesson.params_for_step(Some(step)).unwrap();
+    for pair in set {
+        params.set_pair(id, lesson.params(), pair).unwrap();
+    }
+    lesson.run(input, &params, &Progress::default()).unwrap()
+}
+
+fn assert_quoted(got: Option<f64>, quoted: f64, tol: f64, what: &str) {
+    let got = got.unwrap_or_else(|| panic!("{what}: absent"));
+    assert!((got - quoted).abs() <= tol, "{what}: text says {quoted}, code gives {got}");
+}
+
+/// B3's and B4's figures for `builtin:bumpy` as body 2, what every step loads.
+#[test]
+fn b3_b4_text_figures_on_builtin_bumpy() {
+    let input = inputs("builtin:bumpy");
+    let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
+    let o = run_step(&input, "b3", 1, &[]);
+    assert_quoted(m(&o, "toi"), 5.105, 0.0005, "b3 1 toi");
+    assert_quoted(m(&o, "iterations"), 14.0, 0.0, "b3 1 iterations");
+    assert_quoted(m(&o, "tolerance"), 7.11e-4, 0.005e-4, "b3 tolerance");
+    let o = run_step(&input, "b3", 2, &[]);
+    assert_quoted(m(&o, "toi"), 5.106, 0.0005, "b3 2 toi");
+    assert_quoted(m(&o, "iterations"), 2501.0, 0.0, "b3 2 iterations");
+    assert_quoted(m(&o, "dt"), 0.00204, 0.000005, "b3 2 dt");
+    assert!(m(&o, "distance_at_toi").unwrap() < 0.0);
+    let o = run_step(&input, "b3", 3, &[]);
+    assert_quoted(m(&o, "toi"), 5.105, 0.0005, "b3 3 toi");
+    assert_quoted(m(&o, "iterations"), 89.0, 0.0, "b3 3 iterations");
+    let o = run_step(&input, "b3", 4, &[]);
+    for (name, lo, hi) in [
+        ("toi_sphere_fixed_step", 5.032, 5.032),
+        ("toi_sphere_sdf", 5.032, 5.032),
+        ("toi_sphere_ca", 5.032, 5.032),
+        ("toi_obb_fixed_step", 5.073, 5.075),
+        ("toi_obb_ca", 5.073, 5.075),
+        ("toi_aabb_fixed_step", 5.089, 5.093),
+        ("toi_aabb_ca", 5.089, 5.093),
+        ("toi_mesh_fixed_step", 5.105, 5.106),
+        ("toi_mesh_ca", 5.105, 5.106),
+    ] {
+        let v = m(&o, name).unwrap();
+        assert!(v >= lo - 0.0005 && v <= hi + 0.0005, "{name}: {v}");
+    }
+    let o = run_step(&input, "b3", 5, &[]);
+    assert_quoted(m(&o, "toi"), 5.032, 0.0005, "b3 5 toi");
+    assert_quoted(m(&o, "iterations"), 11.0, 0.0, "b3 5 iterations");
+    let o = run_step(&input, "b3", 6, &[]);
+    assert_eq!(m(&o, "toi"), None, "fixed-step tunnels");
+    assert_quoted(m(&o, "iterations"), 11.0, 0.0, "b3 6 steps");
+    let o = run_step(&input, "b3", 6, &["method=ca"]);
+    assert_quoted(m(&o, "toi"), 0.02350, 0.000005, "b3 6 ca");
+    assert_quoted(m(&o, "iterations"), 7.0, 0.0, "b3 6 ca iterations");
+    let o = run_step(&input, "b3", 7, &[]);
+    assert_quoted(m(&o, "toi"), 1.836, 0.0005, "b3 7 fixed");
+    assert_quoted(m(&run_step(&input, "b3", 7, &["method=sdf"]), "toi"), 1.834, 0.0005, "b3 7 sdf");
+    let o = run_step(&input, "b3", 7, &["method=ca"]);
+    assert_quoted(m(&o, "toi"), 1.585, 0.0005, "b3 7 ca");
+    assert_quoted(m(&o, "iterations"), 6.0, 0.0, "b3 7 ca iterations");
+
+    let o = run_step(&input, "b4", 1, &[]);
+    assert_quoted(m(&o, "mass_1"), 0.01046, 0.000005, "mass 1");
+    assert_quoted(m(&o, "mass_2"), 4.185, 0.0005, "mass 2");
+    assert_quoted(m(&o, "normal_speed_before"), -2.011, 0.0005, "b4 1 v_n");
+    assert_quoted(m(&o, "normal_speed_after"), 2.011, 0.0005, "b4 1 v_n after");
+    assert_quoted(m(&o, "impulse"), 0.007896, 0.0000005, "b4 1 impulse");
+    assert_quoted(m(&o, "energy_before"), 3.857, 0.0005, "b4 1 energy");
+    assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
+    assert!(m(&o, "momentum_change_relative").unwrap() < 1e-15);
+    assert!(m(&o, "angular_momentum_change_relative").unwrap() < 1e-15);
+    assert_quoted(m(&o, "speed_1_after"), 0.81, 0.005, "b4 1 speed");
+    assert_quoted(m(&o, "spin_1_after"), 10.2, 0.05, "b4 1 spin");
+    let o = run_step(&input, "b4", 2, &[]);
+    assert_quoted(m(&o, "impulse"), 0.003948, 0.0000005, "b4 2 impulse");
+    assert!(m(&o, "normal_speed_after").unwrap().abs() < 1e-14);
+    assert_quoted(m(&o, "energy_change_relative"), -0.0010, 0.00005, "b4 2 energy");
+    let o = run_step(&input, "b4", 3, &[]);
+    assert_quoted(m(&o, "inertia_trace_point_masses_2"), 8.373, 0.0005, "trace points");
+    assert_quoted(m(&o, "inertia_trace_solid_2"), 5.037, 0.0005, "trace solid");
+    assert_quoted(m(&o, "inertia_trace_point_masses_1"), 0.001190, 0.0000005, "trace points 1");
+    assert_quoted(m(&o, "inertia_trace_solid_1"), 0.000542, 0.0000005, "trace solid 1");
+    assert_quoted(m(&o, "impulse"), 0.01448, 0.000005, "b4 3 impulse");
+    assert_quoted(m(&o, "spin_1_after"), 8.2, 0.05, "b4 3 spin");
+    assert_quoted(m(&o, "energy_before"), 3.943, 0.0005, "b4 3 energy");
+}
+
+/// The same lessons' figures with the lab's armadillo as body 2.
+#[test]
+fn b3_b4_text_figures_on_the_armadillo() {
+    let Some(path) = common::shared_mesh("armadillo_low_low.obj") else {
+        return;
+    };
+    let input = Inputs::new(geolab::mesh::read_obj(&path).unwrap(), path.to_string_lossy());
+    let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
+    let o = run_step(&input, "b3", 1, &[]);
+    assert_quoted(m(&o, "toi"), 24.65, 0.005, "toi");
+    assert_quoted(m(&o, "iterations"), 124.0, 0.0, "iterations");
+    assert_quoted(m(&o, "tolerance"), 0.0437, 0.00005, "tolerance");
+    let o = run_step(&input, "b3", 3, &[]);
+    assert_quoted(m(&o, "toi"), 24.65, 0.005, "sdf toi");
+    assert_quoted(m(&o, "iterations"), 39.0, 0.0, "sdf iterations");
+    let o = run_step(&input, "b3", 5, &[]);
+    assert_quoted(m(&o, "toi"), 23.77, 0.005, "rigid toi");
+    assert_quoted(m(&o, "iterations"), 80.0, 0.0, "rigid iterations");
+    let o = run_step(&input, "b3", 1, &["proxy=sphere"]);
+    assert_quoted(m(&o, "toi"), 22.98, 0.005, "sphere");
+    let o = run_step(&input, "b4", 1, &[]);
+    assert_quoted(m(&o, "mass_1"), 2435.0, 0.5, "mass 1");
+    assert_quoted(m(&o, "mass_2"), 68203.0, 0.5, "mass 2");
+    assert_quoted(m(&o, "impulse"), 8034.0, 0.5, "impulse");
+    assert_quoted(m(&o, "normal_speed_before"), -9.831, 0.0005, "v_n");
+    assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
+    let o = run_step(&input, "b4", 2, &[]);
+    assert_quoted(m(&o, "impulse"), 4017.0, 0.5, "plastic impulse");
+    assert_quoted(m(&o, "energy_change_relative"), -0.0103, 0.00005, "plastic energy");
+    let o = run_step(&input, "b4", 3, &[]);
+    assert_quoted(m(&o, "impulse"), 14865.0, 0.5, "point impulse");
+    assert_quoted(m(&o, "inertia_trace_point_masses_2"), 1.943e8, 0.0005e8, "trace");
+    assert_quoted(m(&o, "inertia_trace_solid_2"), 1.213e8, 0.0005e8, "trace solid");
 }

@@ -498,6 +498,19 @@ impl GeolabApp {
         }
     }
 
+    /// Play or pause the timeline; play from the start when it stands at its end.
+    pub(super) fn toggle_play(&mut self) {
+        let at_end = self
+            .viewport
+            .animation
+            .as_ref()
+            .is_some_and(|a| self.viewport.time_secs >= a.duration_secs);
+        if !self.viewport.playing && at_end {
+            self.viewport.time_secs = 0.0;
+        }
+        self.viewport.playing = !self.viewport.playing;
+    }
+
     fn step_by(&mut self, ctx: &egui::Context, delta: isize) {
         let i = self.book.current;
         let count = self.book.texts[i].steps.len();
@@ -639,7 +652,7 @@ impl GeolabApp {
             self.meshes.reload(ctx);
         }
         if pressed(Key::Space) && self.viewport.animation.is_some() {
-            self.viewport.playing = !self.viewport.playing;
+            self.toggle_play();
         }
         if pressed(Key::ArrowLeft) {
             self.step_by(ctx, -1);

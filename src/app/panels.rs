@@ -548,19 +548,36 @@ impl GeolabApp {
                 self.show_help = !self.show_help;
             }
         });
-        if let Some(duration) = self.viewport.animation.as_ref().map(|a| a.duration_secs) {
+        if let Some((duration, marks)) = self
+            .viewport
+            .animation
+            .as_ref()
+            .map(|a| (a.duration_secs, a.marks.clone()))
+        {
             ui.horizontal(|ui| {
                 let label = if self.viewport.playing {
                     "Pause (Space)"
                 } else {
                     "Play (Space)"
                 };
-                if ui.button(label).clicked() {
-                    self.viewport.playing = !self.viewport.playing;
+                if ui.add_sized([104.0, 20.0], egui::Button::new(label)).clicked() {
+                    self.toggle_play();
                 }
                 ui.add(
-                    egui::Slider::new(&mut self.viewport.time_secs, 0.0..=duration).text("t (s)"),
+                    egui::Slider::new(&mut self.viewport.time_secs, 0.0..=duration)
+                        .text("t (s)")
+                        .max_decimals(4),
                 );
+                for (t, label) in marks {
+                    if ui
+                        .small_button(label)
+                        .on_hover_text(format!("go to t = {t} s"))
+                        .clicked()
+                    {
+                        self.viewport.playing = false;
+                        self.viewport.time_secs = t;
+                    }
+                }
             });
         }
     }

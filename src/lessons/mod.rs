@@ -7,6 +7,9 @@ mod a2_laplacian_smoothing;
 mod a3_taubin_smoothing;
 mod b1_signed_distance;
 mod b2_normals_field;
+mod b3_collision_detection;
+mod b4_collision_response;
+mod collision_run;
 mod outcome;
 mod params;
 mod probe;
@@ -22,6 +25,8 @@ pub use a2_laplacian_smoothing::LaplacianSmoothing;
 pub use a3_taubin_smoothing::TaubinSmoothing;
 pub use b1_signed_distance::SignedDistance;
 pub use b2_normals_field::NormalsField;
+pub use b3_collision_detection::CollisionDetection;
+pub use b4_collision_response::CollisionResponse;
 pub use outcome::{
     Animation, Arrows, LineSet, Marker, Metric, MetricKind, Outcome, PoseKey, SamplePlane, Scene,
     SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars, readable_number,
@@ -84,6 +89,9 @@ pub enum LessonError {
     /// An iteration blew up: the positions stopped being finite numbers.
     #[error("{0}")]
     Diverged(String),
+    /// A collision scenario or search failed.
+    #[error("{0}")]
+    Physics(String),
     /// The run was cancelled through its [`Progress`].
     #[error("cancelled")]
     Cancelled,
@@ -192,6 +200,8 @@ pub fn all() -> Vec<Box<dyn Lesson>> {
         Box::<TaubinSmoothing>::default(),
         Box::<SignedDistance>::default(),
         Box::<NormalsField>::default(),
+        Box::<CollisionDetection>::default(),
+        Box::<CollisionResponse>::default(),
     ]
 }
 

@@ -44,6 +44,21 @@ impl Outcome {
         });
     }
 
+    /// Adds a real-valued metric that may be absent by design (a time of impact when
+    /// there is no contact): None is recorded as absent with no note, as the lesson
+    /// says why in its own note.
+    pub fn optional_metric(&mut self, name: &'static str, value: Option<f64>, unit: &'static str) {
+        match value {
+            Some(v) => self.metric(name, v, unit),
+            None => self.metrics.push(Metric {
+                name,
+                value: None,
+                unit,
+                kind: MetricKind::Real,
+            }),
+        }
+    }
+
     /// Adds a count (an integer in JSON and CSV, digit-grouped in the GUI).
     pub fn count(&mut self, name: &'static str, value: usize, unit: &'static str) {
         self.metrics.push(Metric {
@@ -303,6 +318,10 @@ pub struct SamplePlane {
 pub struct Animation {
     /// Length of the timeline in seconds.
     pub duration_secs: f64,
+    /// Where the timeline starts when first shown (the contact, for a collision).
+    pub initial_secs: f64,
+    /// Times worth a mark on the timeline (the time of impact), with labels.
+    pub marks: Vec<(f64, String)>,
     /// One track per moving mesh.
     pub tracks: Vec<Track>,
 }

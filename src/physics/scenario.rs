@@ -424,7 +424,29 @@ impl Scenario {
                 body: k + 1,
                 message: e.to_string(),
             })?;
-            loaded.push((name, mesh));
+            loaded.push(Some((name, mesh)));
+        }
+        self.build_loaded([loaded[0].take(), loaded[1].take()])
+    }
+
+    /// Builds both bodies from meshes already loaded (name and mesh); a body given
+    /// None loads the scenario's own mesh.
+    pub fn build_loaded(&self, meshes: [Option<(String, TriMesh)>; 2]) -> Result<[Body; 2], ScenarioError> {
+        let mut loaded = Vec::with_capacity(2);
+        for (k, given) in meshes.into_iter().enumerate() {
+            let pair = match given {
+                Some(pair) => pair,
+                None => {
+                    let name = self.bodies[k].mesh.clone();
+                    let mesh = load_mesh(&name).map_err(|e| ScenarioError::Mesh {
+                        path: self.name.clone(),
+                        body: k + 1,
+                        message: e.to_string(),
+                    })?;
+                    (name, mesh)
+                }
+            };
+            loaded.push(pair);
         }
         let mut specs = self.bodies.clone();
         let mut shifts = [DVec3::ZERO; 2];

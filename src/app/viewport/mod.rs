@@ -126,7 +126,7 @@ impl Viewport {
             _ => false,
         };
         if !same_timeline {
-            self.time_secs = 0.0;
+            self.time_secs = scene.animation.as_ref().map_or(0.0, |a| a.initial_secs);
             self.playing = false;
         }
         self.animation = scene.animation.clone();
@@ -249,8 +249,14 @@ impl Viewport {
         if self.playing
             && let Some(animation) = &self.animation
         {
+            // The timeline ends where the lesson's motion ends (a collision at its time
+            // of impact): play stops there instead of running on.
             let dt = ui.input(|i| f64::from(i.stable_dt));
-            self.time_secs = (self.time_secs + dt) % animation.duration_secs.max(1e-9);
+            self.time_secs += dt;
+            if self.time_secs >= animation.duration_secs {
+                self.time_secs = animation.duration_secs;
+                self.playing = false;
+            }
             ui.ctx().request_repaint();
         }
         let ppp = ui.ctx().pixels_per_point();

@@ -1,0 +1,167 @@
+//! Lesson B4: the collision response at the contact B3 finds — mass properties, the
+//! impulse with restitution, the motion after it, and what it conserves.
+
+use crate::math::{DMat3, DVec3};
+use crate::physics::{BodyState, ProxyKind, ToiMethod, motions_after, respond};
+
+use super::collision_run::{build_bodies, impact_metrics, scenario_params, scene, search};
+use super::{Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress};
+
+/// Lesson B4.
+#[derive(Debug, Default)]
+pub struct CollisionResponse;
+
+const INERTIAS: [&str; 2] = ["solid", "point-masses"];
+
+const PARAMS: &[ParamSpec] = &{
+    let [a, b, c] = scenario_params();
+    [
+        a,
+        b,
+        c,
+        ParamSpec {
+            id: "restitution",
+            label: "restitution e",
+            unit: "",
+            kind: ParamKind::Float {
+                min: 0.0,
+                max: 1.0,
+                default: 1.0,
+                log: false,
+            },
+            help: "1: elastic (energy kept), 0: plastic (the bodies stop approaching at the contact)",
+            display_only: false,
+        },
+        ParamSpec {
+            id: "inertia",
+            label: "inertia model",
+            unit: "",
+            kind: ParamKind::Choice {
+                options: &INERTIAS,
+                default: "solid",
+            },
+            help: "solid: the exact inertia of the solid (surface integrals); point-masses: the lab's, the mass spread equally over the vertices",
+            display_only: false,
+        },
+        ParamSpec {
+            id: "after",
+            label: "shown after the contact",
+            unit: "× TOI",
+            kind: ParamKind::Float {
+                min: 0.0,
+                max: 2.0,
+                default: 0.5,
+                log: false,
+            },
+            help: "how long the timeline runs on after the contact, as a fraction of the time of impact",
+            display_only: false,
+        },
+    ]
+};
+
+impl Lesson for CollisionResponse {
+    fn id(&self) -> &'static str {
+        "b4"
+    }
+    fn title(&self) -> &'static str {
+        "Collision response: impulse and conservation"
+    }
+    fn params(&self) -> &'static [ParamSpec] {
+        PARAMS
+    }
+    fn markdown(&self) -> &'static str {
+        include_str!("../../lessons/b4_collision_response.md")
+    }
+    fn run(&self, input: &Inputs, params: &Params, progress: &Progress) -> Result<Outcome, LessonError> {
+        let mut outcome = Outcome::default();
+        let e = params.float("restitution");
+        let point_masses = params.choice_as("inertia", |s| INERTIAS.iter().position(|x| *x == s))? == 1;
+        let after = params.float("after");
+        progress.report(0.0, "building the bodies");
+        let bodies = build_bodies(input, params, &mut outcome)?;
+        outcome.timing("bodies", bodies.build_secs);
+        progress.check()?;
+        let found = search(&bodies, ProxyKind::Mesh, ToiMethod::Ca)?;
+        impact_metrics(&mut outcome, &found);
+        let i = &found.impact;
+        let (Some(t), Some(p), Some(n)) = (i.toi, i.contact_point, i.contact_normal) else {
+            outcome.notes.push("no contact, so no response".into());
+            scene(&mut outcome, &bodies, &found, None);
+            return Ok(outcome);
+        };
+        let mut states = Vec::new();
+        for (k, body) in bodies.bodies.iter().enumerate() {
+            let mut state = BodyState::of(body, t).ok_or_else(|| {
+                LessonError::Physics(format!(
+                    "body {} ({}) has no mass: {}",
+                    k + 1,
+                    body.mesh_name,
+                    body.solid_problem.as_deref().unwrap_or("it is not a solid")
+                ))
+            })?;
+            let mp = body.mass_properties.ok_or_else(|| LessonError::Physics("no mass properties".into()))?;
+            let solid = mp.inertia_matrix() * body.density;
+            let lumped = mp.point_mass_matrix() * body.density;
+            if point_masses {
+                let r = body.pose(t).rotation;
+                state.inertia = r * lumped * r.transpose();
+            }
+            // The trace (the sum of the principal moments, 2∫r² dm) compares the two
+            // models in one number that does not depend on the axes.
+            let (name_solid, name_points) = if k == 0 {
+                ("inertia_trace_solid_1", "inertia_trace_point_masses_1")
+            } else {
+                ("inertia_trace_solid_2", "inertia_trace_point_masses_2")
+            };
+            let trace = |m: DMat3| m.x_axis.x + m.y_axis.y + m.z_axis.z;
+            outcome.metric(name_solid, trace(solid), "mass·units²");
+            outcome.metric(name_points, trace(lumped), "mass·units²");
+            states.push(state);
+        }
+        let (a, b) = (states[0], states[1]);
+        let r = respond(&a, &b, p, n, e, bodies.scenario.contact_duration);
+        outcome.metric("mass_1", a.mass, "mass");
+        outcome.metric("mass_2", b.mass, "mass");
+        outcome.metric("impulse", r.impulse, "mass·units/s");
+        outcome.metric("force", r.force, "mass·units/s²");
+        outcome.metric("normal_speed_before", r.normal_speed_before, "units/s");
+        outcome.metric("normal_speed_after", r.normal_speed_after, "units/s");
+        outcome.metric("energy_before", r.ledger_before.energy, "mass·units²/s²");
+        outcome.metric("energy_after", r.ledger_after.energy, "mass·units²/s²");
+        let relative = |x: DVec3, y: DVec3, scale: f64| (x - y).length() / scale.max(f64::MIN_POSITIVE);
+        let p_scale = a.momentum().length() + b.momentum().length();
+        let l_scale = a.angular_momentum().length() + b.angular_momentum().length();
+        outcome.metric(
+            "energy_change_relative",
+            (r.ledger_after.energy - r.ledger_before.energy) / r.ledger_before.energy.max(f64::MIN_POSITIVE),
+            "",
+        );
+        outcome.metric(
+            "momentum_change_relative",
+            relative(r.ledger_after.momentum, r.ledger_before.momentum, p_scale),
+            "",
+        );
+        outcome.metric(
+            "angular_momentum_change_relative",
+            relative(r.ledger_after.angular_momentum, r.ledger_before.angular_momentum, l_scale),
+            "",
+        );
+        outcome.metric("speed_1_after", r.after_1.velocity.length(), "units/s");
+        outcome.metric("spin_1_after", r.after_1.angular_velocity.length(), "rad/s");
+        let motions = motions_after(&bodies.bodies[0], &bodies.bodies[1], t, &r);
+        let end = t * (1.0 + after);
+        scene(&mut outcome, &bodies, &found, (after > 0.0).then_some((end, [motions.0, motions.1])));
+        // The impulse on body 2, along n, drawn from the contact point.
+        let length = 0.4 * bodies.bodies[0].diagonal().min(bodies.bodies[1].diagonal());
+        outcome.scene.arrows.push(super::Arrows {
+            name: format!("impulse on body 2 ({:.4e})", r.impulse),
+            origins: vec![p],
+            vectors: vec![n * length * if r.impulse > 0.0 { 1.0 } else { 0.0 }],
+            scale: 1.0,
+        });
+        if let Some(anim) = &mut outcome.scene.animation {
+            anim.initial_secs = t;
+        }
+        Ok(outcome)
+    }
+}

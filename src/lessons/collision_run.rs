@@ -1,0 +1,305 @@
+//! What lessons B3 and B4 share: the scenario from the parameters (the current mesh as
+//! body 2 of the lab's scenario), one time-of-impact search, and the scene that shows
+//! both bodies moving on the timeline up to the contact.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::math::{DMat4, DQuat, DVec3};
+use crate::mesh::{TriMesh, load_mesh};
+use crate::physics::{
+    Body, BodyMotion, Impact, MotionModel, ProxyKind, Query, Scenario, ToiMethod, ToiSettings,
+    default_settings,
+};
+
+use super::{
+    Animation, Inputs, LessonError, LineSet, Outcome, ParamKind, ParamSpec, Params, PoseKey,
+    SceneMesh, Series, Track,
+};
+
+/// The built-in scenarios a lesson offers.
+pub(super) const SCENARIOS: [&str; 3] = ["lab", "tunnel", "edges"];
+/// Body 1's meshes for the lab's scenario.
+pub(super) const BODY1_MESHES: [&str; 5] = ["skittle", "icosphere", "cube", "torus", "bumpy"];
+/// The motion choices: the scenario's own, or either model.
+pub(super) const MOTIONS: [&str; 3] = ["scenario", "rigid", "lab-euler"];
+
+/// The parameters both lessons share.
+pub(super) const fn scenario_params() -> [ParamSpec; 3] {
+    [
+        ParamSpec {
+            id: "scenario",
+            label: "scenario",
+            unit: "",
+            kind: ParamKind::Choice {
+                options: &SCENARIOS,
+                default: "lab",
+            },
+            help: "lab: the lab's motion with the current mesh as body 2; tunnel: a fast sphere and a thin plate; edges: two cubes meeting edge on edge",
+            display_only: false,
+        },
+        ParamSpec {
+            id: "body1",
+            label: "body 1 mesh",
+            unit: "",
+            kind: ParamKind::Choice {
+                options: &BODY1_MESHES,
+                default: "skittle",
+            },
+            help: "the small moving body of the lab's scenario (a built-in mesh), scaled to 0.3 of body 2's bounding radius",
+            display_only: false,
+        },
+        ParamSpec {
+            id: "motion",
+            label: "motion model",
+            unit: "",
+            kind: ParamKind::Choice {
+                options: &MOTIONS,
+                default: "scenario",
+            },
+            help: "rigid: turns about the centre of mass; lab-euler: the lab's Rx·Ry·Rz about the body origin; scenario: the scenario's own (lab-euler for lab)",
+            display_only: false,
+        },
+    ]
+}
+
+/// The two bodies built from the parameters, with the scenario.
+pub(super) struct Bodies {
+    pub scenario: Scenario,
+    pub bodies: [Body; 2],
+    /// How long building them took (trees, mass properties).
+    pub build_secs: f64,
+}
+
+/// Builds the scenario of `params` on `input` (body 2 of `lab` is the current mesh).
+pub(super) fn build_bodies(input: &Inputs, params: &Params, outcome: &mut Outcome) -> Result<Bodies, LessonError> {
+    let name = params.choice_as("scenario", |s| SCENARIOS.contains(&s).then(|| s.to_owned()))?;
+    let body1 = params.choice_as("body1", |s| BODY1_MESHES.contains(&s).then(|| s.to_owned()))?;
+    let motion = params.choice_as("motion", |m| match m {
+        "scenario" => Some(None),
+        other => MotionModel::from_id(other).map(Some),
+    })?;
+    let mut scenario = Scenario::builtin(&name).map_err(|e| LessonError::Physics(e.to_string()))?;
+    if let Some(m) = motion {
+        scenario.motion = m;
+    }
+    let start = Instant::now();
+    let meshes: [Option<(String, TriMesh)>; 2] = if name == "lab" {
+        let spec = format!("builtin:{body1}");
+        let one = load_mesh(&spec)?;
+        [Some((spec, one)), Some((input.mesh_name.clone(), (*input.mesh).clone()))]
+    } else {
+        outcome.notes.push(format!(
+            "the {name} scenario brings its own meshes ({} and {}); the current mesh is body 2 of the lab scenario only",
+            scenario.bodies[0].mesh, scenario.bodies[1].mesh
+        ));
+        [None, None]
+    };
+    let bodies = scenario
+        .build_loaded(meshes)
+        .map_err(|e| LessonError::Physics(e.to_string()))?;
+    for (k, b) in bodies.iter().enumerate() {
+        if let Some(why) = &b.solid_problem {
+            outcome.notes.push(format!(
+                "body {} ({}) is not a solid: {why}; the mesh proxy and the mass need a closed, outward mesh",
+                k + 1,
+                b.mesh_name
+            ));
+        }
+    }
+    Ok(Bodies {
+        scenario,
+        bodies,
+        build_secs: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// One search with its timings.
+pub(super) struct Search {
+    pub impact: Impact,
+    pub settings: ToiSettings,
+    pub proxy_secs: f64,
+    pub search_secs: f64,
+}
+
+/// Runs `method` with `proxy` on the bodies.
+pub(super) fn search(b: &Bodies, proxy: ProxyKind, method: ToiMethod) -> Result<Search, LessonError> {
+    if proxy == ProxyKind::Mesh
+        && let Some(why) = &b.bodies[0].solid_problem
+    {
+        return Err(LessonError::Physics(format!(
+            "body 1 ({}) cannot be its own proxy: {why}; choose the sphere, aabb or obb proxy",
+            b.bodies[0].mesh_name
+        )));
+    }
+    let settings = default_settings(&b.scenario, &b.bodies, method);
+    let start = Instant::now();
+    let query = Query::new(&b.bodies[0], &b.bodies[1], proxy).map_err(|e| LessonError::Physics(e.to_string()))?;
+    let proxy_secs = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let impact = query
+        .time_of_impact(&settings)
+        .map_err(|e| LessonError::Physics(e.to_string()))?;
+    Ok(Search {
+        impact,
+        settings,
+        proxy_secs,
+        search_secs: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// The metrics of a search.
+pub(super) fn impact_metrics(outcome: &mut Outcome, s: &Search) {
+    let i = &s.impact;
+    outcome.optional_metric("toi", i.toi, "s");
+    outcome.optional_metric("distance_at_toi", i.distance_at_toi, "units");
+    outcome.count("iterations", i.iterations, "");
+    outcome.metric("tolerance", s.settings.tolerance, "units");
+    outcome.metric("horizon", s.settings.horizon, "s");
+    if i.method == ToiMethod::FixedStep {
+        outcome.metric("dt", s.settings.dt, "s");
+    }
+    if i.toi.is_none() {
+        outcome.notes.push(if i.gave_up {
+            format!("{}: no contact found within {} iterations", i.method.id(), i.iterations)
+        } else {
+            format!(
+                "{}: no contact within the horizon of {:.4} s",
+                i.method.id(),
+                s.settings.horizon
+            )
+        });
+    }
+    if !i.conservative {
+        outcome.notes.push(format!(
+            "{} is not conservative: it tests vertices only and its step ignores rotation, so it may report a time after the first contact (or none)",
+            i.method.id()
+        ));
+    }
+    outcome.timing("build", s.proxy_secs);
+    outcome.timing("search", s.search_secs);
+    let (t, d): (Vec<f64>, Vec<f64>) = i.trace.iter().map(|r| (r.t, r.distance.max(1e-12))).unzip();
+    let label = match i.method {
+        ToiMethod::Ca => "distance (exact, 25 % while far)",
+        _ => "least vertex SDF",
+    };
+    let points: Vec<[f64; 2]> = t.iter().zip(&d).map(|(t, d)| [*t, *d]).collect();
+    let mut series = Series::line("distance", "t (s)", label, points);
+    if let Some(toi) = i.toi {
+        series = series.with_marker(toi, format!("TOI {toi:.4} s"));
+    }
+    outcome.series.push(series.with_log_y());
+}
+
+fn pose_key(t: f64, motion: &BodyMotion) -> PoseKey {
+    let pose = motion.world_from_body(t);
+    PoseKey {
+        time_secs: t,
+        rotation: DQuat::from_mat3(&pose.rotation),
+        translation: pose.translation,
+    }
+}
+
+/// Keys at `n` even steps over [from, to] and at both ends: the motion model poses
+/// the body at every key, so that the timeline's interpolation between dense keys
+/// follows a body that turns about its centre of mass.
+pub(super) fn keys(motion: &BodyMotion, from: f64, to: f64, n: usize) -> Vec<PoseKey> {
+    (0..=n)
+        .map(|k| from + (to - from) * k as f64 / n as f64)
+        .map(|t| pose_key(t, motion))
+        .collect()
+}
+
+/// The edges of `mesh` (each once) placed by `world`.
+pub(super) fn edges(mesh: &TriMesh, world: impl Fn(DVec3) -> DVec3) -> Vec<[DVec3; 2]> {
+    let mut seen = std::collections::HashSet::new();
+    let mut out = Vec::new();
+    for f in mesh.faces() {
+        for k in 0..3 {
+            let (a, b) = (f[k], f[(k + 1) % 3]);
+            if seen.insert((a.min(b), a.max(b))) {
+                out.push([world(mesh.positions()[a as usize]), world(mesh.positions()[b as usize])]);
+            }
+        }
+    }
+    out
+}
+
+/// The scene: both bodies on the timeline from 0 to `end` (their motions, then
+/// `after` for body motions past the contact), body 1's proxy at `at`, ghosts of body
+/// 1's box at each iterate of a search with at most 60 iterations.
+pub(super) fn scene(
+    outcome: &mut Outcome,
+    b: &Bodies,
+    s: &Search,
+    after: Option<(f64, [BodyMotion; 2])>,
+) {
+    let i = &s.impact;
+    let toi = i.toi.unwrap_or(s.settings.horizon);
+    let end = after.as_ref().map_or(toi, |(t, _)| *t);
+    let mut tracks = Vec::new();
+    for (k, body) in b.bodies.iter().enumerate() {
+        let mut keys = keys(&body.motion, 0.0, toi, 240);
+        if let Some((t_end, motions)) = &after {
+            keys.extend(self::keys(&motions[k], toi, *t_end, 120).into_iter().skip(1));
+        }
+        // Placed at the contact: the view frames the bodies there.
+        let at = pose_key(toi, &body.motion);
+        outcome.scene.meshes.push(SceneMesh {
+            name: format!("body {} ({})", k + 1, body.mesh_name),
+            mesh: Arc::clone(&body.mesh),
+            scalars: None,
+            world_from_body: DMat4::from_rotation_translation(at.rotation, at.translation),
+        });
+        tracks.push(Track { mesh: k, keys });
+    }
+    let mut marks = Vec::new();
+    if let Some(t) = i.toi {
+        marks.push((t, format!("TOI {t:.4} s")));
+    }
+    outcome.scene.animation = Some(Animation {
+        duration_secs: end.max(1e-6),
+        initial_secs: toi,
+        tracks,
+        marks,
+    });
+    // Body 1's proxy at the contact (or at the horizon).
+    let query = Query::new(&b.bodies[0], &b.bodies[1], i.proxy);
+    if i.proxy != ProxyKind::Mesh
+        && let Ok(q) = query
+        && let Ok(mesh) = q.proxy.world_mesh(&b.bodies[0], toi)
+    {
+        outcome.scene.lines.push(LineSet {
+            name: format!("proxy ({}) at t = {toi:.4} s", i.proxy.id()),
+            segments: edges(&mesh, |p| p),
+            color: [0.95, 0.75, 0.2],
+        });
+    }
+    // Ghosts: body 1's box at each iterate (a few dozen at most, or the view tangles).
+    if i.trace.len() <= 60 && i.trace.len() > 1 {
+        let bounds = b.bodies[0].mesh.bounding_box();
+        let corners = crate::physics::BoxShape::from_aabb(&bounds);
+        let box_mesh = corners.mesh();
+        if let Ok(box_mesh) = box_mesh {
+            let mut segments = Vec::new();
+            for row in &i.trace[..i.trace.len() - 1] {
+                let p = b.bodies[0].pose(row.t);
+                segments.extend(edges(&box_mesh, |x| p.apply(x)));
+            }
+            outcome.scene.lines.push(LineSet {
+                name: format!("body 1's box at each of {} iterates", i.trace.len() - 1),
+                segments,
+                color: [0.55, 0.6, 0.7],
+            });
+        }
+    }
+    if let (Some(p), Some(n)) = (i.contact_point, i.contact_normal) {
+        let length = 0.25 * b.bodies[0].diagonal().min(b.bodies[1].diagonal());
+        outcome.scene.arrows.push(super::Arrows {
+            name: "contact normal (body 1 → body 2)".into(),
+            origins: vec![p],
+            vectors: vec![n * length],
+            scale: 1.0,
+        });
+    }
+}
