@@ -979,7 +979,15 @@ fn run_step_uses_the_steps_mesh_and_text_names_it() {
     let v = json(&o);
     assert_eq!(v["mesh"], "builtin:bumpy");
     assert_eq!(v["metrics"]["inside_vertices"].as_f64(), Some(308.0));
-    let o = geolab(&["run", "b2", "--step", "5", "--mesh", "builtin:cube", "--json"]);
+    let o = geolab(&[
+        "run",
+        "b2",
+        "--step",
+        "5",
+        "--mesh",
+        "builtin:cube",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(json(&o)["mesh"], "builtin:cube");
     let o = geolab(&["text", "a2"]);
@@ -996,7 +1004,14 @@ fn run_step_uses_the_steps_mesh_and_text_names_it() {
 /// the ledger; a table of every proxy × method; bad scenarios exit 2 with their line.
 #[test]
 fn collide_prints_the_contact_and_the_ledger() {
-    let o = geolab(&["collide", "builtin:lab", "--method", "ca", "--respond", "--json"]);
+    let o = geolab(&[
+        "collide",
+        "builtin:lab",
+        "--method",
+        "ca",
+        "--respond",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v = json(&o);
     assert_eq!(v["hit"], true);
@@ -1019,7 +1034,10 @@ fn collide_prints_the_contact_and_the_ledger() {
         assert_eq!(v[key].as_array().map(Vec::len), Some(3), "{key}");
     }
     assert!(v["impulse"].as_f64().unwrap() >= 0.0);
-    let (e0, e1) = (v["energy_before"].as_f64().unwrap(), v["energy_after"].as_f64().unwrap());
+    let (e0, e1) = (
+        v["energy_before"].as_f64().unwrap(),
+        v["energy_after"].as_f64().unwrap(),
+    );
     assert!((e0 - e1).abs() <= 1e-12 * e0);
     assert_eq!(v["conservative"], true);
     let dir = tempfile::tempdir().unwrap();
@@ -1037,13 +1055,30 @@ fn collide_prints_the_contact_and_the_ledger() {
     let text = std::fs::read_to_string(&table).unwrap();
     assert_eq!(text.lines().count(), 1 + 12, "{text}");
     assert!(text.starts_with("proxy,method,toi,compute_secs"), "{text}");
-    assert!(std::fs::read_to_string(&trace).unwrap().starts_with("iteration,t,distance,step"));
+    assert!(
+        std::fs::read_to_string(&trace)
+            .unwrap()
+            .starts_with("iteration,t,distance,step")
+    );
     let bad = dir.path().join("bad.toml");
-    std::fs::write(&bad, "[[body]]\nmesh = \"builtin:cube\"\nspin = 1\n[[body]]\nmesh = \"builtin:cube\"\n").unwrap();
-    fails_with(&["collide", bad.to_str().unwrap()], &["bad.toml:3:", "spin"]);
-    fails_with(&["collide", "builtin:lab", "--proxy", "cone"], &["--proxy cone", "obb"]);
+    std::fs::write(
+        &bad,
+        "[[body]]\nmesh = \"builtin:cube\"\nspin = 1\n[[body]]\nmesh = \"builtin:cube\"\n",
+    )
+    .unwrap();
+    fails_with(
+        &["collide", bad.to_str().unwrap()],
+        &["bad.toml:3:", "spin"],
+    );
+    fails_with(
+        &["collide", "builtin:lab", "--proxy", "cone"],
+        &["--proxy cone", "obb"],
+    );
     fails_with(&["collide", "builtin:lab", "--dt=-1"], &["--dt -1"]);
-    fails_with(&["collide", "builtin:lab", "--tolerance", "0"], &["--tolerance 0"]);
+    fails_with(
+        &["collide", "builtin:lab", "--tolerance", "0"],
+        &["--tolerance 0"],
+    );
     fails_with(&["collide", "builtin:nowhere"], &["builtin:lab"]);
 }
 
@@ -1064,5 +1099,10 @@ fn info_reports_mass_properties() {
     let o = geolab(&["info", open.to_str().unwrap(), "--json"]);
     let v = json(&o);
     assert!(v["mass_properties"].is_null());
-    assert!(v["mass_properties_note"].as_str().unwrap().contains("not closed"));
+    assert!(
+        v["mass_properties_note"]
+            .as_str()
+            .unwrap()
+            .contains("not closed")
+    );
 }

@@ -399,25 +399,37 @@ fn a_step_loads_its_mesh_unless_the_labs_is_on_screen() {
     h.get_by_label_contains("not in the mesh folder; put it there");
     // The run shown is the step's, on the step's mesh.
     assert_eq!(h.state().params().float("lambda"), 0.8);
-    assert_eq!(h.state().outcome().unwrap().metric_value("iterations_done"), Some(100.0));
+    assert_eq!(
+        h.state().outcome().unwrap().metric_value("iterations_done"),
+        Some(100.0)
+    );
 
     // A file named as the step's lab mesh stays on screen from step to step.
     let dir = tempfile::tempdir().unwrap();
     let lab = dir.path().join("armadillo_low_low.obj");
-    geolab::mesh::write_obj(&lab, &geolab::mesh::load_mesh("builtin:icosphere:2").unwrap())
-        .unwrap();
+    geolab::mesh::write_obj(
+        &lab,
+        &geolab::mesh::load_mesh("builtin:icosphere:2").unwrap(),
+    )
+    .unwrap();
     let mut h = harness(GuiOptions {
         lesson: Some("a2".into()),
         mesh: Some(lab.display().to_string()),
         step: Some(1),
         ..Default::default()
     });
-    assert_eq!(h.state().inputs().unwrap().mesh_name, lab.display().to_string());
+    assert_eq!(
+        h.state().inputs().unwrap().mesh_name,
+        lab.display().to_string()
+    );
     h.key_press(egui::Key::ArrowRight);
     h.step();
     settle(&mut h);
     assert_eq!(h.state().params().int("iterations"), 20);
-    assert_eq!(h.state().inputs().unwrap().mesh_name, lab.display().to_string());
+    assert_eq!(
+        h.state().inputs().unwrap().mesh_name,
+        lab.display().to_string()
+    );
     h.get_by_label("and for the lab's armadillo_low_low.obj (on screen)");
     h.get_by_label("Load builtin:bumpy").click();
     h.step();

@@ -40,7 +40,10 @@ fn every_step_of_every_lesson_runs_headless() {
             assert!(!outcome.timings.is_empty());
             assert!(!outcome.scene.meshes.is_empty());
             // A step that shows a search finding nothing (B3's tunnelling) says so.
-            let no_contact = outcome.notes.iter().any(|n| n.contains("no contact within"));
+            let no_contact = outcome
+                .notes
+                .iter()
+                .any(|n| n.contains("no contact within"));
             for m in &outcome.metrics {
                 // Present (finite) on the lesson's own mesh: absent values are for
                 // what a mesh cannot give, not for the steps' own examples.
@@ -524,10 +527,16 @@ fn lesson_texts_quote_measured_figures() {
     at_default_size
         .set_pair("b2", b2.params(), "other_size=0.6")
         .unwrap();
-    let o = b2.run(&input, &at_default_size, &Progress::default()).unwrap();
+    let o = b2
+        .run(&input, &at_default_size, &Progress::default())
+        .unwrap();
     close(o.metric_value("inside_vertices").unwrap(), 459.0, 0.0);
     close(o.metric_value("deepest_sdf").unwrap(), -22.2, 0.05);
-    close(metric("a1", 4, "reconstruction_max_error").log10(), -11.0, 1.0);
+    close(
+        metric("a1", 4, "reconstruction_max_error").log10(),
+        -11.0,
+        1.0,
+    );
 }
 
 /// Every step names the mesh it loads (a shipped one) and the lab's mesh it also quotes.
@@ -577,15 +586,60 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
             "{what}: text says {quoted}, code gives {got}"
         );
     };
-    close(metric("a1", 1, &[], "delta_norm_mean"), 0.0116, 5e-5, "a1 1 mean");
-    close(metric("a1", 1, &[], "delta_norm_max"), 0.0331, 5e-5, "a1 1 max");
-    close(metric("a1", 1, &[], "edge_length_mean"), 0.0776, 5e-5, "edge");
-    close(metric("a1", 2, &[], "delta_norm_mean"), 0.0105, 5e-5, "a1 2 mean");
-    close(metric("a1", 2, &[], "delta_norm_max"), 0.0324, 5e-5, "a1 2 max");
-    close(metric("a1", 2, &[], "delta_normal_mean"), 0.0104, 5e-5, "a1 2 normal");
-    close(metric("a1", 2, &[], "delta_tangential_mean"), 0.0004, 5e-5, "a1 2 tangential");
-    close(metric("a1", 3, &[], "reconstruction_max_error").log10(), -10.0, 1.0, "a1 3");
-    close(metric("a1", 4, &[], "reconstruction_max_error").log10(), -13.0, 1.0, "a1 4");
+    close(
+        metric("a1", 1, &[], "delta_norm_mean"),
+        0.0116,
+        5e-5,
+        "a1 1 mean",
+    );
+    close(
+        metric("a1", 1, &[], "delta_norm_max"),
+        0.0331,
+        5e-5,
+        "a1 1 max",
+    );
+    close(
+        metric("a1", 1, &[], "edge_length_mean"),
+        0.0776,
+        5e-5,
+        "edge",
+    );
+    close(
+        metric("a1", 2, &[], "delta_norm_mean"),
+        0.0105,
+        5e-5,
+        "a1 2 mean",
+    );
+    close(
+        metric("a1", 2, &[], "delta_norm_max"),
+        0.0324,
+        5e-5,
+        "a1 2 max",
+    );
+    close(
+        metric("a1", 2, &[], "delta_normal_mean"),
+        0.0104,
+        5e-5,
+        "a1 2 normal",
+    );
+    close(
+        metric("a1", 2, &[], "delta_tangential_mean"),
+        0.0004,
+        5e-5,
+        "a1 2 tangential",
+    );
+    close(
+        metric("a1", 3, &[], "reconstruction_max_error").log10(),
+        -10.0,
+        1.0,
+        "a1 3",
+    );
+    close(
+        metric("a1", 4, &[], "reconstruction_max_error").log10(),
+        -13.0,
+        1.0,
+        "a1 4",
+    );
     let a2 = [
         (1, 0.50, 2.110, 2.75),
         (2, 0.95, 3.970, 3.42),
@@ -596,18 +650,62 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
     for (step, ratio, volume, diagonal) in a2 {
         let what = format!("a2 step {step}");
         close(metric("a2", step, &[], "volume_ratio"), ratio, 0.005, &what);
-        close(metric("a2", step, &[], "volume_final"), volume, 0.0005, &what);
-        close(metric("a2", step, &[], "bbox_diagonal_final"), diagonal, 0.005, &what);
+        close(
+            metric("a2", step, &[], "volume_final"),
+            volume,
+            0.0005,
+            &what,
+        );
+        close(
+            metric("a2", step, &[], "bbox_diagonal_final"),
+            diagonal,
+            0.005,
+            &what,
+        );
     }
-    close(metric("a2", 1, &[], "volume_initial"), 4.185, 0.0005, "a2 volume");
-    close(metric("a2", 1, &[], "bbox_diagonal_initial"), 3.534, 0.0005, "a2 diagonal");
-    close(metric("a2", 6, &[], "volume_ratio"), 3.7e-5, 0.05e-5, "a2 6");
-    close(metric("a2", 6, &[], "bbox_diagonal_final"), 0.115, 0.0005, "a2 6");
-    close(metric("a2", 6, &[], "spread_major_final"), 0.0194, 0.00005, "a2 6");
-    close(metric("a2", 6, &[], "spread_minor_final"), 0.0192, 0.00005, "a2 6");
+    close(
+        metric("a2", 1, &[], "volume_initial"),
+        4.185,
+        0.0005,
+        "a2 volume",
+    );
+    close(
+        metric("a2", 1, &[], "bbox_diagonal_initial"),
+        3.534,
+        0.0005,
+        "a2 diagonal",
+    );
+    close(
+        metric("a2", 6, &[], "volume_ratio"),
+        3.7e-5,
+        0.05e-5,
+        "a2 6",
+    );
+    close(
+        metric("a2", 6, &[], "bbox_diagonal_final"),
+        0.115,
+        0.0005,
+        "a2 6",
+    );
+    close(
+        metric("a2", 6, &[], "spread_major_final"),
+        0.0194,
+        0.00005,
+        "a2 6",
+    );
+    close(
+        metric("a2", 6, &[], "spread_minor_final"),
+        0.0192,
+        0.00005,
+        "a2 6",
+    );
     let a2_lesson = lessons::find("a2").unwrap();
     let middle = a2_lesson
-        .run(&input, &a2_lesson.params_for_step(Some(6)).unwrap(), &Progress::default())
+        .run(
+            &input,
+            &a2_lesson.params_for_step(Some(6)).unwrap(),
+            &Progress::default(),
+        )
         .unwrap()
         .series_named("spread_middle")
         .and_then(|s| s.points.last().copied())
@@ -617,28 +715,95 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
     for (got, quoted) in first.iter().zip([0.581, 0.577, 0.574]) {
         close(*got, quoted, 0.0005, "a2 first spreads");
     }
-    let a3 = [(1, 1.008, 4.220), (2, 1.088, 4.552), (3, 1.001, 4.190), (4, 1.013, 4.240), (5, 1.008, 4.219)];
+    let a3 = [
+        (1, 1.008, 4.220),
+        (2, 1.088, 4.552),
+        (3, 1.001, 4.190),
+        (4, 1.013, 4.240),
+        (5, 1.008, 4.219),
+    ];
     for (step, ratio, volume) in a3 {
         let what = format!("a3 step {step}");
-        close(metric("a3", step, &[], "volume_ratio"), ratio, 0.0005, &what);
-        close(metric("a3", step, &[], "volume_final"), volume, 0.0005, &what);
+        close(
+            metric("a3", step, &[], "volume_ratio"),
+            ratio,
+            0.0005,
+            &what,
+        );
+        close(
+            metric("a3", step, &[], "volume_final"),
+            volume,
+            0.0005,
+            &what,
+        );
     }
-    close(metric("a3", 1, &[], "bbox_diagonal_final"), 3.510, 0.0005, "a3 1");
-    close(metric("a3", 2, &[], "bbox_diagonal_final"), 3.623, 0.0005, "a3 2");
-    close(metric("a3", 5, &[], "eigenvalues_below_pass_band"), 63.0, 0.0, "a3 5");
+    close(
+        metric("a3", 1, &[], "bbox_diagonal_final"),
+        3.510,
+        0.0005,
+        "a3 1",
+    );
+    close(
+        metric("a3", 2, &[], "bbox_diagonal_final"),
+        3.623,
+        0.0005,
+        "a3 2",
+    );
+    close(
+        metric("a3", 5, &[], "eigenvalues_below_pass_band"),
+        63.0,
+        0.0,
+        "a3 5",
+    );
     close(metric("a3", 5, &[], "eigenvalue_max"), 1.50, 0.005, "a3 5");
-    let below = |step| metric("a3", step, &["spectrum=true"], "eigenvalues_below_pass_band");
+    let below = |step| {
+        metric(
+            "a3",
+            step,
+            &["spectrum=true"],
+            "eigenvalues_below_pass_band",
+        )
+    };
     close(below(2), 80.0, 0.0, "a3 2 spectrum");
     close(below(4), 171.0, 0.0, "a3 4 spectrum");
-    close(metric("a3", 5, &["iterations=1000"], "volume_ratio"), 1.086, 0.0005, "a3 5 drift");
-    close(metric("b1", 3, &[], "max_diff_from_brute"), 0.0, 0.0, "b1 3");
-    close(metric("b1", 4, &[], "vertex_error_max"), 0.045, 0.0005, "b1 4");
-    close(metric("b1", 4, &[], "vertex_error_max_over_edge"), 0.58, 0.005, "b1 4");
-    close(metric("b1", 4, &[], "vertex_error_mean"), 0.0023, 0.00005, "b1 4");
+    close(
+        metric("a3", 5, &["iterations=1000"], "volume_ratio"),
+        1.086,
+        0.0005,
+        "a3 5 drift",
+    );
+    close(
+        metric("b1", 3, &[], "max_diff_from_brute"),
+        0.0,
+        0.0,
+        "b1 3",
+    );
+    close(
+        metric("b1", 4, &[], "vertex_error_max"),
+        0.045,
+        0.0005,
+        "b1 4",
+    );
+    close(
+        metric("b1", 4, &[], "vertex_error_max_over_edge"),
+        0.58,
+        0.005,
+        "b1 4",
+    );
+    close(
+        metric("b1", 4, &[], "vertex_error_mean"),
+        0.0023,
+        0.00005,
+        "b1 4",
+    );
     close(metric("b1", 5, &[], "sign_disagreements"), 0.0, 0.0, "b1 5");
     close(metric("b1", 5, &[], "queries"), 3600.0, 0.0, "b1 5");
     // (step, mean, its tolerance: half a unit of the last digit quoted, max)
-    let b2 = [(1, 0.42, 0.005, 3.0), (2, 0.41, 0.005, 3.0), (4, 1.0, 0.05, 6.8)];
+    let b2 = [
+        (1, 0.42, 0.005, 3.0),
+        (2, 0.41, 0.005, 3.0),
+        (4, 1.0, 0.05, 6.8),
+    ];
     for (step, mean, tol, max) in b2 {
         let what = format!("b2 step {step}");
         close(metric("b2", step, &[], "angle_mean_deg"), mean, tol, &what);
@@ -824,7 +989,10 @@ fn run_step(input: &Inputs, id: &str, step: usize, set: &[&str]) -> geolab::less
 
 fn assert_quoted(got: Option<f64>, quoted: f64, tol: f64, what: &str) {
     let got = got.unwrap_or_else(|| panic!("{what}: absent"));
-    assert!((got - quoted).abs() <= tol, "{what}: text says {quoted}, code gives {got}");
+    assert!(
+        (got - quoted).abs() <= tol,
+        "{what}: text says {quoted}, code gives {got}"
+    );
 }
 
 /// B3's and B4's figures for `builtin:bumpy` as body 2, what every step loads.
@@ -870,7 +1038,12 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
     assert_quoted(m(&o, "iterations"), 7.0, 0.0, "b3 6 ca iterations");
     let o = run_step(&input, "b3", 7, &[]);
     assert_quoted(m(&o, "toi"), 1.836, 0.0005, "b3 7 fixed");
-    assert_quoted(m(&run_step(&input, "b3", 7, &["method=sdf"]), "toi"), 1.834, 0.0005, "b3 7 sdf");
+    assert_quoted(
+        m(&run_step(&input, "b3", 7, &["method=sdf"]), "toi"),
+        1.834,
+        0.0005,
+        "b3 7 sdf",
+    );
     let o = run_step(&input, "b3", 7, &["method=ca"]);
     assert_quoted(m(&o, "toi"), 1.585, 0.0005, "b3 7 ca");
     assert_quoted(m(&o, "iterations"), 6.0, 0.0, "b3 7 ca iterations");
@@ -890,12 +1063,32 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
     let o = run_step(&input, "b4", 2, &[]);
     assert_quoted(m(&o, "impulse"), 0.003948, 0.0000005, "b4 2 impulse");
     assert!(m(&o, "normal_speed_after").unwrap().abs() < 1e-14);
-    assert_quoted(m(&o, "energy_change_relative"), -0.0010, 0.00005, "b4 2 energy");
+    assert_quoted(
+        m(&o, "energy_change_relative"),
+        -0.0010,
+        0.00005,
+        "b4 2 energy",
+    );
     let o = run_step(&input, "b4", 3, &[]);
-    assert_quoted(m(&o, "inertia_trace_point_masses_2"), 8.373, 0.0005, "trace points");
+    assert_quoted(
+        m(&o, "inertia_trace_point_masses_2"),
+        8.373,
+        0.0005,
+        "trace points",
+    );
     assert_quoted(m(&o, "inertia_trace_solid_2"), 5.037, 0.0005, "trace solid");
-    assert_quoted(m(&o, "inertia_trace_point_masses_1"), 0.001190, 0.0000005, "trace points 1");
-    assert_quoted(m(&o, "inertia_trace_solid_1"), 0.000542, 0.0000005, "trace solid 1");
+    assert_quoted(
+        m(&o, "inertia_trace_point_masses_1"),
+        0.001190,
+        0.0000005,
+        "trace points 1",
+    );
+    assert_quoted(
+        m(&o, "inertia_trace_solid_1"),
+        0.000542,
+        0.0000005,
+        "trace solid 1",
+    );
     assert_quoted(m(&o, "impulse"), 0.01448, 0.000005, "b4 3 impulse");
     assert_quoted(m(&o, "spin_1_after"), 8.2, 0.05, "b4 3 spin");
     assert_quoted(m(&o, "energy_before"), 3.943, 0.0005, "b4 3 energy");
@@ -907,7 +1100,10 @@ fn b3_b4_text_figures_on_the_armadillo() {
     let Some(path) = common::shared_mesh("armadillo_low_low.obj") else {
         return;
     };
-    let input = Inputs::new(geolab::mesh::read_obj(&path).unwrap(), path.to_string_lossy());
+    let input = Inputs::new(
+        geolab::mesh::read_obj(&path).unwrap(),
+        path.to_string_lossy(),
+    );
     let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
     let o = run_step(&input, "b3", 1, &[]);
     assert_quoted(m(&o, "toi"), 24.65, 0.005, "toi");
@@ -929,9 +1125,24 @@ fn b3_b4_text_figures_on_the_armadillo() {
     assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
     let o = run_step(&input, "b4", 2, &[]);
     assert_quoted(m(&o, "impulse"), 4017.0, 0.5, "plastic impulse");
-    assert_quoted(m(&o, "energy_change_relative"), -0.0103, 0.00005, "plastic energy");
+    assert_quoted(
+        m(&o, "energy_change_relative"),
+        -0.0103,
+        0.00005,
+        "plastic energy",
+    );
     let o = run_step(&input, "b4", 3, &[]);
     assert_quoted(m(&o, "impulse"), 14865.0, 0.5, "point impulse");
-    assert_quoted(m(&o, "inertia_trace_point_masses_2"), 1.943e8, 0.0005e8, "trace");
-    assert_quoted(m(&o, "inertia_trace_solid_2"), 1.213e8, 0.0005e8, "trace solid");
+    assert_quoted(
+        m(&o, "inertia_trace_point_masses_2"),
+        1.943e8,
+        0.0005e8,
+        "trace",
+    );
+    assert_quoted(
+        m(&o, "inertia_trace_solid_2"),
+        1.213e8,
+        0.0005e8,
+        "trace solid",
+    );
 }

@@ -19,7 +19,14 @@ use geolab::primitives::triangle_distance;
 
 /// A body from a mesh spec scaled by `scale`, at `position` with `velocity` and
 /// `angular_velocity`.
-fn body(spec: &str, scale: f64, model: MotionModel, position: DVec3, velocity: DVec3, omega: DVec3) -> Body {
+fn body(
+    spec: &str,
+    scale: f64,
+    model: MotionModel,
+    position: DVec3,
+    velocity: DVec3,
+    omega: DVec3,
+) -> Body {
     let mesh = load_mesh(spec).unwrap();
     let mesh = mesh
         .with_positions(mesh.positions().iter().map(|p| *p * scale).collect())
@@ -55,19 +62,41 @@ fn settings(method: ToiMethod, horizon: f64, tolerance: f64) -> ToiSettings {
 #[test]
 fn two_spheres_translating_and_spinning_meet_at_the_analytic_time() {
     for omega in [DVec3::ZERO, DVec3::new(0.0, 3.0, 1.0)] {
-        let a = body("builtin:icosphere:4", 1.0, MotionModel::Rigid, DVec3::new(-5.0, 0.0, 0.0), DVec3::X, omega);
-        let b = body("builtin:icosphere:4", 1.0, MotionModel::Rigid, DVec3::new(5.0, 0.0, 0.0), -DVec3::X, -omega);
+        let a = body(
+            "builtin:icosphere:4",
+            1.0,
+            MotionModel::Rigid,
+            DVec3::new(-5.0, 0.0, 0.0),
+            DVec3::X,
+            omega,
+        );
+        let b = body(
+            "builtin:icosphere:4",
+            1.0,
+            MotionModel::Rigid,
+            DVec3::new(5.0, 0.0, 0.0),
+            -DVec3::X,
+            -omega,
+        );
         for proxy in [ProxyKind::Mesh, ProxyKind::Sphere] {
             let q = Query::new(&a, &b, proxy).unwrap();
-            let hit = q.time_of_impact(&settings(ToiMethod::Ca, 10.0, 1e-4)).unwrap();
+            let hit = q
+                .time_of_impact(&settings(ToiMethod::Ca, 10.0, 1e-4))
+                .unwrap();
             let toi = hit.toi.unwrap();
             // Inscribed radius of icosphere level 4 is above 0.9995.
             assert!((3.9999..4.001).contains(&toi), "{proxy:?} ω {omega}: {toi}");
             assert!(hit.distance_at_toi.unwrap() < 1e-4);
             let n = hit.contact_normal.unwrap();
-            assert!(n.dot(DVec3::X) > 0.99, "normal from body 1 towards body 2: {n}");
+            assert!(
+                n.dot(DVec3::X) > 0.99,
+                "normal from body 1 towards body 2: {n}"
+            );
             let p = hit.contact_point.unwrap();
-            assert!(p.x.abs() < 0.01 && p.y.abs() < 0.05 && p.z.abs() < 0.05, "{p}");
+            assert!(
+                p.x.abs() < 0.01 && p.y.abs() < 0.05 && p.z.abs() < 0.05,
+                "{p}"
+            );
         }
     }
 }
@@ -76,7 +105,14 @@ fn two_spheres_translating_and_spinning_meet_at_the_analytic_time() {
 /// plate's top: t = 3 − 1 − 0.05 = 1.95 (plate 10 × 0.1 × 10).
 #[test]
 fn a_spinning_sphere_falls_on_a_plate_at_the_analytic_time() {
-    let plate = body("builtin:plate", 5.0, MotionModel::Rigid, DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+    let plate = body(
+        "builtin:plate",
+        5.0,
+        MotionModel::Rigid,
+        DVec3::ZERO,
+        DVec3::ZERO,
+        DVec3::ZERO,
+    );
     let plate = Body::new(
         Arc::clone(&plate.mesh),
         "plate".into(),
@@ -87,9 +123,18 @@ fn a_spinning_sphere_falls_on_a_plate_at_the_analytic_time() {
         },
     );
     for model in [MotionModel::Rigid, MotionModel::LabEuler] {
-        let ball = body("builtin:icosphere:4", 1.0, model, DVec3::new(0.0, 3.0, 0.0), -DVec3::Y, DVec3::new(2.0, 0.5, 1.0));
+        let ball = body(
+            "builtin:icosphere:4",
+            1.0,
+            model,
+            DVec3::new(0.0, 3.0, 0.0),
+            -DVec3::Y,
+            DVec3::new(2.0, 0.5, 1.0),
+        );
         let q = Query::new(&ball, &plate, ProxyKind::Mesh).unwrap();
-        let hit = q.time_of_impact(&settings(ToiMethod::Ca, 5.0, 1e-4)).unwrap();
+        let hit = q
+            .time_of_impact(&settings(ToiMethod::Ca, 5.0, 1e-4))
+            .unwrap();
         let toi = hit.toi.unwrap();
         assert!((1.9499..1.9506).contains(&toi), "{model:?}: {toi}");
         assert!(hit.contact_normal.unwrap().dot(-DVec3::Y) > 0.99);
@@ -108,7 +153,10 @@ fn the_edge_edge_contact_that_no_vertex_test_sees() {
     let mut s = default_settings(&scenario, &bodies, ToiMethod::Ca);
     let ca = q.time_of_impact(&s).unwrap();
     let toi = ca.toi.unwrap();
-    assert!(toi <= exact && exact - toi < 1e-3, "ca {toi} against {exact}");
+    assert!(
+        toi <= exact && exact - toi < 1e-3,
+        "ca {toi} against {exact}"
+    );
     // The contact is the crossing of the two edges, inside both (between vertices).
     let p = ca.contact_point.unwrap();
     assert!(p.distance(DVec3::new(0.0, 0.0, 0.5)) < 1e-2, "{p}");
@@ -142,7 +190,10 @@ fn a_fixed_step_tunnels_through_a_thin_plate_and_ca_does_not() {
     // The sphere's lowest vertex (radius 0.05) meets the plate's top (0.01).
     let toi = ca.toi.unwrap();
     let exact = (1.0 - 0.05 - 0.01) / 40.0;
-    assert!(toi <= exact + 1e-9 && exact - toi < 1e-4, "{toi} against {exact}");
+    assert!(
+        toi <= exact + 1e-9 && exact - toi < 1e-4,
+        "{toi} against {exact}"
+    );
 }
 
 /// The exact distance between two meshes at two poses by every pair of triangles.
@@ -166,7 +217,12 @@ fn brute_distance(a: &Body, b: &Body, t: f64) -> f64 {
 /// The reference first contact: sample the exact distance finely, then bisect the
 /// first interval where it falls to `touching` (surfaces that cross are at distance
 /// exactly 0).
-fn reference_toi(distance: impl Fn(f64) -> f64, horizon: f64, samples: usize, touching: f64) -> Option<f64> {
+fn reference_toi(
+    distance: impl Fn(f64) -> f64,
+    horizon: f64,
+    samples: usize,
+    touching: f64,
+) -> Option<f64> {
     let mut previous = 0.0;
     for k in 0..=samples {
         let t = horizon * k as f64 / samples as f64;
@@ -198,15 +254,37 @@ fn ca_is_never_later_than_a_brute_force_reference() {
             ("builtin:cube", "builtin:icosphere:1", 0.7),
             ("builtin:icosphere:1", "builtin:cube", 0.6),
         ] {
-            let a = body(m1, s1, model, DVec3::new(-3.0, 0.4, 0.1), DVec3::new(1.2, 0.0, 0.0), DVec3::new(1.5, -2.0, 0.7));
-            let b = body(m2, 1.0, model, DVec3::new(1.5, 0.0, 0.0), DVec3::new(-0.3, 0.0, 0.0), DVec3::new(0.0, 1.1, -0.4));
+            let a = body(
+                m1,
+                s1,
+                model,
+                DVec3::new(-3.0, 0.4, 0.1),
+                DVec3::new(1.2, 0.0, 0.0),
+                DVec3::new(1.5, -2.0, 0.7),
+            );
+            let b = body(
+                m2,
+                1.0,
+                model,
+                DVec3::new(1.5, 0.0, 0.0),
+                DVec3::new(-0.3, 0.0, 0.0),
+                DVec3::new(0.0, 1.1, -0.4),
+            );
             let tolerance = 1e-3;
             let q = Query::new(&a, &b, ProxyKind::Mesh).unwrap();
-            let ca = q.time_of_impact(&settings(ToiMethod::Ca, 4.0, tolerance)).unwrap();
+            let ca = q
+                .time_of_impact(&settings(ToiMethod::Ca, 4.0, tolerance))
+                .unwrap();
             let reference = reference_toi(|t| brute_distance(&a, &b, t), 4.0, 300, 0.0).unwrap();
             let toi = ca.toi.unwrap();
-            assert!(toi <= reference + 1e-12, "{model:?} {m1}/{m2}: ca {toi} after {reference}");
-            assert!(reference - toi < 0.02, "{model:?} {m1}/{m2}: ca {toi} far before {reference}");
+            assert!(
+                toi <= reference + 1e-12,
+                "{model:?} {m1}/{m2}: ca {toi} after {reference}"
+            );
+            assert!(
+                reference - toi < 0.02,
+                "{model:?} {m1}/{m2}: ca {toi} far before {reference}"
+            );
             assert!(brute_distance(&a, &b, toi) < tolerance);
             checked += 1;
         }
@@ -233,7 +311,10 @@ fn ca_is_never_later_than_the_reference_on_the_labs_armadillo() {
         let toi = ca.toi.unwrap();
         let d = |t: f64| q.separation(t).unwrap().distance;
         let reference = reference_toi(d, toi + 0.5, 2000, 0.0).unwrap();
-        assert!(toi <= reference + 1e-12, "{model:?}: ca {toi} after {reference}");
+        assert!(
+            toi <= reference + 1e-12,
+            "{model:?}: ca {toi} after {reference}"
+        );
         assert!(d(toi) < settings.tolerance);
         checked += 1;
     }
@@ -260,7 +341,11 @@ fn proxies_never_touch_later_than_the_mesh() {
         let ca = q
             .time_of_impact(&default_settings(&scenario, &bodies, ToiMethod::Ca))
             .unwrap();
-        assert!(ca.toi.unwrap() <= mesh + 1e-9, "{proxy:?}: {:?} after {mesh}", ca.toi);
+        assert!(
+            ca.toi.unwrap() <= mesh + 1e-9,
+            "{proxy:?}: {:?} after {mesh}",
+            ca.toi
+        );
         for method in [ToiMethod::FixedStep, ToiMethod::Sdf] {
             let hit = q
                 .time_of_impact(&default_settings(&scenario, &bodies, method))
@@ -305,19 +390,53 @@ fn bad_scenarios_name_the_line_and_key() {
     let dir = tempfile::tempdir().unwrap();
     let good = "motion = \"rigid\"\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:torus\"\n";
     let cases: [(&str, &str, usize); 10] = [
-        ("motion = \"rigid\"\ncolour = 3\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n", "colour", 2),
-        ("motion = \"wobbly\"\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n", "lab-euler", 1),
-        ("restitution = 1.5\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n", "restitution", 1),
-        ("horizon = -1\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n", "horizon", 1),
+        (
+            "motion = \"rigid\"\ncolour = 3\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n",
+            "colour",
+            2,
+        ),
+        (
+            "motion = \"wobbly\"\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n",
+            "lab-euler",
+            1,
+        ),
+        (
+            "restitution = 1.5\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n",
+            "restitution",
+            1,
+        ),
+        (
+            "horizon = -1\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n",
+            "horizon",
+            1,
+        ),
         ("[[body]]\nmesh = \"builtin:cube\"\n", "exactly two", 3),
-        ("[[body]]\nmesh = \"builtin:cube\"\nscale = 0\n[[body]]\nmesh = \"builtin:cube\"\n", "scale", 3),
-        ("[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\nvelocity = [1, 2]\n", "velocity", 5),
-        ("[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nscale = 2\n", "mesh", 3),
-        ("[[body]]\nmesh = \"builtin:cube\"\ndensity = \"heavy\"\n[[body]]\nmesh = \"builtin:cube\"\n", "density", 3),
+        (
+            "[[body]]\nmesh = \"builtin:cube\"\nscale = 0\n[[body]]\nmesh = \"builtin:cube\"\n",
+            "scale",
+            3,
+        ),
+        (
+            "[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\nvelocity = [1, 2]\n",
+            "velocity",
+            5,
+        ),
+        (
+            "[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nscale = 2\n",
+            "mesh",
+            3,
+        ),
+        (
+            "[[body]]\nmesh = \"builtin:cube\"\ndensity = \"heavy\"\n[[body]]\nmesh = \"builtin:cube\"\n",
+            "density",
+            3,
+        ),
         ("tolerance = 0.1\n[[body]\nmesh = \"builtin:cube\"\n", "", 2),
     ];
     for (text, needle, line) in cases {
-        let e = Scenario::parse(text, "s.toml", dir.path()).unwrap_err().to_string();
+        let e = Scenario::parse(text, "s.toml", dir.path())
+            .unwrap_err()
+            .to_string();
         assert!(e.starts_with(&format!("s.toml:{line}:")), "{e}");
         assert!(e.contains(needle), "{e}");
     }
@@ -330,6 +449,8 @@ fn bad_scenarios_name_the_line_and_key() {
     assert!(e.contains("body 2") && e.contains("missing.obj"), "{e}");
     let e = Scenario::load("builtin:nothing").unwrap_err().to_string();
     assert!(e.contains("builtin:lab"), "{e}");
-    let e = Scenario::load(&dir.path().join("none.toml").to_string_lossy()).unwrap_err().to_string();
+    let e = Scenario::load(&dir.path().join("none.toml").to_string_lossy())
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("none.toml"), "{e}");
 }

@@ -616,6 +616,7 @@ impl GeolabApp {
                     name: inputs.mesh_name.clone(),
                     mesh: Arc::clone(&inputs.mesh),
                     scalars: None,
+                    color: None,
                     world_from_body: crate::math::DMat4::IDENTITY,
                 }],
                 ..Default::default()

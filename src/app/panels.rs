@@ -362,11 +362,7 @@ impl GeolabApp {
             return;
         };
         let current = self.meshes.spec.clone();
-        let on_screen = if current == own {
-            " (on screen)"
-        } else {
-            ""
-        };
+        let on_screen = if current == own { " (on screen)" } else { "" };
         ui.label(RichText::new(format!("Figures for {own}{on_screen}")).weak());
         let Some(lab) = lab else {
             return;
@@ -560,7 +556,10 @@ impl GeolabApp {
                 } else {
                     "Play (Space)"
                 };
-                if ui.add_sized([104.0, 20.0], egui::Button::new(label)).clicked() {
+                if ui
+                    .add_sized([104.0, 20.0], egui::Button::new(label))
+                    .clicked()
+                {
                     self.toggle_play();
                 }
                 ui.add(

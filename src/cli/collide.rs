@@ -130,8 +130,13 @@ fn search(bodies: &[Body; 2], proxy: ProxyKind, settings: &ToiSettings) -> Resul
     })
 }
 
-fn response_of(scenario: &Scenario, bodies: &[Body; 2], impact: &Impact) -> Result<Option<Response>, Failure> {
-    let (Some(t), Some(p), Some(n)) = (impact.toi, impact.contact_point, impact.contact_normal) else {
+fn response_of(
+    scenario: &Scenario,
+    bodies: &[Body; 2],
+    impact: &Impact,
+) -> Result<Option<Response>, Failure> {
+    let (Some(t), Some(p), Some(n)) = (impact.toi, impact.contact_point, impact.contact_normal)
+    else {
         return Ok(None);
     };
     let state = |k: usize| {
@@ -145,7 +150,14 @@ fn response_of(scenario: &Scenario, bodies: &[Body; 2], impact: &Impact) -> Resu
         })
     };
     let (a, b) = (state(0)?, state(1)?);
-    Ok(Some(respond(&a, &b, p, n, scenario.restitution, scenario.contact_duration)))
+    Ok(Some(respond(
+        &a,
+        &b,
+        p,
+        n,
+        scenario.restitution,
+        scenario.contact_duration,
+    )))
 }
 
 fn write_trace(path: &std::path::Path, impact: &Impact) -> std::io::Result<()> {
@@ -164,7 +176,10 @@ fn write_trace(path: &std::path::Path, impact: &Impact) -> std::io::Result<()> {
     })
 }
 
-fn write_table(path: &std::path::Path, rows: &[(ProxyKind, ToiMethod, Timed)]) -> std::io::Result<()> {
+fn write_table(
+    path: &std::path::Path,
+    rows: &[(ProxyKind, ToiMethod, Timed)],
+) -> std::io::Result<()> {
     write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         csv.write_record([
@@ -198,10 +213,16 @@ fn write_table(path: &std::path::Path, rows: &[(ProxyKind, ToiMethod, Timed)]) -
 
 pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
     let proxy = ProxyKind::from_id(&args.proxy).ok_or_else(|| {
-        Failure::Input(anyhow!("--proxy {}: use sphere, aabb, obb or mesh", args.proxy))
+        Failure::Input(anyhow!(
+            "--proxy {}: use sphere, aabb, obb or mesh",
+            args.proxy
+        ))
     })?;
     let method = ToiMethod::from_id(&args.method).ok_or_else(|| {
-        Failure::Input(anyhow!("--method {}: use fixed-step, sdf or ca", args.method))
+        Failure::Input(anyhow!(
+            "--method {}: use fixed-step, sdf or ca",
+            args.method
+        ))
     })?;
     for path in [&args.trace, &args.table].into_iter().flatten() {
         check_output(path)?;
@@ -215,7 +236,10 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
                 continue;
             }
             for m in ToiMethod::ALL {
-                let s = ToiSettings { method: m, ..settings };
+                let s = ToiSettings {
+                    method: m,
+                    ..settings
+                };
                 rows.push((p, m, search(&bodies, p, &s)?));
             }
         }
@@ -283,7 +307,9 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
             if let Value::Object(e) = extra {
                 map.extend(e);
             }
-        } else if args.respond && let Some(map) = out.as_object_mut() {
+        } else if args.respond
+            && let Some(map) = out.as_object_mut()
+        {
             map.insert("impulse".into(), Value::Null);
         }
         let text = serde_json::to_string_pretty(&out).map_err(|e| Failure::Output(e.into()))?;
@@ -315,7 +341,10 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
                 }
             );
             println!("  point  ({:.6}, {:.6}, {:.6})", p.x, p.y, p.z);
-            println!("  normal ({:.6}, {:.6}, {:.6}), from body 1 towards body 2", n.x, n.y, n.z);
+            println!(
+                "  normal ({:.6}, {:.6}, {:.6}), from body 1 towards body 2",
+                n.x, n.y, n.z
+            );
             println!(
                 "  distance there {:.3e} (tolerance {:.3e})",
                 impact.distance_at_toi.unwrap_or(f64::NAN),
@@ -342,8 +371,16 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
             scenario.restitution, r.impulse, r.force, scenario.contact_duration
         );
         let v = |x: DVec3| format!("({:.6}, {:.6}, {:.6})", x.x, x.y, x.z);
-        println!("  body 1 velocity {} → {}", v(r.before_1.velocity), v(r.after_1.velocity));
-        println!("  body 2 velocity {} → {}", v(r.before_2.velocity), v(r.after_2.velocity));
+        println!(
+            "  body 1 velocity {} → {}",
+            v(r.before_1.velocity),
+            v(r.after_1.velocity)
+        );
+        println!(
+            "  body 2 velocity {} → {}",
+            v(r.before_2.velocity),
+            v(r.after_2.velocity)
+        );
         println!(
             "  momentum {} → {}",
             v(r.ledger_before.momentum),

@@ -2,8 +2,8 @@
 //! Exit status 0 on success, 2 for bad usage or bad input, 1 when an output could not
 //! be written; messages go to stderr.
 
-mod collide;
 mod bench;
+mod collide;
 mod interrupt;
 mod sdf;
 mod sweep;

@@ -182,6 +182,7 @@ impl Lesson for DifferentialCoordinates {
                 values: norms,
                 is_signed: false,
             }),
+            color: None,
             world_from_body: crate::math::DMat4::IDENTITY,
         });
         // True length, unless the longest δ would reach past one and a half mean

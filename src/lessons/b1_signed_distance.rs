@@ -476,6 +476,7 @@ impl Lesson for SignedDistance {
             name: input.mesh_name.clone(),
             mesh: Arc::clone(mesh),
             scalars: None,
+            color: None,
             world_from_body: crate::math::DMat4::IDENTITY,
         });
         if params.flag("heights") {
@@ -492,6 +493,7 @@ impl Lesson for SignedDistance {
                     values: shown.clone(),
                     is_signed,
                 }),
+                color: None,
                 world_from_body: crate::math::DMat4::IDENTITY,
             });
         }

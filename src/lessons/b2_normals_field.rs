@@ -233,6 +233,7 @@ impl Lesson for NormalsField {
                 name: input.mesh_name.clone(),
                 mesh: Arc::clone(mesh),
                 scalars: Some(scalars),
+                color: None,
                 world_from_body: DMat4::IDENTITY,
             },
         );

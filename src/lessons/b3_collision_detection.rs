@@ -86,7 +86,12 @@ impl Lesson for CollisionDetection {
         // The table runs the lab's fixed step with the mesh proxy: seconds.
         params.flag("table").then_some(10.0)
     }
-    fn run(&self, input: &Inputs, params: &Params, progress: &Progress) -> Result<Outcome, LessonError> {
+    fn run(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+    ) -> Result<Outcome, LessonError> {
         let mut outcome = Outcome::default();
         let proxy = params.choice_as("proxy", ProxyKind::from_id)?;
         let method = params.choice_as("method", ToiMethod::from_id)?;
@@ -104,7 +109,9 @@ impl Lesson for CollisionDetection {
                 for (m, method_id) in METHODS.iter().enumerate() {
                     progress.check()?;
                     progress.report(0.3 + 0.7 * (p * 3 + m) as f64 / 12.0, "the lab's table");
-                    let (Some(px), Some(mx)) = (ProxyKind::from_id(proxy_id), ToiMethod::from_id(method_id)) else {
+                    let (Some(px), Some(mx)) =
+                        (ProxyKind::from_id(proxy_id), ToiMethod::from_id(method_id))
+                    else {
                         continue;
                     };
                     let name = TABLE_METRICS[p * 3 + m];

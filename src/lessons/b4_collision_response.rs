@@ -72,10 +72,16 @@ impl Lesson for CollisionResponse {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/b4_collision_response.md")
     }
-    fn run(&self, input: &Inputs, params: &Params, progress: &Progress) -> Result<Outcome, LessonError> {
+    fn run(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+    ) -> Result<Outcome, LessonError> {
         let mut outcome = Outcome::default();
         let e = params.float("restitution");
-        let point_masses = params.choice_as("inertia", |s| INERTIAS.iter().position(|x| *x == s))? == 1;
+        let point_masses =
+            params.choice_as("inertia", |s| INERTIAS.iter().position(|x| *x == s))? == 1;
         let after = params.float("after");
         progress.report(0.0, "building the bodies");
         let bodies = build_bodies(input, params, &mut outcome)?;
@@ -99,7 +105,9 @@ impl Lesson for CollisionResponse {
                     body.solid_problem.as_deref().unwrap_or("it is not a solid")
                 ))
             })?;
-            let mp = body.mass_properties.ok_or_else(|| LessonError::Physics("no mass properties".into()))?;
+            let mp = body
+                .mass_properties
+                .ok_or_else(|| LessonError::Physics("no mass properties".into()))?;
             let solid = mp.inertia_matrix() * body.density;
             let lumped = mp.point_mass_matrix() * body.density;
             if point_masses {
@@ -128,12 +136,14 @@ impl Lesson for CollisionResponse {
         outcome.metric("normal_speed_after", r.normal_speed_after, "units/s");
         outcome.metric("energy_before", r.ledger_before.energy, "mass·units²/s²");
         outcome.metric("energy_after", r.ledger_after.energy, "mass·units²/s²");
-        let relative = |x: DVec3, y: DVec3, scale: f64| (x - y).length() / scale.max(f64::MIN_POSITIVE);
+        let relative =
+            |x: DVec3, y: DVec3, scale: f64| (x - y).length() / scale.max(f64::MIN_POSITIVE);
         let p_scale = a.momentum().length() + b.momentum().length();
         let l_scale = a.angular_momentum().length() + b.angular_momentum().length();
         outcome.metric(
             "energy_change_relative",
-            (r.ledger_after.energy - r.ledger_before.energy) / r.ledger_before.energy.max(f64::MIN_POSITIVE),
+            (r.ledger_after.energy - r.ledger_before.energy)
+                / r.ledger_before.energy.max(f64::MIN_POSITIVE),
             "",
         );
         outcome.metric(
@@ -143,14 +153,23 @@ impl Lesson for CollisionResponse {
         );
         outcome.metric(
             "angular_momentum_change_relative",
-            relative(r.ledger_after.angular_momentum, r.ledger_before.angular_momentum, l_scale),
+            relative(
+                r.ledger_after.angular_momentum,
+                r.ledger_before.angular_momentum,
+                l_scale,
+            ),
             "",
         );
         outcome.metric("speed_1_after", r.after_1.velocity.length(), "units/s");
         outcome.metric("spin_1_after", r.after_1.angular_velocity.length(), "rad/s");
         let motions = motions_after(&bodies.bodies[0], &bodies.bodies[1], t, &r);
         let end = t * (1.0 + after);
-        scene(&mut outcome, &bodies, &found, (after > 0.0).then_some((end, [motions.0, motions.1])));
+        scene(
+            &mut outcome,
+            &bodies,
+            &found,
+            (after > 0.0).then_some((end, [motions.0, motions.1])),
+        );
         // The impulse on body 2, along n, drawn from the contact point.
         let length = 0.4 * bodies.bodies[0].diagonal().min(bodies.bodies[1].diagonal());
         outcome.scene.arrows.push(super::Arrows {

@@ -72,7 +72,11 @@ pub(super) struct Bodies {
 }
 
 /// Builds the scenario of `params` on `input` (body 2 of `lab` is the current mesh).
-pub(super) fn build_bodies(input: &Inputs, params: &Params, outcome: &mut Outcome) -> Result<Bodies, LessonError> {
+pub(super) fn build_bodies(
+    input: &Inputs,
+    params: &Params,
+    outcome: &mut Outcome,
+) -> Result<Bodies, LessonError> {
     let name = params.choice_as("scenario", |s| SCENARIOS.contains(&s).then(|| s.to_owned()))?;
     let body1 = params.choice_as("body1", |s| BODY1_MESHES.contains(&s).then(|| s.to_owned()))?;
     let motion = params.choice_as("motion", |m| match m {
@@ -87,7 +91,10 @@ pub(super) fn build_bodies(input: &Inputs, params: &Params, outcome: &mut Outcom
     let meshes: [Option<(String, TriMesh)>; 2] = if name == "lab" {
         let spec = format!("builtin:{body1}");
         let one = load_mesh(&spec)?;
-        [Some((spec, one)), Some((input.mesh_name.clone(), (*input.mesh).clone()))]
+        [
+            Some((spec, one)),
+            Some((input.mesh_name.clone(), (*input.mesh).clone())),
+        ]
     } else {
         outcome.notes.push(format!(
             "the {name} scenario brings its own meshes ({} and {}); the current mesh is body 2 of the lab scenario only",
@@ -123,7 +130,11 @@ pub(super) struct Search {
 }
 
 /// Runs `method` with `proxy` on the bodies.
-pub(super) fn search(b: &Bodies, proxy: ProxyKind, method: ToiMethod) -> Result<Search, LessonError> {
+pub(super) fn search(
+    b: &Bodies,
+    proxy: ProxyKind,
+    method: ToiMethod,
+) -> Result<Search, LessonError> {
     if proxy == ProxyKind::Mesh
         && let Some(why) = &b.bodies[0].solid_problem
     {
@@ -134,7 +145,8 @@ pub(super) fn search(b: &Bodies, proxy: ProxyKind, method: ToiMethod) -> Result<
     }
     let settings = default_settings(&b.scenario, &b.bodies, method);
     let start = Instant::now();
-    let query = Query::new(&b.bodies[0], &b.bodies[1], proxy).map_err(|e| LessonError::Physics(e.to_string()))?;
+    let query = Query::new(&b.bodies[0], &b.bodies[1], proxy)
+        .map_err(|e| LessonError::Physics(e.to_string()))?;
     let proxy_secs = start.elapsed().as_secs_f64();
     let start = Instant::now();
     let impact = query
@@ -161,7 +173,11 @@ pub(super) fn impact_metrics(outcome: &mut Outcome, s: &Search) {
     }
     if i.toi.is_none() {
         outcome.notes.push(if i.gave_up {
-            format!("{}: no contact found within {} iterations", i.method.id(), i.iterations)
+            format!(
+                "{}: no contact found within {} iterations",
+                i.method.id(),
+                i.iterations
+            )
         } else {
             format!(
                 "{}: no contact within the horizon of {:.4} s",
@@ -218,7 +234,10 @@ pub(super) fn edges(mesh: &TriMesh, world: impl Fn(DVec3) -> DVec3) -> Vec<[DVec
         for k in 0..3 {
             let (a, b) = (f[k], f[(k + 1) % 3]);
             if seen.insert((a.min(b), a.max(b))) {
-                out.push([world(mesh.positions()[a as usize]), world(mesh.positions()[b as usize])]);
+                out.push([
+                    world(mesh.positions()[a as usize]),
+                    world(mesh.positions()[b as usize]),
+                ]);
             }
         }
     }
@@ -241,7 +260,11 @@ pub(super) fn scene(
     for (k, body) in b.bodies.iter().enumerate() {
         let mut keys = keys(&body.motion, 0.0, toi, 240);
         if let Some((t_end, motions)) = &after {
-            keys.extend(self::keys(&motions[k], toi, *t_end, 120).into_iter().skip(1));
+            keys.extend(
+                self::keys(&motions[k], toi, *t_end, 120)
+                    .into_iter()
+                    .skip(1),
+            );
         }
         // Placed at the contact: the view frames the bodies there.
         let at = pose_key(toi, &body.motion);
@@ -249,6 +272,8 @@ pub(super) fn scene(
             name: format!("body {} ({})", k + 1, body.mesh_name),
             mesh: Arc::clone(&body.mesh),
             scalars: None,
+            // Body 1 in a warm orange, body 2 in the default surface colour.
+            color: (k == 0).then_some([0.93, 0.55, 0.25]),
             world_from_body: DMat4::from_rotation_translation(at.rotation, at.translation),
         });
         tracks.push(Track { mesh: k, keys });
@@ -281,17 +306,43 @@ pub(super) fn scene(
         let corners = crate::physics::BoxShape::from_aabb(&bounds);
         let box_mesh = corners.mesh();
         if let Ok(box_mesh) = box_mesh {
+            // Iterates closer than half a box to the last one drawn are left out: near
+            // the contact the steps shrink and their boxes would pile up on the body.
+            let spacing = 0.5 * bounds.diagonal();
             let mut segments = Vec::new();
+            let mut drawn = 0;
+            let mut last: Option<DVec3> = None;
+            let end = b.bodies[0].pose(toi).apply(bounds.center());
             for row in &i.trace[..i.trace.len() - 1] {
                 let p = b.bodies[0].pose(row.t);
+                let c = p.apply(bounds.center());
+                if last.is_some_and(|l| l.distance(c) < spacing) || c.distance(end) < spacing {
+                    continue;
+                }
+                last = Some(c);
+                drawn += 1;
                 segments.extend(edges(&box_mesh, |x| p.apply(x)));
             }
             outcome.scene.lines.push(LineSet {
-                name: format!("body 1's box at each of {} iterates", i.trace.len() - 1),
+                name: format!(
+                    "body 1's box at {drawn} of the {} iterates (those half a box apart)",
+                    i.trace.len() - 1
+                ),
                 segments,
                 color: [0.55, 0.6, 0.7],
             });
         }
+    }
+    if let Some(n) = i.contact_normal {
+        // Look across the normal, so that the bodies stand side by side at the contact
+        // instead of one hiding the other: the default view direction with its
+        // component along n removed.
+        let default = DVec3::new(
+            0.6_f64.sin() * 0.35_f64.cos(),
+            0.35_f64.sin(),
+            0.6_f64.cos() * 0.35_f64.cos(),
+        );
+        outcome.scene.view_from = (default - n * default.dot(n)).try_normalize();
     }
     if let (Some(p), Some(n)) = (i.contact_point, i.contact_normal) {
         let length = 0.25 * b.bodies[0].diagonal().min(b.bodies[1].diagonal());

@@ -281,6 +281,10 @@ pub struct Scene {
     pub lines: Vec<LineSet>,
     /// Motion of the meshes over time (B3/B4), if any.
     pub animation: Option<Animation>,
+    /// The direction to look from (unit, from the scene towards the eye) when the view
+    /// is framed anew, for a scene whose default view would hide what it shows (a
+    /// contact behind a body); None keeps the current direction.
+    pub view_from: Option<DVec3>,
 }
 
 /// Line segments drawn in one colour.
@@ -381,6 +385,9 @@ pub struct SceneMesh {
     pub mesh: Arc<TriMesh>,
     /// Per-vertex values (#V) to colour by.
     pub scalars: Option<VertexScalars>,
+    /// A plain sRGB colour when there are no scalars (None: the default surface
+    /// colour), to tell bodies apart.
+    pub color: Option<[f32; 3]>,
     /// Placement in the world (identity for a mesh that does not move).
     pub world_from_body: DMat4,
 }

@@ -215,6 +215,7 @@ pub(crate) fn describe_smoothing(
             values: displacement,
             is_signed: false,
         }),
+        color: None,
         world_from_body: crate::math::DMat4::IDENTITY,
     });
     outcome.output_mesh = Some(smoothed);

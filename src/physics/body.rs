@@ -44,7 +44,12 @@ impl std::fmt::Debug for Body {
 impl Body {
     /// A body from its body-frame mesh. `motion.center_of_mass` is replaced by the
     /// solid centre of mass (the vertices' mean for a mesh that is not a solid).
-    pub fn new(mesh: Arc<TriMesh>, mesh_name: String, density: f64, mut motion: BodyMotion) -> Self {
+    pub fn new(
+        mesh: Arc<TriMesh>,
+        mesh_name: String,
+        density: f64,
+        mut motion: BodyMotion,
+    ) -> Self {
         let report = health_report(&mesh);
         let solid_problem = solid_problem(&report);
         let mass_properties = solid_problem
@@ -99,7 +104,11 @@ impl Body {
     /// The world positions of the vertices at `t`.
     pub fn world_vertices(&self, t: f64) -> Vec<DVec3> {
         let pose = self.pose(t);
-        self.mesh.positions().iter().map(|p| pose.apply(*p)).collect()
+        self.mesh
+            .positions()
+            .iter()
+            .map(|p| pose.apply(*p))
+            .collect()
     }
 
     /// The bounding-box diagonal of the body-frame mesh.

@@ -297,7 +297,12 @@ mod tests {
         close(mp.principal_moments[0], diameter, 0.02, "torus diameter");
         // The polyhedron against its own exact value, by the mesh's own tessellation:
         // the axis moment is the largest, the other two equal.
-        close(mp.principal_moments[0], mp.principal_moments[1], 1e-9, "symmetry");
+        close(
+            mp.principal_moments[0],
+            mp.principal_moments[1],
+            1e-9,
+            "symmetry",
+        );
     }
 
     #[test]
@@ -310,11 +315,8 @@ mod tests {
     #[test]
     fn open_and_inside_out_meshes_are_not_solids() {
         let cube = procedural::builtin("cube").unwrap_or_else(|e| panic!("{e}"));
-        let open = TriMesh::new(
-            cube.positions().to_vec(),
-            cube.faces()[1..].to_vec(),
-        )
-        .unwrap_or_else(|e| panic!("{e}"));
+        let open = TriMesh::new(cube.positions().to_vec(), cube.faces()[1..].to_vec())
+            .unwrap_or_else(|e| panic!("{e}"));
         let e = mass_properties(&open).unwrap_err();
         assert!(e.contains("not closed"), "{e}");
         let flipped = TriMesh::new(

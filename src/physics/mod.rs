@@ -33,11 +33,7 @@ pub use toi::{
 /// diagonal; the horizon the time in which the bounding spheres (about the pivots),
 /// closing at the pivots' relative speed, pass through each other (10 s when they do
 /// not approach).
-pub fn default_settings(
-    scenario: &Scenario,
-    bodies: &[Body; 2],
-    method: ToiMethod,
-) -> ToiSettings {
+pub fn default_settings(scenario: &Scenario, bodies: &[Body; 2], method: ToiMethod) -> ToiSettings {
     let small = bodies[0].diagonal().min(bodies[1].diagonal());
     let tolerance = scenario.tolerance.unwrap_or(1e-3 * small);
     let mu = (bodies[0].motion.velocity - bodies[1].motion.velocity).length()
@@ -51,9 +47,9 @@ pub fn default_settings(
         let c2 = bodies[1].motion.center_of_mass_at(0.0);
         let (r1, r2) = (bodies[0].radius_about_pivot, bodies[1].radius_about_pivot);
         let gap = c1.distance(c2) - r1 - r2;
-        let closing = (c2 - c1)
-            .try_normalize()
-            .map_or(0.0, |d| (bodies[0].motion.velocity - bodies[1].motion.velocity).dot(d));
+        let closing = (c2 - c1).try_normalize().map_or(0.0, |d| {
+            (bodies[0].motion.velocity - bodies[1].motion.velocity).dot(d)
+        });
         if closing > 0.0 {
             // Until the bounding spheres have passed through each other.
             (gap + 2.0 * (r1 + r2)) / closing

@@ -44,7 +44,9 @@ impl MotionModel {
 
 /// `Rx(x)·Ry(y)·Rz(z)`, angles in radians.
 pub fn euler_xyz(angles: DVec3) -> DMat3 {
-    DMat3::from_rotation_x(angles.x) * DMat3::from_rotation_y(angles.y) * DMat3::from_rotation_z(angles.z)
+    DMat3::from_rotation_x(angles.x)
+        * DMat3::from_rotation_y(angles.y)
+        * DMat3::from_rotation_z(angles.z)
 }
 
 /// A rigid transform `p ↦ rotation·p + translation`.
@@ -122,7 +124,8 @@ impl BodyMotion {
                     DMat3::IDENTITY
                 };
                 let rotation = turn * self.orientation;
-                let center = self.position + self.orientation * self.center_of_mass + self.velocity * t;
+                let center =
+                    self.position + self.orientation * self.center_of_mass + self.velocity * t;
                 Pose {
                     rotation,
                     translation: center - rotation * self.center_of_mass,
@@ -138,7 +141,13 @@ impl BodyMotion {
     /// The rigid motion that continues from `pose` at time `t0` with centre-of-mass
     /// velocity `velocity` and world angular velocity `angular_velocity` (the motion
     /// after a collision response).
-    pub fn continued_from(&self, pose: &Pose, t0: f64, velocity: DVec3, angular_velocity: DVec3) -> Self {
+    pub fn continued_from(
+        &self,
+        pose: &Pose,
+        t0: f64,
+        velocity: DVec3,
+        angular_velocity: DVec3,
+    ) -> Self {
         // position + R0·c = the world centre of mass at t0.
         let center = pose.apply(self.center_of_mass);
         Self {
@@ -212,7 +221,8 @@ impl BodyMotion {
                 let w = self.angular_velocity;
                 let rx = DMat3::from_rotation_x(w.x * t);
                 let ry = DMat3::from_rotation_y(w.y * t);
-                self.orientation * (DVec3::X * w.x + rx * (DVec3::Y * w.y) + rx * ry * (DVec3::Z * w.z))
+                self.orientation
+                    * (DVec3::X * w.x + rx * (DVec3::Y * w.y) + rx * ry * (DVec3::Z * w.z))
             }
         }
     }
@@ -268,11 +278,21 @@ mod tests {
         let m = motion(MotionModel::LabEuler);
         let t = 0.8;
         let pose = m.world_from_body(t);
-        assert!(pose.apply(DVec3::ZERO).distance(m.position + m.velocity * t) < 1e-15);
+        assert!(
+            pose.apply(DVec3::ZERO)
+                .distance(m.position + m.velocity * t)
+                < 1e-15
+        );
         let expected = m.orientation
             * DMat3::from_rotation_x(0.7 * t)
             * DMat3::from_rotation_y(0.2 * t)
             * DMat3::from_rotation_z(-0.4 * t);
-        assert!((pose.rotation - expected).abs().to_cols_array().iter().all(|x| *x < 1e-15));
+        assert!(
+            (pose.rotation - expected)
+                .abs()
+                .to_cols_array()
+                .iter()
+                .all(|x| *x < 1e-15)
+        );
     }
 }

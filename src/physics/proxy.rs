@@ -157,7 +157,10 @@ impl Proxy {
         match kind {
             ProxyKind::Sphere => {
                 let center = vertex_mean(points);
-                let radius = points.iter().map(|p| p.distance(center)).fold(0.0, f64::max);
+                let radius = points
+                    .iter()
+                    .map(|p| p.distance(center))
+                    .fold(0.0, f64::max);
                 Ok(Self::Sphere { center, radius })
             }
             ProxyKind::Aabb => Ok(Self::Aabb),
@@ -194,9 +197,15 @@ impl Proxy {
         let r2 = body2.radius_about_pivot;
         let pivot = body1.motion.pivot();
         match self {
-            Self::Sphere { center, radius } => du + w1 * (center.distance(pivot) + radius) + w2 * r2,
+            Self::Sphere { center, radius } => {
+                du + w1 * (center.distance(pivot) + radius) + w2 * r2
+            }
             Self::Obb { shape, .. } => {
-                let r1 = shape.corners().iter().map(|c| c.distance(pivot)).fold(0.0, f64::max);
+                let r1 = shape
+                    .corners()
+                    .iter()
+                    .map(|c| c.distance(pivot))
+                    .fold(0.0, f64::max);
                 du + w1 * r1 + w2 * r2
             }
             Self::Mesh => du + w1 * body1.radius_about_pivot + w2 * r2,
@@ -267,7 +276,11 @@ impl Proxy {
         match self {
             Self::Sphere { center, radius } => {
                 let unit = crate::mesh::procedural::icosphere(2);
-                let positions = unit.positions().iter().map(|p| *center + *p * *radius).collect();
+                let positions = unit
+                    .positions()
+                    .iter()
+                    .map(|p| *center + *p * *radius)
+                    .collect();
                 placed(unit.with_positions(positions)?, &pose)
             }
             Self::Aabb => Self::world_aabb(body1, t).mesh(),

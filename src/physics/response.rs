@@ -62,7 +62,10 @@ impl BodyState {
     /// Kinetic energy ½ m v² + ½ Ωᵀ I Ω.
     pub fn energy(&self) -> f64 {
         0.5 * self.mass * self.velocity.length_squared()
-            + 0.5 * self.angular_velocity.dot(self.inertia * self.angular_velocity)
+            + 0.5
+                * self
+                    .angular_velocity
+                    .dot(self.inertia * self.angular_velocity)
     }
 }
 
@@ -186,7 +189,8 @@ mod tests {
     use crate::math::UnitRandom;
 
     fn random_state(rng: &mut UnitRandom) -> BodyState {
-        let mut v = || DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 2.0 - DVec3::ONE;
+        let mut v =
+            || DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 2.0 - DVec3::ONE;
         // A symmetric positive-definite inertia: A Aᵀ + 0.1 𝟙.
         let a = DMat3::from_cols(v(), v(), v());
         BodyState {
@@ -220,10 +224,19 @@ mod tests {
             assert!(relative(x.energy, y.energy, scale) < 1e-12, "{x:?} {y:?}");
             let pm = x.momentum.length().max(a.momentum().length());
             assert!((x.momentum - y.momentum).length() / pm < 1e-12);
-            let lm = x.angular_momentum.length().max(a.angular_momentum().length());
+            let lm = x
+                .angular_momentum
+                .length()
+                .max(a.angular_momentum().length());
             assert!((x.angular_momentum - y.angular_momentum).length() / lm < 1e-12);
             // Restitution 1 reverses the normal speed.
-            assert!(relative(r.normal_speed_after, -r.normal_speed_before, r.normal_speed_before.abs()) < 1e-12);
+            assert!(
+                relative(
+                    r.normal_speed_after,
+                    -r.normal_speed_before,
+                    r.normal_speed_before.abs()
+                ) < 1e-12
+            );
         }
         assert!(checked > 50, "{checked}");
     }

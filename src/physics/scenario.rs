@@ -74,7 +74,9 @@ pub enum ScenarioError {
         message: String,
     },
     /// An unknown built-in scenario.
-    #[error("unknown built-in scenario `{0}`; the built-in scenarios are builtin:lab, builtin:tunnel and builtin:edges")]
+    #[error(
+        "unknown built-in scenario `{0}`; the built-in scenarios are builtin:lab, builtin:tunnel and builtin:edges"
+    )]
     UnknownBuiltin(String),
 }
 
@@ -312,7 +314,9 @@ impl Scenario {
                 )
             })?,
         };
-        let positive = |key: &str, v: &Option<Spanned<f64>>| -> Result<Option<f64>, ScenarioError> {
+        let positive = |key: &str,
+                        v: &Option<Spanned<f64>>|
+         -> Result<Option<f64>, ScenarioError> {
             match v {
                 None => Ok(None),
                 Some(s) => {
@@ -322,7 +326,9 @@ impl Scenario {
                     } else {
                         Err(invalid(
                             s.span().start,
-                            format!("{key} = {x}: must be a number above 0 and at most {MAX_MAGNITUDE:e}"),
+                            format!(
+                                "{key} = {x}: must be a number above 0 and at most {MAX_MAGNITUDE:e}"
+                            ),
                         ))
                     }
                 }
@@ -359,7 +365,9 @@ impl Scenario {
         let mut bodies = Vec::with_capacity(2);
         for b in &raw.body {
             let b = b.get_ref();
-            let vector = |key: &str, v: &Option<Spanned<[f64; 3]>>| -> Result<DVec3, ScenarioError> {
+            let vector = |key: &str,
+                          v: &Option<Spanned<[f64; 3]>>|
+             -> Result<DVec3, ScenarioError> {
                 match v {
                     None => Ok(DVec3::ZERO),
                     Some(s) => {
@@ -369,7 +377,10 @@ impl Scenario {
                         } else {
                             Err(invalid(
                                 s.span().start,
-                                format!("{key} = {:?}: each component must be a finite number of at most {MAX_MAGNITUDE:e}", s.get_ref()),
+                                format!(
+                                    "{key} = {:?}: each component must be a finite number of at most {MAX_MAGNITUDE:e}",
+                                    s.get_ref()
+                                ),
                             ))
                         }
                     }
@@ -382,11 +393,12 @@ impl Scenario {
                     "mesh = \"\": name a mesh file (relative to this file) or builtin:NAME".into(),
                 ));
             }
-            let mesh = if mesh_text.starts_with(BUILTIN_PREFIX) || Path::new(mesh_text).is_absolute() {
-                mesh_text.clone()
-            } else {
-                folder.join(mesh_text).display().to_string()
-            };
+            let mesh =
+                if mesh_text.starts_with(BUILTIN_PREFIX) || Path::new(mesh_text).is_absolute() {
+                    mesh_text.clone()
+                } else {
+                    folder.join(mesh_text).display().to_string()
+                };
             bodies.push(BodySpec {
                 mesh,
                 scale: positive("scale", &b.scale)?.unwrap_or(1.0),
@@ -431,7 +443,10 @@ impl Scenario {
 
     /// Builds both bodies from meshes already loaded (name and mesh); a body given
     /// None loads the scenario's own mesh.
-    pub fn build_loaded(&self, meshes: [Option<(String, TriMesh)>; 2]) -> Result<[Body; 2], ScenarioError> {
+    pub fn build_loaded(
+        &self,
+        meshes: [Option<(String, TriMesh)>; 2],
+    ) -> Result<[Body; 2], ScenarioError> {
         let mut loaded = Vec::with_capacity(2);
         for (k, given) in meshes.into_iter().enumerate() {
             let pair = match given {
@@ -454,7 +469,13 @@ impl Scenario {
             // R = the bounding radius about the centroid (of the unscaled mesh).
             let radius = |m: &TriMesh| {
                 let c = vertex_mean(m.positions());
-                (c, m.positions().iter().map(|p| p.distance(c)).fold(0.0, f64::max))
+                (
+                    c,
+                    m.positions()
+                        .iter()
+                        .map(|p| p.distance(c))
+                        .fold(0.0, f64::max),
+                )
             };
             let (c1, r1) = radius(&loaded[0].1);
             let (c2, r2) = radius(&loaded[1].1);
@@ -474,11 +495,13 @@ impl Scenario {
                 .iter()
                 .map(|p| *p * spec.scale + shifts[k])
                 .collect();
-            let scaled = mesh.with_positions(positions).map_err(|e| ScenarioError::Mesh {
-                path: self.name.clone(),
-                body: k + 1,
-                message: format!("scaled by {}: {e}", spec.scale),
-            })?;
+            let scaled = mesh
+                .with_positions(positions)
+                .map_err(|e| ScenarioError::Mesh {
+                    path: self.name.clone(),
+                    body: k + 1,
+                    message: format!("scaled by {}: {e}", spec.scale),
+                })?;
             let motion = BodyMotion {
                 model: self.motion,
                 position: spec.position,

@@ -465,24 +465,40 @@ impl<'a> Query<'a> {
             let found = self.least_vertex_sdf(t);
             let d = found.0;
             if d >= 0.0 && d < settings.tolerance {
-                impact.trace.push(TraceRow { t, distance: d, step: 0.0 });
+                impact.trace.push(TraceRow {
+                    t,
+                    distance: d,
+                    step: 0.0,
+                });
                 record_hit(impact, t, found);
                 return;
             }
             if d < 0.0 {
                 // Overshot: bisect between the last outside time and this one.
                 let Some(mut lo) = last_outside else {
-                    impact.trace.push(TraceRow { t, distance: d, step: 0.0 });
+                    impact.trace.push(TraceRow {
+                        t,
+                        distance: d,
+                        step: 0.0,
+                    });
                     record_hit(impact, t, found);
                     return;
                 };
                 let mut hi = t;
                 let mut mid = 0.5 * (lo + hi);
-                impact.trace.push(TraceRow { t, distance: d, step: mid - t });
+                impact.trace.push(TraceRow {
+                    t,
+                    distance: d,
+                    step: mid - t,
+                });
                 while impact.trace.len() < settings.max_iterations {
                     let f = self.least_vertex_sdf(mid);
                     if (f.0 >= 0.0 && f.0 < settings.tolerance) || hi - lo < min_step {
-                        impact.trace.push(TraceRow { t: mid, distance: f.0, step: 0.0 });
+                        impact.trace.push(TraceRow {
+                            t: mid,
+                            distance: f.0,
+                            step: 0.0,
+                        });
                         record_hit(impact, mid, f);
                         return;
                     }
@@ -492,19 +508,31 @@ impl<'a> Query<'a> {
                         lo = mid;
                     }
                     let next = 0.5 * (lo + hi);
-                    impact.trace.push(TraceRow { t: mid, distance: f.0, step: next - mid });
+                    impact.trace.push(TraceRow {
+                        t: mid,
+                        distance: f.0,
+                        step: next - mid,
+                    });
                     mid = next;
                 }
                 impact.gave_up = true;
                 return;
             }
             if speed <= 0.0 {
-                impact.trace.push(TraceRow { t, distance: d, step: f64::INFINITY });
+                impact.trace.push(TraceRow {
+                    t,
+                    distance: d,
+                    step: f64::INFINITY,
+                });
                 return;
             }
             // The lab's step: it ignores rotation, so it may pass the contact.
             let step = (d.abs() / (8.0 * speed)).max(min_step);
-            impact.trace.push(TraceRow { t, distance: d, step });
+            impact.trace.push(TraceRow {
+                t,
+                distance: d,
+                step,
+            });
             last_outside = Some(t);
             t += step;
             if t > settings.horizon {
@@ -529,7 +557,9 @@ fn check_settings(s: &ToiSettings) -> Result<(), ToiError> {
     positive("the tolerance", s.tolerance)?;
     positive("the fixed step dt", s.dt)?;
     if s.max_iterations == 0 {
-        return Err(ToiError::Settings("at least one iteration is needed".into()));
+        return Err(ToiError::Settings(
+            "at least one iteration is needed".into(),
+        ));
     }
     Ok(())
 }

@@ -207,7 +207,13 @@ mod tests {
     #[test]
     fn random_pairs_match_sampling() {
         let mut rng = UnitRandom::new(7);
-        let mut p = || v(rng.next_f64() * 2.0, rng.next_f64() * 2.0, rng.next_f64() * 2.0);
+        let mut p = || {
+            v(
+                rng.next_f64() * 2.0,
+                rng.next_f64() * 2.0,
+                rng.next_f64() * 2.0,
+            )
+        };
         for i in 0..150 {
             let s = [p(), p(), p()];
             let t = [p() + v(0.5, 0.0, 0.0), p(), p()];

@@ -181,7 +181,10 @@ pub fn build_geometry(scene: &Scene, settings: &GeometrySettings) -> SceneGeomet
                 }
                 mesh_object(&m.mesh, &|i| colors[i], Some(index))
             }
-            _ => mesh_object(&m.mesh, &|_| settings.base_color, Some(index)),
+            _ => {
+                let color = m.color.unwrap_or(settings.base_color);
+                mesh_object(&m.mesh, &|_| color, Some(index))
+            }
         };
         out.objects.push(GeometryObject {
             world_from_body: m.world_from_body.as_mat4(),
@@ -326,6 +329,7 @@ mod tests {
                     values: cube.positions().iter().map(|p| p.x).collect(),
                     is_signed: true,
                 }),
+                color: None,
                 world_from_body: crate::math::DMat4::IDENTITY,
             }],
             planes: vec![SamplePlane {

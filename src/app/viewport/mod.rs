@@ -132,6 +132,10 @@ impl Viewport {
         self.animation = scene.animation.clone();
         self.version += 1;
         if fit {
+            if let Some(d) = scene.view_from.and_then(|d| d.try_normalize()) {
+                self.camera.yaw = d.x.atan2(d.z) as f32;
+                self.camera.pitch = d.y.clamp(-0.99, 0.99).asin() as f32;
+            }
             self.fit();
         }
     }
