@@ -51,7 +51,7 @@ fn list_prints_one_line_per_lesson() {
         .iter()
         .map(|l| l.split('\t').next().unwrap())
         .collect();
-    assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2"]);
+    assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2", "b3", "b4"]);
     assert!(
         lines
             .iter()

@@ -599,3 +599,47 @@ fn clicking_a_plane_sample_probes_it() {
     assert!(probe.markers[0].length() < 0.25, "{:?}", probe.markers[0]);
     h.get_by_label("winding number");
 }
+
+/// B3 plays on a timeline that ends at the time of impact: it opens there, the TOI
+/// mark jumps back to it, Play from the end starts over and stops at the contact.
+#[test]
+fn the_collision_timeline_ends_at_the_time_of_impact() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("b3".into()),
+        ..Default::default()
+    });
+    let toi = h.state().outcome().unwrap().metric_value("toi").unwrap();
+    let animation = h.state().viewport().animation.clone().unwrap();
+    assert_eq!(animation.duration_secs, toi);
+    assert_eq!(h.state().viewport().time_secs, toi);
+    assert_eq!(animation.tracks.len(), 2);
+    // Both bodies are posed by the motion model, with a key at the TOI itself.
+    for track in &animation.tracks {
+        assert_eq!(track.keys.last().unwrap().time_secs, toi);
+    }
+    h.get_by_label("Play (Space)").click();
+    h.step();
+    assert!(h.state().viewport().playing);
+    assert!(h.state().viewport().time_secs < toi);
+    // Run to the end: play stops at the contact.
+    let start = Instant::now();
+    while h.state().viewport().playing {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "play never stopped"
+        );
+        h.step();
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(h.state().viewport().time_secs, toi);
+    // Play again starts over; the TOI mark jumps back to the contact and pauses.
+    h.run_steps(2);
+    h.get_by_label("Play (Space)").click();
+    h.run_steps(3);
+    assert!(h.state().viewport().time_secs < toi);
+    let label = format!("TOI {toi:.4} s");
+    h.get_by_role_and_label(Role::Button, &label).click();
+    h.step();
+    assert_eq!(h.state().viewport().time_secs, toi);
+    assert!(!h.state().viewport().playing);
+}

@@ -563,9 +563,7 @@ impl GeolabApp {
                     self.toggle_play();
                 }
                 ui.add(
-                    egui::Slider::new(&mut self.viewport.time_secs, 0.0..=duration)
-                        .text("t (s)")
-                        .max_decimals(4),
+                    egui::Slider::new(&mut self.viewport.time_secs, 0.0..=duration).text("t (s)"),
                 );
                 for (t, label) in marks {
                     if ui

@@ -37,6 +37,27 @@ pub enum BenchCommand {
     /// Every distance method × sign method on one query set: median and min–max time,
     /// and the largest difference from bvh + pseudonormal.
     Sdf(super::sdf::BenchSdfArgs),
+    /// Time of impact by conservative advancement and the lab's SDF step (the mesh
+    /// proxy), the bodies' build, and body 2's mass properties.
+    Collide {
+        /// A scenario file or builtin:lab, builtin:tunnel, builtin:edges.
+        scene: String,
+        /// Use this mesh for body 1.
+        #[arg(long, value_name = "M")]
+        mesh1: Option<String>,
+        /// Use this mesh for body 2.
+        #[arg(long, value_name = "M")]
+        mesh2: Option<String>,
+        /// rigid or lab-euler (default: the scenario's).
+        #[arg(long)]
+        motion: Option<String>,
+        /// Timed runs of each operation.
+        #[arg(long, default_value_t = 20)]
+        repeats: usize,
+        /// Also write the CSV to this file.
+        #[arg(long, value_name = "FILE.csv")]
+        out: Option<PathBuf>,
+    },
 }
 
 /// Timing statistics of one operation.
@@ -57,7 +78,11 @@ pub struct BenchRow {
 }
 
 impl BenchRow {
-    fn from_samples(operation: &'static str, vertices: usize, mut samples: Vec<f64>) -> Self {
+    pub(crate) fn from_samples(
+        operation: &'static str,
+        vertices: usize,
+        mut samples: Vec<f64>,
+    ) -> Self {
         samples.sort_by(f64::total_cmp);
         let n = samples.len();
         let median = if n % 2 == 1 {
@@ -76,7 +101,7 @@ impl BenchRow {
     }
 }
 
-fn time(mut f: impl FnMut()) -> f64 {
+pub(crate) fn time(mut f: impl FnMut()) -> f64 {
     let start = Instant::now();
     f();
     start.elapsed().as_secs_f64()
@@ -130,6 +155,25 @@ pub fn bench_csv(rows: &[BenchRow]) -> String {
 pub(crate) fn bench(command: &BenchCommand) -> CliResult {
     match command {
         BenchCommand::Sdf(args) => super::sdf::bench_sdf(args),
+        BenchCommand::Collide {
+            scene,
+            mesh1,
+            mesh2,
+            motion,
+            repeats,
+            out,
+        } => {
+            if let Some(path) = out {
+                super::check_output(path)?;
+            }
+            let rows = super::collide::bench_collide(
+                scene,
+                [mesh1.as_deref(), mesh2.as_deref()],
+                motion.as_deref(),
+                *repeats,
+            )?;
+            write_rows(&rows, out.as_ref())
+        }
         BenchCommand::Smooth {
             mesh,
             iterations,
@@ -143,20 +187,25 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
                 super::check_output(path)?;
             }
             let rows = bench_smooth(mesh, *iterations, weights)?;
-            let text = bench_csv(&rows);
-            let to_stdout = out.as_ref().is_some_and(|p| p.as_os_str() == "-");
-            if !to_stdout {
-                print!("{text}");
-            }
-            if let Some(path) = out {
-                let shown = super::shown_path(path);
-                write_atomic(path, |w| w.write_all(text.as_bytes()))
-                    .map_err(|e| Failure::Output(anyhow::anyhow!("cannot write {shown}: {e}")))?;
-                if !to_stdout {
-                    eprintln!("wrote {shown}");
-                }
-            }
-            Ok(())
+            write_rows(&rows, out.as_ref())
         }
     }
+}
+
+/// Prints the rows as CSV (unless they go to standard output) and writes `out`.
+fn write_rows(rows: &[BenchRow], out: Option<&PathBuf>) -> CliResult {
+    let text = bench_csv(rows);
+    let to_stdout = out.is_some_and(|p| p.as_os_str() == "-");
+    if !to_stdout {
+        print!("{text}");
+    }
+    if let Some(path) = out {
+        let shown = super::shown_path(path);
+        write_atomic(path, |w| w.write_all(text.as_bytes()))
+            .map_err(|e| Failure::Output(anyhow::anyhow!("cannot write {shown}: {e}")))?;
+        if !to_stdout {
+            eprintln!("wrote {shown}");
+        }
+    }
+    Ok(())
 }

@@ -403,3 +403,63 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
     }
     Ok(())
 }
+
+/// Times the collision operations of `scene` (see `geolab bench collide`).
+pub(crate) fn bench_collide(
+    scene: &str,
+    meshes: [Option<&str>; 2],
+    motion: Option<&str>,
+    repeats: usize,
+) -> Result<Vec<super::bench::BenchRow>, Failure> {
+    use super::bench::{BenchRow, time};
+    if !(1..=10_000).contains(&repeats) {
+        return Err(Failure::Input(anyhow!(
+            "--repeats must be from 1 to 10000, got {repeats}"
+        )));
+    }
+    let mut scenario = Scenario::load(scene).map_err(|e| Failure::Input(e.into()))?;
+    if let Some(m) = motion {
+        scenario.motion = MotionModel::from_id(m)
+            .ok_or_else(|| Failure::Input(anyhow!("--motion {m}: use rigid or lab-euler")))?;
+    }
+    let build = |()| scenario.build(meshes).map_err(|e| Failure::Input(e.into()));
+    let bodies = build(())?;
+    let vertices = bodies[1].mesh.vertex_count();
+    let mut builds = Vec::new();
+    for _ in 0..repeats.min(5) {
+        let start = Instant::now();
+        std::hint::black_box(build(())?);
+        builds.push(start.elapsed().as_secs_f64());
+    }
+    let mut rows = vec![BenchRow::from_samples("build_bodies", vertices, builds)];
+    let mass = (0..repeats)
+        .map(|_| {
+            time(|| {
+                std::hint::black_box(crate::physics::mass_properties_unchecked(&bodies[1].mesh));
+            })
+        })
+        .collect();
+    rows.push(BenchRow::from_samples("mass_properties_2", vertices, mass));
+    if let Some(why) = &bodies[0].solid_problem {
+        return Err(Failure::Input(anyhow!(
+            "body 1 ({}) cannot be its own proxy: {why}",
+            bodies[0].mesh_name
+        )));
+    }
+    let query = Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh)
+        .map_err(|e| Failure::Input(e.into()))?;
+    for (name, method) in [("toi_ca", ToiMethod::Ca), ("toi_sdf", ToiMethod::Sdf)] {
+        let settings = default_settings(&scenario, &bodies, method);
+        let mut samples = Vec::new();
+        for _ in 0..repeats {
+            let start = Instant::now();
+            let hit = query
+                .time_of_impact(&settings)
+                .map_err(|e| Failure::Input(e.into()))?;
+            samples.push(start.elapsed().as_secs_f64());
+            std::hint::black_box(hit);
+        }
+        rows.push(BenchRow::from_samples(name, vertices, samples));
+    }
+    Ok(rows)
+}

@@ -170,12 +170,13 @@ impl Lesson for CollisionResponse {
             &found,
             (after > 0.0).then_some((end, [motions.0, motions.1])),
         );
-        // The impulse on body 2, along n, drawn from the contact point.
-        let length = 0.4 * bodies.bodies[0].diagonal().min(bodies.bodies[1].diagonal());
+        // The impulse on body 1, −j n, drawn from the contact point out of body 2 (its
+        // length is fixed: the metrics give its size).
+        let length = 1.5 * bodies.bodies[0].diagonal().min(bodies.bodies[1].diagonal());
         outcome.scene.arrows.push(super::Arrows {
-            name: format!("impulse on body 2 ({:.4e})", r.impulse),
+            name: format!("impulse on body 1 (−j n, j = {:.4e})", r.impulse),
             origins: vec![p],
-            vectors: vec![n * length * if r.impulse > 0.0 { 1.0 } else { 0.0 }],
+            vectors: vec![-n * length * if r.impulse > 0.0 { 1.0 } else { 0.0 }],
             scale: 1.0,
         });
         if let Some(anim) = &mut outcome.scene.animation {

@@ -221,7 +221,14 @@ fn pose_key(t: f64, motion: &BodyMotion) -> PoseKey {
 /// follows a body that turns about its centre of mass.
 pub(super) fn keys(motion: &BodyMotion, from: f64, to: f64, n: usize) -> Vec<PoseKey> {
     (0..=n)
-        .map(|k| from + (to - from) * k as f64 / n as f64)
+        // The last key at `to` exactly (the TOI), not at a rounded sum.
+        .map(|k| {
+            if k == n {
+                to
+            } else {
+                from + (to - from) * k as f64 / n as f64
+            }
+        })
         .map(|t| pose_key(t, motion))
         .collect()
 }
@@ -345,10 +352,11 @@ pub(super) fn scene(
         outcome.scene.view_from = (default - n * default.dot(n)).try_normalize();
     }
     if let (Some(p), Some(n)) = (i.contact_point, i.contact_normal) {
-        let length = 0.25 * b.bodies[0].diagonal().min(b.bodies[1].diagonal());
+        // Drawn ending at the contact point, so that it is not hidden inside body 2.
+        let length = 1.5 * b.bodies[0].diagonal().min(b.bodies[1].diagonal());
         outcome.scene.arrows.push(super::Arrows {
-            name: "contact normal (body 1 → body 2)".into(),
-            origins: vec![p],
+            name: "contact normal (body 1 → body 2), ending at the contact".into(),
+            origins: vec![p - n * length],
             vectors: vec![n * length],
             scale: 1.0,
         });
