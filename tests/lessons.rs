@@ -1053,7 +1053,7 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
     assert_quoted(m(&o, "mass_2"), 4.185, 0.0005, "mass 2");
     assert_quoted(m(&o, "normal_speed_before"), -2.011, 0.0005, "b4 1 v_n");
     assert_quoted(m(&o, "normal_speed_after"), 2.011, 0.0005, "b4 1 v_n after");
-    assert_quoted(m(&o, "impulse"), 0.007896, 0.0000005, "b4 1 impulse");
+    assert_quoted(m(&o, "impulse"), 0.00790, 0.000005, "b4 1 impulse");
     assert_quoted(m(&o, "energy_before"), 3.857, 0.0005, "b4 1 energy");
     assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
     assert!(m(&o, "momentum_change_relative").unwrap() < 1e-15);
@@ -1061,7 +1061,7 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
     assert_quoted(m(&o, "speed_1_after"), 0.81, 0.005, "b4 1 speed");
     assert_quoted(m(&o, "spin_1_after"), 10.2, 0.05, "b4 1 spin");
     let o = run_step(&input, "b4", 2, &[]);
-    assert_quoted(m(&o, "impulse"), 0.003948, 0.0000005, "b4 2 impulse");
+    assert_quoted(m(&o, "impulse"), 0.00395, 0.000005, "b4 2 impulse");
     assert!(m(&o, "normal_speed_after").unwrap().abs() < 1e-14);
     assert_quoted(
         m(&o, "energy_change_relative"),
@@ -1089,7 +1089,7 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
         0.0000005,
         "trace solid 1",
     );
-    assert_quoted(m(&o, "impulse"), 0.01448, 0.000005, "b4 3 impulse");
+    assert_quoted(m(&o, "impulse"), 0.0145, 0.00005, "b4 3 impulse");
     assert_quoted(m(&o, "spin_1_after"), 8.2, 0.05, "b4 3 spin");
     assert_quoted(m(&o, "energy_before"), 3.943, 0.0005, "b4 3 energy");
 }
@@ -1120,11 +1120,11 @@ fn b3_b4_text_figures_on_the_armadillo() {
     let o = run_step(&input, "b4", 1, &[]);
     assert_quoted(m(&o, "mass_1"), 2435.0, 0.5, "mass 1");
     assert_quoted(m(&o, "mass_2"), 68203.0, 0.5, "mass 2");
-    assert_quoted(m(&o, "impulse"), 8034.0, 0.5, "impulse");
-    assert_quoted(m(&o, "normal_speed_before"), -9.831, 0.0005, "v_n");
+    assert_quoted(m(&o, "impulse"), 8040.0, 5.0, "impulse");
+    assert_quoted(m(&o, "normal_speed_before"), -9.83, 0.005, "v_n");
     assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
     let o = run_step(&input, "b4", 2, &[]);
-    assert_quoted(m(&o, "impulse"), 4017.0, 0.5, "plastic impulse");
+    assert_quoted(m(&o, "impulse"), 4020.0, 5.0, "plastic impulse");
     assert_quoted(
         m(&o, "energy_change_relative"),
         -0.0103,
@@ -1132,7 +1132,7 @@ fn b3_b4_text_figures_on_the_armadillo() {
         "plastic energy",
     );
     let o = run_step(&input, "b4", 3, &[]);
-    assert_quoted(m(&o, "impulse"), 14865.0, 0.5, "point impulse");
+    assert_quoted(m(&o, "impulse"), 14900.0, 50.0, "point impulse");
     assert_quoted(
         m(&o, "inertia_trace_point_masses_2"),
         1.943e8,

@@ -165,18 +165,48 @@ pub fn tree_distance_within(
     pb: &Pose,
     relative_error: f64,
 ) -> Option<Separation> {
+    tree_distance_seeded(a, pa, b, pb, relative_error, None).map(|(s, _)| s)
+}
+
+/// A pair of triangles, each in its own tree's frame: the closest pair of one query,
+/// the warm start of the next.
+type TrianglePairSeed = ([DVec3; 3], [DVec3; 3]);
+
+/// [`tree_distance_within`] that starts from the distance of `seed` (the closest pair
+/// of a nearby pose: an upper bound that prunes from the first node), and returns the
+/// closest pair as the next seed.
+fn tree_distance_seeded(
+    a: &Bvh,
+    pa: &Pose,
+    b: &Bvh,
+    pb: &Pose,
+    relative_error: f64,
+    seed: Option<TrianglePairSeed>,
+) -> Option<(Separation, TrianglePairSeed)> {
     let shrink = 1.0 / (1.0 + relative_error.max(0.0));
     let rel = pa.inverse().then_after(pb);
     let r = rel.rotation;
     let abs_r = crate::math::DMat3::from_cols(r.x_axis.abs(), r.y_axis.abs(), r.z_axis.abs());
     let mut best: Option<(f64, DVec3, DVec3)> = None;
+    let mut best_pair: Option<TrianglePairSeed> = None;
+    if let Some((s, t)) = seed {
+        let pair = triangle_distance(s, t.map(|p| rel.apply(p)));
+        best = Some((pair.distance, pair.on_first, pair.on_second));
+        best_pair = Some((s, t));
+    }
+    let start = best.map_or(f64::INFINITY, |(d, _, _)| d * shrink);
+    // Two lower bounds of the gap, the larger kept: the boxes (b's box rotated into
+    // a's frame grows by |R|, up to √3 for 45°), and the boxes' bounding spheres (which
+    // do not grow under rotation).
     let bound = |x: &Aabb, y: &Aabb| {
         let cy = rel.apply(y.center());
-        let hy = abs_r * ((y.max - y.min) * 0.5);
-        let gap = ((x.center() - cy).abs() - (x.max - x.min) * 0.5 - hy).max(DVec3::ZERO);
-        gap.length()
+        let (hx, hy0) = ((x.max - x.min) * 0.5, (y.max - y.min) * 0.5);
+        let hy = abs_r * hy0;
+        let gap = ((x.center() - cy).abs() - hx - hy).max(DVec3::ZERO);
+        let spheres = x.center().distance(cy) - hx.length() - hy0.length();
+        gap.length().max(spheres)
     };
-    a.visit_pairs(b, f64::INFINITY, bound, |s, t| {
+    a.visit_pairs(b, start, bound, |s, t| {
         let moved = [rel.apply(t[0]), rel.apply(t[1]), rel.apply(t[2])];
         let limit = best.map_or(f64::INFINITY, |(d, _, _)| d * shrink);
         // The gap between the two triangles' boxes first: far cheaper than the exact
@@ -191,14 +221,19 @@ pub fn tree_distance_within(
         let pair = triangle_distance(*s, moved);
         if best.is_none_or(|(d, _, _)| pair.distance < d) {
             best = Some((pair.distance, pair.on_first, pair.on_second));
+            best_pair = Some((*s, *t));
         }
         best.map_or(f64::INFINITY, |(d, _, _)| d * shrink)
     });
-    best.map(|(distance, p, q)| Separation {
-        distance,
-        on_1: pa.apply(p),
-        on_2: pa.apply(q),
-    })
+    let (distance, p, q) = best?;
+    Some((
+        Separation {
+            distance,
+            on_1: pa.apply(p),
+            on_2: pa.apply(q),
+        },
+        best_pair?,
+    ))
 }
 
 /// A collision query between body 1 (through a proxy) and body 2.
@@ -211,6 +246,8 @@ pub struct Query<'a> {
     pub proxy: Proxy,
     signer1: Signer<'a>,
     signer2: Signer<'a>,
+    /// The closest triangle pair of the last tree query: the next one starts from it.
+    seed: std::cell::Cell<Option<TrianglePairSeed>>,
 }
 
 impl std::fmt::Debug for Query<'_> {
@@ -230,6 +267,7 @@ impl<'a> Query<'a> {
             proxy: Proxy::new(proxy, body1)?,
             signer1: body1.signer(),
             signer2: body2.signer(),
+            seed: std::cell::Cell::new(None),
         })
     }
 
@@ -269,18 +307,26 @@ impl<'a> Query<'a> {
             Proxy::Aabb => {
                 let shape = Proxy::world_aabb(self.body1, t);
                 let bvh = Bvh::new(&shape.mesh()?);
+                // The box changes with t: no seed from the last one.
                 tree_distance_within(&bvh, &Pose::IDENTITY, &self.body2.bvh, &p2, relative_error)
                     .unwrap_or_else(none)
             }
             Proxy::Obb { bvh, .. } => {
-                tree_distance_within(bvh, &p1, &self.body2.bvh, &p2, relative_error)
-                    .unwrap_or_else(none)
+                self.seeded(bvh, &p1, &p2, relative_error).unwrap_or_else(none)
             }
             Proxy::Mesh => {
-                tree_distance_within(&self.body1.bvh, &p1, &self.body2.bvh, &p2, relative_error)
-                    .unwrap_or_else(none)
+                self.seeded(&self.body1.bvh, &p1, &p2, relative_error).unwrap_or_else(none)
             }
         })
+    }
+
+    /// A tree query of `a` (body 1's or its box's) against body 2, warm-started from
+    /// the last closest pair.
+    fn seeded(&self, a: &Bvh, p1: &Pose, p2: &Pose, relative_error: f64) -> Option<Separation> {
+        let (sep, pair) =
+            tree_distance_seeded(a, p1, &self.body2.bvh, p2, relative_error, self.seed.get())?;
+        self.seed.set(Some(pair));
+        Some(sep)
     }
 
     /// The least signed distance at `t` over the lab's vertex tests: the proxy's
