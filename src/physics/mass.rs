@@ -209,13 +209,23 @@ pub fn point_mass_inertia(points: &[DVec3], mass: f64) -> DMat3 {
     }
     let mean = points.iter().copied().sum::<DVec3>() / points.len() as f64;
     let m = mass / points.len() as f64;
-    let mut out = DMat3::ZERO;
+    // Second moments S = Σ r rᵀ (six sums), then I = m (tr S · 𝟙 − S).
+    let [mut xx, mut yy, mut zz, mut xy, mut yz, mut zx] = [0.0; 6];
     for p in points {
         let r = *p - mean;
-        let rr = DMat3::from_cols(r * r.x, r * r.y, r * r.z);
-        out += (DMat3::IDENTITY * r.length_squared() - rr) * m;
+        xx += r.x * r.x;
+        yy += r.y * r.y;
+        zz += r.z * r.z;
+        xy += r.x * r.y;
+        yz += r.y * r.z;
+        zx += r.z * r.x;
     }
-    out
+    let s = DMat3::from_cols(
+        DVec3::new(xx, xy, zx),
+        DVec3::new(xy, yy, yz),
+        DVec3::new(zx, yz, zz),
+    );
+    (DMat3::IDENTITY * (xx + yy + zz) - s) * m
 }
 
 /// Eigenvalues (ascending) and unit eigenvectors (rows) of a symmetric 3×3.

@@ -311,12 +311,12 @@ impl<'a> Query<'a> {
                 tree_distance_within(&bvh, &Pose::IDENTITY, &self.body2.bvh, &p2, relative_error)
                     .unwrap_or_else(none)
             }
-            Proxy::Obb { bvh, .. } => {
-                self.seeded(bvh, &p1, &p2, relative_error).unwrap_or_else(none)
-            }
-            Proxy::Mesh => {
-                self.seeded(&self.body1.bvh, &p1, &p2, relative_error).unwrap_or_else(none)
-            }
+            Proxy::Obb { bvh, .. } => self
+                .seeded(bvh, &p1, &p2, relative_error)
+                .unwrap_or_else(none),
+            Proxy::Mesh => self
+                .seeded(&self.body1.bvh, &p1, &p2, relative_error)
+                .unwrap_or_else(none),
         })
     }
 
