@@ -1146,3 +1146,50 @@ fn b3_b4_text_figures_on_the_armadillo() {
         "trace solid",
     );
 }
+
+/// B3 takes body 1 as a path and a whole scenario from a TOML file; a bad one is the
+/// run's error, naming the file.
+#[test]
+fn b3_takes_a_mesh_path_and_a_scenario_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = dir.path().join("cube.obj");
+    geolab::mesh::write_obj(&cube, &geolab::mesh::load_mesh("builtin:cube").unwrap()).unwrap();
+    let input = inputs("builtin:bumpy");
+    let cube_text = format!("body1={}", cube.display());
+    let o = run_step(&input, "b3", 1, &[cube_text.as_str()]);
+    assert!(o.metric_value("toi").is_some());
+    assert!(
+        o.scene.meshes[0].name.contains("cube.obj"),
+        "{}",
+        o.scene.meshes[0].name
+    );
+    let scene = dir.path().join("s.toml");
+    std::fs::write(
+        &scene,
+        "motion = \"rigid\"\n[[body]]\nmesh = \"cube.obj\"\nposition = [-4, 0, 0]\nvelocity = [1, 0, 0]\n[[body]]\nmesh = \"builtin:icosphere\"\n",
+    )
+    .unwrap();
+    let file_text = format!("scenario_file={}", scene.display());
+    let o = run_step(&input, "b3", 1, &[file_text.as_str()]);
+    // Cube face at x = −3 + t meets the unit sphere at x = −1: t = 2 (the icosphere's
+    // faces lie inside the sphere by less than 2e-2 at level 3).
+    let toi = o.metric_value("toi").unwrap();
+    assert!((2.0..2.02).contains(&toi), "{toi}");
+    let b3 = lessons::find("b3").unwrap();
+    let mut p = b3.params_for_step(Some(1)).unwrap();
+    p.set_pair("b3", b3.params(), "scenario_file=/no/such/scene.toml")
+        .unwrap();
+    let e = b3
+        .run(&input, &p, &Progress::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("/no/such/scene.toml"), "{e}");
+    let mut p = b3.params_for_step(Some(1)).unwrap();
+    p.set_pair("b3", b3.params(), "body1=/no/such/mesh.obj")
+        .unwrap();
+    let e = b3
+        .run(&input, &p, &Progress::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("/no/such/mesh.obj"), "{e}");
+}

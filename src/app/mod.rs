@@ -160,6 +160,8 @@ struct Runs {
 #[derive(Debug, Default)]
 struct Plots {
     chosen: Option<&'static str>,
+    /// The series a step asks to show (its preset's `plot=`), chosen once a run has it.
+    wanted: Option<String>,
     pinned: bool,
 }
 
@@ -278,6 +280,7 @@ impl GeolabApp {
         if let Some(step) = options.step {
             let params = lesson.params_for_step(Some(step))?;
             self.book.enter_step(step - 1, params);
+            self.plots.wanted = self.book.texts[i].steps[step - 1].plot.clone();
             // The step's own mesh unless one was asked for (`--mesh` overrides it).
             if options.mesh.is_none() {
                 let text = &self.book.texts[i].steps[step - 1];
@@ -482,6 +485,13 @@ impl GeolabApp {
             Ok(p) => {
                 self.book.enter_step(index, p);
                 self.runs.error = None;
+                if let Some(plot) = self.book.texts[self.book.current]
+                    .steps
+                    .get(index)
+                    .and_then(|s| s.plot.clone())
+                {
+                    self.plots.wanted = Some(plot);
+                }
                 // A step's figures are for its mesh: load it, unless the mesh on screen
                 // is already one the step quotes (its own or the lab's). The run starts
                 // once the mesh is in.

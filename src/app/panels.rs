@@ -189,6 +189,29 @@ impl GeolabApp {
                         let r = ui.checkbox(&mut v, "");
                         r.labelled_by(label.id).changed().then_some(Value::Bool(v))
                     }
+                    (ParamKind::Text { hint, .. }, Some(Value::Text(v))) => {
+                        // The draft lives in egui's memory while it is edited; Enter or
+                        // leaving the field applies it (not every keystroke: a half-typed
+                        // path is not a mesh).
+                        let id = ui.make_persistent_id(("text-param", spec.id));
+                        let mut draft = ui
+                            .data_mut(|d| d.get_temp::<String>(id))
+                            .unwrap_or_else(|| v.clone());
+                        let r = ui
+                            .add(
+                                egui::TextEdit::singleline(&mut draft)
+                                    .hint_text(*hint)
+                                    .desired_width(190.0),
+                            )
+                            .labelled_by(label.id);
+                        let commit = r.lost_focus() && draft != *v;
+                        if r.has_focus() {
+                            ui.data_mut(|d| d.insert_temp(id, draft.clone()));
+                        } else {
+                            ui.data_mut(|d| d.remove::<String>(id));
+                        }
+                        commit.then_some(Value::Text(draft))
+                    }
                     _ => None,
                 };
                 ui.end_row();
@@ -444,6 +467,12 @@ impl GeolabApp {
         if outcome.series.is_empty() {
             ui.label("this run has no series to plot");
             return;
+        }
+        if let Some(wanted) = &self.plots.wanted
+            && let Some(series) = outcome.series.iter().find(|s| s.name == wanted.as_str())
+        {
+            self.plots.chosen = Some(series.name);
+            self.plots.wanted = None;
         }
         let chosen = outcome
             .series

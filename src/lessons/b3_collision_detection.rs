@@ -31,11 +31,12 @@ const TABLE_METRICS: [&str; 12] = [
 ];
 
 const PARAMS: &[ParamSpec] = &{
-    let [a, b, c] = scenario_params();
+    let [a, b, c, d] = scenario_params();
     [
         a,
         b,
         c,
+        d,
         ParamSpec {
             id: "proxy",
             label: "proxy for body 1",

@@ -14,11 +14,12 @@ pub struct CollisionResponse;
 const INERTIAS: [&str; 2] = ["solid", "point-masses"];
 
 const PARAMS: &[ParamSpec] = &{
-    let [a, b, c] = scenario_params();
+    let [a, b, c, d] = scenario_params();
     [
         a,
         b,
         c,
+        d,
         ParamSpec {
             id: "restitution",
             label: "restitution e",

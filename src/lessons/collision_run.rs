@@ -19,13 +19,11 @@ use super::{
 
 /// The built-in scenarios a lesson offers.
 pub(super) const SCENARIOS: [&str; 3] = ["lab", "tunnel", "edges"];
-/// Body 1's meshes for the lab's scenario.
-pub(super) const BODY1_MESHES: [&str; 5] = ["skittle", "icosphere", "cube", "torus", "bumpy"];
 /// The motion choices: the scenario's own, or either model.
 pub(super) const MOTIONS: [&str; 3] = ["scenario", "rigid", "lab-euler"];
 
 /// The parameters both lessons share.
-pub(super) const fn scenario_params() -> [ParamSpec; 3] {
+pub(super) const fn scenario_params() -> [ParamSpec; 4] {
     [
         ParamSpec {
             id: "scenario",
@@ -39,14 +37,25 @@ pub(super) const fn scenario_params() -> [ParamSpec; 3] {
             display_only: false,
         },
         ParamSpec {
+            id: "scenario_file",
+            label: "scenario file",
+            unit: "",
+            kind: ParamKind::Text {
+                default: "",
+                hint: "a scenario .toml (empty: the built-in one)",
+            },
+            help: "a TOML scenario (see the README): its bodies, motion and settings replace the built-in scenario's; empty uses the built-in scenario chosen above",
+            display_only: false,
+        },
+        ParamSpec {
             id: "body1",
             label: "body 1 mesh",
             unit: "",
-            kind: ParamKind::Choice {
-                options: &BODY1_MESHES,
-                default: "skittle",
+            kind: ParamKind::Text {
+                default: "builtin:skittle",
+                hint: "builtin:NAME or an OBJ path",
             },
-            help: "the small moving body of the lab's scenario (a built-in mesh), scaled to 0.3 of body 2's bounding radius",
+            help: "the small moving body of the lab's scenario (builtin:NAME or an OBJ path), scaled to 0.3 of body 2's bounding radius",
             display_only: false,
         },
         ParamSpec {
@@ -77,27 +86,40 @@ pub(super) fn build_bodies(
     params: &Params,
     outcome: &mut Outcome,
 ) -> Result<Bodies, LessonError> {
-    let name = params.choice_as("scenario", |s| SCENARIOS.contains(&s).then(|| s.to_owned()))?;
-    let body1 = params.choice_as("body1", |s| BODY1_MESHES.contains(&s).then(|| s.to_owned()))?;
+    let chosen = params.choice_as("scenario", |s| SCENARIOS.contains(&s).then(|| s.to_owned()))?;
+    let file = params.text("scenario_file");
+    let body1 = match params.text("body1") {
+        "" => "builtin:skittle",
+        other => other,
+    };
+    let name = if file.is_empty() {
+        chosen
+    } else {
+        file.to_owned()
+    };
     let motion = params.choice_as("motion", |m| match m {
         "scenario" => Some(None),
         other => MotionModel::from_id(other).map(Some),
     })?;
-    let mut scenario = Scenario::builtin(&name).map_err(|e| LessonError::Physics(e.to_string()))?;
+    let mut scenario = if file.is_empty() {
+        Scenario::builtin(&name)
+    } else {
+        Scenario::load(file)
+    }
+    .map_err(|e| LessonError::Physics(e.to_string()))?;
     if let Some(m) = motion {
         scenario.motion = m;
     }
     let start = Instant::now();
-    let meshes: [Option<(String, TriMesh)>; 2] = if name == "lab" {
-        let spec = format!("builtin:{body1}");
-        let one = load_mesh(&spec)?;
+    let meshes: [Option<(String, TriMesh)>; 2] = if file.is_empty() && name == "lab" {
+        let one = load_mesh(body1)?;
         [
-            Some((spec, one)),
+            Some((body1.to_owned(), one)),
             Some((input.mesh_name.clone(), (*input.mesh).clone())),
         ]
     } else {
         outcome.notes.push(format!(
-            "the {name} scenario brings its own meshes ({} and {}); the current mesh is body 2 of the lab scenario only",
+            "the {name} scenario brings its own meshes ({} and {}); the current mesh and body 1 mesh are for the lab scenario only",
             scenario.bodies[0].mesh, scenario.bodies[1].mesh
         ));
         [None, None]
@@ -194,7 +216,23 @@ pub(super) fn impact_metrics(outcome: &mut Outcome, s: &Search) {
     }
     outcome.timing("build", s.proxy_secs);
     outcome.timing("search", s.search_secs);
-    let (t, d): (Vec<f64>, Vec<f64>) = i.trace.iter().map(|r| (r.t, r.distance.max(1e-12))).unzip();
+    // The exact distance is never negative: a log axis shows its approach. The lab's
+    // least SDF goes negative past the contact: a linear axis shows it.
+    let log = i.method == ToiMethod::Ca;
+    let (t, d): (Vec<f64>, Vec<f64>) = i
+        .trace
+        .iter()
+        .map(|r| {
+            (
+                r.t,
+                if log {
+                    r.distance.max(1e-12)
+                } else {
+                    r.distance
+                },
+            )
+        })
+        .unzip();
     let label = match i.method {
         ToiMethod::Ca => "distance (exact, 25 % while far)",
         _ => "least vertex SDF",
@@ -204,7 +242,9 @@ pub(super) fn impact_metrics(outcome: &mut Outcome, s: &Search) {
     if let Some(toi) = i.toi {
         series = series.with_marker(toi, format!("TOI {toi:.4} s"));
     }
-    outcome.series.push(series.with_log_y());
+    outcome
+        .series
+        .push(if log { series.with_log_y() } else { series });
 }
 
 fn pose_key(t: f64, motion: &BodyMotion) -> PoseKey {

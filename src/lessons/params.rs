@@ -41,7 +41,19 @@ pub enum ParamKind {
         /// The default.
         default: bool,
     },
+    /// A line of text: a mesh (`builtin:NAME` or an OBJ path) or a file. The lesson
+    /// reads it when it runs and reports a bad one as its error; here it is only
+    /// checked to be one line of at most `MAX_TEXT_LEN` (4,096) characters.
+    Text {
+        /// The default (may be empty: "none").
+        default: &'static str,
+        /// What it takes, for messages (`builtin:NAME or an OBJ path`).
+        hint: &'static str,
+    },
 }
+
+/// The longest text parameter accepted (a path).
+pub const MAX_TEXT_LEN: usize = 4096;
 
 /// One parameter of a lesson.
 #[derive(Debug, Clone, PartialEq)]
@@ -70,6 +82,7 @@ impl ParamSpec {
             ParamKind::Int { default, .. } => Value::Int(*default),
             ParamKind::Choice { default, .. } => Value::Choice((*default).to_owned()),
             ParamKind::Bool { default } => Value::Bool(*default),
+            ParamKind::Text { default, .. } => Value::Text((*default).to_owned()),
         }
     }
 
@@ -80,6 +93,9 @@ impl ParamSpec {
             ParamKind::Int { min, max, .. } => format!("a whole number from {min} to {max}"),
             ParamKind::Choice { options, .. } => format!("one of {}", options.join(", ")),
             ParamKind::Bool { .. } => "true or false".to_owned(),
+            ParamKind::Text { hint, .. } => {
+                format!("{hint} (one line, at most {MAX_TEXT_LEN} characters)")
+            }
         }
     }
 
@@ -95,6 +111,7 @@ impl ParamSpec {
             ParamKind::Float { .. } => Value::Float(text.parse::<f64>().map_err(|_| bad())?),
             ParamKind::Int { .. } => Value::Int(parse_whole(text).ok_or_else(bad)?),
             ParamKind::Choice { .. } => Value::Choice(text.to_owned()),
+            ParamKind::Text { .. } => Value::Text(text.to_owned()),
             ParamKind::Bool { .. } => Value::Bool(match text {
                 "true" | "1" | "yes" | "on" => true,
                 "false" | "0" | "no" | "off" => false,
@@ -113,6 +130,9 @@ impl ParamSpec {
             (ParamKind::Int { min, max, .. }, Value::Int(v)) => (*min..=*max).contains(v),
             (ParamKind::Choice { options, .. }, Value::Choice(v)) => options.contains(&v.as_str()),
             (ParamKind::Bool { .. }, Value::Bool(_)) => true,
+            (ParamKind::Text { .. }, Value::Text(t)) => {
+                t.chars().count() <= MAX_TEXT_LEN && !t.chars().any(char::is_control)
+            }
             _ => false,
         };
         if ok {
@@ -148,6 +168,8 @@ pub enum Value {
     Choice(String),
     /// A flag.
     Bool(bool),
+    /// A line of text.
+    Text(String),
 }
 
 impl fmt::Display for Value {
@@ -157,6 +179,7 @@ impl fmt::Display for Value {
             Self::Int(v) => write!(f, "{v}"),
             Self::Choice(v) => write!(f, "{v}"),
             Self::Bool(v) => write!(f, "{v}"),
+            Self::Text(v) => write!(f, "{v}"),
         }
     }
 }
@@ -302,6 +325,14 @@ impl Params {
             value: value.to_owned(),
             allowed: "an option that this lesson handles (its option list and its code disagree: please report it)".to_owned(),
         })
+    }
+
+    /// A text parameter (trimmed; empty when unset).
+    pub fn text(&self, id: &str) -> &str {
+        match self.values.get(id) {
+            Some(Value::Text(v)) => v.trim(),
+            _ => "",
+        }
     }
 
     /// A flag.

@@ -13,7 +13,8 @@
 //! Two keys of a preset are not parameters: `mesh=SPEC` names the mesh the step's
 //! figures are for (a shipped `builtin:` mesh, so a fresh install shows what the text
 //! says), and `lab_mesh=FILE` the lab's mesh whose figures the text quotes beside them
-//! (a file name looked up in the mesh folder, e.g. `armadillo_low_low.obj`).
+//! (a file name looked up in the mesh folder, e.g. `armadillo_low_low.obj`). A third,
+//! `plot=SERIES`, names the series whose plot the step's text is about.
 
 /// One step of a lesson.
 #[derive(Debug, Clone, PartialEq)]
@@ -29,6 +30,8 @@ pub struct Step {
     /// The lab's mesh whose figures the step quotes beside them (`lab_mesh=`), a file
     /// name in the mesh folder.
     pub lab_mesh: Option<String>,
+    /// The series the step's text is about (`plot=`), shown when the step is entered.
+    pub plot: Option<String>,
 }
 
 impl Step {
@@ -78,6 +81,7 @@ pub fn parse_lesson_text(markdown: &str) -> LessonText {
                 preset: Vec::new(),
                 mesh: None,
                 lab_mesh: None,
+                plot: None,
             });
             continue;
         }
@@ -89,6 +93,8 @@ pub fn parse_lesson_text(markdown: &str) -> LessonText {
                     step.mesh = Some(spec.to_owned());
                 } else if let Some(file) = pair.strip_prefix("lab_mesh=") {
                     step.lab_mesh = Some(file.to_owned());
+                } else if let Some(series) = pair.strip_prefix("plot=") {
+                    step.plot = Some(series.to_owned());
                 } else {
                     step.preset.push(pair.to_owned());
                 }
@@ -133,12 +139,13 @@ mod tests {
     #[test]
     fn mesh_keys_are_not_parameters() {
         let t = parse_lesson_text(
-            "# T\n## S\n<!-- preset: mesh=builtin:bumpy lambda=0.3 lab_mesh=armadillo_low_low.obj -->\n",
+            "# T\n## S\n<!-- preset: mesh=builtin:bumpy lambda=0.3 lab_mesh=armadillo_low_low.obj plot=volume -->\n",
         );
         let step = &t.steps[0];
         assert_eq!(step.preset, ["lambda=0.3"]);
         assert_eq!(step.mesh.as_deref(), Some("builtin:bumpy"));
         assert_eq!(step.lab_mesh.as_deref(), Some("armadillo_low_low.obj"));
+        assert_eq!(step.plot.as_deref(), Some("volume"));
         assert!(step.is_for_mesh("builtin:bumpy"));
         assert!(step.is_for_mesh("/somewhere/meshes/armadillo_low_low.obj"));
         assert!(!step.is_for_mesh("builtin:torus"));
