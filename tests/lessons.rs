@@ -1171,10 +1171,11 @@ fn b3_takes_a_mesh_path_and_a_scenario_file() {
     .unwrap();
     let file_text = format!("scenario_file={}", scene.display());
     let o = run_step(&input, "b3", 1, &[file_text.as_str()]);
-    // Cube face at x = −3 + t meets the unit sphere at x = −1: t = 2 (the icosphere's
-    // faces lie inside the sphere by less than 2e-2 at level 3).
+    // Cube face at x = −3 + t meets the unit sphere at x = −1: t = 2, less the
+    // tolerance (1e-3 of the 3.46 diagonal) at unit speed, plus at most 2e-2 (the
+    // icosphere's faces lie that far inside the sphere at level 3).
     let toi = o.metric_value("toi").unwrap();
-    assert!((2.0..2.02).contains(&toi), "{toi}");
+    assert!((2.0 - 0.0035..2.02).contains(&toi), "{toi}");
     let b3 = lessons::find("b3").unwrap();
     let mut p = b3.params_for_step(Some(1)).unwrap();
     p.set_pair("b3", b3.params(), "scenario_file=/no/such/scene.toml")

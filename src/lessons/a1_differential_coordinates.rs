@@ -185,16 +185,21 @@ impl Lesson for DifferentialCoordinates {
             color: None,
             world_from_body: crate::math::DMat4::IDENTITY,
         });
-        // True length, unless the longest δ would reach past one and a half mean
-        // edges: then shorter, so that neighbouring arrows do not cross into a tangle
-        // (the view's arrow slider scales them).
+        // Scaled so that the longest δ reaches one and a half mean edges: long enough
+        // to see (δ is often a small fraction of an edge), short enough that
+        // neighbouring arrows do not cross into a tangle. The name says the factor; the
+        // view's arrow slider scales them further.
         let scale = if max > 0.0 {
-            (1.5 * edge_length_mean / max).min(1.0)
+            1.5 * edge_length_mean / max
         } else {
             1.0
         };
+        outcome.notes.push(format!(
+            "the δ arrows are drawn {} times their length",
+            super::readable_number(scale)
+        ));
         outcome.scene.arrows.push(Arrows {
-            name: "δ".into(),
+            name: format!("δ (drawn × {})", super::readable_number(scale)),
             origins: mesh.positions().to_vec(),
             vectors: delta,
             scale,

@@ -149,22 +149,27 @@ fn add(mut a: [f64; 10], b: [f64; 10]) -> [f64; 10] {
 pub fn mass_properties_unchecked(mesh: &TriMesh) -> MassProperties {
     let reference = mesh.bounding_box().center();
     let positions = mesh.positions();
-    let sums = mesh
-        .faces()
-        .par_chunks(4096)
-        .map(|chunk| {
-            chunk.iter().fold([0.0; 10], |acc, &[a, b, c]| {
-                add(
-                    acc,
-                    triangle_integrals(
-                        positions[a as usize] - reference,
-                        positions[b as usize] - reference,
-                        positions[c as usize] - reference,
-                    ),
-                )
-            })
+    // Positions relative to the reference once, then one pass over the faces in
+    // chunks (one per core; a single chunk below 32k faces, where a thread
+    // hand-off costs more than it saves).
+    let local: Vec<DVec3> = positions.iter().map(|p| *p - reference).collect();
+    let chunk_sums = |chunk: &[[u32; 3]]| {
+        chunk.iter().fold([0.0; 10], |acc, &[a, b, c]| {
+            add(
+                acc,
+                triangle_integrals(local[a as usize], local[b as usize], local[c as usize]),
+            )
         })
-        .reduce(|| [0.0; 10], add);
+    };
+    let faces = mesh.faces();
+    let sums = if faces.len() < 32_768 {
+        chunk_sums(faces)
+    } else {
+        faces
+            .par_chunks(faces.len().div_ceil(rayon::current_num_threads().max(1)))
+            .map(chunk_sums)
+            .reduce(|| [0.0; 10], add)
+    };
     const MULT: [f64; 10] = [
         1.0 / 6.0,
         1.0 / 24.0,
