@@ -1080,6 +1080,17 @@ fn collide_prints_the_contact_and_the_ledger() {
         &["--tolerance 0"],
     );
     fails_with(&["collide", "builtin:nowhere"], &["builtin:lab"]);
+    fails_with(
+        &[
+            "collide",
+            "builtin:lab",
+            "--method",
+            "fixed-step",
+            "--dt",
+            "1e-9",
+        ],
+        &["dt = 0.000000001 s", "at least"],
+    );
 }
 
 /// `info --json` gains the mass properties, or null with a note for an open mesh.

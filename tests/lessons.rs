@@ -1194,3 +1194,17 @@ fn b3_takes_a_mesh_path_and_a_scenario_file() {
         .to_string();
     assert!(e.contains("/no/such/mesh.obj"), "{e}");
 }
+
+/// Cancel stops B3's searches (the lab's table runs twelve), and B4's.
+#[test]
+fn cancel_stops_the_collision_searches() {
+    for (id, set) in [("b3", "table=true"), ("b4", "restitution=1")] {
+        let lesson = lessons::find(id).unwrap();
+        let mut params = Params::defaults(lesson.params());
+        params.set_pair(id, lesson.params(), set).unwrap();
+        let progress = Progress::default();
+        progress.cancel();
+        let r = lesson.run(&inputs("builtin:bumpy"), &params, &progress);
+        assert!(matches!(r, Err(lessons::LessonError::Cancelled)), "{id}");
+    }
+}

@@ -102,7 +102,7 @@ impl Lesson for CollisionDetection {
         outcome.timing("bodies", bodies.build_secs);
         progress.check()?;
         progress.report(0.2, "time of impact");
-        let found = search(&bodies, proxy, method)?;
+        let found = search(&bodies, proxy, method, progress)?;
         impact_metrics(&mut outcome, &found);
         if table {
             let mut rows = Vec::new();
@@ -116,7 +116,7 @@ impl Lesson for CollisionDetection {
                         continue;
                     };
                     let name = TABLE_METRICS[p * 3 + m];
-                    match search(&bodies, px, mx) {
+                    match search(&bodies, px, mx, progress) {
                         Ok(s) => {
                             outcome.optional_metric(name, s.impact.toi, "s");
                             rows.push(vec![
@@ -127,6 +127,7 @@ impl Lesson for CollisionDetection {
                                 s.impact.iterations as f64,
                             ]);
                         }
+                        Err(LessonError::Cancelled) => return Err(LessonError::Cancelled),
                         Err(e) => outcome.notes.push(format!("{proxy_id} × {method_id}: {e}")),
                     }
                 }

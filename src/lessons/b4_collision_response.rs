@@ -88,7 +88,7 @@ impl Lesson for CollisionResponse {
         let bodies = build_bodies(input, params, &mut outcome)?;
         outcome.timing("bodies", bodies.build_secs);
         progress.check()?;
-        let found = search(&bodies, ProxyKind::Mesh, ToiMethod::Ca)?;
+        let found = search(&bodies, ProxyKind::Mesh, ToiMethod::Ca, progress)?;
         impact_metrics(&mut outcome, &found);
         let i = &found.impact;
         let (Some(t), Some(p), Some(n)) = (i.toi, i.contact_point, i.contact_normal) else {

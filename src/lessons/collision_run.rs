@@ -14,7 +14,7 @@ use crate::physics::{
 
 use super::{
     Animation, Inputs, LessonError, LineSet, Outcome, ParamKind, ParamSpec, Params, PoseKey,
-    SceneMesh, Series, Track,
+    Progress, SceneMesh, Series, Track,
 };
 
 /// The built-in scenarios a lesson offers.
@@ -151,11 +151,12 @@ pub(super) struct Search {
     pub search_secs: f64,
 }
 
-/// Runs `method` with `proxy` on the bodies.
+/// Runs `method` with `proxy` on the bodies; Cancel on `progress` stops it.
 pub(super) fn search(
     b: &Bodies,
     proxy: ProxyKind,
     method: ToiMethod,
+    progress: &Progress,
 ) -> Result<Search, LessonError> {
     if proxy == ProxyKind::Mesh
         && let Some(why) = &b.bodies[0].solid_problem
@@ -167,13 +168,16 @@ pub(super) fn search(
     }
     let settings = default_settings(&b.scenario, &b.bodies, method);
     let start = Instant::now();
+    let stop = || progress.is_cancelled();
     let query = Query::new(&b.bodies[0], &b.bodies[1], proxy)
-        .map_err(|e| LessonError::Physics(e.to_string()))?;
+        .map_err(|e| LessonError::Physics(e.to_string()))?
+        .with_stop(&stop);
     let proxy_secs = start.elapsed().as_secs_f64();
     let start = Instant::now();
-    let impact = query
-        .time_of_impact(&settings)
-        .map_err(|e| LessonError::Physics(e.to_string()))?;
+    let impact = query.time_of_impact(&settings).map_err(|e| match e {
+        crate::physics::ToiError::Cancelled => LessonError::Cancelled,
+        other => LessonError::Physics(other.to_string()),
+    })?;
     Ok(Search {
         impact,
         settings,

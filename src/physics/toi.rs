@@ -124,7 +124,14 @@ pub enum ToiError {
     /// Invalid settings.
     #[error("{0}")]
     Settings(String),
+    /// Stopped by the caller's stop test ([`Query::with_stop`]).
+    #[error("cancelled")]
+    Cancelled,
 }
+
+/// The most steps a fixed-step search may take over its horizon (each may test every
+/// vertex of both bodies).
+pub const MAX_FIXED_STEPS: f64 = 100_000.0;
 
 /// The closest pair between two bodies' surfaces (world).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -248,6 +255,8 @@ pub struct Query<'a> {
     signer2: Signer<'a>,
     /// The closest triangle pair of the last tree query: the next one starts from it.
     seed: std::cell::Cell<Option<TrianglePairSeed>>,
+    /// Asked once per iteration: true stops the search (a GUI's Cancel).
+    stop: Option<&'a dyn Fn() -> bool>,
 }
 
 impl std::fmt::Debug for Query<'_> {
@@ -268,7 +277,24 @@ impl<'a> Query<'a> {
             signer1: body1.signer(),
             signer2: body2.signer(),
             seed: std::cell::Cell::new(None),
+            stop: None,
         })
+    }
+
+    /// The same query, stopped with [`ToiError::Cancelled`] when `stop()` turns true
+    /// (it is asked once per iteration).
+    #[must_use]
+    pub fn with_stop(mut self, stop: &'a dyn Fn() -> bool) -> Self {
+        self.stop = Some(stop);
+        self
+    }
+
+    fn check_stop(&self) -> Result<(), ToiError> {
+        if self.stop.is_some_and(|f| f()) {
+            Err(ToiError::Cancelled)
+        } else {
+            Ok(())
+        }
     }
 
     /// The exact distance between the proxy and body 2 at `t`.
@@ -381,8 +407,8 @@ impl<'a> Query<'a> {
         };
         match settings.method {
             ToiMethod::Ca => self.conservative_advancement(settings, &mut impact)?,
-            ToiMethod::FixedStep => self.fixed_step(settings, &mut impact),
-            ToiMethod::Sdf => self.sdf_step(settings, &mut impact),
+            ToiMethod::FixedStep => self.fixed_step(settings, &mut impact)?,
+            ToiMethod::Sdf => self.sdf_step(settings, &mut impact)?,
         }
         impact.iterations = impact.trace.len();
         Ok(impact)
@@ -415,6 +441,7 @@ impl<'a> Query<'a> {
         }
         let mut t = 0.0;
         for _ in 0..settings.max_iterations {
+            self.check_stop()?;
             // Far away a distance within 25 % is enough (its lower bound gives a safe
             // step); near the tolerance the search is exact.
             let mut sep = self.separation_within(t, CA_RELATIVE_ERROR)?;
@@ -461,9 +488,12 @@ impl<'a> Query<'a> {
         Ok(())
     }
 
-    fn fixed_step(&self, settings: &ToiSettings, impact: &mut Impact) {
+    fn fixed_step(&self, settings: &ToiSettings, impact: &mut Impact) -> Result<(), ToiError> {
         let steps = (settings.horizon / settings.dt).floor() as usize;
         for k in 0..=steps.min(settings.max_iterations) {
+            if k % 64 == 0 {
+                self.check_stop()?;
+            }
             let t = k as f64 * settings.dt;
             let gap = self.sphere_gap(t);
             if gap > 0.0 {
@@ -485,7 +515,7 @@ impl<'a> Query<'a> {
                 impact.contact_point = Some(p);
                 impact.contact_normal = Some(n);
                 impact.distance_at_toi = Some(d);
-                return;
+                return Ok(());
             }
             impact.trace.push(TraceRow {
                 t,
@@ -494,9 +524,10 @@ impl<'a> Query<'a> {
             });
         }
         impact.gave_up = steps > settings.max_iterations;
+        Ok(())
     }
 
-    fn sdf_step(&self, settings: &ToiSettings, impact: &mut Impact) {
+    fn sdf_step(&self, settings: &ToiSettings, impact: &mut Impact) -> Result<(), ToiError> {
         let speed = (self.body1.motion.velocity - self.body2.motion.velocity).length();
         let min_step = 1e-9 * settings.horizon;
         let mut t = 0.0;
@@ -508,6 +539,7 @@ impl<'a> Query<'a> {
             impact.distance_at_toi = Some(d);
         };
         for _ in 0..settings.max_iterations {
+            self.check_stop()?;
             let found = self.least_vertex_sdf(t);
             let d = found.0;
             if d >= 0.0 && d < settings.tolerance {
@@ -517,7 +549,7 @@ impl<'a> Query<'a> {
                     step: 0.0,
                 });
                 record_hit(impact, t, found);
-                return;
+                return Ok(());
             }
             if d < 0.0 {
                 // Overshot: bisect between the last outside time and this one.
@@ -528,7 +560,7 @@ impl<'a> Query<'a> {
                         step: 0.0,
                     });
                     record_hit(impact, t, found);
-                    return;
+                    return Ok(());
                 };
                 let mut hi = t;
                 let mut mid = 0.5 * (lo + hi);
@@ -538,6 +570,7 @@ impl<'a> Query<'a> {
                     step: mid - t,
                 });
                 while impact.trace.len() < settings.max_iterations {
+                    self.check_stop()?;
                     let f = self.least_vertex_sdf(mid);
                     if (f.0 >= 0.0 && f.0 < settings.tolerance) || hi - lo < min_step {
                         impact.trace.push(TraceRow {
@@ -546,7 +579,7 @@ impl<'a> Query<'a> {
                             step: 0.0,
                         });
                         record_hit(impact, mid, f);
-                        return;
+                        return Ok(());
                     }
                     if f.0 < 0.0 {
                         hi = mid;
@@ -562,7 +595,7 @@ impl<'a> Query<'a> {
                     mid = next;
                 }
                 impact.gave_up = true;
-                return;
+                return Ok(());
             }
             if speed <= 0.0 {
                 impact.trace.push(TraceRow {
@@ -570,7 +603,7 @@ impl<'a> Query<'a> {
                     distance: d,
                     step: f64::INFINITY,
                 });
-                return;
+                return Ok(());
             }
             // The lab's step: it ignores rotation, so it may pass the contact.
             let step = (d.abs() / (8.0 * speed)).max(min_step);
@@ -582,10 +615,11 @@ impl<'a> Query<'a> {
             last_outside = Some(t);
             t += step;
             if t > settings.horizon {
-                return;
+                return Ok(());
             }
         }
         impact.gave_up = true;
+        Ok(())
     }
 }
 
@@ -602,6 +636,15 @@ fn check_settings(s: &ToiSettings) -> Result<(), ToiError> {
     positive("the horizon", s.horizon)?;
     positive("the tolerance", s.tolerance)?;
     positive("the fixed step dt", s.dt)?;
+    let steps = s.horizon / s.dt;
+    if s.method == ToiMethod::FixedStep && steps > MAX_FIXED_STEPS {
+        return Err(ToiError::Settings(format!(
+            "the fixed step dt = {} s gives {steps:.3e} steps over the horizon of {} s; at most {MAX_FIXED_STEPS} are taken: use a dt of at least {:.3e} s (or a shorter horizon)",
+            s.dt,
+            s.horizon,
+            s.horizon / MAX_FIXED_STEPS
+        )));
+    }
     if s.max_iterations == 0 {
         return Err(ToiError::Settings(
             "at least one iteration is needed".into(),
