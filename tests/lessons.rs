@@ -549,6 +549,14 @@ fn every_step_names_its_shipped_mesh_and_the_labs() {
                 .mesh
                 .as_deref()
                 .unwrap_or_else(|| panic!("{} step {} names no mesh=", lesson.id(), i + 1));
+            assert!(!step.preset.iter().any(|p| p.starts_with("lab_mesh=")));
+            if step.any_mesh() {
+                // A step with its own data (B3's tunnel and edges): any mesh, no lab's.
+                assert_eq!(lesson.mesh_for_step(Some(i + 1)), lesson.default_mesh());
+                assert_eq!(step.lab_mesh, None);
+                checked += 1;
+                continue;
+            }
             assert!(mesh.starts_with("builtin:"), "{mesh}");
             geolab::mesh::load_mesh(mesh).unwrap();
             assert_eq!(lesson.mesh_for_step(Some(i + 1)), mesh);

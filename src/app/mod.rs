@@ -497,7 +497,10 @@ impl GeolabApp {
                 // once the mesh is in.
                 let step = self.book.texts[self.book.current].steps.get(index);
                 match step.and_then(|s| s.mesh.clone()) {
-                    Some(mesh) if !step.is_some_and(|s| s.is_for_mesh(&self.meshes.spec)) => {
+                    Some(mesh)
+                        if mesh != crate::lessons::Step::ANY_MESH
+                            && !step.is_some_and(|s| s.is_for_mesh(&self.meshes.spec)) =>
+                    {
                         self.launching = false;
                         self.load_mesh(ctx, mesh);
                     }

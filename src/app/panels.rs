@@ -384,6 +384,11 @@ impl GeolabApp {
         let (Some(own), lab) = (step.mesh.clone(), step.lab_mesh.clone()) else {
             return;
         };
+        if step.any_mesh() {
+            ui.label(RichText::new("Its figures do not depend on the mesh on screen").weak());
+            ui.add_space(4.0);
+            return;
+        }
         let current = self.meshes.spec.clone();
         let on_screen = if current == own { " (on screen)" } else { "" };
         ui.label(RichText::new(format!("Figures for {own}{on_screen}")).weak());

@@ -275,7 +275,9 @@ fn run_command(command: Option<Command>) -> CliResult {
                 if !step.preset.is_empty() {
                     println!("(preset: {})", step.preset.join(" "));
                 }
-                if let Some(mesh) = &step.mesh {
+                if step.any_mesh() {
+                    println!("(any mesh: the step brings its own data)");
+                } else if let Some(mesh) = &step.mesh {
                     match &step.lab_mesh {
                         Some(lab) => println!("(mesh: {mesh}; the lab's figures: {lab})"),
                         None => println!("(mesh: {mesh})"),

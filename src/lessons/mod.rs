@@ -168,6 +168,7 @@ pub trait Lesson: Send + Sync {
         step.and_then(|s| s.checked_sub(1))
             .and_then(|i| self.text().steps.into_iter().nth(i))
             .and_then(|s| s.mesh)
+            .filter(|m| m != Step::ANY_MESH)
             .unwrap_or_else(|| self.default_mesh().to_owned())
     }
 

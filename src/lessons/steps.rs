@@ -14,7 +14,9 @@
 //! figures are for (a shipped `builtin:` mesh, so a fresh install shows what the text
 //! says), and `lab_mesh=FILE` the lab's mesh whose figures the text quotes beside them
 //! (a file name looked up in the mesh folder, e.g. `armadillo_low_low.obj`). A third,
-//! `plot=SERIES`, names the series whose plot the step's text is about.
+//! `plot=SERIES`, names the series whose plot the step's text is about. `mesh=any` says
+//! that the step's figures do not depend on the mesh (it brings its own data): the
+//! mesh on screen stays.
 
 /// One step of a lesson.
 #[derive(Debug, Clone, PartialEq)]
@@ -35,10 +37,18 @@ pub struct Step {
 }
 
 impl Step {
+    /// The `mesh=` value of a step whose figures do not depend on the mesh.
+    pub const ANY_MESH: &'static str = "any";
+
+    /// Whether the step's figures hold for any mesh (`mesh=any`).
+    pub fn any_mesh(&self) -> bool {
+        self.mesh.as_deref() == Some(Self::ANY_MESH)
+    }
+
     /// Whether `spec` (a `builtin:` name or a path) is one of the meshes this step's
     /// figures are for: its own mesh, or a file named as its lab mesh.
     pub fn is_for_mesh(&self, spec: &str) -> bool {
-        if self.mesh.as_deref() == Some(spec) {
+        if self.any_mesh() || self.mesh.as_deref() == Some(spec) {
             return true;
         }
         let file_name = std::path::Path::new(spec)
