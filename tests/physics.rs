@@ -453,4 +453,21 @@ fn bad_scenarios_name_the_line_and_key() {
         .unwrap_err()
         .to_string();
     assert!(e.contains("none.toml"), "{e}");
+    // A folder, a binary file and a huge file are refused before parsing.
+    let e = Scenario::load(&dir.path().to_string_lossy())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("folder"), "{e}");
+    let binary = dir.path().join("binary.toml");
+    std::fs::write(&binary, b"motion = \"rigid\"\n\0\0\0").unwrap();
+    let e = Scenario::load(&binary.to_string_lossy())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("binary.toml") && e.contains("line 2"), "{e}");
+    let huge = dir.path().join("huge.toml");
+    std::fs::write(&huge, "# a comment line that repeats\n".repeat(40_000)).unwrap();
+    let e = Scenario::load(&huge.to_string_lossy())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("1 MiB"), "{e}");
 }
