@@ -177,6 +177,7 @@ pub(crate) fn describe_smoothing(
             .push(per_iteration(name, "spread", f).with_log_y());
     }
     outcome.metric("spread_major_final", last.spreads[0], "units");
+    outcome.metric("spread_middle_final", last.spreads[1], "units");
     outcome.metric("spread_minor_final", last.spreads[2], "units");
 
     if let Some(i) = run.positions.iter().position(|p| !p.is_finite()) {
