@@ -42,7 +42,7 @@ pub enum Command {
     },
     /// Print a lesson's text with its numbered steps and their presets.
     Text {
-        /// Lesson id (`a1`, `a2`, `a3`).
+        /// Lesson id (`geolab list`).
         lesson: String,
     },
     /// Print the health report of a mesh.
