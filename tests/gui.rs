@@ -643,3 +643,36 @@ fn the_collision_timeline_ends_at_the_time_of_impact() {
     assert_eq!(h.state().viewport().time_secs, toi);
     assert!(!h.state().viewport().playing);
 }
+
+/// A text parameter (B3's body 1 mesh) is edited as a line and applied on Enter: the
+/// run then uses it.
+#[test]
+fn a_text_parameter_applies_on_enter() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("b3".into()),
+        ..Default::default()
+    });
+    assert_eq!(h.state().params().text("body1"), "builtin:skittle");
+    let field = "body 1 mesh";
+    h.get_by_role_and_label(Role::TextInput, field).focus();
+    h.step();
+    h.key_press_modifiers(egui::Modifiers::COMMAND, egui::Key::A);
+    h.step();
+    h.get_by_role_and_label(Role::TextInput, field)
+        .type_text("builtin:cube");
+    h.step();
+    // Not applied while typing.
+    assert_eq!(h.state().params().text("body1"), "builtin:skittle");
+    h.key_press(egui::Key::Enter);
+    h.step();
+    assert_eq!(h.state().params().text("body1"), "builtin:cube");
+    wait_until(&mut h, "the run on the cube", |app| {
+        !app.is_busy()
+            && app.outcome().is_some_and(|o| {
+                o.scene
+                    .meshes
+                    .first()
+                    .is_some_and(|m| m.name.contains("builtin:cube"))
+            })
+    });
+}
