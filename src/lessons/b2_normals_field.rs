@@ -181,7 +181,11 @@ impl Lesson for NormalsField {
             .collect();
         let mut scalars = VertexScalars {
             id: "angle_deg",
-            name: format!("angle {} vs {} (°)", wa.id(), wb.id()),
+            name: format!(
+                "angle between the {}- and {}-weighted normals (°)",
+                wa.id(),
+                wb.id()
+            ),
             values: angles.clone(),
             is_signed: false,
         };
