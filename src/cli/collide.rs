@@ -78,13 +78,19 @@ fn option_vector(v: Option<DVec3>) -> Value {
     v.map_or(Value::Null, vector)
 }
 
-/// The scenario with the command line's overrides, and its bodies.
-fn prepare(args: &CollideArgs) -> Result<(Scenario, [Body; 2]), Failure> {
-    let mut scenario = Scenario::load(&args.scene).map_err(|e| Failure::Input(e.into()))?;
-    if let Some(m) = &args.motion {
+/// Scenario `scene`, with `--motion` if given.
+fn load_scenario(scene: &str, motion: Option<&str>) -> Result<Scenario, Failure> {
+    let mut scenario = Scenario::load(scene).map_err(|e| Failure::Input(e.into()))?;
+    if let Some(m) = motion {
         scenario.motion = MotionModel::from_id(m)
             .ok_or_else(|| Failure::Input(anyhow!("--motion {m}: use rigid or lab-euler")))?;
     }
+    Ok(scenario)
+}
+
+/// The scenario with the command line's overrides, and its bodies.
+fn prepare(args: &CollideArgs) -> Result<(Scenario, [Body; 2]), Failure> {
+    let mut scenario = load_scenario(&args.scene, args.motion.as_deref())?;
     if let Some(dt) = positive("dt", args.dt)? {
         scenario.dt = Some(dt);
     }
@@ -108,14 +114,6 @@ struct Timed {
 }
 
 fn search(bodies: &[Body; 2], proxy: ProxyKind, settings: &ToiSettings) -> Result<Timed, Failure> {
-    if proxy == ProxyKind::Mesh
-        && let Some(why) = &bodies[0].solid_problem
-    {
-        return Err(Failure::Input(anyhow!(
-            "body 1 ({}) cannot be its own proxy: {why}; use --proxy sphere, aabb or obb, or repair the mesh",
-            bodies[0].mesh_name
-        )));
-    }
     let start = Instant::now();
     let query = Query::new(&bodies[0], &bodies[1], proxy).map_err(|e| Failure::Input(e.into()))?;
     let build_secs = start.elapsed().as_secs_f64();
@@ -371,26 +369,22 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
             scenario.restitution, r.impulse, r.force, scenario.contact_duration
         );
         let v = |x: DVec3| format!("({:.6}, {:.6}, {:.6})", x.x, x.y, x.z);
-        println!(
-            "  body 1 velocity {} → {}",
-            v(r.before_1.velocity),
-            v(r.after_1.velocity)
-        );
-        println!(
-            "  body 2 velocity {} → {}",
-            v(r.before_2.velocity),
-            v(r.after_2.velocity)
-        );
-        println!(
-            "  momentum {} → {}",
-            v(r.ledger_before.momentum),
-            v(r.ledger_after.momentum)
-        );
-        println!(
-            "  angular momentum {} → {}",
-            v(r.ledger_before.angular_momentum),
-            v(r.ledger_after.angular_momentum)
-        );
+        for (what, before, after) in [
+            ("body 1 velocity", r.before_1.velocity, r.after_1.velocity),
+            ("body 2 velocity", r.before_2.velocity, r.after_2.velocity),
+            (
+                "momentum",
+                r.ledger_before.momentum,
+                r.ledger_after.momentum,
+            ),
+            (
+                "angular momentum",
+                r.ledger_before.angular_momentum,
+                r.ledger_after.angular_momentum,
+            ),
+        ] {
+            println!("  {what} {} → {}", v(before), v(after));
+        }
         println!(
             "  kinetic energy {:.9e} → {:.9e}",
             r.ledger_before.energy, r.ledger_after.energy
@@ -417,11 +411,7 @@ pub(crate) fn bench_collide(
             "--repeats must be from 1 to 10000, got {repeats}"
         )));
     }
-    let mut scenario = Scenario::load(scene).map_err(|e| Failure::Input(e.into()))?;
-    if let Some(m) = motion {
-        scenario.motion = MotionModel::from_id(m)
-            .ok_or_else(|| Failure::Input(anyhow!("--motion {m}: use rigid or lab-euler")))?;
-    }
+    let scenario = load_scenario(scene, motion)?;
     let build = |()| scenario.build(meshes).map_err(|e| Failure::Input(e.into()));
     let bodies = build(())?;
     let vertices = bodies[1].mesh.vertex_count();
@@ -440,12 +430,6 @@ pub(crate) fn bench_collide(
         })
         .collect();
     rows.push(BenchRow::from_samples("mass_properties_2", vertices, mass));
-    if let Some(why) = &bodies[0].solid_problem {
-        return Err(Failure::Input(anyhow!(
-            "body 1 ({}) cannot be its own proxy: {why}",
-            bodies[0].mesh_name
-        )));
-    }
     let query = Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh)
         .map_err(|e| Failure::Input(e.into()))?;
     for (name, method) in [("toi_ca", ToiMethod::Ca), ("toi_sdf", ToiMethod::Sdf)] {

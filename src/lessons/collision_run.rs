@@ -8,8 +8,8 @@ use std::time::Instant;
 use crate::math::{DMat4, DQuat, DVec3};
 use crate::mesh::{TriMesh, load_mesh};
 use crate::physics::{
-    Body, BodyMotion, Impact, MotionModel, ProxyKind, Query, Scenario, ToiMethod, ToiSettings,
-    default_settings,
+    Body, BodyMotion, Impact, MotionModel, Proxy, ProxyKind, Query, Scenario, ToiMethod,
+    ToiSettings, default_settings,
 };
 
 use super::{
@@ -158,14 +158,6 @@ pub(super) fn search(
     method: ToiMethod,
     progress: &Progress,
 ) -> Result<Search, LessonError> {
-    if proxy == ProxyKind::Mesh
-        && let Some(why) = &b.bodies[0].solid_problem
-    {
-        return Err(LessonError::Physics(format!(
-            "body 1 ({}) cannot be its own proxy: {why}; choose the sphere, aabb or obb proxy",
-            b.bodies[0].mesh_name
-        )));
-    }
     let settings = default_settings(&b.scenario, &b.bodies, method);
     let start = Instant::now();
     let stop = || progress.is_cancelled();
@@ -309,13 +301,9 @@ pub(super) fn scene(
     let end = after.as_ref().map_or(toi, |(t, _)| *t);
     let mut tracks = Vec::new();
     for (k, body) in b.bodies.iter().enumerate() {
-        let mut keys = keys(&body.motion, 0.0, toi, 240);
+        let mut track_keys = keys(&body.motion, 0.0, toi, 240);
         if let Some((t_end, motions)) = &after {
-            keys.extend(
-                self::keys(&motions[k], toi, *t_end, 120)
-                    .into_iter()
-                    .skip(1),
-            );
+            track_keys.extend(keys(&motions[k], toi, *t_end, 120).into_iter().skip(1));
         }
         // Placed at the contact: the view frames the bodies there.
         let at = pose_key(toi, &body.motion);
@@ -327,7 +315,10 @@ pub(super) fn scene(
             color: (k == 0).then_some([0.93, 0.55, 0.25]),
             world_from_body: DMat4::from_rotation_translation(at.rotation, at.translation),
         });
-        tracks.push(Track { mesh: k, keys });
+        tracks.push(Track {
+            mesh: k,
+            keys: track_keys,
+        });
     }
     let mut marks = Vec::new();
     if let Some(t) = i.toi {
@@ -340,10 +331,10 @@ pub(super) fn scene(
         marks,
     });
     // Body 1's proxy at the contact (or at the horizon).
-    let query = Query::new(&b.bodies[0], &b.bodies[1], i.proxy);
+    // (The proxy alone: a whole query would also build both bodies' sign data.)
     if i.proxy != ProxyKind::Mesh
-        && let Ok(q) = query
-        && let Ok(mesh) = q.proxy.world_mesh(&b.bodies[0], toi)
+        && let Ok(proxy) = Proxy::new(i.proxy, &b.bodies[0])
+        && let Ok(mesh) = proxy.world_mesh(&b.bodies[0], toi)
     {
         outcome.scene.lines.push(LineSet {
             name: format!("proxy ({}) at t = {toi:.4} s", i.proxy.id()),

@@ -19,7 +19,7 @@ pub use mass::{
     MassProperties, mass_properties, mass_properties_unchecked, point_mass_inertia, solid_problem,
 };
 pub use motion::{BodyMotion, MotionModel, Pose, euler_xyz};
-pub use proxy::{BoxShape, Proxy, ProxyKind, body_signed_distance, principal_box};
+pub use proxy::{BoxShape, PlacedProxy, Proxy, ProxyKind, body_signed_distance, principal_box};
 pub use response::{BodyState, Ledger, Response, motions_after, respond};
 pub use scenario::{BUILTIN_SCENARIOS, BodySpec, Scenario, ScenarioError};
 pub use toi::{

@@ -224,32 +224,20 @@ impl Proxy {
         BoxShape::from_aabb(&b)
     }
 
-    /// Signed distance from world point `p` to the proxy at `t` (negative inside)
-    /// and the closest world point of its surface. The mesh proxy uses body 1's tree
-    /// and its pseudonormal sign (`signer`).
-    pub fn signed_distance(
-        &self,
-        body1: &Body,
-        signer: &crate::sdf::Signer<'_>,
-        p: DVec3,
-        t: f64,
-    ) -> (f64, DVec3) {
+    /// The proxy placed at time `t`: body 1's pose (and, for the AABB, the box of
+    /// the moving vertices) computed once, for the many points a vertex test asks.
+    pub fn placed<'p>(&'p self, body1: &'p Body, t: f64) -> PlacedProxy<'p> {
         let pose = body1.pose(t);
-        match self {
-            Self::Sphere { center, radius } => {
-                let c = pose.apply(*center);
-                let d = p - c;
-                let len = d.length();
-                let dir = if len > 0.0 { d / len } else { DVec3::X };
-                (len - radius, c + dir * *radius)
-            }
-            Self::Aabb => Self::world_aabb(body1, t).signed_distance(p),
-            Self::Obb { shape, .. } => {
-                let (d, q) = shape.signed_distance(pose.inverse().apply(p));
-                (d, pose.apply(q))
-            }
-            Self::Mesh => body_signed_distance(body1, signer, &pose, p),
-        }
+        let shape = match self {
+            Self::Sphere { center, radius } => Placed::Sphere {
+                center: pose.apply(*center),
+                radius: *radius,
+            },
+            Self::Aabb => Placed::WorldBox(Self::world_aabb(body1, t)),
+            Self::Obb { shape, .. } => Placed::BodyBox(shape),
+            Self::Mesh => Placed::Mesh,
+        };
+        PlacedProxy { body1, pose, shape }
     }
 
     /// The proxy's own corner points in world coordinates at `t` (the points the
@@ -286,6 +274,49 @@ impl Proxy {
             Self::Aabb => Self::world_aabb(body1, t).mesh(),
             Self::Obb { shape, .. } => placed(shape.mesh()?, &pose),
             Self::Mesh => placed((*body1.mesh).clone(), &pose),
+        }
+    }
+}
+
+/// A proxy at one time ([`Proxy::placed`]).
+#[derive(Debug)]
+pub struct PlacedProxy<'p> {
+    body1: &'p Body,
+    pose: Pose,
+    shape: Placed<'p>,
+}
+
+/// What a placed proxy tests against.
+#[derive(Debug)]
+enum Placed<'p> {
+    /// The world sphere.
+    Sphere { center: DVec3, radius: f64 },
+    /// The world box of the moving vertices.
+    WorldBox(BoxShape),
+    /// A box fixed in the body frame.
+    BodyBox(&'p BoxShape),
+    /// Body 1's mesh.
+    Mesh,
+}
+
+impl PlacedProxy<'_> {
+    /// Signed distance from world point `p` to the proxy (negative inside) and the
+    /// closest world point of its surface. The mesh proxy uses body 1's tree and its
+    /// pseudonormal sign (`signer`).
+    pub fn signed_distance(&self, signer: &crate::sdf::Signer<'_>, p: DVec3) -> (f64, DVec3) {
+        match &self.shape {
+            Placed::Sphere { center, radius } => {
+                let d = p - *center;
+                let len = d.length();
+                let dir = if len > 0.0 { d / len } else { DVec3::X };
+                (len - radius, *center + dir * *radius)
+            }
+            Placed::WorldBox(shape) => shape.signed_distance(p),
+            Placed::BodyBox(shape) => {
+                let (d, q) = shape.signed_distance(self.pose.inverse().apply(p));
+                (d, self.pose.apply(q))
+            }
+            Placed::Mesh => body_signed_distance(self.body1, signer, &self.pose, p),
         }
     }
 }

@@ -124,6 +124,17 @@ pub enum ToiError {
     /// Invalid settings.
     #[error("{0}")]
     Settings(String),
+    /// Body 1 is not a solid, so it cannot be its own proxy (its SDF sign and its
+    /// mass mean nothing).
+    #[error(
+        "body 1 ({mesh}) cannot be its own proxy: {why}; use the sphere, aabb or obb proxy, or repair the mesh"
+    )]
+    NotSolid {
+        /// Body 1's mesh.
+        mesh: String,
+        /// Why it is not a solid.
+        why: String,
+    },
     /// Stopped by the caller's stop test ([`Query::with_stop`]).
     #[error("cancelled")]
     Cancelled,
@@ -268,8 +279,17 @@ impl std::fmt::Debug for Query<'_> {
 }
 
 impl<'a> Query<'a> {
-    /// Prepares a query (builds the proxy and the sign helpers).
+    /// Prepares a query (builds the proxy and the sign helpers). The mesh proxy needs
+    /// body 1 to be a solid ([`ToiError::NotSolid`]).
     pub fn new(body1: &'a Body, body2: &'a Body, proxy: ProxyKind) -> Result<Self, ToiError> {
+        if proxy == ProxyKind::Mesh
+            && let Some(why) = &body1.solid_problem
+        {
+            return Err(ToiError::NotSolid {
+                mesh: body1.mesh_name.clone(),
+                why: why.clone(),
+            });
+        }
         Ok(Self {
             body1,
             body2,
@@ -370,8 +390,9 @@ impl<'a> Query<'a> {
                 best = (d, p, n.try_normalize().unwrap_or(DVec3::X));
             }
         }
+        let placed = self.proxy.placed(self.body1, t);
         for p in self.body2.world_vertices(t) {
-            let (d, q) = self.proxy.signed_distance(self.body1, &self.signer1, p, t);
+            let (d, q) = placed.signed_distance(&self.signer1, p);
             if d < best.0 {
                 // A body-2 point: from body 1 towards it is from q to p outside.
                 let n = if d >= 0.0 { p - q } else { q - p };
