@@ -14,7 +14,7 @@
 //! | [`geometry`] | math, mesh |
 //! | [`spatial`] | math, mesh, primitives |
 //! | [`sdf`] | math, mesh, primitives, spatial |
-//! | physics, neural (lessons B3–B5) | the layers above, up to sdf |
+//! | [`physics`], [`neural`] (lessons B3–B5) | the layers above, up to sdf |
 //! | [`lessons`] | every layer above |
 //! | [`report`] | math, mesh, lessons |
 //! | [`app`] | math, mesh, lessons, report (no algorithm layer: no lesson is named there) |
@@ -31,6 +31,7 @@ pub mod geometry;
 pub mod lessons;
 pub mod math;
 pub mod mesh;
+pub mod neural;
 pub mod physics;
 pub mod primitives;
 pub mod report;
@@ -38,3 +39,9 @@ pub mod sdf;
 pub mod spatial;
 
 pub use atomic::{OutputKind, output_kind, write_atomic};
+
+// candle allocates a tensor per op: with mimalloc a SIREN training step is 2–3× faster
+// than with the system allocator (../shared/RECIPES.md). Every binary linking geolab
+// (the CLI, the tests, the benches) gets it.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

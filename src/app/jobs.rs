@@ -46,6 +46,8 @@ struct Running<T> {
     cancel: Arc<AtomicBool>,
     stop: Arc<AtomicBool>,
     progress: Arc<Mutex<(f64, String)>>,
+    /// The latest intermediate outcome the job published, not yet taken.
+    latest: Arc<Mutex<Option<Outcome>>>,
     receiver: Receiver<T>,
 }
 
@@ -81,6 +83,8 @@ impl<T: Send + 'static> JobSlot<T> {
         let (sender, receiver) = channel();
         let repaint = Arc::new(repaint);
         let (state, wake) = (Arc::clone(&progress_state), Arc::clone(&repaint));
+        let latest = Arc::new(Mutex::new(None));
+        let (slot, wake_too) = (Arc::clone(&latest), Arc::clone(&repaint));
         let progress = Progress::new(
             Arc::clone(&cancel),
             Arc::new(move |fraction, message: &str| {
@@ -90,7 +94,14 @@ impl<T: Send + 'static> JobSlot<T> {
                 wake();
             }),
         )
-        .with_stop(Arc::clone(&stop));
+        .with_stop(Arc::clone(&stop))
+        .with_publish(Arc::new(move |outcome| {
+            // Only the newest matters: one the UI has not taken yet is replaced.
+            if let Ok(mut s) = slot.lock() {
+                *s = Some(outcome);
+            }
+            wake_too();
+        }));
         std::thread::Builder::new()
             .name(format!("geolab-{}-{}", self.name, self.counter))
             .spawn(move || {
@@ -103,6 +114,7 @@ impl<T: Send + 'static> JobSlot<T> {
             cancel,
             stop,
             progress: progress_state,
+            latest,
             receiver,
         });
         Ok(())
@@ -132,6 +144,11 @@ impl<T: Send + 'static> JobSlot<T> {
     pub fn progress(&self) -> Option<(f64, String)> {
         let r = self.running.as_ref()?;
         r.progress.lock().ok().map(|p| p.clone())
+    }
+
+    /// The newest intermediate outcome the running job published since the last call.
+    pub fn take_intermediate(&self) -> Option<Outcome> {
+        self.running.as_ref()?.latest.lock().ok()?.take()
     }
 
     /// The result, once the job has finished; `Err` when its thread died without one

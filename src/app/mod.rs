@@ -154,6 +154,12 @@ struct Runs {
     last_secs: Vec<(String, f64)>,
     /// Counts the runs shown (a new one resets the plots' view).
     generation: u64,
+    /// What the running job computes from, to show its intermediate outcomes (a
+    /// model being trained) as runs of their own.
+    job_inputs: Option<(Arc<dyn Lesson>, Inputs, Params)>,
+    /// A display parameter changed while a run that can stop was going on: re-draw
+    /// once it has finished, instead of cancelling it (training is not thrown away).
+    redraw_after: bool,
 }
 
 /// The plot panel's choices: which series, and whether the view is pinned.
@@ -177,6 +183,8 @@ impl Runs {
             held: None,
             last_secs: Vec::new(),
             generation: 0,
+            job_inputs: None,
+            redraw_after: false,
         }
     }
 
@@ -403,6 +411,11 @@ impl GeolabApp {
             .and_then(|s| s.outcome.state.clone());
         inputs.redraw_only = redraw_only && inputs.previous.is_some();
         let params = self.book.params[self.book.current].clone();
+        let mut shown_inputs = inputs.clone();
+        shown_inputs.previous = None;
+        shown_inputs.redraw_only = false;
+        self.runs.job_inputs = Some((Arc::clone(&lesson), shown_inputs, params.clone()));
+        self.runs.redraw_after = false;
         let ctx = ctx.clone();
         let started = self.runs.slot.start(
             move || ctx.request_repaint(),
@@ -416,6 +429,11 @@ impl GeolabApp {
     /// Marks the parameters as changed: re-run after [`DEBOUNCE`] if auto-run is on, or
     /// at once when only display parameters changed (the lesson re-draws from its state).
     fn params_changed(&mut self, ctx: &egui::Context, display_only: bool) {
+        // A display change during a run that can stop (training) waits for its end.
+        if display_only && self.runs.slot.is_running() && self.book.lesson().can_stop() {
+            self.runs.redraw_after = true;
+            return;
+        }
         // The running job computes with stale parameters: stop it now. A probe answers
         // for the sample it was asked of, which may have moved.
         self.runs.slot.cancel();
@@ -575,6 +593,25 @@ impl GeolabApp {
             }
             None => {}
         }
+        // A long run's intermediate outcome is shown as a run of its own (marked
+        // partial) while the job goes on; the plots follow it.
+        if let Some(outcome) = self.runs.slot.take_intermediate()
+            && let Some((lesson, inputs, params)) = &self.runs.job_inputs
+        {
+            self.viewport.set_scene(&outcome.scene, self.fit_on_next_scene);
+            self.fit_on_next_scene = false;
+            self.runs.shown = Some(ShownRun {
+                lesson: Arc::clone(lesson),
+                inputs: inputs.clone(),
+                params: params.clone(),
+                outcome,
+                repeat_timings: Vec::new(),
+                elapsed_secs: 0.0,
+                run_secs: 0.0,
+                partial_time: true,
+            });
+            self.runs.generation += 1;
+        }
         match self.runs.slot.poll() {
             Some(Ok(Ok(run))) => {
                 self.runs.error = None;
@@ -592,6 +629,9 @@ impl GeolabApp {
                 }
                 self.runs.shown = Some(run);
                 self.runs.generation += 1;
+                if std::mem::take(&mut self.runs.redraw_after) {
+                    self.start_redraw(ctx);
+                }
             }
             Some(Ok(Err(LessonError::Cancelled))) => {}
             Some(Ok(Err(e))) => {

@@ -523,13 +523,31 @@ impl GeolabApp {
                 }
             });
         }
+        // Companion curves share the x of the main one, transformed the same way.
+        let companions: Vec<(&str, Vec<[f64; 2]>)> = series
+            .companions
+            .iter()
+            .map(|(label, ys)| {
+                let pts = series
+                    .points
+                    .iter()
+                    .zip(ys)
+                    .filter(|(_, y)| y.is_finite() && (!series.log_y || **y > 0.0))
+                    .map(|(p, &y)| [p[0], if series.log_y { y.log10() } else { y }])
+                    .collect();
+                (*label, pts)
+            })
+            .collect();
         plot.show(ui, |plot| {
-            let data = PlotPoints::from(points);
-            match series.style {
-                SeriesStyle::Points => {
-                    plot.points(Points::new(series.y_label, data).radius(3.0));
+            let curves = std::iter::once((series.y_label, points)).chain(companions);
+            for (label, pts) in curves {
+                let data = PlotPoints::from(pts);
+                match series.style {
+                    SeriesStyle::Points => {
+                        plot.points(Points::new(label, data).radius(3.0));
+                    }
+                    SeriesStyle::Line => plot.line(Line::new(label, data).width(2.0)),
                 }
-                SeriesStyle::Line => plot.line(Line::new(series.y_label, data).width(2.0)),
             }
             for marker in &series.markers {
                 plot.vline(

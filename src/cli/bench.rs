@@ -37,6 +37,9 @@ pub enum BenchCommand {
     /// Every distance method × sign method on one query set: median and min–max time,
     /// and the largest difference from bvh + pseudonormal.
     Sdf(super::sdf::BenchSdfArgs),
+    /// One SIREN training step and inference, on the PyTorch peer's data (a sphere of
+    /// radius 0.5 and uniform points in [−1, 1]³; no mesh needed).
+    Siren(super::siren::BenchSirenArgs),
     /// Time of impact by conservative advancement and the lab's SDF step (the mesh
     /// proxy), the bodies' build, and body 2's mass properties.
     Collide {
@@ -155,6 +158,7 @@ pub fn bench_csv(rows: &[BenchRow]) -> String {
 pub(crate) fn bench(command: &BenchCommand) -> CliResult {
     match command {
         BenchCommand::Sdf(args) => super::sdf::bench_sdf(args),
+        BenchCommand::Siren(args) => super::siren::bench_siren(args),
         BenchCommand::Collide {
             scene,
             mesh1,

@@ -1,4 +1,5 @@
-//! The command line: `list`, `meshes`, `text`, `info`, `run`, `sweep`, `bench`.
+//! The command line: `list`, `meshes`, `text`, `info`, `run`, `sweep`, `sdf`, `collide`,
+//! `siren`, `bench`.
 //! Exit status 0 on success, 2 for bad usage or bad input, 1 when an output could not
 //! be written; messages go to stderr.
 
@@ -6,6 +7,7 @@ mod bench;
 mod collide;
 mod interrupt;
 mod sdf;
+mod siren;
 mod sweep;
 
 use std::path::PathBuf;
@@ -61,6 +63,9 @@ pub enum Command {
     Sweep(sweep::SweepArgs),
     /// Time of impact of two moving bodies (and the response, the lab's table).
     Collide(collide::CollideArgs),
+    /// Train a neural signed distance field (SIREN) on a mesh.
+    #[command(subcommand)]
+    Siren(siren::SirenCommand),
     /// Time the algorithms (CSV: operation,vertices,repeats,median_secs,min_secs,max_secs).
     #[command(subcommand)]
     Bench(bench::BenchCommand),
@@ -291,6 +296,7 @@ fn run_command(command: Option<Command>) -> CliResult {
         Command::Collide(args) => collide::collide_command(&args),
         Command::Run(args) => run(&args),
         Command::Sdf(args) => sdf::sdf_command(&args),
+        Command::Siren(command) => siren::siren_command(&command),
         Command::Sweep(args) => sweep::sweep(&args),
         Command::Bench(command) => bench::bench(&command),
     }

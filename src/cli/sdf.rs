@@ -31,9 +31,13 @@ pub struct SdfArgs {
     /// Grow the mesh's box by this fraction of its diagonal on every side.
     #[arg(long, default_value_t = 0.1)]
     pub margin: f64,
-    /// brute, kdtree (nearest vertex: the lab's method) or bvh.
+    /// brute, kdtree (nearest vertex: the lab's method), bvh, or siren (a trained
+    /// network: give --model).
     #[arg(long, default_value = "bvh")]
     pub method: String,
+    /// The trained SIREN for `--method siren` (`geolab siren train … --out FILE`).
+    #[arg(long, value_name = "MODEL.safetensors")]
+    pub model: Option<PathBuf>,
     /// none, parity, vote, pseudonormal, winding or fast-winding.
     #[arg(long, default_value = "pseudonormal")]
     pub sign: String,
@@ -49,7 +53,8 @@ pub struct SdfArgs {
 }
 
 pub(crate) fn parse_method(id: &str) -> anyhow::Result<SdfMethod> {
-    SdfMethod::from_id(id).ok_or_else(|| anyhow!("unknown method `{id}`; use brute, kdtree or bvh"))
+    SdfMethod::from_id(id)
+        .ok_or_else(|| anyhow!("unknown method `{id}`; use brute, kdtree, bvh or siren (with --model)"))
 }
 
 pub(crate) fn parse_sign(id: &str) -> anyhow::Result<Sign> {
@@ -171,6 +176,12 @@ fn write_samples(
 }
 
 pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
+    if args.method == "siren" {
+        return siren_sdf(args);
+    }
+    if args.model.is_some() {
+        return Err(anyhow!("--model is for --method siren; --method {} computes exact distances", args.method).into());
+    }
     let method = parse_method(&args.method)?;
     let sign = parse_sign(&args.sign)?;
     let output = super::check_output(&args.out)?;
@@ -251,6 +262,62 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
     Ok(())
 }
 
+/// `geolab sdf --method siren --model FILE`: the network's distances, with the CSV
+/// of the exact methods (`closest_*` and `index` empty, `feature` `none`).
+fn siren_sdf(args: &SdfArgs) -> CliResult {
+    let Some(model_path) = &args.model else {
+        return Err(anyhow!("--method siren needs --model MODEL.safetensors (make one with `geolab siren train MESH --out MODEL.safetensors`)").into());
+    };
+    if args.sign != "pseudonormal" {
+        eprintln!("note: --sign is ignored by --method siren: the network's distances carry their own sign");
+    }
+    let output = super::check_output(&args.out)?;
+    let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
+    let q = queries(args, &mesh)?;
+    let start = std::time::Instant::now();
+    let model = super::siren::load_model_for(model_path, &mesh, &args.mesh)?;
+    let load_secs = start.elapsed().as_secs_f64();
+    let start = std::time::Instant::now();
+    let distances = with_threads(args.threads, || model.try_distances(&q))?.map_err(anyhow::Error::from)?;
+    let eval_secs = start.elapsed().as_secs_f64();
+    write_atomic(&args.out, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record(["x", "y", "z", "sdf", "closest_x", "closest_y", "closest_z", "feature", "index"])?;
+        for (p, d) in q.iter().zip(&distances) {
+            csv.write_record([p.x.to_string(), p.y.to_string(), p.z.to_string(), d.to_string(), String::new(), String::new(), String::new(), "none".into(), String::new()])?;
+        }
+        csv.flush()
+    })
+    .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", super::shown_path(&args.out))))?;
+    let summary = if args.json {
+        let report = serde_json::json!({
+            "build_secs": load_secs,
+            "distance_secs": eval_secs,
+            "sign_secs": 0.0,
+            "total_secs": load_secs + eval_secs,
+            "queries": q.len(),
+            "queries_per_sec": q.len() as f64 / eval_secs.max(1e-12),
+        });
+        serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.into()))?
+    } else {
+        format!(
+            "{} queries on {} by the SIREN {}: load {:.4} s, evaluation {:.4} s",
+            q.len(),
+            args.mesh,
+            model_path.display(),
+            load_secs,
+            eval_secs
+        )
+    };
+    if output == crate::OutputKind::Stdout {
+        eprintln!("{summary}");
+    } else {
+        println!("{summary}");
+        eprintln!("wrote {} to {}", super::count_of(q.len(), "row"), super::shown_path(&args.out));
+    }
+    Ok(())
+}
+
 /// `geolab bench sdf`.
 #[derive(Debug, clap::Args)]
 pub struct BenchSdfArgs {
@@ -263,9 +330,12 @@ pub struct BenchSdfArgs {
     /// (default: uniform in the box grown by 10 %).
     #[arg(long, value_name = "BAND")]
     pub near: Option<f64>,
-    /// Comma-separated methods.
+    /// Comma-separated methods (brute, kdtree, bvh; siren with --model).
     #[arg(long, default_value = "bvh,kdtree")]
     pub methods: String,
+    /// The trained SIREN timed as method `siren` (its row's sign is `network`).
+    #[arg(long, value_name = "MODEL.safetensors")]
+    pub model: Option<PathBuf>,
     /// Comma-separated signs.
     #[arg(long, default_value = "none,pseudonormal,fast-winding")]
     pub signs: String,
@@ -292,9 +362,19 @@ pub fn bench_queries(mesh: &TriMesh, n: usize, near: Option<f64>) -> Vec<DVec3> 
 }
 
 pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
+    let with_siren = args.methods.split(',').any(|m| m.trim() == "siren");
+    if with_siren != args.model.is_some() {
+        return Err(anyhow!(if with_siren {
+            "--methods names siren: give the trained model with --model MODEL.safetensors"
+        } else {
+            "--model is timed only when --methods names siren (e.g. --methods bvh,siren)"
+        })
+        .into());
+    }
     let methods = args
         .methods
         .split(',')
+        .filter(|m| m.trim() != "siren")
         .map(|m| parse_method(m.trim()))
         .collect::<anyhow::Result<Vec<_>>>()?;
     let signs = args
@@ -378,6 +458,32 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
             eprint!("{line}");
             text.push_str(&line);
         }
+    }
+    if let Some(path) = &args.model {
+        let start = std::time::Instant::now();
+        let model = super::siren::load_model_for(path, &mesh, &args.mesh)?;
+        let build = start.elapsed().as_secs_f64();
+        let mut times = Vec::with_capacity(args.repeats);
+        let mut last = Vec::new();
+        for _ in 0..args.repeats {
+            let start = std::time::Instant::now();
+            last = with_threads(args.threads, || model.try_distances(&q))?.map_err(anyhow::Error::from)?;
+            times.push(start.elapsed().as_secs_f64());
+        }
+        times.sort_by(f64::total_cmp);
+        let median = times[times.len() / 2];
+        let diff = last.iter().zip(&reference).map(|(a, b)| (a - b.sdf).abs()).fold(0.0, f64::max);
+        let line = format!(
+            "siren,network,{},{},{build:e},{median:e},{:e},{:e},{:.0},{diff:e},{:e}\n",
+            q.len(),
+            args.repeats,
+            times[0],
+            times[times.len() - 1],
+            q.len() as f64 / median.max(1e-12),
+            diff / diag.max(f64::MIN_POSITIVE)
+        );
+        eprint!("{line}");
+        text.push_str(&line);
     }
     if args.out.as_os_str() != "-" {
         print!("{text}");

@@ -9,6 +9,7 @@ mod b1_signed_distance;
 mod b2_normals_field;
 mod b3_collision_detection;
 mod b4_collision_response;
+mod b5_neural_sdf;
 mod collision_run;
 mod outcome;
 mod params;
@@ -27,13 +28,14 @@ pub use b1_signed_distance::SignedDistance;
 pub use b2_normals_field::NormalsField;
 pub use b3_collision_detection::CollisionDetection;
 pub use b4_collision_response::CollisionResponse;
+pub use b5_neural_sdf::NeuralSdf;
 pub use outcome::{
     Animation, Arrows, LineSet, Marker, Metric, MetricKind, Outcome, PoseKey, SamplePlane, Scene,
     SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars, readable_number,
 };
 pub use params::{ParamError, ParamKind, ParamSpec, Params, Value};
 pub use probe::{LessonState, Probe, ProbePoint, ProbeRow, pick_plane_sample};
-pub use progress::{Progress, ProgressFn};
+pub use progress::{Progress, ProgressFn, PublishFn};
 pub use steps::{LessonText, Step, parse_lesson_text};
 
 use crate::geometry::GeometryError;
@@ -92,6 +94,9 @@ pub enum LessonError {
     /// A collision scenario or search failed.
     #[error("{0}")]
     Physics(String),
+    /// A neural field could not be trained, loaded or saved.
+    #[error("{0}")]
+    Neural(String),
     /// The run was cancelled through its [`Progress`].
     #[error("cancelled")]
     Cancelled,
@@ -203,6 +208,7 @@ pub fn all() -> Vec<Box<dyn Lesson>> {
         Box::<NormalsField>::default(),
         Box::<CollisionDetection>::default(),
         Box::<CollisionResponse>::default(),
+        Box::<NeuralSdf>::default(),
     ]
 }
 

@@ -195,6 +195,10 @@ pub struct Series {
     pub markers: Vec<Marker>,
     /// Whether the y axis should be logarithmic.
     pub log_y: bool,
+    /// More curves on the same axes, each a label and one y per point of `points`
+    /// (the loss terms beside the total): drawn in the same style, exported as more
+    /// columns.
+    pub companions: Vec<(&'static str, Vec<f64>)>,
 }
 
 impl Series {
@@ -213,7 +217,16 @@ impl Series {
             style: SeriesStyle::Line,
             markers: Vec::new(),
             log_y: false,
+            companions: Vec::new(),
         }
+    }
+
+    /// The same series with another curve `label` on its axes: `y[i]` is at the x of
+    /// `points[i]` (missing or extra values are dropped).
+    #[must_use]
+    pub fn with_companion(mut self, label: &'static str, y: Vec<f64>) -> Self {
+        self.companions.push((label, y));
+        self
     }
 
     /// The same series drawn as separate points (a spectrum, a scatter).

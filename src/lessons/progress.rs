@@ -16,12 +16,17 @@ use super::LessonError;
 /// The callback type that receives `(fraction in [0, 1], message)`.
 pub type ProgressFn = dyn Fn(f64, &str) + Send + Sync;
 
-/// Handed to [`Lesson::run`](super::Lesson::run): report progress, honour cancel.
+/// The callback type that receives an intermediate outcome of a long run.
+pub type PublishFn = dyn Fn(super::Outcome) + Send + Sync;
+
+/// Handed to [`Lesson::run`](super::Lesson::run): report progress, honour cancel, and
+/// hand on intermediate outcomes (a model being trained) to whoever shows them.
 #[derive(Clone, Default)]
 pub struct Progress {
     cancel: Arc<AtomicBool>,
     stop: Arc<AtomicBool>,
     report: Option<Arc<ProgressFn>>,
+    publish: Option<Arc<PublishFn>>,
 }
 
 impl std::fmt::Debug for Progress {
@@ -39,6 +44,28 @@ impl Progress {
             cancel,
             stop: Arc::default(),
             report: Some(report),
+            publish: None,
+        }
+    }
+
+    /// The same, handing intermediate outcomes to `publish` (the GUI shows them while
+    /// the run goes on; the CLI does not listen).
+    #[must_use]
+    pub fn with_publish(mut self, publish: Arc<PublishFn>) -> Self {
+        self.publish = Some(publish);
+        self
+    }
+
+    /// Whether anyone listens for intermediate outcomes (else a lesson need not build
+    /// them).
+    pub fn wants_intermediate(&self) -> bool {
+        self.publish.is_some()
+    }
+
+    /// Hands on an intermediate outcome (dropped when nobody listens).
+    pub fn publish(&self, outcome: super::Outcome) {
+        if let Some(p) = &self.publish {
+            p(outcome);
         }
     }
 

@@ -247,11 +247,20 @@ pub fn write_run(dir: &Path, run: &Json, outcome: &Outcome) -> Result<Vec<PathBu
     written.push(path);
     for series in &outcome.series {
         let path = dir.join(format!("series-{}.csv", series.name));
-        write_csv(
-            &path,
-            &[series.x_label, series.y_label],
-            series.points.iter().map(|p| p.as_slice()),
-        )?;
+        // Companion curves are more columns beside y (empty where one is short).
+        let mut columns = vec![series.x_label, series.y_label];
+        columns.extend(series.companions.iter().map(|(label, _)| *label));
+        let rows: Vec<Vec<f64>> = series
+            .points
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut row = p.to_vec();
+                row.extend(series.companions.iter().map(|(_, y)| y.get(i).copied().unwrap_or(f64::NAN)));
+                row
+            })
+            .collect();
+        write_csv(&path, &columns, rows.iter().map(Vec::as_slice))?;
         written.push(path);
     }
     if let Some(samples) = &outcome.samples {

@@ -1,0 +1,605 @@
+//! B5 — a SIREN neural signed distance field, trained live on the mesh and measured
+//! against the exact field of B1 on the same queries.
+
+use std::ops::ControlFlow;
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::math::DVec3;
+use crate::mesh::{TriMesh, procedural};
+use crate::neural::{
+    self, Architecture, Ending, LossWeights, ModelInfo, Objective, Siren, TrainSettings, Validation,
+};
+use crate::sdf::{self, SdfMethod, Sign};
+
+use super::{
+    Inputs, Lesson, LessonError, LessonState, LineSet, Outcome, ParamKind, ParamSpec, Params,
+    Progress, SamplePlane, SceneMesh, Series, timed,
+};
+
+/// Lesson B5: train a SIREN, watch its error shrink, time it against the exact methods.
+#[derive(Debug, Default)]
+pub struct NeuralSdf;
+
+/// Training shards: fixed (not the machine's core count) so that a seed gives the
+/// same model on every machine; on one core the two shards run one after the other.
+const SHARDS: usize = 2;
+/// Loss terms are published for the plot every this many steps.
+const PUBLISH_EVERY: usize = 25;
+/// The plane is evaluated again every this many steps while training.
+const PLANE_EVERY: usize = 200;
+/// Validation points per set.
+const VALIDATION_POINTS: usize = 5000;
+/// Samples per side of the plane (the b1 plane's default).
+const PLANE_RESOLUTION: usize = 120;
+
+const OBJECTIVES: [&str; 2] = Objective::IDS;
+const AXES: [&str; 3] = ["x", "y", "z"];
+const SHOWN: [&str; 3] = ["network", "error", "exact"];
+
+const PARAMS: &[ParamSpec] = &[
+    ParamSpec {
+        id: "objective",
+        label: "objective",
+        unit: "",
+        kind: ParamKind::Choice { options: &OBJECTIVES, default: "siren" },
+        help: "siren: the paper's loss on surface points with normals; supervised: exact distances from the BVH engine",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "hidden",
+        label: "width",
+        unit: "",
+        kind: ParamKind::Int { min: 8, max: 256, default: 64 },
+        help: "neurons per sine layer (the CLI's default is 128)",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "layers",
+        label: "hidden layers",
+        unit: "",
+        kind: ParamKind::Int { min: 1, max: 5, default: 3 },
+        help: "sine layers after the first (3: five linear layers, four sines)",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "steps",
+        label: "steps",
+        unit: "",
+        kind: ParamKind::Int { min: 10, max: 20_000, default: 600 },
+        help: "Adam steps; Stop keeps the model trained so far",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "batch",
+        label: "batch",
+        unit: "points",
+        kind: ParamKind::Int { min: 64, max: 16_384, default: 1024 },
+        help: "surface points per step; as many off-surface points join them",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "lr",
+        label: "learning rate",
+        unit: "",
+        kind: ParamKind::Float { min: 1e-5, max: 1e-2, default: 1e-4, log: true },
+        help: "Adam's step size (no weight decay); the reference uses 1e-4",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "seed",
+        label: "seed",
+        unit: "",
+        kind: ParamKind::Int { min: 0, max: 1_000_000, default: 1 },
+        help: "the initial weights and every sample; the same seed gives the same model",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "model_file",
+        label: "load model",
+        unit: "",
+        kind: ParamKind::Text { default: "", hint: "a .safetensors model from `geolab siren train` or Save (empty: train)" },
+        help: "load a trained model instead of training (empty: train one with the settings above)",
+        display_only: false,
+    },
+    ParamSpec {
+        id: "save_to",
+        label: "save model to",
+        unit: "",
+        kind: ParamKind::Text { default: "", hint: "a .safetensors path (empty: not saved)" },
+        help: "save the model on screen to this file (press Enter); `geolab sdf --method siren --model FILE` queries it",
+        display_only: true,
+    },
+    ParamSpec {
+        id: "axis",
+        label: "plane normal",
+        unit: "",
+        kind: ParamKind::Choice { options: &AXES, default: "y" },
+        help: "the axis the sample plane is perpendicular to (as in b1)",
+        display_only: true,
+    },
+    ParamSpec {
+        id: "offset",
+        label: "plane position",
+        unit: "",
+        kind: ParamKind::Float { min: -1.0, max: 1.0, default: 0.0, log: false },
+        help: "from the box's low side (−1) through its centre (0) to its high side (1)",
+        display_only: true,
+    },
+    ParamSpec {
+        id: "show",
+        label: "colour by",
+        unit: "",
+        kind: ParamKind::Choice { options: &SHOWN, default: "network" },
+        help: "network: its distance; error: network minus exact; exact: bvh + pseudonormal",
+        display_only: true,
+    },
+    ParamSpec {
+        id: "timing",
+        label: "timing table",
+        unit: "",
+        kind: ParamKind::Bool { default: false },
+        help: "time brute, kdtree, bvh and the network on the lab's query sets (some seconds)",
+        display_only: true,
+    },
+];
+
+/// A trained (or loaded) model and what its training said, kept across display changes.
+struct B5State {
+    mesh: Arc<TriMesh>,
+    key: Vec<(String, String)>,
+    model: Arc<Siren>,
+    history: Arc<Vec<neural::LossTerms>>,
+    objective: Objective,
+    ending: Option<Ending>,
+    train_secs: f64,
+    data_secs: f64,
+    validation: Validation,
+    validation_secs: f64,
+    loaded_from: Option<String>,
+    /// What the user should know about this model (loaded from another mesh's file).
+    notes: Vec<String>,
+}
+
+fn training_key(params: &Params) -> Vec<(String, String)> {
+    params
+        .iter()
+        .filter(|(id, _)| PARAMS.iter().any(|p| p.id == *id && !p.display_only))
+        .map(|(id, v)| (id.to_owned(), v.to_string()))
+        .collect()
+}
+
+fn objective_of(params: &Params) -> Result<Objective, LessonError> {
+    Ok(params.choice_as("objective", Objective::from_id)?)
+}
+
+fn neural_error(e: neural::NeuralError) -> LessonError {
+    LessonError::Neural(e.to_string())
+}
+
+/// The b1 plane of `params` on `mesh`: points, corner and extents.
+fn plane(mesh: &TriMesh, params: &Params) -> Result<(Vec<DVec3>, DVec3, DVec3, DVec3), LessonError> {
+    let axis = params.choice_as("axis", |a| AXES.iter().position(|x| *x == a))?;
+    let bounds = mesh.bounding_box();
+    let offset = bounds.center()[axis] + params.float("offset") * 0.5 * (bounds.max[axis] - bounds.min[axis]);
+    Ok(sdf::plane_queries(&bounds, axis, offset, PLANE_RESOLUTION, 0.1)?)
+}
+
+fn exact(mesh: &TriMesh, points: &[DVec3]) -> Vec<f64> {
+    sdf::signed_distance(mesh, points, SdfMethod::Bvh, Sign::Pseudonormal)
+        .0
+        .into_iter()
+        .map(|s| s.sdf)
+        .collect()
+}
+
+/// The loss terms as one plot: the total and each weighted term, per step (log y).
+fn loss_series(history: &[neural::LossTerms], objective: Objective) -> Series {
+    let names = neural::LossTerms::default().named(objective);
+    let x: Vec<f64> = (1..=history.len()).map(|s| s as f64).collect();
+    let column = |k: usize| history.iter().map(|t| t.named(objective)[k].1).collect::<Vec<f64>>();
+    let mut series = Series::line("loss", "step", names[0].0, x.iter().zip(column(0)).map(|(&x, y)| [x, y]).collect())
+        .with_log_y();
+    for (k, (name, _)) in names.iter().enumerate().skip(1) {
+        series = series.with_companion(name, column(k));
+    }
+    series
+}
+
+impl NeuralSdf {
+    /// Trains (or loads) the model of `params`, publishing the loss and the plane as
+    /// it goes when the caller listens.
+    fn fit(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+        plane_points: &[DVec3],
+        draw: &(dyn Fn(&B5State, Option<&[f64]>, &[String]) -> Result<Outcome, LessonError> + Sync),
+    ) -> Result<B5State, LessonError> {
+        let mesh = &input.mesh;
+        let objective = objective_of(params)?;
+        let key = training_key(params);
+        let file = params.text("model_file").trim().to_owned();
+        if !file.is_empty() {
+            let (model, info) = neural::load(Path::new(&file)).map_err(neural_error)?;
+            let mut notes = vec![format!("loaded the model {file} (not trained here)")];
+            if info.mesh_hash.as_deref().is_some_and(|h| h != mesh.content_hash_hex()) {
+                notes.push(format!(
+                    "this model was trained on another mesh ({}): its distances are that mesh's",
+                    if info.mesh_name.is_empty() { "unnamed" } else { &info.mesh_name }
+                ));
+            }
+            let (validation, validation_secs) = timed(|| neural::validate(&model, mesh, VALIDATION_POINTS, 1));
+            return Ok(B5State {
+                mesh: Arc::clone(mesh),
+                key,
+                model: Arc::new(model),
+                history: Arc::new(Vec::new()),
+                objective,
+                ending: None,
+                train_secs: 0.0,
+                data_secs: 0.0,
+                validation: validation.map_err(neural_error)?,
+                validation_secs,
+                loaded_from: Some(file),
+                notes,
+            });
+        }
+        let architecture = Architecture {
+            hidden: usize::try_from(params.int("hidden")).unwrap_or(64),
+            layers: usize::try_from(params.int("layers")).unwrap_or(3),
+            omega0: neural::OMEGA0,
+        };
+        let settings = TrainSettings {
+            objective,
+            steps: usize::try_from(params.int("steps")).unwrap_or(600),
+            batch: usize::try_from(params.int("batch")).unwrap_or(1024),
+            learning_rate: params.float("lr"),
+            seed: u64::try_from(params.int("seed")).unwrap_or(1),
+            time_limit_secs: None,
+            threads: SHARDS,
+            weights: LossWeights::REFERENCE,
+        };
+        progress.report(0.0, if objective == Objective::Supervised { "exact distances for the samples" } else { "sampling the surface" });
+        let normalization = neural::Normalization::of_mesh(mesh);
+        let model = Siren::new(architecture, normalization, settings.seed, candle_core::DType::F32).map_err(neural_error)?;
+        let start = Instant::now();
+        let data = neural::TrainData::from_mesh(mesh, &normalization, objective, settings.seed).map_err(neural_error)?;
+        let data_secs = start.elapsed().as_secs_f64();
+        progress.check()?;
+        let mut history: Vec<neural::LossTerms> = Vec::new();
+        let mut plane_values: Option<Vec<f64>> = None;
+        let mut cancelled = false;
+        let mut draw_error: Option<LessonError> = None;
+        let listening = progress.wants_intermediate();
+        let placeholder = Validation {
+            mae_near: f64::NAN,
+            mae_box: f64::NAN,
+            max_error: f64::NAN,
+            sign_error_rate: f64::NAN,
+            eikonal_residual: f64::NAN,
+            diagonal: mesh.bounding_box().diagonal(),
+            points: 0,
+        };
+        let trained = neural::train(model, &data, &settings, data_secs, &mut |report, model| {
+            history.push(report.terms);
+            progress.report(
+                report.step as f64 / report.steps as f64,
+                &format!("step {} of {}: loss {:.3e}", report.step, report.steps, report.terms.total),
+            );
+            if listening && (report.step % PUBLISH_EVERY == 0 || report.step == 1) {
+                if report.step % PLANE_EVERY == 0 || plane_values.is_none() {
+                    plane_values = model.try_distances(plane_points).ok();
+                }
+                let partial = B5State {
+                    mesh: Arc::clone(mesh),
+                    key: Vec::new(),
+                    model: Arc::new(model.clone()),
+                    history: Arc::new(history.clone()),
+                    objective,
+                    ending: None,
+                    train_secs: report.train_secs,
+                    data_secs,
+                    validation: placeholder,
+                    validation_secs: 0.0,
+                    loaded_from: None,
+                    notes: Vec::new(),
+                };
+                let note = format!(
+                    "training: step {} of {} ({:.0} s); the plane refreshes every {PLANE_EVERY} steps, the errors at the end (Stop keeps this model)",
+                    report.step, report.steps, report.train_secs
+                );
+                match draw(&partial, plane_values.as_deref(), &[note]) {
+                    Ok(outcome) => progress.publish(outcome),
+                    Err(e) => draw_error = Some(e),
+                }
+            }
+            if progress.is_cancelled() {
+                cancelled = true;
+                return ControlFlow::Break(());
+            }
+            if progress.is_stop_requested() || draw_error.is_some() {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
+        })
+        .map_err(neural_error)?;
+        if cancelled {
+            return Err(LessonError::Cancelled);
+        }
+        if let Some(e) = draw_error {
+            return Err(e);
+        }
+        progress.report(1.0, "validating against the exact field");
+        let (validation, validation_secs) = timed(|| neural::validate(&trained.model, mesh, VALIDATION_POINTS, 1));
+        Ok(B5State {
+            mesh: Arc::clone(mesh),
+            key,
+            model: Arc::new(trained.model),
+            history: Arc::new(trained.history),
+            objective,
+            ending: Some(trained.ending),
+            train_secs: trained.train_secs,
+            data_secs,
+            validation: validation.map_err(neural_error)?,
+            validation_secs,
+            loaded_from: None,
+            notes: Vec::new(),
+        })
+    }
+}
+
+/// The lab's timing table: (query set, points) for brute, kdtree, bvh and the network.
+fn timing_table(mesh: &TriMesh, model: &Siren, plane_points: &[DVec3], outcome: &mut Outcome, progress: &Progress) -> Result<(), LessonError> {
+    let bounds = mesh.bounding_box();
+    let center = bounds.center();
+    let radius = 0.25 * bounds.diagonal();
+    let sphere: Vec<DVec3> = procedural::icosphere(2).positions().iter().map(|&p| center + p.normalize_or_zero() * radius).collect();
+    let sets: [(&str, Vec<DVec3>); 4] = [
+        ("plane", plane_points.to_vec()),
+        ("sphere_162", sphere),
+        ("box_14k", sdf::box_queries(&bounds, 14_000, 0x7431)),
+        ("box_1m", sdf::box_queries(&bounds, 1_000_000, 0x7432)),
+    ];
+    const METHODS: [&str; 4] = ["brute", "kdtree", "bvh", "siren"];
+    let mut rows: Vec<(f64, [f64; 4])> = Vec::new();
+    let mut brute_per_query_face = None;
+    for (k, (name, points)) in sets.iter().enumerate() {
+        progress.report(k as f64 / 4.0, &format!("timing table: {name}"));
+        let mut secs = [0.0; 4];
+        for (m, method) in [SdfMethod::BruteForce, SdfMethod::NearestVertexKdTree, SdfMethod::Bvh].into_iter().enumerate() {
+            progress.check()?;
+            if method == SdfMethod::BruteForce && points.len() > 20_000 {
+                // Brute force on 1M points would take minutes: timed on 14k, scaled.
+                let per = brute_per_query_face.unwrap_or(0.0);
+                secs[m] = per * points.len() as f64 * mesh.face_count() as f64;
+                continue;
+            }
+            // Build and queries together: the lab timed each method from scratch.
+            let (_, t) = sdf::signed_distance(mesh, points, method, Sign::Pseudonormal);
+            secs[m] = t.total_secs();
+            if method == SdfMethod::BruteForce && *name == "box_14k" {
+                brute_per_query_face = Some(secs[m] / (points.len() as f64 * mesh.face_count() as f64));
+            }
+        }
+        let (d, s) = timed(|| model.try_distances(points));
+        d.map_err(neural_error)?;
+        secs[3] = s;
+        rows.push((points.len() as f64, secs));
+    }
+    const NAMES: [[&str; 4]; 4] = [
+        ["time_plane_brute", "time_plane_kdtree", "time_plane_bvh", "time_plane_siren"],
+        ["time_sphere_162_brute", "time_sphere_162_kdtree", "time_sphere_162_bvh", "time_sphere_162_siren"],
+        ["time_box_14k_brute", "time_box_14k_kdtree", "time_box_14k_bvh", "time_box_14k_siren"],
+        ["time_box_1m_brute_extrapolated", "time_box_1m_kdtree", "time_box_1m_bvh", "time_box_1m_siren"],
+    ];
+    for (names, (_, secs)) in NAMES.iter().zip(&rows) {
+        for (name, s) in names.iter().zip(secs) {
+            outcome.metric(name, *s, "s");
+        }
+    }
+    let mut series = Series::line(
+        "timing_table",
+        "queries",
+        METHODS[0],
+        rows.iter().map(|(n, s)| [*n, s[0]]).collect(),
+    )
+    .as_points()
+    .with_log_y();
+    for (m, method) in METHODS.iter().enumerate().skip(1) {
+        series = series.with_companion(method, rows.iter().map(|(_, s)| s[m]).collect());
+    }
+    outcome.series.push(series);
+    outcome.notes.push(format!(
+        "timing table (seconds, tree build included, as the lab timed it): plane {} points, a sphere of {} points, {} and {} points uniform in the box; brute force on the 1M set is the 14k time scaled by the number of points (marked _extrapolated). The network's training ({:.1} s) is not in the table.",
+        rows[0].0, rows[1].0, rows[2].0, rows[3].0, outcome.metric_value("train_secs").unwrap_or(0.0)
+    ));
+    Ok(())
+}
+
+impl Lesson for NeuralSdf {
+    fn id(&self) -> &'static str {
+        "b5"
+    }
+
+    fn title(&self) -> &'static str {
+        "Neural SDF (SIREN)"
+    }
+
+    fn params(&self) -> &'static [ParamSpec] {
+        PARAMS
+    }
+
+    fn markdown(&self) -> &'static str {
+        include_str!("../../lessons/b5_neural_sdf.md")
+    }
+
+    fn can_stop(&self) -> bool {
+        true
+    }
+
+    fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
+        if !params.text("model_file").trim().is_empty() {
+            return Some(0.5);
+        }
+        // About 3e-9 s per (point × weight) of a step on 2 cores, forward and backward.
+        let arch = Architecture {
+            hidden: usize::try_from(params.int("hidden")).unwrap_or(64),
+            layers: usize::try_from(params.int("layers")).unwrap_or(3),
+            omega0: neural::OMEGA0,
+        };
+        let per_step = 3e-9 * 2.0 * params.int("batch") as f64 * arch.parameter_count() as f64;
+        let _ = input;
+        Some(per_step * params.int("steps") as f64)
+    }
+
+    fn run(&self, input: &Inputs, params: &Params, progress: &Progress) -> Result<Outcome, LessonError> {
+        let mesh = &input.mesh;
+        let key = training_key(params);
+        let (plane_points, origin, u, v) = plane(mesh, params)?;
+        let (plane_exact, exact_secs) = timed(|| exact(mesh, &plane_points));
+        let previous = input
+            .previous
+            .as_ref()
+            .and_then(|s| s.get::<Arc<B5State>>())
+            .filter(|s| Arc::ptr_eq(&s.mesh, mesh) && s.key == key)
+            .cloned();
+        let draw = |state: &B5State, values: Option<&[f64]>, notes: &[String]| -> Result<Outcome, LessonError> {
+            let values = match values {
+                Some(v) => v.to_vec(),
+                None => state.model.try_distances(&plane_points).map_err(neural_error)?,
+            };
+            let mut outcome = draw_outcome(input, params, state, &plane_points, &values, &plane_exact, (origin, u, v))?;
+            outcome.timing("exact_plane", exact_secs);
+            outcome.notes.extend(notes.iter().cloned());
+            Ok(outcome)
+        };
+        let (state, redrawn) = match previous {
+            Some(state) if input.redraw_only || state.loaded_from.is_some() => (state, true),
+            _ => (Arc::new(self.fit(input, params, progress, &plane_points, &draw)?), false),
+        };
+        let (values, network_secs) = timed(|| state.model.try_distances(&plane_points));
+        let values = values.map_err(neural_error)?;
+        let mut outcome = draw(&state, Some(&values), &[])?;
+        outcome.timing("network_plane", network_secs);
+        if redrawn {
+            outcome.notes.push("re-drawn with the model on screen: only display parameters changed (not retrained)".into());
+        }
+        if params.flag("timing") {
+            timing_table(mesh, &state.model, &plane_points, &mut outcome, progress)?;
+        }
+        let save_to = params.text("save_to").trim();
+        if !save_to.is_empty() {
+            let info = ModelInfo {
+                mesh_hash: Some(mesh.content_hash_hex()),
+                mesh_name: input.mesh_name.clone(),
+                training: state.key.iter().filter(|(k, _)| !k.ends_with("_file")).cloned().collect(),
+                geolab_version: String::new(),
+            };
+            neural::save(&state.model, &info, Path::new(save_to)).map_err(neural_error)?;
+            outcome.notes.push(format!("saved the model to {save_to}: `geolab sdf MESH --method siren --model {save_to}` queries it"));
+        }
+        outcome.state = Some(LessonState::new(state));
+        Ok(outcome)
+    }
+}
+
+/// The outcome of a model on screen: its plane, contours, errors, losses.
+fn draw_outcome(
+    input: &Inputs,
+    params: &Params,
+    state: &B5State,
+    plane_points: &[DVec3],
+    values: &[f64],
+    plane_exact: &[f64],
+    (origin, u, v): (DVec3, DVec3, DVec3),
+) -> Result<Outcome, LessonError> {
+    let mut outcome = Outcome::default();
+    let n = PLANE_RESOLUTION;
+    let diag = input.mesh.bounding_box().diagonal();
+    let error: Vec<f64> = values.iter().zip(plane_exact).map(|(a, b)| a - b).collect();
+    let plane_mae = error.iter().map(|e| e.abs()).sum::<f64>() / error.len().max(1) as f64;
+    let plane_max = error.iter().fold(0.0f64, |m, e| m.max(e.abs()));
+    let val = &state.validation;
+    let steps = state.history.len();
+    outcome.count("steps", steps, "");
+    outcome.count("parameters", state.model.architecture.parameter_count(), "");
+    outcome.metric("train_secs", state.train_secs, "s");
+    if steps > 0 {
+        outcome.metric("ms_per_step", 1e3 * state.train_secs / steps as f64, "ms");
+        if let Some(last) = state.history.last() {
+            outcome.metric("loss_final", last.total, "");
+        }
+    }
+    if val.points > 0 {
+        outcome.metric("mae_near", val.mae_near, "");
+        outcome.metric("mae_near_pct", 100.0 * val.mae_near / diag, "% of diagonal");
+        outcome.metric("mae_box", val.mae_box, "");
+        outcome.metric("max_error", val.max_error, "");
+        outcome.metric("sign_error_pct", 100.0 * val.sign_error_rate, "%");
+        outcome.metric("eikonal_residual", val.eikonal_residual, "");
+        outcome.timing("validation", state.validation_secs);
+    }
+    outcome.metric("plane_mae", plane_mae, "");
+    outcome.metric("plane_mae_pct", 100.0 * plane_mae / diag, "% of diagonal");
+    outcome.metric("plane_max_error", plane_max, "");
+    outcome.timing("training", state.train_secs);
+    outcome.timing("samples", state.data_secs);
+    if !state.history.is_empty() {
+        outcome.series.push(loss_series(&state.history, state.objective));
+    }
+    let shown = params.choice("show");
+    let (plane_values, name) = match shown {
+        "error" => (error, "network − exact"),
+        "exact" => (plane_exact.to_vec(), "exact signed distance"),
+        _ => (values.to_vec(), "network's signed distance"),
+    };
+    outcome.scene.meshes.push(SceneMesh {
+        name: input.mesh_name.clone(),
+        mesh: Arc::clone(&input.mesh),
+        scalars: None,
+        color: None,
+        world_from_body: crate::math::DMat4::IDENTITY,
+    });
+    outcome.scene.lines.push(LineSet {
+        name: "exact zero contour".into(),
+        segments: sdf::zero_contour(plane_exact, [n, n], origin, u, v),
+        color: [0.05, 0.05, 0.05],
+    });
+    outcome.scene.lines.push(LineSet {
+        name: "network zero contour".into(),
+        segments: sdf::zero_contour(values, [n, n], origin, u, v),
+        color: [0.95, 0.55, 0.1],
+    });
+    outcome.scene.planes.push(SamplePlane {
+        name: name.into(),
+        origin,
+        u,
+        v,
+        resolution: [n, n],
+        values: plane_values,
+        is_signed: true,
+    });
+    outcome.samples = Some(super::Table {
+        columns: vec!["x", "y", "z", "network", "exact", "error"],
+        rows: plane_points
+            .iter()
+            .zip(values)
+            .zip(plane_exact)
+            .map(|((p, a), b)| vec![p.x, p.y, p.z, *a, *b, a - b])
+            .collect(),
+    });
+    outcome.notes.extend(state.notes.iter().cloned());
+    match (&state.loaded_from, state.ending) {
+        (Some(file), _) => outcome.notes.push(format!("the model loaded from {file}")),
+        (None, Some(Ending::Stopped)) => outcome.notes.push(format!("stopped early: the model after {steps} steps is kept")),
+        _ => {}
+    }
+    outcome.notes.push(
+        "black: the exact zero contour (the mesh's cut); orange: where the network is zero. Errors are against bvh + pseudonormal, in mesh units.".into(),
+    );
+    Ok(outcome)
+}

@@ -1,0 +1,44 @@
+//! Lesson B5: a SIREN neural signed distance field, trained in-process with candle
+//! on the CPU, saved as safetensors, and measured against the exact field of
+//! [`crate::sdf`] (which it implements as a [`DistanceField`](crate::sdf::DistanceField)).
+//!
+//! - [`model`]: the network, its initialisation and normalisation, the forward pass
+//!   with its input gradient;
+//! - [`train`]: the `siren` and `supervised` objectives and the Adam loop;
+//! - [`evaluate`]: errors against the exact field;
+//! - [`io`]: safetensors files with metadata;
+//! - [`sine`]: the vectorised sine op with its backward.
+
+pub mod evaluate;
+pub mod io;
+pub mod model;
+pub mod sine;
+pub mod train;
+
+pub use evaluate::{Validation, validate};
+pub use io::{FORMAT, ModelInfo, load, save};
+pub use model::{Architecture, EVAL_CHUNK, Normalization, OMEGA0, Siren};
+pub use train::{
+    Ending, LossTerms, LossWeights, Objective, StepReport, TrainData, TrainSettings, Trained, train,
+    train_on_mesh,
+};
+
+/// Why a neural-field operation failed.
+#[derive(Debug, thiserror::Error)]
+pub enum NeuralError {
+    /// A setting was out of range.
+    #[error("{0}")]
+    Invalid(String),
+    /// A file could not be read or written.
+    #[error("{0}")]
+    Io(String),
+    /// A file is not a geolab SIREN model.
+    #[error("{0}")]
+    Format(String),
+    /// Training blew up.
+    #[error("{0}")]
+    Diverged(String),
+    /// candle failed.
+    #[error("tensor computation failed: {0}")]
+    Candle(#[from] candle_core::Error),
+}
