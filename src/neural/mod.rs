@@ -7,9 +7,11 @@
 //! - [`train`]: the `siren` and `supervised` objectives and the Adam loop;
 //! - [`evaluate`]: errors against the exact field;
 //! - [`io`]: safetensors files with metadata;
-//! - [`sine`]: the vectorised sine op with its backward.
+//! - [`sine`]: the vectorised sine op with its backward;
+//! - [`fused`]: the single-pass ops of the hand-written training backward.
 
 pub mod evaluate;
+pub mod fused;
 pub mod io;
 pub mod model;
 pub mod sine;
@@ -17,7 +19,7 @@ pub mod train;
 
 pub use evaluate::{Validation, validate};
 pub use io::{FORMAT, ModelInfo, load, save};
-pub use model::{Architecture, EVAL_CHUNK, Normalization, OMEGA0, Siren};
+pub use model::{Activations, Architecture, EVAL_CHUNK, Normalization, OMEGA0, Siren};
 pub use train::{
     Ending, LossTerms, LossWeights, Objective, StepReport, TrainData, TrainSettings, Trained, train,
     train_on_mesh,

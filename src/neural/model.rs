@@ -16,6 +16,7 @@ use crate::mesh::TriMesh;
 use crate::sdf::DistanceField;
 
 use super::NeuralError;
+use super::fused::{ForwardBack, GradPassBack, Product, SineBias, halves};
 use super::sine::{Sine, sine};
 
 /// The SIREN paper's ω0: the first layer sees `sin(30 · (x·w + b))`.
@@ -121,6 +122,19 @@ impl Normalization {
     pub fn to_net(&self, p: DVec3) -> DVec3 {
         (p - self.center) * self.scale
     }
+}
+
+/// What [`Siren::backward_for_training`] needs from the forward pass: the input, the
+/// weights, per sine layer the pair `[h, c]` (`h = sin(ω z)`, `c = ω cos(ω z)`) and
+/// the gradient pass's `g` and `a`.
+#[derive(Debug)]
+pub struct Activations {
+    x: Tensor,
+    weights: Vec<Tensor>,
+    pairs: Vec<Tensor>,
+    hs: Vec<Tensor>,
+    gs: Vec<Tensor>,
+    a_s: Vec<Tensor>,
 }
 
 /// A SIREN: architecture, normalisation and its weights (candle variables, f32 for
@@ -235,20 +249,137 @@ impl Siren {
         self.architecture.layers + 1
     }
 
-    /// `f` at `x` (`[N, 3]` network coordinates) as `[N, 1]`.
+    /// `f` at `x` (`[N, 3]` network coordinates) as `[N, 1]`, for inference: no
+    /// gradient is tracked, and bias and sine are one pass.
     pub fn forward(&self, x: &Tensor) -> candle_core::Result<Tensor> {
         let mut h = x.clone();
+        let op = SineBias {
+            omega: self.architecture.omega0,
+            with_cos: false,
+        };
         for i in 0..self.sine_layers() {
-            let z = h.matmul(self.weight(i))?.broadcast_add(self.bias(i))?;
-            h = sine(&z, Sine::new(self.architecture.omega0))?;
+            let w = self.weight(i).detach();
+            h = h.matmul(&w)?.apply_op2_no_bwd(&self.bias(i).detach(), &op)?;
         }
         let last = self.sine_layers();
-        h.matmul(self.weight(last))?.broadcast_add(self.bias(last))
+        h.matmul(&self.weight(last).detach())?
+            .broadcast_add(&self.bias(last).detach())
+    }
+
+    /// `f` (`[N, 1]`), its input gradient (`[N, 3]`) and what the hand-written
+    /// backward needs, with no gradient tracked by candle: the same numbers as
+    /// [`Siren::forward_with_gradient`], in fused single-pass ops.
+    pub fn forward_for_training(&self, x: &Tensor) -> candle_core::Result<(Tensor, Tensor, Activations)> {
+        let layers = self.sine_layers();
+        let weights: Vec<Tensor> = (0..=layers).map(|i| self.weight(i).detach()).collect();
+        let op = SineBias {
+            omega: self.architecture.omega0,
+            with_cos: true,
+        };
+        let mut pairs = Vec::with_capacity(layers);
+        let mut hs: Vec<Tensor> = Vec::with_capacity(layers);
+        let mut cs: Vec<Tensor> = Vec::with_capacity(layers);
+        let mut h = x.clone();
+        for (i, w) in weights.iter().enumerate().take(layers) {
+            let pair = h.matmul(w)?.apply_op2_no_bwd(&self.bias(i).detach(), &op)?;
+            let (hh, cc) = halves(&pair)?;
+            pairs.push(pair);
+            hs.push(hh.clone());
+            cs.push(cc);
+            h = hh;
+        }
+        let w_out = &weights[layers];
+        let f = h.matmul(w_out)?.broadcast_add(&self.bias(layers).detach())?;
+        // The gradient pass: g_{L-1} = w_outᵀ (a row), a_i = g_i ⊙ c_i,
+        // g_{i-1} = a_i w_iᵀ, ∇f = a_0 w_0ᵀ.
+        let mut gs = vec![w_out.flatten_all()?; layers];
+        let mut a_s = vec![cs[layers - 1].apply_op2_no_bwd(&gs[layers - 1], &Product)?; layers];
+        for i in (0..layers - 1).rev() {
+            gs[i] = a_s[i + 1].matmul(&weights[i + 1].t()?)?;
+            a_s[i] = gs[i].apply_op2_no_bwd(&cs[i], &Product)?;
+        }
+        let grad = a_s[0].matmul(&weights[0].t()?)?;
+        Ok((
+            f,
+            grad,
+            Activations {
+                x: x.clone(),
+                weights,
+                pairs,
+                hs,
+                gs,
+                a_s,
+            },
+        ))
+    }
+
+    /// The weight gradients (in [`Siren::vars`] order) of a loss whose gradients with
+    /// respect to `f` and `∇f` are `f_bar` (`[N, 1]`) and `grad_bar` (`[N, 3]`): the
+    /// chain rule back through the gradient pass (ascending) and then through the
+    /// forward pass (descending), where `∂c/∂z = −ω² h` joins the two.
+    pub fn backward_for_training(
+        &self,
+        acts: &Activations,
+        f_bar: &Tensor,
+        grad_bar: &Tensor,
+    ) -> candle_core::Result<Vec<Tensor>> {
+        let layers = self.sine_layers();
+        let w = &acts.weights;
+        let mut w_bar: Vec<Option<Tensor>> = vec![None; layers + 1];
+        let mut b_bar: Vec<Option<Tensor>> = vec![None; layers + 1];
+        let add = |slot: &mut Option<Tensor>, t: Tensor| -> candle_core::Result<()> {
+            *slot = Some(match slot.take() {
+                None => t,
+                Some(s) => (s + t)?,
+            });
+            Ok(())
+        };
+        // Back through ∇f = a_0 w_0ᵀ, then a_i = g_i ⊙ c_i and g_i = a_{i+1} w_{i+1}ᵀ.
+        add(&mut w_bar[0], grad_bar.t()?.matmul(&acts.a_s[0])?)?;
+        let mut a_bar = grad_bar.matmul(&w[0])?;
+        let op = GradPassBack {
+            omega: self.architecture.omega0,
+        };
+        let mut dz_from_c = Vec::with_capacity(layers);
+        for i in 0..layers {
+            let out = acts.pairs[i].apply_op3_no_bwd(&a_bar, &acts.gs[i], &op)?;
+            let (flow, dz) = halves(&out)?;
+            dz_from_c.push(dz);
+            if i + 1 < layers {
+                add(&mut w_bar[i + 1], flow.t()?.matmul(&acts.a_s[i + 1])?)?;
+                a_bar = flow.matmul(&w[i + 1])?;
+            } else {
+                // g_{L-1} = w_outᵀ: its gradient is the column sums of ā ⊙ c.
+                add(&mut w_bar[layers], flow.sum_keepdim(0)?.t()?)?;
+            }
+        }
+        // Back through f = h_{L-1} w_out + b_out and the sine layers.
+        add(&mut w_bar[layers], acts.hs[layers - 1].t()?.matmul(f_bar)?)?;
+        add(&mut b_bar[layers], f_bar.sum_keepdim(0)?.flatten_all()?)?;
+        let mut h_bar = f_bar.matmul(&w[layers].t()?)?;
+        for i in (0..layers).rev() {
+            let z_bar = acts.pairs[i].apply_op3_no_bwd(&h_bar, &dz_from_c[i], &ForwardBack)?;
+            let input = if i == 0 { &acts.x } else { &acts.hs[i - 1] };
+            add(&mut w_bar[i], input.t()?.matmul(&z_bar)?)?;
+            add(&mut b_bar[i], z_bar.sum_keepdim(0)?.flatten_all()?)?;
+            if i > 0 {
+                h_bar = z_bar.matmul(&w[i].t()?)?;
+            }
+        }
+        w_bar
+            .into_iter()
+            .zip(b_bar)
+            .flat_map(|(a, b)| [a, b])
+            .map(|t| t.ok_or_else(|| candle_core::Error::Msg("a weight got no gradient".into())))
+            .collect()
     }
 
     /// `f` (`[N, 1]`) and its gradient with respect to the input (`[N, 3]`), both as
     /// expressions of the weights, so that one ordinary backward of a loss on either
     /// gives exact weight gradients (no gradient of a gradient is asked of candle).
+    /// Training uses the fused [`Siren::forward_for_training`] and its hand-written
+    /// backward instead (twice as fast); this is their oracle in the tests, and the
+    /// input gradient of [`Siren::distances_and_gradients`].
     ///
     /// The input gradient is the chain rule written out in reverse: with
     /// `h_i = sin(ω z_i)`, `z_i = h_{i−1} w_i + b_i` and `f = h_L w_out + b_out`,
@@ -309,7 +440,7 @@ impl Siren {
         let chunks: Vec<Vec<(f64, DVec3)>> = points
             .par_chunks(EVAL_CHUNK)
             .map(|chunk| -> Result<Vec<(f64, DVec3)>, NeuralError> {
-                let (f, g) = self.forward_with_gradient(&self.input_tensor(chunk)?)?;
+                let (f, g, _) = self.forward_for_training(&self.input_tensor(chunk)?)?;
                 let f: Vec<f64> = f.flatten_all()?.to_dtype(DType::F64)?.to_vec1()?;
                 let g: Vec<f64> = g.flatten_all()?.to_dtype(DType::F64)?.to_vec1()?;
                 Ok(f.iter()

@@ -366,12 +366,23 @@ fn rows(flat: &[f64], width: usize, start: usize, len: usize, dtype: DType) -> c
     Tensor::from_slice(&flat[start * width..(start + len) * width], (len, width), &Device::Cpu)?.to_dtype(dtype)
 }
 
-/// The loss of one shard: surface rows `[s0, s0 + ns)` and off rows `[o0, o0 + no)`
-/// of `batch`, each term a sum over the shard divided by the whole batch's size
-/// (`total_rows`), so that the shards' losses add up to the batch's mean.
+/// The input rows of one shard: surface rows `[s0, s0 + ns)` and off rows
+/// `[o0, o0 + no)` of `batch`.
+fn shard_input(batch: &Batch, dtype: DType, (s0, ns): (usize, usize), (o0, no): (usize, usize)) -> candle_core::Result<Tensor> {
+    Tensor::cat(
+        &[rows(&batch.points, 3, s0, ns, dtype)?, rows(&batch.points, 3, batch.surface + o0, no, dtype)?],
+        0,
+    )
+}
+
+/// The loss of one shard from the network's `f` (`[n, 1]`) and `∇f` (`[n, 3]`) at
+/// its rows (see [`shard_input`]): each term a sum over the shard divided by the
+/// whole batch's size (`total_rows`), so that the shards' losses add up to the
+/// batch's mean.
 #[allow(clippy::too_many_arguments)]
 fn shard_loss(
-    model: &Siren,
+    f: &Tensor,
+    g: &Tensor,
     batch: &Batch,
     objective: Objective,
     weights: &LossWeights,
@@ -379,15 +390,7 @@ fn shard_loss(
     (o0, no): (usize, usize),
     total_rows: usize,
 ) -> candle_core::Result<(Tensor, [Tensor; 4])> {
-    let dtype = model.dtype();
-    let x = Tensor::cat(
-        &[
-            rows(&batch.points, 3, s0, ns, dtype)?,
-            rows(&batch.points, 3, batch.surface + o0, no, dtype)?,
-        ],
-        0,
-    )?;
-    let (f, g) = model.forward_with_gradient(&x)?;
+    let dtype = f.dtype();
     let per_row = 1.0 / total_rows as f64;
     let grad_norm = (g.sqr()?.sum_keepdim(1)? + 1e-12)?.sqrt()?;
     let eikonal = ((grad_norm.clone() - 1.0)?.abs()?.sum_all()? * (weights.eikonal * per_row))?;
@@ -416,60 +419,134 @@ fn shard_loss(
     Ok((total, terms))
 }
 
-/// One step of the objective on `batch`, split into `shards` pieces run in parallel
-/// on rayon's current pool: the weight gradients (summed over the shards) and the
-/// loss terms. The model is not changed.
+/// How a shard's weight gradients are found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Backward {
+    /// The fused forward and the hand-written backward (training).
+    Manual,
+    /// candle's autograd through [`Siren::forward_with_gradient`] (the tests' oracle).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Autograd,
+}
+
+/// One shard's weight gradients (in [`Siren::vars`] order) and loss terms
+/// `[total, surface, normal, off, eikonal]`.
+#[allow(clippy::too_many_arguments)]
+fn shard_gradients(
+    model: &Siren,
+    batch: &Batch,
+    objective: Objective,
+    weights: &LossWeights,
+    surface: (usize, usize),
+    off: (usize, usize),
+    total_rows: usize,
+    how: Backward,
+) -> candle_core::Result<(Vec<Tensor>, [f64; 5])> {
+    let x = shard_input(batch, model.dtype(), surface, off)?;
+    let values = |total: &Tensor, terms: &[Tensor; 4]| -> candle_core::Result<[f64; 5]> {
+        let mut v = [total.to_dtype(DType::F64)?.to_scalar::<f64>()?, 0.0, 0.0, 0.0, 0.0];
+        for (v, t) in v[1..].iter_mut().zip(terms) {
+            *v = t.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+        }
+        Ok(v)
+    };
+    match how {
+        Backward::Autograd => {
+            let (f, g) = model.forward_with_gradient(&x)?;
+            let (total, terms) = shard_loss(&f, &g, batch, objective, weights, surface, off, total_rows)?;
+            let grads = total.backward()?;
+            let per_var = model
+                .vars()
+                .iter()
+                .map(|v| match grads.get(v.as_tensor()) {
+                    Some(g) => Ok(g.clone()),
+                    None => v.as_tensor().zeros_like(),
+                })
+                .collect::<candle_core::Result<Vec<_>>>()?;
+            Ok((per_var, values(&total, &terms)?))
+        }
+        Backward::Manual => {
+            let (f, g, acts) = model.forward_for_training(&x)?;
+            // The loss head is small ([n, 1] and [n, 3]): candle's autograd gives its
+            // gradients with respect to f and ∇f, the seeds of the backward.
+            let (f, g) = (candle_core::Var::from_tensor(&f)?, candle_core::Var::from_tensor(&g)?);
+            let (total, terms) =
+                shard_loss(f.as_tensor(), g.as_tensor(), batch, objective, weights, surface, off, total_rows)?;
+            let grads = total.backward()?;
+            let seed = |v: &candle_core::Var| match grads.get(v.as_tensor()) {
+                Some(t) => Ok(t.clone()),
+                None => v.as_tensor().zeros_like(),
+            };
+            let per_var = model.backward_for_training(&acts, &seed(&f)?, &seed(&g)?)?;
+            Ok((per_var, values(&total, &terms)?))
+        }
+    }
+}
+
+/// One single-thread pool per shard: a shard's matrix products then run on its own
+/// thread (candle's matmul splits itself over the current pool).
+fn shard_pools(shards: usize) -> Result<Vec<rayon::ThreadPool>, NeuralError> {
+    (0..shards)
+        .map(|k| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .thread_name(move |_| format!("geolab-siren-{k}"))
+                .build()
+                .map_err(|e| NeuralError::Invalid(format!("cannot start {shards} training threads: {e}")))
+        })
+        .collect()
+}
+
+/// One step of the objective on `batch`, split into one shard per pool of `pools`,
+/// run in parallel: the weight gradients (summed over the shards) and the loss
+/// terms. The model is not changed.
 fn gradients(
     model: &Siren,
     batch: &Batch,
     objective: Objective,
     weights: &LossWeights,
-    shards: usize,
+    pools: &[rayon::ThreadPool],
+    how: Backward,
 ) -> candle_core::Result<(GradStore, LossTerms)> {
-    use rayon::prelude::*;
     let n_surface = batch.surface;
     let n_off = batch.points.len() / 3 - n_surface;
     let total_rows = n_surface + n_off;
-    let shards = shards.clamp(1, n_surface.max(1));
+    let shards = pools.len().clamp(1, n_surface.max(1));
     let split = |n: usize, k: usize| (n * k / shards, n * (k + 1) / shards - n * k / shards);
-    let results: Vec<(GradStore, [f64; 5])> = (0..shards)
-        .into_par_iter()
-        .map(|k| -> candle_core::Result<(GradStore, [f64; 5])> {
-            let (total, terms) = shard_loss(
-                model,
-                batch,
-                objective,
-                weights,
-                split(n_surface, k),
-                split(n_off, k),
-                total_rows,
-            )?;
-            let grads = total.backward()?;
-            let mut values = [total.to_dtype(DType::F64)?.to_scalar::<f64>()?, 0.0, 0.0, 0.0, 0.0];
-            for (v, t) in values[1..].iter_mut().zip(&terms) {
-                *v = t.to_dtype(DType::F64)?.to_scalar::<f64>()?;
-            }
-            Ok((grads, values))
+    let work = |k: usize| {
+        shard_gradients(model, batch, objective, weights, split(n_surface, k), split(n_off, k), total_rows, how)
+    };
+    let results: Vec<candle_core::Result<(Vec<Tensor>, [f64; 5])>> = if shards == 1 {
+        vec![pools[0].install(|| work(0))]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..shards)
+                .map(|k| {
+                    let (pool, work) = (&pools[k], &work);
+                    scope.spawn(move || pool.install(|| work(k)))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|_| Err(candle_core::Error::Msg("a training thread panicked".into()))))
+                .collect()
         })
-        .collect::<candle_core::Result<_>>()?;
+    };
     let mut sums = [0.0; 5];
-    let mut combined: Option<GradStore> = None;
-    for (grads, values) in results {
+    let mut combined: Option<Vec<Tensor>> = None;
+    for result in results {
+        let (grads, values) = result?;
         for (s, v) in sums.iter_mut().zip(values) {
             *s += v;
         }
         combined = Some(match combined {
             None => grads,
-            Some(mut acc) => {
-                for var in model.vars() {
-                    if let (Some(a), Some(b)) = (acc.get(var.as_tensor()), grads.get(var.as_tensor())) {
-                        let sum = (a + b)?;
-                        acc.insert(var.as_tensor(), sum);
-                    }
-                }
-                acc
-            }
+            Some(acc) => acc.iter().zip(&grads).map(|(a, b)| a + b).collect::<candle_core::Result<_>>()?,
         });
+    }
+    let mut store = GradStore::default();
+    for (var, grad) in model.vars().iter().zip(combined.unwrap_or_default()) {
+        store.insert(var.as_tensor(), grad);
     }
     let terms = LossTerms {
         total: sums[0],
@@ -478,7 +555,7 @@ fn gradients(
         off_surface: sums[3],
         eikonal: sums[4],
     };
-    Ok((combined.unwrap_or_default(), terms))
+    Ok((store, terms))
 }
 
 /// What the observer of a training run sees after each step.
@@ -529,7 +606,7 @@ impl Trained {
     }
 }
 
-/// Trains `model` in place on `data` with `settings`, on a rayon pool of
+/// Trains `model` on `data` with `settings`, the batch split over
 /// `settings.threads` threads. `observe` is called after every step; returning
 /// `Break` ends the run there, keeping the model. A loss that stops being a finite
 /// number is an error naming the step (lower the learning rate).
@@ -541,10 +618,7 @@ pub fn train(
     observe: &mut (dyn FnMut(&StepReport, &Siren) -> ControlFlow<()> + Send),
 ) -> Result<Trained, NeuralError> {
     settings.validate()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(settings.threads)
-        .build()
-        .map_err(|e| NeuralError::Invalid(format!("cannot start {} threads: {e}", settings.threads)))?;
+    let pools = shard_pools(settings.threads)?;
     let params = ParamsAdamW {
         lr: settings.learning_rate,
         beta1: 0.9,
@@ -558,11 +632,11 @@ pub fn train(
     let mut history = Vec::with_capacity(settings.steps.min(1 << 20));
     let start = Instant::now();
     let mut ending = Ending::Finished;
-    pool.install(|| -> Result<(), NeuralError> {
+    let mut run = || -> Result<(), NeuralError> {
         for step in 1..=settings.steps {
             let batch = draw_batch(data, settings.objective, settings.batch, &mut random);
             let (grads, terms) =
-                gradients(&model, &batch, settings.objective, &settings.weights, settings.threads)?;
+                gradients(&model, &batch, settings.objective, &settings.weights, &pools, Backward::Manual)?;
             if !terms.total.is_finite() {
                 return Err(NeuralError::Diverged(format!(
                     "the loss became {} at step {step}: lower the learning rate (it is {})",
@@ -587,7 +661,8 @@ pub fn train(
             }
         }
         Ok(())
-    })?;
+    };
+    run()?;
     let train_secs = start.elapsed().as_secs_f64();
     // Adam holds the same variables; the model's are the trained ones.
     drop(adam);
@@ -634,7 +709,9 @@ mod tests {
 
     /// The loss of `model` on `batch`, in f64.
     fn loss(model: &Siren, batch: &Batch, objective: Objective) -> f64 {
-        let (_, terms) = gradients(model, batch, objective, &LossWeights::REFERENCE, 1).expect("a loss");
+        let pools = shard_pools(1).expect("a pool");
+        let (_, terms) =
+            gradients(model, batch, objective, &LossWeights::REFERENCE, &pools, Backward::Manual).expect("a loss");
         terms.total
     }
 
@@ -644,13 +721,21 @@ mod tests {
         for objective in Objective::ALL {
             let model = tiny(6, 1, DType::F64, 3);
             let batch = draw_batch(&data, objective, 5, &mut UnitRandom::new(11));
-            let (grads, _) = gradients(&model, &batch, objective, &LossWeights::REFERENCE, 1)?;
-            // Two shards give the same summed gradient.
-            let (grads2, _) = gradients(&model, &batch, objective, &LossWeights::REFERENCE, 2)?;
+            let (one, two) = (shard_pools(1).expect("a pool"), shard_pools(2).expect("pools"));
+            let w = &LossWeights::REFERENCE;
+            let (grads, _) = gradients(&model, &batch, objective, w, &one, Backward::Manual)?;
+            // Two shards give the same summed gradient, and candle's autograd through
+            // the unfused network the same as the hand-written backward.
+            let (grads2, _) = gradients(&model, &batch, objective, w, &two, Backward::Manual)?;
+            let (oracle, _) = gradients(&model, &batch, objective, w, &one, Backward::Autograd)?;
             let mut checked = 0;
             for var in model.vars() {
                 let g: Vec<f64> = grads.get(var.as_tensor()).expect("a gradient").flatten_all()?.to_vec1()?;
                 let g2: Vec<f64> = grads2.get(var.as_tensor()).expect("a gradient").flatten_all()?.to_vec1()?;
+                let auto: Vec<f64> = oracle.get(var.as_tensor()).expect("a gradient").flatten_all()?.to_vec1()?;
+                for (m, a) in g.iter().zip(&auto) {
+                    assert!((m - a).abs() < 1e-9 * (1.0 + a.abs()), "{objective:?}: manual {m} vs autograd {a}");
+                }
                 let original = var.as_tensor().copy()?;
                 let flat: Vec<f64> = original.flatten_all()?.to_vec1()?;
                 for i in (0..flat.len()).step_by(3) {
