@@ -12,8 +12,7 @@
 
 use candle_core::{CpuStorage, CustomOp2, CustomOp3, Layout, Shape, Tensor};
 
-use super::sine::sine_f32;
-use super::sine::Sine;
+use super::sine::{Sine, sine_bias_f32};
 
 fn contiguous<'a, T>(data: &'a [T], layout: &Layout, what: &str) -> candle_core::Result<&'a [T]> {
     layout
@@ -24,12 +23,6 @@ fn contiguous<'a, T>(data: &'a [T], layout: &Layout, what: &str) -> candle_core:
 
 fn mismatch(what: &str) -> candle_core::Error {
     candle_core::Error::Msg(format!("{what}: the tensors' types or sizes do not match"))
-}
-
-/// `x[i]` or, for a row of length `h`, `x[i % h]`.
-#[inline(always)]
-fn at<T: Copy>(x: &[T], i: usize, h: usize) -> T {
-    if x.len() == h { x[i % h] } else { x[i] }
 }
 
 /// `sin(ω (z + b))`, and with `with_cos` also `ω cos(ω (z + b))` stacked after it
@@ -71,15 +64,11 @@ impl CustomOp2 for SineBias {
                 if b.len() != h {
                     return Err(mismatch("sine-bias"));
                 }
-                let mut summed = vec![0f32; n];
-                for (i, (s, &v)) in summed.iter_mut().zip(z).enumerate() {
-                    *s = v + b[i % h];
-                }
                 let mut out = vec![0f32; parts * n];
                 let (sin, cos) = out.split_at_mut(n);
-                sine_f32(&summed, sin, Sine::new(self.omega));
+                sine_bias_f32(z, b, sin, Sine::new(self.omega));
                 if self.with_cos {
-                    sine_f32(&summed, cos, Sine::new(self.omega).derivative());
+                    sine_bias_f32(z, b, cos, Sine::new(self.omega).derivative());
                 }
                 CpuStorage::F32(out)
             }
@@ -128,7 +117,12 @@ impl CustomOp2 for Product {
                 if b.len() != a.len() && b.len() != h {
                     return Err(mismatch("product"));
                 }
-                CpuStorage::$variant((0..a.len()).map(|i| a[i] * at(b, i, h)).collect())
+                let out = if b.len() == h {
+                    a.chunks_exact(h).flat_map(|row| row.iter().zip(b).map(|(x, y)| x * y)).collect()
+                } else {
+                    a.iter().zip(b).map(|(x, y)| x * y).collect()
+                };
+                CpuStorage::$variant(out)
             }};
         }
         let out = match (a, b) {
@@ -175,11 +169,14 @@ impl CustomOp3 for GradPassBack {
                 }
                 let (h, c) = hc.split_at(n);
                 let k = -(self.omega * self.omega) as $t;
-                let mut out = vec![0 as $t; 2 * n];
-                let (flow, dz) = out.split_at_mut(n);
-                for i in 0..n {
-                    flow[i] = a[i] * c[i];
-                    dz[i] = k * a[i] * at(g, i, h_dim) * h[i];
+                let mut out: Vec<$t> = Vec::with_capacity(2 * n);
+                out.extend(a.iter().zip(c).map(|(a, c)| a * c));
+                if g.len() == n {
+                    out.extend(a.iter().zip(g).zip(h).map(|((a, g), h)| k * a * g * h));
+                } else {
+                    for (a, h) in a.chunks_exact(h_dim).zip(h.chunks_exact(h_dim)) {
+                        out.extend(a.iter().zip(g).zip(h).map(|((a, g), h)| k * a * g * h));
+                    }
                 }
                 CpuStorage::$variant(out)
             }};
@@ -223,7 +220,7 @@ impl CustomOp3 for ForwardBack {
                     return Err(mismatch("forward-back"));
                 }
                 let c = &hc[n..];
-                CpuStorage::$variant((0..n).map(|i| hb[i] * c[i] + t[i]).collect())
+                CpuStorage::$variant(hb.iter().zip(c).zip(t).map(|((hb, c), t)| hb * c + t).collect())
             }};
         }
         let out = match (hc, hbar, t) {
@@ -232,6 +229,40 @@ impl CustomOp3 for ForwardBack {
             _ => return Err(mismatch("forward-back")),
         };
         Ok((out, hbar_layout.shape().clone()))
+    }
+}
+
+/// The sums of the columns of an `[N, H]` tensor, as `[H]` (a bias's gradient):
+/// one pass over the rows (candle's sum over the first axis walks it strided).
+#[derive(Debug, Clone, Copy)]
+pub struct ColumnSums;
+
+impl candle_core::CustomOp1 for ColumnSums {
+    fn name(&self) -> &'static str {
+        "geolab-column-sums"
+    }
+
+    fn cpu_fwd(&self, x: &CpuStorage, layout: &Layout) -> candle_core::Result<(CpuStorage, Shape)> {
+        let dims = layout.shape().dims();
+        let h = *dims.last().ok_or_else(|| mismatch("column-sums"))?;
+        macro_rules! sums {
+            ($x:expr, $variant:ident, $t:ty) => {{
+                let x = contiguous($x, layout, "x")?;
+                let mut out = vec![0 as $t; h];
+                for row in x.chunks_exact(h.max(1)) {
+                    for (o, v) in out.iter_mut().zip(row) {
+                        *o += v;
+                    }
+                }
+                CpuStorage::$variant(out)
+            }};
+        }
+        let out = match x {
+            CpuStorage::F32(x) => sums!(x, F32, f32),
+            CpuStorage::F64(x) => sums!(x, F64, f64),
+            _ => return Err(mismatch("column-sums")),
+        };
+        Ok((out, Shape::from(h)))
     }
 }
 

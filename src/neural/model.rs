@@ -16,7 +16,7 @@ use crate::mesh::TriMesh;
 use crate::sdf::DistanceField;
 
 use super::NeuralError;
-use super::fused::{ForwardBack, GradPassBack, Product, SineBias, halves};
+use super::fused::{ColumnSums, ForwardBack, GradPassBack, Product, SineBias, halves};
 use super::sine::{Sine, sine};
 
 /// The SIREN paper's ω0: the first layer sees `sin(30 · (x·w + b))`.
@@ -350,7 +350,7 @@ impl Siren {
                 a_bar = flow.matmul(&w[i + 1])?;
             } else {
                 // g_{L-1} = w_outᵀ: its gradient is the column sums of ā ⊙ c.
-                add(&mut w_bar[layers], flow.sum_keepdim(0)?.t()?)?;
+                add(&mut w_bar[layers], flow.apply_op1_no_bwd(&ColumnSums)?.reshape((self.architecture.hidden, 1))?)?;
             }
         }
         // Back through f = h_{L-1} w_out + b_out and the sine layers.
@@ -361,7 +361,7 @@ impl Siren {
             let z_bar = acts.pairs[i].apply_op3_no_bwd(&h_bar, &dz_from_c[i], &ForwardBack)?;
             let input = if i == 0 { &acts.x } else { &acts.hs[i - 1] };
             add(&mut w_bar[i], input.t()?.matmul(&z_bar)?)?;
-            add(&mut b_bar[i], z_bar.sum_keepdim(0)?.flatten_all()?)?;
+            add(&mut b_bar[i], z_bar.apply_op1_no_bwd(&ColumnSums)?)?;
             if i > 0 {
                 h_bar = z_bar.matmul(&w[i].t()?)?;
             }

@@ -91,11 +91,19 @@ pub fn sine(x: &Tensor, op: Sine) -> candle_core::Result<Tensor> {
 
 /// `out[i] = scale · sin(omega · x[i] + phase)` for f32, vectorised.
 pub fn sine_f32(x: &[f32], out: &mut [f32], op: Sine) {
-    pulp::Arch::new().dispatch(SineKernel { x, out, op });
+    pulp::Arch::new().dispatch(SineKernel { x, bias: &[], out, op });
+}
+
+/// The same with a bias row added first: `x` is rows of `bias.len()` values, and
+/// `out[r·h + j] = scale · sin(omega · (x[r·h + j] + bias[j]) + phase)`.
+pub fn sine_bias_f32(x: &[f32], bias: &[f32], out: &mut [f32], op: Sine) {
+    pulp::Arch::new().dispatch(SineKernel { x, bias, out, op });
 }
 
 struct SineKernel<'a> {
     x: &'a [f32],
+    /// Empty, or one row added to every row of `x`.
+    bias: &'a [f32],
     out: &'a mut [f32],
     op: Sine,
 }
@@ -108,8 +116,17 @@ impl pulp::WithSimd for SineKernel<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
         let (omega, phase, scale) = (self.op.omega as f32, self.op.phase as f32, self.op.scale as f32);
-        for (o, &x) in self.out.iter_mut().zip(self.x) {
-            *o = scale * sin_poly(omega * x + phase);
+        if self.bias.is_empty() {
+            for (o, &x) in self.out.iter_mut().zip(self.x) {
+                *o = scale * sin_poly(omega * x + phase);
+            }
+            return;
+        }
+        let h = self.bias.len();
+        for (out, x) in self.out.chunks_exact_mut(h).zip(self.x.chunks_exact(h)) {
+            for ((o, &x), &b) in out.iter_mut().zip(x).zip(self.bias) {
+                *o = scale * sin_poly(omega * (x + b) + phase);
+            }
         }
     }
 }
