@@ -676,3 +676,65 @@ fn a_text_parameter_applies_on_enter() {
             })
     });
 }
+
+/// B5 from the GUI: a long training is held at launch; Run trains it live (the loss
+/// and the plane arrive while it runs), Stop keeps the model trained so far, and a
+/// display parameter then re-draws that model instead of training again.
+#[test]
+fn b5_trains_live_and_stop_keeps_the_model() {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(|cc| {
+            GeolabApp::new(
+                cc,
+                GuiOptions {
+                    ignore_storage: true,
+                    lesson: Some("b5".into()),
+                    mesh: Some("builtin:bumpy".into()),
+                    set: vec!["hidden=16".into(), "batch=128".into(), "steps=20000".into()],
+                    ..Default::default()
+                },
+            )
+            .unwrap()
+        });
+    wait_until(&mut h, "the held launch run", |app| app.held_run().is_some());
+    h.get_by_label("Run").click();
+    h.step();
+    wait_until(&mut h, "a live outcome", |app| {
+        app.is_busy()
+            && app.outcome().is_some_and(|o| {
+                o.notes.iter().any(|n| n.starts_with("training: step")) && o.series_named("loss").is_some()
+            })
+    });
+    let live = h.state().outcome().unwrap();
+    assert!(!live.scene.planes.is_empty(), "the plane is shown while training");
+    let early = live.metric_value("steps").unwrap();
+    wait_until(&mut h, "later steps", |app| {
+        app.outcome().and_then(|o| o.metric_value("steps")).is_some_and(|s| s > early)
+    });
+    wait_for_button(&mut h, "Stop");
+    h.get_by_label("Stop").click();
+    wait_until(&mut h, "the stopped run", |app| {
+        !app.is_busy() && app.outcome().is_some_and(|o| o.metric_value("mae_near").is_some())
+    });
+    let o = h.state().outcome().unwrap();
+    let steps = o.metric_value("steps").unwrap();
+    assert!(steps > early && steps < 20_000.0, "{steps}");
+    assert!(o.notes.iter().any(|n| n.contains("stopped early")), "{:?}", o.notes);
+    // The colouring re-draws the stopped model: the same steps, not a new training.
+    h.query_all(egui_kittest::kittest::by().role(Role::ComboBox))
+        .find(|n| n.value().as_deref() == Some("network"))
+        .expect("the colour-by combo box")
+        .click();
+    h.run_steps(2);
+    h.get_by_label("error").click();
+    h.step();
+    wait_until(&mut h, "the re-draw", |app| {
+        !app.is_busy() && app.params().choice("show") == "error" && app.stale_reason().is_none()
+    });
+    let o = h.state().outcome().unwrap();
+    assert_eq!(o.metric_value("steps"), Some(steps));
+    assert!(o.notes.iter().any(|n| n.contains("re-drawn")), "{:?}", o.notes);
+    assert_eq!(o.scene.planes[0].name, "network − exact");
+}

@@ -21,7 +21,7 @@ fn inputs(spec: &str) -> Inputs {
 #[test]
 fn registry_ids_are_unique_and_in_teaching_order() {
     let ids: Vec<_> = lessons::all().iter().map(|l| l.id()).collect();
-    assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2", "b3", "b4"]);
+    assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2", "b3", "b4", "b5"]);
 }
 
 #[test]
@@ -88,6 +88,11 @@ fn every_choice_of_every_lesson_runs() {
                     params
                         .set_pair("b1", lesson.params(), "resolution=12")
                         .unwrap();
+                }
+                if lesson.id() == "b5" {
+                    for pair in ["steps=10", "hidden=8", "batch=64"] {
+                        params.set_pair("b5", lesson.params(), pair).unwrap();
+                    }
                 }
                 match lesson.run(&input, &params, &Progress::default()) {
                     Ok(_) => runs += 1,
@@ -488,6 +493,18 @@ fn lesson_texts_quote_measured_figures() {
     for (got, quoted) in first_spreads.iter().zip([29.4, 20.1, 12.6]) {
         close(*got, quoted, 0.05);
     }
+    // B5 on the armadillo: one run per step, several figures each.
+    let b5 = lessons::find("b5").unwrap();
+    for (step, figures) in [
+        (1, [("mae_near_pct", 0.13, 0.02), ("sign_error_pct", 1.3, 0.3), ("mae_box", 15.0, 2.0)]),
+        (2, [("mae_near_pct", 0.17, 0.02), ("sign_error_pct", 0.28, 0.1), ("plane_mae_pct", 0.30, 0.03)]),
+    ] {
+        let params = b5.params_for_step(Some(step)).unwrap();
+        let outcome = b5.run(&input, &params, &Progress::default()).unwrap();
+        for (name, quoted, tol) in figures {
+            close(outcome.metric_value(name).unwrap(), quoted, tol);
+        }
+    }
     close(metric("a1", 1, "delta_normal_mean"), 0.61, 0.005);
     close(metric("a1", 1, "delta_tangential_mean"), 0.90, 0.005);
     close(metric("a1", 2, "delta_normal_mean"), 0.50, 0.005);
@@ -565,7 +582,7 @@ fn every_step_names_its_shipped_mesh_and_the_labs() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 37);
+    assert_eq!(checked, 40);
 }
 
 /// The figures the texts quote for `builtin:bumpy`, the mesh every step loads: what a
@@ -594,6 +611,19 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
             "{what}: text says {quoted}, code gives {got}"
         );
     };
+    // B5: the network's errors (seeded: the same on every run).
+    for (step, name, quoted, tol) in [
+        (1, "mae_near_pct", 0.14, 0.02),
+        (1, "mae_box", 0.35, 0.05),
+        (1, "sign_error_pct", 17.0, 2.0),
+        (1, "plane_mae_pct", 8.0, 1.0),
+        (2, "mae_near_pct", 0.17, 0.02),
+        (2, "mae_box", 0.0095, 0.001),
+        (2, "sign_error_pct", 0.14, 0.1),
+        (2, "plane_mae_pct", 0.27, 0.03),
+    ] {
+        close(metric("b5", step, &[], name), quoted, tol, &format!("b5 {step} {name}"));
+    }
     close(
         metric("a1", 1, &[], "delta_norm_mean"),
         0.0116,
@@ -1215,4 +1245,51 @@ fn cancel_stops_the_collision_searches() {
         let r = lesson.run(&inputs("builtin:bumpy"), &params, &progress);
         assert!(matches!(r, Err(lessons::LessonError::Cancelled)), "{id}");
     }
+}
+
+/// B5: a display change re-draws the trained model (no second training), Save writes
+/// it and Load reads it back to the same field, and a listener sees the training live.
+#[test]
+fn b5_keeps_saves_and_loads_its_model_and_publishes_while_training() {
+    let lesson = lessons::find("b5").unwrap();
+    let input = inputs("builtin:bumpy");
+    let mut params = Params::defaults(lesson.params());
+    for pair in ["steps=60", "hidden=16", "batch=128"] {
+        params.set_pair("b5", lesson.params(), pair).unwrap();
+    }
+    let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let sink = std::sync::Arc::clone(&seen);
+    let progress = Progress::default().with_publish(std::sync::Arc::new(move |o: lessons::Outcome| {
+        sink.lock().unwrap().push(o.metric_value("steps").unwrap());
+    }));
+    let first = lesson.run(&input, &params, &progress).unwrap();
+    // Published at step 1 and every 25 steps, each with the steps so far.
+    assert_eq!(*seen.lock().unwrap(), vec![1.0, 25.0, 50.0]);
+    assert_eq!(first.metric_value("steps"), Some(60.0));
+    let plane = first.scene.planes[0].values.clone();
+    // A display change: re-drawn from the state, the same network.
+    let mut again = input.clone();
+    again.previous = first.state.clone();
+    again.redraw_only = true;
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("b5.safetensors");
+    let mut shown = params.clone();
+    shown.set_pair("b5", lesson.params(), "show=error").unwrap();
+    shown.set_pair("b5", lesson.params(), &format!("save_to={}", file.display())).unwrap();
+    let redrawn = lesson.run(&again, &shown, &Progress::default()).unwrap();
+    assert!(redrawn.notes.iter().any(|n| n.contains("re-drawn")), "{:?}", redrawn.notes);
+    assert_eq!(redrawn.metric_value("train_secs"), first.metric_value("train_secs"));
+    assert!(file.exists(), "saved");
+    // Loading the file gives the same field on the plane, bit for bit.
+    let mut loaded = Params::defaults(lesson.params());
+    loaded.set_pair("b5", lesson.params(), &format!("model_file={}", file.display())).unwrap();
+    let from_file = lesson.run(&input, &loaded, &Progress::default()).unwrap();
+    assert_eq!(from_file.scene.planes[0].values, plane);
+    assert!(from_file.notes.iter().any(|n| n.contains("loaded")), "{:?}", from_file.notes);
+    // A file that is not a model is the run's error, naming it.
+    let bad = dir.path().join("bad.safetensors");
+    std::fs::write(&bad, "not a model").unwrap();
+    loaded.set_pair("b5", lesson.params(), &format!("model_file={}", bad.display())).unwrap();
+    let e = lesson.run(&input, &loaded, &Progress::default()).unwrap_err().to_string();
+    assert!(e.contains("bad.safetensors") && e.contains("not a geolab SIREN model"), "{e}");
 }
