@@ -12,8 +12,13 @@ use geolab::math::{DVec3, UnitRandom};
 use geolab::neural::{Architecture, Normalization, Siren, TrainData, TrainSettings, train};
 
 fn siren(c: &mut Criterion) {
-    let model = Siren::new(Architecture::DEFAULT, Normalization::IDENTITY, 1, DType::F32)
-        .expect("a model");
+    let model = Siren::new(
+        Architecture::DEFAULT,
+        Normalization::IDENTITY,
+        1,
+        DType::F32,
+    )
+    .expect("a model");
     let data = TrainData::Sphere { radius: 0.5 };
     let mut group = c.benchmark_group("siren_3x128");
     group.sample_size(10);
@@ -35,7 +40,9 @@ fn siren(c: &mut Criterion) {
     }
     let mut random = UnitRandom::new(7);
     let points: Vec<DVec3> = (0..16_384)
-        .map(|_| DVec3::new(random.next_f64(), random.next_f64(), random.next_f64()) * 2.0 - DVec3::ONE)
+        .map(|_| {
+            DVec3::new(random.next_f64(), random.next_f64(), random.next_f64()) * 2.0 - DVec3::ONE
+        })
         .collect();
     group.bench_function("inference_16k", |b| {
         b.iter(|| black_box(model.try_distances(&points).expect("distances")))

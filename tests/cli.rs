@@ -1126,28 +1126,67 @@ fn siren_train_then_sdf_with_the_model() {
     let model = dir.path().join("cube.safetensors");
     let model_arg = model.to_str().unwrap();
     let o = geolab(&[
-        "siren", "train", "builtin:cube", "--objective", "supervised", "--hidden", "16", "--layers", "2",
-        "--steps", "40", "--batch", "256", "--lr", "1e-3", "--threads", "2", "--validation-points", "500",
-        "--out", model_arg, "--json",
+        "siren",
+        "train",
+        "builtin:cube",
+        "--objective",
+        "supervised",
+        "--hidden",
+        "16",
+        "--layers",
+        "2",
+        "--steps",
+        "40",
+        "--batch",
+        "256",
+        "--lr",
+        "1e-3",
+        "--threads",
+        "2",
+        "--validation-points",
+        "500",
+        "--out",
+        model_arg,
+        "--json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let j = json(&o);
     for key in [
-        "steps", "train_secs", "ms_per_step", "mae_near", "mae_box", "max_error", "sign_error_rate",
+        "steps",
+        "train_secs",
+        "ms_per_step",
+        "mae_near",
+        "mae_box",
+        "max_error",
+        "sign_error_rate",
     ] {
         assert!(j[key].is_number(), "{key}: {j}");
     }
     assert_eq!(j["steps"], 40);
-    assert!(j["loss"]["loss_distance"].is_number() && j["loss"]["loss_eikonal"].is_number(), "{j}");
+    assert!(
+        j["loss"]["loss_distance"].is_number() && j["loss"]["loss_eikonal"].is_number(),
+        "{j}"
+    );
     let csv = dir.path().join("q.csv");
     let o = geolab(&[
-        "sdf", "builtin:cube", "--method", "siren", "--model", model_arg, "--grid", "3",
-        "--out", csv.to_str().unwrap(),
+        "sdf",
+        "builtin:cube",
+        "--method",
+        "siren",
+        "--model",
+        model_arg,
+        "--grid",
+        "3",
+        "--out",
+        csv.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("x,y,z,sdf,closest_x,closest_y,closest_z,feature,index"));
+    assert_eq!(
+        lines.next(),
+        Some("x,y,z,sdf,closest_x,closest_y,closest_z,feature,index")
+    );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 27);
     assert!(rows.iter().all(|r| r.ends_with(",,,,none,")), "{}", rows[0]);
@@ -1155,42 +1194,174 @@ fn siren_train_then_sdf_with_the_model() {
     let centre: f64 = rows[13].split(',').nth(3).unwrap().parse().unwrap();
     assert!(centre < 0.0, "{centre}");
     // Another mesh: a warning, still an answer.
-    let o = geolab(&["sdf", "builtin:bumpy", "--method", "siren", "--model", model_arg, "--grid", "2", "--out", "-"]);
-    assert!(o.status.success() && stderr(&o).contains("trained on builtin:cube"), "{}", stderr(&o));
+    let o = geolab(&[
+        "sdf",
+        "builtin:bumpy",
+        "--method",
+        "siren",
+        "--model",
+        model_arg,
+        "--grid",
+        "2",
+        "--out",
+        "-",
+    ]);
+    assert!(
+        o.status.success() && stderr(&o).contains("trained on builtin:cube"),
+        "{}",
+        stderr(&o)
+    );
     fails_with(
-        &["sdf", "builtin:cube", "--method", "siren", "--grid", "2", "--out", "-"],
+        &[
+            "sdf",
+            "builtin:cube",
+            "--method",
+            "siren",
+            "--grid",
+            "2",
+            "--out",
+            "-",
+        ],
         &["--method siren needs --model"],
     );
     let wrong = dir.path().join("wrong.safetensors");
     std::fs::write(&wrong, "{}").unwrap();
     fails_with(
-        &["sdf", "builtin:cube", "--method", "siren", "--model", wrong.to_str().unwrap(), "--grid", "2", "--out", "-"],
+        &[
+            "sdf",
+            "builtin:cube",
+            "--method",
+            "siren",
+            "--model",
+            wrong.to_str().unwrap(),
+            "--grid",
+            "2",
+            "--out",
+            "-",
+        ],
         &["wrong.safetensors", "not a geolab SIREN model"],
     );
-    fails_with(&["siren", "train", "builtin:cube", "--lr", "0", "--out", model_arg], &["learning rate 0", "(0, 1]"]);
-    fails_with(&["siren", "train", "builtin:cube", "--hidden", "0", "--out", model_arg], &["hidden width 0"]);
-    fails_with(&["siren", "train", "builtin:cube", "--objective", "magic", "--out", model_arg], &["unknown objective `magic`"]);
-    fails_with(&["siren", "train", "builtin:cube", "--weights", "1,2", "--out", model_arg], &["has 2 numbers"]);
-    fails_with(&["bench", "sdf", "builtin:cube", "--methods", "bvh,siren", "--queries", "10", "--out", "-"], &["--model"]);
+    fails_with(
+        &[
+            "siren",
+            "train",
+            "builtin:cube",
+            "--lr",
+            "0",
+            "--out",
+            model_arg,
+        ],
+        &["learning rate 0", "(0, 1]"],
+    );
+    fails_with(
+        &[
+            "siren",
+            "train",
+            "builtin:cube",
+            "--hidden",
+            "0",
+            "--out",
+            model_arg,
+        ],
+        &["hidden width 0"],
+    );
+    fails_with(
+        &[
+            "siren",
+            "train",
+            "builtin:cube",
+            "--objective",
+            "magic",
+            "--out",
+            model_arg,
+        ],
+        &["unknown objective `magic`"],
+    );
+    fails_with(
+        &[
+            "siren",
+            "train",
+            "builtin:cube",
+            "--weights",
+            "1,2",
+            "--out",
+            model_arg,
+        ],
+        &["has 2 numbers"],
+    );
+    fails_with(
+        &[
+            "bench",
+            "sdf",
+            "builtin:cube",
+            "--methods",
+            "bvh,siren",
+            "--queries",
+            "10",
+            "--out",
+            "-",
+        ],
+        &["--model"],
+    );
     // bench sdf times it beside the exact methods.
     let o = geolab(&[
-        "bench", "sdf", "builtin:cube", "--methods", "bvh,siren", "--signs", "pseudonormal", "--model", model_arg,
-        "--queries", "2000", "--repeats", "1", "--out", "-",
+        "bench",
+        "sdf",
+        "builtin:cube",
+        "--methods",
+        "bvh,siren",
+        "--signs",
+        "pseudonormal",
+        "--model",
+        model_arg,
+        "--queries",
+        "2000",
+        "--repeats",
+        "1",
+        "--out",
+        "-",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).lines().any(|l| l.starts_with("siren,network,2000,1,")), "{}", stdout(&o));
+    assert!(
+        stdout(&o)
+            .lines()
+            .any(|l| l.starts_with("siren,network,2000,1,")),
+        "{}",
+        stdout(&o)
+    );
 }
 
 #[test]
 fn bench_siren_writes_its_columns() {
     let o = geolab(&[
-        "bench", "siren", "--hidden", "16", "--layers", "1", "--batch", "128", "--steps", "2", "--threads", "1,2",
-        "--out", "-",
+        "bench",
+        "siren",
+        "--hidden",
+        "16",
+        "--layers",
+        "1",
+        "--batch",
+        "128",
+        "--steps",
+        "2",
+        "--threads",
+        "1,2",
+        "--out",
+        "-",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let text = stdout(&o);
     let lines: Vec<&str> = text.lines().collect();
-    assert_eq!(lines[0], "threads,hidden,layers,batch,ms_per_step,inference_points_per_sec");
-    assert!(lines[1].starts_with("1,16,1,128,") && lines[2].starts_with("2,16,1,128,"), "{text}");
-    fails_with(&["bench", "siren", "--threads", "0", "--out", "-"], &["--threads `0`"]);
+    assert_eq!(
+        lines[0],
+        "threads,hidden,layers,batch,ms_per_step,inference_points_per_sec"
+    );
+    assert!(
+        lines[1].starts_with("1,16,1,128,") && lines[2].starts_with("2,16,1,128,"),
+        "{text}"
+    );
+    fails_with(
+        &["bench", "siren", "--threads", "0", "--out", "-"],
+        &["--threads `0`"],
+    );
 }

@@ -677,8 +677,8 @@ fn a_text_parameter_applies_on_enter() {
     });
 }
 
-/// B5 from the GUI: a long training is held at launch; Run trains it live (the loss
-/// and the plane arrive while it runs), Stop keeps the model trained so far, and a
+/// B5 from the GUI: a long training runs live (the loss and the plane arrive while it
+/// runs), Stop keeps the model trained so far, and a
 /// display parameter then re-draws that model instead of training again.
 #[test]
 fn b5_trains_live_and_stop_keeps_the_model() {
@@ -698,30 +698,54 @@ fn b5_trains_live_and_stop_keeps_the_model() {
             )
             .unwrap()
         });
-    wait_until(&mut h, "the held launch run", |app| app.held_run().is_some());
-    h.get_by_label("Run").click();
-    h.step();
+    // A long run may be held at launch (its estimate): then Run starts it.
+    wait_until(&mut h, "the launch run", |app| {
+        app.held_run().is_some() || app.is_busy()
+    });
+    if h.state().held_run().is_some() {
+        h.get_by_label("Run").click();
+        h.step();
+    }
     wait_until(&mut h, "a live outcome", |app| {
         app.is_busy()
             && app.outcome().is_some_and(|o| {
-                o.notes.iter().any(|n| n.starts_with("training: step")) && o.series_named("loss").is_some()
+                o.notes.iter().any(|n| n.starts_with("training: step"))
+                    && o.series_named("loss").is_some()
             })
     });
     let live = h.state().outcome().unwrap();
-    assert!(!live.scene.planes.is_empty(), "the plane is shown while training");
+    assert!(
+        !live.scene.planes.is_empty(),
+        "the plane is shown while training"
+    );
     let early = live.metric_value("steps").unwrap();
     wait_until(&mut h, "later steps", |app| {
-        app.outcome().and_then(|o| o.metric_value("steps")).is_some_and(|s| s > early)
+        app.outcome()
+            .and_then(|o| o.metric_value("steps"))
+            .is_some_and(|s| s > early)
     });
-    wait_for_button(&mut h, "Stop");
-    h.get_by_label("Stop").click();
+    // The text says "Stop" too: the button is the one with the button role.
+    let stop = || egui_kittest::kittest::by().role(Role::Button).label("Stop");
+    let start = Instant::now();
+    while h.query_all(stop()).next().is_none() {
+        assert!(start.elapsed() < Duration::from_secs(60), "no Stop button");
+        h.step();
+    }
+    h.query_all(stop()).next().unwrap().click();
     wait_until(&mut h, "the stopped run", |app| {
-        !app.is_busy() && app.outcome().is_some_and(|o| o.metric_value("mae_near").is_some())
+        !app.is_busy()
+            && app
+                .outcome()
+                .is_some_and(|o| o.metric_value("mae_near").is_some())
     });
     let o = h.state().outcome().unwrap();
     let steps = o.metric_value("steps").unwrap();
     assert!(steps > early && steps < 20_000.0, "{steps}");
-    assert!(o.notes.iter().any(|n| n.contains("stopped early")), "{:?}", o.notes);
+    assert!(
+        o.notes.iter().any(|n| n.contains("stopped early")),
+        "{:?}",
+        o.notes
+    );
     // The colouring re-draws the stopped model: the same steps, not a new training.
     h.query_all(egui_kittest::kittest::by().role(Role::ComboBox))
         .find(|n| n.value().as_deref() == Some("network"))
@@ -735,6 +759,10 @@ fn b5_trains_live_and_stop_keeps_the_model() {
     });
     let o = h.state().outcome().unwrap();
     assert_eq!(o.metric_value("steps"), Some(steps));
-    assert!(o.notes.iter().any(|n| n.contains("re-drawn")), "{:?}", o.notes);
+    assert!(
+        o.notes.iter().any(|n| n.contains("re-drawn")),
+        "{:?}",
+        o.notes
+    );
     assert_eq!(o.scene.planes[0].name, "network − exact");
 }

@@ -496,8 +496,22 @@ fn lesson_texts_quote_measured_figures() {
     // B5 on the armadillo: one run per step, several figures each.
     let b5 = lessons::find("b5").unwrap();
     for (step, figures) in [
-        (1, [("mae_near_pct", 0.13, 0.02), ("sign_error_pct", 1.3, 0.3), ("mae_box", 15.0, 2.0)]),
-        (2, [("mae_near_pct", 0.17, 0.02), ("sign_error_pct", 0.28, 0.1), ("plane_mae_pct", 0.30, 0.03)]),
+        (
+            1,
+            [
+                ("mae_near_pct", 0.13, 0.02),
+                ("sign_error_pct", 1.3, 0.3),
+                ("mae_box", 15.0, 2.0),
+            ],
+        ),
+        (
+            2,
+            [
+                ("mae_near_pct", 0.17, 0.02),
+                ("sign_error_pct", 0.28, 0.1),
+                ("plane_mae_pct", 0.30, 0.03),
+            ],
+        ),
     ] {
         let params = b5.params_for_step(Some(step)).unwrap();
         let outcome = b5.run(&input, &params, &Progress::default()).unwrap();
@@ -622,7 +636,12 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
         (2, "sign_error_pct", 0.14, 0.1),
         (2, "plane_mae_pct", 0.27, 0.03),
     ] {
-        close(metric("b5", step, &[], name), quoted, tol, &format!("b5 {step} {name}"));
+        close(
+            metric("b5", step, &[], name),
+            quoted,
+            tol,
+            &format!("b5 {step} {name}"),
+        );
     }
     close(
         metric("a1", 1, &[], "delta_norm_mean"),
@@ -1259,9 +1278,10 @@ fn b5_keeps_saves_and_loads_its_model_and_publishes_while_training() {
     }
     let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
     let sink = std::sync::Arc::clone(&seen);
-    let progress = Progress::default().with_publish(std::sync::Arc::new(move |o: lessons::Outcome| {
-        sink.lock().unwrap().push(o.metric_value("steps").unwrap());
-    }));
+    let progress =
+        Progress::default().with_publish(std::sync::Arc::new(move |o: lessons::Outcome| {
+            sink.lock().unwrap().push(o.metric_value("steps").unwrap());
+        }));
     let first = lesson.run(&input, &params, &progress).unwrap();
     // Published at step 1 and every 25 steps, each with the steps so far.
     assert_eq!(*seen.lock().unwrap(), vec![1.0, 25.0, 50.0]);
@@ -1275,21 +1295,56 @@ fn b5_keeps_saves_and_loads_its_model_and_publishes_while_training() {
     let file = dir.path().join("b5.safetensors");
     let mut shown = params.clone();
     shown.set_pair("b5", lesson.params(), "show=error").unwrap();
-    shown.set_pair("b5", lesson.params(), &format!("save_to={}", file.display())).unwrap();
+    shown
+        .set_pair(
+            "b5",
+            lesson.params(),
+            &format!("save_to={}", file.display()),
+        )
+        .unwrap();
     let redrawn = lesson.run(&again, &shown, &Progress::default()).unwrap();
-    assert!(redrawn.notes.iter().any(|n| n.contains("re-drawn")), "{:?}", redrawn.notes);
-    assert_eq!(redrawn.metric_value("train_secs"), first.metric_value("train_secs"));
+    assert!(
+        redrawn.notes.iter().any(|n| n.contains("re-drawn")),
+        "{:?}",
+        redrawn.notes
+    );
+    assert_eq!(
+        redrawn.metric_value("train_secs"),
+        first.metric_value("train_secs")
+    );
     assert!(file.exists(), "saved");
     // Loading the file gives the same field on the plane, bit for bit.
     let mut loaded = Params::defaults(lesson.params());
-    loaded.set_pair("b5", lesson.params(), &format!("model_file={}", file.display())).unwrap();
+    loaded
+        .set_pair(
+            "b5",
+            lesson.params(),
+            &format!("model_file={}", file.display()),
+        )
+        .unwrap();
     let from_file = lesson.run(&input, &loaded, &Progress::default()).unwrap();
     assert_eq!(from_file.scene.planes[0].values, plane);
-    assert!(from_file.notes.iter().any(|n| n.contains("loaded")), "{:?}", from_file.notes);
+    assert!(
+        from_file.notes.iter().any(|n| n.contains("loaded")),
+        "{:?}",
+        from_file.notes
+    );
     // A file that is not a model is the run's error, naming it.
     let bad = dir.path().join("bad.safetensors");
     std::fs::write(&bad, "not a model").unwrap();
-    loaded.set_pair("b5", lesson.params(), &format!("model_file={}", bad.display())).unwrap();
-    let e = lesson.run(&input, &loaded, &Progress::default()).unwrap_err().to_string();
-    assert!(e.contains("bad.safetensors") && e.contains("not a geolab SIREN model"), "{e}");
+    loaded
+        .set_pair(
+            "b5",
+            lesson.params(),
+            &format!("model_file={}", bad.display()),
+        )
+        .unwrap();
+    let e = lesson
+        .run(&input, &loaded, &Progress::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("bad.safetensors") && e.contains("not a geolab SIREN model"),
+        "{e}"
+    );
 }

@@ -598,7 +598,8 @@ impl GeolabApp {
         if let Some(outcome) = self.runs.slot.take_intermediate()
             && let Some((lesson, inputs, params)) = &self.runs.job_inputs
         {
-            self.viewport.set_scene(&outcome.scene, self.fit_on_next_scene);
+            self.viewport
+                .set_scene(&outcome.scene, self.fit_on_next_scene);
             self.fit_on_next_scene = false;
             self.runs.shown = Some(ShownRun {
                 lesson: Arc::clone(lesson),

@@ -53,8 +53,9 @@ pub struct SdfArgs {
 }
 
 pub(crate) fn parse_method(id: &str) -> anyhow::Result<SdfMethod> {
-    SdfMethod::from_id(id)
-        .ok_or_else(|| anyhow!("unknown method `{id}`; use brute, kdtree, bvh or siren (with --model)"))
+    SdfMethod::from_id(id).ok_or_else(|| {
+        anyhow!("unknown method `{id}`; use brute, kdtree, bvh or siren (with --model)")
+    })
 }
 
 pub(crate) fn parse_sign(id: &str) -> anyhow::Result<Sign> {
@@ -180,7 +181,11 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
         return siren_sdf(args);
     }
     if args.model.is_some() {
-        return Err(anyhow!("--model is for --method siren; --method {} computes exact distances", args.method).into());
+        return Err(anyhow!(
+            "--model is for --method siren; --method {} computes exact distances",
+            args.method
+        )
+        .into());
     }
     let method = parse_method(&args.method)?;
     let sign = parse_sign(&args.sign)?;
@@ -269,7 +274,9 @@ fn siren_sdf(args: &SdfArgs) -> CliResult {
         return Err(anyhow!("--method siren needs --model MODEL.safetensors (make one with `geolab siren train MESH --out MODEL.safetensors`)").into());
     };
     if args.sign != "pseudonormal" {
-        eprintln!("note: --sign is ignored by --method siren: the network's distances carry their own sign");
+        eprintln!(
+            "note: --sign is ignored by --method siren: the network's distances carry their own sign"
+        );
     }
     let output = super::check_output(&args.out)?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
@@ -278,17 +285,43 @@ fn siren_sdf(args: &SdfArgs) -> CliResult {
     let model = super::siren::load_model_for(model_path, &mesh, &args.mesh)?;
     let load_secs = start.elapsed().as_secs_f64();
     let start = std::time::Instant::now();
-    let distances = with_threads(args.threads, || model.try_distances(&q))?.map_err(anyhow::Error::from)?;
+    let distances =
+        with_threads(args.threads, || model.try_distances(&q))?.map_err(anyhow::Error::from)?;
     let eval_secs = start.elapsed().as_secs_f64();
     write_atomic(&args.out, |w| {
         let mut csv = csv::Writer::from_writer(w);
-        csv.write_record(["x", "y", "z", "sdf", "closest_x", "closest_y", "closest_z", "feature", "index"])?;
+        csv.write_record([
+            "x",
+            "y",
+            "z",
+            "sdf",
+            "closest_x",
+            "closest_y",
+            "closest_z",
+            "feature",
+            "index",
+        ])?;
         for (p, d) in q.iter().zip(&distances) {
-            csv.write_record([p.x.to_string(), p.y.to_string(), p.z.to_string(), d.to_string(), String::new(), String::new(), String::new(), "none".into(), String::new()])?;
+            csv.write_record([
+                p.x.to_string(),
+                p.y.to_string(),
+                p.z.to_string(),
+                d.to_string(),
+                String::new(),
+                String::new(),
+                String::new(),
+                "none".into(),
+                String::new(),
+            ])?;
         }
         csv.flush()
     })
-    .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", super::shown_path(&args.out))))?;
+    .map_err(|e| {
+        Failure::Output(anyhow!(
+            "cannot write {}: {e}",
+            super::shown_path(&args.out)
+        ))
+    })?;
     let summary = if args.json {
         let report = serde_json::json!({
             "build_secs": load_secs,
@@ -313,7 +346,11 @@ fn siren_sdf(args: &SdfArgs) -> CliResult {
         eprintln!("{summary}");
     } else {
         println!("{summary}");
-        eprintln!("wrote {} to {}", super::count_of(q.len(), "row"), super::shown_path(&args.out));
+        eprintln!(
+            "wrote {} to {}",
+            super::count_of(q.len(), "row"),
+            super::shown_path(&args.out)
+        );
     }
     Ok(())
 }
@@ -467,12 +504,17 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
         let mut last = Vec::new();
         for _ in 0..args.repeats {
             let start = std::time::Instant::now();
-            last = with_threads(args.threads, || model.try_distances(&q))?.map_err(anyhow::Error::from)?;
+            last = with_threads(args.threads, || model.try_distances(&q))?
+                .map_err(anyhow::Error::from)?;
             times.push(start.elapsed().as_secs_f64());
         }
         times.sort_by(f64::total_cmp);
         let median = times[times.len() / 2];
-        let diff = last.iter().zip(&reference).map(|(a, b)| (a - b.sdf).abs()).fold(0.0, f64::max);
+        let diff = last
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b.sdf).abs())
+            .fold(0.0, f64::max);
         let line = format!(
             "siren,network,{},{},{build:e},{median:e},{:e},{:e},{:.0},{diff:e},{:e}\n",
             q.len(),

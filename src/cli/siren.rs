@@ -42,8 +42,12 @@ pub struct NetArgs {
 
 impl NetArgs {
     fn objective(&self) -> anyhow::Result<Objective> {
-        Objective::from_id(&self.objective)
-            .ok_or_else(|| anyhow!("unknown objective `{}`; use siren or supervised", self.objective))
+        Objective::from_id(&self.objective).ok_or_else(|| {
+            anyhow!(
+                "unknown objective `{}`; use siren or supervised",
+                self.objective
+            )
+        })
     }
 
     fn architecture(&self) -> anyhow::Result<Architecture> {
@@ -105,9 +109,14 @@ fn parse_weights(text: &str) -> anyhow::Result<LossWeights> {
         .split(',')
         .map(|s| s.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| anyhow!("--weights `{text}` is not four numbers S,N,O,E (e.g. 3e3,1e2,1e2,5e1)"))?;
+        .map_err(|_| {
+            anyhow!("--weights `{text}` is not four numbers S,N,O,E (e.g. 3e3,1e2,1e2,5e1)")
+        })?;
     let [surface, normal, off_surface, eikonal] = v[..] else {
-        bail!("--weights `{text}` has {} numbers; give four: surface,normal,off_surface,eikonal", v.len());
+        bail!(
+            "--weights `{text}` has {} numbers; give four: surface,normal,off_surface,eikonal",
+            v.len()
+        );
     };
     Ok(LossWeights {
         surface,
@@ -118,16 +127,28 @@ fn parse_weights(text: &str) -> anyhow::Result<LossWeights> {
 }
 
 /// The settings a model file records (`train.*`).
-pub(crate) fn training_metadata(settings: &TrainSettings, trained: &Trained) -> Vec<(String, String)> {
+pub(crate) fn training_metadata(
+    settings: &TrainSettings,
+    trained: &Trained,
+) -> Vec<(String, String)> {
     let w = settings.weights;
     vec![
         ("objective".into(), settings.objective.id().into()),
         ("steps".into(), trained.steps.to_string()),
         ("steps_asked".into(), settings.steps.to_string()),
         ("batch".into(), settings.batch.to_string()),
-        ("learning_rate".into(), format!("{:?}", settings.learning_rate)),
+        (
+            "learning_rate".into(),
+            format!("{:?}", settings.learning_rate),
+        ),
         ("seed".into(), settings.seed.to_string()),
-        ("weights".into(), format!("{:?},{:?},{:?},{:?}", w.surface, w.normal, w.off_surface, w.eikonal)),
+        (
+            "weights".into(),
+            format!(
+                "{:?},{:?},{:?},{:?}",
+                w.surface, w.normal, w.off_surface, w.eikonal
+            ),
+        ),
         ("train_secs".into(), format!("{:.3}", trained.train_secs)),
     ]
 }
@@ -156,7 +177,10 @@ fn train(args: &TrainArgs) -> CliResult {
     };
     settings.validate().map_err(anyhow::Error::from)?;
     super::ensure_input((100..=10_000_000).contains(&args.validation_points), || {
-        format!("--validation-points must be from 100 to 10000000, got {}", args.validation_points)
+        format!(
+            "--validation-points must be from 100 to 10000000, got {}",
+            args.validation_points
+        )
     })?;
     super::check_output(&args.out)?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
@@ -165,11 +189,19 @@ fn train(args: &TrainArgs) -> CliResult {
     }
     let bar = indicatif::ProgressBar::new(settings.steps as u64);
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} steps  {msg}  (Ctrl-C saves and stops)")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} steps  {msg}  (Ctrl-C saves and stops)",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    bar.set_message(if objective == Objective::Supervised { "exact distances for the samples…" } else { "" });
-    let (job, progress) = interrupt::Cancellable::new(|cancel| crate::lessons::Progress::new(cancel, std::sync::Arc::new(|_, _| {})));
+    bar.set_message(if objective == Objective::Supervised {
+        "exact distances for the samples…"
+    } else {
+        ""
+    });
+    let (job, progress) = interrupt::Cancellable::new(|cancel| {
+        crate::lessons::Progress::new(cancel, std::sync::Arc::new(|_, _| {}))
+    });
     let feed = bar.clone();
     let trained = neural::train_on_mesh(&mesh, architecture, &settings, &mut |report, _| {
         feed.set_position(report.step as u64);
@@ -191,8 +223,7 @@ fn train(args: &TrainArgs) -> CliResult {
         training: training_metadata(&settings, &trained),
         geolab_version: String::new(),
     };
-    neural::save(&trained.model, &info, &args.out)
-        .map_err(|e| Failure::Output(anyhow!("{e}")))?;
+    neural::save(&trained.model, &info, &args.out).map_err(|e| Failure::Output(anyhow!("{e}")))?;
     drop(job);
     if interrupted {
         return Err(Failure::Interrupted(format!(
@@ -240,7 +271,10 @@ fn train(args: &TrainArgs) -> CliResult {
             "validation_secs": validation_secs,
             "model": super::shown_path(&args.out),
         });
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.into()))?);
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.into()))?
+        );
     } else {
         let pct = |x: f64| 100.0 * x / v.diagonal.max(f64::MIN_POSITIVE);
         println!(
@@ -253,7 +287,11 @@ fn train(args: &TrainArgs) -> CliResult {
             settings.threads,
             trained.data_secs
         );
-        let terms: Vec<String> = last.named(objective).iter().map(|(n, v)| format!("{n} {v:.4e}")).collect();
+        let terms: Vec<String> = last
+            .named(objective)
+            .iter()
+            .map(|(n, v)| format!("{n} {v:.4e}"))
+            .collect();
         println!("final loss: {}", terms.join(", "));
         println!(
             "validation ({} points each): mae_near {:.3e} ({:.3} % of the diagonal), mae_box {:.3e} ({:.3} %), max {:.3e}, sign errors {:.2} %, eikonal residual {:.3}",
@@ -272,7 +310,11 @@ fn train(args: &TrainArgs) -> CliResult {
 }
 
 /// Loads a model for `mesh`, warning when it was trained on another mesh.
-pub(crate) fn load_model_for(path: &Path, mesh: &TriMesh, mesh_name: &str) -> anyhow::Result<Siren> {
+pub(crate) fn load_model_for(
+    path: &Path,
+    mesh: &TriMesh,
+    mesh_name: &str,
+) -> anyhow::Result<Siren> {
     let (model, info) = neural::load(path)?;
     if let Some(hash) = &info.mesh_hash
         && *hash != mesh.content_hash_hex()
@@ -280,7 +322,11 @@ pub(crate) fn load_model_for(path: &Path, mesh: &TriMesh, mesh_name: &str) -> an
         eprintln!(
             "warning: {} was trained on {} (another mesh than {mesh_name}): its distances are that mesh's",
             path.display(),
-            if info.mesh_name.is_empty() { "an unnamed mesh" } else { &info.mesh_name }
+            if info.mesh_name.is_empty() {
+                "an unnamed mesh"
+            } else {
+                &info.mesh_name
+            }
         );
     }
     Ok(model)
@@ -314,9 +360,16 @@ pub(crate) fn bench_siren(args: &BenchSirenArgs) -> CliResult {
     let threads: Vec<usize> = match &args.threads {
         Some(text) => text
             .split(',')
-            .map(|t| t.trim().parse::<usize>().ok().filter(|n| (1..=256).contains(n)))
+            .map(|t| {
+                t.trim()
+                    .parse::<usize>()
+                    .ok()
+                    .filter(|n| (1..=256).contains(n))
+            })
             .collect::<Option<_>>()
-            .ok_or_else(|| anyhow!("--threads `{text}` is not a list of counts from 1 to 256 (e.g. 1,2)"))?,
+            .ok_or_else(|| {
+                anyhow!("--threads `{text}` is not a list of counts from 1 to 256 (e.g. 1,2)")
+            })?,
         None => {
             let all = default_threads();
             if all > 1 { vec![1, all] } else { vec![1] }
@@ -331,7 +384,8 @@ pub(crate) fn bench_siren(args: &BenchSirenArgs) -> CliResult {
     let inference: Vec<DVec3> = (0..INFERENCE_POINTS)
         .map(|_| DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64()) * 2.0 - DVec3::ONE)
         .collect();
-    let mut text = String::from("threads,hidden,layers,batch,ms_per_step,inference_points_per_sec\n");
+    let mut text =
+        String::from("threads,hidden,layers,batch,ms_per_step,inference_points_per_sec\n");
     for &n in &threads {
         let settings = TrainSettings {
             objective,
@@ -341,24 +395,35 @@ pub(crate) fn bench_siren(args: &BenchSirenArgs) -> CliResult {
             ..TrainSettings::default()
         };
         settings.validate().map_err(anyhow::Error::from)?;
-        let model = Siren::new(architecture, Normalization::IDENTITY, 1, DType::F32).map_err(anyhow::Error::from)?;
+        let model = Siren::new(architecture, Normalization::IDENTITY, 1, DType::F32)
+            .map_err(anyhow::Error::from)?;
         let mut warm_end = None;
         let trained = neural::train(model, &data, &settings, 0.0, &mut |report, _| {
             if report.step == 3 {
                 warm_end = Some(report.train_secs);
             }
-            if interrupt::interrupted() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+            if interrupt::interrupted() {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
+            }
         })
         .map_err(anyhow::Error::from)?;
         if interrupt::interrupted() {
-            return Err(Failure::Interrupted("interrupted (Ctrl-C): nothing was written".into()));
+            return Err(Failure::Interrupted(
+                "interrupted (Ctrl-C): nothing was written".into(),
+            ));
         }
         let ms_per_step = 1e3 * (trained.train_secs - warm_end.unwrap_or(0.0)) / args.steps as f64;
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().context("cannot start the thread pool")?;
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .context("cannot start the thread pool")?;
         let mut best = f64::INFINITY;
         for _ in 0..3 {
             let start = Instant::now();
-            pool.install(|| trained.model.try_distances(&inference)).map_err(anyhow::Error::from)?;
+            pool.install(|| trained.model.try_distances(&inference))
+                .map_err(anyhow::Error::from)?;
             best = best.min(start.elapsed().as_secs_f64());
         }
         let line = format!(
@@ -374,8 +439,12 @@ pub(crate) fn bench_siren(args: &BenchSirenArgs) -> CliResult {
     if args.out.as_os_str() != "-" {
         print!("{text}");
     }
-    write_atomic(&args.out, |w| w.write_all(text.as_bytes()))
-        .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", super::shown_path(&args.out))))?;
+    write_atomic(&args.out, |w| w.write_all(text.as_bytes())).map_err(|e| {
+        Failure::Output(anyhow!(
+            "cannot write {}: {e}",
+            super::shown_path(&args.out)
+        ))
+    })?;
     if args.out.as_os_str() != "-" {
         eprintln!("wrote {}", super::shown_path(&args.out));
     }

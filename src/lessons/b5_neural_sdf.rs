@@ -43,7 +43,10 @@ const PARAMS: &[ParamSpec] = &[
         id: "objective",
         label: "objective",
         unit: "",
-        kind: ParamKind::Choice { options: &OBJECTIVES, default: "siren" },
+        kind: ParamKind::Choice {
+            options: &OBJECTIVES,
+            default: "siren",
+        },
         help: "siren: the paper's loss on surface points with normals; supervised: exact distances from the BVH engine",
         display_only: false,
     },
@@ -51,7 +54,11 @@ const PARAMS: &[ParamSpec] = &[
         id: "hidden",
         label: "width",
         unit: "",
-        kind: ParamKind::Int { min: 8, max: 256, default: 64 },
+        kind: ParamKind::Int {
+            min: 8,
+            max: 256,
+            default: 64,
+        },
         help: "neurons per sine layer (the CLI's default is 128)",
         display_only: false,
     },
@@ -59,7 +66,11 @@ const PARAMS: &[ParamSpec] = &[
         id: "layers",
         label: "hidden layers",
         unit: "",
-        kind: ParamKind::Int { min: 1, max: 5, default: 3 },
+        kind: ParamKind::Int {
+            min: 1,
+            max: 5,
+            default: 3,
+        },
         help: "sine layers after the first (3: five linear layers, four sines)",
         display_only: false,
     },
@@ -67,7 +78,11 @@ const PARAMS: &[ParamSpec] = &[
         id: "steps",
         label: "steps",
         unit: "",
-        kind: ParamKind::Int { min: 10, max: 20_000, default: 600 },
+        kind: ParamKind::Int {
+            min: 10,
+            max: 20_000,
+            default: 600,
+        },
         help: "Adam steps; Stop keeps the model trained so far",
         display_only: false,
     },
@@ -75,7 +90,11 @@ const PARAMS: &[ParamSpec] = &[
         id: "batch",
         label: "batch",
         unit: "points",
-        kind: ParamKind::Int { min: 64, max: 16_384, default: 1024 },
+        kind: ParamKind::Int {
+            min: 64,
+            max: 16_384,
+            default: 1024,
+        },
         help: "surface points per step; as many off-surface points join them",
         display_only: false,
     },
@@ -83,7 +102,12 @@ const PARAMS: &[ParamSpec] = &[
         id: "lr",
         label: "learning rate",
         unit: "",
-        kind: ParamKind::Float { min: 1e-5, max: 1e-2, default: 1e-4, log: true },
+        kind: ParamKind::Float {
+            min: 1e-5,
+            max: 1e-2,
+            default: 1e-4,
+            log: true,
+        },
         help: "Adam's step size (no weight decay); the reference uses 1e-4",
         display_only: false,
     },
@@ -91,7 +115,11 @@ const PARAMS: &[ParamSpec] = &[
         id: "seed",
         label: "seed",
         unit: "",
-        kind: ParamKind::Int { min: 0, max: 1_000_000, default: 1 },
+        kind: ParamKind::Int {
+            min: 0,
+            max: 1_000_000,
+            default: 1,
+        },
         help: "the initial weights and every sample; the same seed gives the same model",
         display_only: false,
     },
@@ -99,7 +127,10 @@ const PARAMS: &[ParamSpec] = &[
         id: "model_file",
         label: "load model",
         unit: "",
-        kind: ParamKind::Text { default: "", hint: "a .safetensors model from `geolab siren train` or Save (empty: train)" },
+        kind: ParamKind::Text {
+            default: "",
+            hint: "a .safetensors model from `geolab siren train` or Save (empty: train)",
+        },
         help: "load a trained model instead of training (empty: train one with the settings above)",
         display_only: false,
     },
@@ -107,7 +138,10 @@ const PARAMS: &[ParamSpec] = &[
         id: "save_to",
         label: "save model to",
         unit: "",
-        kind: ParamKind::Text { default: "", hint: "a .safetensors path (empty: not saved)" },
+        kind: ParamKind::Text {
+            default: "",
+            hint: "a .safetensors path (empty: not saved)",
+        },
         help: "save the model on screen to this file (press Enter); `geolab sdf --method siren --model FILE` queries it",
         display_only: true,
     },
@@ -115,7 +149,10 @@ const PARAMS: &[ParamSpec] = &[
         id: "axis",
         label: "plane normal",
         unit: "",
-        kind: ParamKind::Choice { options: &AXES, default: "y" },
+        kind: ParamKind::Choice {
+            options: &AXES,
+            default: "y",
+        },
         help: "the axis the sample plane is perpendicular to (as in b1)",
         display_only: true,
     },
@@ -123,7 +160,12 @@ const PARAMS: &[ParamSpec] = &[
         id: "offset",
         label: "plane position",
         unit: "",
-        kind: ParamKind::Float { min: -1.0, max: 1.0, default: 0.0, log: false },
+        kind: ParamKind::Float {
+            min: -1.0,
+            max: 1.0,
+            default: 0.0,
+            log: false,
+        },
         help: "from the box's low side (−1) through its centre (0) to its high side (1)",
         display_only: true,
     },
@@ -131,7 +173,10 @@ const PARAMS: &[ParamSpec] = &[
         id: "show",
         label: "colour by",
         unit: "",
-        kind: ParamKind::Choice { options: &SHOWN, default: "network" },
+        kind: ParamKind::Choice {
+            options: &SHOWN,
+            default: "network",
+        },
         help: "network: its distance; error: network minus exact; exact: bvh + pseudonormal",
         display_only: true,
     },
@@ -179,11 +224,21 @@ fn neural_error(e: neural::NeuralError) -> LessonError {
 }
 
 /// The b1 plane of `params` on `mesh`: points, corner and extents.
-fn plane(mesh: &TriMesh, params: &Params) -> Result<(Vec<DVec3>, DVec3, DVec3, DVec3), LessonError> {
+fn plane(
+    mesh: &TriMesh,
+    params: &Params,
+) -> Result<(Vec<DVec3>, DVec3, DVec3, DVec3), LessonError> {
     let axis = params.choice_as("axis", |a| AXES.iter().position(|x| *x == a))?;
     let bounds = mesh.bounding_box();
-    let offset = bounds.center()[axis] + params.float("offset") * 0.5 * (bounds.max[axis] - bounds.min[axis]);
-    Ok(sdf::plane_queries(&bounds, axis, offset, PLANE_RESOLUTION, 0.1)?)
+    let offset = bounds.center()[axis]
+        + params.float("offset") * 0.5 * (bounds.max[axis] - bounds.min[axis]);
+    Ok(sdf::plane_queries(
+        &bounds,
+        axis,
+        offset,
+        PLANE_RESOLUTION,
+        0.1,
+    )?)
 }
 
 fn exact(mesh: &TriMesh, points: &[DVec3]) -> Vec<f64> {
@@ -198,9 +253,19 @@ fn exact(mesh: &TriMesh, points: &[DVec3]) -> Vec<f64> {
 fn loss_series(history: &[neural::LossTerms], objective: Objective) -> Series {
     let names = neural::LossTerms::default().named(objective);
     let x: Vec<f64> = (1..=history.len()).map(|s| s as f64).collect();
-    let column = |k: usize| history.iter().map(|t| t.named(objective)[k].1).collect::<Vec<f64>>();
-    let mut series = Series::line("loss", "step", names[0].0, x.iter().zip(column(0)).map(|(&x, y)| [x, y]).collect())
-        .with_log_y();
+    let column = |k: usize| {
+        history
+            .iter()
+            .map(|t| t.named(objective)[k].1)
+            .collect::<Vec<f64>>()
+    };
+    let mut series = Series::line(
+        "loss",
+        "step",
+        names[0].0,
+        x.iter().zip(column(0)).map(|(&x, y)| [x, y]).collect(),
+    )
+    .with_log_y();
     for (k, (name, _)) in names.iter().enumerate().skip(1) {
         series = series.with_companion(name, column(k));
     }
@@ -225,13 +290,22 @@ impl NeuralSdf {
         if !file.is_empty() {
             let (model, info) = neural::load(Path::new(&file)).map_err(neural_error)?;
             let mut notes = vec![format!("loaded the model {file} (not trained here)")];
-            if info.mesh_hash.as_deref().is_some_and(|h| h != mesh.content_hash_hex()) {
+            if info
+                .mesh_hash
+                .as_deref()
+                .is_some_and(|h| h != mesh.content_hash_hex())
+            {
                 notes.push(format!(
                     "this model was trained on another mesh ({}): its distances are that mesh's",
-                    if info.mesh_name.is_empty() { "unnamed" } else { &info.mesh_name }
+                    if info.mesh_name.is_empty() {
+                        "unnamed"
+                    } else {
+                        &info.mesh_name
+                    }
                 ));
             }
-            let (validation, validation_secs) = timed(|| neural::validate(&model, mesh, VALIDATION_POINTS, 1));
+            let (validation, validation_secs) =
+                timed(|| neural::validate(&model, mesh, VALIDATION_POINTS, 1));
             return Ok(B5State {
                 mesh: Arc::clone(mesh),
                 key,
@@ -262,11 +336,25 @@ impl NeuralSdf {
             threads: SHARDS,
             weights: LossWeights::REFERENCE,
         };
-        progress.report(0.0, if objective == Objective::Supervised { "exact distances for the samples" } else { "sampling the surface" });
+        progress.report(
+            0.0,
+            if objective == Objective::Supervised {
+                "exact distances for the samples"
+            } else {
+                "sampling the surface"
+            },
+        );
         let normalization = neural::Normalization::of_mesh(mesh);
-        let model = Siren::new(architecture, normalization, settings.seed, candle_core::DType::F32).map_err(neural_error)?;
+        let model = Siren::new(
+            architecture,
+            normalization,
+            settings.seed,
+            candle_core::DType::F32,
+        )
+        .map_err(neural_error)?;
         let start = Instant::now();
-        let data = neural::TrainData::from_mesh(mesh, &normalization, objective, settings.seed).map_err(neural_error)?;
+        let data = neural::TrainData::from_mesh(mesh, &normalization, objective, settings.seed)
+            .map_err(neural_error)?;
         let data_secs = start.elapsed().as_secs_f64();
         progress.check()?;
         let mut history: Vec<neural::LossTerms> = Vec::new();
@@ -334,7 +422,8 @@ impl NeuralSdf {
             return Err(e);
         }
         progress.report(1.0, "validating against the exact field");
-        let (validation, validation_secs) = timed(|| neural::validate(&trained.model, mesh, VALIDATION_POINTS, 1));
+        let (validation, validation_secs) =
+            timed(|| neural::validate(&trained.model, mesh, VALIDATION_POINTS, 1));
         Ok(B5State {
             mesh: Arc::clone(mesh),
             key,
@@ -353,11 +442,21 @@ impl NeuralSdf {
 }
 
 /// The lab's timing table: (query set, points) for brute, kdtree, bvh and the network.
-fn timing_table(mesh: &TriMesh, model: &Siren, plane_points: &[DVec3], outcome: &mut Outcome, progress: &Progress) -> Result<(), LessonError> {
+fn timing_table(
+    mesh: &TriMesh,
+    model: &Siren,
+    plane_points: &[DVec3],
+    outcome: &mut Outcome,
+    progress: &Progress,
+) -> Result<(), LessonError> {
     let bounds = mesh.bounding_box();
     let center = bounds.center();
     let radius = 0.25 * bounds.diagonal();
-    let sphere: Vec<DVec3> = procedural::icosphere(2).positions().iter().map(|&p| center + p.normalize_or_zero() * radius).collect();
+    let sphere: Vec<DVec3> = procedural::icosphere(2)
+        .positions()
+        .iter()
+        .map(|&p| center + p.normalize_or_zero() * radius)
+        .collect();
     let sets: [(&str, Vec<DVec3>); 4] = [
         ("plane", plane_points.to_vec()),
         ("sphere_162", sphere),
@@ -370,7 +469,14 @@ fn timing_table(mesh: &TriMesh, model: &Siren, plane_points: &[DVec3], outcome: 
     for (k, (name, points)) in sets.iter().enumerate() {
         progress.report(k as f64 / 4.0, &format!("timing table: {name}"));
         let mut secs = [0.0; 4];
-        for (m, method) in [SdfMethod::BruteForce, SdfMethod::NearestVertexKdTree, SdfMethod::Bvh].into_iter().enumerate() {
+        for (m, method) in [
+            SdfMethod::BruteForce,
+            SdfMethod::NearestVertexKdTree,
+            SdfMethod::Bvh,
+        ]
+        .into_iter()
+        .enumerate()
+        {
             progress.check()?;
             if method == SdfMethod::BruteForce && points.len() > 20_000 {
                 // Brute force on 1M points would take minutes: timed on 14k, scaled.
@@ -382,7 +488,8 @@ fn timing_table(mesh: &TriMesh, model: &Siren, plane_points: &[DVec3], outcome: 
             let (_, t) = sdf::signed_distance(mesh, points, method, Sign::Pseudonormal);
             secs[m] = t.total_secs();
             if method == SdfMethod::BruteForce && *name == "box_14k" {
-                brute_per_query_face = Some(secs[m] / (points.len() as f64 * mesh.face_count() as f64));
+                brute_per_query_face =
+                    Some(secs[m] / (points.len() as f64 * mesh.face_count() as f64));
             }
         }
         let (d, s) = timed(|| model.try_distances(points));
@@ -391,10 +498,30 @@ fn timing_table(mesh: &TriMesh, model: &Siren, plane_points: &[DVec3], outcome: 
         rows.push((points.len() as f64, secs));
     }
     const NAMES: [[&str; 4]; 4] = [
-        ["time_plane_brute", "time_plane_kdtree", "time_plane_bvh", "time_plane_siren"],
-        ["time_sphere_162_brute", "time_sphere_162_kdtree", "time_sphere_162_bvh", "time_sphere_162_siren"],
-        ["time_box_14k_brute", "time_box_14k_kdtree", "time_box_14k_bvh", "time_box_14k_siren"],
-        ["time_box_1m_brute_extrapolated", "time_box_1m_kdtree", "time_box_1m_bvh", "time_box_1m_siren"],
+        [
+            "time_plane_brute",
+            "time_plane_kdtree",
+            "time_plane_bvh",
+            "time_plane_siren",
+        ],
+        [
+            "time_sphere_162_brute",
+            "time_sphere_162_kdtree",
+            "time_sphere_162_bvh",
+            "time_sphere_162_siren",
+        ],
+        [
+            "time_box_14k_brute",
+            "time_box_14k_kdtree",
+            "time_box_14k_bvh",
+            "time_box_14k_siren",
+        ],
+        [
+            "time_box_1m_brute_extrapolated",
+            "time_box_1m_kdtree",
+            "time_box_1m_bvh",
+            "time_box_1m_siren",
+        ],
     ];
     for (names, (_, secs)) in NAMES.iter().zip(&rows) {
         for (name, s) in names.iter().zip(secs) {
@@ -445,18 +572,24 @@ impl Lesson for NeuralSdf {
         if !params.text("model_file").trim().is_empty() {
             return Some(0.5);
         }
-        // About 3e-9 s per (point × weight) of a step on 2 cores, forward and backward.
+        // About 1.5e-10 s per (point × weight) of a step on 2 cores, forward and
+        // backward (3 × 64 with 2 × 1024 points: 3.7 ms a step).
         let arch = Architecture {
             hidden: usize::try_from(params.int("hidden")).unwrap_or(64),
             layers: usize::try_from(params.int("layers")).unwrap_or(3),
             omega0: neural::OMEGA0,
         };
-        let per_step = 3e-9 * 2.0 * params.int("batch") as f64 * arch.parameter_count() as f64;
+        let per_step = 1.5e-10 * 2.0 * params.int("batch") as f64 * arch.parameter_count() as f64;
         let _ = input;
         Some(per_step * params.int("steps") as f64)
     }
 
-    fn run(&self, input: &Inputs, params: &Params, progress: &Progress) -> Result<Outcome, LessonError> {
+    fn run(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        progress: &Progress,
+    ) -> Result<Outcome, LessonError> {
         let mesh = &input.mesh;
         let key = training_key(params);
         let (plane_points, origin, u, v) = plane(mesh, params)?;
@@ -467,19 +600,36 @@ impl Lesson for NeuralSdf {
             .and_then(|s| s.get::<Arc<B5State>>())
             .filter(|s| Arc::ptr_eq(&s.mesh, mesh) && s.key == key)
             .cloned();
-        let draw = |state: &B5State, values: Option<&[f64]>, notes: &[String]| -> Result<Outcome, LessonError> {
+        let draw = |state: &B5State,
+                    values: Option<&[f64]>,
+                    notes: &[String]|
+         -> Result<Outcome, LessonError> {
             let values = match values {
                 Some(v) => v.to_vec(),
-                None => state.model.try_distances(&plane_points).map_err(neural_error)?,
+                None => state
+                    .model
+                    .try_distances(&plane_points)
+                    .map_err(neural_error)?,
             };
-            let mut outcome = draw_outcome(input, params, state, &plane_points, &values, &plane_exact, (origin, u, v))?;
+            let mut outcome = draw_outcome(
+                input,
+                params,
+                state,
+                &plane_points,
+                &values,
+                &plane_exact,
+                (origin, u, v),
+            )?;
             outcome.timing("exact_plane", exact_secs);
             outcome.notes.extend(notes.iter().cloned());
             Ok(outcome)
         };
         let (state, redrawn) = match previous {
             Some(state) if input.redraw_only || state.loaded_from.is_some() => (state, true),
-            _ => (Arc::new(self.fit(input, params, progress, &plane_points, &draw)?), false),
+            _ => (
+                Arc::new(self.fit(input, params, progress, &plane_points, &draw)?),
+                false,
+            ),
         };
         let (values, network_secs) = timed(|| state.model.try_distances(&plane_points));
         let values = values.map_err(neural_error)?;
@@ -496,7 +646,12 @@ impl Lesson for NeuralSdf {
             let info = ModelInfo {
                 mesh_hash: Some(mesh.content_hash_hex()),
                 mesh_name: input.mesh_name.clone(),
-                training: state.key.iter().filter(|(k, _)| !k.ends_with("_file")).cloned().collect(),
+                training: state
+                    .key
+                    .iter()
+                    .filter(|(k, _)| !k.ends_with("_file"))
+                    .cloned()
+                    .collect(),
                 geolab_version: String::new(),
             };
             neural::save(&state.model, &info, Path::new(save_to)).map_err(neural_error)?;
@@ -549,7 +704,9 @@ fn draw_outcome(
     outcome.timing("training", state.train_secs);
     outcome.timing("samples", state.data_secs);
     if !state.history.is_empty() {
-        outcome.series.push(loss_series(&state.history, state.objective));
+        outcome
+            .series
+            .push(loss_series(&state.history, state.objective));
     }
     let shown = params.choice("show");
     let (plane_values, name) = match shown {
@@ -595,7 +752,9 @@ fn draw_outcome(
     outcome.notes.extend(state.notes.iter().cloned());
     match (&state.loaded_from, state.ending) {
         (Some(file), _) => outcome.notes.push(format!("the model loaded from {file}")),
-        (None, Some(Ending::Stopped)) => outcome.notes.push(format!("stopped early: the model after {steps} steps is kept")),
+        (None, Some(Ending::Stopped)) => outcome.notes.push(format!(
+            "stopped early: the model after {steps} steps is kept"
+        )),
         _ => {}
     }
     outcome.notes.push(

@@ -31,7 +31,12 @@ pub struct Validation {
 }
 
 /// Errors of `model` on `n` near-surface and `n` box points of `mesh` (seeded).
-pub fn validate(model: &Siren, mesh: &TriMesh, n: usize, seed: u64) -> Result<Validation, NeuralError> {
+pub fn validate(
+    model: &Siren,
+    mesh: &TriMesh,
+    n: usize,
+    seed: u64,
+) -> Result<Validation, NeuralError> {
     let near = near_surface_queries(mesh, n, NEAR_BAND, seed ^ 0x7661_6c31);
     let in_box = box_queries(&mesh.bounding_box(), n, seed ^ 0x7661_6c32);
     let exact = |q| -> Vec<f64> {
@@ -45,14 +50,25 @@ pub fn validate(model: &Siren, mesh: &TriMesh, n: usize, seed: u64) -> Result<Va
     let net_near = model.try_distances(&near)?;
     let net_box = model.distances_and_gradients(&in_box)?;
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
-    let err_near: Vec<f64> = net_near.iter().zip(&exact_near).map(|(a, b)| (a - b).abs()).collect();
-    let err_box: Vec<f64> = net_box.iter().zip(&exact_box).map(|((a, _), b)| (a - b).abs()).collect();
+    let err_near: Vec<f64> = net_near
+        .iter()
+        .zip(&exact_near)
+        .map(|(a, b)| (a - b).abs())
+        .collect();
+    let err_box: Vec<f64> = net_box
+        .iter()
+        .zip(&exact_box)
+        .map(|((a, _), b)| (a - b).abs())
+        .collect();
     let sign_errors = net_box
         .iter()
         .zip(&exact_box)
         .filter(|((a, _), b)| (*a < 0.0) != (**b < 0.0))
         .count();
-    let eikonal: Vec<f64> = net_box.iter().map(|(_, g)| (g.length() - 1.0).abs()).collect();
+    let eikonal: Vec<f64> = net_box
+        .iter()
+        .map(|(_, g)| (g.length() - 1.0).abs())
+        .collect();
     Ok(Validation {
         mae_near: mean(&err_near),
         mae_box: mean(&err_box),

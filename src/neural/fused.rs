@@ -110,15 +110,24 @@ impl CustomOp2 for Product {
         b: &CpuStorage,
         b_layout: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let h = *a_layout.shape().dims().last().ok_or_else(|| mismatch("product"))?;
+        let h = *a_layout
+            .shape()
+            .dims()
+            .last()
+            .ok_or_else(|| mismatch("product"))?;
         macro_rules! product {
             ($a:expr, $b:expr, $variant:ident) => {{
-                let (a, b) = (contiguous($a, a_layout, "a")?, contiguous($b, b_layout, "b")?);
+                let (a, b) = (
+                    contiguous($a, a_layout, "a")?,
+                    contiguous($b, b_layout, "b")?,
+                );
                 if b.len() != a.len() && b.len() != h {
                     return Err(mismatch("product"));
                 }
                 let out = if b.len() == h {
-                    a.chunks_exact(h).flat_map(|row| row.iter().zip(b).map(|(x, y)| x * y)).collect()
+                    a.chunks_exact(h)
+                        .flat_map(|row| row.iter().zip(b).map(|(x, y)| x * y))
+                        .collect()
                 } else {
                     a.iter().zip(b).map(|(x, y)| x * y).collect()
                 };
@@ -158,12 +167,19 @@ impl CustomOp3 for GradPassBack {
         g: &CpuStorage,
         g_layout: &Layout,
     ) -> candle_core::Result<(CpuStorage, Shape)> {
-        let h_dim = *a_layout.shape().dims().last().ok_or_else(|| mismatch("grad-pass-back"))?;
+        let h_dim = *a_layout
+            .shape()
+            .dims()
+            .last()
+            .ok_or_else(|| mismatch("grad-pass-back"))?;
         let n = a_layout.shape().elem_count();
         macro_rules! back {
             ($hc:expr, $a:expr, $g:expr, $variant:ident, $t:ty) => {{
                 let hc = contiguous($hc, hc_layout, "hc")?;
-                let (a, g) = (contiguous($a, a_layout, "ā")?, contiguous($g, g_layout, "g")?);
+                let (a, g) = (
+                    contiguous($a, a_layout, "ā")?,
+                    contiguous($g, g_layout, "g")?,
+                );
                 if hc.len() != 2 * n || (g.len() != n && g.len() != h_dim) {
                     return Err(mismatch("grad-pass-back"));
                 }
@@ -182,8 +198,12 @@ impl CustomOp3 for GradPassBack {
             }};
         }
         let out = match (hc, a, g) {
-            (CpuStorage::F32(hc), CpuStorage::F32(a), CpuStorage::F32(g)) => back!(hc, a, g, F32, f32),
-            (CpuStorage::F64(hc), CpuStorage::F64(a), CpuStorage::F64(g)) => back!(hc, a, g, F64, f64),
+            (CpuStorage::F32(hc), CpuStorage::F32(a), CpuStorage::F32(g)) => {
+                back!(hc, a, g, F32, f32)
+            }
+            (CpuStorage::F64(hc), CpuStorage::F64(a), CpuStorage::F64(g)) => {
+                back!(hc, a, g, F64, f64)
+            }
             _ => return Err(mismatch("grad-pass-back")),
         };
         let mut dims = vec![2];
@@ -215,12 +235,21 @@ impl CustomOp3 for ForwardBack {
         macro_rules! back {
             ($hc:expr, $hb:expr, $t:expr, $variant:ident) => {{
                 let hc = contiguous($hc, hc_layout, "hc")?;
-                let (hb, t) = (contiguous($hb, hbar_layout, "h̄")?, contiguous($t, t_layout, "t")?);
+                let (hb, t) = (
+                    contiguous($hb, hbar_layout, "h̄")?,
+                    contiguous($t, t_layout, "t")?,
+                );
                 if hc.len() != 2 * n || t.len() != n {
                     return Err(mismatch("forward-back"));
                 }
                 let c = &hc[n..];
-                CpuStorage::$variant(hb.iter().zip(c).zip(t).map(|((hb, c), t)| hb * c + t).collect())
+                CpuStorage::$variant(
+                    hb.iter()
+                        .zip(c)
+                        .zip(t)
+                        .map(|((hb, c), t)| hb * c + t)
+                        .collect(),
+                )
             }};
         }
         let out = match (hc, hbar, t) {

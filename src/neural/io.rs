@@ -46,9 +46,15 @@ pub fn save(model: &Siren, info: &ModelInfo, path: &Path) -> Result<(), NeuralEr
         ("hidden".into(), a.hidden.to_string()),
         ("layers".into(), a.layers.to_string()),
         ("omega0".into(), format!("{:?}", a.omega0)),
-        ("center".into(), format!("{:?} {:?} {:?}", n.center.x, n.center.y, n.center.z)),
+        (
+            "center".into(),
+            format!("{:?} {:?} {:?}", n.center.x, n.center.y, n.center.z),
+        ),
         ("scale".into(), format!("{:?}", n.scale)),
-        ("mesh_hash".into(), info.mesh_hash.clone().unwrap_or_else(|| "none".into())),
+        (
+            "mesh_hash".into(),
+            info.mesh_hash.clone().unwrap_or_else(|| "none".into()),
+        ),
         ("mesh_name".into(), info.mesh_name.clone()),
     ]);
     for (k, v) in &info.training {
@@ -64,7 +70,8 @@ pub fn save(model: &Siren, info: &ModelInfo, path: &Path) -> Result<(), NeuralEr
     let views = buffers
         .iter()
         .map(|(name, shape, bytes)| {
-            TensorView::new(safetensors::Dtype::F32, shape.clone(), bytes).map(|v| (name.clone(), v))
+            TensorView::new(safetensors::Dtype::F32, shape.clone(), bytes)
+                .map(|v| (name.clone(), v))
         })
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| NeuralError::Format(format!("cannot lay out the tensors: {e}")))?;
@@ -87,18 +94,27 @@ pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
             "{shown} is {size} bytes, more than any geolab SIREN ({MAX_FILE_BYTES} bytes at most): is it the right file?"
         )));
     }
-    let bytes = std::fs::read(path).map_err(|e| NeuralError::Io(format!("cannot read the model {shown}: {e}")))?;
+    let bytes = std::fs::read(path)
+        .map_err(|e| NeuralError::Io(format!("cannot read the model {shown}: {e}")))?;
     let not_ours = |why: String| {
         NeuralError::Format(format!(
             "{shown} is not a geolab SIREN model: {why} (make one with `geolab siren train MESH --out FILE.safetensors`)"
         ))
     };
-    let file = SafeTensors::deserialize(&bytes).map_err(|e| not_ours(format!("not a safetensors file ({e})")))?;
-    let (_, header) = SafeTensors::read_metadata(&bytes).map_err(|e| not_ours(format!("bad header ({e})")))?;
+    let file = SafeTensors::deserialize(&bytes)
+        .map_err(|e| not_ours(format!("not a safetensors file ({e})")))?;
+    let (_, header) =
+        SafeTensors::read_metadata(&bytes).map_err(|e| not_ours(format!("bad header ({e})")))?;
     let meta = header.metadata().clone().unwrap_or_default();
-    let get = |key: &str| meta.get(key).ok_or_else(|| not_ours(format!("its metadata has no `{key}`")));
+    let get = |key: &str| {
+        meta.get(key)
+            .ok_or_else(|| not_ours(format!("its metadata has no `{key}`")))
+    };
     if get("format")? != FORMAT {
-        return Err(not_ours(format!("its format is `{}`, not `{FORMAT}`", get("format")?)));
+        return Err(not_ours(format!(
+            "its format is `{}`, not `{FORMAT}`",
+            get("format")?
+        )));
     }
     let number = |key: &str| -> Result<f64, NeuralError> {
         get(key)?
@@ -115,15 +131,23 @@ pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
         layers: count("layers")?,
         omega0: number("omega0")?,
     };
-    architecture.validate().map_err(|e| not_ours(e.to_string()))?;
+    architecture
+        .validate()
+        .map_err(|e| not_ours(e.to_string()))?;
     let center: Vec<f64> = get("center")?
         .split_whitespace()
         .map(str::parse)
         .collect::<Result<_, _>>()
         .map_err(|_| not_ours("`center` is not three numbers".into()))?;
     let scale = number("scale")?;
-    if center.len() != 3 || !center.iter().all(|c| c.is_finite()) || !(scale.is_finite() && scale > 0.0) {
-        return Err(not_ours("its normalisation (`center`, `scale`) is not three numbers and a positive scale".into()));
+    if center.len() != 3
+        || !center.iter().all(|c| c.is_finite())
+        || !(scale.is_finite() && scale > 0.0)
+    {
+        return Err(not_ours(
+            "its normalisation (`center`, `scale`) is not three numbers and a positive scale"
+                .into(),
+        ));
     }
     let normalization = Normalization {
         center: DVec3::new(center[0], center[1], center[2]),
@@ -131,10 +155,16 @@ pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
     };
     let mut tensors = Vec::new();
     for (i, (fan_in, out)) in architecture.layer_sizes().into_iter().enumerate() {
-        for (name, shape) in [(format!("w{i}"), vec![fan_in, out]), (format!("b{i}"), vec![out])] {
-            let view = file
-                .tensor(&name)
-                .map_err(|_| not_ours(format!("it has no tensor `{name}`, which a {}×{} SIREN needs", architecture.layers, architecture.hidden)))?;
+        for (name, shape) in [
+            (format!("w{i}"), vec![fan_in, out]),
+            (format!("b{i}"), vec![out]),
+        ] {
+            let view = file.tensor(&name).map_err(|_| {
+                not_ours(format!(
+                    "it has no tensor `{name}`, which a {}×{} SIREN needs",
+                    architecture.layers, architecture.hidden
+                ))
+            })?;
             if view.dtype() != safetensors::Dtype::F32 || view.shape() != shape.as_slice() {
                 return Err(not_ours(format!(
                     "tensor `{name}` is {:?} {:?}, not F32 {shape:?} as hidden = {} and layers = {} require",
@@ -150,14 +180,20 @@ pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
                 .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
                 .collect();
             if !values.iter().all(|v| v.is_finite()) {
-                return Err(not_ours(format!("tensor `{name}` holds numbers that are not finite")));
+                return Err(not_ours(format!(
+                    "tensor `{name}` holds numbers that are not finite"
+                )));
             }
             tensors.push(Tensor::from_vec(values, shape, &Device::Cpu)?);
         }
     }
     let expected = 2 * architecture.layer_sizes().len();
     if file.len() != expected {
-        return Err(not_ours(format!("it has {} tensors; a {}-layer SIREN has {expected}", file.len(), architecture.layers)));
+        return Err(not_ours(format!(
+            "it has {} tensors; a {}-layer SIREN has {expected}",
+            file.len(),
+            architecture.layers
+        )));
     }
     let info = ModelInfo {
         mesh_hash: meta.get("mesh_hash").filter(|h| *h != "none").cloned(),
@@ -172,7 +208,10 @@ pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
         },
         geolab_version: meta.get("geolab_version").cloned().unwrap_or_default(),
     };
-    Ok((Siren::from_tensors(architecture, normalization, tensors)?, info))
+    Ok((
+        Siren::from_tensors(architecture, normalization, tensors)?,
+        info,
+    ))
 }
 
 #[cfg(test)]
@@ -182,7 +221,11 @@ mod tests {
     #[test]
     fn save_then_load_gives_the_same_outputs_bit_for_bit() -> Result<(), NeuralError> {
         let mesh = crate::mesh::procedural::cube();
-        let arch = Architecture { hidden: 16, layers: 2, omega0: 30.0 };
+        let arch = Architecture {
+            hidden: 16,
+            layers: 2,
+            omega0: 30.0,
+        };
         let model = Siren::new(arch, Normalization::of_mesh(&mesh), 4, DType::F32)?;
         let dir = tempfile::tempdir().map_err(|e| NeuralError::Io(e.to_string()))?;
         let path = dir.path().join("m.safetensors");
@@ -195,9 +238,18 @@ mod tests {
         save(&model, &info, &path)?;
         let (loaded, read) = load(&path)?;
         let points = [DVec3::new(0.3, -2.0, 0.1), DVec3::new(1.5, 0.2, 0.7)];
-        assert_eq!(model.try_distances(&points)?, loaded.try_distances(&points)?);
-        assert_eq!((loaded.architecture, loaded.normalization), (arch, model.normalization));
-        assert_eq!((read.mesh_hash, read.training), (info.mesh_hash, info.training));
+        assert_eq!(
+            model.try_distances(&points)?,
+            loaded.try_distances(&points)?
+        );
+        assert_eq!(
+            (loaded.architecture, loaded.normalization),
+            (arch, model.normalization)
+        );
+        assert_eq!(
+            (read.mesh_hash, read.training),
+            (info.mesh_hash, info.training)
+        );
         assert_eq!(read.geolab_version, env!("CARGO_PKG_VERSION"));
         Ok(())
     }
@@ -208,11 +260,17 @@ mod tests {
         let text = dir.path().join("notes.safetensors");
         std::fs::write(&text, "hello").map_err(|e| NeuralError::Io(e.to_string()))?;
         let e = load(&text).expect_err("text is not a model").to_string();
-        assert!(e.contains("not a geolab SIREN model") && e.contains("not a safetensors file"), "{e}");
+        assert!(
+            e.contains("not a geolab SIREN model") && e.contains("not a safetensors file"),
+            "{e}"
+        );
         // A safetensors file of someone else's.
         let other = dir.path().join("other.safetensors");
         let bytes = safetensors::serialize(
-            [("w0", TensorView::new(safetensors::Dtype::F32, vec![1], &[0u8; 4]).expect("a view"))],
+            [(
+                "w0",
+                TensorView::new(safetensors::Dtype::F32, vec![1], &[0u8; 4]).expect("a view"),
+            )],
             None,
         )
         .expect("bytes");
@@ -220,7 +278,11 @@ mod tests {
         let e = load(&other).expect_err("no metadata").to_string();
         assert!(e.contains("no `format`"), "{e}");
         // Ours, with its shapes edited to disagree with its metadata.
-        let arch = Architecture { hidden: 4, layers: 1, omega0: 30.0 };
+        let arch = Architecture {
+            hidden: 4,
+            layers: 1,
+            omega0: 30.0,
+        };
         let model = Siren::new(arch, Normalization::IDENTITY, 1, DType::F32)?;
         let path = dir.path().join("m.safetensors");
         save(&model, &ModelInfo::default(), &path)?;
@@ -231,7 +293,12 @@ mod tests {
         std::fs::write(&path, bytes).map_err(|e| NeuralError::Io(e.to_string()))?;
         let e = load(&path).expect_err("wrong shapes").to_string();
         assert!(e.contains("tensor `w0`") && e.contains("hidden = 5"), "{e}");
-        assert!(load(&dir.path().join("absent")).expect_err("no file").to_string().contains("cannot read"));
+        assert!(
+            load(&dir.path().join("absent"))
+                .expect_err("no file")
+                .to_string()
+                .contains("cannot read")
+        );
         Ok(())
     }
 }

@@ -21,8 +21,8 @@ pub use evaluate::{Validation, validate};
 pub use io::{FORMAT, ModelInfo, load, save};
 pub use model::{Activations, Architecture, EVAL_CHUNK, Normalization, OMEGA0, Siren};
 pub use train::{
-    Ending, LossTerms, LossWeights, Objective, StepReport, TrainData, TrainSettings, Trained, train,
-    train_on_mesh,
+    Ending, LossTerms, LossWeights, Objective, StepReport, TrainData, TrainSettings, Trained,
+    train, train_on_mesh,
 };
 
 /// Why a neural-field operation failed.

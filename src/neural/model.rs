@@ -181,7 +181,9 @@ impl Siren {
         architecture.validate()?;
         let mut random = UnitRandom::new(seed ^ 0x5152_454e_2d47_454f);
         let mut uniform = |n: usize, bound: f64| -> Vec<f64> {
-            (0..n).map(|_| (2.0 * random.next_f64() - 1.0) * bound).collect()
+            (0..n)
+                .map(|_| (2.0 * random.next_f64() - 1.0) * bound)
+                .collect()
         };
         let mut vars = Vec::new();
         for (i, (fan_in, out)) in architecture.layer_sizes().into_iter().enumerate() {
@@ -193,8 +195,12 @@ impl Siren {
             };
             let w = uniform(fan_in * out, w_bound);
             let b = uniform(out, 1.0 / n.sqrt());
-            vars.push(Var::from_tensor(&Tensor::from_vec(w, (fan_in, out), &Device::Cpu)?.to_dtype(dtype)?)?);
-            vars.push(Var::from_tensor(&Tensor::from_vec(b, out, &Device::Cpu)?.to_dtype(dtype)?)?);
+            vars.push(Var::from_tensor(
+                &Tensor::from_vec(w, (fan_in, out), &Device::Cpu)?.to_dtype(dtype)?,
+            )?);
+            vars.push(Var::from_tensor(
+                &Tensor::from_vec(b, out, &Device::Cpu)?.to_dtype(dtype)?,
+            )?);
         }
         Ok(Self {
             architecture,
@@ -259,7 +265,9 @@ impl Siren {
         };
         for i in 0..self.sine_layers() {
             let w = self.weight(i).detach();
-            h = h.matmul(&w)?.apply_op2_no_bwd(&self.bias(i).detach(), &op)?;
+            h = h
+                .matmul(&w)?
+                .apply_op2_no_bwd(&self.bias(i).detach(), &op)?;
         }
         let last = self.sine_layers();
         h.matmul(&self.weight(last).detach())?
@@ -269,7 +277,10 @@ impl Siren {
     /// `f` (`[N, 1]`), its input gradient (`[N, 3]`) and what the hand-written
     /// backward needs, with no gradient tracked by candle: the same numbers as
     /// [`Siren::forward_with_gradient`], in fused single-pass ops.
-    pub fn forward_for_training(&self, x: &Tensor) -> candle_core::Result<(Tensor, Tensor, Activations)> {
+    pub fn forward_for_training(
+        &self,
+        x: &Tensor,
+    ) -> candle_core::Result<(Tensor, Tensor, Activations)> {
         let layers = self.sine_layers();
         let weights: Vec<Tensor> = (0..=layers).map(|i| self.weight(i).detach()).collect();
         let op = SineBias {
@@ -289,7 +300,9 @@ impl Siren {
             h = hh;
         }
         let w_out = &weights[layers];
-        let f = h.matmul(w_out)?.broadcast_add(&self.bias(layers).detach())?;
+        let f = h
+            .matmul(w_out)?
+            .broadcast_add(&self.bias(layers).detach())?;
         // The gradient pass: g_{L-1} = w_outᵀ (a row), a_i = g_i ⊙ c_i,
         // g_{i-1} = a_i w_iᵀ, ∇f = a_0 w_0ᵀ.
         let mut gs = vec![w_out.flatten_all()?; layers];
@@ -350,7 +363,11 @@ impl Siren {
                 a_bar = flow.matmul(&w[i + 1])?;
             } else {
                 // g_{L-1} = w_outᵀ: its gradient is the column sums of ā ⊙ c.
-                add(&mut w_bar[layers], flow.apply_op1_no_bwd(&ColumnSums)?.reshape((self.architecture.hidden, 1))?)?;
+                add(
+                    &mut w_bar[layers],
+                    flow.apply_op1_no_bwd(&ColumnSums)?
+                        .reshape((self.architecture.hidden, 1))?,
+                )?;
             }
         }
         // Back through f = h_{L-1} w_out + b_out and the sine layers.
@@ -428,7 +445,9 @@ impl Siren {
             .map(|chunk| -> Result<Vec<f64>, NeuralError> {
                 let f = self.forward(&self.input_tensor(chunk)?)?;
                 let f: Vec<f64> = f.flatten_all()?.to_dtype(DType::F64)?.to_vec1()?;
-                Ok(f.into_iter().map(|v| v / self.normalization.scale).collect())
+                Ok(f.into_iter()
+                    .map(|v| v / self.normalization.scale)
+                    .collect())
             })
             .collect::<Result<_, _>>()?;
         Ok(chunks.concat())
@@ -436,7 +455,10 @@ impl Siren {
 
     /// Signed distances and gradients (the gradient of the distance in mesh units,
     /// which is the network's gradient) at `points`.
-    pub fn distances_and_gradients(&self, points: &[DVec3]) -> Result<Vec<(f64, DVec3)>, NeuralError> {
+    pub fn distances_and_gradients(
+        &self,
+        points: &[DVec3],
+    ) -> Result<Vec<(f64, DVec3)>, NeuralError> {
         let chunks: Vec<Vec<(f64, DVec3)>> = points
             .par_chunks(EVAL_CHUNK)
             .map(|chunk| -> Result<Vec<(f64, DVec3)>, NeuralError> {
@@ -490,7 +512,11 @@ mod tests {
                 let e = DVec3::AXES[axis] * h;
                 let d = model.try_distances(&[*p + e, *p - e])?;
                 let fd = (d[0] - d[1]) / (2.0 * h);
-                assert!((fd - g[axis]).abs() < 1e-6 * (1.0 + fd.abs()), "axis {axis}: {fd} vs {}", g[axis]);
+                assert!(
+                    (fd - g[axis]).abs() < 1e-6 * (1.0 + fd.abs()),
+                    "axis {axis}: {fd} vs {}",
+                    g[axis]
+                );
             }
         }
         Ok(())
@@ -503,7 +529,10 @@ mod tests {
         assert_eq!(a.try_distances(&p)?, b.try_distances(&p)?);
         let c = Siren::new(a.architecture, Normalization::IDENTITY, 8, DType::F32)?;
         assert_ne!(a.try_distances(&p)?, c.try_distances(&p)?);
-        assert_eq!(a.architecture.parameter_count(), 3 * 8 + 8 + 2 * (64 + 8) + 9);
+        assert_eq!(
+            a.architecture.parameter_count(),
+            3 * 8 + 8 + 2 * (64 + 8) + 9
+        );
         Ok(())
     }
 

@@ -51,7 +51,11 @@ impl CustomOp1 for Sine {
         "geolab-sine"
     }
 
-    fn cpu_fwd(&self, storage: &CpuStorage, layout: &Layout) -> candle_core::Result<(CpuStorage, Shape)> {
+    fn cpu_fwd(
+        &self,
+        storage: &CpuStorage,
+        layout: &Layout,
+    ) -> candle_core::Result<(CpuStorage, Shape)> {
         let Some((start, end)) = layout.contiguous_offsets() else {
             return Err(candle_core::Error::Msg(
                 "geolab-sine needs a contiguous tensor (call .contiguous() first)".into(),
@@ -78,7 +82,12 @@ impl CustomOp1 for Sine {
         Ok((out, layout.shape().clone()))
     }
 
-    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad_res: &Tensor) -> candle_core::Result<Option<Tensor>> {
+    fn bwd(
+        &self,
+        arg: &Tensor,
+        _res: &Tensor,
+        grad_res: &Tensor,
+    ) -> candle_core::Result<Option<Tensor>> {
         let slope = arg.contiguous()?.apply_op1(self.derivative())?;
         Ok(Some(grad_res.mul(&slope)?))
     }
@@ -91,7 +100,12 @@ pub fn sine(x: &Tensor, op: Sine) -> candle_core::Result<Tensor> {
 
 /// `out[i] = scale · sin(omega · x[i] + phase)` for f32, vectorised.
 pub fn sine_f32(x: &[f32], out: &mut [f32], op: Sine) {
-    pulp::Arch::new().dispatch(SineKernel { x, bias: &[], out, op });
+    pulp::Arch::new().dispatch(SineKernel {
+        x,
+        bias: &[],
+        out,
+        op,
+    });
 }
 
 /// The same with a bias row added first: `x` is rows of `bias.len()` values, and
@@ -115,7 +129,11 @@ impl pulp::WithSimd for SineKernel<'_> {
     // (and vectorised) for the instruction set found at run time.
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-        let (omega, phase, scale) = (self.op.omega as f32, self.op.phase as f32, self.op.scale as f32);
+        let (omega, phase, scale) = (
+            self.op.omega as f32,
+            self.op.phase as f32,
+            self.op.scale as f32,
+        );
         if self.bias.is_empty() {
             for (o, &x) in self.out.iter_mut().zip(self.x) {
                 *o = scale * sin_poly(omega * x + phase);
@@ -179,7 +197,10 @@ mod tests {
             // The argument is rounded to f32 as the kernel rounds it.
             let t = 30.0f32 * x + std::f32::consts::FRAC_PI_2;
             let want = 30.0 * f64::from(t).sin();
-            assert!((want - f64::from(c)).abs() < 30.0 * 3e-7, "{x}: {c} vs {want}");
+            assert!(
+                (want - f64::from(c)).abs() < 30.0 * 3e-7,
+                "{x}: {c} vs {want}"
+            );
         }
     }
 

@@ -15,8 +15,8 @@ use crate::math::{DVec3, UnitRandom};
 use crate::mesh::TriMesh;
 use crate::sdf::{SdfMethod, Sign, box_queries, signed_distance};
 
-use super::model::{Architecture, Normalization, Siren};
 use super::NeuralError;
+use super::model::{Architecture, Normalization, Siren};
 
 /// What the network is trained to satisfy.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -114,7 +114,10 @@ impl TrainSettings {
     pub fn validate(&self) -> Result<(), NeuralError> {
         let bad = |what: String| Err(NeuralError::Invalid(what));
         if !(1..=10_000_000).contains(&self.steps) {
-            return bad(format!("steps {} is out of range: use 1 to 10,000,000", self.steps));
+            return bad(format!(
+                "steps {} is out of range: use 1 to 10,000,000",
+                self.steps
+            ));
         }
         if !(1..=1_000_000).contains(&self.batch) {
             return bad(format!(
@@ -122,7 +125,10 @@ impl TrainSettings {
                 self.batch
             ));
         }
-        if !(self.learning_rate.is_finite() && self.learning_rate > 0.0 && self.learning_rate <= 1.0) {
+        if !(self.learning_rate.is_finite()
+            && self.learning_rate > 0.0
+            && self.learning_rate <= 1.0)
+        {
             return bad(format!(
                 "learning rate {} is out of range: use a number in (0, 1] (the reference uses 1e-4)",
                 self.learning_rate
@@ -131,10 +137,15 @@ impl TrainSettings {
         if let Some(t) = self.time_limit_secs
             && !(t.is_finite() && t > 0.0)
         {
-            return bad(format!("time limit {t} s is not a positive number of seconds"));
+            return bad(format!(
+                "time limit {t} s is not a positive number of seconds"
+            ));
         }
         if !(1..=256).contains(&self.threads) {
-            return bad(format!("threads {} is out of range: use 1 to 256", self.threads));
+            return bad(format!(
+                "threads {} is out of range: use 1 to 256",
+                self.threads
+            ));
         }
         let w = self.weights;
         for (name, v) in [
@@ -144,7 +155,9 @@ impl TrainSettings {
             ("eikonal", w.eikonal),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return bad(format!("the {name} loss weight {v} must be a finite number ≥ 0"));
+                return bad(format!(
+                    "the {name} loss weight {v} must be a finite number ≥ 0"
+                ));
             }
         }
         Ok(())
@@ -230,7 +243,9 @@ impl TrainData {
         seed: u64,
     ) -> Result<Self, NeuralError> {
         if mesh.face_count() == 0 {
-            return Err(NeuralError::Invalid("the mesh has no faces to sample".into()));
+            return Err(NeuralError::Invalid(
+                "the mesh has no faces to sample".into(),
+            ));
         }
         let mut triangles = Vec::with_capacity(mesh.face_count());
         let mut normals = Vec::with_capacity(mesh.face_count());
@@ -262,12 +277,17 @@ impl TrainData {
             let mut points: Vec<DVec3> = (0..POOL_POINTS)
                 .map(|_| {
                     let (p, n) = samples.surface_point(&mut random);
-                    let offset = (2.0 * random.next_f64() - 1.0) * NEAR_BAND * diag * normalization.scale;
+                    let offset =
+                        (2.0 * random.next_f64() - 1.0) * NEAR_BAND * diag * normalization.scale;
                     p + n * offset
                 })
                 .map(|p| p / normalization.scale + normalization.center)
                 .collect();
-            points.extend(box_queries(&mesh.bounding_box(), POOL_POINTS, seed ^ 0x626f_78));
+            points.extend(box_queries(
+                &mesh.bounding_box(),
+                POOL_POINTS,
+                seed ^ 0x626f_78,
+            ));
             let (exact, _) = signed_distance(mesh, &points, SdfMethod::Bvh, Sign::Pseudonormal);
             samples.pool = points
                 .iter()
@@ -291,7 +311,10 @@ impl MeshSamples {
             .min(self.triangles.len() - 1);
         let [a, b, c] = self.triangles[f];
         let (r1, r2) = (random.next_f64().sqrt(), random.next_f64());
-        (a * (1.0 - r1) + b * (r1 * (1.0 - r2)) + c * (r1 * r2), self.normals[f])
+        (
+            a * (1.0 - r1) + b * (r1 * (1.0 - r2)) + c * (r1 * r2),
+            self.normals[f],
+        )
     }
 }
 
@@ -362,15 +385,34 @@ fn draw_batch(data: &TrainData, objective: Objective, n: usize, random: &mut Uni
 }
 
 /// Rows `[start, start + len)` of a flat `[rows, width]` buffer as a tensor.
-fn rows(flat: &[f64], width: usize, start: usize, len: usize, dtype: DType) -> candle_core::Result<Tensor> {
-    Tensor::from_slice(&flat[start * width..(start + len) * width], (len, width), &Device::Cpu)?.to_dtype(dtype)
+fn rows(
+    flat: &[f64],
+    width: usize,
+    start: usize,
+    len: usize,
+    dtype: DType,
+) -> candle_core::Result<Tensor> {
+    Tensor::from_slice(
+        &flat[start * width..(start + len) * width],
+        (len, width),
+        &Device::Cpu,
+    )?
+    .to_dtype(dtype)
 }
 
 /// The input rows of one shard: surface rows `[s0, s0 + ns)` and off rows
 /// `[o0, o0 + no)` of `batch`.
-fn shard_input(batch: &Batch, dtype: DType, (s0, ns): (usize, usize), (o0, no): (usize, usize)) -> candle_core::Result<Tensor> {
+fn shard_input(
+    batch: &Batch,
+    dtype: DType,
+    (s0, ns): (usize, usize),
+    (o0, no): (usize, usize),
+) -> candle_core::Result<Tensor> {
     Tensor::cat(
-        &[rows(&batch.points, 3, s0, ns, dtype)?, rows(&batch.points, 3, batch.surface + o0, no, dtype)?],
+        &[
+            rows(&batch.points, 3, s0, ns, dtype)?,
+            rows(&batch.points, 3, batch.surface + o0, no, dtype)?,
+        ],
         0,
     )
 }
@@ -400,15 +442,20 @@ fn shard_loss(
             let f_surface = f.narrow(0, 0, ns)?;
             let surface = (f_surface.abs()?.sum_all()? * (weights.surface * per_row))?;
             let normals = rows(&batch.normals, 3, s0, ns, dtype)?;
-            let cos = (g.narrow(0, 0, ns)?.mul(&normals)?.sum_keepdim(1)? / grad_norm.narrow(0, 0, ns)?)?;
+            let cos = (g.narrow(0, 0, ns)?.mul(&normals)?.sum_keepdim(1)?
+                / grad_norm.narrow(0, 0, ns)?)?;
             let normal = ((1.0 - cos)?.sum_all()? * (weights.normal * per_row))?;
             let f_off = f.narrow(0, ns, no)?;
-            let off = ((f_off.abs()? * -100.0)?.exp()?.sum_all()? * (weights.off_surface * per_row))?;
+            let off =
+                ((f_off.abs()? * -100.0)?.exp()?.sum_all()? * (weights.off_surface * per_row))?;
             [surface, normal, off, eikonal]
         }
         Objective::Supervised => {
             let targets = Tensor::cat(
-                &[rows(&batch.targets, 1, s0, ns, dtype)?, rows(&batch.targets, 1, batch.surface + o0, no, dtype)?],
+                &[
+                    rows(&batch.targets, 1, s0, ns, dtype)?,
+                    rows(&batch.targets, 1, batch.surface + o0, no, dtype)?,
+                ],
                 0,
             )?;
             let distance = ((f - targets)?.abs()?.sum_all()? * (weights.surface * per_row))?;
@@ -444,7 +491,13 @@ fn shard_gradients(
 ) -> candle_core::Result<(Vec<Tensor>, [f64; 5])> {
     let x = shard_input(batch, model.dtype(), surface, off)?;
     let values = |total: &Tensor, terms: &[Tensor; 4]| -> candle_core::Result<[f64; 5]> {
-        let mut v = [total.to_dtype(DType::F64)?.to_scalar::<f64>()?, 0.0, 0.0, 0.0, 0.0];
+        let mut v = [
+            total.to_dtype(DType::F64)?.to_scalar::<f64>()?,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+        ];
         for (v, t) in v[1..].iter_mut().zip(terms) {
             *v = t.to_dtype(DType::F64)?.to_scalar::<f64>()?;
         }
@@ -453,7 +506,8 @@ fn shard_gradients(
     match how {
         Backward::Autograd => {
             let (f, g) = model.forward_with_gradient(&x)?;
-            let (total, terms) = shard_loss(&f, &g, batch, objective, weights, surface, off, total_rows)?;
+            let (total, terms) =
+                shard_loss(&f, &g, batch, objective, weights, surface, off, total_rows)?;
             let grads = total.backward()?;
             let per_var = model
                 .vars()
@@ -469,9 +523,20 @@ fn shard_gradients(
             let (f, g, acts) = model.forward_for_training(&x)?;
             // The loss head is small ([n, 1] and [n, 3]): candle's autograd gives its
             // gradients with respect to f and ∇f, the seeds of the backward.
-            let (f, g) = (candle_core::Var::from_tensor(&f)?, candle_core::Var::from_tensor(&g)?);
-            let (total, terms) =
-                shard_loss(f.as_tensor(), g.as_tensor(), batch, objective, weights, surface, off, total_rows)?;
+            let (f, g) = (
+                candle_core::Var::from_tensor(&f)?,
+                candle_core::Var::from_tensor(&g)?,
+            );
+            let (total, terms) = shard_loss(
+                f.as_tensor(),
+                g.as_tensor(),
+                batch,
+                objective,
+                weights,
+                surface,
+                off,
+                total_rows,
+            )?;
             let grads = total.backward()?;
             let seed = |v: &candle_core::Var| match grads.get(v.as_tensor()) {
                 Some(t) => Ok(t.clone()),
@@ -492,7 +557,9 @@ fn shard_pools(shards: usize) -> Result<Vec<rayon::ThreadPool>, NeuralError> {
                 .num_threads(1)
                 .thread_name(move |_| format!("geolab-siren-{k}"))
                 .build()
-                .map_err(|e| NeuralError::Invalid(format!("cannot start {shards} training threads: {e}")))
+                .map_err(|e| {
+                    NeuralError::Invalid(format!("cannot start {shards} training threads: {e}"))
+                })
         })
         .collect()
 }
@@ -514,7 +581,16 @@ fn gradients(
     let shards = pools.len().clamp(1, n_surface.max(1));
     let split = |n: usize, k: usize| (n * k / shards, n * (k + 1) / shards - n * k / shards);
     let work = |k: usize| {
-        shard_gradients(model, batch, objective, weights, split(n_surface, k), split(n_off, k), total_rows, how)
+        shard_gradients(
+            model,
+            batch,
+            objective,
+            weights,
+            split(n_surface, k),
+            split(n_off, k),
+            total_rows,
+            how,
+        )
     };
     let results: Vec<candle_core::Result<(Vec<Tensor>, [f64; 5])>> = if shards == 1 {
         vec![pools[0].install(|| work(0))]
@@ -528,7 +604,11 @@ fn gradients(
                 .collect();
             handles
                 .into_iter()
-                .map(|h| h.join().unwrap_or_else(|_| Err(candle_core::Error::Msg("a training thread panicked".into()))))
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(candle_core::Error::Msg("a training thread panicked".into()))
+                    })
+                })
                 .collect()
         })
     };
@@ -541,7 +621,11 @@ fn gradients(
         }
         combined = Some(match combined {
             None => grads,
-            Some(acc) => acc.iter().zip(&grads).map(|(a, b)| a + b).collect::<candle_core::Result<_>>()?,
+            Some(acc) => acc
+                .iter()
+                .zip(&grads)
+                .map(|(a, b)| a + b)
+                .collect::<candle_core::Result<_>>()?,
         });
     }
     let mut store = GradStore::default();
@@ -635,8 +719,14 @@ pub fn train(
     let mut run = || -> Result<(), NeuralError> {
         for step in 1..=settings.steps {
             let batch = draw_batch(data, settings.objective, settings.batch, &mut random);
-            let (grads, terms) =
-                gradients(&model, &batch, settings.objective, &settings.weights, &pools, Backward::Manual)?;
+            let (grads, terms) = gradients(
+                &model,
+                &batch,
+                settings.objective,
+                &settings.weights,
+                &pools,
+                Backward::Manual,
+            )?;
             if !terms.total.is_finite() {
                 return Err(NeuralError::Diverged(format!(
                     "the loss became {} at step {step}: lower the learning rate (it is {})",
@@ -655,7 +745,11 @@ pub fn train(
                 ending = Ending::Stopped;
                 break;
             }
-            if settings.time_limit_secs.is_some_and(|t| report.train_secs >= t) && step < settings.steps {
+            if settings
+                .time_limit_secs
+                .is_some_and(|t| report.train_secs >= t)
+                && step < settings.steps
+            {
                 ending = Ending::TimeLimit;
                 break;
             }
@@ -710,8 +804,15 @@ mod tests {
     /// The loss of `model` on `batch`, in f64.
     fn loss(model: &Siren, batch: &Batch, objective: Objective) -> f64 {
         let pools = shard_pools(1).expect("a pool");
-        let (_, terms) =
-            gradients(model, batch, objective, &LossWeights::REFERENCE, &pools, Backward::Manual).expect("a loss");
+        let (_, terms) = gradients(
+            model,
+            batch,
+            objective,
+            &LossWeights::REFERENCE,
+            &pools,
+            Backward::Manual,
+        )
+        .expect("a loss");
         terms.total
     }
 
@@ -721,7 +822,10 @@ mod tests {
         for objective in Objective::ALL {
             let model = tiny(6, 1, DType::F64, 3);
             let batch = draw_batch(&data, objective, 5, &mut UnitRandom::new(11));
-            let (one, two) = (shard_pools(1).expect("a pool"), shard_pools(2).expect("pools"));
+            let (one, two) = (
+                shard_pools(1).expect("a pool"),
+                shard_pools(2).expect("pools"),
+            );
             let w = &LossWeights::REFERENCE;
             let (grads, _) = gradients(&model, &batch, objective, w, &one, Backward::Manual)?;
             // Two shards give the same summed gradient, and candle's autograd through
@@ -730,11 +834,26 @@ mod tests {
             let (oracle, _) = gradients(&model, &batch, objective, w, &one, Backward::Autograd)?;
             let mut checked = 0;
             for var in model.vars() {
-                let g: Vec<f64> = grads.get(var.as_tensor()).expect("a gradient").flatten_all()?.to_vec1()?;
-                let g2: Vec<f64> = grads2.get(var.as_tensor()).expect("a gradient").flatten_all()?.to_vec1()?;
-                let auto: Vec<f64> = oracle.get(var.as_tensor()).expect("a gradient").flatten_all()?.to_vec1()?;
+                let g: Vec<f64> = grads
+                    .get(var.as_tensor())
+                    .expect("a gradient")
+                    .flatten_all()?
+                    .to_vec1()?;
+                let g2: Vec<f64> = grads2
+                    .get(var.as_tensor())
+                    .expect("a gradient")
+                    .flatten_all()?
+                    .to_vec1()?;
+                let auto: Vec<f64> = oracle
+                    .get(var.as_tensor())
+                    .expect("a gradient")
+                    .flatten_all()?
+                    .to_vec1()?;
                 for (m, a) in g.iter().zip(&auto) {
-                    assert!((m - a).abs() < 1e-9 * (1.0 + a.abs()), "{objective:?}: manual {m} vs autograd {a}");
+                    assert!(
+                        (m - a).abs() < 1e-9 * (1.0 + a.abs()),
+                        "{objective:?}: manual {m} vs autograd {a}"
+                    );
                 }
                 let original = var.as_tensor().copy()?;
                 let flat: Vec<f64> = original.flatten_all()?.to_vec1()?;
@@ -742,7 +861,11 @@ mod tests {
                     let h = 1e-6;
                     let mut bumped = flat.clone();
                     bumped[i] += h;
-                    var.set(&Tensor::from_vec(bumped.clone(), original.shape(), &Device::Cpu)?)?;
+                    var.set(&Tensor::from_vec(
+                        bumped.clone(),
+                        original.shape(),
+                        &Device::Cpu,
+                    )?)?;
                     let up = loss(&model, &batch, objective);
                     bumped[i] -= 2.0 * h;
                     var.set(&Tensor::from_vec(bumped, original.shape(), &Device::Cpu)?)?;
@@ -750,7 +873,11 @@ mod tests {
                     var.set(&original)?;
                     let fd = (up - down) / (2.0 * h);
                     let tol = 1e-5 * (1.0 + fd.abs());
-                    assert!((fd - g[i]).abs() < tol, "{objective:?} element {i}: fd {fd} vs {}", g[i]);
+                    assert!(
+                        (fd - g[i]).abs() < tol,
+                        "{objective:?} element {i}: fd {fd} vs {}",
+                        g[i]
+                    );
                     assert!((g2[i] - g[i]).abs() < 1e-9 * (1.0 + g[i].abs()));
                     checked += 1;
                 }
@@ -771,33 +898,72 @@ mod tests {
             ..TrainSettings::default()
         };
         let data = TrainData::Sphere { radius: 0.5 };
-        let trained = train(model, &data, &settings, 0.0, &mut |_, _| ControlFlow::Continue(()))?;
+        let trained = train(model, &data, &settings, 0.0, &mut |_, _| {
+            ControlFlow::Continue(())
+        })?;
         assert_eq!((trained.steps, trained.ending), (500, Ending::Finished));
         let mut random = UnitRandom::new(99);
         let points: Vec<DVec3> = (0..2000).map(|_| uniform_cube(&mut random) * 0.8).collect();
         let f = trained.model.try_distances(&points)?;
-        let mae = points.iter().zip(&f).map(|(p, f)| (f - (p.length() - 0.5)).abs()).sum::<f64>() / 2000.0;
+        let mae = points
+            .iter()
+            .zip(&f)
+            .map(|(p, f)| (f - (p.length() - 0.5)).abs())
+            .sum::<f64>()
+            / 2000.0;
         assert!(mae < 0.01, "mean error {mae} after 500 steps");
         let first = trained.history[0].total;
-        assert!(trained.history[499].total < 0.1 * first, "the loss went from {first} to {}", trained.history[499].total);
+        assert!(
+            trained.history[499].total < 0.1 * first,
+            "the loss went from {first} to {}",
+            trained.history[499].total
+        );
         Ok(())
     }
 
     #[test]
     fn stop_keeps_the_steps_taken_and_bad_settings_are_refused() -> Result<(), NeuralError> {
-        let settings = TrainSettings { steps: 50, batch: 16, ..TrainSettings::default() };
+        let settings = TrainSettings {
+            steps: 50,
+            batch: 16,
+            ..TrainSettings::default()
+        };
         let data = TrainData::Sphere { radius: 0.5 };
-        let trained = train(tiny(8, 1, DType::F32, 1), &data, &settings, 0.0, &mut |r, _| {
-            if r.step == 7 { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
-        })?;
+        let trained = train(
+            tiny(8, 1, DType::F32, 1),
+            &data,
+            &settings,
+            0.0,
+            &mut |r, _| {
+                if r.step == 7 {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            },
+        )?;
         assert_eq!((trained.steps, trained.ending), (7, Ending::Stopped));
         for bad in [
-            TrainSettings { learning_rate: 0.0, ..settings.clone() },
-            TrainSettings { batch: 0, ..settings.clone() },
-            TrainSettings { threads: 0, ..settings.clone() },
-            TrainSettings { time_limit_secs: Some(f64::NAN), ..settings.clone() },
+            TrainSettings {
+                learning_rate: 0.0,
+                ..settings.clone()
+            },
+            TrainSettings {
+                batch: 0,
+                ..settings.clone()
+            },
+            TrainSettings {
+                threads: 0,
+                ..settings.clone()
+            },
+            TrainSettings {
+                time_limit_secs: Some(f64::NAN),
+                ..settings.clone()
+            },
         ] {
-            let e = train(tiny(8, 1, DType::F32, 1), &data, &bad, 0.0, &mut |_, _| ControlFlow::Continue(()));
+            let e = train(tiny(8, 1, DType::F32, 1), &data, &bad, 0.0, &mut |_, _| {
+                ControlFlow::Continue(())
+            });
             assert!(matches!(e, Err(NeuralError::Invalid(_))), "{bad:?}");
         }
         Ok(())

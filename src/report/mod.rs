@@ -256,7 +256,12 @@ pub fn write_run(dir: &Path, run: &Json, outcome: &Outcome) -> Result<Vec<PathBu
             .enumerate()
             .map(|(i, p)| {
                 let mut row = p.to_vec();
-                row.extend(series.companions.iter().map(|(_, y)| y.get(i).copied().unwrap_or(f64::NAN)));
+                row.extend(
+                    series
+                        .companions
+                        .iter()
+                        .map(|(_, y)| y.get(i).copied().unwrap_or(f64::NAN)),
+                );
                 row
             })
             .collect();
