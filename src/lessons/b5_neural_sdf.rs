@@ -203,9 +203,17 @@ struct B5State {
     validation: Validation,
     validation_secs: f64,
     loaded_from: Option<String>,
+    /// `[step, mean |network − exact|]` on the training run's plane, every
+    /// [`PLANE_EVERY`] steps and at the end.
+    plane_history: Arc<Vec<[f64; 2]>>,
     /// What the user should know about this model (loaded from another mesh's file).
     notes: Vec<String>,
 }
+
+/// Draws a model's outcome from its state, the plane's values when already known, and
+/// extra notes.
+type Draw<'a> =
+    dyn Fn(&B5State, Option<&[f64]>, &[String]) -> Result<Outcome, LessonError> + Sync + 'a;
 
 fn training_key(params: &Params) -> Vec<(String, String)> {
     params
@@ -280,8 +288,8 @@ impl NeuralSdf {
         input: &Inputs,
         params: &Params,
         progress: &Progress,
-        plane_points: &[DVec3],
-        draw: &(dyn Fn(&B5State, Option<&[f64]>, &[String]) -> Result<Outcome, LessonError> + Sync),
+        (plane_points, plane_exact): (&[DVec3], &[f64]),
+        draw: &Draw<'_>,
     ) -> Result<B5State, LessonError> {
         let mesh = &input.mesh;
         let objective = objective_of(params)?;
@@ -318,6 +326,7 @@ impl NeuralSdf {
                 validation: validation.map_err(neural_error)?,
                 validation_secs,
                 loaded_from: Some(file),
+                plane_history: Arc::new(Vec::new()),
                 notes,
             });
         }
@@ -359,6 +368,15 @@ impl NeuralSdf {
         progress.check()?;
         let mut history: Vec<neural::LossTerms> = Vec::new();
         let mut plane_values: Option<Vec<f64>> = None;
+        let mut plane_history: Vec<[f64; 2]> = Vec::new();
+        let plane_mae = |values: &[f64]| {
+            values
+                .iter()
+                .zip(plane_exact)
+                .map(|(a, b)| (a - b).abs())
+                .sum::<f64>()
+                / values.len().max(1) as f64
+        };
         let mut cancelled = false;
         let mut draw_error: Option<LessonError> = None;
         let listening = progress.wants_intermediate();
@@ -377,10 +395,14 @@ impl NeuralSdf {
                 report.step as f64 / report.steps as f64,
                 &format!("step {} of {}: loss {:.3e}", report.step, report.steps, report.terms.total),
             );
-            if listening && (report.step % PUBLISH_EVERY == 0 || report.step == 1) {
-                if report.step % PLANE_EVERY == 0 || plane_values.is_none() {
-                    plane_values = model.try_distances(plane_points).ok();
+            // The plane every PLANE_EVERY steps (about 1 % of the training time).
+            if report.step % PLANE_EVERY == 0 || report.step == 1 {
+                plane_values = model.try_distances(plane_points).ok();
+                if let Some(v) = &plane_values {
+                    plane_history.push([report.step as f64, plane_mae(v)]);
                 }
+            }
+            if listening && (report.step % PUBLISH_EVERY == 0 || report.step == 1) {
                 let partial = B5State {
                     mesh: Arc::clone(mesh),
                     key: Vec::new(),
@@ -393,6 +415,7 @@ impl NeuralSdf {
                     validation: placeholder,
                     validation_secs: 0.0,
                     loaded_from: None,
+                    plane_history: Arc::new(plane_history.clone()),
                     notes: Vec::new(),
                 };
                 let note = format!(
@@ -421,6 +444,13 @@ impl NeuralSdf {
         if let Some(e) = draw_error {
             return Err(e);
         }
+        if let Ok(v) = trained.model.try_distances(plane_points)
+            && plane_history
+                .last()
+                .is_none_or(|p| p[0] < trained.steps as f64)
+        {
+            plane_history.push([trained.steps as f64, plane_mae(&v)]);
+        }
         progress.report(1.0, "validating against the exact field");
         let (validation, validation_secs) =
             timed(|| neural::validate(&trained.model, mesh, VALIDATION_POINTS, 1));
@@ -436,9 +466,23 @@ impl NeuralSdf {
             validation: validation.map_err(neural_error)?,
             validation_secs,
             loaded_from: None,
+            plane_history: Arc::new(plane_history),
             notes: Vec::new(),
         })
     }
+}
+
+/// A whole number with thousands separators (`14,400`).
+fn grouped(n: f64) -> String {
+    let digits = format!("{:.0}", n.abs());
+    let mut out = String::new();
+    for (i, c) in digits.chars().enumerate() {
+        if i > 0 && (digits.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
 }
 
 /// The lab's timing table: (query set, points) for brute, kdtree, bvh and the network.
@@ -466,6 +510,7 @@ fn timing_table(
     const METHODS: [&str; 4] = ["brute", "kdtree", "bvh", "siren"];
     let mut rows: Vec<(f64, [f64; 4])> = Vec::new();
     let mut brute_per_query_face = None;
+    let mut build = [0.0f64; 3];
     for (k, (name, points)) in sets.iter().enumerate() {
         progress.report(k as f64 / 4.0, &format!("timing table: {name}"));
         let mut secs = [0.0; 4];
@@ -484,9 +529,10 @@ fn timing_table(
                 secs[m] = per * points.len() as f64 * mesh.face_count() as f64;
                 continue;
             }
-            // Build and queries together: the lab timed each method from scratch.
+            // The query cost; the build (tree, sign data) is reported apart.
             let (_, t) = sdf::signed_distance(mesh, points, method, Sign::Pseudonormal);
-            secs[m] = t.total_secs();
+            secs[m] = t.distance_secs + t.sign_secs;
+            build[m] = build[m].max(t.build_secs);
             if method == SdfMethod::BruteForce && *name == "box_14k" {
                 brute_per_query_face =
                     Some(secs[m] / (points.len() as f64 * mesh.face_count() as f64));
@@ -540,9 +586,17 @@ fn timing_table(
         series = series.with_companion(method, rows.iter().map(|(_, s)| s[m]).collect());
     }
     outcome.series.push(series);
+    outcome.metric("build_kdtree_secs", build[1], "s");
+    outcome.metric("build_bvh_secs", build[2], "s");
     outcome.notes.push(format!(
-        "timing table (seconds, tree build included, as the lab timed it): plane {} points, a sphere of {} points, {} and {} points uniform in the box; brute force on the 1M set is the 14k time scaled by the number of points (marked _extrapolated). The network's training ({:.1} s) is not in the table.",
-        rows[0].0, rows[1].0, rows[2].0, rows[3].0, outcome.metric_value("train_secs").unwrap_or(0.0)
+        "timing table (query seconds): the plane ({} points), a sphere of {} points, {} and {} points uniform in the box; brute force on the 1M set is the 14k time scaled by the number of points (marked _extrapolated). Built apart, once: the kd-tree in {:.1} ms, the BVH with the sign data in {:.1} ms, the network trained in {:.1} s.",
+        grouped(rows[0].0),
+        grouped(rows[1].0),
+        grouped(rows[2].0),
+        grouped(rows[3].0),
+        1e3 * build[1],
+        1e3 * build[2],
+        outcome.metric_value("train_secs").unwrap_or(0.0)
     ));
     Ok(())
 }
@@ -627,7 +681,13 @@ impl Lesson for NeuralSdf {
         let (state, redrawn) = match previous {
             Some(state) if input.redraw_only || state.loaded_from.is_some() => (state, true),
             _ => (
-                Arc::new(self.fit(input, params, progress, &plane_points, &draw)?),
+                Arc::new(self.fit(
+                    input,
+                    params,
+                    progress,
+                    (&plane_points, &plane_exact),
+                    &draw,
+                )?),
                 false,
             ),
         };
@@ -707,6 +767,17 @@ fn draw_outcome(
         outcome
             .series
             .push(loss_series(&state.history, state.objective));
+    }
+    if !state.plane_history.is_empty() {
+        outcome.series.push(
+            Series::line(
+                "plane_error",
+                "step",
+                "mean |network − exact| on the plane",
+                state.plane_history.to_vec(),
+            )
+            .with_log_y(),
+        );
     }
     let shown = params.choice("show");
     let (plane_values, name) = match shown {

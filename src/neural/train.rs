@@ -259,7 +259,7 @@ impl TrainData {
             normals.push(cross.normalize_or_zero());
             cumulative_area.push(total);
         }
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             return Err(NeuralError::Invalid(
                 "the mesh has zero surface area: there is no surface to learn".into(),
             ));
@@ -286,7 +286,7 @@ impl TrainData {
             points.extend(box_queries(
                 &mesh.bounding_box(),
                 POOL_POINTS,
-                seed ^ 0x626f_78,
+                seed ^ 0x0062_6f78,
             ));
             let (exact, _) = signed_distance(mesh, &points, SdfMethod::Bvh, Sign::Pseudonormal);
             samples.pool = points
@@ -400,14 +400,18 @@ fn rows(
     .to_dtype(dtype)
 }
 
-/// The input rows of one shard: surface rows `[s0, s0 + ns)` and off rows
-/// `[o0, o0 + no)` of `batch`.
-fn shard_input(
-    batch: &Batch,
-    dtype: DType,
-    (s0, ns): (usize, usize),
-    (o0, no): (usize, usize),
-) -> candle_core::Result<Tensor> {
+/// One shard of a batch: surface rows `[s0, s0 + ns)` and off rows `[o0, o0 + no)`,
+/// and the whole batch's row count (the means divide by it).
+#[derive(Debug, Clone, Copy)]
+struct Shard {
+    surface: (usize, usize),
+    off: (usize, usize),
+    total_rows: usize,
+}
+
+/// The input rows of `shard` of `batch`.
+fn shard_input(batch: &Batch, dtype: DType, shard: Shard) -> candle_core::Result<Tensor> {
+    let ((s0, ns), (o0, no)) = (shard.surface, shard.off);
     Tensor::cat(
         &[
             rows(&batch.points, 3, s0, ns, dtype)?,
@@ -419,21 +423,18 @@ fn shard_input(
 
 /// The loss of one shard from the network's `f` (`[n, 1]`) and `∇f` (`[n, 3]`) at
 /// its rows (see [`shard_input`]): each term a sum over the shard divided by the
-/// whole batch's size (`total_rows`), so that the shards' losses add up to the
-/// batch's mean.
-#[allow(clippy::too_many_arguments)]
+/// whole batch's size, so that the shards' losses add up to the batch's mean.
 fn shard_loss(
     f: &Tensor,
     g: &Tensor,
     batch: &Batch,
     objective: Objective,
     weights: &LossWeights,
-    (s0, ns): (usize, usize),
-    (o0, no): (usize, usize),
-    total_rows: usize,
+    shard: Shard,
 ) -> candle_core::Result<(Tensor, [Tensor; 4])> {
+    let ((s0, ns), (o0, no)) = (shard.surface, shard.off);
     let dtype = f.dtype();
-    let per_row = 1.0 / total_rows as f64;
+    let per_row = 1.0 / shard.total_rows as f64;
     let grad_norm = (g.sqr()?.sum_keepdim(1)? + 1e-12)?.sqrt()?;
     let eikonal = ((grad_norm.clone() - 1.0)?.abs()?.sum_all()? * (weights.eikonal * per_row))?;
     let zero = Tensor::zeros((), dtype, &Device::Cpu)?;
@@ -472,24 +473,21 @@ enum Backward {
     /// The fused forward and the hand-written backward (training).
     Manual,
     /// candle's autograd through [`Siren::forward_with_gradient`] (the tests' oracle).
-    #[cfg_attr(not(test), allow(dead_code))]
+    #[cfg_attr(not(test), expect(dead_code, reason = "the oracle of the tests"))]
     Autograd,
 }
 
 /// One shard's weight gradients (in [`Siren::vars`] order) and loss terms
 /// `[total, surface, normal, off, eikonal]`.
-#[allow(clippy::too_many_arguments)]
 fn shard_gradients(
     model: &Siren,
     batch: &Batch,
     objective: Objective,
     weights: &LossWeights,
-    surface: (usize, usize),
-    off: (usize, usize),
-    total_rows: usize,
+    shard: Shard,
     how: Backward,
 ) -> candle_core::Result<(Vec<Tensor>, [f64; 5])> {
-    let x = shard_input(batch, model.dtype(), surface, off)?;
+    let x = shard_input(batch, model.dtype(), shard)?;
     let values = |total: &Tensor, terms: &[Tensor; 4]| -> candle_core::Result<[f64; 5]> {
         let mut v = [
             total.to_dtype(DType::F64)?.to_scalar::<f64>()?,
@@ -506,8 +504,7 @@ fn shard_gradients(
     match how {
         Backward::Autograd => {
             let (f, g) = model.forward_with_gradient(&x)?;
-            let (total, terms) =
-                shard_loss(&f, &g, batch, objective, weights, surface, off, total_rows)?;
+            let (total, terms) = shard_loss(&f, &g, batch, objective, weights, shard)?;
             let grads = total.backward()?;
             let per_var = model
                 .vars()
@@ -533,9 +530,7 @@ fn shard_gradients(
                 batch,
                 objective,
                 weights,
-                surface,
-                off,
-                total_rows,
+                shard,
             )?;
             let grads = total.backward()?;
             let seed = |v: &candle_core::Var| match grads.get(v.as_tensor()) {
@@ -586,9 +581,11 @@ fn gradients(
             batch,
             objective,
             weights,
-            split(n_surface, k),
-            split(n_off, k),
-            total_rows,
+            Shard {
+                surface: split(n_surface, k),
+                off: split(n_off, k),
+                total_rows,
+            },
             how,
         )
     };
@@ -712,7 +709,7 @@ pub fn train(
         weight_decay: 0.0,
     };
     let mut adam = AdamW::new(model.vars().to_vec(), params)?;
-    let mut random = UnitRandom::new(settings.seed ^ 0x6261_7463_68);
+    let mut random = UnitRandom::new(settings.seed ^ 0x0062_6174_6368);
     let mut history = Vec::with_capacity(settings.steps.min(1 << 20));
     let start = Instant::now();
     let mut ending = Ending::Finished;
@@ -918,6 +915,35 @@ mod tests {
             "the loss went from {first} to {}",
             trained.history[499].total
         );
+        Ok(())
+    }
+
+    #[test]
+    fn the_same_seed_trains_the_same_model() -> Result<(), NeuralError> {
+        let settings = TrainSettings {
+            steps: 20,
+            batch: 64,
+            threads: 2,
+            ..TrainSettings::default()
+        };
+        let data = TrainData::Sphere { radius: 0.5 };
+        let run = |seed| -> Result<Vec<f64>, NeuralError> {
+            let trained = train(
+                tiny(8, 1, DType::F32, seed),
+                &data,
+                &TrainSettings {
+                    seed,
+                    ..settings.clone()
+                },
+                0.0,
+                &mut |_, _| ControlFlow::Continue(()),
+            )?;
+            trained
+                .model
+                .try_distances(&[DVec3::new(0.1, 0.2, 0.3), DVec3::new(-0.5, 0.0, 0.4)])
+        };
+        assert_eq!(run(3)?, run(3)?);
+        assert_ne!(run(3)?, run(4)?);
         Ok(())
     }
 
