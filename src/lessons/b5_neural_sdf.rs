@@ -741,7 +741,7 @@ fn draw_outcome(
     let val = &state.validation;
     let steps = state.history.len();
     outcome.count("steps", steps, "");
-    outcome.count("parameters", state.model.architecture.parameter_count(), "");
+    outcome.count("network_parameters", state.model.architecture.parameter_count(), "");
     outcome.metric("train_secs", state.train_secs, "s");
     if steps > 0 {
         outcome.metric("ms_per_step", 1e3 * state.train_secs / steps as f64, "ms");
