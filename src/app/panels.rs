@@ -3,7 +3,7 @@
 //! `text_ui` and `plots_ui` (bottom), the viewport toolbar and the help overlay.
 
 use egui::{Color32, RichText};
-use egui_plot::{Legend, Line, Plot, PlotPoints, Points, VLine};
+use egui_plot::{Corner, Legend, Line, Plot, PlotPoints, Points, VLine};
 
 use super::{ERROR_COLOR, GeolabApp};
 
@@ -503,26 +503,6 @@ impl GeolabApp {
             .filter(|p| p[1].is_finite() && (!series.log_y || p[1] > 0.0))
             .map(|&[x, y]| [x, if series.log_y { y.log10() } else { y }])
             .collect();
-        let zoom = ui.input(|i| i.modifiers.command);
-        let mut plot = Plot::new(series.name)
-            .id(self.plot_id(series.name))
-            .height((ui.available_height() - 6.0).max(120.0))
-            .legend(Legend::default())
-            .allow_scroll(false)
-            .allow_zoom(zoom)
-            .x_axis_label(series.x_label)
-            .y_axis_label(series.y_label);
-        if series.log_y {
-            // Only whole powers of ten are labelled.
-            plot = plot.y_axis_formatter(|mark, _| {
-                let k = mark.value.round();
-                if (mark.value - k).abs() < 1e-9 {
-                    format!("1e{k:.0}")
-                } else {
-                    String::new()
-                }
-            });
-        }
         // Companion curves share the x of the main one, transformed the same way.
         let companions: Vec<(&str, Vec<[f64; 2]>)> = series
             .companions
@@ -538,6 +518,26 @@ impl GeolabApp {
                 (*label, pts)
             })
             .collect();
+        let zoom = ui.input(|i| i.modifiers.command);
+        let mut plot = Plot::new(series.name)
+            .id(self.plot_id(series.name))
+            .height((ui.available_height() - 6.0).max(120.0))
+            .legend(Legend::default().position(emptiest_corner(&points, &companions)))
+            .allow_scroll(false)
+            .allow_zoom(zoom)
+            .x_axis_label(series.x_label)
+            .y_axis_label(series.axis_label.unwrap_or(series.y_label));
+        if series.log_y {
+            // Only whole powers of ten are labelled.
+            plot = plot.y_axis_formatter(|mark, _| {
+                let k = mark.value.round();
+                if (mark.value - k).abs() < 1e-9 {
+                    format!("1e{k:.0}")
+                } else {
+                    String::new()
+                }
+            });
+        }
         plot.show(ui, |plot| {
             let curves = std::iter::once((series.y_label, points)).chain(companions);
             for (label, pts) in curves {
@@ -701,4 +701,40 @@ impl GeolabApp {
             self.show_help = false;
         }
     }
+}
+
+/// The corner of the plot with the fewest points near it (the outer third of both
+/// axes), where the legend hides the least data; the top right on a tie.
+fn emptiest_corner(points: &[[f64; 2]], others: &[(&str, Vec<[f64; 2]>)]) -> Corner {
+    let all = || {
+        points
+            .iter()
+            .chain(others.iter().flat_map(|(_, p)| p.iter()))
+    };
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in all() {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    let near = |p: &[f64; 2], k: usize, high: bool| {
+        let span = (hi[k] - lo[k]).max(f64::MIN_POSITIVE);
+        let t = (p[k] - lo[k]) / span;
+        if high { t > 0.6 } else { t < 0.4 }
+    };
+    let corners = [
+        (Corner::RightTop, true, true),
+        (Corner::LeftTop, false, true),
+        (Corner::RightBottom, true, false),
+        (Corner::LeftBottom, false, false),
+    ];
+    corners
+        .into_iter()
+        .min_by_key(|&(_, right, top)| {
+            all()
+                .filter(|p| near(p, 0, right) && near(p, 1, top))
+                .count()
+        })
+        .map_or(Corner::RightTop, |(c, _, _)| c)
 }

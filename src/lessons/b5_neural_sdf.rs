@@ -273,7 +273,8 @@ fn loss_series(history: &[neural::LossTerms], objective: Objective) -> Series {
         names[0].0,
         x.iter().zip(column(0)).map(|(&x, y)| [x, y]).collect(),
     )
-    .with_log_y();
+    .with_log_y()
+    .with_axis_label("weighted loss");
     for (k, (name, _)) in names.iter().enumerate().skip(1) {
         series = series.with_companion(name, column(k));
     }
@@ -576,12 +577,13 @@ fn timing_table(
     }
     let mut series = Series::line(
         "timing_table",
-        "queries",
+        "log10 queries",
         METHODS[0],
-        rows.iter().map(|(n, s)| [*n, s[0]]).collect(),
+        rows.iter().map(|(n, s)| [n.log10(), s[0]]).collect(),
     )
     .as_points()
-    .with_log_y();
+    .with_log_y()
+    .with_axis_label("query seconds");
     for (m, method) in METHODS.iter().enumerate().skip(1) {
         series = series.with_companion(method, rows.iter().map(|(_, s)| s[m]).collect());
     }
@@ -741,7 +743,11 @@ fn draw_outcome(
     let val = &state.validation;
     let steps = state.history.len();
     outcome.count("steps", steps, "");
-    outcome.count("network_parameters", state.model.architecture.parameter_count(), "");
+    outcome.count(
+        "network_parameters",
+        state.model.architecture.parameter_count(),
+        "",
+    );
     outcome.metric("train_secs", state.train_secs, "s");
     if steps > 0 {
         outcome.metric("ms_per_step", 1e3 * state.train_secs / steps as f64, "ms");
@@ -773,7 +779,7 @@ fn draw_outcome(
             Series::line(
                 "plane_error",
                 "step",
-                "mean |network − exact| on the plane",
+                "plane mean |error|",
                 state.plane_history.to_vec(),
             )
             .with_log_y(),

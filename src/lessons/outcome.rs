@@ -199,6 +199,9 @@ pub struct Series {
     /// (the loss terms beside the total): drawn in the same style, exported as more
     /// columns.
     pub companions: Vec<(&'static str, Vec<f64>)>,
+    /// The y axis's label when it differs from the first curve's name (`y_label`),
+    /// as on a plot of several curves (`seconds`).
+    pub axis_label: Option<&'static str>,
 }
 
 impl Series {
@@ -218,7 +221,15 @@ impl Series {
             markers: Vec::new(),
             log_y: false,
             companions: Vec::new(),
+            axis_label: None,
         }
+    }
+
+    /// The same series with `label` on its y axis (the curves keep their names).
+    #[must_use]
+    pub fn with_axis_label(mut self, label: &'static str) -> Self {
+        self.axis_label = Some(label);
+        self
     }
 
     /// The same series with another curve `label` on its axes: `y[i]` is at the x of
