@@ -499,8 +499,8 @@ fn lesson_texts_quote_measured_figures() {
         (
             1,
             [
-                ("mae_near_pct", 0.13, 0.02),
-                ("sign_error_pct", 1.3, 0.3),
+                ("mae_near_pct", 0.15, 0.02),
+                ("sign_error_pct", 0.54, 0.2),
                 ("mae_box", 15.0, 2.0),
             ],
         ),
@@ -627,10 +627,10 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
     };
     // B5: the network's errors (seeded: the same on every run).
     for (step, name, quoted, tol) in [
-        (1, "mae_near_pct", 0.14, 0.02),
-        (1, "mae_box", 0.35, 0.05),
-        (1, "sign_error_pct", 17.0, 2.0),
-        (1, "plane_mae_pct", 8.0, 1.0),
+        (1, "mae_near_pct", 0.17, 0.02),
+        (1, "mae_box", 0.33, 0.05),
+        (1, "sign_error_pct", 15.0, 2.0),
+        (1, "plane_mae_pct", 7.6, 1.0),
         (2, "mae_near_pct", 0.17, 0.02),
         (2, "mae_box", 0.0095, 0.001),
         (2, "sign_error_pct", 0.14, 0.1),

@@ -288,6 +288,14 @@ fn siren_sdf(args: &SdfArgs) -> CliResult {
     let distances =
         with_threads(args.threads, || model.try_distances(&q))?.map_err(anyhow::Error::from)?;
     let eval_secs = start.elapsed().as_secs_f64();
+    // No non-finite distance is ever written with exit status 0.
+    if let Some((i, d)) = distances.iter().enumerate().find(|(_, d)| !d.is_finite()) {
+        return Err(Failure::Input(anyhow!(
+            "the network's distance at query {} ({}) is not finite ({d}): the model file holds weights that overflow there",
+            i + 1,
+            q[i]
+        )));
+    }
     write_atomic(&args.out, |w| {
         let mut csv = csv::Writer::from_writer(w);
         csv.write_record([

@@ -12,7 +12,7 @@ use crate::math::DVec3;
 use crate::mesh::{TriMesh, load_mesh};
 use crate::neural::{
     self, Architecture, LossWeights, ModelInfo, Normalization, Objective, Siren, TrainData,
-    TrainSettings, Trained,
+    TrainSettings,
 };
 use crate::write_atomic;
 
@@ -83,9 +83,10 @@ pub struct TrainArgs {
     /// Stop after this many seconds of training and keep the model.
     #[arg(long, value_name = "SECS")]
     pub time_limit: Option<f64>,
-    /// Threads: the batch is split in this many shards (default: all cores).
-    #[arg(long)]
-    pub threads: Option<usize>,
+    /// Threads: the batch is split in this many shards. The shards fix the order of the
+    /// sums, so a seed gives the same model on any machine for the same count.
+    #[arg(long, default_value_t = 2)]
+    pub threads: usize,
     /// Loss weights `surface,normal,off_surface,eikonal` (the reference's 3e3,1e2,1e2,5e1).
     #[arg(long, value_name = "S,N,O,E")]
     pub weights: Option<String>,
@@ -126,33 +127,6 @@ fn parse_weights(text: &str) -> anyhow::Result<LossWeights> {
     })
 }
 
-/// The settings a model file records (`train.*`).
-pub(crate) fn training_metadata(
-    settings: &TrainSettings,
-    trained: &Trained,
-) -> Vec<(String, String)> {
-    let w = settings.weights;
-    vec![
-        ("objective".into(), settings.objective.id().into()),
-        ("steps".into(), trained.steps.to_string()),
-        ("steps_asked".into(), settings.steps.to_string()),
-        ("batch".into(), settings.batch.to_string()),
-        (
-            "learning_rate".into(),
-            format!("{:?}", settings.learning_rate),
-        ),
-        ("seed".into(), settings.seed.to_string()),
-        (
-            "weights".into(),
-            format!(
-                "{:?},{:?},{:?},{:?}",
-                w.surface, w.normal, w.off_surface, w.eikonal
-            ),
-        ),
-        ("train_secs".into(), format!("{:.3}", trained.train_secs)),
-    ]
-}
-
 pub(crate) fn siren_command(command: &SirenCommand) -> CliResult {
     match command {
         SirenCommand::Train(args) => train(args),
@@ -169,7 +143,7 @@ fn train(args: &TrainArgs) -> CliResult {
         learning_rate: args.lr,
         seed: args.seed,
         time_limit_secs: args.time_limit,
-        threads: args.threads.unwrap_or_else(default_threads),
+        threads: args.threads,
         weights: match &args.weights {
             Some(text) => parse_weights(text)?,
             None => LossWeights::REFERENCE,
@@ -220,7 +194,7 @@ fn train(args: &TrainArgs) -> CliResult {
     let info = ModelInfo {
         mesh_hash: Some(mesh.content_hash_hex()),
         mesh_name: args.mesh.clone(),
-        training: training_metadata(&settings, &trained),
+        training: neural::training_metadata(&settings, &trained),
         geolab_version: String::new(),
     };
     neural::save(&trained.model, &info, &args.out).map_err(|e| Failure::Output(anyhow!("{e}")))?;
@@ -402,18 +376,9 @@ pub(crate) fn bench_siren(args: &BenchSirenArgs) -> CliResult {
             if report.step == 3 {
                 warm_end = Some(report.train_secs);
             }
-            if interrupt::interrupted() {
-                ControlFlow::Break(())
-            } else {
-                ControlFlow::Continue(())
-            }
+            ControlFlow::Continue(())
         })
         .map_err(anyhow::Error::from)?;
-        if interrupt::interrupted() {
-            return Err(Failure::Interrupted(
-                "interrupted (Ctrl-C): nothing was written".into(),
-            ));
-        }
         let ms_per_step = 1e3 * (trained.train_secs - warm_end.unwrap_or(0.0)) / args.steps as f64;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(n)

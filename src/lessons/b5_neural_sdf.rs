@@ -203,6 +203,8 @@ struct B5State {
     validation: Validation,
     validation_secs: f64,
     loaded_from: Option<String>,
+    /// What a saved file records: the loaded file's own, or this training's.
+    info: ModelInfo,
     /// `[step, mean |network − exact|]` on the training run's plane, every
     /// [`PLANE_EVERY`] steps and at the end.
     plane_history: Arc<Vec<[f64; 2]>>,
@@ -327,6 +329,7 @@ impl NeuralSdf {
                 validation: validation.map_err(neural_error)?,
                 validation_secs,
                 loaded_from: Some(file),
+                info,
                 plane_history: Arc::new(Vec::new()),
                 notes,
             });
@@ -416,6 +419,7 @@ impl NeuralSdf {
                     validation: placeholder,
                     validation_secs: 0.0,
                     loaded_from: None,
+                    info: ModelInfo::default(),
                     plane_history: Arc::new(plane_history.clone()),
                     notes: Vec::new(),
                 };
@@ -455,6 +459,12 @@ impl NeuralSdf {
         progress.report(1.0, "validating against the exact field");
         let (validation, validation_secs) =
             timed(|| neural::validate(&trained.model, mesh, VALIDATION_POINTS, 1));
+        let info = ModelInfo {
+            mesh_hash: Some(mesh.content_hash_hex()),
+            mesh_name: input.mesh_name.clone(),
+            training: neural::training_metadata(&settings, &trained),
+            geolab_version: String::new(),
+        };
         Ok(B5State {
             mesh: Arc::clone(mesh),
             key,
@@ -467,6 +477,7 @@ impl NeuralSdf {
             validation: validation.map_err(neural_error)?,
             validation_secs,
             loaded_from: None,
+            info,
             plane_history: Arc::new(plane_history),
             notes: Vec::new(),
         })
@@ -490,6 +501,7 @@ fn grouped(n: f64) -> String {
 fn timing_table(
     mesh: &TriMesh,
     model: &Siren,
+    train_secs: Option<f64>,
     plane_points: &[DVec3],
     outcome: &mut Outcome,
     progress: &Progress,
@@ -591,14 +603,17 @@ fn timing_table(
     outcome.metric("build_kdtree_secs", build[1], "s");
     outcome.metric("build_bvh_secs", build[2], "s");
     outcome.notes.push(format!(
-        "timing table (query seconds): the plane ({} points), a sphere of {} points, {} and {} points uniform in the box; brute force on the 1M set is the 14k time scaled by the number of points (marked _extrapolated). Built apart, once: the kd-tree in {:.1} ms, the BVH with the sign data in {:.1} ms, the network trained in {:.1} s.",
+        "timing table (query seconds): the plane ({} points), a sphere of {} points, {} and {} points uniform in the box; brute force on the 1M set is the 14k time scaled by the number of points (marked _extrapolated). Built apart, for each set: the kd-tree in at most {:.1} ms, the BVH with the sign data in at most {:.1} ms; the network {}.",
         grouped(rows[0].0),
         grouped(rows[1].0),
         grouped(rows[2].0),
         grouped(rows[3].0),
         1e3 * build[1],
         1e3 * build[2],
-        outcome.metric_value("train_secs").unwrap_or(0.0)
+        match train_secs {
+            Some(t) => format!("trained once, in {t:.1} s"),
+            None => "was loaded from its file (its training time is in the file's train.train_secs)".into(),
+        }
     ));
     Ok(())
 }
@@ -624,7 +639,7 @@ impl Lesson for NeuralSdf {
         true
     }
 
-    fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
+    fn estimated_secs(&self, _input: &Inputs, params: &Params) -> Option<f64> {
         if !params.text("model_file").trim().is_empty() {
             return Some(0.5);
         }
@@ -636,7 +651,6 @@ impl Lesson for NeuralSdf {
             omega0: neural::OMEGA0,
         };
         let per_step = 1.5e-10 * 2.0 * params.int("batch") as f64 * arch.parameter_count() as f64;
-        let _ = input;
         Some(per_step * params.int("steps") as f64)
     }
 
@@ -681,7 +695,7 @@ impl Lesson for NeuralSdf {
             Ok(outcome)
         };
         let (state, redrawn) = match previous {
-            Some(state) if input.redraw_only || state.loaded_from.is_some() => (state, true),
+            Some(state) if input.redraw_only => (state, true),
             _ => (
                 Arc::new(self.fit(
                     input,
@@ -701,22 +715,20 @@ impl Lesson for NeuralSdf {
             outcome.notes.push("re-drawn with the model on screen: only display parameters changed (not retrained)".into());
         }
         if params.flag("timing") {
-            timing_table(mesh, &state.model, &plane_points, &mut outcome, progress)?;
+            let trained = state.loaded_from.is_none().then_some(state.train_secs);
+            timing_table(
+                mesh,
+                &state.model,
+                trained,
+                &plane_points,
+                &mut outcome,
+                progress,
+            )?;
         }
         let save_to = params.text("save_to").trim();
         if !save_to.is_empty() {
-            let info = ModelInfo {
-                mesh_hash: Some(mesh.content_hash_hex()),
-                mesh_name: input.mesh_name.clone(),
-                training: state
-                    .key
-                    .iter()
-                    .filter(|(k, _)| !k.ends_with("_file"))
-                    .cloned()
-                    .collect(),
-                geolab_version: String::new(),
-            };
-            neural::save(&state.model, &info, Path::new(save_to)).map_err(neural_error)?;
+            // The model's own record: a loaded file's mesh and training, or this run's.
+            neural::save(&state.model, &state.info, Path::new(save_to)).map_err(neural_error)?;
             outcome.notes.push(format!("saved the model to {save_to}: `geolab sdf MESH --method siren --model {save_to}` queries it"));
         }
         outcome.state = Some(LessonState::new(state));

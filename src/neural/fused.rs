@@ -1,5 +1,5 @@
 //! The elementwise steps of a SIREN training step as single-pass candle ops, for the
-//! hand-written backward of [`super::model::Siren::step_gradients`].
+//! hand-written backward of [`super::model::Siren::backward_for_training`].
 //!
 //! Each op reads its inputs once and writes one new tensor, on the calling thread:
 //! candle's own elementwise ops on large tensors go through one process-wide worker

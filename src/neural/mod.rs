@@ -4,7 +4,7 @@
 //!
 //! - [`model`]: the network, its initialisation and normalisation, the forward pass
 //!   with its input gradient;
-//! - [`train`]: the `siren` and `supervised` objectives and the Adam loop;
+//! - [`mod@train`]: the `siren` and `supervised` objectives and the Adam loop;
 //! - [`evaluate`]: errors against the exact field;
 //! - [`io`]: safetensors files with metadata;
 //! - [`sine`]: the vectorised sine op with its backward;
@@ -22,7 +22,7 @@ pub use io::{FORMAT, ModelInfo, load, save};
 pub use model::{Activations, Architecture, EVAL_CHUNK, Normalization, OMEGA0, Siren};
 pub use train::{
     Ending, LossTerms, LossWeights, Objective, StepReport, TrainData, TrainSettings, Trained,
-    train, train_on_mesh,
+    train, train_on_mesh, training_metadata,
 };
 
 /// Why a neural-field operation failed.

@@ -395,8 +395,7 @@ impl Siren {
     /// expressions of the weights, so that one ordinary backward of a loss on either
     /// gives exact weight gradients (no gradient of a gradient is asked of candle).
     /// Training uses the fused [`Siren::forward_for_training`] and its hand-written
-    /// backward instead (twice as fast); this is their oracle in the tests, and the
-    /// input gradient of [`Siren::distances_and_gradients`].
+    /// backward instead (twice as fast); this is their oracle in the tests.
     ///
     /// The input gradient is the chain rule written out in reverse: with
     /// `h_i = sin(ω z_i)`, `z_i = h_{i−1} w_i + b_i` and `f = h_L w_out + b_out`,

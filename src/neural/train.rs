@@ -224,6 +224,9 @@ pub struct MeshSamples {
     pool: Vec<(DVec3, f64)>,
     /// How many of `pool`'s points are near the surface (the rest are uniform in the box).
     pool_near: usize,
+    /// Where off-surface points are drawn: the mesh's box grown by 10 % of its diagonal
+    /// on every side (the validation box), in network coordinates, as `(min, max)`.
+    off_box: (DVec3, DVec3),
 }
 
 /// Pool points for `supervised`, near the surface and in the box alike.
@@ -231,7 +234,7 @@ const POOL_POINTS: usize = 200_000;
 
 /// `supervised` draws its near-surface points within ± this fraction of the bounding
 /// box's diagonal along the face normal (the validation band is ±2 %).
-pub const NEAR_BAND: f64 = 0.025;
+pub const SUPERVISED_BAND: f64 = 0.025;
 
 impl TrainData {
     /// The samples of `mesh` for `objective`; `supervised` computes its pool of exact
@@ -264,12 +267,21 @@ impl TrainData {
                 "the mesh has zero surface area: there is no surface to learn".into(),
             ));
         }
+        // Off-surface points fill the validation box (the reference code uses
+        // [−1, 1]³, which leaves the margin around the mesh untrained).
+        let bounds = mesh.bounding_box();
+        let pad = DVec3::splat(0.1 * bounds.diagonal());
+        let off_box = (
+            normalization.to_net(bounds.min - pad),
+            normalization.to_net(bounds.max + pad),
+        );
         let mut samples = MeshSamples {
             triangles,
             normals,
             cumulative_area,
             pool: Vec::new(),
             pool_near: 0,
+            off_box,
         };
         if objective == Objective::Supervised {
             let mut random = UnitRandom::new(seed ^ 0x706f_6f6c);
@@ -277,8 +289,10 @@ impl TrainData {
             let mut points: Vec<DVec3> = (0..POOL_POINTS)
                 .map(|_| {
                     let (p, n) = samples.surface_point(&mut random);
-                    let offset =
-                        (2.0 * random.next_f64() - 1.0) * NEAR_BAND * diag * normalization.scale;
+                    let offset = (2.0 * random.next_f64() - 1.0)
+                        * SUPERVISED_BAND
+                        * diag
+                        * normalization.scale;
                     p + n * offset
                 })
                 .map(|p| p / normalization.scale + normalization.center)
@@ -347,11 +361,17 @@ fn draw_batch(data: &TrainData, objective: Objective, n: usize, random: &mut Uni
                 push(&mut batch, p);
                 batch.normals.extend(normal.to_array());
             }
+            let (lo, hi) = mesh.off_box;
             for _ in 0..n {
-                push(&mut batch, uniform_cube(random));
+                let t = DVec3::new(random.next_f64(), random.next_f64(), random.next_f64());
+                push(&mut batch, lo + (hi - lo) * t);
             }
         }
         (TrainData::Mesh(mesh), Objective::Supervised) => {
+            assert!(
+                mesh.pool_near > 0 && mesh.pool.len() > mesh.pool_near,
+                "supervised training needs the samples built for it (TrainData::from_mesh with Objective::Supervised)"
+            );
             let (near, far) = mesh.pool.split_at(mesh.pool_near);
             for part in [near, far] {
                 for _ in 0..n {
@@ -739,7 +759,9 @@ pub fn train(
                 terms,
             };
             if observe(&report, &model).is_break() {
-                ending = Ending::Stopped;
+                if step < settings.steps {
+                    ending = Ending::Stopped;
+                }
                 break;
             }
             if settings
@@ -766,6 +788,32 @@ pub fn train(
         history,
         ending,
     })
+}
+
+/// The training settings a model file records (its `train.*` metadata): what was
+/// asked and what was done.
+pub fn training_metadata(settings: &TrainSettings, trained: &Trained) -> Vec<(String, String)> {
+    let w = settings.weights;
+    vec![
+        ("objective".into(), settings.objective.id().into()),
+        ("steps".into(), trained.steps.to_string()),
+        ("steps_asked".into(), settings.steps.to_string()),
+        ("batch".into(), settings.batch.to_string()),
+        (
+            "learning_rate".into(),
+            format!("{:?}", settings.learning_rate),
+        ),
+        ("seed".into(), settings.seed.to_string()),
+        ("threads".into(), settings.threads.to_string()),
+        (
+            "weights".into(),
+            format!(
+                "{:?},{:?},{:?},{:?}",
+                w.surface, w.normal, w.off_surface, w.eikonal
+            ),
+        ),
+        ("train_secs".into(), format!("{:.3}", trained.train_secs)),
+    ]
 }
 
 /// Builds the samples of `mesh` and a fresh model, and trains it: the whole of
@@ -817,7 +865,7 @@ mod tests {
     fn weight_gradients_of_both_losses_are_finite_differences() -> candle_core::Result<()> {
         let data = TrainData::Sphere { radius: 0.5 };
         for objective in Objective::ALL {
-            let model = tiny(6, 1, DType::F64, 3);
+            let model = tiny(6, 2, DType::F64, 3);
             let batch = draw_batch(&data, objective, 5, &mut UnitRandom::new(11));
             let (one, two) = (
                 shard_pools(1).expect("a pool"),
