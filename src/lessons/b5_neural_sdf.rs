@@ -124,6 +124,19 @@ const PARAMS: &[ParamSpec] = &[
         display_only: false,
     },
     ParamSpec {
+        id: "time_limit",
+        label: "time limit",
+        unit: "s",
+        kind: ParamKind::Float {
+            min: 0.0,
+            max: 3600.0,
+            default: 0.0,
+            log: false,
+        },
+        help: "stop training after this many seconds and keep the model (0: no limit)",
+        display_only: false,
+    },
+    ParamSpec {
         id: "model_file",
         label: "load model",
         unit: "",
@@ -345,7 +358,7 @@ impl NeuralSdf {
             batch: usize::try_from(params.int("batch")).unwrap_or(1024),
             learning_rate: params.float("lr"),
             seed: u64::try_from(params.int("seed")).unwrap_or(1),
-            time_limit_secs: None,
+            time_limit_secs: Some(params.float("time_limit")).filter(|&t| t > 0.0),
             threads: SHARDS,
             weights: LossWeights::REFERENCE,
         };
@@ -841,6 +854,9 @@ fn draw_outcome(
     outcome.notes.extend(state.notes.iter().cloned());
     match (&state.loaded_from, state.ending) {
         (Some(file), _) => outcome.notes.push(format!("the model loaded from {file}")),
+        (None, Some(Ending::TimeLimit)) => outcome.notes.push(format!(
+            "the time limit ended the training after {steps} steps; the model so far is kept"
+        )),
         (None, Some(Ending::Stopped)) => outcome.notes.push(format!(
             "stopped early: the model after {steps} steps is kept"
         )),

@@ -1,7 +1,7 @@
 //! Saving and loading a SIREN as safetensors: the weights as f32 tensors `w0, b0, …`
 //! and string metadata that makes the file self-describing.
 //!
-//! Metadata keys: `format` = `geolab.siren`, `geolab_version`, `hidden`, `layers`,
+//! Metadata keys: `format` = `geolab.siren`, `format_version` (1), `geolab_version`, `hidden`, `layers`,
 //! `omega0`, `center` (three numbers, mesh units), `scale`, `mesh_hash` (the mesh's
 //! content hash, hex, or `none`), `mesh_name`, and `train.*` for the training
 //! settings (objective, steps, batch, learning rate, seed, weights).
@@ -19,6 +19,10 @@ use super::model::{Architecture, Normalization, Siren};
 
 /// The `format` metadata value of every geolab SIREN file.
 pub const FORMAT: &str = "geolab.siren";
+
+/// The layout version this geolab writes (`format_version`); a file with a higher one
+/// was written by a newer geolab and is refused rather than misread.
+pub const FORMAT_VERSION: u32 = 1;
 
 /// The largest model file read (a 16 × 1024 SIREN is about 70 MB).
 const MAX_FILE_BYTES: u64 = 256 << 20;
@@ -42,6 +46,7 @@ pub fn save(model: &Siren, info: &ModelInfo, path: &Path) -> Result<(), NeuralEr
     let n = model.normalization;
     let mut meta: HashMap<String, String> = HashMap::from([
         ("format".into(), FORMAT.into()),
+        ("format_version".into(), FORMAT_VERSION.to_string()),
         ("geolab_version".into(), env!("CARGO_PKG_VERSION").into()),
         ("hidden".into(), a.hidden.to_string()),
         ("layers".into(), a.layers.to_string()),
@@ -114,6 +119,13 @@ pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
         return Err(not_ours(format!(
             "its format is `{}`, not `{FORMAT}`",
             get("format")?
+        )));
+    }
+    if let Some(v) = meta.get("format_version")
+        && !v.parse::<u32>().is_ok_and(|v| v <= FORMAT_VERSION)
+    {
+        return Err(NeuralError::Format(format!(
+            "{shown} is a geolab SIREN of layout version {v}, newer than this geolab reads ({FORMAT_VERSION}): update geolab"
         )));
     }
     let number = |key: &str| -> Result<f64, NeuralError> {
@@ -293,6 +305,15 @@ mod tests {
         std::fs::write(&path, bytes).map_err(|e| NeuralError::Io(e.to_string()))?;
         let e = load(&path).expect_err("wrong shapes").to_string();
         assert!(e.contains("tensor `w0`") && e.contains("hidden = 5"), "{e}");
+        // A layout from a newer geolab is refused, not misread.
+        save(&model, &ModelInfo::default(), &path)?;
+        let mut bytes = std::fs::read(&path).map_err(|e| NeuralError::Io(e.to_string()))?;
+        let header = String::from_utf8_lossy(&bytes[8..]).into_owned();
+        let at = header.find("\"format_version\":\"1\"").expect("the version entry") + 8;
+        bytes[at + 18] = b'9';
+        std::fs::write(&path, bytes).map_err(|e| NeuralError::Io(e.to_string()))?;
+        let e = load(&path).expect_err("newer").to_string();
+        assert!(e.contains("layout version 9") && e.contains("update geolab"), "{e}");
         assert!(
             load(&dir.path().join("absent"))
                 .expect_err("no file")
