@@ -913,8 +913,19 @@ fn ctrl_c_stops_cleanly_with_status_130() {
     let model = dir.path().join("m.safetensors");
     let o = interrupt_after(
         &[
-            "siren", "train", "builtin:cube", "--hidden", "8", "--layers", "1", "--batch", "64",
-            "--steps", "10000000", "--out", model.to_str().unwrap(),
+            "siren",
+            "train",
+            "builtin:cube",
+            "--hidden",
+            "8",
+            "--layers",
+            "1",
+            "--batch",
+            "64",
+            "--steps",
+            "10000000",
+            "--out",
+            model.to_str().unwrap(),
         ],
         &|| {
             std::thread::sleep(Duration::from_millis(1500));
@@ -922,10 +933,22 @@ fn ctrl_c_stops_cleanly_with_status_130() {
         },
     );
     assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
-    assert!(stderr(&o).contains("saved the model after"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("saved the model after"),
+        "{}",
+        stderr(&o)
+    );
     let o = geolab(&[
-        "sdf", "builtin:cube", "--method", "siren", "--model", model.to_str().unwrap(), "--grid", "2",
-        "--out", "-",
+        "sdf",
+        "builtin:cube",
+        "--method",
+        "siren",
+        "--model",
+        model.to_str().unwrap(),
+        "--grid",
+        "2",
+        "--out",
+        "-",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
 }

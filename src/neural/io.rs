@@ -309,11 +309,17 @@ mod tests {
         save(&model, &ModelInfo::default(), &path)?;
         let mut bytes = std::fs::read(&path).map_err(|e| NeuralError::Io(e.to_string()))?;
         let header = String::from_utf8_lossy(&bytes[8..]).into_owned();
-        let at = header.find("\"format_version\":\"1\"").expect("the version entry") + 8;
+        let at = header
+            .find("\"format_version\":\"1\"")
+            .expect("the version entry")
+            + 8;
         bytes[at + 18] = b'9';
         std::fs::write(&path, bytes).map_err(|e| NeuralError::Io(e.to_string()))?;
         let e = load(&path).expect_err("newer").to_string();
-        assert!(e.contains("layout version 9") && e.contains("update geolab"), "{e}");
+        assert!(
+            e.contains("layout version 9") && e.contains("update geolab"),
+            "{e}"
+        );
         assert!(
             load(&dir.path().join("absent"))
                 .expect_err("no file")

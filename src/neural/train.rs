@@ -1,7 +1,7 @@
 //! Training a SIREN: the two objectives, their samples, and the Adam loop.
 //!
 //! Every quantity inside is in network coordinates (see
-//! [`Normalization`](super::Normalization)): distances there are mesh distances times
+//! [`Normalization`]): distances there are mesh distances times
 //! the scale, and gradients are the same in both.
 
 use std::ops::ControlFlow;
