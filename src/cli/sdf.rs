@@ -141,38 +141,62 @@ fn queries(args: &SdfArgs, mesh: &TriMesh) -> anyhow::Result<Vec<DVec3>> {
     })
 }
 
+/// The columns of `geolab sdf`'s CSV, for the exact methods and the network alike.
+const SDF_COLUMNS: [&str; 9] = [
+    "x",
+    "y",
+    "z",
+    "sdf",
+    "closest_x",
+    "closest_y",
+    "closest_z",
+    "feature",
+    "index",
+];
+
+/// Writes `geolab sdf`'s CSV: one row per query, `rest` giving its columns after
+/// `x,y,z` (the distance, the closest point, the feature and the index).
+fn write_sdf_csv(
+    path: &std::path::Path,
+    queries: &[DVec3],
+    rest: impl Fn(usize) -> [String; 6],
+) -> std::io::Result<()> {
+    write_atomic(path, |w| {
+        let mut csv = csv::Writer::from_writer(w);
+        csv.write_record(SDF_COLUMNS)?;
+        for (i, q) in queries.iter().enumerate() {
+            let [a, b, c, d, e, f] = rest(i);
+            csv.write_record([
+                q.x.to_string(),
+                q.y.to_string(),
+                q.z.to_string(),
+                a,
+                b,
+                c,
+                d,
+                e,
+                f,
+            ])?;
+        }
+        csv.flush()
+    })
+}
+
 fn write_samples(
     path: &std::path::Path,
     queries: &[DVec3],
     samples: &[SdfSample],
 ) -> std::io::Result<()> {
-    write_atomic(path, |w| {
-        let mut csv = csv::Writer::from_writer(w);
-        csv.write_record([
-            "x",
-            "y",
-            "z",
-            "sdf",
-            "closest_x",
-            "closest_y",
-            "closest_z",
-            "feature",
-            "index",
-        ])?;
-        for (q, s) in queries.iter().zip(samples) {
-            csv.write_record([
-                q.x.to_string(),
-                q.y.to_string(),
-                q.z.to_string(),
-                s.sdf.to_string(),
-                s.closest.x.to_string(),
-                s.closest.y.to_string(),
-                s.closest.z.to_string(),
-                s.feature.name().to_owned(),
-                s.index.to_string(),
-            ])?;
-        }
-        csv.flush()
+    write_sdf_csv(path, queries, |i| {
+        let s = &samples[i];
+        [
+            s.sdf.to_string(),
+            s.closest.x.to_string(),
+            s.closest.y.to_string(),
+            s.closest.z.to_string(),
+            s.feature.name().to_owned(),
+            s.index.to_string(),
+        ]
     })
 }
 
@@ -296,33 +320,17 @@ fn siren_sdf(args: &SdfArgs) -> CliResult {
             q[i]
         )));
     }
-    write_atomic(&args.out, |w| {
-        let mut csv = csv::Writer::from_writer(w);
-        csv.write_record([
-            "x",
-            "y",
-            "z",
-            "sdf",
-            "closest_x",
-            "closest_y",
-            "closest_z",
-            "feature",
-            "index",
-        ])?;
-        for (p, d) in q.iter().zip(&distances) {
-            csv.write_record([
-                p.x.to_string(),
-                p.y.to_string(),
-                p.z.to_string(),
-                d.to_string(),
-                String::new(),
-                String::new(),
-                String::new(),
-                "none".into(),
-                String::new(),
-            ])?;
-        }
-        csv.flush()
+    // The exact methods' CSV, without a closest point: the network has none.
+    write_sdf_csv(&args.out, &q, |i| {
+        let none = String::new;
+        [
+            distances[i].to_string(),
+            none(),
+            none(),
+            none(),
+            "none".into(),
+            none(),
+        ]
     })
     .map_err(|e| {
         Failure::Output(anyhow!(
@@ -535,17 +543,19 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
         eprint!("{line}");
         text.push_str(&line);
     }
-    if args.out.as_os_str() != "-" {
+    write_bench_csv(&args.out, &text)
+}
+
+/// A bench's CSV `text`: to `out` (standard output for `-`), and echoed to standard
+/// output when it goes to a file.
+pub(crate) fn write_bench_csv(out: &std::path::Path, text: &str) -> CliResult {
+    if out.as_os_str() != "-" {
         print!("{text}");
     }
-    write_atomic(&args.out, |w| w.write_all(text.as_bytes())).map_err(|e| {
-        Failure::Output(anyhow!(
-            "cannot write {}: {e}",
-            super::shown_path(&args.out)
-        ))
-    })?;
-    if args.out.as_os_str() != "-" {
-        eprintln!("wrote {}", super::shown_path(&args.out));
+    write_atomic(out, |w| w.write_all(text.as_bytes()))
+        .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", super::shown_path(out))))?;
+    if out.as_os_str() != "-" {
+        eprintln!("wrote {}", super::shown_path(out));
     }
     Ok(())
 }

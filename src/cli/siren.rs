@@ -14,7 +14,6 @@ use crate::neural::{
     self, Architecture, LossWeights, ModelInfo, Normalization, Objective, Siren, TrainData,
     TrainSettings,
 };
-use crate::write_atomic;
 
 use super::{CliResult, Failure, interrupt};
 
@@ -401,17 +400,5 @@ pub(crate) fn bench_siren(args: &BenchSirenArgs) -> CliResult {
         eprint!("{line}");
         text.push_str(&line);
     }
-    if args.out.as_os_str() != "-" {
-        print!("{text}");
-    }
-    write_atomic(&args.out, |w| w.write_all(text.as_bytes())).map_err(|e| {
-        Failure::Output(anyhow!(
-            "cannot write {}: {e}",
-            super::shown_path(&args.out)
-        ))
-    })?;
-    if args.out.as_os_str() != "-" {
-        eprintln!("wrote {}", super::shown_path(&args.out));
-    }
-    Ok(())
+    super::sdf::write_bench_csv(&args.out, &text)
 }
