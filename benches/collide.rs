@@ -6,7 +6,8 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use geolab::mesh::load_mesh;
+use geolab::math::DVec3;
+use geolab::mesh::{TriMesh, load_mesh};
 use geolab::physics::{
     MotionModel, ProxyKind, Query, Scenario, ToiMethod, default_settings, mass_properties_unchecked,
 };
@@ -46,7 +47,20 @@ fn collide(c: &mut Criterion) {
             })
         });
     }
-    // The target is a 40k-face mesh: levels 5 and 6 bracket it (20k and 82k faces).
+    // The target is a 40k-face mesh: two disjoint level-5 icospheres (40,960 faces),
+    // and levels 5 and 6 (20k and 82k faces) about it.
+    if let Ok(sphere) = load_mesh("builtin:icosphere:5") {
+        let n = sphere.positions().len() as u32;
+        let mut positions = sphere.positions().to_vec();
+        positions.extend(sphere.positions().iter().map(|p| *p + DVec3::X * 3.0));
+        let mut faces = sphere.faces().to_vec();
+        faces.extend(sphere.faces().iter().map(|f| f.map(|i| i + n)));
+        if let Ok(mesh) = TriMesh::new(positions, faces) {
+            c.bench_function("mass_properties/two_icosphere5_40960_faces", |b| {
+                b.iter(|| black_box(mass_properties_unchecked(&mesh)))
+            });
+        }
+    }
     if let Ok(mesh) = load_mesh("builtin:icosphere:6") {
         c.bench_function("mass_properties/icosphere6_81920_faces", |b| {
             b.iter(|| black_box(mass_properties_unchecked(&mesh)))

@@ -149,16 +149,14 @@ fn add(mut a: [f64; 10], b: [f64; 10]) -> [f64; 10] {
 pub fn mass_properties_unchecked(mesh: &TriMesh) -> MassProperties {
     let reference = mesh.bounding_box().center();
     let positions = mesh.positions();
-    // Positions relative to the reference once, then one pass over the faces in
-    // chunks (one per core; a single chunk below 32k faces, where a thread
-    // hand-off costs more than it saves).
-    let local: Vec<DVec3> = positions.iter().map(|p| *p - reference).collect();
+    // One pass over the faces, corners taken relative to the reference as they are
+    // read (a relative copy of the vertices would cost a fresh allocation, its page
+    // faults included, for each call), in chunks: one per core above 32k faces, a
+    // single chunk below, where a thread hand-off costs more than it saves.
+    let corner = |i: u32| positions[i as usize] - reference;
     let chunk_sums = |chunk: &[[u32; 3]]| {
         chunk.iter().fold([0.0; 10], |acc, &[a, b, c]| {
-            add(
-                acc,
-                triangle_integrals(local[a as usize], local[b as usize], local[c as usize]),
-            )
+            add(acc, triangle_integrals(corner(a), corner(b), corner(c)))
         })
     };
     let faces = mesh.faces();
@@ -212,12 +210,19 @@ pub fn point_mass_inertia(points: &[DVec3], mass: f64) -> DMat3 {
     if points.is_empty() {
         return DMat3::ZERO;
     }
-    let mean = points.iter().copied().sum::<DVec3>() / points.len() as f64;
-    let m = mass / points.len() as f64;
-    // Second moments S = Σ r rᵀ (six sums), then I = m (tr S · 𝟙 − S).
+    let n = points.len() as f64;
+    let m = mass / n;
+    // One pass: the sums of r and r rᵀ with r relative to the first point (so a mesh
+    // far from the origin loses no digits), then about the mean
+    // S = Σ r rᵀ − n·r̄ r̄ᵀ, and I = m (tr S · 𝟙 − S).
+    let origin = points[0];
+    let [mut sx, mut sy, mut sz] = [0.0; 3];
     let [mut xx, mut yy, mut zz, mut xy, mut yz, mut zx] = [0.0; 6];
     for p in points {
-        let r = *p - mean;
+        let r = *p - origin;
+        sx += r.x;
+        sy += r.y;
+        sz += r.z;
         xx += r.x * r.x;
         yy += r.y * r.y;
         zz += r.z * r.z;
@@ -225,6 +230,9 @@ pub fn point_mass_inertia(points: &[DVec3], mass: f64) -> DMat3 {
         yz += r.y * r.z;
         zx += r.z * r.x;
     }
+    let c = DVec3::new(sx, sy, sz) / n;
+    let (xx, yy, zz) = (xx - n * c.x * c.x, yy - n * c.y * c.y, zz - n * c.z * c.z);
+    let (xy, yz, zx) = (xy - n * c.x * c.y, yz - n * c.y * c.z, zx - n * c.z * c.x);
     let s = DMat3::from_cols(
         DVec3::new(xx, xy, zx),
         DVec3::new(xy, yy, yz),
@@ -318,6 +326,27 @@ mod tests {
             1e-9,
             "symmetry",
         );
+    }
+
+    /// The one-pass point-mass inertia against the textbook two-pass sum
+    /// `Σ m (|r|² 𝟙 − r rᵀ)` about the mean, on a sphere moved far from the origin.
+    #[test]
+    fn point_mass_inertia_matches_the_two_pass_sum() {
+        let sphere = procedural::builtin("icosphere:2").unwrap_or_else(|e| panic!("{e}"));
+        let shift = DVec3::new(-3e5, 2.0, 1e4);
+        let points: Vec<DVec3> = sphere.positions().iter().map(|p| *p + shift).collect();
+        let mean = points.iter().copied().sum::<DVec3>() / points.len() as f64;
+        let m = 2.5 / points.len() as f64;
+        let mut expected = DMat3::ZERO;
+        for p in &points {
+            let r = *p - mean;
+            let outer = DMat3::from_cols(r * r.x, r * r.y, r * r.z);
+            expected += (DMat3::IDENTITY * r.length_squared() - outer) * m;
+        }
+        let got = point_mass_inertia(&points, 2.5);
+        for (a, b) in got.to_cols_array().iter().zip(expected.to_cols_array()) {
+            assert!((a - b).abs() < 1e-9, "{a} against {b}");
+        }
     }
 
     #[test]

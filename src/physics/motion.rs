@@ -193,6 +193,25 @@ impl BodyMotion {
         }
     }
 
+    /// A bound α on the acceleration of any body point over all time: |ẍ| ≤ α·|x − pivot|
+    /// (the pivot moves at constant velocity in both models, so all the acceleration
+    /// comes from the turning, `ω̇ × r + ω × (ω × r)`).
+    ///
+    /// `rigid`: ω is constant, so α = |Ω|² (the centripetal term). `lab-euler`: with
+    /// ω = R0·(Ωx x̂ + Rx Ωy ŷ + Rx Ry Ωz ẑ), differentiating the rotated axes gives
+    /// ω̇ = R0·(Ωx x̂ × Rx Ωy ŷ + (Ωx x̂ + Rx Ωy ŷ) × Rx Ry Ωz ẑ), so
+    /// |ω̇| ≤ |Ωx Ωy| + (|Ωx| + |Ωy|)|Ωz| and α = (|Ωx| + |Ωy| + |Ωz|)² + |ω̇|.
+    pub fn acceleration_bound(&self) -> f64 {
+        let w = self.angular_velocity.abs();
+        match self.model {
+            MotionModel::Rigid => self.angular_velocity.length_squared(),
+            MotionModel::LabEuler => {
+                let sum = w.x + w.y + w.z;
+                sum * sum + w.x * w.y + (w.x + w.y) * w.z
+            }
+        }
+    }
+
     /// The linear velocity of the pivot (constant in both models).
     pub fn pivot_velocity(&self) -> DVec3 {
         self.velocity
@@ -270,6 +289,49 @@ mod tests {
             // And the speed stays within the bound.
             let r = (body_point - m.pivot()).length();
             assert!(v.length() <= m.speed_bound(r) + 1e-12);
+        }
+    }
+
+    /// The acceleration of body points, by second differences over many times and
+    /// points, never exceeds `acceleration_bound() · |x − pivot|`, and reaches 60 % of it
+    /// somewhere for `rigid`, 30 % for `lab-euler` (so the bound is not vacuous).
+    #[test]
+    fn point_acceleration_stays_within_the_bound_in_both_models() {
+        for model in [MotionModel::Rigid, MotionModel::LabEuler] {
+            let m = motion(model);
+            let alpha = m.acceleration_bound();
+            let h = 1e-4;
+            let mut tightest: f64 = 0.0;
+            for k in 0..200 {
+                let t = 0.05 * k as f64;
+                for p in [
+                    DVec3::new(0.9, -0.4, 0.6),
+                    DVec3::new(-1.5, 0.2, 0.1),
+                    DVec3::new(0.0, 0.0, 2.0),
+                ] {
+                    let at = |s: f64| m.world_from_body(s).apply(p);
+                    let acc = (at(t + h) - 2.0 * at(t) + at(t - h)) / (h * h);
+                    let r = (p - m.pivot()).length();
+                    assert!(
+                        acc.length() <= alpha * r * (1.0 + 1e-5) + 1e-6,
+                        "{model:?} t = {t}: |a| = {} > {}",
+                        acc.length(),
+                        alpha * r
+                    );
+                    tightest = tightest.max(acc.length() / (alpha * r));
+                }
+            }
+            // |ω| ≤ |Ωx| + |Ωy| + |Ωz| is loose for lab-euler, whose axes are never
+            // all aligned.
+            let floor = if model == MotionModel::Rigid {
+                0.6
+            } else {
+                0.3
+            };
+            assert!(
+                tightest > floor,
+                "{model:?}: at most {tightest} of the bound"
+            );
         }
     }
 

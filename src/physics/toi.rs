@@ -9,9 +9,12 @@
 //! - `ca`: conservative advancement [Mirtich 1996; the FCL and parry implementations]:
 //!   the exact distance d between the proxy and body 2 (a simultaneous BVH–BVH walk with
 //!   exact triangle–triangle distances), then a step d / μ with μ a true bound on how
-//!   fast any two points approach ([`Proxy::approach_speed_bound`]). No contact can
-//!   happen within a step, so the time found is never after the first contact; it stops
-//!   when d < tolerance.
+//!   fast any two points approach ([`Proxy::approach_speed_bound`]). Near contact, a
+//!   proxy that moves rigidly with body 1 (the box, the mesh) may step further, by
+//!   per-pair bounds along each pair's own separating direction with a second-order
+//!   term for the turning ([`pairwise_safe_step`]; the idea of C2A, Tang, Kim and
+//!   Manocha 2009). No contact can happen within a step, so the time found is never
+//!   after the first contact; it stops when d < tolerance.
 
 use serde::Serialize;
 
@@ -26,8 +29,21 @@ use super::motion::Pose;
 use super::proxy::{Proxy, ProxyKind, body_signed_distance};
 
 /// The relative error of conservative advancement's distance while the bodies are
-/// far apart (its steps use the lower bound `d / (1 + ε)`).
-const CA_RELATIVE_ERROR: f64 = 0.25;
+/// far apart: the walk leaves unopened the pairs within a factor 2 of the best found,
+/// and the step uses the least bound of what it left ([`Separation::lower`]), so the
+/// step loses far less than the factor (measured on `builtin:lab` with
+/// `armadillo_low_low`: 0.25 took 121 iterations of 0.31 ms, 1.0 took 160 of 0.11 ms).
+const CA_RELATIVE_ERROR: f64 = 1.0;
+
+/// Below this distance, as a fraction of body 1's radius about its pivot, conservative
+/// advancement also tries the per-pair step ([`pairwise_safe_step`]). Near contact few
+/// pairs are close and the per-pair step is many times the global one; far apart it
+/// must certify thousands of pairs and costs more than the steps it saves.
+const PAIRWISE_BELOW: f64 = 0.1;
+
+/// The per-pair walk certifies a step of at most this many global steps (it opens
+/// only the pairs whose safe time is below that).
+const PAIRWISE_CAP: f64 = 8.0;
 
 /// The time-of-impact methods.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -149,6 +165,10 @@ pub const MAX_FIXED_STEPS: f64 = 100_000.0;
 pub struct Separation {
     /// The distance (0 when they touch or cross).
     pub distance: f64,
+    /// A lower bound of the true distance: `distance` itself for an exact query; for
+    /// one to a relative error, the least bound of what it left unmeasured (at least
+    /// `distance / (1 + relative_error)`, often near `distance`).
+    pub lower: f64,
     /// The closest point on body 1's proxy.
     pub on_1: DVec3,
     /// The closest point on body 2.
@@ -173,9 +193,9 @@ pub fn tree_distance(a: &Bvh, pa: &Pose, b: &Bvh, pb: &Pose) -> Option<Separatio
 /// [`tree_distance`] to a relative error: node pairs whose box gap is within a factor
 /// `1 + relative_error` of the best pair found are not opened, so the distance
 /// returned, d, lies in [d_true, (1 + relative_error)·d_true] and the pair is a real
-/// pair at distance d. `d / (1 + relative_error)` is then a lower bound of the true
-/// distance — all that a conservative step needs, at a fraction of the cost while the
-/// bodies are far apart.
+/// pair at distance d. A lower bound of the true distance — all that a conservative
+/// step needs, at a fraction of the cost while the bodies are far apart — comes with
+/// it ([`Separation::lower`]): at least `d / (1 + relative_error)`.
 pub fn tree_distance_within(
     a: &Bvh,
     pa: &Pose,
@@ -224,34 +244,245 @@ fn tree_distance_seeded(
         let spheres = x.center().distance(cy) - hx.length() - hy0.length();
         gap.length().max(spheres)
     };
-    a.visit_pairs(b, start, bound, |s, t| {
-        let moved = [rel.apply(t[0]), rel.apply(t[1]), rel.apply(t[2])];
-        let limit = best.map_or(f64::INFINITY, |(d, _, _)| d * shrink);
-        // The gap between the two triangles' boxes first: far cheaper than the exact
-        // test, and most pairs of a leaf pair end there.
-        let lo = s[0].min(s[1]).min(s[2]);
-        let hi = s[0].max(s[1]).max(s[2]);
-        let lo2 = moved[0].min(moved[1]).min(moved[2]);
-        let hi2 = moved[0].max(moved[1]).max(moved[2]);
-        if (lo - hi2).max(lo2 - hi).max(DVec3::ZERO).length_squared() >= limit * limit {
-            return limit;
+    // The least box gap of the triangle pairs skipped: with the walk's floor, a lower
+    // bound of the distance that the query did not measure.
+    let mut skipped = f64::INFINITY;
+    let walk = a.visit_pairs(b, start, bound, |ss, ts, mut limit| {
+        for chunk in ts.chunks(LEAF_CHUNK) {
+            // b's triangles mapped into a's frame once per leaf pair, with their boxes.
+            let mut moved = [[DVec3::ZERO; 3]; LEAF_CHUNK];
+            let mut boxes = [(DVec3::ZERO, DVec3::ZERO); LEAF_CHUNK];
+            for (k, t) in chunk.iter().enumerate() {
+                moved[k] = t.map(|p| rel.apply(p));
+                boxes[k] = triangle_box(&moved[k]);
+            }
+            for s in ss {
+                let (lo, hi) = triangle_box(s);
+                for (k, t) in chunk.iter().enumerate() {
+                    // The gap between the two triangles' boxes first: far cheaper
+                    // than the exact test, and most pairs of a leaf pair end there.
+                    let (lo2, hi2) = boxes[k];
+                    let gap2 = (lo - hi2).max(lo2 - hi).max(DVec3::ZERO).length_squared();
+                    if gap2 >= limit * limit {
+                        skipped = skipped.min(gap2.sqrt());
+                        continue;
+                    }
+                    let pair = triangle_distance(*s, moved[k]);
+                    if best.is_none_or(|(d, _, _)| pair.distance < d) {
+                        best = Some((pair.distance, pair.on_first, pair.on_second));
+                        best_pair = Some((*s, *t));
+                        limit = pair.distance * shrink;
+                    }
+                }
+            }
         }
-        let pair = triangle_distance(*s, moved);
-        if best.is_none_or(|(d, _, _)| pair.distance < d) {
-            best = Some((pair.distance, pair.on_first, pair.on_second));
-            best_pair = Some((*s, *t));
-        }
-        best.map_or(f64::INFINITY, |(d, _, _)| d * shrink)
+        limit
     });
     let (distance, p, q) = best?;
     Some((
         Separation {
             distance,
+            lower: distance.min(walk.floor).min(skipped),
             on_1: pa.apply(p),
             on_2: pa.apply(q),
         },
         best_pair?,
     ))
+}
+
+/// Triangles of a tree leaf mapped at a time (a leaf holds at most this many).
+const LEAF_CHUNK: usize = 8;
+
+/// The axis-aligned box of a triangle: (min, max).
+#[inline]
+fn triangle_box(t: &[DVec3; 3]) -> (DVec3, DVec3) {
+    (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]))
+}
+
+/// One body's motion at an instant, as the step bound of conservative advancement
+/// needs it: the pivot, its velocity, the angular velocity (all in one frame) and the
+/// acceleration bound α of [`BodyMotion::acceleration_bound`](super::BodyMotion).
+#[derive(Debug, Clone, Copy)]
+struct Kinematics {
+    pivot: DVec3,
+    velocity: DVec3,
+    omega: DVec3,
+    accel: f64,
+    spin: f64,
+}
+
+impl Kinematics {
+    /// Body `body`'s kinematics at `t`, in the frame whose pose (world from frame) is
+    /// `frame`.
+    fn of(body: &Body, t: f64, frame: &Pose) -> Self {
+        let to_frame = frame.rotation.transpose();
+        let pivot_world = body.pose(t).apply(body.motion.pivot());
+        Self {
+            pivot: frame.inverse().apply(pivot_world),
+            velocity: to_frame * body.motion.pivot_velocity(),
+            omega: to_frame * body.motion.world_angular_velocity(t),
+            accel: body.motion.acceleration_bound(),
+            spin: body.motion.angular_speed_bound(),
+        }
+    }
+
+    /// `n · v(x)`: the velocity of point `x` along `n`. Affine in `x`:
+    /// `n·U + (x − pivot)·(n × ω)`.
+    fn along(&self, n: DVec3, x: DVec3) -> f64 {
+        n.dot(self.velocity) + (x - self.pivot).dot(n.cross(self.omega))
+    }
+}
+
+/// The time for which a pair of convex pieces, `gap` apart along a fixed unit
+/// direction n, is certain not to touch: the gap along n closes at most as
+/// `gap − v·τ − ½·a·τ²`, with v the largest approach speed along n over the pair's
+/// points now and a the bound on their relative acceleration, so the first root
+/// `τ = 2·gap / (v + √(v² + 2·a·gap))` (the stable form) is safe. Infinite when the
+/// pair never closes (v ≤ 0 and a = 0); zero when the pieces already meet along n.
+fn safe_time(gap: f64, approach: f64, accel: f64) -> f64 {
+    if gap <= 0.0 {
+        return 0.0;
+    }
+    let den = approach + (approach * approach + 2.0 * accel * gap).sqrt();
+    if den > 0.0 {
+        2.0 * gap / den
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The safe time of a pair of boxes, both given in body 1's frame: `a` axis-aligned
+/// (centre `ca`, half extents `ha`), `b` with centre `cb`, its own half extents `hb`
+/// along the columns of `r` (`abs_r` = |r|). The direction n is the one between the
+/// closest points of `a` and `b`'s axis-aligned hull (a true separating direction
+/// when they are apart); the gap along n uses `b`'s own box.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "two boxes and both bodies' motions, on the hot path of the pair walk"
+)]
+fn box_pair_safe_time(
+    ca: DVec3,
+    ha: DVec3,
+    cb: DVec3,
+    hb: DVec3,
+    r: &crate::math::DMat3,
+    abs_r: &crate::math::DMat3,
+    k1: &Kinematics,
+    k2: &Kinematics,
+) -> f64 {
+    let dc = cb - ca;
+    let hull = *abs_r * hb;
+    let g = (dc.abs() - ha - hull).max(DVec3::ZERO);
+    let Some(n) = (g * dc.signum()).try_normalize() else {
+        return 0.0;
+    };
+    let rt_n = r.transpose() * n;
+    let gap = n.dot(dc) - n.abs().dot(ha) - rt_n.abs().dot(hb);
+    if gap <= 0.0 {
+        return 0.0;
+    }
+    // The largest n·v1 over box a minus the least n·v2 over box b: each an affine
+    // function of the point, so its extreme over a box is the centre's value plus the
+    // support of the linear part.
+    let a1 = n.cross(k1.omega);
+    let a2 = n.cross(k2.omega);
+    let approach =
+        k1.along(n, ca) + a1.abs().dot(ha) - k2.along(n, cb) + (r.transpose() * a2).abs().dot(hb);
+    let (r1, r2) = (
+        (ca - k1.pivot).length() + ha.length(),
+        (cb - k2.pivot).length() + hb.length(),
+    );
+    let accel = k1.accel * r1 + k2.accel * r2;
+    // The first-order bound of the same pair, better for long steps: no point moves
+    // along n faster than its speed bound.
+    let speed = n.dot(k1.velocity - k2.velocity).abs() + k1.spin * r1 + k2.spin * r2;
+    safe_time(gap, approach, accel).max(gap / speed)
+}
+
+/// The motion step of conservative advancement, by per-pair bounds (the idea of
+/// C2A, Tang, Kim and Manocha 2009, with a second-order bound): the largest τ for
+/// which no triangle of `a` (body 1's tree, pose `pa`, motion `k1`) can touch one of
+/// `b` (pose `pb`, motion `k2`), both kinematics in `a`'s frame. Each pair of boxes
+/// or triangles gets its own safe time along its own separating direction, from the
+/// approach speed of its own points now and the acceleration bound; the walk opens
+/// only pairs whose safe time is below the least found, so the step is the least
+/// safe time over a cover of all pairs. With the closest pair of the triangles
+/// visited (their distance, an upper bound of the true one).
+fn pairwise_safe_step(
+    a: &Bvh,
+    pa: &Pose,
+    k1: &Kinematics,
+    b: &Bvh,
+    pb: &Pose,
+    k2: &Kinematics,
+    cap: f64,
+) -> (f64, Option<(f64, DVec3, DVec3)>) {
+    let rel = pa.inverse().then_after(pb);
+    let r = rel.rotation;
+    let abs_r = crate::math::DMat3::from_cols(r.x_axis.abs(), r.y_axis.abs(), r.z_axis.abs());
+    let identity = crate::math::DMat3::IDENTITY;
+    let mut step = cap;
+    let mut closest: Option<(f64, DVec3, DVec3)> = None;
+    let bound = |x: &Aabb, y: &Aabb| {
+        box_pair_safe_time(
+            x.center(),
+            (x.max - x.min) * 0.5,
+            rel.apply(y.center()),
+            (y.max - y.min) * 0.5,
+            &r,
+            &abs_r,
+            k1,
+            k2,
+        )
+    };
+    a.visit_pairs(b, step, bound, |ss, ts, _| {
+        for t in ts {
+            let moved = t.map(|p| rel.apply(p));
+            let (lo2, hi2) = triangle_box(&moved);
+            for s in ss {
+                // The triangles' boxes first: far cheaper than the exact distance.
+                let (lo, hi) = triangle_box(s);
+                let boxes = box_pair_safe_time(
+                    (lo + hi) * 0.5,
+                    (hi - lo) * 0.5,
+                    (lo2 + hi2) * 0.5,
+                    (hi2 - lo2) * 0.5,
+                    &identity,
+                    &identity,
+                    k1,
+                    k2,
+                );
+                if boxes >= step {
+                    continue;
+                }
+                let pair = triangle_distance(*s, moved);
+                if closest.is_none_or(|(d, _, _)| pair.distance < d) {
+                    closest = Some((pair.distance, pair.on_first, pair.on_second));
+                }
+                let leaf = match ((pair.on_second - pair.on_first) / pair.distance).try_normalize()
+                {
+                    Some(n) if pair.distance > 0.0 => {
+                        let fast1 = s.iter().map(|x| k1.along(n, *x)).fold(f64::MIN, f64::max);
+                        let slow2 = moved
+                            .iter()
+                            .map(|y| k2.along(n, *y))
+                            .fold(f64::MAX, f64::min);
+                        let r1 = s.iter().map(|x| x.distance(k1.pivot)).fold(0.0, f64::max);
+                        let r2 = moved
+                            .iter()
+                            .map(|y| y.distance(k2.pivot))
+                            .fold(0.0, f64::max);
+                        safe_time(pair.distance, fast1 - slow2, k1.accel * r1 + k2.accel * r2)
+                    }
+                    _ => 0.0,
+                };
+                // Both bounds hold for this pair: keep the larger.
+                step = step.min(leaf.max(boxes));
+            }
+        }
+        step
+    });
+    (step, closest)
 }
 
 /// A collision query between body 1 (through a proxy) and body 2.
@@ -329,6 +560,7 @@ impl<'a> Query<'a> {
         let p1 = self.body1.pose(t);
         let none = || Separation {
             distance: f64::INFINITY,
+            lower: f64::INFINITY,
             on_1: DVec3::ZERO,
             on_2: DVec3::ZERO,
         };
@@ -343,6 +575,7 @@ impl<'a> Query<'a> {
                         let dir = (q - c).try_normalize().unwrap_or(DVec3::X);
                         Separation {
                             distance: (d - radius).max(0.0),
+                            lower: (d - radius).max(0.0),
                             on_1: c + dir * radius.min(d),
                             on_2: q,
                         }
@@ -364,6 +597,20 @@ impl<'a> Query<'a> {
                 .seeded(&self.body1.bvh, &p1, &p2, relative_error)
                 .unwrap_or_else(none),
         })
+    }
+
+    /// The per-pair safe step from `t` ([`pairwise_safe_step`]) for a proxy that
+    /// moves rigidly with body 1 (the box and the mesh); None for the others.
+    fn pairwise_step(&self, t: f64, cap: f64) -> Option<f64> {
+        let tree = match &self.proxy {
+            Proxy::Obb { bvh, .. } => bvh,
+            Proxy::Mesh => &self.body1.bvh,
+            Proxy::Sphere { .. } | Proxy::Aabb => return None,
+        };
+        let (p1, p2) = (self.body1.pose(t), self.body2.pose(t));
+        let k1 = Kinematics::of(self.body1, t, &p1);
+        let k2 = Kinematics::of(self.body2, t, &p1);
+        Some(pairwise_safe_step(tree, &p1, &k1, &self.body2.bvh, &p2, &k2, cap).0)
     }
 
     /// A tree query of `a` (body 1's or its box's) against body 2, warm-started from
@@ -463,8 +710,8 @@ impl<'a> Query<'a> {
         let mut t = 0.0;
         for _ in 0..settings.max_iterations {
             self.check_stop()?;
-            // Far away a distance within 25 % is enough (its lower bound gives a safe
-            // step); near the tolerance the search is exact.
+            // Far away a distance within a factor 1 + ε is enough (its lower bound
+            // gives a safe step); near the tolerance the search is exact.
             let mut sep = self.separation_within(t, CA_RELATIVE_ERROR)?;
             if sep.distance < settings.tolerance * (1.0 + CA_RELATIVE_ERROR) * 4.0 {
                 sep = self.separation(t)?;
@@ -492,9 +739,17 @@ impl<'a> Query<'a> {
                 });
                 return Ok(());
             }
-            // The distance found is at most (1 + ε) times the true one.
-            let lower = sep.distance / (1.0 + CA_RELATIVE_ERROR);
-            let step = lower / mu;
+            // The global bound's step, from the query's lower bound of the distance.
+            // Near contact, a proxy that moves rigidly with body 1 also gets the
+            // per-pair step (far longer when the fast points move across the gap
+            // rather than into it); both are safe, so the longer is taken.
+            let global = sep.lower / mu;
+            let step = if sep.distance < PAIRWISE_BELOW * self.body1.radius_about_pivot {
+                let pairwise = self.pairwise_step(t, global * PAIRWISE_CAP);
+                global.max(pairwise.unwrap_or(0.0))
+            } else {
+                global
+            };
             impact.trace.push(TraceRow {
                 t,
                 distance: sep.distance,
@@ -672,4 +927,77 @@ fn check_settings(s: &ToiSettings) -> Result<(), ToiError> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::mesh::procedural;
+    use crate::physics::{BodyMotion, MotionModel, euler_xyz};
+
+    fn body(spec: &str, scale: f64, model: MotionModel, x: f64, u: f64, omega: DVec3) -> Body {
+        let mesh = procedural::builtin(spec).unwrap_or_else(|e| panic!("{e}"));
+        let mesh = mesh
+            .with_positions(mesh.positions().iter().map(|p| *p * scale).collect())
+            .unwrap_or_else(|e| panic!("{e}"));
+        let motion = BodyMotion {
+            model,
+            position: DVec3::new(x, 0.3, -0.1),
+            orientation: euler_xyz(DVec3::new(0.3, 0.2, -0.1)),
+            velocity: DVec3::new(u, 0.0, 0.0),
+            angular_velocity: omega,
+            center_of_mass: DVec3::ZERO,
+            start_time: 0.0,
+        };
+        Body::new(Arc::new(mesh), spec.into(), 1.0, motion)
+    }
+
+    /// The per-pair step is safe: from many start times, the exact distance stays
+    /// above zero at dense samples across the step, for two fast-turning bodies in
+    /// both motion models (a sign slip in the approach speed, or an acceleration bound
+    /// too small, lets the bodies touch inside a step). And it is useful: on average it
+    /// is longer than the global bound's step `d / μ`.
+    #[test]
+    fn the_pairwise_step_is_safe_and_longer_than_the_global_one() {
+        for model in [MotionModel::Rigid, MotionModel::LabEuler] {
+            for proxy in [ProxyKind::Mesh, ProxyKind::Obb] {
+                let a = body("cube", 0.7, model, -3.0, 1.2, DVec3::new(1.5, -2.0, 0.7));
+                let b = body("torus", 1.4, model, 1.5, -0.3, DVec3::new(0.0, 1.1, -0.4));
+                let q = Query::new(&a, &b, proxy).unwrap_or_else(|e| panic!("{e}"));
+                let mu = q.proxy.approach_speed_bound(&a, &b);
+                let (mut pairwise, mut global, mut samples) = (0.0, 0.0, 0);
+                let mut t = 0.0;
+                while samples < 400 {
+                    let d = q.separation(t).unwrap_or_else(|e| panic!("{e}")).distance;
+                    if d < 1e-3 {
+                        break;
+                    }
+                    let step = q
+                        .pairwise_step(t, f64::INFINITY)
+                        .unwrap_or_else(|| panic!("no step"));
+                    assert!(step >= 0.0);
+                    for j in 1..32 {
+                        let s = t + step.min(10.0) * j as f64 / 32.0;
+                        let dj = q.separation(s).unwrap_or_else(|e| panic!("{e}")).distance;
+                        assert!(
+                            dj > 0.0,
+                            "{model:?} {proxy:?}: touching at {s}, inside the step {step} from {t}"
+                        );
+                        samples += 1;
+                    }
+                    pairwise += step;
+                    global += d / mu;
+                    // Advance by less than the step, to test many start times.
+                    t += 0.5 * step.min(d / mu * 4.0);
+                }
+                assert!(samples >= 400, "{model:?} {proxy:?}: {samples} samples");
+                assert!(
+                    pairwise > 1.2 * global,
+                    "{model:?} {proxy:?}: pairwise {pairwise} against global {global}"
+                );
+            }
+        }
+    }
 }

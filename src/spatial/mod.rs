@@ -11,4 +11,4 @@ mod wide;
 pub use bvh::{Bvh, ClosestHit, QueryScratch};
 pub use kdtree::VertexKdTree;
 pub use morton::morton_order;
-pub use walk::{NodeValues, WideValues};
+pub use walk::{NodeValues, PairWalk, WideValues};

@@ -311,24 +311,37 @@ mod tests {
     }
 }
 
+/// What a pair walk ([`Bvh::visit_pairs`]) ends with.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairWalk {
+    /// The last limit (for a distance query, the least distance found).
+    pub limit: f64,
+    /// The least bound among the node pairs left unopened (infinite when every pair
+    /// was opened): what the caller measures under them is at least this.
+    pub floor: f64,
+}
+
 impl Bvh {
     /// A walk over pairs of nodes of `self` and `other` (a simultaneous BVH–BVH walk),
     /// nearer pairs first: `bound(a, b)` gives a lower bound of what the caller
     /// measures between any triangle under box `a` (of `self`) and any under box `b`
     /// (of `other`); a pair whose bound is not below the current limit is not opened.
-    /// `pair(s, t)` receives each pair of triangles reached and returns the new limit
-    /// (the least distance found so far, for a distance query). Starts from `limit`
-    /// and returns the last limit. The boxes are the trees' own: a caller whose
-    /// trees sit in different frames maps one box into the other's frame in `bound`.
+    /// `leaves(s, t, limit)` receives the triangles of each pair of leaves reached
+    /// (at most a leaf's few each, so a caller maps `t` into its frame once per leaf
+    /// pair rather than once per triangle pair) and returns the new limit (the least
+    /// distance found so far, for a distance query). Starts from `limit`. The boxes
+    /// are the trees' own: a caller whose trees sit in different frames maps one box
+    /// into the other's frame in `bound`.
     pub fn visit_pairs(
         &self,
         other: &Bvh,
         mut limit: f64,
         mut bound: impl FnMut(&Aabb, &Aabb) -> f64,
-        mut pair: impl FnMut(&[DVec3; 3], &[DVec3; 3]) -> f64,
-    ) -> f64 {
+        mut leaves: impl FnMut(&[[DVec3; 3]], &[[DVec3; 3]], f64) -> f64,
+    ) -> PairWalk {
+        let mut floor = f64::INFINITY;
         if self.nodes.is_empty() || other.nodes.is_empty() {
-            return limit;
+            return PairWalk { limit, floor };
         }
         let node_box = |n: &super::bvh::BvhNode| Aabb {
             min: n.min,
@@ -339,16 +352,17 @@ impl Bvh {
         stack.push((0, 0, root));
         while let Some((i, j, b)) = stack.pop() {
             if b >= limit {
+                floor = floor.min(b);
                 continue;
             }
             let (a, o) = (&self.nodes[i as usize], &other.nodes[j as usize]);
             if a.is_leaf() && o.is_leaf() {
                 let (fa, fo) = (a.start_or_right as usize, o.start_or_right as usize);
-                for s in &self.triangles[fa..fa + a.count as usize] {
-                    for t in &other.triangles[fo..fo + o.count as usize] {
-                        limit = pair(s, t);
-                    }
-                }
+                limit = leaves(
+                    &self.triangles[fa..fa + a.count as usize],
+                    &other.triangles[fo..fo + o.count as usize],
+                    limit,
+                );
                 continue;
             }
             // Open the node that is not a leaf, the larger one when both are inner.
@@ -372,9 +386,15 @@ impl Bvh {
             if next[0].2 < next[1].2 {
                 next.swap(0, 1);
             }
-            stack.extend(next.into_iter().filter(|n| n.2 < limit));
+            for n in next {
+                if n.2 < limit {
+                    stack.push(n);
+                } else {
+                    floor = floor.min(n.2);
+                }
+            }
         }
-        limit
+        PairWalk { limit, floor }
     }
 }
 
@@ -405,8 +425,12 @@ mod pair_tests {
                 d.length()
             };
             let mut best = f64::INFINITY;
-            let walked = ta.visit_pairs(&tb, f64::INFINITY, gap, |s, t| {
-                best = best.min(triangle_distance(*s, *t).distance);
+            let walked = ta.visit_pairs(&tb, f64::INFINITY, gap, |ss, ts, _| {
+                for s in ss {
+                    for t in ts {
+                        best = best.min(triangle_distance(*s, *t).distance);
+                    }
+                }
                 best
             });
             let mut brute = f64::INFINITY;
@@ -415,7 +439,15 @@ mod pair_tests {
                     brute = brute.min(triangle_distance(a.triangle(f), b.triangle(g)).distance);
                 }
             }
-            assert_eq!(walked, brute, "shift {shift}");
+            assert_eq!(walked.limit, brute, "shift {shift}");
+            // What was left unopened lies at least as far as the floor, which is not
+            // below the answer (or nothing was pruned).
+            assert!(
+                walked.floor >= brute,
+                "shift {shift}: floor {}",
+                walked.floor
+            );
+            assert!(walked.floor.is_finite(), "shift {shift}: nothing pruned");
         }
     }
 }
