@@ -45,6 +45,13 @@ const PAIRWISE_BELOW: f64 = 0.1;
 /// only the pairs whose safe time is below that).
 const PAIRWISE_CAP: f64 = 8.0;
 
+/// A per-pair step under this many global steps was not worth its walk: the next
+/// [`PAIRWISE_REST`] iterations take the global step alone.
+const PAIRWISE_WORTH: f64 = 2.0;
+
+/// Iterations without the per-pair walk after one that was not worth it.
+const PAIRWISE_REST: u32 = 3;
+
 /// The time-of-impact methods.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
@@ -708,6 +715,7 @@ impl<'a> Query<'a> {
             return Ok(());
         }
         let mut t = 0.0;
+        let mut skip_pairwise = 0_u32;
         for _ in 0..settings.max_iterations {
             self.check_stop()?;
             // Far away a distance within a factor 1 + ε is enough (its lower bound
@@ -744,10 +752,17 @@ impl<'a> Query<'a> {
             // per-pair step (far longer when the fast points move across the gap
             // rather than into it); both are safe, so the longer is taken.
             let global = sep.lower / mu;
-            let step = if sep.distance < PAIRWISE_BELOW * self.body1.radius_about_pivot {
-                let pairwise = self.pairwise_step(t, global * PAIRWISE_CAP);
-                global.max(pairwise.unwrap_or(0.0))
+            // It costs a walk of its own, so after one that gained little (under
+            // PAIRWISE_WORTH times the global step) the next few go without.
+            let near = sep.distance < PAIRWISE_BELOW * self.body1.radius_about_pivot;
+            let step = if near && skip_pairwise == 0 {
+                let pairwise = self.pairwise_step(t, global * PAIRWISE_CAP).unwrap_or(0.0);
+                if pairwise < PAIRWISE_WORTH * global {
+                    skip_pairwise = PAIRWISE_REST;
+                }
+                global.max(pairwise)
             } else {
+                skip_pairwise = skip_pairwise.saturating_sub(1);
                 global
             };
             impact.trace.push(TraceRow {
