@@ -12,7 +12,7 @@
 //!   fast any two points approach ([`Proxy::approach_speed_bound`]). Near contact, a
 //!   proxy that moves rigidly with body 1 (the box, the mesh) may step further, by
 //!   per-pair bounds along each pair's own separating direction with a second-order
-//!   term for the turning ([`pairwise_safe_step`]; the idea of C2A, Tang, Kim and
+//!   term for the turning (`pairwise_safe_step`; the idea of C2A, Tang, Kim and
 //!   Manocha 2009). No contact can happen within a step, so the time found is never
 //!   after the first contact; it stops when d < tolerance.
 
