@@ -101,7 +101,7 @@ pub fn mass_properties(mesh: &TriMesh) -> Result<MassProperties, String> {
 }
 
 /// Eberly's subexpressions for one coordinate of a triangle's corners.
-#[inline]
+#[inline(always)]
 fn subexpressions(w0: f64, w1: f64, w2: f64) -> (f64, f64, f64, f64, f64, f64) {
     let temp0 = w0 + w1;
     let f1 = temp0 + w2;
@@ -116,7 +116,7 @@ fn subexpressions(w0: f64, w1: f64, w2: f64) -> (f64, f64, f64, f64, f64, f64) {
 }
 
 /// The ten surface sums of one triangle (corners relative to the reference point).
-#[inline]
+#[inline(always)]
 fn triangle_integrals(p0: DVec3, p1: DVec3, p2: DVec3) -> [f64; 10] {
     let d = (p1 - p0).cross(p2 - p0);
     let (f1x, f2x, f3x, g0x, g1x, g2x) = subexpressions(p0.x, p1.x, p2.x);
@@ -136,6 +136,72 @@ fn triangle_integrals(p0: DVec3, p1: DVec3, p2: DVec3) -> [f64; 10] {
     ]
 }
 
+/// Faces summed at a time, in SIMD lanes (AVX2 holds four f64).
+const LANES: usize = 4;
+
+/// The ten surface sums over `faces`, corners relative to `reference`: four faces at
+/// a time, their corners gathered into lanes, so that the arithmetic of
+/// [`triangle_integrals`] runs four-wide.
+struct FaceSums<'a> {
+    positions: &'a [DVec3],
+    reference: DVec3,
+    faces: &'a [[u32; 3]],
+}
+
+impl pulp::WithSimd for FaceSums<'_> {
+    type Output = [f64; 10];
+
+    // Inlined into pulp's target-feature function, so that the lane loops below are
+    // compiled (and vectorised) for the instruction set found at run time.
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> [f64; 10] {
+        let corner = |i: u32| self.positions[i as usize] - self.reference;
+        let mut acc = [[0.0; LANES]; 10];
+        let chunks = self.faces.chunks_exact(LANES);
+        let rest = chunks.remainder();
+        for chunk in chunks {
+            // c[k][axis][lane]: corner k of each lane's face.
+            let mut c = [[[0.0; LANES]; 3]; 3];
+            for (lane, face) in chunk.iter().enumerate() {
+                for (k, &v) in face.iter().enumerate() {
+                    let p = corner(v);
+                    c[k][0][lane] = p.x;
+                    c[k][1][lane] = p.y;
+                    c[k][2][lane] = p.z;
+                }
+            }
+            let sums = lane_integrals(&c);
+            for (a, s) in acc.iter_mut().zip(&sums) {
+                for (x, y) in a.iter_mut().zip(s) {
+                    *x += y;
+                }
+            }
+        }
+        let mut total = acc.map(|a| a.iter().sum::<f64>());
+        for &[a, b, c] in rest {
+            total = add(total, triangle_integrals(corner(a), corner(b), corner(c)));
+        }
+        total
+    }
+}
+
+/// [`triangle_integrals`] for four triangles at once, lane by lane (the loop over
+/// lanes is what the compiler turns into vector instructions).
+#[inline(always)]
+fn lane_integrals(c: &[[[f64; LANES]; 3]; 3]) -> [[f64; LANES]; 10] {
+    let mut out = [[0.0; LANES]; 10];
+    for l in 0..LANES {
+        let p0 = DVec3::new(c[0][0][l], c[0][1][l], c[0][2][l]);
+        let p1 = DVec3::new(c[1][0][l], c[1][1][l], c[1][2][l]);
+        let p2 = DVec3::new(c[2][0][l], c[2][1][l], c[2][2][l]);
+        let v = triangle_integrals(p0, p1, p2);
+        for (o, x) in out.iter_mut().zip(v) {
+            o[l] = x;
+        }
+    }
+    out
+}
+
 fn add(mut a: [f64; 10], b: [f64; 10]) -> [f64; 10] {
     for (x, y) in a.iter_mut().zip(b) {
         *x += y;
@@ -151,22 +217,30 @@ pub fn mass_properties_unchecked(mesh: &TriMesh) -> MassProperties {
     let positions = mesh.positions();
     // One pass over the faces, corners taken relative to the reference as they are
     // read (a relative copy of the vertices would cost a fresh allocation, its page
-    // faults included, for each call), in chunks: one per core above 32k faces, a
-    // single chunk below, where a thread hand-off costs more than it saves.
-    let corner = |i: u32| positions[i as usize] - reference;
+    // faults included, for each call), four faces at a time in SIMD lanes; in chunks,
+    // one per core above 32k faces, a single chunk below, where a thread hand-off
+    // costs more than it saves. The lab's point-mass sums run beside it (for unit
+    // mass, scaled by the volume after).
+    let faces = mesh.faces();
     let chunk_sums = |chunk: &[[u32; 3]]| {
-        chunk.iter().fold([0.0; 10], |acc, &[a, b, c]| {
-            add(acc, triangle_integrals(corner(a), corner(b), corner(c)))
+        pulp::Arch::new().dispatch(FaceSums {
+            positions,
+            reference,
+            faces: chunk,
         })
     };
-    let faces = mesh.faces();
-    let sums = if faces.len() < 32_768 {
-        chunk_sums(faces)
+    let (sums, unit_point_masses) = if faces.len() < 32_768 {
+        (chunk_sums(faces), point_mass_inertia(positions, 1.0))
     } else {
-        faces
-            .par_chunks(faces.len().div_ceil(rayon::current_num_threads().max(1)))
-            .map(chunk_sums)
-            .reduce(|| [0.0; 10], add)
+        rayon::join(
+            || {
+                faces
+                    .par_chunks(faces.len().div_ceil(rayon::current_num_threads().max(1)))
+                    .map(chunk_sums)
+                    .reduce(|| [0.0; 10], add)
+            },
+            || point_mass_inertia(positions, 1.0),
+        )
     };
     const MULT: [f64; 10] = [
         1.0 / 6.0,
@@ -201,7 +275,7 @@ pub fn mass_properties_unchecked(mesh: &TriMesh) -> MassProperties {
         inertia,
         principal_moments,
         principal_axes,
-        point_mass_inertia: mat_to_rows(point_mass_inertia(positions, volume)),
+        point_mass_inertia: mat_to_rows(unit_point_masses * volume),
     }
 }
 

@@ -362,7 +362,7 @@ fn safe_time(gap: f64, approach: f64, accel: f64) -> f64 {
 /// (centre `ca`, half extents `ha`), `b` with centre `cb`, its own half extents `hb`
 /// along the columns of `r` (`abs_r` = |r|). The direction n is the one between the
 /// closest points of `a` and `b`'s axis-aligned hull (a true separating direction
-/// when they are apart); the gap along n uses `b`'s own box.
+/// when they are apart); the gap along n uses `b`'s own box, less `margin`.
 #[expect(
     clippy::too_many_arguments,
     reason = "two boxes and both bodies' motions, on the hot path of the pair walk"
@@ -376,6 +376,7 @@ fn box_pair_safe_time(
     abs_r: &crate::math::DMat3,
     k1: &Kinematics,
     k2: &Kinematics,
+    margin: f64,
 ) -> f64 {
     let dc = cb - ca;
     let hull = *abs_r * hb;
@@ -384,7 +385,7 @@ fn box_pair_safe_time(
         return 0.0;
     };
     let rt_n = r.transpose() * n;
-    let gap = n.dot(dc) - n.abs().dot(ha) - rt_n.abs().dot(hb);
+    let gap = n.dot(dc) - n.abs().dot(ha) - rt_n.abs().dot(hb) - margin;
     if gap <= 0.0 {
         return 0.0;
     }
@@ -413,8 +414,13 @@ fn box_pair_safe_time(
 /// or triangles gets its own safe time along its own separating direction, from the
 /// approach speed of its own points now and the acceleration bound; the walk opens
 /// only pairs whose safe time is below the least found, so the step is the least
-/// safe time over a cover of all pairs. With the closest pair of the triangles
-/// visited (their distance, an upper bound of the true one).
+/// safe time over a cover of all pairs. Every gap is taken less `margin`, so the step
+/// keeps the pieces that far apart. With the closest pair of the triangles visited
+/// (their distance, an upper bound of the true one).
+#[expect(
+    clippy::too_many_arguments,
+    reason = "both trees with their poses and motions, the cap and the margin"
+)]
 fn pairwise_safe_step(
     a: &Bvh,
     pa: &Pose,
@@ -423,6 +429,7 @@ fn pairwise_safe_step(
     pb: &Pose,
     k2: &Kinematics,
     cap: f64,
+    margin: f64,
 ) -> (f64, Option<(f64, DVec3, DVec3)>) {
     let rel = pa.inverse().then_after(pb);
     let r = rel.rotation;
@@ -440,6 +447,7 @@ fn pairwise_safe_step(
             &abs_r,
             k1,
             k2,
+            margin,
         )
     };
     a.visit_pairs(b, step, bound, |ss, ts, _| {
@@ -458,6 +466,7 @@ fn pairwise_safe_step(
                     &identity,
                     k1,
                     k2,
+                    margin,
                 );
                 if boxes >= step {
                     continue;
@@ -479,7 +488,11 @@ fn pairwise_safe_step(
                             .iter()
                             .map(|y| y.distance(k2.pivot))
                             .fold(0.0, f64::max);
-                        safe_time(pair.distance, fast1 - slow2, k1.accel * r1 + k2.accel * r2)
+                        safe_time(
+                            pair.distance - margin,
+                            fast1 - slow2,
+                            k1.accel * r1 + k2.accel * r2,
+                        )
                     }
                     _ => 0.0,
                 };
@@ -606,9 +619,10 @@ impl<'a> Query<'a> {
         })
     }
 
-    /// The per-pair safe step from `t` ([`pairwise_safe_step`]) for a proxy that
-    /// moves rigidly with body 1 (the box and the mesh); None for the others.
-    fn pairwise_step(&self, t: f64, cap: f64) -> Option<f64> {
+    /// The per-pair safe step from `t` ([`pairwise_safe_step`], at most `cap`, keeping
+    /// every pair `margin` apart) for a proxy that moves rigidly with body 1 (the box
+    /// and the mesh); None for the others.
+    fn pairwise_step(&self, t: f64, cap: f64, margin: f64) -> Option<f64> {
         let tree = match &self.proxy {
             Proxy::Obb { bvh, .. } => bvh,
             Proxy::Mesh => &self.body1.bvh,
@@ -617,7 +631,7 @@ impl<'a> Query<'a> {
         let (p1, p2) = (self.body1.pose(t), self.body2.pose(t));
         let k1 = Kinematics::of(self.body1, t, &p1);
         let k2 = Kinematics::of(self.body2, t, &p1);
-        Some(pairwise_safe_step(tree, &p1, &k1, &self.body2.bvh, &p2, &k2, cap).0)
+        Some(pairwise_safe_step(tree, &p1, &k1, &self.body2.bvh, &p2, &k2, cap, margin).0)
     }
 
     /// A tree query of `a` (body 1's or its box's) against body 2, warm-started from
@@ -751,12 +765,18 @@ impl<'a> Query<'a> {
             // Near contact, a proxy that moves rigidly with body 1 also gets the
             // per-pair step (far longer when the fast points move across the gap
             // rather than into it); both are safe, so the longer is taken.
-            let global = sep.lower / mu;
+            // Both keep half the tolerance in hand, so that a motion the bound
+            // describes exactly (a pure translation) stops just before the contact,
+            // not on it, where rounding could put it past.
+            let margin = 0.5 * settings.tolerance;
+            let global = (sep.lower - margin).max(0.5 * sep.lower) / mu;
             // It costs a walk of its own, so after one that gained little (under
             // PAIRWISE_WORTH times the global step) the next few go without.
             let near = sep.distance < PAIRWISE_BELOW * self.body1.radius_about_pivot;
             let step = if near && skip_pairwise == 0 {
-                let pairwise = self.pairwise_step(t, global * PAIRWISE_CAP).unwrap_or(0.0);
+                let pairwise = self
+                    .pairwise_step(t, global * PAIRWISE_CAP, margin)
+                    .unwrap_or(0.0);
                 if pairwise < PAIRWISE_WORTH * global {
                     skip_pairwise = PAIRWISE_REST;
                 }
@@ -990,7 +1010,7 @@ mod tests {
                         break;
                     }
                     let step = q
-                        .pairwise_step(t, f64::INFINITY)
+                        .pairwise_step(t, f64::INFINITY, 0.0)
                         .unwrap_or_else(|| panic!("no step"));
                     assert!(step >= 0.0);
                     for j in 1..32 {
