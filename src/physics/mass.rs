@@ -140,8 +140,9 @@ fn triangle_integrals(p0: DVec3, p1: DVec3, p2: DVec3) -> [f64; 10] {
 const LANES: usize = 4;
 
 /// The ten surface sums over `faces`, corners relative to `reference`: four faces at
-/// a time, their corners gathered into lanes, so that the arithmetic of
-/// [`triangle_integrals`] runs four-wide.
+/// a time, their corners gathered into lanes. pulp only picks the instruction set at
+/// run time; the compiler vectorises the lane loop of [`lane_integrals`] for it (the
+/// profile shows four-wide `vmulpd`/`vaddpd` on AVX2 and AVX-512 machines).
 struct FaceSums<'a> {
     positions: &'a [DVec3],
     reference: DVec3,
@@ -185,8 +186,9 @@ impl pulp::WithSimd for FaceSums<'_> {
     }
 }
 
-/// [`triangle_integrals`] for four triangles at once, lane by lane (the loop over
-/// lanes is what the compiler turns into vector instructions).
+/// [`triangle_integrals`] for four triangles, lane by lane: the loop over lanes is
+/// what the compiler turns into vector instructions once inlined into the
+/// target-feature function.
 #[inline(always)]
 fn lane_integrals(c: &[[[f64; LANES]; 3]; 3]) -> [[f64; LANES]; 10] {
     let mut out = [[0.0; LANES]; 10];

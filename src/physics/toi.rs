@@ -297,7 +297,8 @@ fn tree_distance_seeded(
     ))
 }
 
-/// Triangles of a tree leaf mapped at a time (a leaf holds at most this many).
+/// Triangles of a tree leaf mapped at a time (the trees' leaves hold at most four; a
+/// larger leaf is taken in several chunks).
 const LEAF_CHUNK: usize = 8;
 
 /// The axis-aligned box of a triangle: (min, max).
@@ -307,8 +308,9 @@ fn triangle_box(t: &[DVec3; 3]) -> (DVec3, DVec3) {
 }
 
 /// One body's motion at an instant, as the step bound of conservative advancement
-/// needs it: the pivot, its velocity, the angular velocity (all in one frame) and the
-/// acceleration bound α of [`BodyMotion::acceleration_bound`](super::BodyMotion).
+/// needs it: the pivot, its velocity, the angular velocity (all in one frame), the
+/// acceleration bound α of [`BodyMotion::acceleration_bound`](super::BodyMotion) and
+/// the all-time angular speed bound (`spin`).
 #[derive(Debug, Clone, Copy)]
 struct Kinematics {
     pivot: DVec3,
@@ -343,16 +345,23 @@ impl Kinematics {
 /// The time for which a pair of convex pieces, `gap` apart along a fixed unit
 /// direction n, is certain not to touch: the gap along n closes at most as
 /// `gap − v·τ − ½·a·τ²`, with v the largest approach speed along n over the pair's
-/// points now and a the bound on their relative acceleration, so the first root
-/// `τ = 2·gap / (v + √(v² + 2·a·gap))` (the stable form) is safe. Infinite when the
-/// pair never closes (v ≤ 0 and a = 0); zero when the pieces already meet along n.
+/// points now and a the bound on their relative acceleration, so its first positive
+/// root is safe. Written without cancellation: `2·gap / (v + √(v² + 2·a·gap))` while
+/// v ≥ 0, `(|v| + √(v² + 2·a·gap)) / a` while the pair separates (v < 0). Infinite when
+/// the pair never closes (v ≤ 0 and a = 0); zero when the pieces already meet along n.
 fn safe_time(gap: f64, approach: f64, accel: f64) -> f64 {
     if gap <= 0.0 {
         return 0.0;
     }
-    let den = approach + (approach * approach + 2.0 * accel * gap).sqrt();
-    if den > 0.0 {
-        2.0 * gap / den
+    let root = (approach * approach + 2.0 * accel * gap).sqrt();
+    if approach >= 0.0 {
+        if approach + root > 0.0 {
+            2.0 * gap / (approach + root)
+        } else {
+            f64::INFINITY
+        }
+    } else if accel > 0.0 {
+        (root - approach) / accel
     } else {
         f64::INFINITY
     }
@@ -408,8 +417,8 @@ fn box_pair_safe_time(
 }
 
 /// The motion step of conservative advancement, by per-pair bounds (the idea of
-/// C2A, Tang, Kim and Manocha 2009, with a second-order bound): the largest τ for
-/// which no triangle of `a` (body 1's tree, pose `pa`, motion `k1`) can touch one of
+/// C2A, Tang, Kim and Manocha 2009, with a second-order bound): a τ (at most `cap`)
+/// for which no triangle of `a` (body 1's tree, pose `pa`, motion `k1`) can touch one of
 /// `b` (pose `pb`, motion `k2`), both kinematics in `a`'s frame. Each pair of boxes
 /// or triangles gets its own safe time along its own separating direction, from the
 /// approach speed of its own points now and the acceleration bound; the walk opens
@@ -767,7 +776,10 @@ impl<'a> Query<'a> {
             // rather than into it); both are safe, so the longer is taken.
             // Both keep half the tolerance in hand, so that a motion the bound
             // describes exactly (a pure translation) stops just before the contact,
-            // not on it, where rounding could put it past.
+            // not on it, where rounding could put it past. (A lower bound under the
+            // margin would give no step: half of it is taken then. It does not happen
+            // here, as the search goes on only while the distance is over the
+            // tolerance, and a query to a relative error only far above it.)
             let margin = 0.5 * settings.tolerance;
             let global = (sep.lower - margin).max(0.5 * sep.lower) / mu;
             // It costs a walk of its own, so after one that gained little (under
@@ -987,6 +999,35 @@ mod tests {
             start_time: 0.0,
         };
         Body::new(Arc::new(mesh), spec.into(), 1.0, motion)
+    }
+
+    /// The safe time is the first root of `gap − v·τ − ½·a·τ²`, to rounding, also
+    /// where the textbook form cancels (a separating pair, v < 0, with a tiny gap).
+    #[test]
+    fn the_safe_time_is_the_first_root_without_cancellation() {
+        let mut checked = 0;
+        for gap in [1e-14, 3e-13, 1e-6, 0.5, 4.0, 1e3] {
+            for v in [-30.0, -1.0, -1e-9, 0.0, 1e-9, 1.0, 30.0] {
+                for a in [0.0, 1e-3, 1.0, 47.0] {
+                    let tau = safe_time(gap, v, a);
+                    if a == 0.0 && v <= 0.0 {
+                        assert_eq!(tau, f64::INFINITY);
+                        continue;
+                    }
+                    assert!(tau.is_finite() && tau > 0.0, "{gap} {v} {a}: {tau}");
+                    // At τ the closing equals the gap, to the rounding of its terms.
+                    let closing = v * tau + 0.5 * a * tau * tau;
+                    let scale = gap + (v * tau).abs() + 0.5 * a * tau * tau;
+                    assert!(
+                        (closing - gap).abs() <= 1e-12 * scale,
+                        "{gap} {v} {a}: τ = {tau} closes {closing}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 6 * (7 * 4 - 4));
+        assert_eq!(safe_time(0.0, 1.0, 1.0), 0.0);
     }
 
     /// The per-pair step is safe: from many start times, the exact distance stays

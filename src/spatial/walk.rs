@@ -441,7 +441,7 @@ mod pair_tests {
             }
             assert_eq!(walked.limit, brute, "shift {shift}");
             // What was left unopened lies at least as far as the floor, which is not
-            // below the answer (or nothing was pruned).
+            // below the answer; and the walk did prune.
             assert!(
                 walked.floor >= brute,
                 "shift {shift}: floor {}",
