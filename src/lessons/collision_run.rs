@@ -230,7 +230,7 @@ pub(super) fn impact_metrics(outcome: &mut Outcome, s: &Search) {
         })
         .unzip();
     let label = match i.method {
-        ToiMethod::Ca => "distance (exact near, within 2× far)",
+        ToiMethod::Ca => "distance (exact near, ≤ 2× far)",
         _ => "least vertex SDF",
     };
     let points: Vec<[f64; 2]> = t.iter().zip(&d).map(|(t, d)| [*t, *d]).collect();
