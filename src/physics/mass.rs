@@ -141,7 +141,7 @@ const LANES: usize = 4;
 
 /// The ten surface sums over `faces`, corners relative to `reference`: four faces at
 /// a time, their corners gathered into lanes. pulp only picks the instruction set at
-/// run time; the compiler vectorises the lane loop of [`lane_integrals`] for it (the
+/// run time; the compiler vectorises the lane loop of [`add_lane_integrals`] for it (the
 /// profile shows four-wide `vmulpd`/`vaddpd` on AVX2 and AVX-512 machines).
 struct FaceSums<'a> {
     positions: &'a [DVec3],
@@ -171,12 +171,7 @@ impl pulp::WithSimd for FaceSums<'_> {
                     c[k][2][lane] = p.z;
                 }
             }
-            let sums = lane_integrals(&c);
-            for (a, s) in acc.iter_mut().zip(&sums) {
-                for (x, y) in a.iter_mut().zip(s) {
-                    *x += y;
-                }
-            }
+            add_lane_integrals(&c, &mut acc);
         }
         let mut total = acc.map(|a| a.iter().sum::<f64>());
         for &[a, b, c] in rest {
@@ -186,22 +181,19 @@ impl pulp::WithSimd for FaceSums<'_> {
     }
 }
 
-/// [`triangle_integrals`] for four triangles, lane by lane: the loop over lanes is
-/// what the compiler turns into vector instructions once inlined into the
-/// target-feature function.
+/// Adds [`triangle_integrals`] of four triangles to `acc`, lane by lane: the loop
+/// over lanes is what the compiler turns into vector instructions once inlined into
+/// the target-feature function.
 #[inline(always)]
-fn lane_integrals(c: &[[[f64; LANES]; 3]; 3]) -> [[f64; LANES]; 10] {
-    let mut out = [[0.0; LANES]; 10];
+fn add_lane_integrals(c: &[[[f64; LANES]; 3]; 3], acc: &mut [[f64; LANES]; 10]) {
     for l in 0..LANES {
         let p0 = DVec3::new(c[0][0][l], c[0][1][l], c[0][2][l]);
         let p1 = DVec3::new(c[1][0][l], c[1][1][l], c[1][2][l]);
         let p2 = DVec3::new(c[2][0][l], c[2][1][l], c[2][2][l]);
-        let v = triangle_integrals(p0, p1, p2);
-        for (o, x) in out.iter_mut().zip(v) {
-            o[l] = x;
+        for (a, x) in acc.iter_mut().zip(triangle_integrals(p0, p1, p2)) {
+            a[l] += x;
         }
     }
-    out
 }
 
 fn add(mut a: [f64; 10], b: [f64; 10]) -> [f64; 10] {

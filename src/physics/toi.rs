@@ -231,7 +231,7 @@ fn tree_distance_seeded(
     let shrink = 1.0 / (1.0 + relative_error.max(0.0));
     let rel = pa.inverse().then_after(pb);
     let r = rel.rotation;
-    let abs_r = crate::math::DMat3::from_cols(r.x_axis.abs(), r.y_axis.abs(), r.z_axis.abs());
+    let abs_r = r.abs();
     let mut best: Option<(f64, DVec3, DVec3)> = None;
     let mut best_pair: Option<TrianglePairSeed> = None;
     if let Some((s, t)) = seed {
@@ -256,13 +256,7 @@ fn tree_distance_seeded(
     let mut skipped = f64::INFINITY;
     let walk = a.visit_pairs(b, start, bound, |ss, ts, mut limit| {
         for chunk in ts.chunks(LEAF_CHUNK) {
-            // b's triangles mapped into a's frame once per leaf pair, with their boxes.
-            let mut moved = [[DVec3::ZERO; 3]; LEAF_CHUNK];
-            let mut boxes = [(DVec3::ZERO, DVec3::ZERO); LEAF_CHUNK];
-            for (k, t) in chunk.iter().enumerate() {
-                moved[k] = t.map(|p| rel.apply(p));
-                boxes[k] = triangle_box(&moved[k]);
-            }
+            let (moved, boxes) = map_leaf(chunk, &rel);
             for s in ss {
                 let (lo, hi) = triangle_box(s);
                 for (k, t) in chunk.iter().enumerate() {
@@ -307,6 +301,22 @@ fn triangle_box(t: &[DVec3; 3]) -> (DVec3, DVec3) {
     (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]))
 }
 
+/// A chunk of b's leaf triangles (at most [`LEAF_CHUNK`]) mapped by `rel` into a's
+/// frame, with their boxes: once per leaf pair, for both pair walks.
+#[inline]
+fn map_leaf(
+    chunk: &[[DVec3; 3]],
+    rel: &Pose,
+) -> ([[DVec3; 3]; LEAF_CHUNK], [(DVec3, DVec3); LEAF_CHUNK]) {
+    let mut moved = [[DVec3::ZERO; 3]; LEAF_CHUNK];
+    let mut boxes = [(DVec3::ZERO, DVec3::ZERO); LEAF_CHUNK];
+    for (k, t) in chunk.iter().enumerate() {
+        moved[k] = t.map(|p| rel.apply(p));
+        boxes[k] = triangle_box(&moved[k]);
+    }
+    (moved, boxes)
+}
+
 /// One body's motion at an instant, as the step bound of conservative advancement
 /// needs it: the pivot, its velocity, the angular velocity (all in one frame), the
 /// acceleration bound α of [`BodyMotion::acceleration_bound`](super::BodyMotion) and
@@ -321,15 +331,15 @@ struct Kinematics {
 }
 
 impl Kinematics {
-    /// Body `body`'s kinematics at `t`, in the frame whose pose (world from frame) is
-    /// `frame`.
-    fn of(body: &Body, t: f64, frame: &Pose) -> Self {
-        let to_frame = frame.rotation.transpose();
-        let pivot_world = body.pose(t).apply(body.motion.pivot());
+    /// Body `body`'s kinematics at `t` (where its pose is `pose`), in the frame whose
+    /// inverse pose (frame from world) is `to_frame`.
+    fn of(body: &Body, t: f64, pose: &Pose, to_frame: &Pose) -> Self {
+        let pivot_world = pose.apply(body.motion.pivot());
+        let to_frame_rotation = to_frame.rotation;
         Self {
-            pivot: frame.inverse().apply(pivot_world),
-            velocity: to_frame * body.motion.pivot_velocity(),
-            omega: to_frame * body.motion.world_angular_velocity(t),
+            pivot: to_frame.apply(pivot_world),
+            velocity: to_frame_rotation * body.motion.pivot_velocity(),
+            omega: to_frame_rotation * body.motion.world_angular_velocity(t),
             accel: body.motion.acceleration_bound(),
             spin: body.motion.angular_speed_bound(),
         }
@@ -369,7 +379,8 @@ fn safe_time(gap: f64, approach: f64, accel: f64) -> f64 {
 
 /// The safe time of a pair of boxes, both given in body 1's frame: `a` axis-aligned
 /// (centre `ca`, half extents `ha`), `b` with centre `cb`, its own half extents `hb`
-/// along the columns of `r` (`abs_r` = |r|). The direction n is the one between the
+/// along the rows of `rt` (b's axes in a's frame, transposed once per walk; `abs_r`
+/// = |rtᵀ|). The direction n is the one between the
 /// closest points of `a` and `b`'s axis-aligned hull (a true separating direction
 /// when they are apart); the gap along n uses `b`'s own box, less `margin`.
 #[expect(
@@ -381,7 +392,7 @@ fn box_pair_safe_time(
     ha: DVec3,
     cb: DVec3,
     hb: DVec3,
-    r: &crate::math::DMat3,
+    rt: &crate::math::DMat3,
     abs_r: &crate::math::DMat3,
     k1: &Kinematics,
     k2: &Kinematics,
@@ -393,7 +404,7 @@ fn box_pair_safe_time(
     let Some(n) = (g * dc.signum()).try_normalize() else {
         return 0.0;
     };
-    let rt_n = r.transpose() * n;
+    let rt_n = *rt * n;
     let gap = n.dot(dc) - n.abs().dot(ha) - rt_n.abs().dot(hb) - margin;
     if gap <= 0.0 {
         return 0.0;
@@ -403,8 +414,7 @@ fn box_pair_safe_time(
     // support of the linear part.
     let a1 = n.cross(k1.omega);
     let a2 = n.cross(k2.omega);
-    let approach =
-        k1.along(n, ca) + a1.abs().dot(ha) - k2.along(n, cb) + (r.transpose() * a2).abs().dot(hb);
+    let approach = k1.along(n, ca) + a1.abs().dot(ha) - k2.along(n, cb) + (*rt * a2).abs().dot(hb);
     let (r1, r2) = (
         (ca - k1.pivot).length() + ha.length(),
         (cb - k2.pivot).length() + hb.length(),
@@ -424,8 +434,7 @@ fn box_pair_safe_time(
 /// approach speed of its own points now and the acceleration bound; the walk opens
 /// only pairs whose safe time is below the least found, so the step is the least
 /// safe time over a cover of all pairs. Every gap is taken less `margin`, so the step
-/// keeps the pieces that far apart. With the closest pair of the triangles visited
-/// (their distance, an upper bound of the true one).
+/// keeps the pieces that far apart.
 #[expect(
     clippy::too_many_arguments,
     reason = "both trees with their poses and motions, the cap and the margin"
@@ -439,79 +448,75 @@ fn pairwise_safe_step(
     k2: &Kinematics,
     cap: f64,
     margin: f64,
-) -> (f64, Option<(f64, DVec3, DVec3)>) {
+) -> f64 {
     let rel = pa.inverse().then_after(pb);
-    let r = rel.rotation;
-    let abs_r = crate::math::DMat3::from_cols(r.x_axis.abs(), r.y_axis.abs(), r.z_axis.abs());
+    let rt = rel.rotation.transpose();
+    let abs_r = rel.rotation.abs();
     let identity = crate::math::DMat3::IDENTITY;
-    let mut step = cap;
-    let mut closest: Option<(f64, DVec3, DVec3)> = None;
     let bound = |x: &Aabb, y: &Aabb| {
         box_pair_safe_time(
             x.center(),
             (x.max - x.min) * 0.5,
             rel.apply(y.center()),
             (y.max - y.min) * 0.5,
-            &r,
+            &rt,
             &abs_r,
             k1,
             k2,
             margin,
         )
     };
-    a.visit_pairs(b, step, bound, |ss, ts, _| {
-        for t in ts {
-            let moved = t.map(|p| rel.apply(p));
-            let (lo2, hi2) = triangle_box(&moved);
+    let walk = a.visit_pairs(b, cap, bound, |ss, ts, mut step| {
+        for chunk in ts.chunks(LEAF_CHUNK) {
+            let (moved, boxes) = map_leaf(chunk, &rel);
             for s in ss {
-                // The triangles' boxes first: far cheaper than the exact distance.
                 let (lo, hi) = triangle_box(s);
-                let boxes = box_pair_safe_time(
-                    (lo + hi) * 0.5,
-                    (hi - lo) * 0.5,
-                    (lo2 + hi2) * 0.5,
-                    (hi2 - lo2) * 0.5,
-                    &identity,
-                    &identity,
-                    k1,
-                    k2,
-                    margin,
-                );
-                if boxes >= step {
-                    continue;
-                }
-                let pair = triangle_distance(*s, moved);
-                if closest.is_none_or(|(d, _, _)| pair.distance < d) {
-                    closest = Some((pair.distance, pair.on_first, pair.on_second));
-                }
-                let leaf = match ((pair.on_second - pair.on_first) / pair.distance).try_normalize()
-                {
-                    Some(n) if pair.distance > 0.0 => {
-                        let fast1 = s.iter().map(|x| k1.along(n, *x)).fold(f64::MIN, f64::max);
-                        let slow2 = moved
-                            .iter()
-                            .map(|y| k2.along(n, *y))
-                            .fold(f64::MAX, f64::min);
-                        let r1 = s.iter().map(|x| x.distance(k1.pivot)).fold(0.0, f64::max);
-                        let r2 = moved
-                            .iter()
-                            .map(|y| y.distance(k2.pivot))
-                            .fold(0.0, f64::max);
-                        safe_time(
-                            pair.distance - margin,
-                            fast1 - slow2,
-                            k1.accel * r1 + k2.accel * r2,
-                        )
+                for (k, moved) in moved.iter().enumerate().take(chunk.len()) {
+                    // The triangles' boxes first: far cheaper than the exact distance.
+                    let (lo2, hi2) = boxes[k];
+                    let boxed = box_pair_safe_time(
+                        (lo + hi) * 0.5,
+                        (hi - lo) * 0.5,
+                        (lo2 + hi2) * 0.5,
+                        (hi2 - lo2) * 0.5,
+                        &identity,
+                        &identity,
+                        k1,
+                        k2,
+                        margin,
+                    );
+                    if boxed >= step {
+                        continue;
                     }
-                    _ => 0.0,
-                };
-                // Both bounds hold for this pair: keep the larger.
-                step = step.min(leaf.max(boxes));
+                    let pair = triangle_distance(*s, *moved);
+                    let leaf = match (pair.on_second - pair.on_first).try_normalize() {
+                        Some(n) if pair.distance > 0.0 => {
+                            let fast1 = s.iter().map(|x| k1.along(n, *x)).fold(f64::MIN, f64::max);
+                            let slow2 = moved
+                                .iter()
+                                .map(|y| k2.along(n, *y))
+                                .fold(f64::MAX, f64::min);
+                            let r1 = s.iter().map(|x| x.distance(k1.pivot)).fold(0.0, f64::max);
+                            let r2 = moved
+                                .iter()
+                                .map(|y| y.distance(k2.pivot))
+                                .fold(0.0, f64::max);
+                            safe_time(
+                                pair.distance - margin,
+                                fast1 - slow2,
+                                k1.accel * r1 + k2.accel * r2,
+                            )
+                        }
+                        _ => 0.0,
+                    };
+                    // Both bounds hold for this pair: keep the larger.
+                    step = step.min(leaf.max(boxed));
+                }
             }
         }
         step
     });
-    (step, closest)
+    walk.limit
 }
 
 /// A collision query between body 1 (through a proxy) and body 2.
@@ -638,9 +643,19 @@ impl<'a> Query<'a> {
             Proxy::Sphere { .. } | Proxy::Aabb => return None,
         };
         let (p1, p2) = (self.body1.pose(t), self.body2.pose(t));
-        let k1 = Kinematics::of(self.body1, t, &p1);
-        let k2 = Kinematics::of(self.body2, t, &p1);
-        Some(pairwise_safe_step(tree, &p1, &k1, &self.body2.bvh, &p2, &k2, cap, margin).0)
+        let to_1 = p1.inverse();
+        let k1 = Kinematics::of(self.body1, t, &p1, &to_1);
+        let k2 = Kinematics::of(self.body2, t, &p2, &to_1);
+        Some(pairwise_safe_step(
+            tree,
+            &p1,
+            &k1,
+            &self.body2.bvh,
+            &p2,
+            &k2,
+            cap,
+            margin,
+        ))
     }
 
     /// A tree query of `a` (body 1's or its box's) against body 2, warm-started from
