@@ -1058,8 +1058,8 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
     let input = inputs("builtin:bumpy");
     let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
     let o = run_step(&input, "b3", 1, &[]);
-    assert_quoted(m(&o, "toi"), 5.105, 0.0005, "b3 1 toi");
-    assert_quoted(m(&o, "iterations"), 11.0, 0.0, "b3 1 iterations");
+    assert_quoted(m(&o, "toi"), 5.104, 0.0005, "b3 1 toi");
+    assert_quoted(m(&o, "iterations"), 14.0, 0.0, "b3 1 iterations");
     assert_quoted(m(&o, "tolerance"), 7.11e-4, 0.005e-4, "b3 tolerance");
     let o = run_step(&input, "b3", 2, &[]);
     assert_quoted(m(&o, "toi"), 5.106, 0.0005, "b3 2 toi");
@@ -1078,15 +1078,15 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
         ("toi_obb_ca", 5.073, 5.075),
         ("toi_aabb_fixed_step", 5.089, 5.093),
         ("toi_aabb_ca", 5.089, 5.093),
-        ("toi_mesh_fixed_step", 5.105, 5.106),
-        ("toi_mesh_ca", 5.105, 5.106),
+        ("toi_mesh_fixed_step", 5.104, 5.106),
+        ("toi_mesh_ca", 5.104, 5.106),
     ] {
         let v = m(&o, name).unwrap();
         assert!(v >= lo - 0.0005 && v <= hi + 0.0005, "{name}: {v}");
     }
     let o = run_step(&input, "b3", 5, &[]);
     assert_quoted(m(&o, "toi"), 5.032, 0.0005, "b3 5 toi");
-    assert_quoted(m(&o, "iterations"), 11.0, 0.0, "b3 5 iterations");
+    assert_quoted(m(&o, "iterations"), 14.0, 0.0, "b3 5 iterations");
     let o = run_step(&input, "b3", 6, &[]);
     assert_eq!(m(&o, "toi"), None, "fixed-step tunnels");
     assert_quoted(m(&o, "iterations"), 11.0, 0.0, "b3 6 steps");
@@ -1110,13 +1110,13 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
     assert_quoted(m(&o, "mass_2"), 4.185, 0.0005, "mass 2");
     assert_quoted(m(&o, "normal_speed_before"), -2.011, 0.0005, "b4 1 v_n");
     assert_quoted(m(&o, "normal_speed_after"), 2.011, 0.0005, "b4 1 v_n after");
-    assert_quoted(m(&o, "impulse"), 0.00790, 0.000005, "b4 1 impulse");
+    assert_quoted(m(&o, "impulse"), 0.00789, 0.000005, "b4 1 impulse");
     assert_quoted(m(&o, "energy_before"), 3.857, 0.0005, "b4 1 energy");
     assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
     assert!(m(&o, "momentum_change_relative").unwrap() < 1e-15);
     assert!(m(&o, "angular_momentum_change_relative").unwrap() < 1e-15);
     assert_quoted(m(&o, "speed_1_after"), 0.81, 0.005, "b4 1 speed");
-    assert_quoted(m(&o, "spin_1_after"), 10.2, 0.05, "b4 1 spin");
+    assert_quoted(m(&o, "spin_1_after"), 10.1, 0.05, "b4 1 spin");
     let o = run_step(&input, "b4", 2, &[]);
     assert_quoted(m(&o, "impulse"), 0.00395, 0.000005, "b4 2 impulse");
     assert!(m(&o, "normal_speed_after").unwrap().abs() < 1e-14);
@@ -1164,20 +1164,20 @@ fn b3_b4_text_figures_on_the_armadillo() {
     let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
     let o = run_step(&input, "b3", 1, &[]);
     assert_quoted(m(&o, "toi"), 24.65, 0.005, "toi");
-    assert_quoted(m(&o, "iterations"), 136.0, 0.0, "iterations");
+    assert_quoted(m(&o, "iterations"), 49.0, 0.0, "iterations");
     assert_quoted(m(&o, "tolerance"), 0.0437, 0.00005, "tolerance");
     let o = run_step(&input, "b3", 3, &[]);
     assert_quoted(m(&o, "toi"), 24.65, 0.005, "sdf toi");
     assert_quoted(m(&o, "iterations"), 39.0, 0.0, "sdf iterations");
     let o = run_step(&input, "b3", 5, &[]);
     assert_quoted(m(&o, "toi"), 23.77, 0.005, "rigid toi");
-    assert_quoted(m(&o, "iterations"), 77.0, 0.0, "rigid iterations");
+    assert_quoted(m(&o, "iterations"), 38.0, 0.0, "rigid iterations");
     let o = run_step(&input, "b3", 1, &["proxy=sphere"]);
     assert_quoted(m(&o, "toi"), 22.98, 0.005, "sphere");
     let o = run_step(&input, "b4", 1, &[]);
     assert_quoted(m(&o, "mass_1"), 2435.0, 0.5, "mass 1");
     assert_quoted(m(&o, "mass_2"), 68203.0, 0.5, "mass 2");
-    assert_quoted(m(&o, "impulse"), 8030.0, 5.0, "impulse");
+    assert_quoted(m(&o, "impulse"), 8040.0, 5.0, "impulse");
     assert_quoted(m(&o, "normal_speed_before"), -9.83, 0.005, "v_n");
     assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
     let o = run_step(&input, "b4", 2, &[]);

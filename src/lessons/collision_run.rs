@@ -229,8 +229,11 @@ pub(super) fn impact_metrics(outcome: &mut Outcome, s: &Search) {
             )
         })
         .unzip();
-    let label = match i.method {
-        ToiMethod::Ca => "distance (exact near, ≤ 2× far)",
+    // The mesh and the box step by per-pair bounds and measure only the pairs
+    // they reach; the sphere and the recomputed box by the distance query.
+    let label = match (i.method, i.proxy) {
+        (ToiMethod::Ca, ProxyKind::Mesh | ProxyKind::Obb) => "closest pair measured",
+        (ToiMethod::Ca, _) => "distance (exact near, ≤ 2× far)",
         _ => "least vertex SDF",
     };
     let points: Vec<[f64; 2]> = t.iter().zip(&d).map(|(t, d)| [*t, *d]).collect();

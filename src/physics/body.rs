@@ -29,6 +29,10 @@ pub struct Body {
     pub motion: BodyMotion,
     /// The largest distance of a vertex from the motion's pivot.
     pub radius_about_pivot: f64,
+    /// The largest [`BodyMotion::reach`] of a vertex: its distance from the fixed
+    /// rotation axis when there is one, else `radius_about_pivot`. The body's points
+    /// move at most `|U| + angular_speed_bound() · radius_of_turn`.
+    pub radius_of_turn: f64,
 }
 
 impl std::fmt::Debug for Body {
@@ -65,6 +69,11 @@ impl Body {
             .iter()
             .map(|p| p.distance(pivot))
             .fold(0.0, f64::max);
+        let radius_of_turn = mesh
+            .positions()
+            .iter()
+            .map(|p| motion.reach(*p))
+            .fold(0.0, f64::max);
         let bvh = Bvh::new(&mesh);
         Self {
             mesh,
@@ -75,6 +84,7 @@ impl Body {
             density,
             motion,
             radius_about_pivot,
+            radius_of_turn,
         }
     }
 

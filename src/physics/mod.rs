@@ -37,8 +37,8 @@ pub fn default_settings(scenario: &Scenario, bodies: &[Body; 2], method: ToiMeth
     let small = bodies[0].diagonal().min(bodies[1].diagonal());
     let tolerance = scenario.tolerance.unwrap_or(1e-3 * small);
     let mu = (bodies[0].motion.velocity - bodies[1].motion.velocity).length()
-        + bodies[0].motion.angular_speed_bound() * bodies[0].radius_about_pivot
-        + bodies[1].motion.angular_speed_bound() * bodies[1].radius_about_pivot;
+        + bodies[0].motion.angular_rate_sum() * bodies[0].radius_about_pivot
+        + bodies[1].motion.angular_rate_sum() * bodies[1].radius_about_pivot;
     let dt = scenario
         .dt
         .unwrap_or(if mu > 0.0 { 0.01 * small / mu } else { 1e-3 });

@@ -180,34 +180,87 @@ impl BodyMotion {
         }
     }
 
-    /// A bound on |angular velocity| over all time: |Ω| for `rigid`; for `lab-euler`
-    /// the angular velocity is `R0·(Ωx x̂ + Rx Ωy ŷ + Rx Ry Ωz ẑ)`, whose length is at
-    /// most |Ωx| + |Ωy| + |Ωz|.
+    /// A bound on |angular velocity| over all time: |Ω| for `rigid`. For `lab-euler`
+    /// the angular velocity is `ω = R0·(Ωx x̂ + Ωy Rx ŷ + Ωz Rx Ry ẑ)`: the first two
+    /// terms are orthogonal, and so are the last two (`ŷ·Ry ẑ = 0`), while
+    /// `x̂·Rx Ry ẑ = sin θy`; so `|ω|² = |Ω|² + 2 Ωx Ωz sin θy ≤ |Ω|² + 2|Ωx Ωz|`, which
+    /// is reached (and is at most the lab's `(|Ωx| + |Ωy| + |Ωz|)²`, far under it when
+    /// all three turn: 5 against 9 for Ω = (a, a, a)).
     pub fn angular_speed_bound(&self) -> f64 {
+        let w = self.angular_velocity;
         match self.model {
-            MotionModel::Rigid => self.angular_velocity.length(),
+            MotionModel::Rigid => w.length(),
+            MotionModel::LabEuler => (w.length_squared() + 2.0 * (w.x * w.z).abs()).sqrt(),
+        }
+    }
+
+    /// The lab's simple bound on |angular velocity|: |Ω| for `rigid`, |Ωx| + |Ωy| + |Ωz|
+    /// for `lab-euler`. It sizes the default fixed step (the lab's own rule), which the
+    /// texts' fixed-step figures are measured with.
+    pub fn angular_rate_sum(&self) -> f64 {
+        let w = self.angular_velocity;
+        match self.model {
+            MotionModel::Rigid => w.length(),
+            MotionModel::LabEuler => w.x.abs() + w.y.abs() + w.z.abs(),
+        }
+    }
+
+    /// The body-frame unit axis about which the body turns, when it turns about one
+    /// fixed axis through the pivot for all time: always for `rigid` (the body-frame
+    /// axis is `R0ᵀ Ω̂`, as `R(t) = exp([Ω]× t)·R0` keeps Ω fixed), and for `lab-euler`
+    /// when at most one component of Ω is not zero (then `R(t) = R0·Rk(Ωk t)` turns
+    /// about the body's own axis k). None when the body does not turn, or when its
+    /// axis moves (`lab-euler` with two or more components).
+    pub fn body_axis(&self) -> Option<DVec3> {
+        let w = self.angular_velocity;
+        match self.model {
+            MotionModel::Rigid => (self.orientation.transpose() * w).try_normalize(),
             MotionModel::LabEuler => {
-                let w = self.angular_velocity;
-                w.x.abs() + w.y.abs() + w.z.abs()
+                let turning = [w.x, w.y, w.z].iter().filter(|c| **c != 0.0).count();
+                if turning == 1 { w.try_normalize() } else { None }
             }
+        }
+    }
+
+    /// How far the body-frame point `p` is from what it turns about: from the fixed
+    /// axis through the pivot when there is one ([`Self::body_axis`]), else from the
+    /// pivot. Its speed is at most `|U| + angular_speed_bound()·reach(p)`, and its
+    /// acceleration at most `acceleration_bound()·reach(p)`: a point turning about a
+    /// fixed axis moves as fast as its distance from the axis allows.
+    pub fn reach(&self, p: DVec3) -> f64 {
+        let r = p - self.pivot();
+        match self.body_axis() {
+            Some(axis) => (r - axis * r.dot(axis)).length(),
+            None => r.length(),
         }
     }
 
     /// A bound α on the acceleration of any body point over all time: |ẍ| ≤ α·|x − pivot|
     /// (the pivot moves at constant velocity in both models, so all the acceleration
-    /// comes from the turning, `ω̇ × r + ω × (ω × r)`).
+    /// comes from the turning, `ω̇ × r + ω × (ω × r)`, at most `(|ω̇| + |ω|²)·|r|`).
     ///
-    /// `rigid`: ω is constant, so α = |Ω|² (the centripetal term). `lab-euler`: with
-    /// ω = R0·(Ωx x̂ + Rx Ωy ŷ + Rx Ry Ωz ẑ), differentiating the rotated axes gives
-    /// ω̇ = R0·(Ωx x̂ × Rx Ωy ŷ + (Ωx x̂ + Rx Ωy ŷ) × Rx Ry Ωz ẑ), so
-    /// |ω̇| ≤ |Ωx Ωy| + (|Ωx| + |Ωy|)|Ωz| and α = (|Ωx| + |Ωy| + |Ωz|)² + |ω̇|.
+    /// `rigid`: ω is constant, so α = |Ω|² (the centripetal term). `lab-euler`:
+    /// differentiating the rotated axes of ω (see [`Self::angular_speed_bound`]) gives
+    /// `ω̇ = R0·Rx·(Ωz Ωy c, −Ωz Ωx c, Ωx Ωy − Ωz Ωy s)` with `s = sin θy`,
+    /// `c = cos θy`, so `|ω̇|² = Ωz²(Ωx² + Ωy²)(1 − s²) + Ωy²(Ωx − Ωz s)²`, a concave
+    /// quadratic in s whose largest value on [−1, 1] is at an end or at its vertex
+    /// `s = −Ωy²/(Ωx Ωz)`; α = max |ω|² + max |ω̇| (7a² for Ω = (a, a, a), against the
+    /// 12a² of the lab's sums).
     pub fn acceleration_bound(&self) -> f64 {
-        let w = self.angular_velocity.abs();
+        let w = self.angular_velocity;
         match self.model {
-            MotionModel::Rigid => self.angular_velocity.length_squared(),
+            MotionModel::Rigid => w.length_squared(),
             MotionModel::LabEuler => {
-                let sum = w.x + w.y + w.z;
-                sum * sum + w.x * w.y + (w.x + w.y) * w.z
+                let spin = w.length_squared() + 2.0 * (w.x * w.z).abs();
+                let turn = |s: f64| {
+                    w.z * w.z * (w.x * w.x + w.y * w.y) * (1.0 - s * s)
+                        + w.y * w.y * (w.x - w.z * s).powi(2)
+                };
+                let mut most = turn(-1.0).max(turn(1.0));
+                if w.x * w.z != 0.0 {
+                    most = most.max(turn((-w.y * w.y / (w.x * w.z)).clamp(-1.0, 1.0)));
+                }
+                spin + most.max(0.0).sqrt()
             }
         }
     }
@@ -321,17 +374,55 @@ mod tests {
                     tightest = tightest.max(acc.length() / (alpha * r));
                 }
             }
-            // |ω| ≤ |Ωx| + |Ωy| + |Ωz| is loose for lab-euler, whose axes are never
-            // all aligned.
+            // lab-euler's bound adds the largest |ω|² and |ω̇|, reached at different
+            // times.
             let floor = if model == MotionModel::Rigid {
                 0.6
             } else {
-                0.3
+                0.5
             };
             assert!(
                 tightest > floor,
                 "{model:?}: at most {tightest} of the bound"
             );
+        }
+    }
+
+    /// lab-euler's |ω| bound holds at every time and is reached (to 1e-3), and a
+    /// body that turns about one fixed axis keeps each point's reach, while its
+    /// speed stays within |U| + |ω|·reach.
+    #[test]
+    fn spin_bounds_hold_and_the_reach_about_a_fixed_axis_is_kept() {
+        let m = motion(MotionModel::LabEuler);
+        let bound = m.angular_speed_bound();
+        let most = (0..4000)
+            .map(|k| m.world_angular_velocity(0.01 * k as f64).length())
+            .fold(0.0, f64::max);
+        assert!(most <= bound * (1.0 + 1e-12), "{most} > {bound}");
+        assert!(most > bound * (1.0 - 1e-3), "{most} far under {bound}");
+        assert!(m.body_axis().is_none());
+        let one_axis = BodyMotion {
+            angular_velocity: DVec3::new(0.0, 0.7, 0.0),
+            ..motion(MotionModel::LabEuler)
+        };
+        for m in [motion(MotionModel::Rigid), one_axis] {
+            let axis = m.body_axis().unwrap_or_else(|| panic!("{m:?}: no axis"));
+            let p = DVec3::new(0.9, -0.4, 0.6);
+            let reach = m.reach(p);
+            assert!(reach < (p - m.pivot()).length());
+            for t in [0.0, 0.7, 2.9] {
+                let pose = m.world_from_body(t);
+                let pivot = pose.apply(m.pivot());
+                let world_axis = pose.rotation * axis;
+                let r = pose.apply(p) - pivot;
+                let off_axis = (r - world_axis * r.dot(world_axis)).length();
+                assert!((off_axis - reach).abs() < 1e-12, "{m:?} t = {t}");
+                // The world axis is fixed.
+                let axis_at_0 = m.world_from_body(0.0).rotation * axis;
+                assert!(world_axis.cross(axis_at_0).length() < 1e-12);
+                let v = m.point_velocity(pose.apply(p), t);
+                assert!(v.length() <= m.velocity.length() + m.angular_speed_bound() * reach + 1e-12);
+            }
         }
     }
 

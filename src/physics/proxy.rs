@@ -185,31 +185,48 @@ impl Proxy {
 
     /// A bound on the speed of any point of the proxy relative to a frame that
     /// translates with body 2's pivot, plus body 2's own turning: with
-    /// ΔU = U1 − U2, r the farthest proxy point from body 1's pivot and ω the angular
-    /// speed bounds, `|ΔU| + ω1 r1 + ω2 r2` for a proxy fixed to body 1; an AABB
-    /// recomputed from moving vertices moves no faster than √3 times its fastest
+    /// ΔU = U1 − U2, r the farthest proxy point from what body 1 turns about (its
+    /// fixed axis when it has one, else its pivot: [`BodyMotion::reach`]) and ω the
+    /// angular speed bounds, `|ΔU| + ω1 r1 + ω2 r2` for a proxy fixed to body 1; an
+    /// AABB recomputed from moving vertices moves no faster than √3 times its fastest
     /// vertex (each face follows one vertex's coordinate), so
     /// `√3 (|ΔU| + ω1 r1) + ω2 r2`.
+    ///
+    /// [`BodyMotion::reach`]: super::BodyMotion::reach
     pub fn approach_speed_bound(&self, body1: &Body, body2: &Body) -> f64 {
         let du = (body1.motion.velocity - body2.motion.velocity).length();
         let w1 = body1.motion.angular_speed_bound();
         let w2 = body2.motion.angular_speed_bound();
-        let r2 = body2.radius_about_pivot;
-        let pivot = body1.motion.pivot();
+        let r2 = body2.radius_of_turn;
+        let reach = |p: DVec3| body1.motion.reach(p);
         match self {
-            Self::Sphere { center, radius } => {
-                du + w1 * (center.distance(pivot) + radius) + w2 * r2
-            }
+            Self::Sphere { center, radius } => du + w1 * (reach(*center) + radius) + w2 * r2,
             Self::Obb { shape, .. } => {
-                let r1 = shape
-                    .corners()
-                    .iter()
-                    .map(|c| c.distance(pivot))
-                    .fold(0.0, f64::max);
+                // The box is convex and the reach a convex function: its largest
+                // value is at a corner.
+                let r1 = shape.corners().iter().map(|c| reach(*c)).fold(0.0, f64::max);
                 du + w1 * r1 + w2 * r2
             }
-            Self::Mesh => du + w1 * body1.radius_about_pivot + w2 * r2,
-            Self::Aabb => 3.0_f64.sqrt() * (du + w1 * body1.radius_about_pivot) + w2 * r2,
+            Self::Mesh => du + w1 * body1.radius_of_turn + w2 * r2,
+            Self::Aabb => 3.0_f64.sqrt() * (du + w1 * body1.radius_of_turn) + w2 * r2,
+        }
+    }
+
+    /// The radius of a ball about body 1's pivot that holds the proxy at all times:
+    /// the farthest proxy point for a proxy fixed to body 1; √3 times body 1's radius
+    /// for the AABB (the box of points within r of the pivot lies in the cube of
+    /// half side r about it).
+    pub fn radius_about_pivot(&self, body1: &Body) -> f64 {
+        let pivot = body1.motion.pivot();
+        match self {
+            Self::Sphere { center, radius } => center.distance(pivot) + radius,
+            Self::Obb { shape, .. } => shape
+                .corners()
+                .iter()
+                .map(|c| c.distance(pivot))
+                .fold(0.0, f64::max),
+            Self::Mesh => body1.radius_about_pivot,
+            Self::Aabb => 3.0_f64.sqrt() * body1.radius_about_pivot,
         }
     }
 

@@ -7,14 +7,18 @@
 //!   the sign flips. It ignores rotation, so it is not conservative (`conservative:
 //!   false`), and tests vertices only.
 //! - `ca`: conservative advancement [Mirtich 1996; the FCL and parry implementations]:
-//!   the exact distance d between the proxy and body 2 (a simultaneous BVH–BVH walk with
-//!   exact triangle–triangle distances), then a step d / μ with μ a true bound on how
-//!   fast any two points approach ([`Proxy::approach_speed_bound`]). Near contact, a
-//!   proxy that moves rigidly with body 1 (the box, the mesh) may step further, by
-//!   per-pair bounds along each pair's own separating direction with a second-order
-//!   term for the turning (`pairwise_safe_step`; the idea of C2A, Tang, Kim and
-//!   Manocha 2009). No contact can happen within a step, so the time found is never
-//!   after the first contact; it stops when d < tolerance.
+//!   no contact can happen within a step, so the time found is never after the first
+//!   contact; it stops when the distance is under the tolerance. For the sphere and
+//!   the AABB proxies the step is the global one: the distance d between the proxy
+//!   and body 2 (a simultaneous BVH–BVH walk with exact triangle–triangle distances)
+//!   over μ, a true bound on how fast any two points approach
+//!   ([`Proxy::approach_speed_bound`]). For a proxy that moves rigidly with body 1
+//!   (the box, the mesh) each pair of tree boxes, and then of triangles, gets its own
+//!   safe time along its own separating direction, with a second-order term for the
+//!   turning (`pairwise_safe_step`; the idea of C2A, Tang, Kim and Manocha 2009): far
+//!   longer steps, as most pairs move across the gap rather than into it, or turn
+//!   slower than the fastest points, and no distance query until a measured pair is
+//!   near the tolerance.
 
 use serde::Serialize;
 
@@ -35,22 +39,26 @@ use super::proxy::{Proxy, ProxyKind, body_signed_distance};
 /// `armadillo_low_low`: 0.25 took 121 iterations of 0.31 ms, 1.0 took 160 of 0.11 ms).
 const CA_RELATIVE_ERROR: f64 = 1.0;
 
-/// Below this distance, as a fraction of body 1's radius about its pivot, conservative
-/// advancement also tries the per-pair step ([`pairwise_safe_step`]). Near contact few
-/// pairs are close and the per-pair step is many times the global one; far apart it
-/// must certify thousands of pairs and costs more than the steps it saves.
-const PAIRWISE_BELOW: f64 = 0.1;
+/// Below this many tolerances the distance query of conservative advancement is
+/// exact (and decides the contact); above, within a factor `1 + CA_RELATIVE_ERROR`.
+const NEAR_TOLERANCES: f64 = 8.0;
 
-/// The per-pair walk certifies a step of at most this many global steps (it opens
-/// only the pairs whose safe time is below that).
-const PAIRWISE_CAP: f64 = 8.0;
+/// The per-pair walk's step is within a factor `1 + PAIRWISE_SLACK` of the best its
+/// cover of pairs gives: it leaves unopened the pairs whose safe time is within that
+/// factor of the least found.
+const PAIRWISE_SLACK: f64 = 1.0;
 
-/// A per-pair step under this many global steps was not worth its walk: the next
-/// [`PAIRWISE_REST`] iterations take the global step alone.
-const PAIRWISE_WORTH: f64 = 2.0;
-
-/// Iterations without the per-pair walk after one that was not worth it.
-const PAIRWISE_REST: u32 = 3;
+/// Conservative advancement's global step from the distance query `sep`: the lower
+/// bound of the distance over μ, keeping half the tolerance in hand, so that a
+/// motion the bound describes exactly (a pure translation) stops just before the
+/// contact, not on it, where rounding could put it past. (A lower bound under the
+/// margin would give no step: half of it is taken then. It does not happen here, as
+/// the search goes on only while the distance is over the tolerance, and a query to
+/// a relative error only far above it.)
+fn global_step(sep: &Separation, mu: f64, tolerance: f64) -> f64 {
+    let margin = 0.5 * tolerance;
+    (sep.lower - margin).max(0.5 * sep.lower) / mu
+}
 
 /// The time-of-impact methods.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -243,7 +251,7 @@ fn tree_distance_seeded(
     // Two lower bounds of the gap, the larger kept: the boxes (b's box rotated into
     // a's frame grows by |R|, up to √3 for 45°), and the boxes' bounding spheres (which
     // do not grow under rotation).
-    let bound = |x: &Aabb, y: &Aabb| {
+    let bound = |x: &Aabb, y: &Aabb, _: [u32; 2]| {
         let cy = rel.apply(y.center());
         let (hx, hy0) = ((x.max - x.min) * 0.5, (y.max - y.min) * 0.5);
         let hy = abs_r * hy0;
@@ -319,13 +327,18 @@ fn map_leaf(
 
 /// One body's motion at an instant, as the step bound of conservative advancement
 /// needs it: the pivot, its velocity, the angular velocity (all in one frame), the
-/// acceleration bound α of [`BodyMotion::acceleration_bound`](super::BodyMotion) and
-/// the all-time angular speed bound (`spin`).
+/// fixed rotation axis when there is one ([`BodyMotion::body_axis`]), the acceleration
+/// bound α of [`BodyMotion::acceleration_bound`] and the all-time angular speed bound
+/// (`spin`).
+///
+/// [`BodyMotion::body_axis`]: super::BodyMotion::body_axis
+/// [`BodyMotion::acceleration_bound`]: super::BodyMotion::acceleration_bound
 #[derive(Debug, Clone, Copy)]
 struct Kinematics {
     pivot: DVec3,
     velocity: DVec3,
     omega: DVec3,
+    axis: Option<DVec3>,
     accel: f64,
     spin: f64,
 }
@@ -340,6 +353,10 @@ impl Kinematics {
             pivot: to_frame.apply(pivot_world),
             velocity: to_frame_rotation * body.motion.pivot_velocity(),
             omega: to_frame_rotation * body.motion.world_angular_velocity(t),
+            axis: body
+                .motion
+                .body_axis()
+                .map(|a| to_frame_rotation * (pose.rotation * a)),
             accel: body.motion.acceleration_bound(),
             spin: body.motion.angular_speed_bound(),
         }
@@ -349,6 +366,17 @@ impl Kinematics {
     /// `n·U + (x − pivot)·(n × ω)`.
     fn along(&self, n: DVec3, x: DVec3) -> f64 {
         n.dot(self.velocity) + (x - self.pivot).dot(n.cross(self.omega))
+    }
+
+    /// How far point `x` is from what the body turns about (its axis, else its
+    /// pivot): its speed is at most `|U| + spin·reach`, its acceleration at most
+    /// `accel·reach`, for all time.
+    fn reach(&self, x: DVec3) -> f64 {
+        let r = x - self.pivot;
+        match self.axis {
+            Some(a) => (r - a * r.dot(a)).length(),
+            None => r.length(),
+        }
     }
 }
 
@@ -380,9 +408,12 @@ fn safe_time(gap: f64, approach: f64, accel: f64) -> f64 {
 /// The safe time of a pair of boxes, both given in body 1's frame: `a` axis-aligned
 /// (centre `ca`, half extents `ha`), `b` with centre `cb`, its own half extents `hb`
 /// along the rows of `rt` (b's axes in a's frame, transposed once per walk; `abs_r`
-/// = |rtᵀ|). The direction n is the one between the
-/// closest points of `a` and `b`'s axis-aligned hull (a true separating direction
-/// when they are apart); the gap along n uses `b`'s own box, less `margin`.
+/// = |rtᵀ|). The direction n is the one between the closest points of `a` and `b`'s
+/// axis-aligned hull (a true separating direction when they are apart), else the
+/// centres'; the gap along n uses `b`'s own box, less `margin`. `radii` are the
+/// boxes' largest reaches (distance from what each body turns about), which bound
+/// their points' speed and acceleration. Once the first-order bound reaches `limit`
+/// (all that the walk asks) it is returned without the second-order one.
 #[expect(
     clippy::too_many_arguments,
     reason = "two boxes and both bodies' motions, on the hot path of the pair walk"
@@ -396,12 +427,20 @@ fn box_pair_safe_time(
     abs_r: &crate::math::DMat3,
     k1: &Kinematics,
     k2: &Kinematics,
+    (r1, r2): (f64, f64),
     margin: f64,
+    limit: f64,
 ) -> f64 {
     let dc = cb - ca;
     let hull = *abs_r * hb;
     let g = (dc.abs() - ha - hull).max(DVec3::ZERO);
-    let Some(n) = (g * dc.signum()).try_normalize() else {
+    // The direction between the closest points of a and b's hull; when the hull
+    // meets a (b turned, its hull up to √3 times larger), the centres' direction,
+    // along which b's own box may still be apart.
+    let Some(n) = (g * dc.signum())
+        .try_normalize()
+        .or_else(|| dc.try_normalize())
+    else {
         return 0.0;
     };
     let rt_n = *rt * n;
@@ -409,21 +448,86 @@ fn box_pair_safe_time(
     if gap <= 0.0 {
         return 0.0;
     }
-    // The largest n·v1 over box a minus the least n·v2 over box b: each an affine
-    // function of the point, so its extreme over a box is the centre's value plus the
-    // support of the linear part.
+    // The first-order bound: no point moves along n faster than its speed bound.
+    let speed = n.dot(k1.velocity - k2.velocity).abs() + k1.spin * r1 + k2.spin * r2;
+    let first = gap / speed;
+    if first >= limit {
+        // Enough for the walk: the second-order bound could only add to it.
+        return first;
+    }
+    // The second-order bound, better for short steps: the largest n·v1 over box a
+    // minus the least n·v2 over box b now (each an affine function of the point, so
+    // its extreme over a box is the centre's value plus the support of the linear
+    // part), with the acceleration bound.
     let a1 = n.cross(k1.omega);
     let a2 = n.cross(k2.omega);
     let approach = k1.along(n, ca) + a1.abs().dot(ha) - k2.along(n, cb) + (*rt * a2).abs().dot(hb);
-    let (r1, r2) = (
-        (ca - k1.pivot).length() + ha.length(),
-        (cb - k2.pivot).length() + hb.length(),
-    );
     let accel = k1.accel * r1 + k2.accel * r2;
-    // The first-order bound of the same pair, better for long steps: no point moves
-    // along n faster than its speed bound.
-    let speed = n.dot(k1.velocity - k2.velocity).abs() + k1.spin * r1 + k2.spin * r2;
-    safe_time(gap, approach, accel).max(gap / speed)
+    safe_time(gap, approach, accel).max(first)
+}
+
+/// What the per-pair walk ([`pairwise_safe_step`]) finds.
+#[derive(Debug, Clone, Copy)]
+struct PairStep {
+    /// A safe step: no pair comes within the margin before it.
+    step: f64,
+    /// The least exact triangle–triangle distance the walk measured (infinite when it
+    /// measured none): the distance of a real pair, so at least the true distance;
+    /// near contact the closing pair is measured, so it is the true distance there.
+    closest: f64,
+    /// The measured triangle pair with the least safe time (each in its tree's
+    /// frame): the next walk starts from it.
+    binding: Option<TrianglePairSeed>,
+}
+
+/// The safe time of triangle `s` (body 1's frame) and triangle `t` (b's, mapped into
+/// body 1's frame), with their exact distance: the larger of the bound on their boxes
+/// and the bound along their closest pair's direction.
+fn triangle_pair_safe_time(
+    s: &[DVec3; 3],
+    t: &[DVec3; 3],
+    k1: &Kinematics,
+    k2: &Kinematics,
+    margin: f64,
+) -> (f64, f64) {
+    let boxed = aabb_pair_safe_time(
+        triangle_box(s),
+        triangle_box(t),
+        k1,
+        k2,
+        margin,
+        f64::INFINITY,
+    );
+    let pair = triangle_distance(*s, *t);
+    let along = match (pair.on_second - pair.on_first).try_normalize() {
+        Some(n) if pair.distance > 0.0 => {
+            let fast1 = s.iter().map(|x| k1.along(n, *x)).fold(f64::MIN, f64::max);
+            let slow2 = t.iter().map(|y| k2.along(n, *y)).fold(f64::MAX, f64::min);
+            // The reach is convex: a triangle's largest is at a corner.
+            let r1 = s.iter().map(|x| k1.reach(*x)).fold(0.0, f64::max);
+            let r2 = t.iter().map(|y| k2.reach(*y)).fold(0.0, f64::max);
+            safe_time(pair.distance - margin, fast1 - slow2, k1.accel * r1 + k2.accel * r2)
+        }
+        _ => 0.0,
+    };
+    // Both bounds hold for this pair: keep the larger.
+    (along.max(boxed), pair.distance)
+}
+
+/// The safe time of two axis-aligned boxes `(min, max)` in body 1's frame.
+#[inline]
+fn aabb_pair_safe_time(
+    (lo, hi): (DVec3, DVec3),
+    (lo2, hi2): (DVec3, DVec3),
+    k1: &Kinematics,
+    k2: &Kinematics,
+    margin: f64,
+    limit: f64,
+) -> f64 {
+    let identity = crate::math::DMat3::IDENTITY;
+    let (ca, ha, cb, hb) = ((lo + hi) * 0.5, (hi - lo) * 0.5, (lo2 + hi2) * 0.5, (hi2 - lo2) * 0.5);
+    let radii = (k1.reach(ca) + ha.length(), k2.reach(cb) + hb.length());
+    box_pair_safe_time(ca, ha, cb, hb, &identity, &identity, k1, k2, radii, margin, limit)
 }
 
 /// The motion step of conservative advancement, by per-pair bounds (the idea of
@@ -432,12 +536,15 @@ fn box_pair_safe_time(
 /// `b` (pose `pb`, motion `k2`), both kinematics in `a`'s frame. Each pair of boxes
 /// or triangles gets its own safe time along its own separating direction, from the
 /// approach speed of its own points now and the acceleration bound; the walk opens
-/// only pairs whose safe time is below the least found, so the step is the least
-/// safe time over a cover of all pairs. Every gap is taken less `margin`, so the step
-/// keeps the pieces that far apart.
+/// only pairs whose safe time is below the least found shrunk by `1 + slack`, so the
+/// step — the least safe time found or left unopened, over a cover of all pairs — is
+/// within that factor of the best this cover gives, at a fraction of the walk. It
+/// starts from the safe time of `seed` (the binding pair of the last walk, which
+/// binds again while the motion is smooth), so that it prunes from the first node.
+/// Every gap is taken less `margin`, so the step keeps the pieces that far apart.
 #[expect(
     clippy::too_many_arguments,
-    reason = "both trees with their poses and motions, the cap and the margin"
+    reason = "both trees with their poses and motions, the cap, the margin, the slack and the seed"
 )]
 fn pairwise_safe_step(
     a: &Bvh,
@@ -448,75 +555,82 @@ fn pairwise_safe_step(
     k2: &Kinematics,
     cap: f64,
     margin: f64,
-) -> f64 {
+    slack: f64,
+    speed: f64,
+    reaches: (&[f64], &[f64]),
+    seed: Option<TrianglePairSeed>,
+) -> PairStep {
+    let shrink = 1.0 / (1.0 + slack.max(0.0));
     let rel = pa.inverse().then_after(pb);
     let rt = rel.rotation.transpose();
     let abs_r = rel.rotation.abs();
-    let identity = crate::math::DMat3::IDENTITY;
-    let bound = |x: &Aabb, y: &Aabb| {
-        box_pair_safe_time(
-            x.center(),
-            (x.max - x.min) * 0.5,
-            rel.apply(y.center()),
-            (y.max - y.min) * 0.5,
-            &rt,
-            &abs_r,
-            k1,
-            k2,
-            margin,
-        )
+    // The walk's limit, mirrored for the bound: a pair whose plain gap over the
+    // global speed bound already reaches it needs no finer bound (that one is at
+    // least as long), and most pairs the walk prunes end there.
+    let current = std::cell::Cell::new(cap);
+    let bound = |x: &Aabb, y: &Aabb, [i, j]: [u32; 2]| {
+        let (cb, hb) = (rel.apply(y.center()), (y.max - y.min) * 0.5);
+        let (ca, ha) = (x.center(), (x.max - x.min) * 0.5);
+        let gap = ((cb - ca).abs() - ha - abs_r * hb).max(DVec3::ZERO).length();
+        let plain = (gap - margin) / speed;
+        if plain >= current.get() {
+            return plain;
+        }
+        let radii = (reaches.0[i as usize], reaches.1[j as usize]);
+        box_pair_safe_time(ca, ha, cb, hb, &rt, &abs_r, k1, k2, radii, margin, current.get())
     };
-    let walk = a.visit_pairs(b, cap, bound, |ss, ts, mut step| {
+    // The least safe time found, and the least of the triangle pairs whose boxes
+    // already gave one not worth the exact test: with the walk's floor they cover
+    // every pair.
+    let (mut best, mut skipped, mut closest) = (cap, f64::INFINITY, f64::INFINITY);
+    let mut binding = None;
+    if let Some((s, t)) = seed {
+        let (time, distance) = triangle_pair_safe_time(&s, &t.map(|p| rel.apply(p)), k1, k2, margin);
+        closest = distance;
+        if time < best {
+            best = time;
+            binding = Some((s, t));
+        }
+    }
+    current.set(best * shrink);
+    let walk = a.visit_pairs(b, best * shrink, &bound, |ss, ts, mut limit| {
         for chunk in ts.chunks(LEAF_CHUNK) {
             let (moved, boxes) = map_leaf(chunk, &rel);
             for s in ss {
                 let (lo, hi) = triangle_box(s);
                 for (k, moved) in moved.iter().enumerate().take(chunk.len()) {
-                    // The triangles' boxes first: far cheaper than the exact distance.
+                    // The plain gap of the triangles' boxes first, then the finer
+                    // bound on them: both far cheaper than the exact distance.
                     let (lo2, hi2) = boxes[k];
-                    let boxed = box_pair_safe_time(
-                        (lo + hi) * 0.5,
-                        (hi - lo) * 0.5,
-                        (lo2 + hi2) * 0.5,
-                        (hi2 - lo2) * 0.5,
-                        &identity,
-                        &identity,
-                        k1,
-                        k2,
-                        margin,
-                    );
-                    if boxed >= step {
+                    let gap = (lo - hi2).max(lo2 - hi).max(DVec3::ZERO).length();
+                    let plain = (gap - margin) / speed;
+                    if plain >= limit {
+                        skipped = skipped.min(plain);
                         continue;
                     }
-                    let pair = triangle_distance(*s, *moved);
-                    let leaf = match (pair.on_second - pair.on_first).try_normalize() {
-                        Some(n) if pair.distance > 0.0 => {
-                            let fast1 = s.iter().map(|x| k1.along(n, *x)).fold(f64::MIN, f64::max);
-                            let slow2 = moved
-                                .iter()
-                                .map(|y| k2.along(n, *y))
-                                .fold(f64::MAX, f64::min);
-                            let r1 = s.iter().map(|x| x.distance(k1.pivot)).fold(0.0, f64::max);
-                            let r2 = moved
-                                .iter()
-                                .map(|y| y.distance(k2.pivot))
-                                .fold(0.0, f64::max);
-                            safe_time(
-                                pair.distance - margin,
-                                fast1 - slow2,
-                                k1.accel * r1 + k2.accel * r2,
-                            )
-                        }
-                        _ => 0.0,
-                    };
-                    // Both bounds hold for this pair: keep the larger.
-                    step = step.min(leaf.max(boxed));
+                    let boxed = aabb_pair_safe_time((lo, hi), (lo2, hi2), k1, k2, margin, limit);
+                    if boxed >= limit {
+                        skipped = skipped.min(boxed);
+                        continue;
+                    }
+                    let (time, distance) = triangle_pair_safe_time(s, moved, k1, k2, margin);
+                    closest = closest.min(distance);
+                    if time < best {
+                        best = time;
+                        binding = Some((*s, chunk[k]));
+                        limit = limit.min(best * shrink);
+                        current.set(limit);
+                    }
                 }
             }
         }
-        step
+        limit
     });
-    walk.limit
+    PairStep {
+        step: best.min(walk.floor).min(skipped),
+        closest,
+        binding,
+    }
 }
 
 /// A collision query between body 1 (through a proxy) and body 2.
@@ -531,6 +645,15 @@ pub struct Query<'a> {
     signer2: Signer<'a>,
     /// The closest triangle pair of the last tree query: the next one starts from it.
     seed: std::cell::Cell<Option<TrianglePairSeed>>,
+    /// The binding triangle pair of the last per-pair walk: the next one starts from
+    /// it.
+    binding: std::cell::Cell<Option<TrianglePairSeed>>,
+    /// The largest reach ([`BodyMotion::reach`]) over each node box of the proxy's
+    /// tree (when it moves rigidly with body 1) and of body 2's: fixed in the body
+    /// frames, so the per-pair walk reads them rather than working them out per pair.
+    ///
+    /// [`BodyMotion::reach`]: super::BodyMotion::reach
+    reaches: [Vec<f64>; 2],
     /// Asked once per iteration: true stops the search (a GUI's Cancel).
     stop: Option<&'a dyn Fn() -> bool>,
 }
@@ -555,13 +678,29 @@ impl<'a> Query<'a> {
                 why: why.clone(),
             });
         }
+        let proxy = Proxy::new(proxy, body1)?;
+        let reaches = |tree: Option<&Bvh>, body: &Body| {
+            tree.map_or_else(Vec::new, |tree| {
+                tree.node_boxes()
+                    .map(|b| body.motion.reach(b.center()) + (b.max - b.min).length() * 0.5)
+                    .collect()
+            })
+        };
+        let tree1 = match &proxy {
+            Proxy::Obb { bvh, .. } => Some(&**bvh),
+            Proxy::Mesh => Some(&body1.bvh),
+            Proxy::Sphere { .. } | Proxy::Aabb => None,
+        };
+        let reaches = [reaches(tree1, body1), reaches(tree1.map(|_| &body2.bvh), body2)];
         Ok(Self {
             body1,
             body2,
-            proxy: Proxy::new(proxy, body1)?,
+            proxy,
+            reaches,
             signer1: body1.signer(),
             signer2: body2.signer(),
             seed: std::cell::Cell::new(None),
+            binding: std::cell::Cell::new(None),
             stop: None,
         })
     }
@@ -634,14 +773,12 @@ impl<'a> Query<'a> {
     }
 
     /// The per-pair safe step from `t` ([`pairwise_safe_step`], at most `cap`, keeping
-    /// every pair `margin` apart) for a proxy that moves rigidly with body 1 (the box
-    /// and the mesh); None for the others.
-    fn pairwise_step(&self, t: f64, cap: f64, margin: f64) -> Option<f64> {
-        let tree = match &self.proxy {
-            Proxy::Obb { bvh, .. } => bvh,
-            Proxy::Mesh => &self.body1.bvh,
-            Proxy::Sphere { .. } | Proxy::Aabb => return None,
-        };
+    /// every pair `margin` apart, within a factor `1 + slack` of the walk's best) for a
+    /// proxy that moves rigidly with body 1 (the box and the mesh); None for the
+    /// others.
+    fn pairwise_step(&self, t: f64, cap: f64, margin: f64, slack: f64) -> Option<PairStep> {
+        let tree = self.rigid_tree()?;
+        let seed = self.binding.get();
         let (p1, p2) = (self.body1.pose(t), self.body2.pose(t));
         let to_1 = p1.inverse();
         let k1 = Kinematics::of(self.body1, t, &p1, &to_1);
@@ -655,7 +792,31 @@ impl<'a> Query<'a> {
             &k2,
             cap,
             margin,
+            slack,
+            self.proxy.approach_speed_bound(self.body1, self.body2),
+            (&self.reaches[0], &self.reaches[1]),
+            seed,
         ))
+        .inspect(|walk| self.binding.set(walk.binding.or(seed)))
+    }
+
+    /// The distance at `t` of the last per-pair walk's binding pair (infinite before
+    /// the first walk).
+    fn binding_distance(&self, t: f64) -> f64 {
+        let Some((s, u)) = self.binding.get() else {
+            return f64::INFINITY;
+        };
+        let rel = self.body1.pose(t).inverse().then_after(&self.body2.pose(t));
+        triangle_distance(s, u.map(|p| rel.apply(p))).distance
+    }
+
+    /// The proxy's tree when the proxy moves rigidly with body 1 (the box, the mesh).
+    fn rigid_tree(&self) -> Option<&Bvh> {
+        match &self.proxy {
+            Proxy::Obb { bvh, .. } => Some(bvh),
+            Proxy::Mesh => Some(&self.body1.bvh),
+            Proxy::Sphere { .. } | Proxy::Aabb => None,
+        }
     }
 
     /// A tree query of `a` (body 1's or its box's) against body 2, warm-started from
@@ -694,13 +855,12 @@ impl<'a> Query<'a> {
         best
     }
 
-    /// The gap between the bounding spheres of the proxy's body and body 2 at `t`
-    /// (about the pivots): a lower bound of their distance.
+    /// The gap between the bounding spheres of the proxy and body 2 at `t` (about
+    /// the pivots): a lower bound of their distance.
     fn sphere_gap(&self, t: f64) -> f64 {
         let c1 = self.body1.pose(t).apply(self.body1.motion.pivot());
         let c2 = self.body2.pose(t).apply(self.body2.motion.pivot());
-        let r1 = self.body1.radius_about_pivot * 3.0_f64.sqrt();
-        c1.distance(c2) - r1 - self.body2.radius_about_pivot
+        c1.distance(c2) - self.proxy.radius_about_pivot(self.body1) - self.body2.radius_about_pivot
     }
 
     /// Runs `settings.method` from t = 0.
@@ -752,29 +912,20 @@ impl<'a> Query<'a> {
             impact.distance_at_toi = Some(0.0);
             return Ok(());
         }
+        if self.rigid_tree().is_some() {
+            return self.pairwise_advancement(settings, mu, impact);
+        }
         let mut t = 0.0;
-        let mut skip_pairwise = 0_u32;
         for _ in 0..settings.max_iterations {
             self.check_stop()?;
             // Far away a distance within a factor 1 + ε is enough (its lower bound
             // gives a safe step); near the tolerance the search is exact.
             let mut sep = self.separation_within(t, CA_RELATIVE_ERROR)?;
-            if sep.distance < settings.tolerance * (1.0 + CA_RELATIVE_ERROR) * 4.0 {
+            if sep.distance < settings.tolerance * NEAR_TOLERANCES {
                 sep = self.separation(t)?;
             }
             if sep.distance < settings.tolerance {
-                impact.trace.push(TraceRow {
-                    t,
-                    distance: sep.distance,
-                    step: 0.0,
-                });
-                impact.toi = Some(t);
-                impact.contact_point = Some((sep.on_1 + sep.on_2) * 0.5);
-                impact.contact_normal = sep.normal().or_else(|| {
-                    // Touching: the lab's vertex normal at the contact.
-                    Some(self.least_vertex_sdf(t).2)
-                });
-                impact.distance_at_toi = Some(sep.distance);
+                self.record_contact(impact, t, &sep);
                 return Ok(());
             }
             if mu <= 0.0 || !sep.distance.is_finite() {
@@ -785,38 +936,103 @@ impl<'a> Query<'a> {
                 });
                 return Ok(());
             }
-            // The global bound's step, from the query's lower bound of the distance.
-            // Near contact, a proxy that moves rigidly with body 1 also gets the
-            // per-pair step (far longer when the fast points move across the gap
-            // rather than into it); both are safe, so the longer is taken.
-            // Both keep half the tolerance in hand, so that a motion the bound
-            // describes exactly (a pure translation) stops just before the contact,
-            // not on it, where rounding could put it past. (A lower bound under the
-            // margin would give no step: half of it is taken then. It does not happen
-            // here, as the search goes on only while the distance is over the
-            // tolerance, and a query to a relative error only far above it.)
-            let margin = 0.5 * settings.tolerance;
-            let global = (sep.lower - margin).max(0.5 * sep.lower) / mu;
-            // It costs a walk of its own, so after one that gained little (under
-            // PAIRWISE_WORTH times the global step) the next few go without.
-            let near = sep.distance < PAIRWISE_BELOW * self.body1.radius_about_pivot;
-            let step = if near && skip_pairwise == 0 {
-                let pairwise = self
-                    .pairwise_step(t, global * PAIRWISE_CAP, margin)
-                    .unwrap_or(0.0);
-                if pairwise < PAIRWISE_WORTH * global {
-                    skip_pairwise = PAIRWISE_REST;
-                }
-                global.max(pairwise)
-            } else {
-                skip_pairwise = skip_pairwise.saturating_sub(1);
-                global
-            };
+            let step = global_step(&sep, mu, settings.tolerance);
             impact.trace.push(TraceRow {
                 t,
                 distance: sep.distance,
                 step,
             });
+            t += step;
+            if t > settings.horizon {
+                return Ok(());
+            }
+        }
+        impact.gave_up = true;
+        Ok(())
+    }
+
+    /// Records the contact at `t`, where the exact separation `sep` is under the
+    /// tolerance: the midpoint of the closest pair, the normal along it.
+    fn record_contact(&self, impact: &mut Impact, t: f64, sep: &Separation) {
+        impact.trace.push(TraceRow {
+            t,
+            distance: sep.distance,
+            step: 0.0,
+        });
+        impact.toi = Some(t);
+        impact.contact_point = Some((sep.on_1 + sep.on_2) * 0.5);
+        impact.contact_normal = sep.normal().or_else(|| {
+            // Touching: the lab's vertex normal at the contact.
+            Some(self.least_vertex_sdf(t).2)
+        });
+        impact.distance_at_toi = Some(sep.distance);
+    }
+
+    /// Conservative advancement for a proxy that moves rigidly with body 1 (the box,
+    /// the mesh), stepped by the per-pair walk alone ([`pairwise_safe_step`]): far
+    /// longer steps than the global bound's, as most pairs' points move across the gap
+    /// rather than into it, or turn slower than the fastest; and no distance query
+    /// while the walk's closest measured pair is far above the tolerance (near it, the
+    /// exact query decides the contact, and its global step is taken when longer).
+    fn pairwise_advancement(
+        &self,
+        settings: &ToiSettings,
+        mu: f64,
+        impact: &mut Impact,
+    ) -> Result<(), ToiError> {
+        let margin = 0.5 * settings.tolerance;
+        let mut t = 0.0;
+        for _ in 0..settings.max_iterations {
+            self.check_stop()?;
+            let left = settings.horizon - t;
+            // Beyond the horizon nothing is asked: a step past it ends the search.
+            let cap = 2.0 * left + f64::MIN_POSITIVE;
+            // The last walk's binding pair first: near contact it is the one that
+            // closes, and one exact triangle test may already find the contact.
+            let walk = if self.binding_distance(t) < settings.tolerance {
+                None
+            } else {
+                Some(
+                    self.pairwise_step(t, cap, margin, PAIRWISE_SLACK)
+                        .unwrap_or(PairStep {
+                            step: 0.0,
+                            closest: f64::INFINITY,
+                            binding: None,
+                        }),
+                )
+            };
+            let Some(walk) = walk.filter(|w| w.closest >= settings.tolerance) else {
+                // A measured pair is within the tolerance: a contact. The exact query
+                // gives the closest pair for its point and normal; it starts from the
+                // binding pair, which is near it.
+                if let Some(pair) = self.binding.get() {
+                    self.seed.set(Some(pair));
+                }
+                let sep = self.separation(t)?;
+                self.record_contact(impact, t, &sep);
+                return Ok(());
+            };
+            let (distance, step) = if walk.closest.is_finite() {
+                (walk.closest, walk.step)
+            } else {
+                // The walk measured no pair (far from all, or a step capped by the
+                // horizon): the distance query, for the trace and the global step.
+                let mut sep = self.separation_within(t, CA_RELATIVE_ERROR)?;
+                if sep.distance < settings.tolerance * NEAR_TOLERANCES {
+                    sep = self.separation(t)?;
+                }
+                if sep.distance < settings.tolerance {
+                    self.record_contact(impact, t, &sep);
+                    return Ok(());
+                }
+                let global = if mu > 0.0 && sep.distance.is_finite() {
+                    global_step(&sep, mu, settings.tolerance)
+                } else {
+                    0.0
+                };
+                (sep.distance, walk.step.max(global))
+            };
+            impact.trace.push(TraceRow { t, distance, step });
             t += step;
             if t > settings.horizon {
                 return Ok(());
@@ -1066,8 +1282,9 @@ mod tests {
                         break;
                     }
                     let step = q
-                        .pairwise_step(t, f64::INFINITY, 0.0)
-                        .unwrap_or_else(|| panic!("no step"));
+                        .pairwise_step(t, f64::INFINITY, 0.0, PAIRWISE_SLACK)
+                        .unwrap_or_else(|| panic!("no step"))
+                        .step;
                     assert!(step >= 0.0);
                     for j in 1..32 {
                         let s = t + step.min(10.0) * j as f64 / 32.0;

@@ -322,10 +322,21 @@ pub struct PairWalk {
 }
 
 impl Bvh {
+    /// The boxes of the tree's nodes, in the order of the indices that
+    /// [`Bvh::visit_pairs`] hands its bound.
+    pub fn node_boxes(&self) -> impl ExactSizeIterator<Item = Aabb> + '_ {
+        self.nodes.iter().map(|n| Aabb {
+            min: n.min,
+            max: n.max,
+        })
+    }
+
     /// A walk over pairs of nodes of `self` and `other` (a simultaneous BVH–BVH walk),
     /// nearer pairs first: `bound(a, b)` gives a lower bound of what the caller
     /// measures between any triangle under box `a` (of `self`) and any under box `b`
-    /// (of `other`); a pair whose bound is not below the current limit is not opened.
+    /// (of `other`), called with the two nodes' indices (as in [`Bvh::node_boxes`], for
+    /// a caller that keeps data per node); a pair whose bound is not below the current
+    /// limit is not opened.
     /// `leaves(s, t, limit)` receives the triangles of each pair of leaves reached
     /// (at most a leaf's few each, so a caller maps `t` into its frame once per leaf
     /// pair rather than once per triangle pair) and returns the new limit (the least
@@ -336,7 +347,7 @@ impl Bvh {
         &self,
         other: &Bvh,
         mut limit: f64,
-        mut bound: impl FnMut(&Aabb, &Aabb) -> f64,
+        mut bound: impl FnMut(&Aabb, &Aabb, [u32; 2]) -> f64,
         mut leaves: impl FnMut(&[[DVec3; 3]], &[[DVec3; 3]], f64) -> f64,
     ) -> PairWalk {
         let mut floor = f64::INFINITY;
@@ -348,7 +359,7 @@ impl Bvh {
             max: n.max,
         };
         let mut stack: Vec<(u32, u32, f64)> = Vec::with_capacity(64);
-        let root = bound(&node_box(&self.nodes[0]), &node_box(&other.nodes[0]));
+        let root = bound(&node_box(&self.nodes[0]), &node_box(&other.nodes[0]), [0, 0]);
         stack.push((0, 0, root));
         while let Some((i, j, b)) = stack.pop() {
             if b >= limit {
@@ -379,6 +390,7 @@ impl Bvh {
                 let bb = bound(
                     &node_box(&self.nodes[ci as usize]),
                     &node_box(&other.nodes[cj as usize]),
+                    [ci, cj],
                 );
                 (ci, cj, bb)
             });
@@ -420,7 +432,7 @@ mod pair_tests {
                 )
                 .unwrap_or_else(|e| panic!("{e}"));
             let (ta, tb) = (Bvh::new(&a), Bvh::new(&b));
-            let gap = |x: &Aabb, y: &Aabb| {
+            let gap = |x: &Aabb, y: &Aabb, _: [u32; 2]| {
                 let d = (x.min - y.max).max(y.min - x.max).max(DVec3::ZERO);
                 d.length()
             };
