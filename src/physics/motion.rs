@@ -217,7 +217,11 @@ impl BodyMotion {
             MotionModel::Rigid => (self.orientation.transpose() * w).try_normalize(),
             MotionModel::LabEuler => {
                 let turning = [w.x, w.y, w.z].iter().filter(|c| **c != 0.0).count();
-                if turning == 1 { w.try_normalize() } else { None }
+                if turning == 1 {
+                    w.try_normalize()
+                } else {
+                    None
+                }
             }
         }
     }
@@ -421,7 +425,9 @@ mod tests {
                 let axis_at_0 = m.world_from_body(0.0).rotation * axis;
                 assert!(world_axis.cross(axis_at_0).length() < 1e-12);
                 let v = m.point_velocity(pose.apply(p), t);
-                assert!(v.length() <= m.velocity.length() + m.angular_speed_bound() * reach + 1e-12);
+                assert!(
+                    v.length() <= m.velocity.length() + m.angular_speed_bound() * reach + 1e-12
+                );
             }
         }
     }

@@ -204,7 +204,11 @@ impl Proxy {
             Self::Obb { shape, .. } => {
                 // The box is convex and the reach a convex function: its largest
                 // value is at a corner.
-                let r1 = shape.corners().iter().map(|c| reach(*c)).fold(0.0, f64::max);
+                let r1 = shape
+                    .corners()
+                    .iter()
+                    .map(|c| reach(*c))
+                    .fold(0.0, f64::max);
                 du + w1 * r1 + w2 * r2
             }
             Self::Mesh => du + w1 * body1.radius_of_turn + w2 * r2,

@@ -506,7 +506,11 @@ fn triangle_pair_safe_time(
             // The reach is convex: a triangle's largest is at a corner.
             let r1 = s.iter().map(|x| k1.reach(*x)).fold(0.0, f64::max);
             let r2 = t.iter().map(|y| k2.reach(*y)).fold(0.0, f64::max);
-            safe_time(pair.distance - margin, fast1 - slow2, k1.accel * r1 + k2.accel * r2)
+            safe_time(
+                pair.distance - margin,
+                fast1 - slow2,
+                k1.accel * r1 + k2.accel * r2,
+            )
         }
         _ => 0.0,
     };
@@ -525,9 +529,16 @@ fn aabb_pair_safe_time(
     limit: f64,
 ) -> f64 {
     let identity = crate::math::DMat3::IDENTITY;
-    let (ca, ha, cb, hb) = ((lo + hi) * 0.5, (hi - lo) * 0.5, (lo2 + hi2) * 0.5, (hi2 - lo2) * 0.5);
+    let (ca, ha, cb, hb) = (
+        (lo + hi) * 0.5,
+        (hi - lo) * 0.5,
+        (lo2 + hi2) * 0.5,
+        (hi2 - lo2) * 0.5,
+    );
     let radii = (k1.reach(ca) + ha.length(), k2.reach(cb) + hb.length());
-    box_pair_safe_time(ca, ha, cb, hb, &identity, &identity, k1, k2, radii, margin, limit)
+    box_pair_safe_time(
+        ca, ha, cb, hb, &identity, &identity, k1, k2, radii, margin, limit,
+    )
 }
 
 /// The motion step of conservative advancement, by per-pair bounds (the idea of
@@ -571,13 +582,27 @@ fn pairwise_safe_step(
     let bound = |x: &Aabb, y: &Aabb, [i, j]: [u32; 2]| {
         let (cb, hb) = (rel.apply(y.center()), (y.max - y.min) * 0.5);
         let (ca, ha) = (x.center(), (x.max - x.min) * 0.5);
-        let gap = ((cb - ca).abs() - ha - abs_r * hb).max(DVec3::ZERO).length();
+        let gap = ((cb - ca).abs() - ha - abs_r * hb)
+            .max(DVec3::ZERO)
+            .length();
         let plain = (gap - margin) / speed;
         if plain >= current.get() {
             return plain;
         }
         let radii = (reaches.0[i as usize], reaches.1[j as usize]);
-        box_pair_safe_time(ca, ha, cb, hb, &rt, &abs_r, k1, k2, radii, margin, current.get())
+        box_pair_safe_time(
+            ca,
+            ha,
+            cb,
+            hb,
+            &rt,
+            &abs_r,
+            k1,
+            k2,
+            radii,
+            margin,
+            current.get(),
+        )
     };
     // The least safe time found, and the least of the triangle pairs whose boxes
     // already gave one not worth the exact test: with the walk's floor they cover
@@ -585,7 +610,8 @@ fn pairwise_safe_step(
     let (mut best, mut skipped, mut closest) = (cap, f64::INFINITY, f64::INFINITY);
     let mut binding = None;
     if let Some((s, t)) = seed {
-        let (time, distance) = triangle_pair_safe_time(&s, &t.map(|p| rel.apply(p)), k1, k2, margin);
+        let (time, distance) =
+            triangle_pair_safe_time(&s, &t.map(|p| rel.apply(p)), k1, k2, margin);
         closest = distance;
         if time < best {
             best = time;
@@ -691,7 +717,10 @@ impl<'a> Query<'a> {
             Proxy::Mesh => Some(&body1.bvh),
             Proxy::Sphere { .. } | Proxy::Aabb => None,
         };
-        let reaches = [reaches(tree1, body1), reaches(tree1.map(|_| &body2.bvh), body2)];
+        let reaches = [
+            reaches(tree1, body1),
+            reaches(tree1.map(|_| &body2.bvh), body2),
+        ];
         Ok(Self {
             body1,
             body2,

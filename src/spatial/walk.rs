@@ -359,7 +359,11 @@ impl Bvh {
             max: n.max,
         };
         let mut stack: Vec<(u32, u32, f64)> = Vec::with_capacity(64);
-        let root = bound(&node_box(&self.nodes[0]), &node_box(&other.nodes[0]), [0, 0]);
+        let root = bound(
+            &node_box(&self.nodes[0]),
+            &node_box(&other.nodes[0]),
+            [0, 0],
+        );
         stack.push((0, 0, root));
         while let Some((i, j, b)) = stack.pop() {
             if b >= limit {
