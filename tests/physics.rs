@@ -153,10 +153,14 @@ fn the_edge_edge_contact_that_no_vertex_test_sees() {
     let mut s = default_settings(&scenario, &bodies, ToiMethod::Ca);
     let ca = q.time_of_impact(&s).unwrap();
     let toi = ca.toi.unwrap();
+    // Never after; and within the tolerance of the contact, which the two cubes
+    // close along the normal at their relative speed.
+    let closing = (bodies[0].motion.velocity - bodies[1].motion.velocity).length();
     assert!(
-        toi <= exact && exact - toi < 1e-3,
+        toi <= exact && exact - toi < s.tolerance / closing,
         "ca {toi} against {exact}"
     );
+    assert!(ca.distance_at_toi.unwrap() < s.tolerance);
     // The contact is the crossing of the two edges, inside both (between vertices).
     let p = ca.contact_point.unwrap();
     assert!(p.distance(DVec3::new(0.0, 0.0, 0.5)) < 1e-2, "{p}");

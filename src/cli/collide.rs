@@ -432,6 +432,16 @@ pub(crate) fn bench_collide(
     rows.push(BenchRow::from_samples("mass_properties_2", vertices, mass));
     let query = Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh)
         .map_err(|e| Failure::Input(e.into()))?;
+    // What a query keeps per tree node (reaches, slabs) is built once per pair of
+    // bodies, like the trees: timed apart from the searches.
+    let prepare = (0..repeats.min(5))
+        .map(|_| {
+            time(|| {
+                std::hint::black_box(Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh).ok());
+            })
+        })
+        .collect();
+    rows.push(BenchRow::from_samples("prepare_query", vertices, prepare));
     for (name, method) in [("toi_ca", ToiMethod::Ca), ("toi_sdf", ToiMethod::Sdf)] {
         let settings = default_settings(&scenario, &bodies, method);
         let mut samples = Vec::new();

@@ -405,6 +405,66 @@ fn safe_time(gap: f64, approach: f64, accel: f64) -> f64 {
     }
 }
 
+/// A slab that holds a node's triangles, in its body's frame: `lo ≤ normal·x ≤ hi`
+/// for every point x of them, the normal their area-weighted mean. For a nearly flat
+/// patch it is thin, and a far better separating direction than the node's box: a
+/// surface seen at a slant fills its box with empty space.
+#[derive(Debug, Clone, Copy)]
+struct Slab {
+    normal: DVec3,
+    lo: f64,
+    hi: f64,
+}
+
+/// Nodes with more triangles than this get no slab (a large patch is curved, its
+/// slab thick, and the box does as well).
+const SLAB_TRIANGLES: usize = 64;
+
+/// The slab of each node of `tree` (None for large or degenerate ones).
+fn node_slabs(tree: &Bvh) -> Vec<Option<Slab>> {
+    tree.node_triangles()
+        .into_iter()
+        .map(|ts| {
+            if ts.len() > SLAB_TRIANGLES {
+                return None;
+            }
+            let normal = ts
+                .iter()
+                .map(|t| (t[1] - t[0]).cross(t[2] - t[0]))
+                .sum::<DVec3>()
+                .try_normalize()?;
+            let (lo, hi) = ts.iter().flatten().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+                let d = normal.dot(*p);
+                (lo.min(d), hi.max(d))
+            });
+            Some(Slab { normal, lo, hi })
+        })
+        .collect()
+}
+
+/// What the per-pair walk keeps per node of a tree, all fixed in its body's frame:
+/// the largest reach ([`BodyMotion::reach`]) over the node's box, so that the walk
+/// reads it rather than working it out per pair, and the node's slab.
+///
+/// [`BodyMotion::reach`]: super::BodyMotion::reach
+#[derive(Debug, Default)]
+struct NodeData {
+    reach: Vec<f64>,
+    slab: Vec<Option<Slab>>,
+}
+
+impl NodeData {
+    fn new(tree: &Bvh, body: &Body) -> Self {
+        Self {
+            reach: tree
+                .node_boxes()
+                .map(|b| body.motion.reach(b.center()) + (b.max - b.min).length() * 0.5)
+                .collect(),
+            slab: node_slabs(tree),
+        }
+    }
+}
+
 /// The safe time of a pair of boxes, both given in body 1's frame: `a` axis-aligned
 /// (centre `ca`, half extents `ha`), `b` with centre `cb`, its own half extents `hb`
 /// along the rows of `rt` (b's axes in a's frame, transposed once per walk; `abs_r`
@@ -428,6 +488,7 @@ fn box_pair_safe_time(
     k1: &Kinematics,
     k2: &Kinematics,
     (r1, r2): (f64, f64),
+    (slab_a, slab_b): (Option<&Slab>, Option<Slab>),
     margin: f64,
     limit: f64,
 ) -> f64 {
@@ -443,8 +504,26 @@ fn box_pair_safe_time(
     else {
         return 0.0;
     };
-    let rt_n = *rt * n;
-    let gap = n.dot(dc) - n.abs().dot(ha) - rt_n.abs().dot(hb) - margin;
+    let mut best = (n, n.dot(dc) - n.abs().dot(ha) - (*rt * n).abs().dot(hb));
+    // Either node's slab normal, when its gap is larger: b's box against a's slab,
+    // a's box against b's slab (both in a's frame), on whichever side they lie.
+    if let Some(s) = slab_a {
+        let (c, w) = (s.normal.dot(cb), (*rt * s.normal).abs().dot(hb));
+        for (dir, gap) in [(s.normal, c - w - s.hi), (-s.normal, s.lo - c - w)] {
+            if gap > best.1 {
+                best = (dir, gap);
+            }
+        }
+    }
+    if let Some(s) = slab_b {
+        let (c, w) = (s.normal.dot(ca), s.normal.abs().dot(ha));
+        for (dir, gap) in [(s.normal, s.lo - c - w), (-s.normal, c - w - s.hi)] {
+            if gap > best.1 {
+                best = (dir, gap);
+            }
+        }
+    }
+    let (n, gap) = (best.0, best.1 - margin);
     if gap <= 0.0 {
         return 0.0;
     }
@@ -537,7 +616,18 @@ fn aabb_pair_safe_time(
     );
     let radii = (k1.reach(ca) + ha.length(), k2.reach(cb) + hb.length());
     box_pair_safe_time(
-        ca, ha, cb, hb, &identity, &identity, k1, k2, radii, margin, limit,
+        ca,
+        ha,
+        cb,
+        hb,
+        &identity,
+        &identity,
+        k1,
+        k2,
+        radii,
+        (None, None),
+        margin,
+        limit,
     )
 }
 
@@ -568,7 +658,7 @@ fn pairwise_safe_step(
     margin: f64,
     slack: f64,
     speed: f64,
-    reaches: (&[f64], &[f64]),
+    nodes: (&NodeData, &NodeData),
     seed: Option<TrianglePairSeed>,
 ) -> PairStep {
     let shrink = 1.0 / (1.0 + slack.max(0.0));
@@ -589,7 +679,17 @@ fn pairwise_safe_step(
         if plain >= current.get() {
             return plain;
         }
-        let radii = (reaches.0[i as usize], reaches.1[j as usize]);
+        let (i, j) = (i as usize, j as usize);
+        let radii = (nodes.0.reach[i], nodes.1.reach[j]);
+        let slab_b = nodes.1.slab[j].map(|s| {
+            let normal = rel.rotation * s.normal;
+            let offset = normal.dot(rel.translation);
+            Slab {
+                normal,
+                lo: s.lo + offset,
+                hi: s.hi + offset,
+            }
+        });
         box_pair_safe_time(
             ca,
             ha,
@@ -600,6 +700,7 @@ fn pairwise_safe_step(
             k1,
             k2,
             radii,
+            (nodes.0.slab[i].as_ref(), slab_b),
             margin,
             current.get(),
         )
@@ -674,12 +775,9 @@ pub struct Query<'a> {
     /// The binding triangle pair of the last per-pair walk: the next one starts from
     /// it.
     binding: std::cell::Cell<Option<TrianglePairSeed>>,
-    /// The largest reach ([`BodyMotion::reach`]) over each node box of the proxy's
-    /// tree (when it moves rigidly with body 1) and of body 2's: fixed in the body
-    /// frames, so the per-pair walk reads them rather than working them out per pair.
-    ///
-    /// [`BodyMotion::reach`]: super::BodyMotion::reach
-    reaches: [Vec<f64>; 2],
+    /// What the per-pair walk keeps per node of the proxy's tree (when it moves
+    /// rigidly with body 1) and of body 2's.
+    nodes: [NodeData; 2],
     /// Asked once per iteration: true stops the search (a GUI's Cancel).
     stop: Option<&'a dyn Fn() -> bool>,
 }
@@ -705,27 +803,20 @@ impl<'a> Query<'a> {
             });
         }
         let proxy = Proxy::new(proxy, body1)?;
-        let reaches = |tree: Option<&Bvh>, body: &Body| {
-            tree.map_or_else(Vec::new, |tree| {
-                tree.node_boxes()
-                    .map(|b| body.motion.reach(b.center()) + (b.max - b.min).length() * 0.5)
-                    .collect()
-            })
-        };
         let tree1 = match &proxy {
             Proxy::Obb { bvh, .. } => Some(&**bvh),
             Proxy::Mesh => Some(&body1.bvh),
             Proxy::Sphere { .. } | Proxy::Aabb => None,
         };
-        let reaches = [
-            reaches(tree1, body1),
-            reaches(tree1.map(|_| &body2.bvh), body2),
-        ];
+        let nodes = match tree1 {
+            Some(tree) => [NodeData::new(tree, body1), NodeData::new(&body2.bvh, body2)],
+            None => [NodeData::default(), NodeData::default()],
+        };
         Ok(Self {
             body1,
             body2,
             proxy,
-            reaches,
+            nodes,
             signer1: body1.signer(),
             signer2: body2.signer(),
             seed: std::cell::Cell::new(None),
@@ -823,7 +914,7 @@ impl<'a> Query<'a> {
             margin,
             slack,
             self.proxy.approach_speed_bound(self.body1, self.body2),
-            (&self.reaches[0], &self.reaches[1]),
+            (&self.nodes[0], &self.nodes[1]),
             seed,
         ))
         .inspect(|walk| self.binding.set(walk.binding.or(seed)))
@@ -1292,13 +1383,19 @@ mod tests {
 
     /// The per-pair step is safe: from many start times, the exact distance stays
     /// above zero at dense samples across the step, for two fast-turning bodies in
-    /// both motion models (a sign slip in the approach speed, or an acceleration bound
-    /// too small, lets the bodies touch inside a step). And it is useful: on average it
-    /// is longer than the global bound's step `d / μ`.
+    /// both motion models (a sign slip in the approach speed, a wrong slab side, or an
+    /// acceleration bound too small lets the bodies touch inside a step), with and
+    /// without the walk's slack. And it is useful: on average the exact walk's step is
+    /// longer than the global bound's step `d / μ`, and the slack loses at most its
+    /// factor of that.
     #[test]
     fn the_pairwise_step_is_safe_and_longer_than_the_global_one() {
-        for model in [MotionModel::Rigid, MotionModel::LabEuler] {
-            for proxy in [ProxyKind::Mesh, ProxyKind::Obb] {
+        for (model, proxy, slack) in [MotionModel::Rigid, MotionModel::LabEuler]
+            .into_iter()
+            .flat_map(|m| [ProxyKind::Mesh, ProxyKind::Obb].map(|p| (m, p)))
+            .flat_map(|(m, p)| [0.0, PAIRWISE_SLACK].map(|s| (m, p, s)))
+        {
+            {
                 let a = body("cube", 0.7, model, -3.0, 1.2, DVec3::new(1.5, -2.0, 0.7));
                 let b = body("torus", 1.4, model, 1.5, -0.3, DVec3::new(0.0, 1.1, -0.4));
                 let q = Query::new(&a, &b, proxy).unwrap_or_else(|e| panic!("{e}"));
@@ -1311,7 +1408,7 @@ mod tests {
                         break;
                     }
                     let step = q
-                        .pairwise_step(t, f64::INFINITY, 0.0, PAIRWISE_SLACK)
+                        .pairwise_step(t, f64::INFINITY, 0.0, slack)
                         .unwrap_or_else(|| panic!("no step"))
                         .step;
                     assert!(step >= 0.0);
@@ -1331,8 +1428,8 @@ mod tests {
                 }
                 assert!(samples >= 400, "{model:?} {proxy:?}: {samples} samples");
                 assert!(
-                    pairwise > 1.2 * global,
-                    "{model:?} {proxy:?}: pairwise {pairwise} against global {global}"
+                    pairwise > 1.2 / (1.0 + slack) * global,
+                    "{model:?} {proxy:?} slack {slack}: pairwise {pairwise} against global {global}"
                 );
             }
         }

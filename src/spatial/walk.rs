@@ -331,6 +331,24 @@ impl Bvh {
         })
     }
 
+    /// The triangles under each node, in the order of [`Bvh::node_boxes`] (each
+    /// subtree holds a contiguous run of the leaf-ordered triangles).
+    pub fn node_triangles(&self) -> Vec<&[[DVec3; 3]]> {
+        let mut ranges = vec![0..0; self.nodes.len()];
+        for i in (0..self.nodes.len()).rev() {
+            let n = &self.nodes[i];
+            ranges[i] = if n.is_leaf() {
+                let start = n.start_or_right as usize;
+                start..start + n.count as usize
+            } else {
+                let (left, right) = (&ranges[i + 1], &ranges[n.start_or_right as usize]);
+                debug_assert_eq!(left.end, right.start, "a subtree's triangles are one run");
+                left.start..right.end
+            };
+        }
+        ranges.into_iter().map(|r| &self.triangles[r]).collect()
+    }
+
     /// A walk over pairs of nodes of `self` and `other` (a simultaneous BVH–BVH walk),
     /// nearer pairs first: `bound(a, b)` gives a lower bound of what the caller
     /// measures between any triangle under box `a` (of `self`) and any under box `b`
@@ -419,6 +437,30 @@ mod pair_tests {
     use super::*;
     use crate::mesh::procedural;
     use crate::primitives::triangle_distance;
+
+    /// Each node's triangles lie in its box, a parent's are its children's, and the
+    /// root's are all of them.
+    #[test]
+    fn node_triangles_are_each_subtrees_run() {
+        let mesh = procedural::builtin("torus").unwrap_or_else(|e| panic!("{e}"));
+        let tree = Bvh::new(&mesh);
+        let runs = tree.node_triangles();
+        let boxes: Vec<Aabb> = tree.node_boxes().collect();
+        assert_eq!(runs.len(), boxes.len());
+        assert_eq!(runs[0].len(), mesh.face_count());
+        for (run, b) in runs.iter().zip(&boxes) {
+            assert!(!run.is_empty());
+            for p in run.iter().flatten() {
+                assert!((b.min - *p).max_element() <= 0.0 && (*p - b.max).max_element() <= 0.0);
+            }
+        }
+        for (i, n) in tree.nodes.iter().enumerate() {
+            if !n.is_leaf() {
+                let (l, r) = (runs[i + 1].len(), runs[n.start_or_right as usize].len());
+                assert_eq!(runs[i].len(), l + r);
+            }
+        }
+    }
 
     /// The pair walk with a box-gap bound finds the same least triangle–triangle
     /// distance as all pairs.
