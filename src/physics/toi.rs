@@ -433,10 +433,13 @@ fn node_slabs(tree: &Bvh) -> Vec<Option<Slab>> {
                 .map(|t| (t[1] - t[0]).cross(t[2] - t[0]))
                 .sum::<DVec3>()
                 .try_normalize()?;
-            let (lo, hi) = ts.iter().flatten().fold((f64::MAX, f64::MIN), |(lo, hi), p| {
-                let d = normal.dot(*p);
-                (lo.min(d), hi.max(d))
-            });
+            let (lo, hi) = ts
+                .iter()
+                .flatten()
+                .fold((f64::MAX, f64::MIN), |(lo, hi), p| {
+                    let d = normal.dot(*p);
+                    (lo.min(d), hi.max(d))
+                });
             Some(Slab { normal, lo, hi })
         })
         .collect()
