@@ -1059,7 +1059,7 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
     let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
     let o = run_step(&input, "b3", 1, &[]);
     assert_quoted(m(&o, "toi"), 5.104, 0.0005, "b3 1 toi");
-    assert_quoted(m(&o, "iterations"), 13.0, 0.0, "b3 1 iterations");
+    assert_quoted(m(&o, "iterations"), 12.0, 0.0, "b3 1 iterations");
     assert_quoted(m(&o, "tolerance"), 7.11e-4, 0.005e-4, "b3 tolerance");
     let o = run_step(&input, "b3", 2, &[]);
     assert_quoted(m(&o, "toi"), 5.106, 0.0005, "b3 2 toi");
@@ -1086,7 +1086,7 @@ fn b3_b4_text_figures_on_builtin_bumpy() {
     }
     let o = run_step(&input, "b3", 5, &[]);
     assert_quoted(m(&o, "toi"), 5.032, 0.0005, "b3 5 toi");
-    assert_quoted(m(&o, "iterations"), 12.0, 0.0, "b3 5 iterations");
+    assert_quoted(m(&o, "iterations"), 13.0, 0.0, "b3 5 iterations");
     let o = run_step(&input, "b3", 6, &[]);
     assert_eq!(m(&o, "toi"), None, "fixed-step tunnels");
     assert_quoted(m(&o, "iterations"), 11.0, 0.0, "b3 6 steps");
@@ -1164,20 +1164,20 @@ fn b3_b4_text_figures_on_the_armadillo() {
     let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
     let o = run_step(&input, "b3", 1, &[]);
     assert_quoted(m(&o, "toi"), 24.65, 0.005, "toi");
-    assert_quoted(m(&o, "iterations"), 47.0, 0.0, "iterations");
+    assert_quoted(m(&o, "iterations"), 48.0, 0.0, "iterations");
     assert_quoted(m(&o, "tolerance"), 0.0437, 0.00005, "tolerance");
     let o = run_step(&input, "b3", 3, &[]);
     assert_quoted(m(&o, "toi"), 24.65, 0.005, "sdf toi");
     assert_quoted(m(&o, "iterations"), 39.0, 0.0, "sdf iterations");
     let o = run_step(&input, "b3", 5, &[]);
     assert_quoted(m(&o, "toi"), 23.77, 0.005, "rigid toi");
-    assert_quoted(m(&o, "iterations"), 38.0, 0.0, "rigid iterations");
+    assert_quoted(m(&o, "iterations"), 36.0, 0.0, "rigid iterations");
     let o = run_step(&input, "b3", 1, &["proxy=sphere"]);
     assert_quoted(m(&o, "toi"), 22.98, 0.005, "sphere");
     let o = run_step(&input, "b4", 1, &[]);
     assert_quoted(m(&o, "mass_1"), 2435.0, 0.5, "mass 1");
     assert_quoted(m(&o, "mass_2"), 68203.0, 0.5, "mass 2");
-    assert_quoted(m(&o, "impulse"), 8030.0, 5.0, "impulse");
+    assert_quoted(m(&o, "impulse"), 8040.0, 5.0, "impulse");
     assert_quoted(m(&o, "normal_speed_before"), -9.83, 0.005, "v_n");
     assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
     let o = run_step(&input, "b4", 2, &[]);

@@ -31,7 +31,10 @@ pub struct Body {
     pub radius_about_pivot: f64,
     /// The largest [`BodyMotion::reach`] of a vertex: its distance from the fixed
     /// rotation axis when there is one, else `radius_about_pivot`. The body's points
-    /// move at most `|U| + angular_speed_bound() · radius_of_turn`.
+    /// move at most `|U| + angular_speed_bound() · radius_of_turn`. Worked out from
+    /// `motion` when the body is built (like `radius_about_pivot`): a query for
+    /// another motion needs a body built with it ([`Body::new`]), not `motion`
+    /// changed in place.
     pub radius_of_turn: f64,
 }
 

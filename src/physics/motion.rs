@@ -184,7 +184,7 @@ impl BodyMotion {
     /// the angular velocity is `ω = R0·(Ωx x̂ + Ωy Rx ŷ + Ωz Rx Ry ẑ)`: the first two
     /// terms are orthogonal, and so are the last two (`ŷ·Ry ẑ = 0`), while
     /// `x̂·Rx Ry ẑ = sin θy`; so `|ω|² = |Ω|² + 2 Ωx Ωz sin θy ≤ |Ω|² + 2|Ωx Ωz|`, which
-    /// is reached (and is at most the lab's `(|Ωx| + |Ωy| + |Ωz|)²`, far under it when
+    /// is reached when Ωy turns θy through ±90° (and is at most the lab's `(|Ωx| + |Ωy| + |Ωz|)²`, far under it when
     /// all three turn: 5 against 9 for Ω = (a, a, a)).
     pub fn angular_speed_bound(&self) -> f64 {
         let w = self.angular_velocity;
@@ -351,7 +351,7 @@ mod tests {
 
     /// The acceleration of body points, by second differences over many times and
     /// points, never exceeds `acceleration_bound() · |x − pivot|`, and reaches 60 % of it
-    /// somewhere for `rigid`, 30 % for `lab-euler` (so the bound is not vacuous).
+    /// somewhere for `rigid`, 50 % for `lab-euler` (so the bound is not vacuous).
     #[test]
     fn point_acceleration_stays_within_the_bound_in_both_models() {
         for model in [MotionModel::Rigid, MotionModel::LabEuler] {

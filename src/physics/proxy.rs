@@ -198,21 +198,28 @@ impl Proxy {
         let w1 = body1.motion.angular_speed_bound();
         let w2 = body2.motion.angular_speed_bound();
         let r2 = body2.radius_of_turn;
+        match self {
+            Self::Aabb => 3.0_f64.sqrt() * (du + w1 * body1.radius_of_turn) + w2 * r2,
+            _ => du + w1 * self.radius_of_turn(body1) + w2 * r2,
+        }
+    }
+
+    /// The largest reach ([`BodyMotion::reach`]) of a point of a proxy fixed to body
+    /// 1: the sphere's centre's plus its radius; the box's at a corner (the box is
+    /// convex and the reach a convex function); the mesh's at a vertex. For the AABB,
+    /// which is not fixed to the body, body 1's own.
+    ///
+    /// [`BodyMotion::reach`]: super::BodyMotion::reach
+    pub fn radius_of_turn(&self, body1: &Body) -> f64 {
         let reach = |p: DVec3| body1.motion.reach(p);
         match self {
-            Self::Sphere { center, radius } => du + w1 * (reach(*center) + radius) + w2 * r2,
-            Self::Obb { shape, .. } => {
-                // The box is convex and the reach a convex function: its largest
-                // value is at a corner.
-                let r1 = shape
-                    .corners()
-                    .iter()
-                    .map(|c| reach(*c))
-                    .fold(0.0, f64::max);
-                du + w1 * r1 + w2 * r2
-            }
-            Self::Mesh => du + w1 * body1.radius_of_turn + w2 * r2,
-            Self::Aabb => 3.0_f64.sqrt() * (du + w1 * body1.radius_of_turn) + w2 * r2,
+            Self::Sphere { center, radius } => reach(*center) + radius,
+            Self::Obb { shape, .. } => shape
+                .corners()
+                .iter()
+                .map(|c| reach(*c))
+                .fold(0.0, f64::max),
+            Self::Mesh | Self::Aabb => body1.radius_of_turn,
         }
     }
 

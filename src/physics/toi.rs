@@ -17,8 +17,9 @@
 //!   safe time along its own separating direction, with a second-order term for the
 //!   turning (`pairwise_safe_step`; the idea of C2A, Tang, Kim and Manocha 2009): far
 //!   longer steps, as most pairs move across the gap rather than into it, or turn
-//!   slower than the fastest points, and no distance query until a measured pair is
-//!   near the tolerance.
+//!   slower than the fastest points. The walk measures the distance of the triangle
+//!   pairs it reaches, and the search stops once one of them is under the tolerance
+//!   (the exact distance query then gives the contact).
 
 use serde::Serialize;
 
@@ -32,11 +33,13 @@ use super::body::Body;
 use super::motion::Pose;
 use super::proxy::{Proxy, ProxyKind, body_signed_distance};
 
-/// The relative error of conservative advancement's distance while the bodies are
-/// far apart: the walk leaves unopened the pairs within a factor 2 of the best found,
-/// and the step uses the least bound of what it left ([`Separation::lower`]), so the
-/// step loses far less than the factor (measured on `builtin:lab` with
-/// `armadillo_low_low`: 0.25 took 121 iterations of 0.31 ms, 1.0 took 160 of 0.11 ms).
+/// The relative error of conservative advancement's distance query while the bodies
+/// are far apart (the global step of the sphere and AABB proxies, and of the per-pair
+/// search when its walk measured no pair): the walk leaves unopened the pairs within
+/// a factor 2 of the best found, and the step uses the least bound of what it left
+/// ([`Separation::lower`]), so the step loses far less than the factor (measured on
+/// `builtin:lab` with `armadillo_low_low` and the global step: 0.25 took 121
+/// iterations of 0.31 ms, 1.0 took 160 of 0.11 ms).
 const CA_RELATIVE_ERROR: f64 = 1.0;
 
 /// Below this many tolerances the distance query of conservative advancement is
@@ -111,7 +114,10 @@ pub struct ToiSettings {
 pub struct TraceRow {
     /// The time tested.
     pub t: f64,
-    /// The distance there: the exact proxy–body distance for `ca`; the least SDF over
+    /// The distance there: for `ca`, the proxy–body distance (exact near the
+    /// tolerance, within a factor 2 far) for the sphere and AABB proxies, and the
+    /// least distance of the triangle pairs the walk measured for the mesh and the box
+    /// (a real pair's, so never under the true distance); the least SDF over
     /// the tested vertices for `sdf` and `fixed-step` (for `fixed-step` the gap between
     /// bounding spheres while they are apart, a lower bound, as the vertex test is
     /// skipped then).
@@ -136,7 +142,7 @@ pub struct Impact {
     pub contact_normal: Option<DVec3>,
     /// The distance (or least SDF) at the TOI.
     pub distance_at_toi: Option<f64>,
-    /// Iterations (distance evaluations).
+    /// Iterations (distance queries, per-pair walks or vertex tests: one per trace row).
     pub iterations: usize,
     /// Whether the method's steps are guaranteed not to pass the first contact.
     pub conservative: bool,
@@ -446,8 +452,8 @@ fn node_slabs(tree: &Bvh) -> Vec<Option<Slab>> {
 }
 
 /// What the per-pair walk keeps per node of a tree, all fixed in its body's frame:
-/// the largest reach ([`BodyMotion::reach`]) over the node's box, so that the walk
-/// reads it rather than working it out per pair, and the node's slab.
+/// a bound on the reach ([`BodyMotion::reach`]) of the node's points, so that the
+/// walk reads it rather than working it out per pair, and the node's slab.
 ///
 /// [`BodyMotion::reach`]: super::BodyMotion::reach
 #[derive(Debug, Default)]
@@ -457,11 +463,17 @@ struct NodeData {
 }
 
 impl NodeData {
-    fn new(tree: &Bvh, body: &Body) -> Self {
+    /// `radius` bounds the reach of every point of the tree (the largest reach of its
+    /// vertices, or of the box proxy's corners: the reach is convex).
+    fn new(tree: &Bvh, body: &Body, radius: f64) -> Self {
         Self {
+            // The box's bound, or the whole body's when that is smaller (a node far
+            // from the axis with a large box).
             reach: tree
                 .node_boxes()
-                .map(|b| body.motion.reach(b.center()) + (b.max - b.min).length() * 0.5)
+                .map(|b| {
+                    (body.motion.reach(b.center()) + (b.max - b.min).length() * 0.5).min(radius)
+                })
                 .collect(),
             slab: node_slabs(tree),
         }
@@ -555,7 +567,8 @@ struct PairStep {
     step: f64,
     /// The least exact triangle–triangle distance the walk measured (infinite when it
     /// measured none): the distance of a real pair, so at least the true distance;
-    /// near contact the closing pair is measured, so it is the true distance there.
+    /// near contact the closing pairs have the least safe times, so the walk measures
+    /// them and this is close to the true distance.
     closest: f64,
     /// The measured triangle pair with the least safe time (each in its tree's
     /// frame): the next walk starts from it.
@@ -565,21 +578,25 @@ struct PairStep {
 /// The safe time of triangle `s` (body 1's frame) and triangle `t` (b's, mapped into
 /// body 1's frame), with their exact distance: the larger of the bound on their boxes
 /// and the bound along their closest pair's direction.
+/// `boxed` is the safe time of their boxes when the caller has it already.
 fn triangle_pair_safe_time(
     s: &[DVec3; 3],
     t: &[DVec3; 3],
     k1: &Kinematics,
     k2: &Kinematics,
     margin: f64,
+    boxed: Option<f64>,
 ) -> (f64, f64) {
-    let boxed = aabb_pair_safe_time(
-        triangle_box(s),
-        triangle_box(t),
-        k1,
-        k2,
-        margin,
-        f64::INFINITY,
-    );
+    let boxed = boxed.unwrap_or_else(|| {
+        aabb_pair_safe_time(
+            triangle_box(s),
+            triangle_box(t),
+            k1,
+            k2,
+            margin,
+            f64::INFINITY,
+        )
+    });
     let pair = triangle_distance(*s, *t);
     let along = match (pair.on_second - pair.on_first).try_normalize() {
         Some(n) if pair.distance > 0.0 => {
@@ -669,8 +686,8 @@ fn pairwise_safe_step(
     let rt = rel.rotation.transpose();
     let abs_r = rel.rotation.abs();
     // The walk's limit, mirrored for the bound: a pair whose plain gap over the
-    // global speed bound already reaches it needs no finer bound (that one is at
-    // least as long), and most pairs the walk prunes end there.
+    // global speed bound already reaches it needs no finer bound, and most pairs the
+    // walk prunes end there. Both bounds hold, so the larger is returned.
     let current = std::cell::Cell::new(cap);
     let bound = |x: &Aabb, y: &Aabb, [i, j]: [u32; 2]| {
         let (cb, hb) = (rel.apply(y.center()), (y.max - y.min) * 0.5);
@@ -707,6 +724,7 @@ fn pairwise_safe_step(
             margin,
             current.get(),
         )
+        .max(plain)
     };
     // The least safe time found, and the least of the triangle pairs whose boxes
     // already gave one not worth the exact test: with the walk's floor they cover
@@ -715,7 +733,7 @@ fn pairwise_safe_step(
     let mut binding = None;
     if let Some((s, t)) = seed {
         let (time, distance) =
-            triangle_pair_safe_time(&s, &t.map(|p| rel.apply(p)), k1, k2, margin);
+            triangle_pair_safe_time(&s, &t.map(|p| rel.apply(p)), k1, k2, margin, None);
         closest = distance;
         if time < best {
             best = time;
@@ -738,12 +756,14 @@ fn pairwise_safe_step(
                         skipped = skipped.min(plain);
                         continue;
                     }
-                    let boxed = aabb_pair_safe_time((lo, hi), (lo2, hi2), k1, k2, margin, limit);
+                    let boxed =
+                        aabb_pair_safe_time((lo, hi), (lo2, hi2), k1, k2, margin, limit).max(plain);
                     if boxed >= limit {
                         skipped = skipped.min(boxed);
                         continue;
                     }
-                    let (time, distance) = triangle_pair_safe_time(s, moved, k1, k2, margin);
+                    let (time, distance) =
+                        triangle_pair_safe_time(s, moved, k1, k2, margin, Some(boxed));
                     closest = closest.min(distance);
                     if time < best {
                         best = time;
@@ -812,7 +832,10 @@ impl<'a> Query<'a> {
             Proxy::Sphere { .. } | Proxy::Aabb => None,
         };
         let nodes = match tree1 {
-            Some(tree) => [NodeData::new(tree, body1), NodeData::new(&body2.bvh, body2)],
+            Some(tree) => [
+                NodeData::new(tree, body1, proxy.radius_of_turn(body1)),
+                NodeData::new(&body2.bvh, body2, body2.radius_of_turn),
+            ],
             None => [NodeData::default(), NodeData::default()],
         };
         Ok(Self {
@@ -1094,9 +1117,11 @@ impl<'a> Query<'a> {
     /// Conservative advancement for a proxy that moves rigidly with body 1 (the box,
     /// the mesh), stepped by the per-pair walk alone ([`pairwise_safe_step`]): far
     /// longer steps than the global bound's, as most pairs' points move across the gap
-    /// rather than into it, or turn slower than the fastest; and no distance query
-    /// while the walk's closest measured pair is far above the tolerance (near it, the
-    /// exact query decides the contact, and its global step is taken when longer).
+    /// rather than into it, or turn slower than the fastest. It stops once a measured
+    /// pair (the last walk's binding pair, tested first, or one the walk measures) is
+    /// under the tolerance, and the exact query then gives the contact. Only when a
+    /// walk measured no pair does it run the distance query, for the trace's distance
+    /// and the global step, taken when longer.
     fn pairwise_advancement(
         &self,
         settings: &ToiSettings,
@@ -1108,8 +1133,12 @@ impl<'a> Query<'a> {
         for _ in 0..settings.max_iterations {
             self.check_stop()?;
             let left = settings.horizon - t;
+            if left <= 0.0 {
+                // A step that landed on the horizon: nothing within it.
+                return Ok(());
+            }
             // Beyond the horizon nothing is asked: a step past it ends the search.
-            let cap = 2.0 * left + f64::MIN_POSITIVE;
+            let cap = 2.0 * left;
             // The last walk's binding pair first: near contact it is the one that
             // closes, and one exact triangle test may already find the contact.
             let walk = if self.binding_distance(t) < settings.tolerance {
@@ -1385,56 +1414,66 @@ mod tests {
     }
 
     /// The per-pair step is safe: from many start times, the exact distance stays
-    /// above zero at dense samples across the step, for two fast-turning bodies in
-    /// both motion models (a sign slip in the approach speed, a wrong slab side, or an
-    /// acceleration bound too small lets the bodies touch inside a step), with and
-    /// without the walk's slack. And it is useful: on average the exact walk's step is
-    /// longer than the global bound's step `d / μ`, and the slack loses at most its
-    /// factor of that.
+    /// above the margin at dense samples across the step, for two fast-turning bodies
+    /// in both motion models and with body 2 turning about one fixed axis (the reach
+    /// from the axis), with and without the walk's slack (a sign slip in the approach
+    /// speed, a wrong slab side, or an acceleration bound too small lets the bodies
+    /// come closer inside a step). And it is useful: on average the exact walk's step
+    /// is longer than the global bound's step `(d − margin) / μ`, and the slack loses
+    /// at most its factor of that.
     #[test]
     fn the_pairwise_step_is_safe_and_longer_than_the_global_one() {
-        for (model, proxy, slack) in [MotionModel::Rigid, MotionModel::LabEuler]
+        let margin = 0.02;
+        let turning = [
+            (MotionModel::Rigid, DVec3::new(0.0, 1.1, -0.4)),
+            (MotionModel::LabEuler, DVec3::new(0.0, 1.1, -0.4)),
+            (MotionModel::LabEuler, DVec3::new(0.0, 1.6, 0.0)),
+        ];
+        for ((model, omega), proxy, slack) in turning
             .into_iter()
             .flat_map(|m| [ProxyKind::Mesh, ProxyKind::Obb].map(|p| (m, p)))
             .flat_map(|(m, p)| [0.0, PAIRWISE_SLACK].map(|s| (m, p, s)))
         {
-            {
-                let a = body("cube", 0.7, model, -3.0, 1.2, DVec3::new(1.5, -2.0, 0.7));
-                let b = body("torus", 1.4, model, 1.5, -0.3, DVec3::new(0.0, 1.1, -0.4));
-                let q = Query::new(&a, &b, proxy).unwrap_or_else(|e| panic!("{e}"));
-                let mu = q.proxy.approach_speed_bound(&a, &b);
-                let (mut pairwise, mut global, mut samples) = (0.0, 0.0, 0);
-                let mut t = 0.0;
-                while samples < 400 {
-                    let d = q.separation(t).unwrap_or_else(|e| panic!("{e}")).distance;
-                    if d < 1e-3 {
-                        break;
-                    }
-                    let step = q
-                        .pairwise_step(t, f64::INFINITY, 0.0, slack)
-                        .unwrap_or_else(|| panic!("no step"))
-                        .step;
-                    assert!(step >= 0.0);
-                    for j in 1..32 {
-                        let s = t + step.min(10.0) * j as f64 / 32.0;
-                        let dj = q.separation(s).unwrap_or_else(|e| panic!("{e}")).distance;
-                        assert!(
-                            dj > 0.0,
-                            "{model:?} {proxy:?}: touching at {s}, inside the step {step} from {t}"
-                        );
-                        samples += 1;
-                    }
-                    pairwise += step;
-                    global += d / mu;
-                    // Advance by less than the step, to test many start times.
-                    t += 0.5 * step.min(d / mu * 4.0);
+            let a = body("cube", 0.7, model, -3.0, 1.2, DVec3::new(1.5, -2.0, 0.7));
+            let b = body("torus", 1.4, model, 1.5, -0.3, omega);
+            let one_axis = (omega.x == 0.0 && omega.z == 0.0) || model == MotionModel::Rigid;
+            assert_eq!(b.motion.body_axis().is_some(), one_axis);
+            let q = Query::new(&a, &b, proxy).unwrap_or_else(|e| panic!("{e}"));
+            let mu = q.proxy.approach_speed_bound(&a, &b);
+            let (mut pairwise, mut global, mut samples) = (0.0, 0.0, 0);
+            let mut t = 0.0;
+            while samples < 400 {
+                let d = q.separation(t).unwrap_or_else(|e| panic!("{e}")).distance;
+                if d < 2.0 * margin {
+                    break;
                 }
-                assert!(samples >= 400, "{model:?} {proxy:?}: {samples} samples");
-                assert!(
-                    pairwise > 1.2 / (1.0 + slack) * global,
-                    "{model:?} {proxy:?} slack {slack}: pairwise {pairwise} against global {global}"
-                );
+                let step = q
+                    .pairwise_step(t, f64::INFINITY, margin, slack)
+                    .unwrap_or_else(|| panic!("no step"))
+                    .step;
+                assert!(step >= 0.0);
+                for j in 1..32 {
+                    let s = t + step.min(10.0) * j as f64 / 32.0;
+                    let dj = q.separation(s).unwrap_or_else(|e| panic!("{e}")).distance;
+                    assert!(
+                        dj >= margin * (1.0 - 1e-9),
+                        "{model:?} {omega} {proxy:?}: {dj} apart at {s}, inside the step {step} from {t}"
+                    );
+                    samples += 1;
+                }
+                pairwise += step;
+                global += (d - margin) / mu;
+                // Advance by less than the step, to test many start times.
+                t += 0.5 * step.min(d / mu * 4.0);
             }
+            assert!(
+                samples >= 400,
+                "{model:?} {omega} {proxy:?}: {samples} samples"
+            );
+            assert!(
+                pairwise > 1.2 / (1.0 + slack) * global,
+                "{model:?} {omega} {proxy:?} slack {slack}: pairwise {pairwise} against global {global}"
+            );
         }
     }
 }
