@@ -48,7 +48,9 @@ const NEAR_TOLERANCES: f64 = 8.0;
 
 /// The per-pair walk's step is within a factor `1 + PAIRWISE_SLACK` of the best its
 /// cover of pairs gives: it leaves unopened the pairs whose safe time is within that
-/// factor of the least found.
+/// factor of the least found. Measured on `builtin:lab` with `armadillo_low_low`
+/// (before the slabs): 0.25 took 36 iterations in 11.5 ms, 0.5 took 41 in 6.9 ms,
+/// 1 took 49 in 6.1 ms, 2 took 62 in 6.2 ms.
 const PAIRWISE_SLACK: f64 = 1.0;
 
 /// Conservative advancement's global step from the distance query `sep`: the lower
@@ -1129,6 +1131,9 @@ impl<'a> Query<'a> {
         impact: &mut Impact,
     ) -> Result<(), ToiError> {
         let margin = 0.5 * settings.tolerance;
+        // A search starts afresh: a binding pair left by an earlier search on this
+        // query would still give safe steps, but another count of iterations.
+        self.binding.set(None);
         let mut t = 0.0;
         for _ in 0..settings.max_iterations {
             self.check_stop()?;
