@@ -223,6 +223,17 @@ impl Proxy {
         }
     }
 
+    /// The proxy's triangle tree (in body 1's frame) when it moves rigidly with body 1:
+    /// the fixed box's, or body 1's own for the mesh; None for the sphere and the
+    /// recomputed AABB.
+    pub fn rigid_tree<'b>(&'b self, body1: &'b Body) -> Option<&'b Bvh> {
+        match self {
+            Self::Obb { bvh, .. } => Some(bvh),
+            Self::Mesh => Some(&body1.bvh),
+            Self::Sphere { .. } | Self::Aabb => None,
+        }
+    }
+
     /// The radius of a ball about body 1's pivot that holds the proxy at all times:
     /// the farthest proxy point for a proxy fixed to body 1; √3 times body 1's radius
     /// for the AABB (the box of points within r of the pivot lies in the cube of

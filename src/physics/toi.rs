@@ -828,12 +828,7 @@ impl<'a> Query<'a> {
             });
         }
         let proxy = Proxy::new(proxy, body1)?;
-        let tree1 = match &proxy {
-            Proxy::Obb { bvh, .. } => Some(&**bvh),
-            Proxy::Mesh => Some(&body1.bvh),
-            Proxy::Sphere { .. } | Proxy::Aabb => None,
-        };
-        let nodes = match tree1 {
+        let nodes = match proxy.rigid_tree(body1) {
             Some(tree) => [
                 NodeData::new(tree, body1, proxy.radius_of_turn(body1)),
                 NodeData::new(&body2.bvh, body2, body2.radius_of_turn),
@@ -960,11 +955,7 @@ impl<'a> Query<'a> {
 
     /// The proxy's tree when the proxy moves rigidly with body 1 (the box, the mesh).
     fn rigid_tree(&self) -> Option<&Bvh> {
-        match &self.proxy {
-            Proxy::Obb { bvh, .. } => Some(bvh),
-            Proxy::Mesh => Some(&self.body1.bvh),
-            Proxy::Sphere { .. } | Proxy::Aabb => None,
-        }
+        self.proxy.rigid_tree(self.body1)
     }
 
     /// A tree query of `a` (body 1's or its box's) against body 2, warm-started from
@@ -1066,12 +1057,7 @@ impl<'a> Query<'a> {
         let mut t = 0.0;
         for _ in 0..settings.max_iterations {
             self.check_stop()?;
-            // Far away a distance within a factor 1 + ε is enough (its lower bound
-            // gives a safe step); near the tolerance the search is exact.
-            let mut sep = self.separation_within(t, CA_RELATIVE_ERROR)?;
-            if sep.distance < settings.tolerance * NEAR_TOLERANCES {
-                sep = self.separation(t)?;
-            }
+            let sep = self.advancement_distance(t, settings.tolerance)?;
             if sep.distance < settings.tolerance {
                 self.record_contact(impact, t, &sep);
                 return Ok(());
@@ -1097,6 +1083,18 @@ impl<'a> Query<'a> {
         }
         impact.gave_up = true;
         Ok(())
+    }
+
+    /// Conservative advancement's distance query at `t`: far away a distance within
+    /// a factor `1 + CA_RELATIVE_ERROR` is enough (its lower bound gives a safe
+    /// step); below `NEAR_TOLERANCES` tolerances it is exact.
+    fn advancement_distance(&self, t: f64, tolerance: f64) -> Result<Separation, ToiError> {
+        let sep = self.separation_within(t, CA_RELATIVE_ERROR)?;
+        if sep.distance < tolerance * NEAR_TOLERANCES {
+            self.separation(t)
+        } else {
+            Ok(sep)
+        }
     }
 
     /// Records the contact at `t`, where the exact separation `sep` is under the
@@ -1174,10 +1172,7 @@ impl<'a> Query<'a> {
             } else {
                 // The walk measured no pair (far from all, or a step capped by the
                 // horizon): the distance query, for the trace and the global step.
-                let mut sep = self.separation_within(t, CA_RELATIVE_ERROR)?;
-                if sep.distance < settings.tolerance * NEAR_TOLERANCES {
-                    sep = self.separation(t)?;
-                }
+                let sep = self.advancement_distance(t, settings.tolerance)?;
                 if sep.distance < settings.tolerance {
                     self.record_contact(impact, t, &sep);
                     return Ok(());
