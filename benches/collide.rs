@@ -2,6 +2,11 @@
 //! (body 2 `builtin:bumpy`, always; `../shared/meshes/armadillo_low_low.obj` when
 //! present), the bodies' build apart, and exact mass properties of a 40k-face mesh.
 
+// As the `geolab` binary does, so that the figures are the binary's (the library
+// leaves the allocator to the binary).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::hint::black_box;
 use std::path::Path;
 

@@ -5,6 +5,11 @@
 //! meshes (see `../shared/RECIPES.md`). Run with `cargo bench --bench parry_peer`;
 //! it prints one line per case: both times of impact and both times.
 
+// As the `geolab` binary does, so that the figures are the binary's (the library
+// leaves the allocator to the binary).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 

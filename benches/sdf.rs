@@ -2,6 +2,11 @@
 //! fast-winding, kd-tree) on 20,000 deterministic queries in the box grown by 10 %, on a
 //! built-in mesh and on `../shared/meshes/armadillo.obj` when present.
 
+// As the `geolab` binary does, so that the figures are the binary's (the library
+// leaves the allocator to the binary).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::hint::black_box;
 use std::path::Path;
 

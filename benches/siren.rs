@@ -3,6 +3,11 @@
 //! gradient and the backward) on one and on two threads, and inference of 16,384
 //! points. `geolab bench siren` prints the same figures as CSV.
 
+// As the `geolab` binary does, so that the figures are the binary's (the library
+// leaves the allocator to the binary).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::hint::black_box;
 use std::ops::ControlFlow;
 

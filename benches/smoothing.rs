@@ -1,6 +1,11 @@
 //! Criterion benches: Laplacian build and one Taubin iteration, on a built-in
 //! icosphere (always) and on `../shared/meshes/armadillo_loop2.obj` (when present).
 
+// As the `geolab` binary does, so that the figures are the binary's (the library
+// leaves the allocator to the binary).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::hint::black_box;
 use std::path::Path;
 

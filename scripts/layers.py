@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
-"""Enforce the layer order of the geolab crate: a module may only name the modules below it.
+"""Enforce the layer order of the geolab crate: a module may only name the modules below it,
+and only the outside crates its layer allows.
 
 Every `crate::NAME` path in src/ (use lines, grouped `use crate::{a, b::{c}}` imports,
-inline paths) is checked against LAYERS. Comments, string and char literals and
-`#[cfg(test)]` items do not count: tests may reach across layers, the library may not.
+inline paths) is checked against LAYERS, and every path that starts with the name of a
+dependency in Cargo.toml (`egui::Ui`, `use candle_core::DType`) against CRATES. Comments,
+string and char literals and `#[cfg(test)]` items do not count: tests may reach across
+layers, the library may not.
 `super::super` is refused outright (write a `crate::` path, so that this script sees it).
 Rust has no such rule of its own, so without this check a convenient import can quietly
 turn the layers into a tangle; it is cheaper to refuse it when it is one line.
@@ -39,8 +42,35 @@ LAYERS = {
     "cli": ["math", "atomic", "mesh", "primitives", "geometry", "spatial", "sdf", "physics",
             "neural", "lessons", "report", "app"],
 }
+# Module -> the outside crates (Cargo.toml [dependencies], `-` written `_`) it may name,
+# besides those of ANY_LAYER. A crate joins a layer by one line; a dependency named in no
+# list is refused wherever it appears. The UI toolkit (egui, eframe, wgpu, their plots,
+# markdown and file dialogs) lives in `app` alone; candle in `neural` alone; the command
+# line's parser, progress bars and Ctrl-C in `cli` alone.
+ANY_LAYER = ["thiserror", "serde", "rayon", "bytemuck"]
+CRATES = {
+    "math": ["glam"],
+    "atomic": [],
+    "mesh": [],
+    "primitives": [],
+    "geometry": ["nalgebra", "nalgebra_sparse"],
+    "spatial": ["kiddo"],
+    "sdf": ["csv"],
+    "physics": ["nalgebra", "pulp", "toml"],
+    "neural": ["candle_core", "candle_nn", "pulp", "safetensors"],
+    "lessons": [],
+    "report": ["csv", "serde_json"],
+    # glam for the viewport's f32 matrices (geometry stays in math's f64 vocabulary).
+    "app": ["anyhow", "eframe", "egui", "egui_commonmark", "egui_plot", "egui_wgpu", "wgpu",
+            "glam", "image", "rfd"],
+    "cli": ["anyhow", "clap", "csv", "ctrlc", "indicatif", "serde_json"],
+}
+# (module, crate module) -> the only names the module may take from it: the command line
+# reaches the app only to launch the window (`geolab gui`).
+LIMITED = {("cli", "app"): {"GuiOptions", "run"}}
 # Root-level re-exports (lib.rs `pub use`) and the module they belong to.
-REEXPORTS = {"write_atomic": "atomic", "output_kind": "atomic", "OutputKind": "atomic"}
+REEXPORTS = {"write_atomic": "atomic", "output_kind": "atomic", "OutputKind": "atomic",
+             "id_enum": "math"}  # `#[macro_export]` puts the macro at the root
 EXEMPT = {"lib.rs", "main.rs"}  # the crate root: it names every module
 
 RAW_STRING = re.compile(r'[bc]?r(#*)"')  # r"..", r#".."#, br"..", cr".."
@@ -48,6 +78,8 @@ CHAR = re.compile(r"'(?:\\(?:x[0-9a-fA-F]{2}|u\{[0-9a-fA-F_]{1,6}\}|.)|[^\\'\n])
 CFG_TEST = re.compile(r"#\s*\[\s*cfg\s*\(\s*test\s*\)\s*\]")
 ATTRIBUTE = re.compile(r"\s*#\s*!?\s*\[")
 PATH = re.compile(r"\b(crate|super)\s*::\s*(\{|\*|\w+)")
+OUTSIDE = re.compile(r"(?<![\w:])([a-z_][a-z0-9_]*)\s*::")  # a path's first name
+LIMITED_PATH = re.compile(r"\bcrate\s*::\s*(\w+)\s*::\s*(\w+)")
 GROUP_ITEM = re.compile(r"\s*(\w+|\*)")
 
 
@@ -140,12 +172,36 @@ def crate_paths(code, top_level=False):
                     start = j + 1
 
 
-def check(module, src, top_level=False):
+def dependencies(manifest):
+    """The crate names of Cargo.toml's [dependencies] (`-` as `_`)."""
+    import tomllib
+    with open(manifest, "rb") as f:
+        table = tomllib.load(f).get("dependencies", {})
+    return {name.replace("-", "_") for name in table}
+
+
+def check(module, src, top_level=False, outside=frozenset()):
     """Number of crate paths in one file of `module`, and its (line, message) problems;
-    `top_level` for the module's top file, where `super::` names the crate root."""
+    `top_level` for the module's top file, where `super::` names the crate root;
+    `outside` the dependencies' crate names."""
     code = drop_cfg_test(strip_literals(src))
     allowed = LAYERS[module]
     count, problems = 0, []
+    crates = set(ANY_LAYER) | set(CRATES.get(module, []))
+    for m in OUTSIDE.finditer(code):
+        name = m[1]
+        count += name in outside
+        if name in outside and name not in crates:
+            line = code.count("\n", 0, m.start()) + 1
+            problems.append((line, f"module `{module}` names the crate `{name}` (its layer "
+                                   f"may name: {', '.join(sorted(crates))}; see CRATES in "
+                                   "scripts/layers.py)"))
+    for m in LIMITED_PATH.finditer(code):
+        names = LIMITED.get((module, m[1]))
+        if names is not None and m[2] not in names:
+            line = code.count("\n", 0, m.start()) + 1
+            problems.append((line, f"module `{module}` may take only {', '.join(sorted(names))} "
+                                   f"from `crate::{m[1]}`, not `{m[2]}`"))
     for offset, name in crate_paths(code, top_level):
         line = code.count("\n", 0, offset) + 1
         count += 1
@@ -163,7 +219,9 @@ def check(module, src, top_level=False):
 
 
 def main():
-    src = Path(__file__).resolve().parent.parent / "src"
+    root = Path(__file__).resolve().parent.parent
+    src = root / "src"
+    outside = dependencies(root / "Cargo.toml")
     files, paths, problems, unknown = 0, 0, [], set()
     for path in sorted(src.rglob("*.rs")):
         rel = path.relative_to(src)
@@ -177,14 +235,15 @@ def main():
                                 "layer table of scripts/layers.py")
             continue
         top_level = len(rel.parts) == 1 or (len(rel.parts) == 2 and rel.name == "mod.rs")
-        count, found = check(module, path.read_text(encoding="utf-8"), top_level)
+        count, found = check(module, path.read_text(encoding="utf-8"), top_level, outside)
         files, paths = files + 1, paths + count
         problems += [f"src/{rel.as_posix()}:{line}: {message}" for line, message in found]
     for problem in problems:
         print(problem)
     if problems:
         return 1
-    print(f"layer order: {files} files, {paths} crate paths checked, all allowed")
+    print(f"layer order: {files} files, {paths} crate and outside-crate paths checked, "
+          "all allowed")
     return 0
 
 
@@ -212,13 +271,22 @@ SELF_TESTS = [  # (module, snippet, [(line, part of the message)][, top-level fi
     ("mesh", "use crate::write_atomic;\npub(crate) fn f() { crate::mesh::g() }\n", []),
     ("spatial", "use crate::write_atomic;\nuse super::super::sdf;\nuse crate::nope;\n",
      [(1, "`crate::write_atomic`"), (2, "super::super"), (3, "unknown crate path")]),
+    # Outside crates (the self-tests take `egui` and `candle_core` as dependencies).
+    ("lessons", "use candle_core::DType;\nlet x = egui::Ui::new();\nuse rayon::prelude::*;\n",
+     [(1, "crate `candle_core`"), (2, "crate `egui`")]),
+    ("app", "use egui::Ui;\nfn f(x: candle_core::Tensor) {}\n// candle_core::DType\n",
+     [(2, "crate `candle_core`")]),
+    ("neural", "use candle_core::{DType, Tensor};\nlet d = my::egui::x;\n", []),
+    ("cli", "crate::app::run(o);\nlet o = crate::app::GuiOptions {};\n"
+            "crate::app::Viewport::new();\n", [(3, "only GuiOptions, run")]),
 ]
+SELF_TEST_CRATES = frozenset({"egui", "candle_core", "rayon"})
 
 
 def self_test():
     failures = 0
     for number, (module, snippet, expected, *top) in enumerate(SELF_TESTS, 1):
-        _, found = check(module, snippet, bool(top and top[0]))
+        _, found = check(module, snippet, bool(top and top[0]), SELF_TEST_CRATES)
         ok = len(found) == len(expected) and all(
             line == want_line and part in message
             for (line, message), (want_line, part) in zip(found, expected))

@@ -4,7 +4,9 @@
 //! tests and the GUI all run the same code.
 //!
 //! Layers, bottom to top; a module imports only from layers below it, and only those
-//! its row allows (`scripts/layers.py` checks every `crate::` path outside tests):
+//! its row allows (`scripts/layers.py` checks every `crate::` path outside tests, and
+//! every path into an outside crate against its layer's list: the UI toolkit only in
+//! `app`, candle only in `neural`, clap and the progress bars only in `cli`):
 //!
 //! | layer | may import |
 //! |---|---|
@@ -18,7 +20,7 @@
 //! | [`lessons`] | every layer above |
 //! | [`report`] | math, mesh, lessons |
 //! | [`app`] | math, mesh, lessons, report (no algorithm layer: no lesson is named there) |
-//! | [`cli`] | everything |
+//! | [`cli`] | everything (of [`app`], only its launch: `GuiOptions`, `run`) |
 //!
 //! Conventions: geometry in f64; faces counter-clockwise seen from outside; signed
 //! distance negative inside; the umbrella Laplacian `Δp = mean(neighbours) − p` and
@@ -40,8 +42,9 @@ pub mod spatial;
 
 pub use atomic::{OutputKind, output_kind, write_atomic};
 
-// candle allocates a tensor per op: with mimalloc a SIREN training step is 2–3× faster
-// than with the system allocator (../shared/RECIPES.md). Every binary linking geolab
-// (the CLI, the tests, the benches) gets it.
+// The global allocator is the binary's choice, not the library's: `main.rs` and each
+// test and bench binary that trains or times declares mimalloc itself. This one is the
+// library's own unit-test binary.
+#[cfg(test)]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -1,5 +1,6 @@
 //! The shared numeric vocabulary: geometry in f64 (`DVec3`), imported everywhere; the
-//! axis-aligned box and the seeded generator that tests, benches and query sets share.
+//! axis-aligned box and the seeded generator that tests, benches and query sets share;
+//! the one way an enum of named choices is declared ([`id_enum!`], [`IdEnum`]).
 
 pub use glam::{DMat3, DMat4, DQuat, DVec3};
 
@@ -73,6 +74,94 @@ impl UnitRandom {
             .wrapping_add(1442695040888963407);
         (self.0 >> 11) as f64 / (1u64 << 53) as f64
     }
+}
+
+/// An enum whose variants have stable names (`id`s): parameter choices, CLI flags,
+/// scenario keys. Implemented only by [`id_enum!`], so that every list of choices the
+/// lessons, the CLI and the files offer is the enum's own, in its order.
+pub trait IdEnum: Copy + Sized + 'static {
+    /// The enum's name, for messages (`ProxyKind`).
+    const NAME: &'static str;
+    /// Every variant, in declaration order.
+    const VARIANTS: &'static [Self];
+    /// The names of [`IdEnum::VARIANTS`], in that order.
+    const NAMES: &'static [&'static str];
+    /// This variant's name.
+    fn name(self) -> &'static str;
+    /// The variant named `id`, if any.
+    fn parse_id(id: &str) -> Option<Self> {
+        Self::NAMES
+            .iter()
+            .position(|n| *n == id)
+            .map(|k| Self::VARIANTS[k])
+    }
+}
+
+/// Declares an enum whose variants are named by string ids, with `ALL` (every
+/// variant, in order), `IDS` (their ids), `id()`, `from_id()` and [`IdEnum`]:
+///
+/// ```
+/// geolab::id_enum! {
+///     /// How a thing is coloured.
+///     #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+///     pub enum Colouring {
+///         /// By value.
+///         Value = "value",
+///         /// Plain.
+///         Plain = "plain",
+///     }
+/// }
+/// assert_eq!(Colouring::IDS, ["value", "plain"]);
+/// assert_eq!(Colouring::from_id("plain"), Some(Colouring::Plain));
+/// assert_eq!(Colouring::Value.id(), "value");
+/// ```
+#[macro_export]
+macro_rules! id_enum {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident {
+            $( $(#[$vmeta:meta])* $variant:ident = $id:literal ),+ $(,)?
+        }
+    ) => {
+        $(#[$meta])*
+        $vis enum $name {
+            $( $(#[$vmeta])* $variant, )+
+        }
+
+        impl $name {
+            /// Every variant, in declaration order.
+            pub const ALL: [Self; [$($id),+].len()] = [$(Self::$variant),+];
+            /// The ids of [`Self::ALL`], in that order (the choice lists).
+            pub const IDS: [&'static str; [$($id),+].len()] = [$($id),+];
+
+            /// The id (parameter value, CLI word, file key).
+            pub const fn id(self) -> &'static str {
+                match self {
+                    $( Self::$variant => $id, )+
+                }
+            }
+
+            /// The variant with id `id`.
+            pub fn from_id(id: &str) -> Option<Self> {
+                match id {
+                    $( $id => Some(Self::$variant), )+
+                    _ => None,
+                }
+            }
+        }
+
+        impl $crate::math::IdEnum for $name {
+            const NAME: &'static str = stringify!($name);
+            const VARIANTS: &'static [Self] = &Self::ALL;
+            const NAMES: &'static [&'static str] = &Self::IDS;
+            fn name(self) -> &'static str {
+                self.id()
+            }
+            fn parse_id(id: &str) -> Option<Self> {
+                Self::from_id(id)
+            }
+        }
+    };
 }
 
 #[cfg(test)]

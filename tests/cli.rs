@@ -1407,3 +1407,116 @@ fn bench_siren_writes_its_columns() {
         &["--threads `0`"],
     );
 }
+
+/// The (proxy, method) → (toi, iterations) of a `geolab collide --table` CSV.
+fn table_rows(csv: &str) -> Vec<(String, String, String, String)> {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (p, m, t, i) = (col("proxy"), col("method"), col("toi"), col("iterations"));
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[p].into(), f[m].into(), f[t].into(), f[i].into())
+        })
+        .collect()
+}
+
+/// b3's table, run through the lesson on `mesh` with `pairs` set, as the same rows
+/// (proxy and method by name, the TOI as the CSV writes it) with the notes.
+fn lesson_table(
+    mesh: &str,
+    pairs: &[&str],
+) -> (Vec<(String, String, String, String)>, Vec<String>) {
+    use geolab::lessons::{self, Inputs, Progress};
+    use geolab::physics::{ProxyKind, ToiMethod};
+    let lesson = lessons::find("b3").unwrap();
+    let mut params = lesson.params_for_step(None).unwrap();
+    for pair in pairs.iter().chain(&["table=true"]) {
+        params.set_pair("b3", lesson.params(), pair).unwrap();
+    }
+    let input = Inputs::new(geolab::mesh::load_mesh(mesh).unwrap(), mesh);
+    let outcome = lesson.run(&input, &params, &Progress::default()).unwrap();
+    let table = outcome.samples.unwrap();
+    let rows = table
+        .rows
+        .iter()
+        .map(|r| {
+            let toi = if r[2].is_nan() {
+                String::new()
+            } else {
+                r[2].to_string()
+            };
+            (
+                ProxyKind::ALL[r[0] as usize].id().to_owned(),
+                ToiMethod::ALL[r[1] as usize].id().to_owned(),
+                toi,
+                (r[4] as usize).to_string(),
+            )
+        })
+        .collect();
+    (rows, outcome.notes)
+}
+
+/// `geolab collide --table` and b3's table are one experiment (`physics::lab_table`):
+/// the same times of impact and iteration counts, cell by cell, for the same scenario.
+#[test]
+fn collide_table_and_b3_table_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let table = dir.path().join("table.csv");
+    let o = geolab(&[
+        "collide",
+        "builtin:edges",
+        "--table",
+        table.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cli = table_rows(&std::fs::read_to_string(&table).unwrap());
+    let (lesson, _) = lesson_table("builtin:bumpy", &["scenario=edges"]);
+    assert_eq!(cli.len(), 12, "{cli:?}");
+    assert_eq!(cli, lesson);
+}
+
+/// A body 1 that is not a solid cannot be its own proxy: both front-ends run the
+/// other nine cells, leave the mesh proxy's out and say why in the same words.
+#[test]
+fn a_non_solid_body_1_reads_the_same_in_collide_and_b3() {
+    let dir = tempfile::tempdir().unwrap();
+    // A tetrahedron missing a face: open, so not a solid.
+    let open = dir.path().join("open.obj");
+    std::fs::write(
+        &open,
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\n",
+    )
+    .unwrap();
+    let table = dir.path().join("table.csv");
+    let o = geolab(&[
+        "collide",
+        "builtin:lab",
+        "--mesh1",
+        open.to_str().unwrap(),
+        "--proxy",
+        "sphere",
+        "--table",
+        table.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let cli = table_rows(&std::fs::read_to_string(&table).unwrap());
+    assert_eq!(cli.len(), 9, "{cli:?}");
+    assert!(cli.iter().all(|r| r.0 != "mesh"), "{cli:?}");
+    let err = stderr(&o);
+    let note = err
+        .lines()
+        .find_map(|l| l.strip_prefix("note: mesh × every method: "))
+        .unwrap_or_else(|| panic!("no note on the mesh proxy:\n{err}"));
+    assert!(note.contains("cannot be its own proxy"), "{note}");
+    let body1 = format!("body1={}", open.display());
+    let (lesson, notes) = lesson_table("builtin:bumpy", &[&body1, "proxy=sphere"]);
+    assert_eq!(cli, lesson);
+    assert!(
+        notes
+            .iter()
+            .any(|n| n == &format!("mesh × every method: {note}")),
+        "{notes:?}"
+    );
+}

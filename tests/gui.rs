@@ -6,6 +6,11 @@
     reason = "test helpers panic on failure by design"
 )]
 
+// As the `geolab` binary does, so that the figures are the binary's (the library
+// leaves the allocator to the binary).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 use std::time::{Duration, Instant};
 
 use egui::Role;
@@ -98,7 +103,7 @@ fn changing_a_slider_reruns_the_lesson() {
     wait_until(&mut h, "the re-run", |app| {
         !app.is_busy() && app.outcome().and_then(|o| o.metric_value("pass_band")) != Some(before)
     });
-    assert_eq!(h.state().params().float("lambda"), 0.29);
+    assert_eq!(h.state().params().float("lambda").unwrap(), 0.29);
     let k = h
         .state()
         .outcome()
@@ -126,19 +131,19 @@ fn a_change_keeps_the_step_and_reset_restores_it() {
     settle(&mut h);
     let next = h.get_by_label("Next >").rect();
     h.get_by_label("step 3 of 6");
-    assert_eq!(h.state().params().int("resolution"), 120);
+    assert_eq!(h.state().params().int("resolution").unwrap(), 120);
     // The plane normal to z: the step stays, the text stays, the run follows.
     h.get_by_label("z").click();
     h.step();
     settle(&mut h);
-    assert_eq!(h.state().params().choice("axis"), "z");
+    assert_eq!(h.state().params().choice_id("axis").unwrap(), "z");
     h.get_by_label("step 3 of 6 · modified");
     h.get_by_label("Exact distance over a BVH, sign by pseudonormal");
     assert_eq!(h.get_by_label("Next >").rect(), next, "Next moved");
     h.get_by_label("Reset step").click();
     h.step();
     settle(&mut h);
-    assert_eq!(h.state().params().choice("axis"), "y");
+    assert_eq!(h.state().params().choice_id("axis").unwrap(), "y");
     h.get_by_label("step 3 of 6");
     // On to the next step: the buttons stay where they were.
     h.get_by_label("Next >").click();
@@ -312,7 +317,9 @@ fn plots_follow_new_data_and_ignore_the_plain_wheel() {
         .set_value_accesskit(400.0);
     h.step();
     wait_until(&mut h, "the re-run", |app| {
-        !app.is_busy() && app.params().int("iterations") == 400 && app.stale_reason().is_none()
+        !app.is_busy()
+            && app.params().int("iterations").unwrap() == 400
+            && app.stale_reason().is_none()
     });
     let after = bounds(&h);
     assert!(
@@ -342,7 +349,7 @@ fn display_parameters_redraw_and_repeat_computes() {
     h.step();
     wait_until(&mut h, "the re-draw", |app| {
         !app.is_busy()
-            && app.params().choice("show") == "vertex_error"
+            && app.params().choice_id("show").unwrap() == "vertex_error"
             && app.stale_reason().is_none()
     });
     let o = h.state().outcome().unwrap();
@@ -370,15 +377,15 @@ fn next_applies_the_step_preset() {
     h.get_by_label("Next >").click();
     h.step();
     settle(&mut h);
-    assert_eq!(h.state().params().float("lambda"), 0.8);
-    assert_eq!(h.state().params().int("iterations"), 100);
+    assert_eq!(h.state().params().float("lambda").unwrap(), 0.8);
+    assert_eq!(h.state().params().int("iterations").unwrap(), 100);
     h.get_by_label("step 1 of 6");
     // The right-arrow key goes on to step 2.
     h.key_press(egui::Key::ArrowRight);
     h.step();
     settle(&mut h);
-    assert_eq!(h.state().params().float("lambda"), 0.3);
-    assert_eq!(h.state().params().int("iterations"), 20);
+    assert_eq!(h.state().params().float("lambda").unwrap(), 0.3);
+    assert_eq!(h.state().params().int("iterations").unwrap(), 20);
 }
 
 /// A step loads the mesh its figures are for, says so, and keeps the lab's mesh when
@@ -398,7 +405,7 @@ fn a_step_loads_its_mesh_unless_the_labs_is_on_screen() {
     h.get_by_label("Figures for builtin:bumpy (on screen)");
     h.get_by_label_contains("not in the mesh folder; put it there");
     // The run shown is the step's, on the step's mesh.
-    assert_eq!(h.state().params().float("lambda"), 0.8);
+    assert_eq!(h.state().params().float("lambda").unwrap(), 0.8);
     assert_eq!(
         h.state().outcome().unwrap().metric_value("iterations_done"),
         Some(100.0)
@@ -425,7 +432,7 @@ fn a_step_loads_its_mesh_unless_the_labs_is_on_screen() {
     h.key_press(egui::Key::ArrowRight);
     h.step();
     settle(&mut h);
-    assert_eq!(h.state().params().int("iterations"), 20);
+    assert_eq!(h.state().params().int("iterations").unwrap(), 20);
     assert_eq!(
         h.state().inputs().unwrap().mesh_name,
         lab.display().to_string()
@@ -435,7 +442,7 @@ fn a_step_loads_its_mesh_unless_the_labs_is_on_screen() {
     h.step();
     settle(&mut h);
     assert_eq!(h.state().inputs().unwrap().mesh_name, "builtin:bumpy");
-    assert_eq!(h.state().params().int("iterations"), 20);
+    assert_eq!(h.state().params().int("iterations").unwrap(), 20);
 }
 
 #[test]
@@ -652,7 +659,7 @@ fn a_text_parameter_applies_on_enter() {
         lesson: Some("b3".into()),
         ..Default::default()
     });
-    assert_eq!(h.state().params().text("body1"), "builtin:skittle");
+    assert_eq!(h.state().params().text("body1").unwrap(), "builtin:skittle");
     let field = "body 1 mesh";
     h.get_by_role_and_label(Role::TextInput, field).focus();
     h.step();
@@ -662,10 +669,10 @@ fn a_text_parameter_applies_on_enter() {
         .type_text("builtin:cube");
     h.step();
     // Not applied while typing.
-    assert_eq!(h.state().params().text("body1"), "builtin:skittle");
+    assert_eq!(h.state().params().text("body1").unwrap(), "builtin:skittle");
     h.key_press(egui::Key::Enter);
     h.step();
-    assert_eq!(h.state().params().text("body1"), "builtin:cube");
+    assert_eq!(h.state().params().text("body1").unwrap(), "builtin:cube");
     wait_until(&mut h, "the run on the cube", |app| {
         !app.is_busy()
             && app.outcome().is_some_and(|o| {
@@ -755,7 +762,9 @@ fn b5_trains_live_and_stop_keeps_the_model() {
     h.get_by_label("error").click();
     h.step();
     wait_until(&mut h, "the re-draw", |app| {
-        !app.is_busy() && app.params().choice("show") == "error" && app.stale_reason().is_none()
+        !app.is_busy()
+            && app.params().choice_id("show").unwrap() == "error"
+            && app.stale_reason().is_none()
     });
     let o = h.state().outcome().unwrap();
     assert_eq!(o.metric_value("steps"), Some(steps));

@@ -9,7 +9,7 @@
 mod common;
 
 use geolab::geometry::{Laplacian, Weights, differential_coordinates};
-use geolab::lessons::{self, Inputs, ParamKind, Params, Progress};
+use geolab::lessons::{self, Inputs, ParamError, ParamKind, ParamSpec, Params, Progress};
 use geolab::math::DVec3;
 use geolab::mesh::{Topology, TriMesh, load_mesh, procedural};
 use nalgebra::DMatrix;
@@ -62,6 +62,57 @@ fn every_step_of_every_lesson_runs_headless() {
     }
 }
 
+/// Each lesson reads its parameters once, into its typed settings: every declared id
+/// is read (a spec without it is refused, naming it), no undeclared one is (the whole
+/// spec, at its defaults and at every step's preset, passes), and every choice list is
+/// an enum's own (its ids parse, its default is one of them).
+#[test]
+fn settings_read_exactly_the_declared_parameters() {
+    let mut checked = 0;
+    for lesson in lessons::all() {
+        let id = lesson.id();
+        lesson
+            .check_settings(&Params::defaults(lesson.params()))
+            .unwrap_or_else(|e| panic!("{id} at its defaults: {e}"));
+        for step in 1..=lesson.text().steps.len() {
+            let params = lesson.params_for_step(Some(step)).unwrap();
+            lesson
+                .check_settings(&params)
+                .unwrap_or_else(|e| panic!("{id} step {step}: {e}"));
+        }
+        for (k, spec) in lesson.params().iter().enumerate() {
+            let without: Vec<ParamSpec> = lesson
+                .params()
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != k)
+                .map(|(_, s)| s.clone())
+                .collect();
+            let e = lesson
+                .check_settings(&Params::defaults(&without))
+                .expect_err(&format!("{id} runs without its `{}` parameter", spec.id));
+            assert!(
+                matches!(&e, ParamError::Undeclared { id: read, .. } if read == spec.id),
+                "{id} without `{}`: {e}",
+                spec.id
+            );
+            if let ParamKind::Choice { options, default } = &spec.kind {
+                assert!(options.contains(default), "{id} {}", spec.id);
+                assert!(!options.source().is_empty(), "{id} {}", spec.id);
+                assert!(
+                    options.ids().iter().all(|o| options.enum_parses(o)),
+                    "{id} {}: {:?} from {}",
+                    spec.id,
+                    options.ids(),
+                    options.source()
+                );
+            }
+            checked += 1;
+        }
+    }
+    assert!(checked > 40, "only {checked} parameters");
+}
+
 /// Every option of every choice parameter is one that the lesson's code handles: the
 /// option lists are built from the enums, and a drift would be an error here, not a
 /// silent fallback to some default.
@@ -75,7 +126,7 @@ fn every_choice_of_every_lesson_runs() {
             let ParamKind::Choice { options, .. } = spec.kind else {
                 continue;
             };
-            for option in options {
+            for option in options.ids() {
                 let mut params = Params::defaults(lesson.params());
                 params
                     .set_pair(
@@ -156,7 +207,7 @@ fn step_presets_reproduce_the_lab_experiments() {
     let presets: Vec<(f64, i64)> = (1..=a2.text().steps.len())
         .map(|s| {
             let p = a2.params_for_step(Some(s)).unwrap();
-            (p.float("lambda"), p.int("iterations"))
+            (p.float("lambda").unwrap(), p.int("iterations").unwrap())
         })
         .collect();
     for expected in [
@@ -176,7 +227,11 @@ fn step_presets_reproduce_the_lab_experiments() {
     let presets: Vec<(f64, f64, i64)> = (1..=a3.text().steps.len())
         .map(|s| {
             let p = a3.params_for_step(Some(s)).unwrap();
-            (p.float("lambda"), p.float("mu"), p.int("iterations"))
+            (
+                p.float("lambda").unwrap(),
+                p.float("mu").unwrap(),
+                p.int("iterations").unwrap(),
+            )
         })
         .collect();
     for expected in [
@@ -359,7 +414,7 @@ fn check_against_dense(spec: &str, mesh: TriMesh) {
             params.set_pair(id, lesson.params(), s).unwrap();
         }
         let outcome = lesson.run(&input, &params, &Progress::default()).unwrap();
-        let iterations = params.int("iterations");
+        let iterations = params.int("iterations").unwrap();
         let mut p = v.clone();
         let mut volumes = vec![reference_volume(&p, mesh.faces())];
         for _ in 0..iterations {
@@ -478,17 +533,12 @@ fn lesson_texts_quote_measured_figures() {
     close(metric("a1", 2, "delta_norm_mean"), 0.50, 0.005);
     close(metric("a1", 2, "delta_norm_max"), 2.62, 0.005);
     assert!(metric("a1", 3, "reconstruction_max_error") < 1e-8);
-    close(metric("a2", 1, "volume_ratio"), 0.16, 0.005);
-    close(metric("a2", 4, "volume_final"), 26_011.0, 1.0);
-    close(metric("a2", 6, "volume_final"), 0.39, 0.005);
-    close(metric("a2", 6, "volume_ratio"), 5.7e-6, 0.05e-6);
+    // a2's other figures are tagged in its text (tests/figures.rs).
     close(
         metric("a2", 6, "bbox_diagonal_final") / metric("a2", 6, "bbox_diagonal_initial"),
         0.163,
         0.0005,
     );
-    close(metric("a2", 6, "spread_major_final"), 7.75, 0.005);
-    close(metric("a2", 6, "spread_minor_final"), 0.088, 0.0005);
     let first_spreads = geolab::geometry::principal_spreads(input.mesh.positions());
     for (got, quoted) in first_spreads.iter().zip([29.4, 20.1, 12.6]) {
         close(*got, quoted, 0.05);
@@ -697,29 +747,8 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
         1.0,
         "a1 4",
     );
-    let a2 = [
-        (1, 0.50, 2.110, 2.75),
-        (2, 0.95, 3.970, 3.42),
-        (3, 0.88, 3.673, 3.32),
-        (4, 0.77, 3.231, 3.17),
-        (5, 0.078, 0.326, 1.47),
-    ];
-    for (step, ratio, volume, diagonal) in a2 {
-        let what = format!("a2 step {step}");
-        close(metric("a2", step, &[], "volume_ratio"), ratio, 0.005, &what);
-        close(
-            metric("a2", step, &[], "volume_final"),
-            volume,
-            0.0005,
-            &what,
-        );
-        close(
-            metric("a2", step, &[], "bbox_diagonal_final"),
-            diagonal,
-            0.005,
-            &what,
-        );
-    }
+    // The a2 steps' figures are tagged in a2's text (tests/figures.rs); the
+    // introduction's are checked here.
     close(
         metric("a2", 1, &[], "volume_initial"),
         4.185,
@@ -732,42 +761,6 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
         0.0005,
         "a2 diagonal",
     );
-    close(
-        metric("a2", 6, &[], "volume_ratio"),
-        3.7e-5,
-        0.05e-5,
-        "a2 6",
-    );
-    close(
-        metric("a2", 6, &[], "bbox_diagonal_final"),
-        0.115,
-        0.0005,
-        "a2 6",
-    );
-    close(
-        metric("a2", 6, &[], "spread_major_final"),
-        0.0194,
-        0.00005,
-        "a2 6",
-    );
-    close(
-        metric("a2", 6, &[], "spread_minor_final"),
-        0.0192,
-        0.00005,
-        "a2 6",
-    );
-    let a2_lesson = lessons::find("a2").unwrap();
-    let middle = a2_lesson
-        .run(
-            &input,
-            &a2_lesson.params_for_step(Some(6)).unwrap(),
-            &Progress::default(),
-        )
-        .unwrap()
-        .series_named("spread_middle")
-        .and_then(|s| s.points.last().copied())
-        .unwrap();
-    close(middle[1], 0.0193, 0.00005, "a2 6 middle");
     let first = geolab::geometry::principal_spreads(input.mesh.positions());
     for (got, quoted) in first.iter().zip([0.581, 0.577, 0.574]) {
         close(*got, quoted, 0.0005, "a2 first spreads");

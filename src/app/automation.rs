@@ -1,6 +1,6 @@
 //! Automation of the window for scripts and tests: `--screenshot FILE.png` (run the
 //! lesson, save the whole window, quit) and `--frame-stats N` (orbit the camera for N
-//! frames and print the frame times). Also the screenshot slot that exports share.
+//! frames and print the frame times).
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
@@ -9,32 +9,8 @@ use std::time::{Duration, Instant};
 use crate::lessons::Inputs;
 
 use super::export;
+use super::screenshot::ScreenshotSlot;
 use super::viewport::Viewport;
-
-/// Where a requested picture of the window arrives (a later frame delivers it).
-#[derive(Debug, Clone, Default)]
-pub struct ScreenshotSlot(Arc<Mutex<Option<Arc<egui::ColorImage>>>>);
-
-impl ScreenshotSlot {
-    /// Asks eframe for a picture of the window.
-    pub fn request(&self, ctx: &egui::Context) {
-        let slot = Arc::clone(&self.0);
-        let wake = ctx.clone();
-        ctx.send_viewport_cmd(egui::ViewportCommand::Screenshot(
-            egui::ScreenshotCallback::new(move |image| {
-                if let Ok(mut s) = slot.lock() {
-                    *s = Some(image);
-                }
-                wake.request_repaint();
-            }),
-        ));
-    }
-
-    /// The picture, once it arrived (taken: the next request starts empty).
-    pub fn take(&self) -> Option<Arc<egui::ColorImage>> {
-        self.0.lock().ok().and_then(|mut i| i.take())
-    }
-}
 
 /// Where the automation is.
 #[derive(Debug)]

@@ -12,8 +12,8 @@ use crate::report::{self, SweepWriter};
 use crate::write_atomic;
 
 use super::ERROR_COLOR;
-use super::automation::ScreenshotSlot;
 use super::jobs::ShownRun;
+use super::screenshot::ScreenshotSlot;
 use super::viewport::Viewport;
 
 /// The export panel: the folder, the last export's message, and the viewport picture

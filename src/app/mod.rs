@@ -15,6 +15,7 @@ mod mesh_picker;
 mod panels;
 mod persist;
 pub mod probe;
+mod screenshot;
 mod shown_run;
 pub mod viewport;
 
@@ -27,11 +28,12 @@ use egui::Color32;
 
 use crate::lessons::{self, Inputs, Lesson, LessonError, LessonText, Outcome, Params};
 use crate::mesh::procedural;
-use automation::{Automation, ScreenshotSlot};
+use automation::Automation;
 use export::Exporter;
 use jobs::{JobSlot, RunResult, ShownRun};
 use mesh_picker::{MeshEvent, MeshPicker};
 use persist::{PersistedState, STORAGE_KEY};
+use screenshot::ScreenshotSlot;
 use viewport::Viewport;
 
 /// How long parameters must stay unchanged before an automatic re-run.
@@ -955,8 +957,8 @@ mod tests {
         second.state_mut().restore(restored_state);
         let b = second.state();
         assert_eq!(b.lesson().id(), "a3");
-        assert_eq!(b.params().float("lambda"), 0.29);
-        assert_eq!(b.params().float("mu"), -0.3);
+        assert_eq!(b.params().float("lambda").unwrap(), 0.29);
+        assert_eq!(b.params().float("mu").unwrap(), -0.3);
         assert_eq!(b.viewport.camera.yaw, 1.25);
         assert_eq!(b.meshes.folder, PathBuf::from("/tmp/meshes"));
         assert_eq!(b.meshes.spec, "builtin:torus");

@@ -33,14 +33,98 @@ pub(super) fn summary(samples: &[f64]) -> (f64, f64, f64) {
     (median, s[0], s[n - 1])
 }
 
-/// Seconds in a readable unit.
+/// Seconds in a readable unit: the one formatter's.
 pub(super) fn format_secs(secs: f64) -> String {
-    if secs >= 1.0 {
-        format!("{secs:.3} s")
-    } else if secs >= 1e-3 {
-        format!("{:.3} ms", secs * 1e3)
-    } else {
-        format!("{:.1} µs", secs * 1e6)
+    crate::lessons::format::seconds(secs)
+}
+
+/// The widget of one parameter, labelled by `label`: the new value when the user
+/// changed it.
+fn param_widget(
+    ui: &mut egui::Ui,
+    spec: &crate::lessons::ParamSpec,
+    value: Option<&Value>,
+    label: egui::Id,
+) -> Option<Value> {
+    match (&spec.kind, value) {
+        (ParamKind::Float { min, max, log, .. }, Some(Value::Float(v))) => {
+            let mut v = *v;
+            let r = ui.add(
+                egui::Slider::new(&mut v, *min..=*max)
+                    .logarithmic(*log)
+                    .max_decimals(5)
+                    .suffix(if spec.unit.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" {}", spec.unit)
+                    }),
+            );
+            r.labelled_by(label).changed().then_some(Value::Float(v))
+        }
+        (ParamKind::Int { min, max, .. }, Some(Value::Int(v))) => {
+            let mut v = *v;
+            let r = ui.add(egui::Slider::new(&mut v, *min..=*max).logarithmic(*max - *min > 1000));
+            r.labelled_by(label).changed().then_some(Value::Int(v))
+        }
+        (ParamKind::Choice { options, .. }, Some(Value::Choice(v))) => {
+            let options = &options.ids();
+            let mut v = v.clone();
+            let mut picked = false;
+            if fits_in_a_row(options) {
+                // A few short choices: a row of toggle buttons, all visible.
+                // (Never wrapping: a wrapped row inside the grid draws over
+                // the next one.)
+                ui.horizontal(|ui| {
+                    for option in *options {
+                        picked |= ui
+                            .selectable_value(&mut v, (*option).to_owned(), *option)
+                            .changed();
+                    }
+                });
+            } else {
+                let combo = egui::ComboBox::from_id_salt(spec.id)
+                    .selected_text(v.clone())
+                    .width(150.0)
+                    .show_ui(ui, |ui| {
+                        for option in *options {
+                            picked |= ui
+                                .selectable_value(&mut v, (*option).to_owned(), *option)
+                                .changed();
+                        }
+                    });
+                combo.response.labelled_by(label);
+            }
+            picked.then_some(Value::Choice(v))
+        }
+        (ParamKind::Bool { .. }, Some(Value::Bool(v))) => {
+            let mut v = *v;
+            let r = ui.checkbox(&mut v, "");
+            r.labelled_by(label).changed().then_some(Value::Bool(v))
+        }
+        (ParamKind::Text { hint, .. }, Some(Value::Text(v))) => {
+            // The draft lives in egui's memory while it is edited; Enter or
+            // leaving the field applies it (not every keystroke: a half-typed
+            // path is not a mesh).
+            let id = ui.make_persistent_id(("text-param", spec.id));
+            let mut draft = ui
+                .data_mut(|d| d.get_temp::<String>(id))
+                .unwrap_or_else(|| v.clone());
+            let r = ui
+                .add(
+                    egui::TextEdit::singleline(&mut draft)
+                        .hint_text(*hint)
+                        .desired_width(190.0),
+                )
+                .labelled_by(label);
+            let commit = r.lost_focus() && draft != *v;
+            if r.has_focus() {
+                ui.data_mut(|d| d.insert_temp(id, draft.clone()));
+            } else {
+                ui.data_mut(|d| d.remove::<String>(id));
+            }
+            commit.then_some(Value::Text(draft))
+        }
+        _ => None,
     }
 }
 
@@ -133,87 +217,7 @@ impl GeolabApp {
         egui::Grid::new("params").num_columns(2).show(ui, |ui| {
             for spec in lesson.params() {
                 let label = ui.label(spec.label).on_hover_text(spec.help);
-                let value = match (&spec.kind, params.get(spec.id)) {
-                    (ParamKind::Float { min, max, log, .. }, Some(Value::Float(v))) => {
-                        let mut v = *v;
-                        let r = ui.add(
-                            egui::Slider::new(&mut v, *min..=*max)
-                                .logarithmic(*log)
-                                .max_decimals(5)
-                                .suffix(if spec.unit.is_empty() {
-                                    String::new()
-                                } else {
-                                    format!(" {}", spec.unit)
-                                }),
-                        );
-                        r.labelled_by(label.id).changed().then_some(Value::Float(v))
-                    }
-                    (ParamKind::Int { min, max, .. }, Some(Value::Int(v))) => {
-                        let mut v = *v;
-                        let r = ui.add(
-                            egui::Slider::new(&mut v, *min..=*max).logarithmic(*max - *min > 1000),
-                        );
-                        r.labelled_by(label.id).changed().then_some(Value::Int(v))
-                    }
-                    (ParamKind::Choice { options, .. }, Some(Value::Choice(v))) => {
-                        let mut v = v.clone();
-                        let mut picked = false;
-                        if fits_in_a_row(options) {
-                            // A few short choices: a row of toggle buttons, all visible.
-                            // (Never wrapping: a wrapped row inside the grid draws over
-                            // the next one.)
-                            ui.horizontal(|ui| {
-                                for option in *options {
-                                    picked |= ui
-                                        .selectable_value(&mut v, (*option).to_owned(), *option)
-                                        .changed();
-                                }
-                            });
-                        } else {
-                            let combo = egui::ComboBox::from_id_salt(spec.id)
-                                .selected_text(v.clone())
-                                .width(150.0)
-                                .show_ui(ui, |ui| {
-                                    for option in *options {
-                                        picked |= ui
-                                            .selectable_value(&mut v, (*option).to_owned(), *option)
-                                            .changed();
-                                    }
-                                });
-                            combo.response.labelled_by(label.id);
-                        }
-                        picked.then_some(Value::Choice(v))
-                    }
-                    (ParamKind::Bool { .. }, Some(Value::Bool(v))) => {
-                        let mut v = *v;
-                        let r = ui.checkbox(&mut v, "");
-                        r.labelled_by(label.id).changed().then_some(Value::Bool(v))
-                    }
-                    (ParamKind::Text { hint, .. }, Some(Value::Text(v))) => {
-                        // The draft lives in egui's memory while it is edited; Enter or
-                        // leaving the field applies it (not every keystroke: a half-typed
-                        // path is not a mesh).
-                        let id = ui.make_persistent_id(("text-param", spec.id));
-                        let mut draft = ui
-                            .data_mut(|d| d.get_temp::<String>(id))
-                            .unwrap_or_else(|| v.clone());
-                        let r = ui
-                            .add(
-                                egui::TextEdit::singleline(&mut draft)
-                                    .hint_text(*hint)
-                                    .desired_width(190.0),
-                            )
-                            .labelled_by(label.id);
-                        let commit = r.lost_focus() && draft != *v;
-                        if r.has_focus() {
-                            ui.data_mut(|d| d.insert_temp(id, draft.clone()));
-                        } else {
-                            ui.data_mut(|d| d.remove::<String>(id));
-                        }
-                        commit.then_some(Value::Text(draft))
-                    }
-                    _ => None,
-                };
+                let value = param_widget(ui, spec, params.get(spec.id), label.id);
                 ui.end_row();
                 if let Some(value) = value {
                     // The widgets keep values in range; a failure here would be a bug in

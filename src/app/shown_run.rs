@@ -24,8 +24,7 @@ impl ShownRun {
                     let exact = m
                         .value
                         .map_or("not computed".to_owned(), |v| format!("{v:e}"));
-                    ui.label(format!("{} {}", m.display(), m.unit))
-                        .on_hover_text(exact);
+                    ui.label(m.display_with_unit()).on_hover_text(exact);
                     ui.end_row();
                 }
             });

@@ -8,6 +8,7 @@ use std::time::Instant;
 
 use crate::geometry::{Laplacian, Smoother, Weights};
 use crate::mesh::load_mesh;
+use crate::physics::{ProxyKind, Query, ToiMethod, default_settings};
 use crate::write_atomic;
 
 use super::{CliResult, Failure, ensure_input};
@@ -170,7 +171,7 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
             if let Some(path) = out {
                 super::check_output(path)?;
             }
-            let rows = super::collide::bench_collide(
+            let rows = bench_collide(
                 scene,
                 [mesh1.as_deref(), mesh2.as_deref()],
                 motion.as_deref(),
@@ -212,4 +213,63 @@ fn write_rows(rows: &[BenchRow], out: Option<&PathBuf>) -> CliResult {
         }
     }
     Ok(())
+}
+
+/// Times the collision operations of `scene` (see `geolab bench collide`).
+pub(crate) fn bench_collide(
+    scene: &str,
+    meshes: [Option<&str>; 2],
+    motion: Option<&str>,
+    repeats: usize,
+) -> Result<Vec<BenchRow>, Failure> {
+    if !(1..=10_000).contains(&repeats) {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--repeats must be from 1 to 10000, got {repeats}"
+        )));
+    }
+    let scenario = super::collide::load_scenario(scene, motion)?;
+    let build = |()| scenario.build(meshes).map_err(|e| Failure::Input(e.into()));
+    let bodies = build(())?;
+    let vertices = bodies[1].mesh.vertex_count();
+    let mut builds = Vec::new();
+    for _ in 0..repeats.min(5) {
+        let start = Instant::now();
+        std::hint::black_box(build(())?);
+        builds.push(start.elapsed().as_secs_f64());
+    }
+    let mut rows = vec![BenchRow::from_samples("build_bodies", vertices, builds)];
+    let mass = (0..repeats)
+        .map(|_| {
+            time(|| {
+                std::hint::black_box(crate::physics::mass_properties_unchecked(&bodies[1].mesh));
+            })
+        })
+        .collect();
+    rows.push(BenchRow::from_samples("mass_properties_2", vertices, mass));
+    let query = Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh)
+        .map_err(|e| Failure::Input(e.into()))?;
+    // What a query keeps per tree node (reaches, slabs) is built once per pair of
+    // bodies, like the trees: timed apart from the searches.
+    let prepare = (0..repeats.min(5))
+        .map(|_| {
+            time(|| {
+                std::hint::black_box(Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh).ok());
+            })
+        })
+        .collect();
+    rows.push(BenchRow::from_samples("prepare_query", vertices, prepare));
+    for (name, method) in [("toi_ca", ToiMethod::Ca), ("toi_sdf", ToiMethod::Sdf)] {
+        let settings = default_settings(&scenario, &bodies, method);
+        let mut samples = Vec::new();
+        for _ in 0..repeats {
+            let start = Instant::now();
+            let hit = query
+                .time_of_impact(&settings)
+                .map_err(|e| Failure::Input(e.into()))?;
+            samples.push(start.elapsed().as_secs_f64());
+            std::hint::black_box(hit);
+        }
+        rows.push(BenchRow::from_samples(name, vertices, samples));
+    }
+    Ok(rows)
 }

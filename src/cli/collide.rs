@@ -2,15 +2,14 @@
 //! lab's proxy × method table.
 
 use std::path::PathBuf;
-use std::time::Instant;
 
 use anyhow::anyhow;
 use serde_json::{Value, json};
 
 use crate::math::DVec3;
 use crate::physics::{
-    Body, BodyState, Impact, MotionModel, ProxyKind, Query, Response, Scenario, ToiMethod,
-    ToiSettings, default_settings, respond,
+    Body, BodyState, Impact, LabTable, MotionModel, ProxyKind, Response, Scenario, TimedImpact,
+    ToiMethod, ToiSettings, default_settings, lab_table, respond, timed_time_of_impact,
 };
 use crate::write_atomic;
 
@@ -79,11 +78,15 @@ fn option_vector(v: Option<DVec3>) -> Value {
 }
 
 /// Scenario `scene`, with `--motion` if given.
-fn load_scenario(scene: &str, motion: Option<&str>) -> Result<Scenario, Failure> {
+pub(crate) fn load_scenario(scene: &str, motion: Option<&str>) -> Result<Scenario, Failure> {
     let mut scenario = Scenario::load(scene).map_err(|e| Failure::Input(e.into()))?;
     if let Some(m) = motion {
-        scenario.motion = MotionModel::from_id(m)
-            .ok_or_else(|| Failure::Input(anyhow!("--motion {m}: use rigid or lab-euler")))?;
+        scenario.motion = MotionModel::from_id(m).ok_or_else(|| {
+            Failure::Input(anyhow!(
+                "--motion {m}: use {}",
+                MotionModel::IDS.join(" or ")
+            ))
+        })?;
     }
     Ok(scenario)
 }
@@ -106,26 +109,12 @@ fn prepare(args: &CollideArgs) -> Result<(Scenario, [Body; 2]), Failure> {
     Ok((scenario, bodies))
 }
 
-/// One search, timed (the proxy's build apart).
-struct Timed {
-    impact: Impact,
-    build_secs: f64,
-    compute_secs: f64,
-}
-
-fn search(bodies: &[Body; 2], proxy: ProxyKind, settings: &ToiSettings) -> Result<Timed, Failure> {
-    let start = Instant::now();
-    let query = Query::new(&bodies[0], &bodies[1], proxy).map_err(|e| Failure::Input(e.into()))?;
-    let build_secs = start.elapsed().as_secs_f64();
-    let start = Instant::now();
-    let impact = query
-        .time_of_impact(settings)
-        .map_err(|e| Failure::Input(e.into()))?;
-    Ok(Timed {
-        impact,
-        build_secs,
-        compute_secs: start.elapsed().as_secs_f64(),
-    })
+fn search(
+    bodies: &[Body; 2],
+    proxy: ProxyKind,
+    settings: &ToiSettings,
+) -> Result<TimedImpact, Failure> {
+    timed_time_of_impact(bodies, proxy, settings, &|| false).map_err(|e| Failure::Input(e.into()))
 }
 
 fn response_of(
@@ -174,10 +163,7 @@ fn write_trace(path: &std::path::Path, impact: &Impact) -> std::io::Result<()> {
     })
 }
 
-fn write_table(
-    path: &std::path::Path,
-    rows: &[(ProxyKind, ToiMethod, Timed)],
-) -> std::io::Result<()> {
+fn write_table(path: &std::path::Path, table: &LabTable) -> std::io::Result<()> {
     write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         csv.write_record([
@@ -192,12 +178,14 @@ fn write_table(
             "geolab_version",
         ])?;
         let text = |v: Option<f64>| v.map_or_else(String::new, |x| x.to_string());
-        for (proxy, method, t) in rows {
+        for cell in &table.cells {
+            let (proxy, method) = (cell.proxy, cell.method);
+            let Ok(t) = &cell.result else { continue };
             csv.write_record([
                 proxy.id().to_owned(),
                 method.id().to_owned(),
                 text(t.impact.toi),
-                t.compute_secs.to_string(),
+                t.search_secs.to_string(),
                 t.build_secs.to_string(),
                 t.impact.iterations.to_string(),
                 t.impact.conservative.to_string(),
@@ -212,14 +200,16 @@ fn write_table(
 pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
     let proxy = ProxyKind::from_id(&args.proxy).ok_or_else(|| {
         Failure::Input(anyhow!(
-            "--proxy {}: use sphere, aabb, obb or mesh",
-            args.proxy
+            "--proxy {}: use {}",
+            args.proxy,
+            ProxyKind::IDS.join(", ")
         ))
     })?;
     let method = ToiMethod::from_id(&args.method).ok_or_else(|| {
         Failure::Input(anyhow!(
-            "--method {}: use fixed-step, sdf or ca",
-            args.method
+            "--method {}: use {}",
+            args.method,
+            ToiMethod::IDS.join(", ")
         ))
     })?;
     for path in [&args.trace, &args.table].into_iter().flatten() {
@@ -228,23 +218,18 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
     let (scenario, bodies) = prepare(args)?;
     let settings = default_settings(&scenario, &bodies, method);
     if let Some(path) = &args.table {
-        let mut rows = Vec::new();
-        for p in ProxyKind::ALL {
-            if p == ProxyKind::Mesh && bodies[0].solid_problem.is_some() {
-                continue;
-            }
-            for m in ToiMethod::ALL {
-                let s = ToiSettings {
-                    method: m,
-                    ..settings
-                };
-                rows.push((p, m, search(&bodies, p, &s)?));
-            }
+        let table = lab_table(&bodies, &settings, &|| false, |_| {})
+            .map_err(|e| Failure::Input(e.into()))?;
+        // The cells that could not run are left out of the file, and said why, as b3
+        // says in its notes.
+        for line in table.skipped() {
+            eprintln!("note: {line}");
         }
-        write_table(path, &rows)
+        write_table(path, &table)
             .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", shown_path(path))))?;
         if !args.json {
-            println!("wrote {} ({} rows)", shown_path(path), rows.len());
+            let rows = table.cells.iter().filter(|c| c.result.is_ok()).count();
+            println!("wrote {} ({rows} rows)", shown_path(path));
         }
     }
     let timed = search(&bodies, proxy, &settings)?;
@@ -258,62 +243,107 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
     } else {
         None
     };
+    let run = Run {
+        scenario: &scenario,
+        bodies: &bodies,
+        settings: &settings,
+        timed: &timed,
+        response: response.as_ref(),
+    };
+    if args.json {
+        return print_json(args, &run);
+    }
+    print_text(args, &run);
+    Ok(())
+}
+
+/// What one `geolab collide` computed, for its output.
+struct Run<'a> {
+    scenario: &'a Scenario,
+    bodies: &'a [Body; 2],
+    settings: &'a ToiSettings,
+    timed: &'a TimedImpact,
+    response: Option<&'a Response>,
+}
+
+/// The run as one JSON object on standard output.
+fn print_json(args: &CollideArgs, run: &Run<'_>) -> CliResult {
+    let Run {
+        scenario,
+        bodies,
+        settings,
+        timed,
+        response,
+    } = run;
+    let impact = &timed.impact;
+    let (proxy, method) = (impact.proxy, impact.method);
     let at = impact.toi.unwrap_or(settings.horizon);
     let centre = |k: usize| bodies[k].motion.center_of_mass_at(at);
-    if args.json {
-        let mut out = json!({
-            "hit": impact.toi.is_some(),
-            "toi": impact.toi,
-            "contact_point": option_vector(impact.contact_point),
-            "contact_normal": option_vector(impact.contact_normal),
-            "distance_at_toi": impact.distance_at_toi,
-            "iterations": impact.iterations,
-            "compute_secs": timed.compute_secs,
-            "build_secs": timed.build_secs,
-            "method": method.id(),
-            "proxy": proxy.id(),
-            "motion": scenario.motion.id(),
-            "conservative": impact.conservative,
-            "gave_up": impact.gave_up,
-            "horizon": settings.horizon,
-            "tolerance": settings.tolerance,
-            "dt": settings.dt,
-            "mesh_1": bodies[0].mesh_name,
-            "mesh_2": bodies[1].mesh_name,
-            "center_of_mass_1": vector(centre(0)),
-            "center_of_mass_2": vector(centre(1)),
+    let mut out = json!({
+        "hit": impact.toi.is_some(),
+        "toi": impact.toi,
+        "contact_point": option_vector(impact.contact_point),
+        "contact_normal": option_vector(impact.contact_normal),
+        "distance_at_toi": impact.distance_at_toi,
+        "iterations": impact.iterations,
+        "compute_secs": timed.search_secs,
+        "build_secs": timed.build_secs,
+        "method": method.id(),
+        "proxy": proxy.id(),
+        "motion": scenario.motion.id(),
+        "conservative": impact.conservative,
+        "gave_up": impact.gave_up,
+        "horizon": settings.horizon,
+        "tolerance": settings.tolerance,
+        "dt": settings.dt,
+        "mesh_1": bodies[0].mesh_name,
+        "mesh_2": bodies[1].mesh_name,
+        "center_of_mass_1": vector(centre(0)),
+        "center_of_mass_2": vector(centre(1)),
+    });
+    if let (Some(r), Some(map)) = (&response, out.as_object_mut()) {
+        let extra = json!({
+            "impulse": r.impulse,
+            "force": r.force,
+            "restitution": scenario.restitution,
+            "contact_duration": scenario.contact_duration,
+            "mass_1": r.before_1.mass,
+            "mass_2": r.before_2.mass,
+            "velocity_1": vector(r.after_1.velocity),
+            "velocity_2": vector(r.after_2.velocity),
+            "angular_velocity_1": vector(r.after_1.angular_velocity),
+            "angular_velocity_2": vector(r.after_2.angular_velocity),
+            "momentum_before": vector(r.ledger_before.momentum),
+            "momentum_after": vector(r.ledger_after.momentum),
+            "angular_momentum_before": vector(r.ledger_before.angular_momentum),
+            "angular_momentum_after": vector(r.ledger_after.angular_momentum),
+            "energy_before": r.ledger_before.energy,
+            "energy_after": r.ledger_after.energy,
         });
-        if let (Some(r), Some(map)) = (&response, out.as_object_mut()) {
-            let extra = json!({
-                "impulse": r.impulse,
-                "force": r.force,
-                "restitution": scenario.restitution,
-                "contact_duration": scenario.contact_duration,
-                "mass_1": r.before_1.mass,
-                "mass_2": r.before_2.mass,
-                "velocity_1": vector(r.after_1.velocity),
-                "velocity_2": vector(r.after_2.velocity),
-                "angular_velocity_1": vector(r.after_1.angular_velocity),
-                "angular_velocity_2": vector(r.after_2.angular_velocity),
-                "momentum_before": vector(r.ledger_before.momentum),
-                "momentum_after": vector(r.ledger_after.momentum),
-                "angular_momentum_before": vector(r.ledger_before.angular_momentum),
-                "angular_momentum_after": vector(r.ledger_after.angular_momentum),
-                "energy_before": r.ledger_before.energy,
-                "energy_after": r.ledger_after.energy,
-            });
-            if let Value::Object(e) = extra {
-                map.extend(e);
-            }
-        } else if args.respond
-            && let Some(map) = out.as_object_mut()
-        {
-            map.insert("impulse".into(), Value::Null);
+        if let Value::Object(e) = extra {
+            map.extend(e);
         }
-        let text = serde_json::to_string_pretty(&out).map_err(|e| Failure::Output(e.into()))?;
-        println!("{text}");
-        return Ok(());
+    } else if args.respond
+        && let Some(map) = out.as_object_mut()
+    {
+        map.insert("impulse".into(), Value::Null);
     }
+    let text = serde_json::to_string_pretty(&out).map_err(|e| Failure::Output(e.into()))?;
+    println!("{text}");
+    Ok(())
+}
+
+/// The run as a summary for a person.
+fn print_text(args: &CollideArgs, run: &Run<'_>) {
+    let Run {
+        scenario,
+        bodies,
+        settings,
+        timed,
+        response,
+    } = run;
+    let impact = &timed.impact;
+    let (proxy, method) = (impact.proxy, impact.method);
     println!(
         "{}: body 1 {} (proxy {}), body 2 {}, motion {}",
         scenario.name,
@@ -330,7 +360,7 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
                 "{}: contact at t = {t:.6} s after {} iterations in {:.3} ms (build {:.3} ms){}",
                 method.id(),
                 impact.iterations,
-                timed.compute_secs * 1e3,
+                timed.search_secs * 1e3,
                 timed.build_secs * 1e3,
                 if impact.conservative {
                     ""
@@ -360,7 +390,7 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
             method.id(),
             settings.horizon,
             impact.iterations,
-            timed.compute_secs * 1e3
+            timed.search_secs * 1e3
         ),
     }
     if let Some(r) = &response {
@@ -395,65 +425,4 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
     if let Some(path) = &args.trace {
         println!("wrote {}", shown_path(path));
     }
-    Ok(())
-}
-
-/// Times the collision operations of `scene` (see `geolab bench collide`).
-pub(crate) fn bench_collide(
-    scene: &str,
-    meshes: [Option<&str>; 2],
-    motion: Option<&str>,
-    repeats: usize,
-) -> Result<Vec<super::bench::BenchRow>, Failure> {
-    use super::bench::{BenchRow, time};
-    if !(1..=10_000).contains(&repeats) {
-        return Err(Failure::Input(anyhow!(
-            "--repeats must be from 1 to 10000, got {repeats}"
-        )));
-    }
-    let scenario = load_scenario(scene, motion)?;
-    let build = |()| scenario.build(meshes).map_err(|e| Failure::Input(e.into()));
-    let bodies = build(())?;
-    let vertices = bodies[1].mesh.vertex_count();
-    let mut builds = Vec::new();
-    for _ in 0..repeats.min(5) {
-        let start = Instant::now();
-        std::hint::black_box(build(())?);
-        builds.push(start.elapsed().as_secs_f64());
-    }
-    let mut rows = vec![BenchRow::from_samples("build_bodies", vertices, builds)];
-    let mass = (0..repeats)
-        .map(|_| {
-            time(|| {
-                std::hint::black_box(crate::physics::mass_properties_unchecked(&bodies[1].mesh));
-            })
-        })
-        .collect();
-    rows.push(BenchRow::from_samples("mass_properties_2", vertices, mass));
-    let query = Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh)
-        .map_err(|e| Failure::Input(e.into()))?;
-    // What a query keeps per tree node (reaches, slabs) is built once per pair of
-    // bodies, like the trees: timed apart from the searches.
-    let prepare = (0..repeats.min(5))
-        .map(|_| {
-            time(|| {
-                std::hint::black_box(Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh).ok());
-            })
-        })
-        .collect();
-    rows.push(BenchRow::from_samples("prepare_query", vertices, prepare));
-    for (name, method) in [("toi_ca", ToiMethod::Ca), ("toi_sdf", ToiMethod::Sdf)] {
-        let settings = default_settings(&scenario, &bodies, method);
-        let mut samples = Vec::new();
-        for _ in 0..repeats {
-            let start = Instant::now();
-            let hit = query
-                .time_of_impact(&settings)
-                .map_err(|e| Failure::Input(e.into()))?;
-            samples.push(start.elapsed().as_secs_f64());
-            std::hint::black_box(hit);
-        }
-        rows.push(BenchRow::from_samples(name, vertices, samples));
-    }
-    Ok(rows)
 }

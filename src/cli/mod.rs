@@ -526,8 +526,8 @@ fn print_outcome(lesson: &dyn Lesson, inputs: &Inputs, params: &Params, outcome:
     println!(
         "mesh: {} ({} vertices, {} faces)",
         inputs.mesh_name,
-        inputs.mesh.vertex_count(),
-        inputs.mesh.face_count()
+        lessons::format::count(inputs.mesh.vertex_count() as f64),
+        lessons::format::count(inputs.mesh.face_count() as f64)
     );
     let p: Vec<String> = params.iter().map(|(k, v)| format!("{k}={v}")).collect();
     println!("params: {}", p.join(" "));
@@ -535,9 +535,9 @@ fn print_outcome(lesson: &dyn Lesson, inputs: &Inputs, params: &Params, outcome:
     for m in &outcome.metrics {
         println!("  {:<30} {:>16} {}", m.name, m.display(), m.unit);
     }
-    println!("\ntimings (s):");
+    println!("\ntimings:");
     for t in &outcome.timings {
-        println!("  {:<30} {:>16.6}", t.name, t.secs);
+        println!("  {:<30} {:>16}", t.name, lessons::format::seconds(t.secs));
     }
     for note in &outcome.notes {
         println!("\nnote: {note}");
@@ -548,6 +548,20 @@ fn print_outcome(lesson: &dyn Lesson, inputs: &Inputs, params: &Params, outcome:
 pub(crate) fn ensure_input(cond: bool, message: impl FnOnce() -> String) -> anyhow::Result<()> {
     if !cond {
         bail!(message());
+    }
+    Ok(())
+}
+
+/// A bench's CSV `text`: to `out` (standard output for `-`), and echoed to standard
+/// output when it goes to a file.
+pub(crate) fn write_bench_csv(out: &std::path::Path, text: &str) -> CliResult {
+    if out.as_os_str() != "-" {
+        print!("{text}");
+    }
+    crate::write_atomic(out, |w| w.write_all(text.as_bytes()))
+        .map_err(|e| Failure::Output(anyhow::anyhow!("cannot write {}: {e}", shown_path(out))))?;
+    if out.as_os_str() != "-" {
+        eprintln!("wrote {}", shown_path(out));
     }
     Ok(())
 }

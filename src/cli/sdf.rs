@@ -543,19 +543,5 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
         eprint!("{line}");
         text.push_str(&line);
     }
-    write_bench_csv(&args.out, &text)
-}
-
-/// A bench's CSV `text`: to `out` (standard output for `-`), and echoed to standard
-/// output when it goes to a file.
-pub(crate) fn write_bench_csv(out: &std::path::Path, text: &str) -> CliResult {
-    if out.as_os_str() != "-" {
-        print!("{text}");
-    }
-    write_atomic(out, |w| w.write_all(text.as_bytes()))
-        .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", super::shown_path(out))))?;
-    if out.as_os_str() != "-" {
-        eprintln!("wrote {}", super::shown_path(out));
-    }
-    Ok(())
+    super::write_bench_csv(&args.out, &text)
 }

@@ -6,7 +6,6 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, anyhow, bail};
-use candle_core::DType;
 
 use crate::math::DVec3;
 use crate::mesh::{TriMesh, load_mesh};
@@ -368,7 +367,7 @@ pub(crate) fn bench_siren(args: &BenchSirenArgs) -> CliResult {
             ..TrainSettings::default()
         };
         settings.validate().map_err(anyhow::Error::from)?;
-        let model = Siren::new(architecture, Normalization::IDENTITY, 1, DType::F32)
+        let model = Siren::new_f32(architecture, Normalization::IDENTITY, 1)
             .map_err(anyhow::Error::from)?;
         let mut warm_end = None;
         let trained = neural::train(model, &data, &settings, 0.0, &mut |report, _| {
@@ -400,5 +399,5 @@ pub(crate) fn bench_siren(args: &BenchSirenArgs) -> CliResult {
         eprint!("{line}");
         text.push_str(&line);
     }
-    super::sdf::write_bench_csv(&args.out, &text)
+    super::write_bench_csv(&args.out, &text)
 }

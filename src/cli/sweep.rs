@@ -221,9 +221,27 @@ mod tests {
         ];
         let g = grid(lesson.as_ref(), &base, &axes).unwrap();
         assert_eq!(g.len(), 6);
-        assert_eq!((g[0].float("lambda"), g[0].int("iterations")), (0.1, 1));
-        assert_eq!((g[1].float("lambda"), g[1].int("iterations")), (0.1, 2));
-        assert_eq!((g[5].float("lambda"), g[5].int("iterations")), (0.2, 3));
+        assert_eq!(
+            (
+                g[0].float("lambda").unwrap(),
+                g[0].int("iterations").unwrap()
+            ),
+            (0.1, 1)
+        );
+        assert_eq!(
+            (
+                g[1].float("lambda").unwrap(),
+                g[1].int("iterations").unwrap()
+            ),
+            (0.1, 2)
+        );
+        assert_eq!(
+            (
+                g[5].float("lambda").unwrap(),
+                g[5].int("iterations").unwrap()
+            ),
+            (0.2, 3)
+        );
         let bad = vec![parse_vary("lambda=0.1,7").unwrap()];
         let e = grid(lesson.as_ref(), &base, &bad).unwrap_err().to_string();
         assert!(e.contains("lambda") && e.contains("`7`"), "{e}");

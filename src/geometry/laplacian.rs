@@ -17,33 +17,14 @@ use nalgebra_sparse::{CooMatrix, CsrMatrix};
 use crate::math::DVec3;
 use crate::mesh::{Topology, TriMesh};
 
-/// Which edge weights the Laplacian uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Weights {
-    /// `w_ij = 1`: the umbrella operator of the lab report.
-    Uniform,
-    /// `w_ij = (cot α + cot β) / 2`: the discrete Laplace–Beltrami operator.
-    Cotangent,
-}
-
-impl Weights {
-    /// Every weighting.
-    pub const ALL: [Self; 2] = [Self::Uniform, Self::Cotangent];
-
-    /// The parameter values of [`Weights::ALL`], in that order (the lessons' choices).
-    pub const IDS: [&'static str; 2] = [Self::ALL[0].id(), Self::ALL[1].id()];
-
-    /// The parameter value (`uniform`, `cotangent`).
-    pub const fn id(self) -> &'static str {
-        match self {
-            Self::Uniform => "uniform",
-            Self::Cotangent => "cotangent",
-        }
-    }
-
-    /// Parses a parameter value.
-    pub fn from_id(id: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|w| w.id() == id)
+crate::id_enum! {
+    /// Which edge weights the Laplacian uses.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum Weights {
+        /// `w_ij = 1`: the umbrella operator of the lab report.
+        Uniform = "uniform",
+        /// `w_ij = (cot α + cot β) / 2`: the discrete Laplace–Beltrami operator.
+        Cotangent = "cotangent",
     }
 }
 

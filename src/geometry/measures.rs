@@ -1,7 +1,34 @@
-//! The measures a smoothing lesson tracks per iteration.
+//! The measures a smoothing lesson tracks per iteration, and the small numerics that
+//! principal axes need (one scatter matrix, one bounded symmetric eigen solver), which
+//! the physics layer's boxes and inertia tensors share.
+
+use nalgebra::{Matrix3, SymmetricEigen, U3};
 
 use crate::math::{Aabb, DVec3};
-use crate::mesh::face_area;
+use crate::mesh::{face_area, vertex_mean};
+
+/// The most QR sweeps [`symmetric_eigen`] takes: a 3×3 converges in a handful.
+const EIGEN_MAX_ITERATIONS: usize = 1000;
+
+/// The eigen-decomposition of a symmetric 3×3, with a bound on the iterations
+/// (nalgebra's `SymmetricEigen::new` has none, and known inputs on which it never
+/// ends): None when it does not converge within them. Where it converges, the result
+/// is the unbounded solve's, to the bit.
+pub fn symmetric_eigen(m: Matrix3<f64>) -> Option<SymmetricEigen<f64, U3>> {
+    SymmetricEigen::try_new(m, f64::EPSILON, EIGEN_MAX_ITERATIONS)
+}
+
+/// The scatter matrix `Σ (p − mean)(p − mean)ᵀ` of `points` (#P times their
+/// covariance about `mean`).
+pub fn scatter(points: &[DVec3], mean: DVec3) -> Matrix3<f64> {
+    let mut c = Matrix3::<f64>::zeros();
+    for p in points {
+        let d = *p - mean;
+        let d = nalgebra::Vector3::new(d.x, d.y, d.z);
+        c += d * d.transpose();
+    }
+    c
+}
 
 /// Volume, area, centroid and bounding-box diagonal of one state of a mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -23,16 +50,9 @@ pub struct Measures {
 /// The principal spreads of `positions` (see [`Measures::spreads`]).
 pub fn principal_spreads(positions: &[DVec3]) -> [f64; 3] {
     let n = positions.len().max(1) as f64;
-    let mean = positions.iter().copied().sum::<DVec3>() / n;
-    let mut c = nalgebra::Matrix3::<f64>::zeros();
-    for p in positions {
-        let d = *p - mean;
-        let d = nalgebra::Vector3::new(d.x, d.y, d.z);
-        c += d * d.transpose();
-    }
-    // A bounded solve (nalgebra's unbounded one has known non-terminating inputs): a
-    // covariance that does not converge reports NaN spreads, never hangs.
-    let Some(eigen) = nalgebra::SymmetricEigen::try_new(c / n, f64::EPSILON, 1000) else {
+    let c = scatter(positions, vertex_mean(positions));
+    // A covariance that does not converge reports NaN spreads, never hangs.
+    let Some(eigen) = symmetric_eigen(c / n) else {
         return [f64::NAN; 3];
     };
     let mut s = [0.0; 3];

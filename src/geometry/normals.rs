@@ -9,45 +9,18 @@
 use crate::math::DVec3;
 use crate::mesh::TriMesh;
 
-/// A normal weighting.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum NormalWeights {
-    /// Every face counts the same.
-    Uniform,
-    /// By face area.
-    Area,
-    /// By the corner angle at the vertex.
-    Angle,
-    /// Max's sin θ / (‖e1‖ ‖e2‖), the lab's choice.
-    Max,
-}
-
-impl NormalWeights {
-    /// Every weighting.
-    pub const ALL: [Self; 4] = [Self::Uniform, Self::Area, Self::Angle, Self::Max];
-
-    /// The parameter values of [`NormalWeights::ALL`], in that order (the lessons'
-    /// choices).
-    pub const IDS: [&'static str; 4] = [
-        Self::ALL[0].id(),
-        Self::ALL[1].id(),
-        Self::ALL[2].id(),
-        Self::ALL[3].id(),
-    ];
-
-    /// The parameter value.
-    pub const fn id(self) -> &'static str {
-        match self {
-            Self::Uniform => "uniform",
-            Self::Area => "area",
-            Self::Angle => "angle",
-            Self::Max => "max",
-        }
-    }
-
-    /// Parses a parameter value.
-    pub fn from_id(id: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|w| w.id() == id)
+crate::id_enum! {
+    /// A normal weighting.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum NormalWeights {
+        /// Every face counts the same.
+        Uniform = "uniform",
+        /// By face area.
+        Area = "area",
+        /// By the corner angle at the vertex.
+        Angle = "angle",
+        /// Max's sin θ / (‖e1‖ ‖e2‖), the lab's choice.
+        Max = "max",
     }
 }
 

@@ -5,14 +5,37 @@ use std::sync::Arc;
 
 use crate::geometry::{Laplacian, differential_coordinates, farthest_point_anchors, reconstruct};
 
+use crate::geometry::Weights;
+
 use super::{
-    Arrows, Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress,
-    SceneMesh, Series, Table, VertexScalars, WEIGHTS_PARAM, timed, weights_of,
+    Arrows, Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params,
+    Progress, SceneMesh, Series, Table, VertexScalars, WEIGHTS_PARAM, timed, weights_of,
 };
 
 /// Lesson A1: differential coordinates as colours and arrows, and their inverse.
 #[derive(Debug, Default)]
 pub struct DifferentialCoordinates;
+
+/// What an A1 run does, from its parameters (the only place A1 reads them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DifferentialSettings {
+    weights: Weights,
+    /// Anchor vertices for the reconstruction.
+    anchors: usize,
+    /// Whether V is reconstructed from δ.
+    reconstruct: bool,
+}
+
+impl TryFrom<&Params> for DifferentialSettings {
+    type Error = ParamError;
+    fn try_from(params: &Params) -> Result<Self, ParamError> {
+        Ok(Self {
+            weights: weights_of(params)?,
+            anchors: params.count("anchors")?,
+            reconstruct: params.flag("reconstruct")?,
+        })
+    }
+}
 
 /// Bins of the |δ| histogram.
 const HISTOGRAM_BINS: usize = 32;
@@ -45,6 +68,55 @@ const PARAMS: &[ParamSpec] = &[
 /// (measured here: 0.5 s at 14.6k vertices, 7 s at 36k, 137 s and 5 GB at 233k).
 pub const MAX_RECONSTRUCTION_VERTICES: usize = 50_000;
 
+/// δ along the vertex normal (shape) and across it (sampling), as the mean of each
+/// part's length: comparing the magnitudes of two weightings does not say how much of
+/// δ was sampling, this split does. Angle-weighted normals, as B2 and the pseudonormals
+/// use; vertices with no neighbours or no normal are left out.
+fn normal_split_metrics(
+    mesh: &crate::mesh::TriMesh,
+    laplacian: &Laplacian,
+    delta: &[crate::math::DVec3],
+    outcome: &mut Outcome,
+) {
+    let normals = crate::geometry::vertex_normals(mesh, crate::geometry::NormalWeights::Angle);
+    let (mut along, mut across, mut counted) = (0.0, 0.0, 0usize);
+    for i in 0..delta.len() {
+        if laplacian.row_neighbors(i).is_empty() || normals[i] == crate::math::DVec3::ZERO {
+            continue;
+        }
+        let normal_part = delta[i].dot(normals[i]);
+        along += normal_part.abs();
+        across += (delta[i] - normals[i] * normal_part).length();
+        counted += 1;
+    }
+    let counted = counted.max(1) as f64;
+    outcome.metric("delta_normal_mean", along / counted, "units");
+    outcome.metric("delta_tangential_mean", across / counted, "units");
+}
+
+/// The |δ| histogram over [0, `max`] in [`HISTOGRAM_BINS`] bins.
+fn histogram(norms: &[f64], max: f64) -> Series {
+    let width = if max > 0.0 {
+        max / HISTOGRAM_BINS as f64
+    } else {
+        1.0
+    };
+    let mut counts = [0usize; HISTOGRAM_BINS];
+    for &v in norms {
+        counts[((v / width) as usize).min(HISTOGRAM_BINS - 1)] += 1;
+    }
+    Series::line(
+        "delta_norm_histogram",
+        "delta_norm",
+        "vertices",
+        counts
+            .iter()
+            .enumerate()
+            .map(|(b, &c)| [(b as f64 + 0.5) * width, c as f64])
+            .collect(),
+    )
+}
+
 impl Lesson for DifferentialCoordinates {
     fn id(&self) -> &'static str {
         "a1"
@@ -58,15 +130,19 @@ impl Lesson for DifferentialCoordinates {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/a1_differential_coordinates.md")
     }
+    fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
+        DifferentialSettings::try_from(params).map(drop)
+    }
     fn run(
         &self,
         input: &Inputs,
         params: &Params,
         progress: &Progress,
     ) -> Result<Outcome, LessonError> {
+        let settings = DifferentialSettings::try_from(params)?;
         let mesh = &input.mesh;
         let mut outcome = Outcome::default();
-        let weights = weights_of(params)?;
+        let weights = settings.weights;
 
         progress.report(0.0, "building L");
         let (laplacian, secs) = timed(|| Laplacian::new(mesh, weights));
@@ -89,34 +165,17 @@ impl Lesson for DifferentialCoordinates {
         let edge_length_mean = crate::mesh::mean_edge_length(mesh);
         outcome.metric("edge_length_mean", edge_length_mean, "units");
         outcome.metric("delta_norm_mean_relative", mean / edge_length_mean, "");
-        // δ along the vertex normal (shape) and across it (sampling): comparing the
-        // magnitudes of two weightings does not say how much of δ was sampling, this
-        // split does. Angle-weighted normals, as B2 and the pseudonormals use.
-        let normals = crate::geometry::vertex_normals(mesh, crate::geometry::NormalWeights::Angle);
-        let (mut along, mut across, mut counted) = (0.0, 0.0, 0usize);
-        for i in 0..delta.len() {
-            if laplacian.row_neighbors(i).is_empty() || normals[i] == crate::math::DVec3::ZERO {
-                continue;
-            }
-            let normal_part = delta[i].dot(normals[i]);
-            along += normal_part.abs();
-            across += (delta[i] - normals[i] * normal_part).length();
-            counted += 1;
-        }
-        let counted = counted.max(1) as f64;
-        outcome.metric("delta_normal_mean", along / counted, "units");
-        outcome.metric("delta_tangential_mean", across / counted, "units");
+        normal_split_metrics(mesh, &laplacian, &delta, &mut outcome);
 
         let n_vertices = mesh.vertex_count();
         let mut output_positions = None;
-        if params.flag("reconstruct") && n_vertices > MAX_RECONSTRUCTION_VERTICES {
+        if settings.reconstruct && n_vertices > MAX_RECONSTRUCTION_VERTICES {
             outcome.notes.push(format!(
                 "reconstruction skipped: {n_vertices} vertices is more than the {MAX_RECONSTRUCTION_VERTICES} the sparse Cholesky solve handles in reasonable time here"
             ));
-        } else if params.flag("reconstruct") {
+        } else if settings.reconstruct {
             progress.report(0.5, "reconstructing V from δ and anchors");
-            let count = usize::try_from(params.int("anchors")).unwrap_or(1);
-            let anchors = farthest_point_anchors(mesh, count);
+            let anchors = farthest_point_anchors(mesh, settings.anchors);
             let (reconstruction, secs) =
                 timed(|| reconstruct(&laplacian, &delta, mesh.positions(), &anchors));
             let reconstruction = reconstruction?;
@@ -134,25 +193,7 @@ impl Lesson for DifferentialCoordinates {
             output_positions = Some(reconstruction.positions);
         }
 
-        let width = if max > 0.0 {
-            max / HISTOGRAM_BINS as f64
-        } else {
-            1.0
-        };
-        let mut counts = [0usize; HISTOGRAM_BINS];
-        for &v in &referenced {
-            counts[((v / width) as usize).min(HISTOGRAM_BINS - 1)] += 1;
-        }
-        outcome.series.push(Series::line(
-            "delta_norm_histogram",
-            "delta_norm",
-            "vertices",
-            counts
-                .iter()
-                .enumerate()
-                .map(|(b, &c)| [(b as f64 + 0.5) * width, c as f64])
-                .collect(),
-        ));
+        outcome.series.push(histogram(&referenced, max));
 
         outcome.samples = Some(Table {
             columns: vec![
@@ -196,10 +237,10 @@ impl Lesson for DifferentialCoordinates {
         };
         outcome.notes.push(format!(
             "the δ arrows are drawn {} times their length",
-            super::readable_number(scale)
+            super::format::number(scale)
         ));
         outcome.scene.arrows.push(Arrows {
-            name: format!("δ (drawn × {})", super::readable_number(scale)),
+            name: format!("δ (drawn × {})", super::format::number(scale)),
             origins: mesh.positions().to_vec(),
             vectors: delta,
             scale,

@@ -2,14 +2,35 @@
 
 use crate::lessons::smoothing_run::{describe_smoothing, run_smoothing};
 
+use crate::geometry::Weights;
+
 use super::{
-    Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress, WEIGHTS_PARAM,
-    weights_of,
+    Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params, Progress,
+    WEIGHTS_PARAM, weights_of,
 };
 
 /// Lesson A2: repeated umbrella smoothing, with volume and size measured per iteration.
 #[derive(Debug, Default)]
 pub struct LaplacianSmoothing;
+
+/// What an A2 run does, from its parameters (the only place A2 reads them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct LaplacianSettings {
+    lambda: f64,
+    iterations: usize,
+    weights: Weights,
+}
+
+impl TryFrom<&Params> for LaplacianSettings {
+    type Error = ParamError;
+    fn try_from(params: &Params) -> Result<Self, ParamError> {
+        Ok(Self {
+            lambda: params.float("lambda")?,
+            iterations: params.count("iterations")?,
+            weights: weights_of(params)?,
+        })
+    }
+}
 
 const PARAMS: &[ParamSpec] = &[
     ParamSpec {
@@ -53,14 +74,18 @@ impl Lesson for LaplacianSmoothing {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/a2_laplacian_smoothing.md")
     }
+    fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
+        LaplacianSettings::try_from(params).map(drop)
+    }
     fn can_stop(&self) -> bool {
         true
     }
 
     fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
+        let settings = LaplacianSettings::try_from(params).ok()?;
         Some(super::smoothing_run::estimated_smoothing_secs(
             input,
-            params.int("iterations"),
+            settings.iterations,
             1.0,
         ))
     }
@@ -71,14 +96,13 @@ impl Lesson for LaplacianSmoothing {
         params: &Params,
         progress: &Progress,
     ) -> Result<Outcome, LessonError> {
+        let settings = LaplacianSettings::try_from(params)?;
         let mut outcome = Outcome::default();
-        let lambda = params.float("lambda");
-        let iterations = usize::try_from(params.int("iterations")).unwrap_or(0);
         let run = run_smoothing(
             input,
-            weights_of(params)?,
-            &[lambda],
-            iterations,
+            settings.weights,
+            &[settings.lambda],
+            settings.iterations,
             progress,
             &mut outcome,
         )?;

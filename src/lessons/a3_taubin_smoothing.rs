@@ -5,14 +5,40 @@ use crate::geometry::{
 };
 use crate::lessons::smoothing_run::{describe_smoothing, run_smoothing};
 
+use crate::geometry::Weights;
+
 use super::{
-    Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress, Series,
-    WEIGHTS_PARAM, timed, weights_of,
+    Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params, Progress,
+    Series, WEIGHTS_PARAM, timed, weights_of,
 };
 
 /// Lesson A3: alternate a shrinking λ pass and an inflating μ pass.
 #[derive(Debug, Default)]
 pub struct TaubinSmoothing;
+
+/// What an A3 run does, from its parameters (the only place A3 reads them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct TaubinSettings {
+    lambda: f64,
+    mu: f64,
+    iterations: usize,
+    weights: Weights,
+    /// Also the spectrum of L (a dense eigen-solve).
+    spectrum: bool,
+}
+
+impl TryFrom<&Params> for TaubinSettings {
+    type Error = ParamError;
+    fn try_from(params: &Params) -> Result<Self, ParamError> {
+        Ok(Self {
+            lambda: params.float("lambda")?,
+            mu: params.float("mu")?,
+            iterations: params.count("iterations")?,
+            weights: weights_of(params)?,
+            spectrum: params.flag("spectrum")?,
+        })
+    }
+}
 
 /// Samples of the transfer-function curve over k ∈ [0, 2].
 const TRANSFER_SAMPLES: usize = 401;
@@ -80,16 +106,20 @@ impl Lesson for TaubinSmoothing {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/a3_taubin_smoothing.md")
     }
+    fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
+        TaubinSettings::try_from(params).map(drop)
+    }
     fn can_stop(&self) -> bool {
         true
     }
 
     fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
+        let settings = TaubinSettings::try_from(params).ok()?;
         let smoothing =
-            super::smoothing_run::estimated_smoothing_secs(input, params.int("iterations"), 2.0);
+            super::smoothing_run::estimated_smoothing_secs(input, settings.iterations, 2.0);
         // The dense eigen-solve is O(n³): about 10 s for 2,562 vertices here.
         let n = input.mesh.vertex_count();
-        let spectrum = if params.flag("spectrum") && n <= MAX_SPECTRUM_VERTICES {
+        let spectrum = if settings.spectrum && n <= MAX_SPECTRUM_VERTICES {
             10.0 * (n as f64 / 2562.0).powi(3)
         } else {
             0.0
@@ -103,10 +133,15 @@ impl Lesson for TaubinSmoothing {
         params: &Params,
         progress: &Progress,
     ) -> Result<Outcome, LessonError> {
+        let settings = TaubinSettings::try_from(params)?;
         let mut outcome = Outcome::default();
-        let (lambda, mu) = (params.float("lambda"), params.float("mu"));
-        let iterations = usize::try_from(params.int("iterations")).unwrap_or(0);
-        let weights = weights_of(params)?;
+        let TaubinSettings {
+            lambda,
+            mu,
+            iterations,
+            weights,
+            spectrum,
+        } = settings;
         let k_pb = pass_band(lambda, mu);
         if k_pb <= 0.0 {
             outcome.notes.push(format!(
@@ -157,7 +192,7 @@ impl Lesson for TaubinSmoothing {
             curve(i32::try_from(iterations).unwrap_or(i32::MAX)),
         )));
 
-        if params.flag("spectrum") {
+        if spectrum {
             let n = input.mesh.vertex_count();
             if n > MAX_SPECTRUM_VERTICES {
                 outcome.notes.push(format!(

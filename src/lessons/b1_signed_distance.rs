@@ -9,9 +9,44 @@ use crate::sdf::{self, SdfMethod, Sign, Signer};
 use crate::spatial::Bvh;
 
 use super::{
-    Arrows, Inputs, Lesson, LessonError, LessonState, LineSet, Outcome, ParamKind, ParamSpec,
-    Params, Probe, ProbePoint, Progress, SamplePlane, SceneMesh, Table, VertexScalars, timed,
+    Arrows, Choices, Inputs, Lesson, LessonError, LessonState, LineSet, Outcome, ParamError,
+    ParamKind, ParamSpec, Params, PlaneAxis, Probe, ProbePoint, Progress, SamplePlane, SceneMesh,
+    Table, VertexScalars, timed,
 };
+
+/// What a B1 run does, from its parameters (the only place B1 reads them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SdfSettings {
+    method: SdfMethod,
+    sign: Sign,
+    /// The plane's normal axis, 0, 1 or 2.
+    axis: usize,
+    /// Where the plane sits, −1 (the box's low side) to 1 (its high side).
+    offset: f64,
+    /// Samples per side.
+    resolution: usize,
+    /// How far the plane reaches past the box, × its diagonal.
+    margin: f64,
+    show: Shown,
+    /// Whether the values are also drawn as heights.
+    heights: bool,
+}
+
+impl TryFrom<&Params> for SdfSettings {
+    type Error = ParamError;
+    fn try_from(params: &Params) -> Result<Self, ParamError> {
+        Ok(Self {
+            method: params.choice("method")?,
+            sign: params.choice("sign")?,
+            axis: params.choice::<PlaneAxis>("axis")?.index(),
+            offset: params.float("offset")?,
+            resolution: params.count("resolution")?,
+            margin: params.float("margin")?,
+            show: params.choice("show")?,
+            heights: params.flag("heights")?,
+        })
+    }
+}
 
 /// Lesson B1: a plane of signed distances, with the timing split and the error maps.
 #[derive(Debug, Default)]
@@ -36,7 +71,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "distance",
         unit: "",
         kind: ParamKind::Choice {
-            options: &SdfMethod::IDS,
+            options: Choices::of::<SdfMethod>(),
             default: "bvh",
         },
         help: "brute: every triangle; kdtree: nearest vertex (the lab's method); bvh: exact over a hierarchy",
@@ -47,7 +82,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "sign",
         unit: "",
         kind: ParamKind::Choice {
-            options: &Sign::IDS,
+            options: Choices::of::<Sign>(),
             default: "pseudonormal",
         },
         help: "how inside is decided (negative inside)",
@@ -58,7 +93,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "plane normal",
         unit: "",
         kind: ParamKind::Choice {
-            options: &AXES,
+            options: Choices::of::<PlaneAxis>(),
             default: "y",
         },
         help: "the axis the sample plane is perpendicular to",
@@ -107,7 +142,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "colour by",
         unit: "",
         kind: ParamKind::Choice {
-            options: &Shown::IDS,
+            options: Choices::of::<Shown>(),
             default: "sdf",
         },
         help: "sdf; nearest-vertex distance minus the exact distance; how many sign methods disagree with the winding number",
@@ -123,37 +158,16 @@ const PARAMS: &[ParamSpec] = &[
     },
 ];
 
-fn method_of(params: &Params) -> Result<SdfMethod, LessonError> {
-    Ok(params.choice_as("method", SdfMethod::from_id)?)
-}
-
-fn sign_of(params: &Params) -> Result<Sign, LessonError> {
-    Ok(params.choice_as("sign", Sign::from_id)?)
-}
-
-/// The plane normal's choices, by axis index.
-const AXES: [&str; 3] = ["x", "y", "z"];
-
-/// The `axis` choice as 0, 1 or 2.
-fn axis_of(params: &Params) -> Result<usize, LessonError> {
-    let axis = params.choice_as("axis", |a| AXES.iter().position(|x| *x == a))?;
-    Ok(axis)
-}
-
-/// What the plane is coloured by.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Shown {
-    Sdf,
-    VertexError,
-    SignDisagreement,
-}
-
-impl Shown {
-    const IDS: [&'static str; 3] = ["sdf", "vertex_error", "sign_disagreement"];
-
-    fn from_id(id: &str) -> Option<Self> {
-        let all = [Self::Sdf, Self::VertexError, Self::SignDisagreement];
-        Self::IDS.iter().position(|x| *x == id).map(|k| all[k])
+crate::id_enum! {
+    /// What the plane is coloured by.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum Shown {
+        /// The signed distance.
+        Sdf = "sdf",
+        /// Nearest-vertex distance minus the exact distance.
+        VertexError = "vertex_error",
+        /// How many sign methods disagree with the winding number.
+        SignDisagreement = "sign_disagreement",
     }
 }
 
@@ -197,21 +211,21 @@ fn field_key(params: &Params) -> Vec<(String, String)> {
 /// BVH slot: the distance pass and the error map share one tree.
 fn compute_field(
     input: &Inputs,
-    params: &Params,
+    settings: &SdfSettings,
+    key: Vec<(String, String)>,
     progress: &Progress,
     tree: &OnceLock<Bvh>,
 ) -> Result<Field, LessonError> {
     let mesh = &input.mesh;
     // Metrics and timings go to a scratch outcome, kept with the field.
     let mut outcome = Outcome::default();
-    let (method, sign, axis) = (method_of(params)?, sign_of(params)?, axis_of(params)?);
+    let (method, sign, axis) = (settings.method, settings.sign, settings.axis);
     let bounds = mesh.bounding_box();
     let center = bounds.center();
     let half = (bounds.max - bounds.min) * 0.5;
-    let offset = center[axis] + params.float("offset") * half[axis];
-    let n = usize::try_from(params.int("resolution")).unwrap_or(120);
-    let (queries, origin, u, v) =
-        sdf::plane_queries(&bounds, axis, offset, n, params.float("margin"))?;
+    let offset = center[axis] + settings.offset * half[axis];
+    let n = settings.resolution;
+    let (queries, origin, u, v) = sdf::plane_queries(&bounds, axis, offset, n, settings.margin)?;
 
     let work = sdf::brute_work(queries.len(), mesh.face_count(), method, sign);
     if work > MAX_DISAGREEMENT_WORK * 10.0 {
@@ -302,7 +316,7 @@ fn compute_field(
     }
 
     Ok(Field {
-        key: field_key(params),
+        key,
         queries,
         samples,
         values,
@@ -325,6 +339,83 @@ fn compute_field(
     })
 }
 
+/// The sign-disagreement map of `field` (how many sign methods disagree with the
+/// winding number at each sample): from the field's cache, else computed and cached;
+/// empty, with a note, when it would cost more than [`MAX_DISAGREEMENT_WORK`].
+fn disagreement_of(
+    mesh: &TriMesh,
+    bvh: &Bvh,
+    field: &Field,
+    progress: &Progress,
+    outcome: &mut Outcome,
+) -> Result<Vec<f64>, LessonError> {
+    let queries = &field.queries;
+    let mut disagreement = Vec::new();
+    let q = queries.len() as f64;
+    let work = q * mesh.face_count() as f64 * 6.0;
+    let cached = field.disagreement.lock().ok().and_then(|d| d.clone());
+    if let Some(d) = cached {
+        disagreement = d.to_vec();
+    } else if work > MAX_DISAGREEMENT_WORK {
+        outcome.notes.push(format!(
+                "the disagreement map needs {work:.1e} triangle tests (every O(F) sign method on every sample), more than {MAX_DISAGREEMENT_WORK:.0e}: lower the resolution"
+            ));
+    } else {
+        progress.report(0.6, "sign disagreement map");
+        let (d, secs) = timed(|| disagreement_map(mesh, bvh, queries, progress));
+        disagreement = d?;
+        outcome.timing("disagreement_map", secs);
+        if let Ok(mut slot) = field.disagreement.lock() {
+            *slot = Some(Arc::new(disagreement.clone()));
+        }
+    }
+    if !disagreement.is_empty() {
+        outcome.count(
+            "sign_disagreements",
+            disagreement.iter().filter(|&&k| k > 0.0).count(),
+            "samples",
+        );
+    }
+
+    Ok(disagreement)
+}
+
+/// `samples.csv`: one row per plane sample with its signed distance, closest point,
+/// closest face or vertex, and the nearest-vertex error.
+fn sample_table(queries: &[DVec3], samples: &[sdf::SdfSample], vertex_error: &[f64]) -> Table {
+    Table {
+        columns: vec![
+            "x",
+            "y",
+            "z",
+            "sdf",
+            "closest_x",
+            "closest_y",
+            "closest_z",
+            "index",
+            "vertex_error",
+        ],
+        rows: queries
+            .iter()
+            .zip(samples)
+            .zip(vertex_error)
+            .map(|((p, s), e)| {
+                vec![
+                    p.x,
+                    p.y,
+                    p.z,
+                    s.sdf,
+                    s.closest.x,
+                    s.closest.y,
+                    s.closest.z,
+                    f64::from(s.index),
+                    *e,
+                ]
+            })
+            .collect(),
+    }
+}
+
 impl Lesson for SignedDistance {
     fn id(&self) -> &'static str {
         "b1"
@@ -337,6 +428,9 @@ impl Lesson for SignedDistance {
     }
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/b1_signed_distance.md")
+    }
+    fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
+        SdfSettings::try_from(params).map(drop)
     }
     fn probe(
         &self,
@@ -351,14 +445,19 @@ impl Lesson for SignedDistance {
     fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
         // The O(F)-per-query parts dominate when there are any: about 8e7 triangle
         // tests per second on 2 cores (brute force on armadillo.obj).
-        let n = usize::try_from(params.int("resolution")).ok()?;
+        let settings = SdfSettings::try_from(params).ok()?;
+        let n = settings.resolution;
         let (q, faces) = ((n * n) as f64, input.mesh.face_count() as f64);
-        let (method, sign) = (method_of(params).ok()?, sign_of(params).ok()?);
-        let mut work = sdf::brute_work(n * n, input.mesh.face_count(), method, sign);
+        let mut work = sdf::brute_work(
+            n * n,
+            input.mesh.face_count(),
+            settings.method,
+            settings.sign,
+        );
         // The check against brute force on up to 400 samples, and the disagreement map
         // (every O(F) sign method on every sample) when it is shown.
         work += q.min(400.0) * faces;
-        if params.choice("show") == "sign_disagreement" {
+        if settings.show == Shown::SignDisagreement {
             work += (q * faces * 6.0).min(MAX_DISAGREEMENT_WORK);
         }
         Some(work / 8e7)
@@ -370,8 +469,9 @@ impl Lesson for SignedDistance {
         params: &Params,
         progress: &Progress,
     ) -> Result<Outcome, LessonError> {
+        let settings = SdfSettings::try_from(params)?;
         let mesh = &input.mesh;
-        let show = params.choice_as("show", Shown::from_id)?;
+        let show = settings.show;
         let key = field_key(params);
         // The previous run on the same mesh: its BVH (for the probe) is kept; its field
         // too when only display parameters changed (re-drawn, not recomputed).
@@ -393,7 +493,13 @@ impl Lesson for SignedDistance {
                 // when the run needed no tree, the previous run's (kept for the probe)
                 // serves.
                 let tree = Arc::new(OnceLock::new());
-                let field = Arc::new(compute_field(input, params, progress, &tree)?);
+                let field = Arc::new(compute_field(
+                    input,
+                    &settings,
+                    key.clone(),
+                    progress,
+                    &tree,
+                )?);
                 let bvh = match previous {
                     Some(p) if tree.get().is_none() => Arc::clone(&p.bvh),
                     _ => tree,
@@ -426,34 +532,11 @@ impl Lesson for SignedDistance {
             field.sign,
         );
         let bounds = mesh.bounding_box();
-        let mut disagreement = Vec::new();
-        if show == Shown::SignDisagreement {
-            let q = queries.len() as f64;
-            let work = q * mesh.face_count() as f64 * 6.0;
-            let cached = field.disagreement.lock().ok().and_then(|d| d.clone());
-            if let Some(d) = cached {
-                disagreement = d.to_vec();
-            } else if work > MAX_DISAGREEMENT_WORK {
-                outcome.notes.push(format!(
-                    "the disagreement map needs {work:.1e} triangle tests (every O(F) sign method on every sample), more than {MAX_DISAGREEMENT_WORK:.0e}: lower the resolution"
-                ));
-            } else {
-                progress.report(0.6, "sign disagreement map");
-                let (d, secs) = timed(|| disagreement_map(mesh, bvh, queries, progress));
-                disagreement = d?;
-                outcome.timing("disagreement_map", secs);
-                if let Ok(mut slot) = field.disagreement.lock() {
-                    *slot = Some(Arc::new(disagreement.clone()));
-                }
-            }
-            if !disagreement.is_empty() {
-                outcome.count(
-                    "sign_disagreements",
-                    disagreement.iter().filter(|&&k| k > 0.0).count(),
-                    "samples",
-                );
-            }
-        }
+        let disagreement = if show == Shown::SignDisagreement {
+            disagreement_of(mesh, bvh, &field, progress, &mut outcome)?
+        } else {
+            Vec::new()
+        };
 
         let (shown, name, is_signed) = match show {
             Shown::VertexError => (vertex_error.clone(), "nearest-vertex error", false),
@@ -479,7 +562,7 @@ impl Lesson for SignedDistance {
             color: None,
             world_from_body: crate::math::DMat4::IDENTITY,
         });
-        if params.flag("heights") {
+        if settings.heights {
             let extent = bounds.max[axis] - bounds.min[axis];
             let mut below = origin;
             below[axis] = bounds.min[axis] - 0.6 * extent;
@@ -506,37 +589,7 @@ impl Lesson for SignedDistance {
             values: shown,
             is_signed,
         });
-        outcome.samples = Some(Table {
-            columns: vec![
-                "x",
-                "y",
-                "z",
-                "sdf",
-                "closest_x",
-                "closest_y",
-                "closest_z",
-                "index",
-                "vertex_error",
-            ],
-            rows: queries
-                .iter()
-                .zip(samples)
-                .zip(vertex_error)
-                .map(|((p, s), e)| {
-                    vec![
-                        p.x,
-                        p.y,
-                        p.z,
-                        s.sdf,
-                        s.closest.x,
-                        s.closest.y,
-                        s.closest.z,
-                        f64::from(s.index),
-                        *e,
-                    ]
-                })
-                .collect(),
-        });
+        outcome.samples = Some(sample_table(queries, samples, vertex_error));
         outcome.state = Some(LessonState::new(state));
         Ok(outcome)
     }

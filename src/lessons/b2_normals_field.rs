@@ -9,8 +9,8 @@ use crate::mesh::{TriMesh, procedural};
 use crate::sdf::{self, SdfMethod, Sign};
 
 use super::{
-    Arrows, Inputs, Lesson, LessonError, LineSet, Outcome, ParamKind, ParamSpec, Params, Progress,
-    SceneMesh, Table, VertexScalars, timed,
+    Arrows, Choices, Inputs, Lesson, LessonError, LineSet, Outcome, ParamError, ParamKind,
+    ParamSpec, Params, Progress, SceneMesh, Table, VertexScalars, timed,
 };
 
 /// Lesson B2: vertex normals with their weighting's effect measured.
@@ -20,13 +20,58 @@ pub struct NormalsField;
 /// Samples per side of the gradient plane.
 const GRADIENT_SAMPLES: usize = 24;
 
-const WEIGHTS: &[&str] = &NormalWeights::IDS;
+const WEIGHTS: Choices = Choices::of::<NormalWeights>();
 
-/// The `mode` choices: every vertex (0), or only those inside the second mesh (1).
-const MODES: [&str; 2] = ["all", "inside_other"];
+crate::id_enum! {
+    /// Which vertices get an arrow.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum Mode {
+        /// Every vertex.
+        All = "all",
+        /// Only those inside the second mesh (negative SDF), as the lab showed them.
+        InsideOther = "inside_other",
+    }
+}
 
-/// The second meshes (built-in meshes).
-const OTHERS: [&str; 3] = ["icosphere", "cube", "torus"];
+crate::id_enum! {
+    /// The second mesh of `inside_other` (built-in meshes, by their `builtin:` names).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum Other {
+        /// `builtin:icosphere`.
+        Icosphere = "icosphere",
+        /// `builtin:cube`.
+        Cube = "cube",
+        /// `builtin:torus`.
+        Torus = "torus",
+    }
+}
+
+/// What a B2 run does, from its parameters (the only place B2 reads them).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct NormalsSettings {
+    weights: NormalWeights,
+    compare: NormalWeights,
+    mode: Mode,
+    other: Other,
+    /// The second mesh's half-diagonal, × the mesh's.
+    other_size: f64,
+    /// Whether ∇SDF is drawn on a plane.
+    gradient: bool,
+}
+
+impl TryFrom<&Params> for NormalsSettings {
+    type Error = ParamError;
+    fn try_from(params: &Params) -> Result<Self, ParamError> {
+        Ok(Self {
+            weights: params.choice("weights")?,
+            compare: params.choice("compare")?,
+            mode: params.choice("mode")?,
+            other: params.choice("other")?,
+            other_size: params.float("other_size")?,
+            gradient: params.flag("gradient")?,
+        })
+    }
+}
 
 const PARAMS: &[ParamSpec] = &[
     ParamSpec {
@@ -56,7 +101,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "vertices",
         unit: "",
         kind: ParamKind::Choice {
-            options: &MODES,
+            options: Choices::of::<Mode>(),
             default: "all",
         },
         help: "all vertices, or only those inside a second mesh (negative SDF), as the lab showed them",
@@ -67,7 +112,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "second mesh",
         unit: "",
         kind: ParamKind::Choice {
-            options: &OTHERS,
+            options: Choices::of::<Other>(),
             default: "icosphere",
         },
         help: "a built-in mesh placed at the centre of the mesh's box",
@@ -96,10 +141,6 @@ const PARAMS: &[ParamSpec] = &[
     },
 ];
 
-fn weights_param(params: &Params, id: &str) -> Result<NormalWeights, LessonError> {
-    Ok(params.choice_as(id, NormalWeights::from_id)?)
-}
-
 /// The second mesh of "inside_other", placed at the centre of `host`'s box with a
 /// half-diagonal `size` times `host`'s.
 fn other_mesh(name: &str, size: f64, host: &TriMesh) -> Result<TriMesh, LessonError> {
@@ -115,6 +156,62 @@ fn other_mesh(name: &str, size: f64, host: &TriMesh) -> Result<TriMesh, LessonEr
     )?)
 }
 
+/// ∇SDF on a plane through the centre (y = the box's centre): `GRADIENT_SAMPLES`²
+/// arrows, each ±(p − closest)/|p − closest|, a unit vector away from the surface.
+fn gradient_plane(mesh: &TriMesh, outcome: &mut Outcome) -> Result<(), LessonError> {
+    let b = mesh.bounding_box();
+    let (queries, ..) = sdf::plane_queries(&b, 1, b.center().y, GRADIENT_SAMPLES, 0.1)?;
+    let (samples, _) = sdf::signed_distance(mesh, &queries, SdfMethod::Bvh, Sign::Pseudonormal);
+    let (origins, vectors): (Vec<DVec3>, Vec<DVec3>) = queries
+        .iter()
+        .zip(&samples)
+        .filter(|(_, s)| s.sdf != 0.0)
+        .map(|(p, s)| (*p, (*p - s.closest).normalize_or_zero() * s.sdf.signum()))
+        .unzip();
+    outcome.count("gradient_samples", origins.len(), "");
+    outcome.scene.arrows.push(Arrows {
+        name: "∇SDF".into(),
+        origins,
+        vectors,
+        scale: 0.4 * b.diagonal() / GRADIENT_SAMPLES as f64,
+    });
+    Ok(())
+}
+
+/// `samples.csv`: one row per vertex with its normal, the angle to the other
+/// weighting's normal and its SDF to the second mesh (empty when not computed).
+fn vertex_table(mesh: &TriMesh, normals: &[DVec3], angles: &[f64], inside_sdf: &[f64]) -> Table {
+    Table {
+        columns: vec![
+            "vertex",
+            "x",
+            "y",
+            "z",
+            "nx",
+            "ny",
+            "nz",
+            "angle_deg",
+            "sdf_other",
+        ],
+        rows: (0..mesh.vertex_count())
+            .map(|i| {
+                let (p, n) = (mesh.positions()[i], normals[i]);
+                vec![
+                    i as f64,
+                    p.x,
+                    p.y,
+                    p.z,
+                    n.x,
+                    n.y,
+                    n.z,
+                    angles[i],
+                    inside_sdf[i],
+                ]
+            })
+            .collect(),
+    }
+}
+
 impl Lesson for NormalsField {
     fn id(&self) -> &'static str {
         "b2"
@@ -128,21 +225,22 @@ impl Lesson for NormalsField {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/b2_normals_field.md")
     }
+    fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
+        NormalsSettings::try_from(params).map(drop)
+    }
     fn run(
         &self,
         input: &Inputs,
         params: &Params,
         progress: &Progress,
     ) -> Result<Outcome, LessonError> {
+        let settings = NormalsSettings::try_from(params)?;
         let mesh = &input.mesh;
         let mut outcome = Outcome::default();
         outcome
             .notes
             .extend(super::orientation_notes(&input.mesh, false, false));
-        let (wa, wb) = (
-            weights_param(params, "weights")?,
-            weights_param(params, "compare")?,
-        );
+        let (wa, wb) = (settings.weights, settings.compare);
         let (normals, secs) = timed(|| vertex_normals(mesh, wa));
         outcome.timing("normals", secs);
         let other_normals = vertex_normals(mesh, wb);
@@ -190,13 +288,8 @@ impl Lesson for NormalsField {
             is_signed: false,
         };
         let mut inside_sdf = vec![f64::NAN; mesh.vertex_count()];
-        // Every choice is parsed up front, read or not: an option the code does not
-        // handle is an error on any run.
-        let inside_only = params.choice_as("mode", |m| MODES.iter().position(|x| *x == m))? == 1;
-        let other_name =
-            params.choice_as("other", |o| OTHERS.contains(&o).then(|| o.to_owned()))?;
-        if inside_only {
-            let other = other_mesh(&other_name, params.float("other_size"), mesh)?;
+        if settings.mode == Mode::InsideOther {
+            let other = other_mesh(settings.other.id(), settings.other_size, mesh)?;
             let (samples, t) =
                 sdf::signed_distance(&other, mesh.positions(), SdfMethod::Bvh, Sign::Pseudonormal);
             outcome.timing("sdf", t.distance_secs + t.sign_secs);
@@ -222,7 +315,7 @@ impl Lesson for NormalsField {
             // The second mesh as a wire cage, so the vertices inside it stay visible.
             let topo = crate::mesh::Topology::new(&other);
             outcome.scene.lines.push(LineSet {
-                name: format!("second mesh ({})", params.choice("other")),
+                name: format!("second mesh ({})", settings.other.id()),
                 segments: topo
                     .edges
                     .iter()
@@ -250,57 +343,12 @@ impl Lesson for NormalsField {
             scale: 0.8 * edge,
         });
 
-        if params.flag("gradient") {
+        if settings.gradient {
             progress.report(0.7, "SDF gradient");
-            let b = mesh.bounding_box();
-            let (queries, ..) = sdf::plane_queries(&b, 1, b.center().y, GRADIENT_SAMPLES, 0.1)?;
-            let (samples, _) =
-                sdf::signed_distance(mesh, &queries, SdfMethod::Bvh, Sign::Pseudonormal);
-            // ∇SDF = ±(p − closest)/|p − closest|: a unit vector away from the surface.
-            let (origins, vectors): (Vec<DVec3>, Vec<DVec3>) = queries
-                .iter()
-                .zip(&samples)
-                .filter(|(_, s)| s.sdf != 0.0)
-                .map(|(p, s)| (*p, (*p - s.closest).normalize_or_zero() * s.sdf.signum()))
-                .unzip();
-            outcome.count("gradient_samples", origins.len(), "");
-            outcome.scene.arrows.push(Arrows {
-                name: "∇SDF".into(),
-                origins,
-                vectors,
-                scale: 0.4 * b.diagonal() / GRADIENT_SAMPLES as f64,
-            });
+            gradient_plane(mesh, &mut outcome)?;
         }
 
-        outcome.samples = Some(Table {
-            columns: vec![
-                "vertex",
-                "x",
-                "y",
-                "z",
-                "nx",
-                "ny",
-                "nz",
-                "angle_deg",
-                "sdf_other",
-            ],
-            rows: (0..mesh.vertex_count())
-                .map(|i| {
-                    let (p, n) = (mesh.positions()[i], normals[i]);
-                    vec![
-                        i as f64,
-                        p.x,
-                        p.y,
-                        p.z,
-                        n.x,
-                        n.y,
-                        n.z,
-                        angles[i],
-                        inside_sdf[i],
-                    ]
-                })
-                .collect(),
-        });
+        outcome.samples = Some(vertex_table(mesh, &normals, &angles, &inside_sdf));
         Ok(outcome)
     }
 }

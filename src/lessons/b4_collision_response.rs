@@ -4,14 +4,50 @@
 use crate::math::{DMat3, DVec3};
 use crate::physics::{BodyState, ProxyKind, ToiMethod, motions_after, respond};
 
-use super::collision_run::{build_bodies, impact_metrics, scenario_params, scene, search};
-use super::{Inputs, Lesson, LessonError, Outcome, ParamKind, ParamSpec, Params, Progress};
+use super::collision_run::{
+    ScenarioSettings, build_bodies, impact_metrics, scenario_params, scene, search,
+};
+use super::{
+    Choices, Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params,
+    Progress,
+};
 
 /// Lesson B4.
 #[derive(Debug, Default)]
 pub struct CollisionResponse;
 
-const INERTIAS: [&str; 2] = ["solid", "point-masses"];
+crate::id_enum! {
+    /// Which inertia tensor the response uses.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum InertiaModel {
+        /// The exact inertia of the solid (surface integrals).
+        Solid = "solid",
+        /// The lab's: the mass spread equally over the vertices.
+        PointMasses = "point-masses",
+    }
+}
+
+/// What a B4 run does, from its parameters (the only place B4 reads them).
+#[derive(Debug, Clone, PartialEq)]
+struct ResponseSettings {
+    scenario: ScenarioSettings,
+    restitution: f64,
+    inertia: InertiaModel,
+    /// How long the timeline runs on after the contact, as a fraction of the TOI.
+    after: f64,
+}
+
+impl TryFrom<&Params> for ResponseSettings {
+    type Error = ParamError;
+    fn try_from(params: &Params) -> Result<Self, ParamError> {
+        Ok(Self {
+            scenario: ScenarioSettings::try_from(params)?,
+            restitution: params.float("restitution")?,
+            inertia: params.choice("inertia")?,
+            after: params.float("after")?,
+        })
+    }
+}
 
 const PARAMS: &[ParamSpec] = &{
     let [a, b, c, d] = scenario_params();
@@ -38,7 +74,7 @@ const PARAMS: &[ParamSpec] = &{
             label: "inertia model",
             unit: "",
             kind: ParamKind::Choice {
-                options: &INERTIAS,
+                options: Choices::of::<InertiaModel>(),
                 default: "solid",
             },
             help: "solid: the exact inertia of the solid (surface integrals); point-masses: the lab's, the mass spread equally over the vertices",
@@ -73,19 +109,22 @@ impl Lesson for CollisionResponse {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/b4_collision_response.md")
     }
+    fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
+        ResponseSettings::try_from(params).map(drop)
+    }
     fn run(
         &self,
         input: &Inputs,
         params: &Params,
         progress: &Progress,
     ) -> Result<Outcome, LessonError> {
+        let settings = ResponseSettings::try_from(params)?;
         let mut outcome = Outcome::default();
-        let e = params.float("restitution");
-        let point_masses =
-            params.choice_as("inertia", |s| INERTIAS.iter().position(|x| *x == s))? == 1;
-        let after = params.float("after");
+        let e = settings.restitution;
+        let point_masses = settings.inertia == InertiaModel::PointMasses;
+        let after = settings.after;
         progress.report(0.0, "building the bodies");
-        let bodies = build_bodies(input, params, &mut outcome)?;
+        let bodies = build_bodies(input, &settings.scenario, &mut outcome)?;
         outcome.timing("bodies", bodies.build_secs);
         progress.check()?;
         let found = search(&bodies, ProxyKind::Mesh, ToiMethod::Ca, progress)?;
@@ -98,17 +137,16 @@ impl Lesson for CollisionResponse {
         };
         let mut states = Vec::new();
         for (k, body) in bodies.bodies.iter().enumerate() {
-            let mut state = BodyState::of(body, t).ok_or_else(|| {
-                LessonError::Physics(format!(
-                    "body {} ({}) has no mass: {}",
-                    k + 1,
-                    body.mesh_name,
-                    body.solid_problem.as_deref().unwrap_or("it is not a solid")
-                ))
-            })?;
-            let mp = body
-                .mass_properties
-                .ok_or_else(|| LessonError::Physics("no mass properties".into()))?;
+            let no_mass = || LessonError::NoMass {
+                body: k + 1,
+                mesh: body.mesh_name.clone(),
+                why: body
+                    .solid_problem
+                    .clone()
+                    .unwrap_or_else(|| "it is not a solid".to_owned()),
+            };
+            let mut state = BodyState::of(body, t).ok_or_else(no_mass)?;
+            let mp = body.mass_properties.ok_or_else(no_mass)?;
             let solid = mp.inertia_matrix() * body.density;
             let lumped = mp.point_mass_matrix() * body.density;
             if point_masses {

@@ -14,8 +14,8 @@ use crate::neural::{
 use crate::sdf::{self, SdfMethod, Sign};
 
 use super::{
-    Inputs, Lesson, LessonError, LessonState, LineSet, Outcome, ParamKind, ParamSpec, Params,
-    Progress, SamplePlane, SceneMesh, Series, timed,
+    Choices, Inputs, Lesson, LessonError, LessonState, LineSet, Outcome, ParamError, ParamKind,
+    ParamSpec, Params, PlaneAxis, Progress, SamplePlane, SceneMesh, Series, timed,
 };
 
 /// Lesson B5: train a SIREN, watch its error shrink, time it against the exact methods.
@@ -34,9 +34,70 @@ const VALIDATION_POINTS: usize = 5000;
 /// Samples per side of the plane (the b1 plane's default).
 const PLANE_RESOLUTION: usize = 120;
 
-const OBJECTIVES: [&str; 2] = Objective::IDS;
-const AXES: [&str; 3] = ["x", "y", "z"];
-const SHOWN: [&str; 3] = ["network", "error", "exact"];
+crate::id_enum! {
+    /// What the plane is coloured by.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    enum Shown {
+        /// The network's signed distance.
+        Network = "network",
+        /// Network − exact.
+        Error = "error",
+        /// The exact signed distance.
+        Exact = "exact",
+    }
+}
+
+/// What a B5 run does, from its parameters (the only place B5 reads them).
+#[derive(Debug, Clone, PartialEq)]
+struct NeuralSettings {
+    architecture: Architecture,
+    train: TrainSettings,
+    /// A model to load instead of training ("" trains).
+    model_file: String,
+    /// Where to save the model ("" does not).
+    save_to: String,
+    /// The plane's normal axis, 0, 1 or 2, and where it sits (−1 to 1 across the box).
+    axis: usize,
+    offset: f64,
+    show: Shown,
+    /// Whether the timing table (network against the exact methods) is run.
+    timing: bool,
+}
+
+impl TryFrom<&Params> for NeuralSettings {
+    type Error = ParamError;
+    fn try_from(params: &Params) -> Result<Self, ParamError> {
+        let seed = params.int("seed")?;
+        let time_limit = params.float("time_limit")?;
+        Ok(Self {
+            architecture: Architecture {
+                hidden: params.count("hidden")?,
+                layers: params.count("layers")?,
+                omega0: neural::OMEGA0,
+            },
+            train: TrainSettings {
+                objective: params.choice("objective")?,
+                steps: params.count("steps")?,
+                batch: params.count("batch")?,
+                learning_rate: params.float("lr")?,
+                seed: u64::try_from(seed).map_err(|_| ParamError::Invalid {
+                    id: "seed".into(),
+                    value: seed.to_string(),
+                    allowed: "a whole number ≥ 0".into(),
+                })?,
+                time_limit_secs: Some(time_limit).filter(|&t| t > 0.0),
+                threads: SHARDS,
+                weights: LossWeights::REFERENCE,
+            },
+            model_file: params.text("model_file")?.to_owned(),
+            save_to: params.text("save_to")?.to_owned(),
+            axis: params.choice::<PlaneAxis>("axis")?.index(),
+            offset: params.float("offset")?,
+            show: params.choice("show")?,
+            timing: params.flag("timing")?,
+        })
+    }
+}
 
 const PARAMS: &[ParamSpec] = &[
     ParamSpec {
@@ -44,7 +105,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "objective",
         unit: "",
         kind: ParamKind::Choice {
-            options: &OBJECTIVES,
+            options: Choices::of::<Objective>(),
             default: "siren",
         },
         help: "siren: the paper's loss on surface points with normals; supervised: exact distances from the BVH engine",
@@ -163,7 +224,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "plane normal",
         unit: "",
         kind: ParamKind::Choice {
-            options: &AXES,
+            options: Choices::of::<PlaneAxis>(),
             default: "y",
         },
         help: "the axis the sample plane is perpendicular to (as in b1)",
@@ -187,7 +248,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "colour by",
         unit: "",
         kind: ParamKind::Choice {
-            options: &SHOWN,
+            options: Choices::of::<Shown>(),
             default: "network",
         },
         help: "network: its distance; error: network minus exact; exact: bvh + pseudonormal",
@@ -238,23 +299,15 @@ fn training_key(params: &Params) -> Vec<(String, String)> {
         .collect()
 }
 
-fn objective_of(params: &Params) -> Result<Objective, LessonError> {
-    Ok(params.choice_as("objective", Objective::from_id)?)
-}
-
-fn neural_error(e: neural::NeuralError) -> LessonError {
-    LessonError::Neural(e.to_string())
-}
-
-/// The b1 plane of `params` on `mesh`: points, corner and extents.
+/// The b1 plane of `settings` on `mesh`: points, corner and extents.
 fn plane(
     mesh: &TriMesh,
-    params: &Params,
+    settings: &NeuralSettings,
 ) -> Result<(Vec<DVec3>, DVec3, DVec3, DVec3), LessonError> {
-    let axis = params.choice_as("axis", |a| AXES.iter().position(|x| *x == a))?;
+    let axis = settings.axis;
     let bounds = mesh.bounding_box();
-    let offset = bounds.center()[axis]
-        + params.float("offset") * 0.5 * (bounds.max[axis] - bounds.min[axis]);
+    let offset =
+        bounds.center()[axis] + settings.offset * 0.5 * (bounds.max[axis] - bounds.min[axis]);
     Ok(sdf::plane_queries(
         &bounds,
         axis,
@@ -296,72 +349,68 @@ fn loss_series(history: &[neural::LossTerms], objective: Objective) -> Series {
     series
 }
 
+/// The state of a model loaded from `file` (not trained here), validated on `mesh`.
+fn loaded(
+    mesh: &Arc<TriMesh>,
+    key: Vec<(String, String)>,
+    objective: Objective,
+    file: String,
+) -> Result<B5State, LessonError> {
+    let (model, info) = neural::load(Path::new(&file))?;
+    let mut notes = vec![format!("loaded the model {file} (not trained here)")];
+    if info
+        .mesh_hash
+        .as_deref()
+        .is_some_and(|h| h != mesh.content_hash_hex())
+    {
+        notes.push(format!(
+            "this model was trained on another mesh ({}): its distances are that mesh's",
+            if info.mesh_name.is_empty() {
+                "unnamed"
+            } else {
+                &info.mesh_name
+            }
+        ));
+    }
+    let (validation, validation_secs) =
+        timed(|| neural::validate(&model, mesh, VALIDATION_POINTS, 1));
+    Ok(B5State {
+        mesh: Arc::clone(mesh),
+        key,
+        model: Arc::new(model),
+        history: Arc::new(Vec::new()),
+        objective,
+        ending: None,
+        train_secs: 0.0,
+        data_secs: 0.0,
+        validation: validation?,
+        validation_secs,
+        loaded_from: Some(file),
+        info,
+        plane_history: Arc::new(Vec::new()),
+        notes,
+    })
+}
+
 impl NeuralSdf {
-    /// Trains (or loads) the model of `params`, publishing the loss and the plane as
-    /// it goes when the caller listens.
+    /// Trains (or loads) the model of `run`, publishing the loss and the plane as it
+    /// goes when the caller listens; `key` names the parameters it depends on.
     fn fit(
         &self,
         input: &Inputs,
-        params: &Params,
+        (run, key): (&NeuralSettings, Vec<(String, String)>),
         progress: &Progress,
         (plane_points, plane_exact): (&[DVec3], &[f64]),
         draw: &Draw<'_>,
     ) -> Result<B5State, LessonError> {
         let mesh = &input.mesh;
-        let objective = objective_of(params)?;
-        let key = training_key(params);
-        let file = params.text("model_file").trim().to_owned();
+        let objective = run.train.objective;
+        let file = run.model_file.clone();
         if !file.is_empty() {
-            let (model, info) = neural::load(Path::new(&file)).map_err(neural_error)?;
-            let mut notes = vec![format!("loaded the model {file} (not trained here)")];
-            if info
-                .mesh_hash
-                .as_deref()
-                .is_some_and(|h| h != mesh.content_hash_hex())
-            {
-                notes.push(format!(
-                    "this model was trained on another mesh ({}): its distances are that mesh's",
-                    if info.mesh_name.is_empty() {
-                        "unnamed"
-                    } else {
-                        &info.mesh_name
-                    }
-                ));
-            }
-            let (validation, validation_secs) =
-                timed(|| neural::validate(&model, mesh, VALIDATION_POINTS, 1));
-            return Ok(B5State {
-                mesh: Arc::clone(mesh),
-                key,
-                model: Arc::new(model),
-                history: Arc::new(Vec::new()),
-                objective,
-                ending: None,
-                train_secs: 0.0,
-                data_secs: 0.0,
-                validation: validation.map_err(neural_error)?,
-                validation_secs,
-                loaded_from: Some(file),
-                info,
-                plane_history: Arc::new(Vec::new()),
-                notes,
-            });
+            return loaded(mesh, key, objective, file);
         }
-        let architecture = Architecture {
-            hidden: usize::try_from(params.int("hidden")).unwrap_or(64),
-            layers: usize::try_from(params.int("layers")).unwrap_or(3),
-            omega0: neural::OMEGA0,
-        };
-        let settings = TrainSettings {
-            objective,
-            steps: usize::try_from(params.int("steps")).unwrap_or(600),
-            batch: usize::try_from(params.int("batch")).unwrap_or(1024),
-            learning_rate: params.float("lr"),
-            seed: u64::try_from(params.int("seed")).unwrap_or(1),
-            time_limit_secs: Some(params.float("time_limit")).filter(|&t| t > 0.0),
-            threads: SHARDS,
-            weights: LossWeights::REFERENCE,
-        };
+        let architecture = run.architecture;
+        let settings = run.train.clone();
         progress.report(
             0.0,
             if objective == Objective::Supervised {
@@ -371,16 +420,9 @@ impl NeuralSdf {
             },
         );
         let normalization = neural::Normalization::of_mesh(mesh);
-        let model = Siren::new(
-            architecture,
-            normalization,
-            settings.seed,
-            candle_core::DType::F32,
-        )
-        .map_err(neural_error)?;
+        let model = Siren::new_f32(architecture, normalization, settings.seed)?;
         let start = Instant::now();
-        let data = neural::TrainData::from_mesh(mesh, &normalization, objective, settings.seed)
-            .map_err(neural_error)?;
+        let data = neural::TrainData::from_mesh(mesh, &normalization, objective, settings.seed)?;
         let data_secs = start.elapsed().as_secs_f64();
         progress.check()?;
         let mut history: Vec<neural::LossTerms> = Vec::new();
@@ -410,7 +452,10 @@ impl NeuralSdf {
             history.push(report.terms);
             progress.report(
                 report.step as f64 / report.steps as f64,
-                &format!("step {} of {}: loss {:.3e}", report.step, report.steps, report.terms.total),
+                &format!(
+                    "step {} of {}: loss {:.3e}",
+                    report.step, report.steps, report.terms.total
+                ),
             );
             // The plane every PLANE_EVERY steps (about 1 % of the training time).
             if report.step % PLANE_EVERY == 0 || report.step == 1 {
@@ -454,8 +499,7 @@ impl NeuralSdf {
             } else {
                 ControlFlow::Continue(())
             }
-        })
-        .map_err(neural_error)?;
+        })?;
         if cancelled {
             return Err(LessonError::Cancelled);
         }
@@ -487,7 +531,7 @@ impl NeuralSdf {
             ending: Some(trained.ending),
             train_secs: trained.train_secs,
             data_secs,
-            validation: validation.map_err(neural_error)?,
+            validation: validation?,
             validation_secs,
             loaded_from: None,
             info,
@@ -495,19 +539,6 @@ impl NeuralSdf {
             notes: Vec::new(),
         })
     }
-}
-
-/// A whole number with thousands separators (`14,400`).
-fn grouped(n: f64) -> String {
-    let digits = format!("{:.0}", n.abs());
-    let mut out = String::new();
-    for (i, c) in digits.chars().enumerate() {
-        if i > 0 && (digits.len() - i) % 3 == 0 {
-            out.push(',');
-        }
-        out.push(c);
-    }
-    out
 }
 
 /// The lab's timing table: (query set, points) for brute, kdtree, bvh and the network.
@@ -565,7 +596,7 @@ fn timing_table(
             }
         }
         let (d, s) = timed(|| model.try_distances(points));
-        d.map_err(neural_error)?;
+        d?;
         secs[3] = s;
         rows.push((points.len() as f64, secs));
     }
@@ -617,10 +648,10 @@ fn timing_table(
     outcome.metric("build_bvh_secs", build[2], "s");
     outcome.notes.push(format!(
         "timing table (query seconds): the plane ({} points), a sphere of {} points, {} and {} points uniform in the box; brute force on the 1M set is the 14k time scaled by the number of points (marked _extrapolated). Built apart, for each set: the kd-tree in at most {:.1} ms, the BVH with the sign data in at most {:.1} ms; the network {}.",
-        grouped(rows[0].0),
-        grouped(rows[1].0),
-        grouped(rows[2].0),
-        grouped(rows[3].0),
+        super::format::count(rows[0].0),
+        super::format::count(rows[1].0),
+        super::format::count(rows[2].0),
+        super::format::count(rows[3].0),
         1e3 * build[1],
         1e3 * build[2],
         match train_secs {
@@ -647,24 +678,26 @@ impl Lesson for NeuralSdf {
     fn markdown(&self) -> &'static str {
         include_str!("../../lessons/b5_neural_sdf.md")
     }
+    fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
+        NeuralSettings::try_from(params).map(drop)
+    }
 
     fn can_stop(&self) -> bool {
         true
     }
 
     fn estimated_secs(&self, _input: &Inputs, params: &Params) -> Option<f64> {
-        if !params.text("model_file").trim().is_empty() {
+        let settings = NeuralSettings::try_from(params).ok()?;
+        if !settings.model_file.is_empty() {
             return Some(0.5);
         }
         // About 1.5e-10 s per (point × weight) of a step on 2 cores, forward and
         // backward (3 × 64 with 2 × 1024 points: 3.7 ms a step).
-        let arch = Architecture {
-            hidden: usize::try_from(params.int("hidden")).unwrap_or(64),
-            layers: usize::try_from(params.int("layers")).unwrap_or(3),
-            omega0: neural::OMEGA0,
-        };
-        let per_step = 1.5e-10 * 2.0 * params.int("batch") as f64 * arch.parameter_count() as f64;
-        Some(per_step * params.int("steps") as f64)
+        let per_step = 1.5e-10
+            * 2.0
+            * settings.train.batch as f64
+            * settings.architecture.parameter_count() as f64;
+        Some(per_step * settings.train.steps as f64)
     }
 
     fn run(
@@ -673,9 +706,10 @@ impl Lesson for NeuralSdf {
         params: &Params,
         progress: &Progress,
     ) -> Result<Outcome, LessonError> {
+        let settings = NeuralSettings::try_from(params)?;
         let mesh = &input.mesh;
         let key = training_key(params);
-        let (plane_points, origin, u, v) = plane(mesh, params)?;
+        let (plane_points, origin, u, v) = plane(mesh, &settings)?;
         let (plane_exact, exact_secs) = timed(|| exact(mesh, &plane_points));
         let previous = input
             .previous
@@ -689,14 +723,11 @@ impl Lesson for NeuralSdf {
          -> Result<Outcome, LessonError> {
             let values = match values {
                 Some(v) => v.to_vec(),
-                None => state
-                    .model
-                    .try_distances(&plane_points)
-                    .map_err(neural_error)?,
+                None => state.model.try_distances(&plane_points)?,
             };
             let mut outcome = draw_outcome(
                 input,
-                params,
+                settings.show,
                 state,
                 &plane_points,
                 &values,
@@ -712,7 +743,7 @@ impl Lesson for NeuralSdf {
             _ => (
                 Arc::new(self.fit(
                     input,
-                    params,
+                    (&settings, key),
                     progress,
                     (&plane_points, &plane_exact),
                     &draw,
@@ -721,13 +752,13 @@ impl Lesson for NeuralSdf {
             ),
         };
         let (values, network_secs) = timed(|| state.model.try_distances(&plane_points));
-        let values = values.map_err(neural_error)?;
+        let values = values?;
         let mut outcome = draw(&state, Some(&values), &[])?;
         outcome.timing("network_plane", network_secs);
         if redrawn {
             outcome.notes.push("re-drawn with the model on screen: only display parameters changed (not retrained)".into());
         }
-        if params.flag("timing") {
+        if settings.timing {
             let trained = state.loaded_from.is_none().then_some(state.train_secs);
             timing_table(
                 mesh,
@@ -738,10 +769,10 @@ impl Lesson for NeuralSdf {
                 progress,
             )?;
         }
-        let save_to = params.text("save_to").trim();
+        let save_to = settings.save_to.as_str();
         if !save_to.is_empty() {
             // The model's own record: a loaded file's mesh and training, or this run's.
-            neural::save(&state.model, &state.info, Path::new(save_to)).map_err(neural_error)?;
+            neural::save(&state.model, &state.info, Path::new(save_to))?;
             outcome.notes.push(format!("saved the model to {save_to}: `geolab sdf MESH --method siren --model {save_to}` queries it"));
         }
         outcome.state = Some(LessonState::new(state));
@@ -752,7 +783,7 @@ impl Lesson for NeuralSdf {
 /// The outcome of a model on screen: its plane, contours, errors, losses.
 fn draw_outcome(
     input: &Inputs,
-    params: &Params,
+    shown: Shown,
     state: &B5State,
     plane_points: &[DVec3],
     values: &[f64],
@@ -810,11 +841,10 @@ fn draw_outcome(
             .with_log_y(),
         );
     }
-    let shown = params.choice("show");
     let (plane_values, name) = match shown {
-        "error" => (error, "network − exact"),
-        "exact" => (plane_exact.to_vec(), "exact signed distance"),
-        _ => (values.to_vec(), "network's signed distance"),
+        Shown::Error => (error, "network − exact"),
+        Shown::Exact => (plane_exact.to_vec(), "exact signed distance"),
+        Shown::Network => (values.to_vec(), "network's signed distance"),
     };
     outcome.scene.meshes.push(SceneMesh {
         name: input.mesh_name.clone(),

@@ -8,19 +8,68 @@ use std::time::Instant;
 use crate::math::{DMat4, DQuat, DVec3};
 use crate::mesh::{TriMesh, load_mesh};
 use crate::physics::{
-    Body, BodyMotion, Impact, MotionModel, Proxy, ProxyKind, Query, Scenario, ToiMethod,
-    ToiSettings, default_settings,
+    Body, BodyMotion, BuiltinScenario, Impact, MotionModel, Proxy, ProxyKind, Scenario,
+    TimedImpact, ToiMethod, ToiSettings, default_settings, timed_time_of_impact,
 };
 
+use super::params::Choices;
 use super::{
-    Animation, Inputs, LessonError, LineSet, Outcome, ParamKind, ParamSpec, Params, PoseKey,
-    Progress, SceneMesh, Series, Track,
+    Animation, Inputs, LessonError, LineSet, Outcome, ParamError, ParamKind, ParamSpec, Params,
+    PoseKey, Progress, SceneMesh, Series, Track,
 };
 
-/// The built-in scenarios a lesson offers.
-pub(super) const SCENARIOS: [&str; 3] = ["lab", "tunnel", "edges"];
-/// The motion choices: the scenario's own, or either model.
-pub(super) const MOTIONS: [&str; 3] = ["scenario", "rigid", "lab-euler"];
+crate::id_enum! {
+    /// The motion choices: the scenario's own, or either model.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub(super) enum MotionChoice {
+        /// The scenario's own model (lab-euler for `lab`).
+        Scenario = "scenario",
+        /// Constant angular velocity about the centre of mass.
+        Rigid = "rigid",
+        /// The lab's Euler angles about the body origin.
+        LabEuler = "lab-euler",
+    }
+}
+
+impl MotionChoice {
+    /// The model that replaces the scenario's, if any.
+    fn model(self) -> Option<MotionModel> {
+        match self {
+            Self::Scenario => None,
+            Self::Rigid => Some(MotionModel::Rigid),
+            Self::LabEuler => Some(MotionModel::LabEuler),
+        }
+    }
+}
+
+/// The scenario that B3 and B4 run, as their parameters give it.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct ScenarioSettings {
+    /// The built-in scenario (used when `file` is empty).
+    pub builtin: BuiltinScenario,
+    /// A scenario file, or "" for the built-in one.
+    pub file: String,
+    /// Body 1's mesh in the lab scenario.
+    pub body1: String,
+    /// The motion model replacing the scenario's, if any.
+    pub motion: Option<MotionModel>,
+}
+
+impl TryFrom<&Params> for ScenarioSettings {
+    type Error = ParamError;
+    fn try_from(params: &Params) -> Result<Self, ParamError> {
+        let body1 = match params.text("body1")? {
+            "" => "builtin:skittle",
+            other => other,
+        };
+        Ok(Self {
+            builtin: params.choice("scenario")?,
+            file: params.text("scenario_file")?.to_owned(),
+            body1: body1.to_owned(),
+            motion: params.choice::<MotionChoice>("motion")?.model(),
+        })
+    }
+}
 
 /// The parameters both lessons share.
 pub(super) const fn scenario_params() -> [ParamSpec; 4] {
@@ -30,7 +79,7 @@ pub(super) const fn scenario_params() -> [ParamSpec; 4] {
             label: "scenario",
             unit: "",
             kind: ParamKind::Choice {
-                options: &SCENARIOS,
+                options: Choices::of::<BuiltinScenario>(),
                 default: "lab",
             },
             help: "lab: the lab's motion with the current mesh as body 2; tunnel: a fast sphere and a thin plate; edges: two cubes meeting edge on edge",
@@ -63,7 +112,7 @@ pub(super) const fn scenario_params() -> [ParamSpec; 4] {
             label: "motion model",
             unit: "",
             kind: ParamKind::Choice {
-                options: &MOTIONS,
+                options: Choices::of::<MotionChoice>(),
                 default: "scenario",
             },
             help: "rigid: turns about the centre of mass; lab-euler: the lab's Rx·Ry·Rz about the body origin; scenario: the scenario's own (lab-euler for lab)",
@@ -80,34 +129,25 @@ pub(super) struct Bodies {
     pub build_secs: f64,
 }
 
-/// Builds the scenario of `params` on `input` (body 2 of `lab` is the current mesh).
+/// Builds the scenario of `settings` on `input` (body 2 of `lab` is the current mesh).
 pub(super) fn build_bodies(
     input: &Inputs,
-    params: &Params,
+    settings: &ScenarioSettings,
     outcome: &mut Outcome,
 ) -> Result<Bodies, LessonError> {
-    let chosen = params.choice_as("scenario", |s| SCENARIOS.contains(&s).then(|| s.to_owned()))?;
-    let file = params.text("scenario_file");
-    let body1 = match params.text("body1") {
-        "" => "builtin:skittle",
-        other => other,
-    };
+    let file = settings.file.as_str();
+    let body1 = settings.body1.as_str();
     let name = if file.is_empty() {
-        chosen
+        settings.builtin.id().to_owned()
     } else {
         file.to_owned()
     };
-    let motion = params.choice_as("motion", |m| match m {
-        "scenario" => Some(None),
-        other => MotionModel::from_id(other).map(Some),
-    })?;
     let mut scenario = if file.is_empty() {
         Scenario::builtin(&name)
     } else {
         Scenario::load(file)
-    }
-    .map_err(|e| LessonError::Physics(e.to_string()))?;
-    if let Some(m) = motion {
+    }?;
+    if let Some(m) = settings.motion {
         scenario.motion = m;
     }
     let start = Instant::now();
@@ -124,9 +164,7 @@ pub(super) fn build_bodies(
         ));
         [None, None]
     };
-    let bodies = scenario
-        .build_loaded(meshes)
-        .map_err(|e| LessonError::Physics(e.to_string()))?;
+    let bodies = scenario.build_loaded(meshes)?;
     for (k, b) in bodies.iter().enumerate() {
         if let Some(why) = &b.solid_problem {
             outcome.notes.push(format!(
@@ -151,6 +189,18 @@ pub(super) struct Search {
     pub search_secs: f64,
 }
 
+impl Search {
+    /// `timed` as run with `settings`.
+    pub fn new(timed: TimedImpact, settings: ToiSettings) -> Self {
+        Self {
+            impact: timed.impact,
+            settings,
+            proxy_secs: timed.build_secs,
+            search_secs: timed.search_secs,
+        }
+    }
+}
+
 /// Runs `method` with `proxy` on the bodies; Cancel on `progress` stops it.
 pub(super) fn search(
     b: &Bodies,
@@ -159,23 +209,9 @@ pub(super) fn search(
     progress: &Progress,
 ) -> Result<Search, LessonError> {
     let settings = default_settings(&b.scenario, &b.bodies, method);
-    let start = Instant::now();
     let stop = || progress.is_cancelled();
-    let query = Query::new(&b.bodies[0], &b.bodies[1], proxy)
-        .map_err(|e| LessonError::Physics(e.to_string()))?
-        .with_stop(&stop);
-    let proxy_secs = start.elapsed().as_secs_f64();
-    let start = Instant::now();
-    let impact = query.time_of_impact(&settings).map_err(|e| match e {
-        crate::physics::ToiError::Cancelled => LessonError::Cancelled,
-        other => LessonError::Physics(other.to_string()),
-    })?;
-    Ok(Search {
-        impact,
-        settings,
-        proxy_secs,
-        search_secs: start.elapsed().as_secs_f64(),
-    })
+    let timed = timed_time_of_impact(&b.bodies, proxy, &settings, &stop)?;
+    Ok(Search::new(timed, settings))
 }
 
 /// The metrics of a search.

@@ -11,6 +11,7 @@ mod b3_collision_detection;
 mod b4_collision_response;
 mod b5_neural_sdf;
 mod collision_run;
+pub mod format;
 mod outcome;
 mod params;
 mod probe;
@@ -31,12 +32,12 @@ pub use b4_collision_response::CollisionResponse;
 pub use b5_neural_sdf::NeuralSdf;
 pub use outcome::{
     Animation, Arrows, LineSet, Marker, Metric, MetricKind, Outcome, PoseKey, SamplePlane, Scene,
-    SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars, readable_number,
+    SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars,
 };
-pub use params::{ParamError, ParamKind, ParamSpec, Params, Value};
+pub use params::{Choices, ParamError, ParamKind, ParamSpec, Params, Value};
 pub use probe::{LessonState, Probe, ProbePoint, ProbeRow, pick_plane_sample};
 pub use progress::{Progress, ProgressFn, PublishFn};
-pub use steps::{LessonText, Step, parse_lesson_text};
+pub use steps::{Figure, FigureMesh, LessonText, Step, figures, parse_lesson_text};
 
 use crate::geometry::GeometryError;
 use crate::mesh::{MeshError, TriMesh};
@@ -91,12 +92,25 @@ pub enum LessonError {
     /// An iteration blew up: the positions stopped being finite numbers.
     #[error("{0}")]
     Diverged(String),
-    /// A collision scenario or search failed.
-    #[error("{0}")]
-    Physics(String),
+    /// A collision scenario could not be read or built.
+    #[error(transparent)]
+    Scenario(#[from] crate::physics::ScenarioError),
+    /// A time-of-impact search failed (a cancelled one is [`LessonError::Cancelled`]).
+    #[error(transparent)]
+    Toi(crate::physics::ToiError),
+    /// A body that needs a mass (the collision response) is not a solid.
+    #[error("body {body} ({mesh}) has no mass: {why}")]
+    NoMass {
+        /// 1 or 2.
+        body: usize,
+        /// Its mesh.
+        mesh: String,
+        /// Why it is not a solid.
+        why: String,
+    },
     /// A neural field could not be trained, loaded or saved.
-    #[error("{0}")]
-    Neural(String),
+    #[error(transparent)]
+    Neural(#[from] crate::neural::NeuralError),
     /// The run was cancelled through its [`Progress`].
     #[error("cancelled")]
     Cancelled,
@@ -110,6 +124,15 @@ pub enum LessonError {
         /// How many there are.
         count: usize,
     },
+}
+
+impl From<crate::physics::ToiError> for LessonError {
+    fn from(e: crate::physics::ToiError) -> Self {
+        match e {
+            crate::physics::ToiError::Cancelled => Self::Cancelled,
+            other => Self::Toi(other),
+        }
+    }
 }
 
 /// One lesson: its id, title, parameters, text and the run itself.
@@ -126,6 +149,11 @@ pub trait Lesson: Send + Sync {
     fn default_mesh(&self) -> &'static str {
         "builtin:bumpy"
     }
+    /// Reads `params` into the lesson's typed settings (the one place it reads them),
+    /// without running: an id the spec does not declare, or a value the settings
+    /// refuse, is the error [`Lesson::run`] would give.
+    fn check_settings(&self, params: &Params) -> Result<(), ParamError>;
+
     /// Runs the lesson. `params` must have been validated against [`Lesson::params`].
     fn run(
         &self,
@@ -253,13 +281,37 @@ pub(crate) fn orientation_notes(mesh: &TriMesh, signs: bool, fragile_sign: bool)
     notes
 }
 
+crate::id_enum! {
+    /// The axis a plane of samples is perpendicular to (B1, B5).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub(crate) enum PlaneAxis {
+        /// x.
+        X = "x",
+        /// y.
+        Y = "y",
+        /// z.
+        Z = "z",
+    }
+}
+
+impl PlaneAxis {
+    /// 0, 1 or 2.
+    pub(crate) fn index(self) -> usize {
+        match self {
+            Self::X => 0,
+            Self::Y => 1,
+            Self::Z => 2,
+        }
+    }
+}
+
 /// The shared `weights` parameter.
 pub(crate) const WEIGHTS_PARAM: ParamSpec = ParamSpec {
     id: "weights",
     label: "Laplacian weights",
     unit: "",
     kind: ParamKind::Choice {
-        options: &crate::geometry::Weights::IDS,
+        options: Choices::of::<crate::geometry::Weights>(),
         default: "uniform",
     },
     help: "uniform: w_ij = 1 (the lab's umbrella operator); cotangent: w_ij = (cot α + cot β)/2, row-normalised",
@@ -268,5 +320,5 @@ pub(crate) const WEIGHTS_PARAM: ParamSpec = ParamSpec {
 
 /// The `weights` parameter as the geometry enum.
 pub(crate) fn weights_of(params: &Params) -> Result<crate::geometry::Weights, ParamError> {
-    params.choice_as("weights", crate::geometry::Weights::from_id)
+    params.choice("weights")
 }

@@ -111,61 +111,25 @@ pub enum MetricKind {
 }
 
 impl Metric {
-    /// The value for a person: "—" when absent; a count with digit grouping
-    /// (`14,400`); a real with 4 significant digits, plain when 1e-3 ≤ |x| < 1e6
-    /// (`0.1623`, `5.036`), else in scientific notation (`1.234e-7`).
+    /// The value for a person, through the one formatter ([`super::format`]): "—"
+    /// when absent; a count with digit grouping (`14,400`); a real with 4 significant
+    /// digits (`0.1623`, `5.036`, `1.234e-7`).
     pub fn display(&self) -> String {
         match (self.value, self.kind) {
             (None, _) => "—".to_owned(),
-            (Some(v), MetricKind::Count) => group_digits(v),
-            (Some(v), MetricKind::Real) => format_real(v),
+            (Some(v), MetricKind::Count) => super::format::count(v),
+            (Some(v), MetricKind::Real) => super::format::number(v),
         }
     }
-}
 
-/// A whole number with a comma every three digits (`-1,234,567`).
-fn group_digits(v: f64) -> String {
-    let digits = format!("{:.0}", v.abs());
-    let mut out = String::new();
-    for (k, c) in digits.chars().enumerate() {
-        if k > 0 && (digits.len() - k).is_multiple_of(3) {
-            out.push(',');
+    /// [`Metric::display`] with the unit (`23.00 ms`, `0.1623 units`, `14,400
+    /// vertices`); durations take an SI prefix.
+    pub fn display_with_unit(&self) -> String {
+        match (self.value, self.kind) {
+            (Some(v), MetricKind::Real) => super::format::quantity(v, self.unit),
+            _ if self.unit.is_empty() => self.display(),
+            _ => format!("{} {}", self.display(), self.unit),
         }
-        out.push(c);
-    }
-    if v < 0.0 { format!("-{out}") } else { out }
-}
-
-/// A number for a person at a glance: 4 significant digits; plain for
-/// 1e-3 ≤ |x| < 1e6 (trailing zeros kept: they say the precision), scientific
-/// otherwise; 0 as `0` (what [`Metric::display`] shows for a real).
-pub fn readable_number(v: f64) -> String {
-    format_real(v)
-}
-
-/// See [`readable_number`].
-fn format_real(v: f64) -> String {
-    if v == 0.0 {
-        return "0".to_owned();
-    }
-    let magnitude = v.abs();
-    // Rounding to a whole number may reach 1e6 (999999.6): scientific then.
-    if (1e-3..1e6).contains(&magnitude) && magnitude.round() < 1e6 {
-        let exponent = magnitude.log10().floor() as i32;
-        let decimals = (3 - exponent).max(0) as usize;
-        let text = format!("{v:.decimals$}");
-        // Rounding may carry into one more digit (9.9996 → 10.000): drop one decimal.
-        let carried = text
-            .trim_start_matches('-')
-            .split('.')
-            .next()
-            .map_or(0, str::len);
-        if decimals > 0 && carried > (exponent + 1).max(1) as usize {
-            return format!("{v:.prec$}", prec = decimals - 1);
-        }
-        text
-    } else {
-        format!("{v:.3e}")
     }
 }
 
@@ -470,6 +434,16 @@ mod tests {
         assert_eq!(real(999_999.6), "1.000e6");
         assert_eq!(real(2.5e-7), "2.500e-7");
         assert_eq!(real(0.0), "0");
+        let timed = Metric {
+            unit: "s",
+            ..m(Some(0.0037), MetricKind::Real)
+        };
+        assert_eq!(timed.display_with_unit(), "3.700 ms");
+        let counted = Metric {
+            unit: "vertices",
+            ..m(Some(2002.0), MetricKind::Count)
+        };
+        assert_eq!(counted.display_with_unit(), "2,002 vertices");
         let mut o = Outcome::default();
         o.metric("nan", f64::NAN, "");
         o.count("n", 3, "");

@@ -6,6 +6,8 @@ use std::fmt;
 
 use serde::Serialize;
 
+use crate::math::IdEnum;
+
 /// What kind of value a parameter takes, with its range and default.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParamKind {
@@ -29,10 +31,10 @@ pub enum ParamKind {
         /// The default.
         default: i64,
     },
-    /// One of a fixed set of words.
+    /// One of a fixed set of words: the ids of an [`IdEnum`].
     Choice {
-        /// The allowed words.
-        options: &'static [&'static str],
+        /// The allowed words, from the enum they name ([`Choices::of`]).
+        options: Choices,
         /// The default (one of `options`).
         default: &'static str,
     },
@@ -50,6 +52,58 @@ pub enum ParamKind {
         /// What it takes, for messages (`builtin:NAME or an OBJ path`).
         hint: &'static str,
     },
+}
+
+/// The options of a choice parameter. The only constructor is [`Choices::of`], so every
+/// list of choices is an enum's own [`IdEnum::NAMES`], in its order: never a list typed
+/// by hand beside the enum (which drifts from it).
+#[derive(Debug, Clone, Copy)]
+pub struct Choices {
+    ids: &'static [&'static str],
+    source: &'static str,
+    parses: fn(&str) -> bool,
+}
+
+impl Choices {
+    /// The ids of enum `E`.
+    pub const fn of<E: IdEnum>() -> Self {
+        Self {
+            ids: E::NAMES,
+            source: E::NAME,
+            parses: parses_as::<E>,
+        }
+    }
+
+    /// The ids, in the enum's order.
+    pub fn ids(&self) -> &'static [&'static str] {
+        self.ids
+    }
+
+    /// The enum they come from (`ProxyKind`).
+    pub fn source(&self) -> &'static str {
+        self.source
+    }
+
+    /// Whether `id` is one of them.
+    pub fn contains(&self, id: &str) -> bool {
+        self.ids.contains(&id)
+    }
+
+    /// Whether the enum itself parses `id` (true for every id of a list built by
+    /// [`Choices::of`]; a test checks it over every lesson).
+    pub fn enum_parses(&self, id: &str) -> bool {
+        (self.parses)(id)
+    }
+}
+
+impl PartialEq for Choices {
+    fn eq(&self, other: &Self) -> bool {
+        self.ids == other.ids && self.source == other.source
+    }
+}
+
+fn parses_as<E: IdEnum>(id: &str) -> bool {
+    E::parse_id(id).is_some()
 }
 
 /// The longest text parameter accepted (a path).
@@ -91,7 +145,7 @@ impl ParamSpec {
         match &self.kind {
             ParamKind::Float { min, max, .. } => format!("a number from {min} to {max}"),
             ParamKind::Int { min, max, .. } => format!("a whole number from {min} to {max}"),
-            ParamKind::Choice { options, .. } => format!("one of {}", options.join(", ")),
+            ParamKind::Choice { options, .. } => format!("one of {}", options.ids().join(", ")),
             ParamKind::Bool { .. } => "true or false".to_owned(),
             ParamKind::Text { hint, .. } => {
                 format!("{hint} (one line, at most {MAX_TEXT_LEN} characters)")
@@ -207,6 +261,17 @@ pub enum ParamError {
         /// What is allowed.
         allowed: String,
     },
+    /// A lesson read a parameter that its spec does not declare, or as another kind
+    /// (a bug in the lesson; a test runs every lesson's settings).
+    #[error(
+        "parameter `{id}` was read as {wanted}, but the lesson declares no {wanted} parameter of that name (a bug in the lesson: please report it)"
+    )]
+    Undeclared {
+        /// The id read.
+        id: String,
+        /// The kind it was read as (`a number`).
+        wanted: &'static str,
+    },
     /// `KEY=VALUE` was malformed.
     #[error("`{0}` is not KEY=VALUE (for example lambda=0.33)")]
     Syntax(String),
@@ -285,59 +350,82 @@ impl Params {
         self.values.get(id)
     }
 
-    /// A float parameter (also reads an int).
-    pub fn float(&self, id: &str) -> f64 {
-        match self.values.get(id) {
-            Some(Value::Float(v)) => *v,
-            Some(Value::Int(v)) => *v as f64,
-            _ => f64::NAN,
-        }
+    /// The value of `id`, when it is declared and of the kind `wanted` names.
+    fn read<'a, T>(
+        &'a self,
+        id: &str,
+        wanted: &'static str,
+        pick: impl FnOnce(&'a Value) -> Option<T>,
+    ) -> Result<T, ParamError> {
+        self.values
+            .get(id)
+            .and_then(pick)
+            .ok_or_else(|| ParamError::Undeclared {
+                id: id.to_owned(),
+                wanted,
+            })
+    }
+
+    /// A float parameter (also reads an int parameter).
+    pub fn float(&self, id: &str) -> Result<f64, ParamError> {
+        self.read(id, "a number", |v| match v {
+            Value::Float(x) => Some(*x),
+            Value::Int(x) => Some(*x as f64),
+            _ => None,
+        })
     }
 
     /// An integer parameter.
-    pub fn int(&self, id: &str) -> i64 {
-        match self.values.get(id) {
-            Some(Value::Int(v)) => *v,
-            _ => 0,
-        }
+    pub fn int(&self, id: &str) -> Result<i64, ParamError> {
+        self.read(id, "a whole number", |v| match v {
+            Value::Int(x) => Some(*x),
+            _ => None,
+        })
     }
 
-    /// A choice parameter.
-    pub fn choice(&self, id: &str) -> &str {
-        match self.values.get(id) {
-            Some(Value::Choice(v)) => v,
-            _ => "",
-        }
+    /// An integer parameter that counts things (its spec's range starts at 0 or
+    /// above): as a `usize`.
+    pub fn count(&self, id: &str) -> Result<usize, ParamError> {
+        self.read(id, "a count", |v| match v {
+            Value::Int(x) => usize::try_from(*x).ok(),
+            _ => None,
+        })
     }
 
-    /// A choice as the enum it names, through `parse` (an enum's `from_id`). A choice
-    /// that `parse` refuses means the option list and the enum drifted apart (the
-    /// options are built from the enum, and a test runs every option of every lesson):
-    /// an error, never a silent fallback.
-    pub fn choice_as<T>(
-        &self,
-        id: &str,
-        parse: impl FnOnce(&str) -> Option<T>,
-    ) -> Result<T, ParamError> {
-        let value = self.choice(id);
-        parse(value).ok_or_else(|| ParamError::Invalid {
+    /// A choice parameter's id as text.
+    pub fn choice_id(&self, id: &str) -> Result<&str, ParamError> {
+        self.read(id, "a choice", |v| match v {
+            Value::Choice(x) => Some(x.as_str()),
+            _ => None,
+        })
+    }
+
+    /// A choice parameter as the enum its options come from. A value that the enum
+    /// refuses means the option list and the enum drifted apart, which
+    /// [`Choices::of`] rules out: an error all the same, never a silent fallback.
+    pub fn choice<E: IdEnum>(&self, id: &str) -> Result<E, ParamError> {
+        let value = self.choice_id(id)?;
+        E::parse_id(value).ok_or_else(|| ParamError::Invalid {
             id: id.to_owned(),
             value: value.to_owned(),
-            allowed: "an option that this lesson handles (its option list and its code disagree: please report it)".to_owned(),
+            allowed: format!("one of {}", E::NAMES.join(", ")),
         })
     }
 
     /// A text parameter (trimmed; empty when unset).
-    pub fn text(&self, id: &str) -> &str {
-        match self.values.get(id) {
-            Some(Value::Text(v)) => v.trim(),
-            _ => "",
-        }
+    pub fn text(&self, id: &str) -> Result<&str, ParamError> {
+        self.read(id, "text", |v| match v {
+            Value::Text(x) => Some(x.trim()),
+            _ => None,
+        })
     }
 
     /// A flag.
-    pub fn flag(&self, id: &str) -> bool {
-        matches!(self.values.get(id), Some(Value::Bool(true)))
+    pub fn flag(&self, id: &str) -> Result<bool, ParamError> {
+        self.read(id, "a flag", |v| match v {
+            Value::Bool(x) => Some(*x),
+            _ => None,
+        })
     }
 
     /// `(id, value)` in the lesson's spec order.
@@ -402,7 +490,7 @@ mod tests {
             label: "weights",
             unit: "",
             kind: ParamKind::Choice {
-                options: &["uniform", "cotangent"],
+                options: Choices::of::<crate::geometry::Weights>(),
                 default: "uniform",
             },
             help: "",
@@ -415,8 +503,8 @@ mod tests {
         let mut p = Params::defaults(SPECS);
         p.set_pair("a2", SPECS, "lambda=0.3").unwrap();
         p.set_pair("a2", SPECS, "iterations=1e2").unwrap();
-        assert_eq!(p.float("lambda"), 0.3);
-        assert_eq!(p.int("iterations"), 100);
+        assert_eq!(p.float("lambda"), Ok(0.3));
+        assert_eq!(p.int("iterations"), Ok(100));
         let e = p.set_pair("a2", SPECS, "lambda=2").unwrap_err().to_string();
         assert!(e.contains("lambda") && e.contains("0.0001 to 1"), "{e}");
         let e = p
@@ -443,5 +531,33 @@ mod tests {
         ));
         let order: Vec<_> = p.iter().map(|(k, _)| k).collect();
         assert_eq!(order, ["lambda", "iterations", "weights"]);
+        assert_eq!(
+            p.choice::<crate::geometry::Weights>("weights"),
+            Ok(crate::geometry::Weights::Cotangent)
+        );
+    }
+
+    #[test]
+    fn reading_an_undeclared_parameter_is_an_error() {
+        let p = Params::defaults(SPECS);
+        // Never NaN, 0, "" or false: an error that names the id.
+        for e in [
+            p.float("mu").unwrap_err(),
+            p.int("mu").unwrap_err(),
+            p.count("mu").unwrap_err(),
+            p.flag("mu").unwrap_err(),
+            p.text("mu").unwrap_err(),
+            p.choice_id("mu").unwrap_err(),
+            // Declared, but of another kind.
+            p.int("lambda").unwrap_err(),
+            p.flag("weights").unwrap_err(),
+            p.choice::<crate::geometry::Weights>("iterations")
+                .unwrap_err(),
+        ] {
+            assert!(matches!(e, ParamError::Undeclared { .. }), "{e}");
+            assert!(e.to_string().contains("declares no"), "{e}");
+        }
+        assert_eq!(p.count("iterations"), Ok(10));
+        assert_eq!(p.float("iterations"), Ok(10.0));
     }
 }

@@ -229,6 +229,6 @@ pub(crate) fn describe_smoothing(
 const SECS_PER_VERTEX_PASS: f64 = 1.2e-8;
 
 /// A run's estimated seconds: `passes` (1 for Laplacian, 2 for Taubin) per iteration.
-pub(crate) fn estimated_smoothing_secs(input: &Inputs, iterations: i64, passes: f64) -> f64 {
-    iterations.max(0) as f64 * passes * input.mesh.vertex_count() as f64 * SECS_PER_VERTEX_PASS
+pub(crate) fn estimated_smoothing_secs(input: &Inputs, iterations: usize, passes: f64) -> f64 {
+    iterations as f64 * passes * input.mesh.vertex_count() as f64 * SECS_PER_VERTEX_PASS
 }

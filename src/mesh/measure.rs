@@ -4,6 +4,15 @@ use crate::math::DVec3;
 
 use super::TriMesh;
 
+/// The mean of `points` (the origin for none): the lab's "centre" of a body, and the
+/// centre of the covariance that principal axes come from.
+pub fn vertex_mean(points: &[DVec3]) -> DVec3 {
+    if points.is_empty() {
+        return DVec3::ZERO;
+    }
+    points.iter().copied().sum::<DVec3>() / points.len() as f64
+}
+
 /// Signed volume enclosed by the mesh, `Σ_f p0 · (p1 × p2) / 6` over the faces
 /// (divergence theorem; each term is the signed volume of the tetrahedron of the face
 /// with the origin). Positive for a closed mesh with outward (CCW) faces, and then

@@ -16,7 +16,8 @@ mod trimesh;
 
 pub use error::MeshError;
 pub use measure::{
-    area, area_of, centroid, centroid_of, face_area, mean_edge_length, signed_volume, volume_of,
+    area, area_of, centroid, centroid_of, face_area, mean_edge_length, signed_volume, vertex_mean,
+    volume_of,
 };
 pub use obj::{parse_obj, read_obj, write_obj};
 pub use ply::write_ply;

@@ -83,7 +83,7 @@ pub fn save(model: &Siren, info: &ModelInfo, path: &Path) -> Result<(), NeuralEr
     let bytes = safetensors::serialize(views, Some(meta))
         .map_err(|e| NeuralError::Format(format!("cannot serialise the model: {e}")))?;
     crate::atomic::write_atomic(path, |w| w.write_all(&bytes))
-        .map_err(|e| NeuralError::Io(format!("cannot write {}: {e}", path.display())))
+        .map_err(|e| NeuralError::io(format!("cannot write {}", path.display()), e))
 }
 
 /// Reads a model written by [`save`]. A file that is not safetensors, not a geolab
@@ -92,7 +92,7 @@ pub fn save(model: &Siren, info: &ModelInfo, path: &Path) -> Result<(), NeuralEr
 pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
     let shown = path.display();
     let size = std::fs::metadata(path)
-        .map_err(|e| NeuralError::Io(format!("cannot read the model {shown}: {e}")))?
+        .map_err(|e| NeuralError::io(format!("cannot read the model {shown}"), e))?
         .len();
     if size > MAX_FILE_BYTES {
         return Err(NeuralError::Format(format!(
@@ -100,7 +100,7 @@ pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
         )));
     }
     let bytes = std::fs::read(path)
-        .map_err(|e| NeuralError::Io(format!("cannot read the model {shown}: {e}")))?;
+        .map_err(|e| NeuralError::io(format!("cannot read the model {shown}"), e))?;
     let not_ours = |why: String| {
         NeuralError::Format(format!(
             "{shown} is not a geolab SIREN model: {why} (make one with `geolab siren train MESH --out FILE.safetensors`)"
@@ -239,7 +239,7 @@ mod tests {
             omega0: 30.0,
         };
         let model = Siren::new(arch, Normalization::of_mesh(&mesh), 4, DType::F32)?;
-        let dir = tempfile::tempdir().map_err(|e| NeuralError::Io(e.to_string()))?;
+        let dir = tempfile::tempdir().map_err(|e| NeuralError::io("test setup", e))?;
         let path = dir.path().join("m.safetensors");
         let info = ModelInfo {
             mesh_hash: Some(mesh.content_hash_hex()),
@@ -268,9 +268,9 @@ mod tests {
 
     #[test]
     fn a_wrong_file_gets_a_clear_error() -> Result<(), NeuralError> {
-        let dir = tempfile::tempdir().map_err(|e| NeuralError::Io(e.to_string()))?;
+        let dir = tempfile::tempdir().map_err(|e| NeuralError::io("test setup", e))?;
         let text = dir.path().join("notes.safetensors");
-        std::fs::write(&text, "hello").map_err(|e| NeuralError::Io(e.to_string()))?;
+        std::fs::write(&text, "hello").map_err(|e| NeuralError::io("test setup", e))?;
         let e = load(&text).expect_err("text is not a model").to_string();
         assert!(
             e.contains("not a geolab SIREN model") && e.contains("not a safetensors file"),
@@ -286,7 +286,7 @@ mod tests {
             None,
         )
         .expect("bytes");
-        std::fs::write(&other, bytes).map_err(|e| NeuralError::Io(e.to_string()))?;
+        std::fs::write(&other, bytes).map_err(|e| NeuralError::io("test setup", e))?;
         let e = load(&other).expect_err("no metadata").to_string();
         assert!(e.contains("no `format`"), "{e}");
         // Ours, with its shapes edited to disagree with its metadata.
@@ -298,23 +298,23 @@ mod tests {
         let model = Siren::new(arch, Normalization::IDENTITY, 1, DType::F32)?;
         let path = dir.path().join("m.safetensors");
         save(&model, &ModelInfo::default(), &path)?;
-        let mut bytes = std::fs::read(&path).map_err(|e| NeuralError::Io(e.to_string()))?;
+        let mut bytes = std::fs::read(&path).map_err(|e| NeuralError::io("test setup", e))?;
         let header = String::from_utf8_lossy(&bytes[8..]).into_owned();
         let at = header.find("\"hidden\":\"4\"").expect("the hidden entry") + 8;
         bytes[at + 10] = b'5';
-        std::fs::write(&path, bytes).map_err(|e| NeuralError::Io(e.to_string()))?;
+        std::fs::write(&path, bytes).map_err(|e| NeuralError::io("test setup", e))?;
         let e = load(&path).expect_err("wrong shapes").to_string();
         assert!(e.contains("tensor `w0`") && e.contains("hidden = 5"), "{e}");
         // A layout from a newer geolab is refused, not misread.
         save(&model, &ModelInfo::default(), &path)?;
-        let mut bytes = std::fs::read(&path).map_err(|e| NeuralError::Io(e.to_string()))?;
+        let mut bytes = std::fs::read(&path).map_err(|e| NeuralError::io("test setup", e))?;
         let header = String::from_utf8_lossy(&bytes[8..]).into_owned();
         let at = header
             .find("\"format_version\":\"1\"")
             .expect("the version entry")
             + 8;
         bytes[at + 18] = b'9';
-        std::fs::write(&path, bytes).map_err(|e| NeuralError::Io(e.to_string()))?;
+        std::fs::write(&path, bytes).map_err(|e| NeuralError::io("test setup", e))?;
         let e = load(&path).expect_err("newer").to_string();
         assert!(
             e.contains("layout version 9") && e.contains("update geolab"),

@@ -32,8 +32,14 @@ pub enum NeuralError {
     #[error("{0}")]
     Invalid(String),
     /// A file could not be read or written.
-    #[error("{0}")]
-    Io(String),
+    #[error("{what}: {source}")]
+    Io {
+        /// What was being done (`cannot read the model m.safetensors`).
+        what: String,
+        /// The operating system's error.
+        #[source]
+        source: std::io::Error,
+    },
     /// A file is not a geolab SIREN model.
     #[error("{0}")]
     Format(String),
@@ -43,4 +49,14 @@ pub enum NeuralError {
     /// candle failed.
     #[error("tensor computation failed: {0}")]
     Candle(#[from] candle_core::Error),
+}
+
+impl NeuralError {
+    /// An I/O error with what was being done.
+    pub fn io(what: impl Into<String>, source: std::io::Error) -> Self {
+        Self::Io {
+            what: what.into(),
+            source,
+        }
+    }
 }

@@ -168,6 +168,16 @@ impl Clone for Siren {
 }
 
 impl Siren {
+    /// [`Siren::new`] in single precision, as the lessons and the CLI train: what
+    /// they need of the tensor library stays here.
+    pub fn new_f32(
+        architecture: Architecture,
+        normalization: Normalization,
+        seed: u64,
+    ) -> Result<Self, NeuralError> {
+        Self::new(architecture, normalization, seed, DType::F32)
+    }
+
     /// The SIREN initialisation, drawn from geolab's seeded generator (candle's CPU
     /// generator cannot be seeded): the first layer's weights U(−1/n, 1/n), the
     /// others' U(±√(6/n)/ω0) with n the layer's input width; biases U(±1/√n), PyTorch's

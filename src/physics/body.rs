@@ -4,6 +4,7 @@
 use std::sync::Arc;
 
 use crate::math::{DMat3, DVec3};
+use crate::mesh::vertex_mean;
 use crate::mesh::{TriMesh, health_report};
 use crate::sdf::Signer;
 use crate::spatial::Bvh;
@@ -128,12 +129,4 @@ impl Body {
     pub fn diagonal(&self) -> f64 {
         self.mesh.bounding_box().diagonal()
     }
-}
-
-/// The mean of `points` (the origin for none).
-pub fn vertex_mean(points: &[DVec3]) -> DVec3 {
-    if points.is_empty() {
-        return DVec3::ZERO;
-    }
-    points.iter().copied().sum::<DVec3>() / points.len() as f64
 }

@@ -21,7 +21,7 @@
 //! masses, `I = Σ_k m_k (|r_k|² 𝟙 − r_k r_kᵀ)`, which is a shell of points, not a
 //! solid, and comes out larger.
 
-use nalgebra::{Matrix3, SymmetricEigen};
+use nalgebra::Matrix3;
 use serde::Serialize;
 
 use crate::math::{DMat3, DVec3};
@@ -385,10 +385,17 @@ fn point_mass_from_sums(sums: [f64; 9], n: usize, mass: f64) -> DMat3 {
     (DMat3::IDENTITY * (xx + yy + zz) - s) * m
 }
 
-/// Eigenvalues (ascending) and unit eigenvectors (rows) of a symmetric 3×3.
+/// Eigenvalues (ascending) and unit eigenvectors (rows) of a symmetric 3×3. A tensor
+/// whose bounded solve does not converge (pathological input) gives its diagonal and
+/// the world axes.
 fn principal(rows: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
     let m = Matrix3::from_fn(|r, c| rows[r][c]);
-    let eigen = SymmetricEigen::new(m);
+    let Some(eigen) = crate::geometry::symmetric_eigen(m) else {
+        return (
+            [rows[0][0], rows[1][1], rows[2][2]],
+            [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        );
+    };
     let mut order = [0, 1, 2];
     order.sort_by(|&a, &b| eigen.eigenvalues[a].total_cmp(&eigen.eigenvalues[b]));
     let moments = order.map(|k| eigen.eigenvalues[k]);

@@ -7,6 +7,8 @@
 //! points from body 1 towards body 2.
 
 mod body;
+mod distance;
+mod experiment;
 mod mass;
 mod motion;
 mod proxy;
@@ -14,14 +16,15 @@ mod response;
 mod scenario;
 mod toi;
 
-pub use body::{Body, vertex_mean};
+pub use body::Body;
+pub use experiment::{LabTable, TableCell, TimedImpact, lab_table, timed_time_of_impact};
 pub use mass::{
     MassProperties, mass_properties, mass_properties_unchecked, point_mass_inertia, solid_problem,
 };
 pub use motion::{BodyMotion, MotionModel, Pose, euler_xyz};
 pub use proxy::{BoxShape, PlacedProxy, Proxy, ProxyKind, body_signed_distance, principal_box};
 pub use response::{BodyState, Ledger, Response, motions_after, respond};
-pub use scenario::{BUILTIN_SCENARIOS, BodySpec, Scenario, ScenarioError};
+pub use scenario::{BodySpec, BuiltinScenario, Scenario, ScenarioError};
 pub use toi::{
     Impact, Query, Separation, ToiError, ToiMethod, ToiSettings, TraceRow, tree_distance,
     tree_distance_within,

@@ -10,35 +10,20 @@ use serde::{Deserialize, Serialize};
 
 use crate::math::{DMat3, DVec3};
 
-/// The two motion models.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
-#[serde(rename_all = "kebab-case")]
-pub enum MotionModel {
-    /// Physical rigid motion: the centre of mass c moves as `position + R0·c + U·t`,
-    /// and the body turns about it with constant world angular velocity:
-    /// `R(t) = exp([Ω]× t)·R0`.
-    #[default]
-    Rigid,
-    /// The lab's model, kept to reproduce it: `R(t) = R0·Rx(Ωx t)·Ry(Ωy t)·Rz(Ωz t)`
-    /// about the body's origin (its own axes, not the centre of mass), the origin at
-    /// `position + U·t`.
-    LabEuler,
-}
-
-impl MotionModel {
-    /// The name used in scenario files and on the command line.
-    pub fn id(self) -> &'static str {
-        match self {
-            Self::Rigid => "rigid",
-            Self::LabEuler => "lab-euler",
-        }
-    }
-
-    /// The model named `id`.
-    pub fn from_id(id: &str) -> Option<Self> {
-        [Self::Rigid, Self::LabEuler]
-            .into_iter()
-            .find(|m| m.id() == id)
+crate::id_enum! {
+    /// The two motion models.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum MotionModel {
+        /// Physical rigid motion: the centre of mass c moves as `position + R0·c + U·t`,
+        /// and the body turns about it with constant world angular velocity:
+        /// `R(t) = exp([Ω]× t)·R0`.
+        #[default]
+        Rigid = "rigid",
+        /// The lab's model, kept to reproduce it: `R(t) = R0·Rx(Ωx t)·Ry(Ωy t)·Rz(Ωz t)`
+        /// about the body's origin (its own axes, not the centre of mass), the origin at
+        /// `position + U·t`.
+        LabEuler = "lab-euler",
     }
 }
 

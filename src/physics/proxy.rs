@@ -3,48 +3,30 @@
 //! fixed in the body frame along the vertices' principal axes, or the mesh itself.
 //! Each contains body 1, so none can touch body 2 later than the mesh does.
 
-use nalgebra::{Matrix3, SymmetricEigen};
 use serde::Serialize;
 
 use crate::math::{Aabb, DMat3, DVec3};
 use crate::mesh::{MeshError, TriMesh};
 use crate::spatial::Bvh;
 
-use super::body::{Body, vertex_mean};
+use super::body::Body;
 use super::motion::Pose;
+use crate::mesh::vertex_mean;
 
-/// Which proxy stands in for body 1.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum ProxyKind {
-    /// Centre = the vertices' centroid, radius = the farthest vertex; SDF `|p − c| − r`.
-    Sphere,
-    /// The box of the moving vertices, recomputed at each time (the lab's).
-    Aabb,
-    /// A box fixed in the body frame along the principal axes of the vertices'
-    /// covariance.
-    Obb,
-    /// The mesh itself.
-    Mesh,
-}
-
-impl ProxyKind {
-    /// Every proxy, in the lab's table order plus the box it lacked.
-    pub const ALL: [Self; 4] = [Self::Sphere, Self::Aabb, Self::Obb, Self::Mesh];
-
-    /// The CLI and scenario name.
-    pub fn id(self) -> &'static str {
-        match self {
-            Self::Sphere => "sphere",
-            Self::Aabb => "aabb",
-            Self::Obb => "obb",
-            Self::Mesh => "mesh",
-        }
-    }
-
-    /// The proxy named `id`.
-    pub fn from_id(id: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|p| p.id() == id)
+crate::id_enum! {
+    /// Which proxy stands in for body 1.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+    #[serde(rename_all = "kebab-case")]
+    pub enum ProxyKind {
+        /// Centre = the vertices' centroid, radius = the farthest vertex; SDF `|p − c| − r`.
+        Sphere = "sphere",
+        /// The box of the moving vertices, recomputed at each time (the lab's).
+        Aabb = "aabb",
+        /// A box fixed in the body frame along the principal axes of the vertices'
+        /// covariance.
+        Obb = "obb",
+        /// The mesh itself.
+        Mesh = "mesh",
     }
 }
 
@@ -385,17 +367,16 @@ pub fn body_signed_distance(
 
 /// The box along the principal axes of the points' covariance that holds them all.
 pub fn principal_box(points: &[DVec3]) -> BoxShape {
-    let mean = vertex_mean(points);
-    let mut cov = Matrix3::zeros();
-    for p in points {
-        let d = *p - mean;
-        let v = nalgebra::Vector3::new(d.x, d.y, d.z);
-        cov += v * v.transpose();
-    }
-    let eigen = SymmetricEigen::new(cov);
-    let col = |k: usize| {
-        let v = eigen.eigenvectors.column(k);
-        DVec3::new(v[0], v[1], v[2]).normalize_or(DVec3::X)
+    let cov = crate::geometry::scatter(points, vertex_mean(points));
+    // A scatter whose solve does not converge (pathological input) gets the box of
+    // the world axes, which still holds every point.
+    let eigen = crate::geometry::symmetric_eigen(cov);
+    let col = |k: usize| match &eigen {
+        Some(e) => {
+            let v = e.eigenvectors.column(k);
+            DVec3::new(v[0], v[1], v[2]).normalize_or(DVec3::X)
+        }
+        None => DVec3::AXES[k],
     };
     let (a, b) = (col(0), col(1));
     // A right-handed, exactly orthonormal frame.

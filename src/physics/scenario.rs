@@ -35,8 +35,9 @@ use toml::Spanned;
 use crate::math::DVec3;
 use crate::mesh::{BUILTIN_PREFIX, TriMesh, load_mesh};
 
-use super::body::{Body, vertex_mean};
+use super::body::Body;
 use super::motion::{BodyMotion, MotionModel, euler_xyz};
+use crate::mesh::vertex_mean;
 
 /// The largest scale, speed or density accepted (keeps coordinates and energies
 /// finite).
@@ -75,7 +76,8 @@ pub enum ScenarioError {
     },
     /// An unknown built-in scenario.
     #[error(
-        "unknown built-in scenario `{0}`; the built-in scenarios are builtin:lab, builtin:tunnel and builtin:edges"
+        "unknown built-in scenario `{0}`; the built-in scenarios are {known}",
+        known = BuiltinScenario::IDS.map(|id| format!("builtin:{id}")).join(", ")
     )]
     UnknownBuiltin(String),
 }
@@ -163,21 +165,35 @@ pub struct Scenario {
     pub lab_layout: bool,
 }
 
-/// The built-in scenarios: name and what it shows.
-pub const BUILTIN_SCENARIOS: &[(&str, &str)] = &[
-    (
-        "lab",
-        "the lab's motion (lab-euler): a small rotating body 1 flies at a rotating body 2",
-    ),
-    (
-        "tunnel",
-        "a fast small sphere and a thin plate: a fixed step steps through it",
-    ),
-    (
-        "edges",
-        "two cubes whose first contact is edge against edge, which no vertex test sees",
-    ),
-];
+crate::id_enum! {
+    /// The built-in scenarios (`builtin:NAME`).
+    #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+    pub enum BuiltinScenario {
+        /// The lab's motion (lab-euler): a small rotating body 1 flies at a rotating
+        /// body 2.
+        Lab = "lab",
+        /// A fast small sphere and a thin plate: a fixed step steps through it.
+        Tunnel = "tunnel",
+        /// Two cubes whose first contact is edge against edge, which no vertex test
+        /// sees.
+        Edges = "edges",
+    }
+}
+
+impl BuiltinScenario {
+    /// What it shows, in a line.
+    pub fn about(self) -> &'static str {
+        match self {
+            Self::Lab => {
+                "the lab's motion (lab-euler): a small rotating body 1 flies at a rotating body 2"
+            }
+            Self::Tunnel => "a fast small sphere and a thin plate: a fixed step steps through it",
+            Self::Edges => {
+                "two cubes whose first contact is edge against edge, which no vertex test sees"
+            }
+        }
+    }
+}
 
 /// The longest scenario file read (a scenario is a few dozen lines).
 const MAX_SCENARIO_BYTES: u64 = 1 << 20;
@@ -225,8 +241,11 @@ impl Scenario {
             bodies,
             lab_layout: false,
         };
-        match name {
-            "lab" => {
+        let Some(which) = BuiltinScenario::from_id(name) else {
+            return Err(ScenarioError::UnknownBuiltin(name.to_owned()));
+        };
+        match which {
+            BuiltinScenario::Lab => {
                 let mut one = BodySpec::new("builtin:skittle");
                 one.velocity = DVec3::new(4.0 / 3.0, 0.0, 0.0);
                 one.angular_velocity = DVec3::splat(PI / 8.0);
@@ -238,7 +257,7 @@ impl Scenario {
                     ..base(MotionModel::LabEuler, [one, two])
                 })
             }
-            "tunnel" => {
+            BuiltinScenario::Tunnel => {
                 let mut one = BodySpec::new("builtin:icosphere:2");
                 one.scale = 0.05;
                 one.position = DVec3::new(0.0, 1.0, 0.0);
@@ -250,7 +269,7 @@ impl Scenario {
                     ..base(MotionModel::Rigid, [one, two])
                 })
             }
-            "edges" => {
+            BuiltinScenario::Edges => {
                 let mut one = BodySpec::new("builtin:cube");
                 one.position = DVec3::new(-3.0, 0.0, 0.0);
                 one.orientation_deg = DVec3::new(0.0, 0.0, 45.0);
@@ -266,7 +285,6 @@ impl Scenario {
                     ..base(MotionModel::Rigid, [one, two])
                 })
             }
-            other => Err(ScenarioError::UnknownBuiltin(other.to_owned())),
         }
     }
 

@@ -26,37 +26,17 @@ pub use queries::{
 };
 pub use sign::{FAST_WINDING_BETA, PARITY_RAY, Sign, Signer};
 
-/// How the unsigned distance is found.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum SdfMethod {
-    /// Every triangle, exactly (the oracle; parallel over queries).
-    BruteForce,
-    /// Distance to the nearest *vertex* by kd-tree (the lab's method; not the distance
-    /// to the surface: too large by up to the triangles' circumradius).
-    NearestVertexKdTree,
-    /// Exact, over a bounding volume hierarchy of the triangles.
-    Bvh,
-}
-
-impl SdfMethod {
-    /// Every method, in the CLI's order.
-    pub const ALL: [SdfMethod; 3] = [Self::BruteForce, Self::NearestVertexKdTree, Self::Bvh];
-
-    /// The CLI names of [`SdfMethod::ALL`], in that order (the lessons' choice lists).
-    pub const IDS: [&'static str; 3] = [Self::ALL[0].id(), Self::ALL[1].id(), Self::ALL[2].id()];
-
-    /// The CLI name.
-    pub const fn id(self) -> &'static str {
-        match self {
-            Self::BruteForce => "brute",
-            Self::NearestVertexKdTree => "kdtree",
-            Self::Bvh => "bvh",
-        }
-    }
-
-    /// Parses a CLI name.
-    pub fn from_id(id: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|m| m.id() == id)
+crate::id_enum! {
+    /// How the unsigned distance is found.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum SdfMethod {
+        /// Every triangle, exactly (the oracle; parallel over queries).
+        BruteForce = "brute",
+        /// Distance to the nearest *vertex* by kd-tree (the lab's method; not the distance
+        /// to the surface: too large by up to the triangles' circumradius).
+        NearestVertexKdTree = "kdtree",
+        /// Exact, over a bounding volume hierarchy of the triangles.
+        Bvh = "bvh",
     }
 }
 

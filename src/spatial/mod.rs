@@ -5,6 +5,7 @@
 mod bvh;
 mod kdtree;
 mod morton;
+mod node;
 mod walk;
 mod wide;
 

@@ -372,7 +372,7 @@ impl Bvh {
         if self.nodes.is_empty() || other.nodes.is_empty() {
             return PairWalk { limit, floor };
         }
-        let node_box = |n: &super::bvh::BvhNode| Aabb {
+        let node_box = |n: &super::node::BvhNode| Aabb {
             min: n.min,
             max: n.max,
         };
@@ -401,8 +401,8 @@ impl Bvh {
             // Open the node that is not a leaf, the larger one when both are inner.
             let open_self = !a.is_leaf()
                 && (o.is_leaf()
-                    || super::bvh::surface_area(&node_box(a))
-                        >= super::bvh::surface_area(&node_box(o)));
+                    || super::node::surface_area(&node_box(a))
+                        >= super::node::surface_area(&node_box(o)));
             let children = if open_self {
                 [(i + 1, j), (a.start_or_right, j)]
             } else {

@@ -25,7 +25,7 @@ use crate::primitives::{
     ClosestPoint, closest_point_regular, closest_point_triangle, is_degenerate,
 };
 
-use super::bvh::{BvhNode, surface_area};
+use super::node::{BvhNode, surface_area};
 
 /// Coordinates (of the mesh and of a query) up to this magnitude keep every squared
 /// distance below `f32::MAX`; beyond it the `f64` binary tree answers.

@@ -8,6 +8,11 @@
 
 use std::path::PathBuf;
 
+// As the `geolab` binary does (the library leaves the allocator to the binary): the
+// lessons' SIREN training allocates a tensor per op.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Whether the shared meshes must be there (`GEOLAB_REQUIRE_SHARED=1`).
 pub fn shared_required() -> bool {
     std::env::var("GEOLAB_REQUIRE_SHARED").is_ok_and(|v| v == "1")

@@ -340,12 +340,12 @@ fn colorbar_ui(ui: &egui::Ui, viewport: Rect, name: &str, range: (f64, f64), map
     };
     text(
         bar.left_top() + egui::vec2(-4.0, 0.0),
-        crate::lessons::readable_number(range.1),
+        crate::lessons::format::number(range.1),
         egui::Align2::RIGHT_TOP,
     );
     text(
         bar.left_bottom() + egui::vec2(-4.0, 0.0),
-        crate::lessons::readable_number(range.0),
+        crate::lessons::format::number(range.0),
         egui::Align2::RIGHT_BOTTOM,
     );
     // Where 0 sits on a diverging bar (each side has its own scale).

@@ -13,11 +13,9 @@
 //! last vertex's row would read past the array, so a group of four faces that uses it
 //! is summed by the scalar formula instead.
 //!
-//! Measured on 40,960 faces (two level-5 icospheres, two cores, `cargo bench --bench
-//! collide -- mass_properties`): 0.36–0.41 ms with the portable kernel, 0.11–0.22 ms
-//! with these kernels (this machine drifts by up to 40 % between runs). The
-//! tetrahedra's third fewer operations left that within the drift: the loads of the
-//! gathered corners bound the loop.
+//! `cargo bench --bench collide -- mass_properties` times it against the portable
+//! kernel (the README's performance table has the figures): the loads of the gathered
+//! corners, not the arithmetic, bound the loop.
 //!
 //! Safe code throughout: `pulp` hands out the instruction set as a token found at run
 //! time, and its intrinsics take the token.

@@ -17,61 +17,23 @@ use crate::spatial::Bvh;
 pub use fast_winding::FAST_WINDING_BETA;
 pub use ray::PARITY_RAY;
 
-/// How the sign of the distance is decided.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Sign {
-    /// Unsigned distance.
-    None,
-    /// One ray, odd number of crossings = inside (the lab's method; fails on grazing rays
-    /// and open meshes).
-    RayParity,
-    /// Three rays, majority of parities.
-    RayVote,
-    /// The angle-weighted pseudonormal at the closest feature [Bærentzen & Aanæs 2005].
-    Pseudonormal,
-    /// Generalized winding number, exact sum of solid angles; inside when w > ½.
-    WindingNumber,
-    /// Winding number by a hierarchical dipole approximation over the BVH.
-    FastWinding,
-}
-
-impl Sign {
-    /// Every method, in the CLI's order.
-    pub const ALL: [Sign; 6] = [
-        Sign::None,
-        Sign::RayParity,
-        Sign::RayVote,
-        Sign::Pseudonormal,
-        Sign::WindingNumber,
-        Sign::FastWinding,
-    ];
-
-    /// The CLI names of [`Sign::ALL`], in that order (the lessons' choice lists).
-    pub const IDS: [&'static str; 6] = {
-        let mut ids = [""; 6];
-        let mut k = 0;
-        while k < Self::ALL.len() {
-            ids[k] = Self::ALL[k].id();
-            k += 1;
-        }
-        ids
-    };
-
-    /// The CLI name.
-    pub const fn id(self) -> &'static str {
-        match self {
-            Self::None => "none",
-            Self::RayParity => "parity",
-            Self::RayVote => "vote",
-            Self::Pseudonormal => "pseudonormal",
-            Self::WindingNumber => "winding",
-            Self::FastWinding => "fast-winding",
-        }
-    }
-
-    /// Parses a CLI name.
-    pub fn from_id(id: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|s| s.id() == id)
+crate::id_enum! {
+    /// How the sign of the distance is decided.
+    #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+    pub enum Sign {
+        /// Unsigned distance.
+        None = "none",
+        /// One ray, odd number of crossings = inside (the lab's method; fails on grazing rays
+        /// and open meshes).
+        RayParity = "parity",
+        /// Three rays, majority of parities.
+        RayVote = "vote",
+        /// The angle-weighted pseudonormal at the closest feature [Bærentzen & Aanæs 2005].
+        Pseudonormal = "pseudonormal",
+        /// Generalized winding number, exact sum of solid angles; inside when w > ½.
+        WindingNumber = "winding",
+        /// Winding number by a hierarchical dipole approximation over the BVH.
+        FastWinding = "fast-winding",
     }
 }
 

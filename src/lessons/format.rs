@@ -1,0 +1,143 @@
+//! The one way geolab writes a number for a person (the outcome contract's formatter):
+//! the GUI's metrics, timings and colour bars, the CLI's text output and the report
+//! pages all call these, so that one number reads the same everywhere.
+//!
+//! - a count: every digit, grouped by threes (`1,048,576`);
+//! - a real: 4 significant digits, as a plain decimal for 10⁻⁴ ≤ |x| < 10⁶ (`0.0004058`,
+//!   `0.1623`, `5.036`, `123457`), `e` notation only outside that (`2.500e-7`, `1.500e6`);
+//! - a duration: seconds with the SI prefix that puts 1 to 999 before it (`23.00 ms`,
+//!   `3.700 µs`, `6.800 s`).
+
+/// A whole number with a comma every three digits (`-1,234,567`); non-finite values
+/// as `—`.
+pub fn count(v: f64) -> String {
+    if !v.is_finite() {
+        return "—".to_owned();
+    }
+    let digits = format!("{:.0}", v.abs());
+    let mut out = String::with_capacity(digits.len() + digits.len() / 3 + 1);
+    if v < 0.0 && digits != "0" {
+        out.push('-');
+    }
+    for (k, c) in digits.chars().enumerate() {
+        if k > 0 && (digits.len() - k).is_multiple_of(3) {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// A real number at a glance: 4 significant digits; plain for 10⁻⁴ ≤ |x| < 10⁶
+/// (trailing zeros kept: they say the precision), `e` notation otherwise; 0 as `0`;
+/// a non-finite value as `—`.
+pub fn number(v: f64) -> String {
+    if !v.is_finite() {
+        return "—".to_owned();
+    }
+    if v == 0.0 {
+        return "0".to_owned();
+    }
+    let magnitude = v.abs();
+    // Rounding to a whole number may reach 1e6 (999999.6): e notation then.
+    if (1e-4..1e6).contains(&magnitude) && magnitude.round() < 1e6 {
+        let exponent = magnitude.log10().floor() as i32;
+        let decimals = (3 - exponent).max(0) as usize;
+        let text = format!("{v:.decimals$}");
+        // Rounding may carry into one more digit (9.9996 → 10.000, 0.99996 → 1.0000):
+        // then one decimal fewer keeps 4 significant digits.
+        let carried = text
+            .parse::<f64>()
+            .is_ok_and(|r| r.abs() >= 10f64.powi(exponent + 1));
+        if decimals > 0 && carried {
+            return format!("{v:.prec$}", prec = decimals - 1);
+        }
+        text
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+/// Seconds with an SI prefix and 4 significant digits (`6.800 s`, `23.00 ms`,
+/// `3.700 µs`, `12.00 ns`); 0 as `0 s`; a non-finite value as `—`.
+pub fn seconds(secs: f64) -> String {
+    if !secs.is_finite() {
+        return "—".to_owned();
+    }
+    if secs == 0.0 {
+        return "0 s".to_owned();
+    }
+    let magnitude = secs.abs();
+    // The prefix is chosen on the value as rounded to 4 digits, so that 0.99996 s is
+    // `1.000 s`, not `1000 ms`.
+    let rounded = |scale: f64| {
+        let x = magnitude * scale;
+        let exponent = x.log10().floor();
+        (x / 10f64.powf(exponent - 3.0)).round() * 10f64.powf(exponent - 3.0)
+    };
+    for (scale, prefix) in [(1.0, ""), (1e3, "m"), (1e6, "µ"), (1e9, "n")] {
+        if rounded(scale) >= 1.0 || prefix == "n" {
+            return format!("{} {prefix}s", number(secs * scale));
+        }
+    }
+    unreachable!("the loop returns at its last prefix")
+}
+
+/// A value with its unit: durations (`s`) through [`seconds`], everything else as
+/// [`number`] and the unit after a space (none when the unit is empty).
+pub fn quantity(v: f64, unit: &str) -> String {
+    match unit {
+        "s" => seconds(v),
+        "" => number(v),
+        _ => format!("{} {unit}", number(v)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_group_by_threes() {
+        assert_eq!(count(14400.0), "14,400");
+        assert_eq!(count(52.0), "52");
+        assert_eq!(count(1234567.0), "1,234,567");
+        assert_eq!(count(-1234.0), "-1,234");
+        assert_eq!(count(0.0), "0");
+        assert_eq!(count(f64::NAN), "—");
+    }
+
+    #[test]
+    fn reals_read_at_a_glance() {
+        assert_eq!(number(5.035883), "5.036");
+        assert_eq!(number(0.16232), "0.1623");
+        assert_eq!(number(-55.91), "-55.91");
+        assert_eq!(number(1.0), "1.000");
+        assert_eq!(number(0.0015), "0.001500");
+        assert_eq!(number(9.99996), "10.00");
+        assert_eq!(number(0.99996), "1.000");
+        assert_eq!(number(-0.0099996), "-0.01000");
+        assert_eq!(number(123456.7), "123457");
+        assert_eq!(number(1.5e6), "1.500e6");
+        assert_eq!(number(999_999.6), "1.000e6");
+        assert_eq!(number(2.5e-7), "2.500e-7");
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(f64::INFINITY), "—");
+    }
+
+    #[test]
+    fn durations_take_the_prefix_that_fits() {
+        assert_eq!(seconds(6.8), "6.800 s");
+        assert_eq!(seconds(0.023), "23.00 ms");
+        assert_eq!(seconds(3.7e-6), "3.700 µs");
+        assert_eq!(seconds(1.2e-8), "12.00 ns");
+        assert_eq!(seconds(0.99996), "1.000 s");
+        assert_eq!(seconds(0.0009999), "999.9 µs");
+        assert_eq!(seconds(1234.6), "1235 s");
+        assert_eq!(seconds(0.0), "0 s");
+        assert_eq!(quantity(0.5, "s"), "500.0 ms");
+        assert_eq!(quantity(4.058e-4, "units"), "0.0004058 units");
+        assert_eq!(quantity(4.058e-5, "units"), "4.058e-5 units");
+        assert_eq!(quantity(0.25, ""), "0.2500");
+    }
+}

@@ -1,0 +1,213 @@
+//! The figures the lesson texts quote, once: each is tagged in its `.md` with the
+//! metric it is (`2.110<!-- fig: volume_final -->`, see `lessons::figures`), and this
+//! test runs every tagged step and compares. The same value may not be typed again in
+//! `tests/` or the README: a text's figure is re-measured in one place.
+
+#![expect(
+    clippy::unwrap_used,
+    reason = "test helpers panic on failure by design"
+)]
+
+mod common;
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use geolab::lessons::{self, Figure, FigureMesh, Inputs, Lesson, Outcome, Progress, figures};
+use geolab::mesh::load_mesh;
+
+/// The runs a text's figures need, each once: (step, mesh) → outcome (None: the lab's
+/// mesh is absent and its figures are skipped).
+type Runs = HashMap<(usize, FigureMesh), Option<Outcome>>;
+
+/// The mesh of `figure`'s run: the step's, or its lab mesh from `../shared/meshes`.
+fn mesh_of(lesson: &dyn Lesson, figure: &Figure) -> Option<String> {
+    match figure.mesh {
+        FigureMesh::Step => Some(lesson.mesh_for_step(Some(figure.step))),
+        FigureMesh::Lab => {
+            let step = &lesson.text().steps[figure.step - 1];
+            let file = step.lab_mesh.clone().unwrap_or_else(|| {
+                panic!(
+                    "{} line {}: a `lab` figure in a step with no lab_mesh",
+                    lesson.id(),
+                    figure.line
+                )
+            });
+            common::shared_mesh(&file).map(|p| p.display().to_string())
+        }
+    }
+}
+
+/// What is wrong with the figures of `markdown` (the text of `lesson`): each failed
+/// comparison, as a line. Empty when every tagged figure is what the run measures.
+fn check_figures(lesson: &dyn Lesson, markdown: &str, runs: &mut Runs) -> Vec<String> {
+    let id = lesson.id();
+    let figures = figures(markdown).unwrap_or_else(|e| panic!("{id}: {e}"));
+    let mut failures = Vec::new();
+    for f in &figures {
+        let outcome = runs.entry((f.step, f.mesh)).or_insert_with(|| {
+            let spec = mesh_of(lesson, f)?;
+            let input = Inputs::new(load_mesh(&spec).unwrap(), spec);
+            let params = lesson.params_for_step(Some(f.step)).unwrap();
+            Some(lesson.run(&input, &params, &Progress::default()).unwrap())
+        });
+        let Some(outcome) = outcome else { continue };
+        let what = format!(
+            "{id} step {} line {}: `{}` ({}{})",
+            f.step,
+            f.line,
+            f.quoted,
+            f.metric,
+            if f.factor == 1.0 {
+                String::new()
+            } else {
+                format!(" × {}", f.factor)
+            }
+        );
+        let Some(got) = outcome.metric_value(&f.metric).map(|v| v * f.factor) else {
+            failures.push(format!("{what}: the run has no metric {}", f.metric));
+            continue;
+        };
+        let ok = if f.timing {
+            // A measured time: the order of magnitude (this machine may be slower).
+            got > 0.0 && (got / f.value).log10().abs() <= 1.0
+        } else {
+            (got - f.value).abs() <= f.tolerance * (1.0 + 1e-9)
+        };
+        if !ok {
+            failures.push(format!(
+                "{what}: the run gives {got}, the text {} (tolerance {})",
+                f.value, f.tolerance
+            ));
+        }
+    }
+    failures
+}
+
+/// The lesson texts, by lesson.
+fn texts() -> Vec<(Box<dyn Lesson>, String)> {
+    lessons::all()
+        .into_iter()
+        .map(|l| {
+            let md = l.markdown().to_owned();
+            (l, md)
+        })
+        .collect()
+}
+
+#[test]
+fn every_tagged_figure_is_what_its_step_measures() {
+    let mut count = 0;
+    let mut failures = Vec::new();
+    for (lesson, md) in texts() {
+        count += figures(&md).unwrap().len();
+        failures.extend(check_figures(lesson.as_ref(), &md, &mut Runs::new()));
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(count >= 20, "only {count} tagged figures");
+    eprintln!("{count} tagged figures checked");
+}
+
+/// The test reads the `.md`: change a tagged figure in a copy of a text and it fails.
+#[test]
+fn an_edited_figure_fails() {
+    let lesson = lessons::find("a2").unwrap();
+    let md = lesson.markdown();
+    let first = figures(md)
+        .unwrap()
+        .into_iter()
+        .find(|f| {
+            f.mesh == FigureMesh::Step
+                && !f.timing
+                && md.contains(&format!("{}<!-- fig:", f.quoted))
+        })
+        .unwrap();
+    // One more in the last digit is past the rounding tolerance.
+    let mut edited = first.quoted.clone();
+    let last = edited.pop().unwrap().to_digit(10).unwrap();
+    edited.push(char::from_digit((last + 3) % 10, 10).unwrap());
+    let tagged = format!("{}<!-- fig:", first.quoted);
+    assert!(md.contains(&tagged), "{tagged}");
+    let copy = md.replacen(&tagged, &format!("{edited}<!-- fig:"), 1);
+    let mut runs = Runs::new();
+    let failures = check_figures(lesson.as_ref(), &copy, &mut runs);
+    assert_eq!(failures.len(), 1, "{failures:?}");
+    assert!(failures[0].contains(&edited), "{failures:?}");
+    assert!(check_figures(lesson.as_ref(), md, &mut runs).is_empty());
+}
+
+/// The ways a figure may be typed again (`11,091`, `11091`, `11_091`).
+fn spellings(quoted: &str) -> Vec<String> {
+    let plain = quoted.replace(',', "");
+    let mut out = vec![quoted.to_owned(), plain.clone()];
+    if quoted.contains(',') {
+        out.push(quoted.replace(',', "_"));
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// Whether `text` holds `needle` as a number of its own (not inside a longer one).
+fn holds_number(text: &str, needle: &str) -> bool {
+    let part = |c: char| c.is_ascii_digit() || c == '.' || c == '_' || c == ',';
+    text.match_indices(needle).any(|(at, _)| {
+        let before = text[..at].chars().next_back();
+        let after = text[at + needle.len()..].chars().next();
+        !before.is_some_and(part) && !after.is_some_and(|c| c.is_ascii_digit() || c == '_')
+    })
+}
+
+/// A tagged figure is quoted once: not typed again in `tests/` or the README (which
+/// link to the lesson texts and `geolab text` instead). Only figures distinctive
+/// enough to search for are: four significant digits or more, or a thousands separator
+/// (`2.110`, `11,091`); shorter ones (`3.53`, `140`) turn up in unrelated tables.
+#[test]
+fn tagged_figures_are_not_copied() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut places = vec![root.join("README.md")];
+    for entry in std::fs::read_dir(root.join("tests")).unwrap() {
+        let path = entry.unwrap().path();
+        // This file is the checker: its examples are not copies.
+        if path.extension().is_some_and(|e| e == "rs") && !path.ends_with("figures.rs") {
+            places.push(path);
+        }
+    }
+    let texts: Vec<(String, String)> = places
+        .iter()
+        .map(|p| (p.display().to_string(), std::fs::read_to_string(p).unwrap()))
+        .collect();
+    let mut copies = Vec::new();
+    for (lesson, md) in self::texts() {
+        for f in figures(&md).unwrap() {
+            let digits = f.quoted.trim_start_matches(['-', '0', '.', ',']);
+            let significant = digits.chars().filter(char::is_ascii_digit).count();
+            if significant < 4 && !f.quoted.contains(',') {
+                continue;
+            }
+            for spelling in spellings(&f.quoted) {
+                for (name, text) in &texts {
+                    if holds_number(text, &spelling) {
+                        copies.push(format!(
+                            "{} step {} line {}: `{spelling}` is typed again in {name}",
+                            lesson.id(),
+                            f.step,
+                            f.line
+                        ));
+                    }
+                }
+            }
+        }
+    }
+    assert!(copies.is_empty(), "{}", copies.join("\n"));
+}
+
+#[test]
+fn number_search_sees_whole_numbers_only() {
+    assert!(holds_number("volume 11,091 left", "11,091"));
+    assert!(!holds_number("volume 111,091 left", "11,091"));
+    assert!(!holds_number("0.1623", "623"));
+    assert!(holds_number("(2.110)", "2.110"));
+    assert!(!holds_number("2.1105", "2.110"));
+    assert_eq!(spellings("11,091"), ["11,091", "11091", "11_091"]);
+}
