@@ -1,6 +1,6 @@
 //! The shared numeric vocabulary: geometry in f64 (`DVec3`), imported everywhere; the
 //! axis-aligned box and the seeded generator that tests, benches and query sets share;
-//! the one way an enum of named choices is declared ([`id_enum!`], [`IdEnum`]).
+//! the one way an enum of named choices is declared ([`id_enum!`](crate::id_enum), [`IdEnum`]).
 
 pub use glam::{DMat3, DMat4, DQuat, DVec3};
 
@@ -77,7 +77,7 @@ impl UnitRandom {
 }
 
 /// An enum whose variants have stable names (`id`s): parameter choices, CLI flags,
-/// scenario keys. Implemented only by [`id_enum!`], so that every list of choices the
+/// scenario keys. Implemented only by [`id_enum!`](crate::id_enum), so that every list of choices the
 /// lessons, the CLI and the files offer is the enum's own, in its order.
 pub trait IdEnum: Copy + Sized + 'static {
     /// The enum's name, for messages (`ProxyKind`).

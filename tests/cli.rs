@@ -1408,8 +1408,12 @@ fn bench_siren_writes_its_columns() {
     );
 }
 
-/// The (proxy, method) → (toi, iterations) of a `geolab collide --table` CSV.
-fn table_rows(csv: &str) -> Vec<(String, String, String, String)> {
+/// One row of the lab's table: proxy, method, TOI and iterations, as the CSV writes
+/// them.
+type TableRow = (String, String, String, String);
+
+/// The rows of a `geolab collide --table` CSV.
+fn table_rows(csv: &str) -> Vec<TableRow> {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
@@ -1424,10 +1428,7 @@ fn table_rows(csv: &str) -> Vec<(String, String, String, String)> {
 
 /// b3's table, run through the lesson on `mesh` with `pairs` set, as the same rows
 /// (proxy and method by name, the TOI as the CSV writes it) with the notes.
-fn lesson_table(
-    mesh: &str,
-    pairs: &[&str],
-) -> (Vec<(String, String, String, String)>, Vec<String>) {
+fn lesson_table(mesh: &str, pairs: &[&str]) -> (Vec<TableRow>, Vec<String>) {
     use geolab::lessons::{self, Inputs, Progress};
     use geolab::physics::{ProxyKind, ToiMethod};
     let lesson = lessons::find("b3").unwrap();

@@ -14,6 +14,19 @@ use geolab::math::DVec3;
 use geolab::mesh::{Topology, TriMesh, load_mesh, procedural};
 use nalgebra::DMatrix;
 
+/// Whether the matrix products run on AVX-512 here (candle's gemm picks its kernel at
+/// run time, and a training run's f32 sums follow it).
+fn avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 fn inputs(spec: &str) -> Inputs {
     Inputs::new(load_mesh(spec).unwrap(), spec)
 }
@@ -554,14 +567,27 @@ fn lesson_texts_quote_measured_figures() {
                 ("mae_box", 15.0, 2.0),
             ],
         ),
-        (
-            2,
-            [
-                ("mae_near_pct", 0.17, 0.02),
-                ("sign_error_pct", 0.28, 0.1),
-                ("plane_mae_pct", 0.30, 0.03),
-            ],
-        ),
+        // The matrix products sum in another order without AVX-512, and 1500 steps
+        // carry the difference: the text gives both machines' figures.
+        if avx512() {
+            (
+                2,
+                [
+                    ("mae_near_pct", 0.17, 0.02),
+                    ("sign_error_pct", 0.28, 0.1),
+                    ("plane_mae_pct", 0.30, 0.03),
+                ],
+            )
+        } else {
+            (
+                2,
+                [
+                    ("mae_near_pct", 0.22, 0.02),
+                    ("sign_error_pct", 0.32, 0.1),
+                    ("plane_mae_pct", 0.34, 0.03),
+                ],
+            )
+        },
     ] {
         let params = b5.params_for_step(Some(step)).unwrap();
         let outcome = b5.run(&input, &params, &Progress::default()).unwrap();

@@ -268,15 +268,9 @@ struct Run<'a> {
 
 /// The run as one JSON object on standard output.
 fn print_json(args: &CollideArgs, run: &Run<'_>) -> CliResult {
-    let Run {
-        scenario,
-        bodies,
-        settings,
-        timed,
-        response,
-    } = run;
-    let impact = &timed.impact;
-    let (proxy, method) = (impact.proxy, impact.method);
+    let (scenario, bodies, settings) = (run.scenario, run.bodies, run.settings);
+    let (timed, response) = (run.timed, run.response);
+    let (impact, proxy, method) = (&timed.impact, timed.impact.proxy, timed.impact.method);
     let at = impact.toi.unwrap_or(settings.horizon);
     let centre = |k: usize| bodies[k].motion.center_of_mass_at(at);
     let mut out = json!({
@@ -335,15 +329,9 @@ fn print_json(args: &CollideArgs, run: &Run<'_>) -> CliResult {
 
 /// The run as a summary for a person.
 fn print_text(args: &CollideArgs, run: &Run<'_>) {
-    let Run {
-        scenario,
-        bodies,
-        settings,
-        timed,
-        response,
-    } = run;
-    let impact = &timed.impact;
-    let (proxy, method) = (impact.proxy, impact.method);
+    let (scenario, bodies, settings) = (run.scenario, run.bodies, run.settings);
+    let (timed, response) = (run.timed, run.response);
+    let (impact, proxy, method) = (&timed.impact, timed.impact.proxy, timed.impact.method);
     println!(
         "{}: body 1 {} (proxy {}), body 2 {}, motion {}",
         scenario.name,

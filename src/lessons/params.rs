@@ -182,7 +182,7 @@ impl ParamSpec {
                 v.is_finite() && (*min..=*max).contains(v)
             }
             (ParamKind::Int { min, max, .. }, Value::Int(v)) => (*min..=*max).contains(v),
-            (ParamKind::Choice { options, .. }, Value::Choice(v)) => options.contains(&v.as_str()),
+            (ParamKind::Choice { options, .. }, Value::Choice(v)) => options.contains(v.as_str()),
             (ParamKind::Bool { .. }, Value::Bool(_)) => true,
             (ParamKind::Text { .. }, Value::Text(t)) => {
                 t.chars().count() <= MAX_TEXT_LEN && !t.chars().any(char::is_control)
