@@ -1040,6 +1040,9 @@ fn run_step_uses_the_steps_mesh_and_text_names_it() {
         "{text}"
     );
     assert!(!text.contains("mesh=builtin"), "{text}");
+    // The figure tags are for the tests, not the reader.
+    assert!(text.contains("keeps 50 % of its volume ("), "{text}");
+    assert!(!text.contains("<!--") && !text.contains("fig:"), "{text}");
 }
 
 /// `geolab collide` as a new user runs it: JSON with the contact, the response and

@@ -612,8 +612,7 @@ fn lesson_texts_quote_measured_figures() {
         .unwrap();
     assert_eq!(last_middle[0], 4000.0);
     close(last_middle[1], 2.20, 0.005);
-    close(metric("a3", 1, "volume_ratio"), 1.012, 0.0005);
-    close(metric("a3", 2, "volume_ratio"), 1.31, 0.005);
+    // a3's other armadillo figures are tagged in its text (tests/figures.rs).
     close(metric("a3", 4, "volume_ratio"), 1.056, 0.0005);
     close(metric("a3", 5, "eigenvalues_below_pass_band"), 52.0, 0.0);
     close(metric("a3", 5, "eigenvalue_max"), 1.47, 0.005);
@@ -791,39 +790,13 @@ fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
     for (got, quoted) in first.iter().zip([0.581, 0.577, 0.574]) {
         close(*got, quoted, 0.0005, "a2 first spreads");
     }
-    let a3 = [
-        (1, 1.008, 4.220),
-        (2, 1.088, 4.552),
-        (3, 1.001, 4.190),
-        (4, 1.013, 4.240),
-        (5, 1.008, 4.219),
-    ];
-    for (step, ratio, volume) in a3 {
-        let what = format!("a3 step {step}");
-        close(
-            metric("a3", step, &[], "volume_ratio"),
-            ratio,
-            0.0005,
-            &what,
-        );
-        close(
-            metric("a3", step, &[], "volume_final"),
-            volume,
-            0.0005,
-            &what,
-        );
-    }
+    // a3's volumes and diagonals are tagged in its text (tests/figures.rs); step 4's
+    // growth (1.3 %) is a ratio minus one, checked here.
     close(
-        metric("a3", 1, &[], "bbox_diagonal_final"),
-        3.510,
+        metric("a3", 4, &[], "volume_ratio"),
+        1.013,
         0.0005,
-        "a3 1",
-    );
-    close(
-        metric("a3", 2, &[], "bbox_diagonal_final"),
-        3.623,
-        0.0005,
-        "a3 2",
+        "a3 step 4",
     );
     close(
         metric("a3", 5, &[], "eigenvalues_below_pass_band"),
