@@ -33,11 +33,6 @@ pub(super) fn summary(samples: &[f64]) -> (f64, f64, f64) {
     (median, s[0], s[n - 1])
 }
 
-/// Seconds in a readable unit: the one formatter's.
-pub(super) fn format_secs(secs: f64) -> String {
-    crate::lessons::format::seconds(secs)
-}
-
 /// The widget of one parameter, labelled by `label`: the new value when the user
 /// changed it.
 fn param_widget(
@@ -323,7 +318,13 @@ impl GeolabApp {
                 self.start_run(&ctx, n);
             }
         });
-        ui.label(RichText::new(format!("whole run: {}", format_secs(whole_run))).weak());
+        ui.label(
+            RichText::new(format!(
+                "whole run: {}",
+                crate::lessons::format::seconds(whole_run)
+            ))
+            .weak(),
+        );
     }
 
     fn export_ui(&mut self, ui: &mut egui::Ui) {

@@ -6,7 +6,8 @@ use egui::RichText;
 use egui_plot::{Bar, BarChart, Plot};
 
 use super::jobs::ShownRun;
-use super::panels::{format_secs, summary};
+use super::panels::summary;
+use crate::lessons::format::seconds as format_secs;
 
 impl ShownRun {
     /// The metrics and the run's notes; `dimmed` when they are the previous run's.

@@ -9,7 +9,7 @@ use crate::geometry::Weights;
 
 use super::{
     Arrows, Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params,
-    Progress, SceneMesh, Series, Table, VertexScalars, WEIGHTS_PARAM, timed, weights_of,
+    Progress, SceneMesh, Series, Table, VertexScalars, WEIGHTS_PARAM, timed,
 };
 
 /// Lesson A1: differential coordinates as colours and arrows, and their inverse.
@@ -30,7 +30,7 @@ impl TryFrom<&Params> for DifferentialSettings {
     type Error = ParamError;
     fn try_from(params: &Params) -> Result<Self, ParamError> {
         Ok(Self {
-            weights: weights_of(params)?,
+            weights: params.choice("weights")?,
             anchors: params.count("anchors")?,
             reconstruct: params.flag("reconstruct")?,
         })

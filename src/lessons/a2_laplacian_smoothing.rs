@@ -6,7 +6,7 @@ use crate::geometry::Weights;
 
 use super::{
     Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params, Progress,
-    WEIGHTS_PARAM, weights_of,
+    WEIGHTS_PARAM,
 };
 
 /// Lesson A2: repeated umbrella smoothing, with volume and size measured per iteration.
@@ -27,7 +27,7 @@ impl TryFrom<&Params> for LaplacianSettings {
         Ok(Self {
             lambda: params.float("lambda")?,
             iterations: params.count("iterations")?,
-            weights: weights_of(params)?,
+            weights: params.choice("weights")?,
         })
     }
 }

@@ -9,7 +9,7 @@ use crate::geometry::Weights;
 
 use super::{
     Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params, Progress,
-    Series, WEIGHTS_PARAM, timed, weights_of,
+    Series, WEIGHTS_PARAM, timed,
 };
 
 /// Lesson A3: alternate a shrinking λ pass and an inflating μ pass.
@@ -34,7 +34,7 @@ impl TryFrom<&Params> for TaubinSettings {
             lambda: params.float("lambda")?,
             mu: params.float("mu")?,
             iterations: params.count("iterations")?,
-            weights: weights_of(params)?,
+            weights: params.choice("weights")?,
             spectrum: params.flag("spectrum")?,
         })
     }

@@ -317,8 +317,3 @@ pub(crate) const WEIGHTS_PARAM: ParamSpec = ParamSpec {
     help: "uniform: w_ij = 1 (the lab's umbrella operator); cotangent: w_ij = (cot α + cot β)/2, row-normalised",
     display_only: false,
 };
-
-/// The `weights` parameter as the geometry enum.
-pub(crate) fn weights_of(params: &Params) -> Result<crate::geometry::Weights, ParamError> {
-    params.choice("weights")
-}

@@ -60,13 +60,6 @@ pub struct LabTable {
 }
 
 impl LabTable {
-    /// The cell of `proxy` × `method`.
-    pub fn cell(&self, proxy: ProxyKind, method: ToiMethod) -> Option<&TableCell> {
-        self.cells
-            .iter()
-            .find(|c| c.proxy == proxy && c.method == method)
-    }
-
     /// The reasons of the cells that did not run, one line per proxy
     /// (`mesh × every method: …`).
     pub fn skipped(&self) -> Vec<String> {
