@@ -485,7 +485,8 @@ fn readme_example_on_armadillo_low_low() {
     assert!(o.status.success(), "{}", stderr(&o));
     let smoothed = geolab::mesh::read_obj(&dir.path().join("mesh.obj")).unwrap();
     assert_eq!(smoothed.vertex_count(), 2002);
-    let ratio = geolab::mesh::signed_volume(&smoothed) / 68_203.17;
+    let original = geolab::mesh::read_obj(&mesh).unwrap();
+    let ratio = geolab::mesh::signed_volume(&smoothed) / geolab::mesh::signed_volume(&original);
     assert!((ratio - 0.3814).abs() < 1e-3, "{ratio}");
 }
 
@@ -1522,5 +1523,169 @@ fn a_non_solid_body_1_reads_the_same_in_collide_and_b3() {
             .iter()
             .any(|n| n == &format!("mesh × every method: {note}")),
         "{notes:?}"
+    );
+}
+
+/// Runs lesson `id` through the library on `mesh` with `pairs` set.
+fn lesson_outcome(id: &str, mesh: &str, pairs: &[&str]) -> geolab::lessons::Outcome {
+    use geolab::lessons::{self, Inputs, Progress};
+    let lesson = lessons::find(id).unwrap();
+    let mut params = lesson.params_for_step(None).unwrap();
+    for pair in pairs {
+        params.set_pair(id, lesson.params(), pair).unwrap();
+    }
+    let input = Inputs::new(geolab::mesh::load_mesh(mesh).unwrap(), mesh);
+    lesson.run(&input, &params, &Progress::default()).unwrap()
+}
+
+/// `geolab bench sdf --points` on b1's plane and b1's timing table are one experiment
+/// (`sdf::timing_table`): the same rows in the same order, with the same differences
+/// from the reference and the same sign differences, on an open mesh where the sign
+/// methods disagree.
+#[test]
+fn bench_sdf_and_b1s_timing_table_agree() {
+    use geolab::sdf::{SdfMethod, Sign};
+    let dir = tempfile::tempdir().unwrap();
+    let open = dir.path().join("open.obj");
+    // A cube without its bottom face (two triangles): open, so the signs disagree.
+    std::fs::write(
+        &open,
+        "v -1 -1 -1\nv 1 -1 -1\nv 1 1 -1\nv -1 1 -1\nv -1 -1 1\nv 1 -1 1\nv 1 1 1\nv -1 1 1\n\
+         f 5 6 7\nf 5 7 8\nf 1 2 6\nf 1 6 5\nf 2 3 7\nf 2 7 6\nf 3 4 8\nf 3 8 7\nf 4 1 5\nf 4 5 8\n",
+    )
+    .unwrap();
+    let mesh = open.to_str().unwrap();
+    let plane = ["resolution=24", "axis=z", "offset=-0.5"];
+    // b1's plane samples, as the points of `bench sdf`.
+    let samples = lesson_outcome("b1", mesh, &plane).samples.unwrap();
+    let mut points = String::from("x,y,z\n");
+    for r in &samples.rows {
+        points.push_str(&format!("{},{},{}\n", r[0], r[1], r[2]));
+    }
+    let points_csv = dir.path().join("points.csv");
+    std::fs::write(&points_csv, points).unwrap();
+    let bench = dir.path().join("bench.csv");
+    let o = geolab(&[
+        "bench",
+        "sdf",
+        mesh,
+        "--points",
+        points_csv.to_str().unwrap(),
+        "--methods",
+        "brute,kdtree,bvh",
+        "--signs",
+        "none,parity,vote,pseudonormal,winding,fast-winding",
+        "--repeats",
+        "1",
+        "--out",
+        bench.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&bench).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let cli: Vec<(String, String, String, String, String)> = lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let diff: f64 = f[col("max_abs_diff")].parse().unwrap();
+            (
+                f[col("method")].into(),
+                f[col("sign")].into(),
+                f[col("queries")].into(),
+                diff.to_string(),
+                f[col("sign_differences")].into(),
+            )
+        })
+        .collect();
+    let mut with_table = plane.to_vec();
+    with_table.push("timing=true");
+    let table = lesson_outcome("b1", mesh, &with_table).samples.unwrap();
+    let c = |name: &str| table.columns.iter().position(|h| *h == name).unwrap();
+    let lesson: Vec<_> = table
+        .rows
+        .iter()
+        .map(|r| {
+            (
+                SdfMethod::ALL[r[c("method")] as usize].id().to_owned(),
+                Sign::ALL[r[c("sign")] as usize].id().to_owned(),
+                (r[c("queries")] as usize).to_string(),
+                r[c("max_abs_diff")].to_string(),
+                (r[c("sign_differences")] as usize).to_string(),
+            )
+        })
+        .collect();
+    assert_eq!(cli.len(), 18, "{cli:?}");
+    assert_eq!(cli, lesson);
+    // The open cube makes the table say something: some sign disagrees somewhere.
+    assert!(lesson.iter().any(|r| r.4 != "0"), "{lesson:?}");
+}
+
+/// `geolab siren train` and b5 are one experiment (`neural::fit`, then
+/// `neural::evaluate`): at the same settings and shard count, the same final loss and
+/// the same validation errors, to the last bit.
+#[test]
+fn siren_train_and_b5_agree() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.safetensors");
+    let o = geolab(&[
+        "siren",
+        "train",
+        "builtin:bumpy",
+        "--hidden",
+        "16",
+        "--layers",
+        "1",
+        "--steps",
+        "20",
+        "--batch",
+        "128",
+        "--lr",
+        "1e-4",
+        "--seed",
+        "3",
+        "--threads",
+        "2",
+        "--validation-points",
+        "5000",
+        "--json",
+        "--out",
+        model.to_str().unwrap(),
+    ]);
+    let cli = json(&o);
+    let outcome = lesson_outcome(
+        "b5",
+        "builtin:bumpy",
+        &[
+            "objective=siren",
+            "hidden=16",
+            "layers=1",
+            "steps=20",
+            "batch=128",
+            "lr=1e-4",
+            "seed=3",
+            "timing=false",
+        ],
+    );
+    let metric = |name: &str| {
+        outcome
+            .metrics
+            .iter()
+            .find(|m| m.name == name)
+            .and_then(|m| m.value)
+            .unwrap_or_else(|| panic!("no metric {name}"))
+    };
+    assert_eq!(cli["steps"], 20);
+    assert_eq!(metric("steps"), 20.0);
+    assert_eq!(
+        cli["loss"]["loss_total"].as_f64().unwrap(),
+        metric("loss_final")
+    );
+    for name in ["mae_near", "mae_box", "max_error", "eikonal_residual"] {
+        assert_eq!(cli[name].as_f64().unwrap(), metric(name), "{name}");
+    }
+    assert_eq!(
+        100.0 * cli["sign_error_rate"].as_f64().unwrap(),
+        metric("sign_error_pct")
     );
 }

@@ -16,14 +16,17 @@ use std::path::Path;
 use geolab::lessons::{self, Figure, FigureMesh, Inputs, Lesson, Outcome, Progress, figures};
 use geolab::mesh::load_mesh;
 
-/// The runs a text's figures need, each once: (step, mesh) → outcome (None: the lab's
-/// mesh is absent and its figures are skipped).
-type Runs = HashMap<(usize, FigureMesh), Option<Outcome>>;
+/// The runs of one lesson that its text's figures need, each once: (step, mesh,
+/// settings apart from the preset) → outcome (None: a shared mesh is absent and its
+/// figures are skipped).
+type Runs = HashMap<(usize, FigureMesh, Vec<String>), Option<Outcome>>;
 
-/// The mesh of `figure`'s run: the step's, or its lab mesh from `../shared/meshes`.
+/// The mesh of `figure`'s run: the step's, its lab mesh or another file from
+/// `../shared/meshes`.
 fn mesh_of(lesson: &dyn Lesson, figure: &Figure) -> Option<String> {
-    match figure.mesh {
+    match &figure.mesh {
         FigureMesh::Step => Some(lesson.mesh_for_step(Some(figure.step))),
+        FigureMesh::File(file) => common::shared_mesh(file).map(|p| p.display().to_string()),
         FigureMesh::Lab => {
             let step = &lesson.text().steps[figure.step - 1];
             let file = step.lab_mesh.clone().unwrap_or_else(|| {
@@ -38,43 +41,106 @@ fn mesh_of(lesson: &dyn Lesson, figure: &Figure) -> Option<String> {
     }
 }
 
+/// Whether this processor has AVX-512 (some trained figures depend on it).
+fn avx512() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx512f")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The key of `figure`'s run in [`Runs`].
+fn run_key(figure: &Figure) -> (usize, FigureMesh, Vec<String>) {
+    (figure.step, figure.mesh.clone(), figure.set.clone())
+}
+
+/// Runs `lesson` for `figure` (None when its shared mesh is absent).
+fn run_for(lesson: &dyn Lesson, figure: &Figure) -> Option<Outcome> {
+    let id = lesson.id();
+    let spec = mesh_of(lesson, figure)?;
+    let input = Inputs::new(load_mesh(&spec).unwrap(), spec);
+    let mut params = lesson.params_for_step(Some(figure.step)).unwrap();
+    for pair in &figure.set {
+        params
+            .set_pair(id, lesson.params(), pair)
+            .unwrap_or_else(|e| panic!("{id} line {}: {e}", figure.line));
+    }
+    Some(lesson.run(&input, &params, &Progress::default()).unwrap())
+}
+
 /// What is wrong with the figures of `markdown` (the text of `lesson`): each failed
 /// comparison, as a line. Empty when every tagged figure is what the run measures.
 fn check_figures(lesson: &dyn Lesson, markdown: &str, runs: &mut Runs) -> Vec<String> {
+    use rayon::prelude::*;
     let id = lesson.id();
     let figures = figures(markdown).unwrap_or_else(|e| panic!("{id}: {e}"));
+    // The runs not made yet, each once, side by side: most are one-threaded searches.
+    let mut missing: Vec<&Figure> = Vec::new();
+    for f in &figures {
+        if !runs.contains_key(&run_key(f)) && !missing.iter().any(|m| run_key(m) == run_key(f)) {
+            missing.push(f);
+        }
+    }
+    let made: Vec<_> = missing
+        .into_par_iter()
+        .with_max_len(1)
+        .map(|f| (run_key(f), run_for(lesson, f)))
+        .collect();
+    runs.extend(made);
     let mut failures = Vec::new();
     for f in &figures {
-        let outcome = runs.entry((f.step, f.mesh)).or_insert_with(|| {
-            let spec = mesh_of(lesson, f)?;
-            let input = Inputs::new(load_mesh(&spec).unwrap(), spec);
-            let params = lesson.params_for_step(Some(f.step)).unwrap();
-            Some(lesson.run(&input, &params, &Progress::default()).unwrap())
-        });
+        let outcome = &runs[&run_key(f)];
         let Some(outcome) = outcome else { continue };
         let what = format!(
-            "{id} step {} line {}: `{}` ({}{})",
+            "{id} step {} line {}: `{}` ({}{}{}{})",
             f.step,
             f.line,
             f.quoted,
             f.metric,
+            f.divisor
+                .as_ref()
+                .map_or(String::new(), |d| format!(" / {d}")),
             if f.factor == 1.0 {
                 String::new()
             } else {
                 format!(" × {}", f.factor)
+            },
+            if f.set.is_empty() {
+                String::new()
+            } else {
+                format!(", with {}", f.set.join(" "))
             }
         );
-        let Some(got) = outcome.metric_value(&f.metric).map(|v| v * f.factor) else {
-            failures.push(format!("{what}: the run has no metric {}", f.metric));
+        if f.avx512.is_some_and(|with| with != avx512()) {
+            continue;
+        }
+        // A metric, a timing of that name (in seconds), or a series' value at an x.
+        let value = |name: &str| {
+            if let Some((series, x)) = name.split_once('@') {
+                let x: f64 = x.parse().ok()?;
+                let s = outcome.series_named(series)?;
+                return s.points.iter().find(|p| p[0] == x).map(|p| p[1]);
+            }
+            outcome.metric_value(name).or_else(|| {
+                let timing = outcome.timings.iter().find(|t| t.name == name);
+                timing.map(|t| t.secs)
+            })
+        };
+        let Some(got) = f.measured(value) else {
+            failures.push(format!(
+                "{what}: the run lacks a metric it names ({}{})",
+                f.metric,
+                f.divisor
+                    .as_ref()
+                    .map_or(String::new(), |d| format!(", {d}"))
+            ));
             continue;
         };
-        let ok = if f.timing {
-            // A measured time: the order of magnitude (this machine may be slower).
-            got > 0.0 && (got / f.value).log10().abs() <= 1.0
-        } else {
-            (got - f.value).abs() <= f.tolerance * (1.0 + 1e-9)
-        };
-        if !ok {
+        if !f.agrees(got) {
             failures.push(format!(
                 "{what}: the run gives {got}, the text {} (tolerance {})",
                 f.value, f.tolerance
@@ -95,16 +161,28 @@ fn texts() -> Vec<(Box<dyn Lesson>, String)> {
         .collect()
 }
 
+/// Every tagged figure of every text (`GEOLAB_FIGURES_ONLY=a1,b2` checks only those
+/// lessons', while a text is being written).
 #[test]
 fn every_tagged_figure_is_what_its_step_measures() {
+    let only = std::env::var("GEOLAB_FIGURES_ONLY").ok();
     let mut count = 0;
     let mut failures = Vec::new();
     for (lesson, md) in texts() {
+        if only
+            .as_deref()
+            .is_some_and(|o| !o.split(',').any(|id| id == lesson.id()))
+        {
+            continue;
+        }
         count += figures(&md).unwrap().len();
         failures.extend(check_figures(lesson.as_ref(), &md, &mut Runs::new()));
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
-    assert!(count >= 20, "only {count} tagged figures");
+    assert!(
+        only.is_some() || count >= 300,
+        "only {count} tagged figures"
+    );
     eprintln!("{count} tagged figures checked");
 }
 

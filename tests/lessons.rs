@@ -14,19 +14,6 @@ use geolab::math::DVec3;
 use geolab::mesh::{Topology, TriMesh, load_mesh, procedural};
 use nalgebra::DMatrix;
 
-/// Whether the matrix products run on AVX-512 here (candle's gemm picks its kernel at
-/// run time, and a training run's f32 sums follow it).
-fn avx512() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx512f")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 fn inputs(spec: &str) -> Inputs {
     Inputs::new(load_mesh(spec).unwrap(), spec)
 }
@@ -519,132 +506,6 @@ fn invariants_on_every_mesh() {
     }
 }
 
-/// The figures the lesson texts quote for the lab's armadillo are what the code
-/// measures (the texts are checked, not just written).
-#[test]
-fn lesson_texts_quote_measured_figures() {
-    let Some(path) = common::shared_mesh("armadillo_low_low.obj") else {
-        return;
-    };
-    let input = Inputs::new(
-        geolab::mesh::read_obj(&path).unwrap(),
-        path.to_string_lossy(),
-    );
-    let metric = |id: &str, step: usize, name: &str| -> f64 {
-        let lesson = lessons::find(id).unwrap();
-        let params = lesson.params_for_step(Some(step)).unwrap();
-        let outcome = lesson.run(&input, &params, &Progress::default()).unwrap();
-        outcome.metric_value(name).unwrap()
-    };
-    let close = |got: f64, quoted: f64, tol: f64| {
-        assert!(
-            (got - quoted).abs() <= tol,
-            "text says {quoted}, code gives {got}"
-        );
-    };
-    close(metric("a1", 1, "delta_norm_mean"), 1.16, 0.005);
-    close(metric("a1", 2, "delta_norm_mean"), 0.50, 0.005);
-    close(metric("a1", 2, "delta_norm_max"), 2.62, 0.005);
-    assert!(metric("a1", 3, "reconstruction_max_error") < 1e-8);
-    // a2's other figures are tagged in its text (tests/figures.rs).
-    close(
-        metric("a2", 6, "bbox_diagonal_final") / metric("a2", 6, "bbox_diagonal_initial"),
-        0.163,
-        0.0005,
-    );
-    let first_spreads = geolab::geometry::principal_spreads(input.mesh.positions());
-    for (got, quoted) in first_spreads.iter().zip([29.4, 20.1, 12.6]) {
-        close(*got, quoted, 0.05);
-    }
-    // B5 on the armadillo: one run per step, several figures each.
-    let b5 = lessons::find("b5").unwrap();
-    for (step, figures) in [
-        (
-            1,
-            [
-                ("mae_near_pct", 0.15, 0.02),
-                ("sign_error_pct", 0.54, 0.2),
-                ("mae_box", 15.0, 2.0),
-            ],
-        ),
-        // The matrix products sum in another order without AVX-512, and 1500 steps
-        // carry the difference: the text gives both machines' figures.
-        if avx512() {
-            (
-                2,
-                [
-                    ("mae_near_pct", 0.17, 0.02),
-                    ("sign_error_pct", 0.28, 0.1),
-                    ("plane_mae_pct", 0.30, 0.03),
-                ],
-            )
-        } else {
-            (
-                2,
-                [
-                    ("mae_near_pct", 0.22, 0.02),
-                    ("sign_error_pct", 0.32, 0.1),
-                    ("plane_mae_pct", 0.34, 0.03),
-                ],
-            )
-        },
-    ] {
-        let params = b5.params_for_step(Some(step)).unwrap();
-        let outcome = b5.run(&input, &params, &Progress::default()).unwrap();
-        for (name, quoted, tol) in figures {
-            close(outcome.metric_value(name).unwrap(), quoted, tol);
-        }
-    }
-    close(metric("a1", 1, "delta_normal_mean"), 0.61, 0.005);
-    close(metric("a1", 1, "delta_tangential_mean"), 0.90, 0.005);
-    close(metric("a1", 2, "delta_normal_mean"), 0.50, 0.005);
-    close(metric("a1", 2, "delta_tangential_mean"), 0.05, 0.005);
-    let a2 = lessons::find("a2").unwrap();
-    let last_middle = a2
-        .run(
-            &input,
-            &a2.params_for_step(Some(6)).unwrap(),
-            &Progress::default(),
-        )
-        .unwrap()
-        .series_named("spread_middle")
-        .and_then(|s| s.points.last().copied())
-        .unwrap();
-    assert_eq!(last_middle[0], 4000.0);
-    close(last_middle[1], 2.20, 0.005);
-    // a3's other armadillo figures are tagged in its text (tests/figures.rs).
-    close(metric("a3", 4, "volume_ratio"), 1.056, 0.0005);
-    close(metric("a3", 5, "eigenvalues_below_pass_band"), 52.0, 0.0);
-    close(metric("a3", 5, "eigenvalue_max"), 1.47, 0.005);
-    close(metric("b1", 4, "vertex_error_max"), 2.2, 0.005);
-    close(metric("b1", 4, "vertex_error_max_over_edge"), 0.64, 0.005);
-    close(metric("b1", 3, "max_diff_from_brute"), 0.0, 0.0);
-    close(metric("b1", 5, "sign_disagreements"), 0.0, 0.0);
-    close(metric("b2", 1, "angle_mean_deg"), 5.0, 0.05);
-    close(metric("b2", 1, "angle_max_deg"), 46.0, 0.1);
-    close(metric("b2", 2, "angle_mean_deg"), 4.4, 0.05);
-    close(metric("b2", 2, "angle_max_deg"), 41.0, 0.5);
-    close(metric("b2", 4, "angle_mean_deg"), 9.7, 0.05);
-    close(metric("b2", 4, "angle_max_deg"), 87.0, 0.2);
-    close(metric("b2", 5, "inside_vertices"), 1277.0, 0.0);
-    close(metric("b2", 5, "deepest_sdf"), -37.4, 0.05);
-    let b2 = lessons::find("b2").unwrap();
-    let mut at_default_size = b2.params_for_step(Some(5)).unwrap();
-    at_default_size
-        .set_pair("b2", b2.params(), "other_size=0.6")
-        .unwrap();
-    let o = b2
-        .run(&input, &at_default_size, &Progress::default())
-        .unwrap();
-    close(o.metric_value("inside_vertices").unwrap(), 459.0, 0.0);
-    close(o.metric_value("deepest_sdf").unwrap(), -22.2, 0.05);
-    close(
-        metric("a1", 4, "reconstruction_max_error").log10(),
-        -11.0,
-        1.0,
-    );
-}
-
 /// Every step names the mesh it loads (a shipped one) and the lab's mesh it also quotes.
 #[test]
 fn every_step_names_its_shipped_mesh_and_the_labs() {
@@ -674,223 +535,9 @@ fn every_step_names_its_shipped_mesh_and_the_labs() {
     assert_eq!(checked, 40);
 }
 
-/// The figures the texts quote for `builtin:bumpy`, the mesh every step loads: what a
-/// student sees on a fresh install (no shared mesh needed).
-#[test]
-fn lesson_texts_quote_the_figures_of_builtin_bumpy() {
-    let input = inputs("builtin:bumpy");
-    // Each (lesson, step, settings) runs once; its metrics are looked up after.
-    let runs = std::cell::RefCell::new(std::collections::HashMap::new());
-    let metric = |id: &str, step: usize, set: &[&str], name: &str| -> f64 {
-        let key = format!("{id} {step} {set:?}");
-        let mut runs = runs.borrow_mut();
-        let outcome = runs.entry(key).or_insert_with(|| {
-            let lesson = lessons::find(id).unwrap();
-            let mut params = lesson.params_for_step(Some(step)).unwrap();
-            for pair in set {
-                params.set_pair(id, lesson.params(), pair).unwrap();
-            }
-            lesson.run(&input, &params, &Progress::default()).unwrap()
-        });
-        outcome.metric_value(name).unwrap()
-    };
-    let close = |got: f64, quoted: f64, tol: f64, what: &str| {
-        assert!(
-            (got - quoted).abs() <= tol,
-            "{what}: text says {quoted}, code gives {got}"
-        );
-    };
-    // B5: the network's errors (seeded: the same on every run).
-    for (step, name, quoted, tol) in [
-        (1, "mae_near_pct", 0.17, 0.02),
-        (1, "mae_box", 0.33, 0.05),
-        (1, "sign_error_pct", 15.0, 2.0),
-        (1, "plane_mae_pct", 7.6, 1.0),
-        (2, "mae_near_pct", 0.17, 0.02),
-        (2, "mae_box", 0.0095, 0.001),
-        (2, "sign_error_pct", 0.14, 0.1),
-        (2, "plane_mae_pct", 0.27, 0.03),
-    ] {
-        close(
-            metric("b5", step, &[], name),
-            quoted,
-            tol,
-            &format!("b5 {step} {name}"),
-        );
-    }
-    close(
-        metric("a1", 1, &[], "delta_norm_mean"),
-        0.0116,
-        5e-5,
-        "a1 1 mean",
-    );
-    close(
-        metric("a1", 1, &[], "delta_norm_max"),
-        0.0331,
-        5e-5,
-        "a1 1 max",
-    );
-    close(
-        metric("a1", 1, &[], "edge_length_mean"),
-        0.0776,
-        5e-5,
-        "edge",
-    );
-    close(
-        metric("a1", 2, &[], "delta_norm_mean"),
-        0.0105,
-        5e-5,
-        "a1 2 mean",
-    );
-    close(
-        metric("a1", 2, &[], "delta_norm_max"),
-        0.0324,
-        5e-5,
-        "a1 2 max",
-    );
-    close(
-        metric("a1", 2, &[], "delta_normal_mean"),
-        0.0104,
-        5e-5,
-        "a1 2 normal",
-    );
-    close(
-        metric("a1", 2, &[], "delta_tangential_mean"),
-        0.0004,
-        5e-5,
-        "a1 2 tangential",
-    );
-    close(
-        metric("a1", 3, &[], "reconstruction_max_error").log10(),
-        -10.0,
-        1.0,
-        "a1 3",
-    );
-    close(
-        metric("a1", 4, &[], "reconstruction_max_error").log10(),
-        -13.0,
-        1.0,
-        "a1 4",
-    );
-    // The a2 steps' figures are tagged in a2's text (tests/figures.rs); the
-    // introduction's are checked here.
-    close(
-        metric("a2", 1, &[], "volume_initial"),
-        4.185,
-        0.0005,
-        "a2 volume",
-    );
-    close(
-        metric("a2", 1, &[], "bbox_diagonal_initial"),
-        3.534,
-        0.0005,
-        "a2 diagonal",
-    );
-    let first = geolab::geometry::principal_spreads(input.mesh.positions());
-    for (got, quoted) in first.iter().zip([0.581, 0.577, 0.574]) {
-        close(*got, quoted, 0.0005, "a2 first spreads");
-    }
-    // a3's volumes and diagonals are tagged in its text (tests/figures.rs); step 4's
-    // growth (1.3 %) is a ratio minus one, checked here.
-    close(
-        metric("a3", 4, &[], "volume_ratio"),
-        1.013,
-        0.0005,
-        "a3 step 4",
-    );
-    close(
-        metric("a3", 5, &[], "eigenvalues_below_pass_band"),
-        63.0,
-        0.0,
-        "a3 5",
-    );
-    close(metric("a3", 5, &[], "eigenvalue_max"), 1.50, 0.005, "a3 5");
-    let below = |step| {
-        metric(
-            "a3",
-            step,
-            &["spectrum=true"],
-            "eigenvalues_below_pass_band",
-        )
-    };
-    close(below(2), 80.0, 0.0, "a3 2 spectrum");
-    close(below(4), 171.0, 0.0, "a3 4 spectrum");
-    close(
-        metric("a3", 5, &["iterations=1000"], "volume_ratio"),
-        1.086,
-        0.0005,
-        "a3 5 drift",
-    );
-    close(
-        metric("b1", 3, &[], "max_diff_from_brute"),
-        0.0,
-        0.0,
-        "b1 3",
-    );
-    close(
-        metric("b1", 4, &[], "vertex_error_max"),
-        0.045,
-        0.0005,
-        "b1 4",
-    );
-    close(
-        metric("b1", 4, &[], "vertex_error_max_over_edge"),
-        0.58,
-        0.005,
-        "b1 4",
-    );
-    close(
-        metric("b1", 4, &[], "vertex_error_mean"),
-        0.0023,
-        0.00005,
-        "b1 4",
-    );
-    close(metric("b1", 5, &[], "sign_disagreements"), 0.0, 0.0, "b1 5");
-    close(metric("b1", 5, &[], "queries"), 3600.0, 0.0, "b1 5");
-    // (step, mean, its tolerance: half a unit of the last digit quoted, max)
-    let b2 = [
-        (1, 0.42, 0.005, 3.0),
-        (2, 0.41, 0.005, 3.0),
-        (4, 1.0, 0.05, 6.8),
-    ];
-    for (step, mean, tol, max) in b2 {
-        let what = format!("b2 step {step}");
-        close(metric("b2", step, &[], "angle_mean_deg"), mean, tol, &what);
-        close(metric("b2", step, &[], "angle_max_deg"), max, 0.05, &what);
-    }
-    close(metric("b2", 5, &[], "inside_vertices"), 308.0, 0.0, "b2 5");
-    close(metric("b2", 5, &[], "deepest_sdf"), -0.059, 0.0005, "b2 5");
-}
-
-/// B1's claims about the open cube: parity disagrees on 402 of 3,600 samples of the
-/// plane z = 0, and the winding number calls 54 % of them inside.
-#[test]
-fn b1_text_figures_on_the_open_cube() {
-    let Some(path) = common::shared_mesh("cube_no_bottom.obj") else {
-        return;
-    };
-    let input = Inputs::new(
-        geolab::mesh::read_obj(&path).unwrap(),
-        path.to_string_lossy(),
-    );
-    let b1 = lessons::find("b1").unwrap();
-    let run = |pairs: &[&str]| {
-        let mut p = Params::defaults(b1.params());
-        for pair in pairs {
-            p.set_pair("b1", b1.params(), pair).unwrap();
-        }
-        b1.run(&input, &p, &Progress::default()).unwrap()
-    };
-    let o = run(&["axis=z", "resolution=60", "show=sign_disagreement"]);
-    assert_eq!(o.metric_value("sign_disagreements"), Some(402.0));
-    let o = run(&["axis=z", "resolution=60", "sign=winding"]);
-    let inside = o.metric_value("inside_fraction").unwrap();
-    assert!((inside - 0.54).abs() < 0.005, "{inside}");
-}
-
 /// A3's text derives figures from the transfer function alone: they are checked here
-/// (the measured ones, such as the largest eigenvalue 1.47, by
-/// `lesson_texts_quote_measured_figures`).
+/// (the measured ones, such as the largest eigenvalue, are tagged in its text and
+/// checked by `tests/figures.rs`).
 #[test]
 fn a3_text_figures_follow_from_the_transfer_function() {
     use geolab::geometry::{pass_band, transfer_function as f};
@@ -978,52 +625,33 @@ fn notes_say_when_the_mesh_is_inside_out_or_open() {
     }
 }
 
-/// A2's resolution figures: the finer `armadillo.obj` keeps more volume under the same
-/// λ and iterations, and about seven times the iterations bring it near the coarse
-/// mesh's figure.
+/// A2's claim that the finer `armadillo.obj` has 7.3 times the vertices of the lab's
+/// (its volume figures there are tagged in a2's text, `mesh:armadillo.obj`).
 #[test]
-fn a2_resolution_figures_on_the_finer_armadillo() {
-    let Some(path) = common::shared_mesh("armadillo.obj") else {
+fn a2_the_finer_armadillo_has_seven_times_the_vertices() {
+    let (Some(fine), Some(coarse)) = (
+        common::shared_mesh("armadillo.obj"),
+        common::shared_mesh("armadillo_low_low.obj"),
+    ) else {
         return;
     };
-    let input = Inputs::new(geolab::mesh::read_obj(&path).unwrap(), "armadillo.obj");
-    let Some(coarse) = common::shared_mesh("armadillo_low_low.obj") else {
-        return;
-    };
-    let coarse = geolab::mesh::read_obj(&coarse).unwrap().vertex_count() as f64;
-    let ratio_of_vertices = input.mesh.vertex_count() as f64 / coarse;
+    let count = |p: std::path::PathBuf| geolab::mesh::read_obj(&p).unwrap().vertex_count() as f64;
+    let ratio_of_vertices = count(fine) / count(coarse);
     assert!(
         (ratio_of_vertices - 7.3).abs() < 0.05,
         "{ratio_of_vertices}"
     );
-    let a2 = lessons::find("a2").unwrap();
-    let ratio = |iterations: &str| {
-        let mut p = Params::defaults(a2.params());
-        p.set_pair("a2", a2.params(), "lambda=0.3").unwrap();
-        p.set_pair("a2", a2.params(), iterations).unwrap();
-        let o = a2.run(&input, &p, &Progress::default()).unwrap();
-        o.metric_value("volume_ratio").unwrap()
-    };
-    assert!((ratio("iterations=100") - 0.82).abs() < 0.005);
-    assert!((ratio("iterations=730") - 0.43).abs() < 0.005);
 }
 
-/// A1's figures for the shipped `builtin:bumpy` (no shared mesh needed).
+/// What no figure tag can say: fixed-step tunnels through the plate and finds no
+/// contact, and its reported time is past the contact (the bodies overlap there).
 #[test]
-fn a1_text_figures_on_bumpy() {
+fn b3_fixed_step_misses_the_plate_and_reports_late() {
     let input = inputs("builtin:bumpy");
-    let a1 = lessons::find("a1").unwrap();
-    let o = a1
-        .run(
-            &input,
-            &a1.params_for_step(Some(1)).unwrap(),
-            &Progress::default(),
-        )
-        .unwrap();
-    let along = o.metric_value("delta_normal_mean").unwrap();
-    let across = o.metric_value("delta_tangential_mean").unwrap();
-    assert!((along - 0.0108).abs() < 0.00005, "{along}");
-    assert!((across - 0.0031).abs() < 0.00005, "{across}");
+    let o = run_step(&input, "b3", 6, &[]);
+    assert_eq!(o.metric_value("toi"), None, "fixed-step tunnels");
+    let o = run_step(&input, "b3", 2, &[]);
+    assert!(o.metric_value("distance_at_toi").unwrap() < 0.0);
 }
 
 /// Runs `lesson` at `step` with extra settings on `input` and returns its outcome.
@@ -1034,166 +662,6 @@ fn run_step(input: &Inputs, id: &str, step: usize, set: &[&str]) -> geolab::less
         params.set_pair(id, lesson.params(), pair).unwrap();
     }
     lesson.run(input, &params, &Progress::default()).unwrap()
-}
-
-fn assert_quoted(got: Option<f64>, quoted: f64, tol: f64, what: &str) {
-    let got = got.unwrap_or_else(|| panic!("{what}: absent"));
-    assert!(
-        (got - quoted).abs() <= tol,
-        "{what}: text says {quoted}, code gives {got}"
-    );
-}
-
-/// B3's and B4's figures for `builtin:bumpy` as body 2, what every step loads.
-#[test]
-fn b3_b4_text_figures_on_builtin_bumpy() {
-    let input = inputs("builtin:bumpy");
-    let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
-    let o = run_step(&input, "b3", 1, &[]);
-    assert_quoted(m(&o, "toi"), 5.104, 0.0005, "b3 1 toi");
-    assert_quoted(m(&o, "iterations"), 12.0, 0.0, "b3 1 iterations");
-    assert_quoted(m(&o, "tolerance"), 7.11e-4, 0.005e-4, "b3 tolerance");
-    let o = run_step(&input, "b3", 2, &[]);
-    assert_quoted(m(&o, "toi"), 5.106, 0.0005, "b3 2 toi");
-    assert_quoted(m(&o, "iterations"), 2501.0, 0.0, "b3 2 iterations");
-    assert_quoted(m(&o, "dt"), 0.00204, 0.000005, "b3 2 dt");
-    assert!(m(&o, "distance_at_toi").unwrap() < 0.0);
-    let o = run_step(&input, "b3", 3, &[]);
-    assert_quoted(m(&o, "toi"), 5.105, 0.0005, "b3 3 toi");
-    assert_quoted(m(&o, "iterations"), 89.0, 0.0, "b3 3 iterations");
-    let o = run_step(&input, "b3", 4, &[]);
-    for (name, lo, hi) in [
-        ("toi_sphere_fixed_step", 5.032, 5.032),
-        ("toi_sphere_sdf", 5.032, 5.032),
-        ("toi_sphere_ca", 5.032, 5.032),
-        ("toi_obb_fixed_step", 5.073, 5.075),
-        ("toi_obb_ca", 5.073, 5.075),
-        ("toi_aabb_fixed_step", 5.089, 5.093),
-        ("toi_aabb_ca", 5.089, 5.093),
-        ("toi_mesh_fixed_step", 5.104, 5.106),
-        ("toi_mesh_ca", 5.104, 5.106),
-    ] {
-        let v = m(&o, name).unwrap();
-        assert!(v >= lo - 0.0005 && v <= hi + 0.0005, "{name}: {v}");
-    }
-    let o = run_step(&input, "b3", 5, &[]);
-    assert_quoted(m(&o, "toi"), 5.032, 0.0005, "b3 5 toi");
-    assert_quoted(m(&o, "iterations"), 13.0, 0.0, "b3 5 iterations");
-    let o = run_step(&input, "b3", 6, &[]);
-    assert_eq!(m(&o, "toi"), None, "fixed-step tunnels");
-    assert_quoted(m(&o, "iterations"), 11.0, 0.0, "b3 6 steps");
-    let o = run_step(&input, "b3", 6, &["method=ca"]);
-    assert_quoted(m(&o, "toi"), 0.02350, 0.000005, "b3 6 ca");
-    assert_quoted(m(&o, "iterations"), 2.0, 0.0, "b3 6 ca iterations");
-    let o = run_step(&input, "b3", 7, &[]);
-    assert_quoted(m(&o, "toi"), 1.836, 0.0005, "b3 7 fixed");
-    assert_quoted(
-        m(&run_step(&input, "b3", 7, &["method=sdf"]), "toi"),
-        1.834,
-        0.0005,
-        "b3 7 sdf",
-    );
-    let o = run_step(&input, "b3", 7, &["method=ca"]);
-    assert_quoted(m(&o, "toi"), 1.585, 0.0005, "b3 7 ca");
-    assert_quoted(m(&o, "iterations"), 3.0, 0.0, "b3 7 ca iterations");
-
-    let o = run_step(&input, "b4", 1, &[]);
-    assert_quoted(m(&o, "mass_1"), 0.01046, 0.000005, "mass 1");
-    assert_quoted(m(&o, "mass_2"), 4.185, 0.0005, "mass 2");
-    assert_quoted(m(&o, "normal_speed_before"), -2.011, 0.0005, "b4 1 v_n");
-    assert_quoted(m(&o, "normal_speed_after"), 2.011, 0.0005, "b4 1 v_n after");
-    assert_quoted(m(&o, "impulse"), 0.00789, 0.000005, "b4 1 impulse");
-    assert_quoted(m(&o, "energy_before"), 3.857, 0.0005, "b4 1 energy");
-    assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
-    assert!(m(&o, "momentum_change_relative").unwrap() < 1e-15);
-    assert!(m(&o, "angular_momentum_change_relative").unwrap() < 1e-15);
-    assert_quoted(m(&o, "speed_1_after"), 0.81, 0.005, "b4 1 speed");
-    assert_quoted(m(&o, "spin_1_after"), 10.1, 0.05, "b4 1 spin");
-    let o = run_step(&input, "b4", 2, &[]);
-    assert_quoted(m(&o, "impulse"), 0.00395, 0.000005, "b4 2 impulse");
-    assert!(m(&o, "normal_speed_after").unwrap().abs() < 1e-14);
-    assert_quoted(
-        m(&o, "energy_change_relative"),
-        -0.0010,
-        0.00005,
-        "b4 2 energy",
-    );
-    let o = run_step(&input, "b4", 3, &[]);
-    assert_quoted(
-        m(&o, "inertia_trace_point_masses_2"),
-        8.373,
-        0.0005,
-        "trace points",
-    );
-    assert_quoted(m(&o, "inertia_trace_solid_2"), 5.037, 0.0005, "trace solid");
-    assert_quoted(
-        m(&o, "inertia_trace_point_masses_1"),
-        0.001190,
-        0.0000005,
-        "trace points 1",
-    );
-    assert_quoted(
-        m(&o, "inertia_trace_solid_1"),
-        0.000542,
-        0.0000005,
-        "trace solid 1",
-    );
-    assert_quoted(m(&o, "impulse"), 0.0145, 0.00005, "b4 3 impulse");
-    assert_quoted(m(&o, "spin_1_after"), 8.2, 0.05, "b4 3 spin");
-    assert_quoted(m(&o, "energy_before"), 3.943, 0.0005, "b4 3 energy");
-}
-
-/// The same lessons' figures with the lab's armadillo as body 2.
-#[test]
-fn b3_b4_text_figures_on_the_armadillo() {
-    let Some(path) = common::shared_mesh("armadillo_low_low.obj") else {
-        return;
-    };
-    let input = Inputs::new(
-        geolab::mesh::read_obj(&path).unwrap(),
-        path.to_string_lossy(),
-    );
-    let m = |o: &geolab::lessons::Outcome, name: &str| o.metric_value(name);
-    let o = run_step(&input, "b3", 1, &[]);
-    assert_quoted(m(&o, "toi"), 24.65, 0.005, "toi");
-    assert_quoted(m(&o, "iterations"), 48.0, 0.0, "iterations");
-    assert_quoted(m(&o, "tolerance"), 0.0437, 0.00005, "tolerance");
-    let o = run_step(&input, "b3", 3, &[]);
-    assert_quoted(m(&o, "toi"), 24.65, 0.005, "sdf toi");
-    assert_quoted(m(&o, "iterations"), 39.0, 0.0, "sdf iterations");
-    let o = run_step(&input, "b3", 5, &[]);
-    assert_quoted(m(&o, "toi"), 23.77, 0.005, "rigid toi");
-    assert_quoted(m(&o, "iterations"), 36.0, 0.0, "rigid iterations");
-    let o = run_step(&input, "b3", 1, &["proxy=sphere"]);
-    assert_quoted(m(&o, "toi"), 22.98, 0.005, "sphere");
-    let o = run_step(&input, "b4", 1, &[]);
-    assert_quoted(m(&o, "mass_1"), 2435.0, 0.5, "mass 1");
-    assert_quoted(m(&o, "mass_2"), 68203.0, 0.5, "mass 2");
-    assert_quoted(m(&o, "impulse"), 8040.0, 5.0, "impulse");
-    assert_quoted(m(&o, "normal_speed_before"), -9.83, 0.005, "v_n");
-    assert!(m(&o, "energy_change_relative").unwrap().abs() < 1e-15);
-    let o = run_step(&input, "b4", 2, &[]);
-    assert_quoted(m(&o, "impulse"), 4020.0, 5.0, "plastic impulse");
-    assert_quoted(
-        m(&o, "energy_change_relative"),
-        -0.0103,
-        0.00005,
-        "plastic energy",
-    );
-    let o = run_step(&input, "b4", 3, &[]);
-    assert_quoted(m(&o, "impulse"), 14900.0, 50.0, "point impulse");
-    assert_quoted(
-        m(&o, "inertia_trace_point_masses_2"),
-        1.943e8,
-        0.0005e8,
-        "trace",
-    );
-    assert_quoted(
-        m(&o, "inertia_trace_solid_2"),
-        1.213e8,
-        0.0005e8,
-        "trace solid",
-    );
 }
 
 /// B3 takes body 1 as a path and a whole scenario from a TOML file; a bad one is the

@@ -6,7 +6,7 @@ use anyhow::{Context, anyhow, bail};
 
 use crate::math::DVec3;
 use crate::mesh::{TriMesh, load_mesh};
-use crate::sdf::{self, SdfMethod, SdfSample, Sign};
+use crate::sdf::{self, SdfMethod, SdfSample, Sign, TimingSettings};
 use crate::write_atomic;
 
 use super::{CliResult, Failure};
@@ -381,8 +381,12 @@ pub struct BenchSdfArgs {
     pub queries: usize,
     /// Query near the surface: offsets within ±BAND × diagonal of random surface points
     /// (default: uniform in the box grown by 10 %).
-    #[arg(long, value_name = "BAND")]
+    #[arg(long, value_name = "BAND", conflicts_with = "points")]
     pub near: Option<f64>,
+    /// Time these queries instead (a CSV with an `x,y,z` header, e.g. b1's
+    /// samples.csv); --queries is then ignored.
+    #[arg(long, value_name = "FILE.csv")]
+    pub points: Option<PathBuf>,
     /// Comma-separated methods (brute, kdtree, bvh; siren with --model).
     #[arg(long, default_value = "bvh,kdtree")]
     pub methods: String,
@@ -414,15 +418,15 @@ pub fn bench_queries(mesh: &TriMesh, n: usize, near: Option<f64>) -> Vec<DVec3> 
     sdf::near_surface_queries(mesh, n, band, SEED)
 }
 
-pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
+/// `geolab bench sdf`'s settings from its flags (checked before the mesh is read).
+fn bench_settings(args: &BenchSdfArgs) -> anyhow::Result<TimingSettings> {
     let with_siren = args.methods.split(',').any(|m| m.trim() == "siren");
     if with_siren != args.model.is_some() {
-        return Err(anyhow!(if with_siren {
+        bail!(if with_siren {
             "--methods names siren: give the trained model with --model MODEL.safetensors"
         } else {
             "--model is timed only when --methods names siren (e.g. --methods bvh,siren)"
-        })
-        .into());
+        });
     }
     let methods = args
         .methods
@@ -435,113 +439,85 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
         .split(',')
         .map(|s| parse_sign(s.trim()))
         .collect::<anyhow::Result<Vec<_>>>()?;
-    if !(1..=10_000_000).contains(&args.queries) {
-        return Err(anyhow!("--queries must be from 1 to 10000000, got {}", args.queries).into());
+    if args.points.is_none() && !(1..=10_000_000).contains(&args.queries) {
+        bail!("--queries must be from 1 to 10000000, got {}", args.queries);
     }
     if !(1..=1000).contains(&args.repeats) {
-        return Err(anyhow!("--repeats must be from 1 to 1000, got {}", args.repeats).into());
+        bail!("--repeats must be from 1 to 1000, got {}", args.repeats);
     }
     if let Some(band) = args.near
         && !(band.is_finite() && (0.0..=1.0).contains(&band))
     {
-        return Err(
-            anyhow!("--near must be from 0 to 1 (a fraction of the diagonal), got {band}").into(),
-        );
+        bail!("--near must be from 0 to 1 (a fraction of the diagonal), got {band}");
     }
+    Ok(TimingSettings::every(&methods, &signs, args.repeats))
+}
+
+/// The header of `geolab bench sdf`'s CSV, one column per [`sdf::TimingRow`] field.
+const BENCH_SDF_COLUMNS: &str = "method,sign,queries,repeats,build_secs,median_secs,min_secs,max_secs,queries_per_sec,max_abs_diff,max_rel_diff,sign_differences";
+
+/// One CSV line of the table.
+fn bench_line(r: &sdf::TimingRow) -> String {
+    format!(
+        "{},{},{},{},{:e},{:e},{:e},{:e},{:.0},{:e},{:e},{}\n",
+        r.method,
+        r.sign,
+        r.queries,
+        r.repeats,
+        r.build_secs,
+        r.median_secs,
+        r.min_secs,
+        r.max_secs,
+        r.queries_per_sec(),
+        r.max_abs_diff,
+        r.max_rel_diff,
+        r.sign_differences
+    )
+}
+
+pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
+    let settings = bench_settings(args)?;
     super::check_output(&args.out)?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
-    for &method in &methods {
-        for &sign in &signs {
-            check_work(args.queries * args.repeats, &mesh, method, sign)?;
-        }
+    let q = match &args.points {
+        Some(path) => sdf::read_points_csv(path).map_err(anyhow::Error::from)?,
+        None => bench_queries(&mesh, args.queries, args.near),
+    };
+    for &(method, sign) in &settings.combos {
+        check_work(q.len() * args.repeats, &mesh, method, sign)?;
     }
-    let q = bench_queries(&mesh, args.queries, args.near);
-    let diag = mesh.bounding_box().diagonal();
-    let (reference, _) = with_threads(args.threads, || {
-        sdf::signed_distance(&mesh, &q, SdfMethod::Bvh, Sign::Pseudonormal)
-    })?;
-    let mut text = String::from(
-        "method,sign,queries,repeats,build_secs,median_secs,min_secs,max_secs,queries_per_sec,max_abs_diff,max_rel_diff\n",
-    );
-    for &method in &methods {
-        for &sign in &signs {
-            let mut times = Vec::with_capacity(args.repeats);
-            let mut build = 0.0;
-            let mut last = Vec::new();
-            for _ in 0..args.repeats {
-                let (samples, t) = with_threads(args.threads, || {
-                    sdf::signed_distance(&mesh, &q, method, sign)
-                })?;
-                times.push(t.distance_secs + t.sign_secs);
-                build = t.build_secs;
-                last = samples;
-            }
-            times.sort_by(f64::total_cmp);
-            let median = times[times.len() / 2];
-            let diff = last
-                .iter()
-                .zip(&reference)
-                .map(|(a, b)| {
-                    if sign == Sign::None {
-                        (a.sdf - b.sdf.abs()).abs()
-                    } else {
-                        (a.sdf - b.sdf).abs()
-                    }
-                })
-                .fold(0.0, f64::max);
-            let line = format!(
-                "{},{},{},{},{:e},{:e},{:e},{:e},{:.0},{:e},{:e}\n",
-                method.id(),
-                sign.id(),
-                q.len(),
-                args.repeats,
-                build,
-                median,
-                times[0],
-                times[times.len() - 1],
-                q.len() as f64 / median.max(1e-12),
-                diff,
-                // A mesh of one point has no diagonal: no difference is 0 relative too.
-                if diff == 0.0 {
-                    0.0
-                } else {
-                    diff / diag.max(f64::MIN_POSITIVE)
-                }
-            );
-            eprint!("{line}");
-            text.push_str(&line);
-        }
-    }
-    if let Some(path) = &args.model {
-        let start = std::time::Instant::now();
-        let model = super::siren::load_model_for(path, &mesh, &args.mesh)?;
-        let build = start.elapsed().as_secs_f64();
-        let mut times = Vec::with_capacity(args.repeats);
-        let mut last = Vec::new();
-        for _ in 0..args.repeats {
+    let model = match &args.model {
+        Some(path) => {
             let start = std::time::Instant::now();
-            last = with_threads(args.threads, || model.try_distances(&q))?
-                .map_err(anyhow::Error::from)?;
-            times.push(start.elapsed().as_secs_f64());
+            let model = super::siren::load_model_for(path, &mesh, &args.mesh)?;
+            Some((model, start.elapsed().as_secs_f64()))
         }
-        times.sort_by(f64::total_cmp);
-        let median = times[times.len() / 2];
-        let diff = last
-            .iter()
-            .zip(&reference)
-            .map(|(a, b)| (a - b.sdf).abs())
-            .fold(0.0, f64::max);
-        let line = format!(
-            "siren,network,{},{},{build:e},{median:e},{:e},{:e},{:.0},{diff:e},{:e}\n",
-            q.len(),
-            args.repeats,
-            times[0],
-            times[times.len() - 1],
-            q.len() as f64 / median.max(1e-12),
-            diff / diag.max(f64::MIN_POSITIVE)
-        );
-        eprint!("{line}");
-        text.push_str(&line);
+        None => None,
+    };
+    let fields: Vec<sdf::TimedField<'_>> = model
+        .iter()
+        .map(|(model, build_secs)| sdf::TimedField {
+            name: "siren",
+            field: model,
+            build_secs: *build_secs,
+        })
+        .collect();
+    let mut text = format!("{BENCH_SDF_COLUMNS}\n");
+    let rows = with_threads(args.threads, || {
+        sdf::timing_table(&mesh, &q, &settings, &fields, &mut |row, _, _| {
+            eprint!("{}", bench_line(row));
+            std::ops::ControlFlow::Continue(())
+        })
+    })?
+    .unwrap_or_default();
+    if let Some(row) = rows.iter().find(|r| r.max_abs_diff.is_nan()) {
+        return Err(Failure::Input(anyhow!(
+            "{}'s distances are not all finite numbers: the model file holds weights that overflow on these queries",
+            row.method
+        )));
+    }
+    for row in &rows {
+        text.push_str(&bench_line(row));
     }
     super::write_bench_csv(&args.out, &text)
 }

@@ -10,7 +10,7 @@ use anyhow::{Context, anyhow, bail};
 use crate::math::DVec3;
 use crate::mesh::{TriMesh, load_mesh};
 use crate::neural::{
-    self, Architecture, LossWeights, ModelInfo, Normalization, Objective, Siren, TrainData,
+    self, Architecture, FitSettings, LossWeights, Normalization, Objective, Siren, TrainData,
     TrainSettings,
 };
 
@@ -131,29 +131,42 @@ pub(crate) fn siren_command(command: &SirenCommand) -> CliResult {
     }
 }
 
-fn train(args: &TrainArgs) -> CliResult {
-    let objective = args.net.objective()?;
-    let architecture = args.net.architecture()?;
-    let settings = TrainSettings {
-        objective,
-        steps: args.steps,
-        batch: args.batch,
-        learning_rate: args.lr,
-        seed: args.seed,
-        time_limit_secs: args.time_limit,
-        threads: args.threads,
-        weights: match &args.weights {
-            Some(text) => parse_weights(text)?,
-            None => LossWeights::REFERENCE,
+/// `geolab siren train`'s settings from its flags.
+fn fit_settings(args: &TrainArgs) -> anyhow::Result<FitSettings> {
+    let settings = FitSettings {
+        architecture: args.net.architecture()?,
+        train: TrainSettings {
+            objective: args.net.objective()?,
+            steps: args.steps,
+            batch: args.batch,
+            learning_rate: args.lr,
+            seed: args.seed,
+            time_limit_secs: args.time_limit,
+            threads: args.threads,
+            weights: match &args.weights {
+                Some(text) => parse_weights(text)?,
+                None => LossWeights::REFERENCE,
+            },
         },
+        validation_points: args.validation_points,
     };
-    settings.validate().map_err(anyhow::Error::from)?;
-    super::ensure_input((100..=10_000_000).contains(&args.validation_points), || {
-        format!(
-            "--validation-points must be from 100 to 10000000, got {}",
+    settings.train.validate()?;
+    let range = neural::VALIDATION_POINTS_RANGE;
+    if !range.contains(&args.validation_points) {
+        bail!(
+            "--validation-points must be from {} to {}, got {}",
+            range.start(),
+            range.end(),
             args.validation_points
-        )
-    })?;
+        );
+    }
+    Ok(settings)
+}
+
+fn train(args: &TrainArgs) -> CliResult {
+    let fit_settings = fit_settings(args)?;
+    let (objective, architecture) = (fit_settings.train.objective, fit_settings.architecture);
+    let settings = &fit_settings.train;
     super::check_output(&args.out)?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
     for note in crate::lessons::orientation_notes(&mesh, true, true) {
@@ -175,7 +188,7 @@ fn train(args: &TrainArgs) -> CliResult {
         crate::lessons::Progress::new(cancel, std::sync::Arc::new(|_, _| {}))
     });
     let feed = bar.clone();
-    let trained = neural::train_on_mesh(&mesh, architecture, &settings, &mut |report, _| {
+    let fitted = neural::fit(&mesh, &args.mesh, &fit_settings, &mut |report, _| {
         feed.set_position(report.step as u64);
         if report.step % 10 == 0 || report.step == 1 {
             feed.set_message(format!("loss {:.4e}", report.terms.total));
@@ -187,16 +200,13 @@ fn train(args: &TrainArgs) -> CliResult {
         }
     });
     bar.finish_and_clear();
-    let trained = trained.map_err(anyhow::Error::from)?;
+    let fitted = fitted.map_err(anyhow::Error::from)?;
     let interrupted = interrupt::interrupted();
-    let info = ModelInfo {
-        mesh_hash: Some(mesh.content_hash_hex()),
-        mesh_name: args.mesh.clone(),
-        training: neural::training_metadata(&settings, &trained),
-        geolab_version: String::new(),
-    };
-    neural::save(&trained.model, &info, &args.out).map_err(|e| Failure::Output(anyhow!("{e}")))?;
+    // Saved before the validation: an interrupted run keeps its model.
+    neural::save(&fitted.trained.model, &fitted.info, &args.out)
+        .map_err(|e| Failure::Output(anyhow!("{e}")))?;
     drop(job);
+    let trained = &fitted.trained;
     if interrupted {
         return Err(Failure::Interrupted(format!(
             "interrupted (Ctrl-C): saved the model after {} of {} steps to {}",
@@ -205,10 +215,8 @@ fn train(args: &TrainArgs) -> CliResult {
             super::shown_path(&args.out)
         )));
     }
-    let start = Instant::now();
-    let v = neural::validate(&trained.model, &mesh, args.validation_points, args.seed)
-        .map_err(anyhow::Error::from)?;
-    let validation_secs = start.elapsed().as_secs_f64();
+    let (v, validation_secs) =
+        neural::evaluate(&trained.model, &mesh, &fit_settings).map_err(anyhow::Error::from)?;
     let last = trained.history.last().copied().unwrap_or_default();
     let ending = match trained.ending {
         neural::Ending::Finished => "finished",

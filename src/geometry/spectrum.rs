@@ -9,8 +9,8 @@ use nalgebra::DMatrix;
 
 use super::{GeometryError, Laplacian};
 
-/// The largest mesh whose spectrum is computed: a dense #V × #V eigen-solve, measured
-/// here at 2.7 s for 2,002 vertices and 5.7 s for 2,562, growing as #V³.
+/// The largest mesh whose spectrum is computed: a dense #V × #V eigen-solve, whose
+/// time grows as #V³ (seconds at a few thousand vertices; a3's runs time it).
 pub const MAX_SPECTRUM_VERTICES: usize = 3000;
 
 /// The eigenvalues of L, ascending (#V). Vertices with no neighbours give eigenvalue 0.

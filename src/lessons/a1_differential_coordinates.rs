@@ -64,8 +64,9 @@ const PARAMS: &[ParamSpec] = &[
     },
 ];
 
-/// The largest mesh reconstructed: the sparse Cholesky factor of LᵀL grows fast
-/// (measured here: 0.5 s at 14.6k vertices, 7 s at 36k, 137 s and 5 GB at 233k).
+/// The largest mesh reconstructed: the sparse Cholesky factor of LᵀL fills in fast,
+/// in time and memory (a1's runs report its time), and beyond this a run would take
+/// minutes and gigabytes.
 pub const MAX_RECONSTRUCTION_VERTICES: usize = 50_000;
 
 /// δ along the vertex normal (shape) and across it (sampling), as the mean of each

@@ -11,7 +11,7 @@ use crate::spatial::Bvh;
 use super::{
     Arrows, Choices, Inputs, Lesson, LessonError, LessonState, LineSet, Outcome, ParamError,
     ParamKind, ParamSpec, Params, PlaneAxis, Probe, ProbePoint, Progress, SamplePlane, SceneMesh,
-    Table, VertexScalars, timed,
+    Series, Table, VertexScalars, timed,
 };
 
 /// What a B1 run does, from its parameters (the only place B1 reads them).
@@ -30,6 +30,8 @@ struct SdfSettings {
     show: Shown,
     /// Whether the values are also drawn as heights.
     heights: bool,
+    /// Whether every distance × sign method is timed on the plane (the timing table).
+    timing: bool,
 }
 
 impl TryFrom<&Params> for SdfSettings {
@@ -44,6 +46,7 @@ impl TryFrom<&Params> for SdfSettings {
             margin: params.float("margin")?,
             show: params.choice("show")?,
             heights: params.flag("heights")?,
+            timing: params.flag("timing")?,
         })
     }
 }
@@ -138,6 +141,14 @@ const PARAMS: &[ParamSpec] = &[
         display_only: false,
     },
     ParamSpec {
+        id: "timing",
+        label: "timing table",
+        unit: "",
+        kind: ParamKind::Bool { default: false },
+        help: "time every distance × sign method on the plane's samples against bvh + pseudonormal (the table of `geolab bench sdf --points`); exported as samples.csv",
+        display_only: false,
+    },
+    ParamSpec {
         id: "show",
         label: "colour by",
         unit: "",
@@ -196,6 +207,9 @@ struct Field {
     /// How many sign methods disagree with the winding number per sample, once some
     /// run asked for it (it costs every O(F) sign method on every sample).
     disagreement: std::sync::Mutex<Option<Arc<Vec<f64>>>>,
+    /// Every distance × sign method timed on the samples, when the run asked for it,
+    /// with notes on the combinations left out.
+    table: Option<(Vec<sdf::TimingRow>, Vec<String>)>,
 }
 
 /// The non-display parameters, as `(id, value)` text.
@@ -251,6 +265,8 @@ fn compute_field(
         q / (t.distance_secs + t.sign_secs).max(1e-12),
         "1/s",
     );
+    // Where the time goes: the lab's kd-tree "didn't help" because the sign was most of it.
+    outcome.metric("sign_share", t.sign_secs / t.total_secs().max(1e-12), "");
     outcome.metric(
         "sdf_min",
         values.iter().copied().fold(f64::INFINITY, f64::min),
@@ -315,6 +331,15 @@ fn compute_field(
         outcome.metric("max_diff_from_brute", worst, "units");
     }
 
+    let table = if settings.timing {
+        progress.report(0.7, "timing table");
+        let (table, secs) = timed(|| timing_table(mesh, &queries, progress));
+        outcome.timing("timing_table", secs);
+        Some(table?)
+    } else {
+        None
+    };
+
     Ok(Field {
         key,
         queries,
@@ -336,7 +361,117 @@ fn compute_field(
             super::orientation_notes(mesh, true, fragile)
         },
         disagreement: std::sync::Mutex::new(None),
+        table,
     })
+}
+
+/// Every distance × sign method on `queries`, one run each, compared with bvh +
+/// pseudonormal ([`sdf::timing_table`]); combinations that would need more than
+/// [`MAX_DISAGREEMENT_WORK`] O(F) triangle tests are left out, with a note.
+fn timing_table(
+    mesh: &TriMesh,
+    queries: &[DVec3],
+    progress: &Progress,
+) -> Result<(Vec<sdf::TimingRow>, Vec<String>), LessonError> {
+    let every = sdf::TimingSettings::every(&SdfMethod::ALL, &Sign::ALL, 1);
+    let (combos, left_out): (Vec<_>, Vec<_>) = every.combos.into_iter().partition(|&(m, s)| {
+        sdf::brute_work(queries.len(), mesh.face_count(), m, s) <= MAX_DISAGREEMENT_WORK
+    });
+    let mut notes = Vec::new();
+    if !left_out.is_empty() {
+        let names: Vec<String> = left_out
+            .iter()
+            .map(|(m, s)| format!("{} + {}", m.id(), s.id()))
+            .collect();
+        notes.push(format!(
+            "timing table: {} left out (each needs more than {MAX_DISAGREEMENT_WORK:.0e} triangle tests on {} samples): lower the samples per side",
+            names.join(", "),
+            super::format::count(queries.len() as f64)
+        ));
+    }
+    let settings = sdf::TimingSettings { combos, repeats: 1 };
+    let rows = sdf::timing_table(mesh, queries, &settings, &[], &mut |row, done, total| {
+        progress.report(
+            0.7 + 0.3 * done as f64 / total.max(1) as f64,
+            &format!("timing table: {} + {}", row.method, row.sign),
+        );
+        if progress.is_cancelled() {
+            std::ops::ControlFlow::Break(())
+        } else {
+            std::ops::ControlFlow::Continue(())
+        }
+    })
+    .ok_or(LessonError::Cancelled)?;
+    Ok((rows, notes))
+}
+
+/// The timing table as the run's export (method and sign as their index in
+/// [`SdfMethod::ALL`] and [`Sign::ALL`]) and as a plot: query seconds per sign method,
+/// one series per distance method.
+fn table_outputs(rows: &[sdf::TimingRow]) -> (Table, Series) {
+    let index = |row: &sdf::TimingRow| {
+        let m = SdfMethod::ALL.iter().position(|m| m.id() == row.method);
+        let s = Sign::ALL.iter().position(|s| s.id() == row.sign);
+        (
+            m.map_or(f64::NAN, |m| m as f64),
+            s.map_or(f64::NAN, |s| s as f64),
+        )
+    };
+    let table = Table {
+        columns: vec![
+            "method",
+            "sign",
+            "queries",
+            "build_secs",
+            "query_secs",
+            "max_abs_diff",
+            "sign_differences",
+        ],
+        rows: rows
+            .iter()
+            .map(|r| {
+                let (m, s) = index(r);
+                vec![
+                    m,
+                    s,
+                    r.queries as f64,
+                    r.build_secs,
+                    r.median_secs,
+                    r.max_abs_diff,
+                    r.sign_differences as f64,
+                ]
+            })
+            .collect(),
+    };
+    // bvh first: it has every sign the table kept (brute force loses the O(F) ones
+    // first); another method joins only with a value at each of its x.
+    let of_method = |m: SdfMethod| -> Vec<[f64; 2]> {
+        rows.iter()
+            .filter(|r| r.method == m.id())
+            .map(|r| [index(r).1, r.median_secs.max(1e-9)])
+            .collect()
+    };
+    let bvh = of_method(SdfMethod::Bvh);
+    let mut series = Series::line(
+        "timing_table",
+        "sign method (none, parity, vote, pseudonormal, winding, fast-winding)",
+        SdfMethod::Bvh.id(),
+        bvh.clone(),
+    )
+    .as_points()
+    .with_log_y()
+    .with_axis_label("query seconds");
+    for m in [SdfMethod::BruteForce, SdfMethod::NearestVertexKdTree] {
+        let points = of_method(m);
+        let aligned: Option<Vec<f64>> = bvh
+            .iter()
+            .map(|b| points.iter().find(|p| p[0] == b[0]).map(|p| p[1]))
+            .collect();
+        if let Some(y) = aligned {
+            series = series.with_companion(m.id(), y);
+        }
+    }
+    (table, series)
 }
 
 /// The sign-disagreement map of `field` (how many sign methods disagree with the
@@ -459,6 +594,14 @@ impl Lesson for SignedDistance {
         work += q.min(400.0) * faces;
         if settings.show == Shown::SignDisagreement {
             work += (q * faces * 6.0).min(MAX_DISAGREEMENT_WORK);
+        }
+        if settings.timing {
+            work += sdf::TimingSettings::every(&SdfMethod::ALL, &Sign::ALL, 1)
+                .combos
+                .iter()
+                .map(|&(m, s)| sdf::brute_work(n * n, input.mesh.face_count(), m, s))
+                .filter(|&w| w <= MAX_DISAGREEMENT_WORK)
+                .sum::<f64>();
         }
         Some(work / 8e7)
     }
@@ -590,6 +733,19 @@ impl Lesson for SignedDistance {
             is_signed,
         });
         outcome.samples = Some(sample_table(queries, samples, vertex_error));
+        if let Some((rows, notes)) = &field.table {
+            let (table, series) = table_outputs(rows);
+            outcome.notes.extend(notes.iter().cloned());
+            outcome.notes.push(format!(
+                "timing table: {} distance × sign combinations on the plane's {} samples, one run each, against {} + {}; exported as samples.csv (method and sign by their index in the lists above)",
+                rows.len(),
+                super::format::count(queries.len() as f64),
+                sdf::REFERENCE.0.id(),
+                sdf::REFERENCE.1.id()
+            ));
+            outcome.samples = Some(table);
+            outcome.series.push(series);
+        }
         outcome.state = Some(LessonState::new(state));
         Ok(outcome)
     }

@@ -4,12 +4,12 @@
 use std::ops::ControlFlow;
 use std::path::Path;
 use std::sync::Arc;
-use std::time::Instant;
 
 use crate::math::DVec3;
 use crate::mesh::{TriMesh, procedural};
 use crate::neural::{
-    self, Architecture, Ending, LossWeights, ModelInfo, Objective, Siren, TrainSettings, Validation,
+    self, Architecture, Ending, FitSettings, LossWeights, ModelInfo, Objective, Siren,
+    TrainSettings, Validation,
 };
 use crate::sdf::{self, SdfMethod, Sign};
 
@@ -50,8 +50,9 @@ crate::id_enum! {
 /// What a B5 run does, from its parameters (the only place B5 reads them).
 #[derive(Debug, Clone, PartialEq)]
 struct NeuralSettings {
-    architecture: Architecture,
-    train: TrainSettings,
+    /// The network, its training and its validation (b5's experiment, which
+    /// `geolab siren train` runs too).
+    fit: FitSettings,
     /// A model to load instead of training ("" trains).
     model_file: String,
     /// Where to save the model ("" does not).
@@ -70,24 +71,27 @@ impl TryFrom<&Params> for NeuralSettings {
         let seed = params.int("seed")?;
         let time_limit = params.float("time_limit")?;
         Ok(Self {
-            architecture: Architecture {
-                hidden: params.count("hidden")?,
-                layers: params.count("layers")?,
-                omega0: neural::OMEGA0,
-            },
-            train: TrainSettings {
-                objective: params.choice("objective")?,
-                steps: params.count("steps")?,
-                batch: params.count("batch")?,
-                learning_rate: params.float("lr")?,
-                seed: u64::try_from(seed).map_err(|_| ParamError::Invalid {
-                    id: "seed".into(),
-                    value: seed.to_string(),
-                    allowed: "a whole number ≥ 0".into(),
-                })?,
-                time_limit_secs: Some(time_limit).filter(|&t| t > 0.0),
-                threads: SHARDS,
-                weights: LossWeights::REFERENCE,
+            fit: FitSettings {
+                architecture: Architecture {
+                    hidden: params.count("hidden")?,
+                    layers: params.count("layers")?,
+                    omega0: neural::OMEGA0,
+                },
+                train: TrainSettings {
+                    objective: params.choice("objective")?,
+                    steps: params.count("steps")?,
+                    batch: params.count("batch")?,
+                    learning_rate: params.float("lr")?,
+                    seed: u64::try_from(seed).map_err(|_| ParamError::Invalid {
+                        id: "seed".into(),
+                        value: seed.to_string(),
+                        allowed: "a whole number ≥ 0".into(),
+                    })?,
+                    time_limit_secs: Some(time_limit).filter(|&t| t > 0.0),
+                    threads: SHARDS,
+                    weights: LossWeights::REFERENCE,
+                },
+                validation_points: VALIDATION_POINTS,
             },
             model_file: params.text("model_file")?.to_owned(),
             save_to: params.text("save_to")?.to_owned(),
@@ -404,13 +408,11 @@ impl NeuralSdf {
         draw: &Draw<'_>,
     ) -> Result<B5State, LessonError> {
         let mesh = &input.mesh;
-        let objective = run.train.objective;
+        let objective = run.fit.train.objective;
         let file = run.model_file.clone();
         if !file.is_empty() {
             return loaded(mesh, key, objective, file);
         }
-        let architecture = run.architecture;
-        let settings = run.train.clone();
         progress.report(
             0.0,
             if objective == Objective::Supervised {
@@ -419,12 +421,6 @@ impl NeuralSdf {
                 "sampling the surface"
             },
         );
-        let normalization = neural::Normalization::of_mesh(mesh);
-        let model = Siren::new_f32(architecture, normalization, settings.seed)?;
-        let start = Instant::now();
-        let data = neural::TrainData::from_mesh(mesh, &normalization, objective, settings.seed)?;
-        let data_secs = start.elapsed().as_secs_f64();
-        progress.check()?;
         let mut history: Vec<neural::LossTerms> = Vec::new();
         let mut plane_values: Option<Vec<f64>> = None;
         let mut plane_history: Vec<[f64; 2]> = Vec::new();
@@ -448,7 +444,7 @@ impl NeuralSdf {
             diagonal: mesh.bounding_box().diagonal(),
             points: 0,
         };
-        let trained = neural::train(model, &data, &settings, data_secs, &mut |report, model| {
+        let fitted = neural::fit(mesh, &input.mesh_name, &run.fit, &mut |report, model| {
             history.push(report.terms);
             progress.report(
                 report.step as f64 / report.steps as f64,
@@ -473,7 +469,7 @@ impl NeuralSdf {
                     objective,
                     ending: None,
                     train_secs: report.train_secs,
-                    data_secs,
+                    data_secs: report.data_secs,
                     validation: placeholder,
                     validation_secs: 0.0,
                     loaded_from: None,
@@ -506,6 +502,7 @@ impl NeuralSdf {
         if let Some(e) = draw_error {
             return Err(e);
         }
+        let neural::Fitted { trained, info } = fitted;
         if let Ok(v) = trained.model.try_distances(plane_points)
             && plane_history
                 .last()
@@ -514,14 +511,7 @@ impl NeuralSdf {
             plane_history.push([trained.steps as f64, plane_mae(&v)]);
         }
         progress.report(1.0, "validating against the exact field");
-        let (validation, validation_secs) =
-            timed(|| neural::validate(&trained.model, mesh, VALIDATION_POINTS, 1));
-        let info = ModelInfo {
-            mesh_hash: Some(mesh.content_hash_hex()),
-            mesh_name: input.mesh_name.clone(),
-            training: neural::training_metadata(&settings, &trained),
-            geolab_version: String::new(),
-        };
+        let (validation, validation_secs) = neural::evaluate(&trained.model, mesh, &run.fit)?;
         Ok(B5State {
             mesh: Arc::clone(mesh),
             key,
@@ -530,8 +520,8 @@ impl NeuralSdf {
             objective,
             ending: Some(trained.ending),
             train_secs: trained.train_secs,
-            data_secs,
-            validation: validation?,
+            data_secs: trained.data_secs,
+            validation,
             validation_secs,
             loaded_from: None,
             info,
@@ -568,36 +558,52 @@ fn timing_table(
     let mut rows: Vec<(f64, [f64; 4])> = Vec::new();
     let mut brute_per_query_face = None;
     let mut build = [0.0f64; 3];
+    let network = sdf::TimedField {
+        name: METHODS[3],
+        field: model,
+        build_secs: 0.0,
+    };
     for (k, (name, points)) in sets.iter().enumerate() {
         progress.report(k as f64 / 4.0, &format!("timing table: {name}"));
-        let mut secs = [0.0; 4];
-        for (m, method) in [
-            SdfMethod::BruteForce,
-            SdfMethod::NearestVertexKdTree,
-            SdfMethod::Bvh,
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            progress.check()?;
-            if method == SdfMethod::BruteForce && points.len() > 20_000 {
-                // Brute force on 1M points would take minutes: timed on 14k, scaled.
-                let per = brute_per_query_face.unwrap_or(0.0);
-                secs[m] = per * points.len() as f64 * mesh.face_count() as f64;
-                continue;
+        // Brute force on 1M points would take minutes: timed on 14k, scaled.
+        let extrapolated = points.len() > 20_000;
+        let methods: &[SdfMethod] = if extrapolated {
+            &SdfMethod::ALL[1..]
+        } else {
+            &SdfMethod::ALL
+        };
+        // The query cost; the build (tree, sign data) is reported apart.
+        let settings = sdf::TimingSettings::every(methods, &[Sign::Pseudonormal], 1);
+        let table = sdf::timing_table(mesh, points, &settings, &[network], &mut |_, _, _| {
+            if progress.is_cancelled() {
+                ControlFlow::Break(())
+            } else {
+                ControlFlow::Continue(())
             }
-            // The query cost; the build (tree, sign data) is reported apart.
-            let (_, t) = sdf::signed_distance(mesh, points, method, Sign::Pseudonormal);
-            secs[m] = t.distance_secs + t.sign_secs;
-            build[m] = build[m].max(t.build_secs);
-            if method == SdfMethod::BruteForce && *name == "box_14k" {
-                brute_per_query_face =
-                    Some(secs[m] / (points.len() as f64 * mesh.face_count() as f64));
+        })
+        .ok_or(LessonError::Cancelled)?;
+        let mut secs = [0.0; 4];
+        for row in &table {
+            let Some(m) = METHODS.iter().position(|&m| m == row.method) else {
+                continue;
+            };
+            if m == 3 && row.max_abs_diff.is_nan() {
+                return Err(LessonError::Diverged(format!(
+                    "the network's distances on the {name} set are not all finite numbers: its weights overflow there"
+                )));
+            }
+            secs[m] = row.median_secs;
+            if m < 3 {
+                build[m] = build[m].max(row.build_secs);
             }
         }
-        let (d, s) = timed(|| model.try_distances(points));
-        d?;
-        secs[3] = s;
+        if extrapolated {
+            secs[0] = brute_per_query_face.unwrap_or(0.0)
+                * points.len() as f64
+                * mesh.face_count() as f64;
+        } else if *name == "box_14k" {
+            brute_per_query_face = Some(secs[0] / (points.len() as f64 * mesh.face_count() as f64));
+        }
         rows.push((points.len() as f64, secs));
     }
     const NAMES: [[&str; 4]; 4] = [
@@ -695,9 +701,9 @@ impl Lesson for NeuralSdf {
         // backward (3 × 64 with 2 × 1024 points: 3.7 ms a step).
         let per_step = 1.5e-10
             * 2.0
-            * settings.train.batch as f64
-            * settings.architecture.parameter_count() as f64;
-        Some(per_step * settings.train.steps as f64)
+            * settings.fit.train.batch as f64
+            * settings.fit.architecture.parameter_count() as f64;
+        Some(per_step * settings.fit.train.steps as f64)
     }
 
     fn run(
@@ -815,6 +821,7 @@ fn draw_outcome(
         outcome.metric("mae_near", val.mae_near, "");
         outcome.metric("mae_near_pct", 100.0 * val.mae_near / diag, "% of diagonal");
         outcome.metric("mae_box", val.mae_box, "");
+        outcome.metric("mae_box_pct", 100.0 * val.mae_box / diag, "% of diagonal");
         outcome.metric("max_error", val.max_error, "");
         outcome.metric("sign_error_pct", 100.0 * val.sign_error_rate, "%");
         outcome.metric("eikonal_residual", val.eikonal_residual, "");

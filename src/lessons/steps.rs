@@ -19,13 +19,29 @@
 //! mesh on screen stays.
 //!
 //! A figure the text quotes is tagged right after it, on the same line, with where it
-//! comes from: `keeps 50 %<!-- fig: volume_ratio*100 --> of its volume`. The tag
-//! names a metric of the step's run (optionally `*K` or `/K`), and may add `lab` (the
-//! figure is for the step's `lab_mesh`), `±TOL` or `TOL%` (the tolerance; by default
-//! half a unit in the figure's last quoted digit, the rounding of the text) and
-//! `timing` (a measured time: only its order of magnitude is checked). The parsed text
-//! that viewers and `geolab text` show has the tags removed; [`figures`] lists them,
-//! and a test runs every step and compares.
+//! comes from: `keeps 50 %<!-- fig: volume_ratio*100 --> of its volume`. The figure
+//! is a decimal (`0.16`, `11,091`, `-37.4`) or a power of ten (`10⁻¹⁰`,
+//! `2.8 × 10⁻⁹`). The tag's words:
+//!
+//! - the metric of the step's run it is, by name (or a timing's name, or
+//!   `SERIES@X`, the series' value at x = X); optionally `*K` or `/K` (a factor) or
+//!   `/OTHER` (a ratio of two of the run's metrics);
+//! - `offset:C`: C is added after the factor (`volume_ratio*100 offset:-100` is a
+//!   growth in per cent);
+//! - `lab` (the run is on the step's `lab_mesh`) or `mesh:FILE` (on FILE from the mesh
+//!   folder); `set:KEY=VALUE` (a parameter of that run set apart from the step's
+//!   preset; repeatable); `step:N` (the run is step N's: required for a figure in the
+//!   introduction);
+//! - `±TOL` or `TOL%` (the tolerance; by default half a unit in the figure's last
+//!   quoted digit, the rounding of the text); `log` (compared in log10, within ±TOL
+//!   decades, by default ½: an order of magnitude); `below` (a bound: the measured
+//!   value's size is at most the figure); `cpu:avx512` or `cpu:other` (the figure holds
+//!   on processors with AVX-512, or on the others); `timing` (a measured time: checked
+//!   within two orders of magnitude only, as the load, the build and the machine change
+//!   it tenfold, while a slip of units is a thousandfold).
+//!
+//! The parsed text that viewers and `geolab text` show has the tags removed;
+//! [`figures`] lists them, and a test runs every step and compares.
 /// One step of a lesson.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Step {
@@ -82,21 +98,23 @@ const PRESET_CLOSE: &str = "-->";
 const FIGURE_OPEN: &str = "<!-- fig:";
 
 /// Which mesh a tagged figure is for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
 pub enum FigureMesh {
     /// The mesh the step loads (`mesh=`, else the lesson's default).
     Step,
     /// The step's `lab_mesh=` (a file in the mesh folder).
     Lab,
+    /// Another file in the mesh folder (`mesh:FILE`).
+    File(String),
 }
 
 /// A figure a lesson text quotes, with the tag that says where it comes from (see the
 /// module docs).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
-    /// The step it is quoted in (1-based).
+    /// The step whose run gives it (1-based): the one it is quoted in, or `step:N`.
     pub step: usize,
-    /// The number as the text writes it (`11,091`, `0.16`).
+    /// The number as the text writes it (`11,091`, `0.16`, `2.8 × 10⁻⁹`).
     pub quoted: String,
     /// Its value.
     pub value: f64,
@@ -104,14 +122,55 @@ pub struct Figure {
     pub metric: String,
     /// What the metric is multiplied by to give the figure (100 for a percentage).
     pub factor: f64,
+    /// Another metric of the run the first is divided by (`a/b`), if any.
+    pub divisor: Option<String>,
+    /// What is added after the factor.
+    pub offset: f64,
     /// The mesh of the run.
     pub mesh: FigureMesh,
-    /// How far the measured value may be from the figure.
+    /// Parameters of the run set apart from the step's preset (`KEY=VALUE`).
+    pub set: Vec<String>,
+    /// How far the measured value may be from the figure (in decades for `log`).
     pub tolerance: f64,
-    /// Whether it is a measured time (checked only for its order of magnitude).
+    /// Whether it is compared in log10.
+    pub log: bool,
+    /// Whether it is a bound the measured value stays under in size (`below 10⁻¹⁵`).
+    pub below: bool,
+    /// The processors it holds on, when it depends on them: `Some(true)` with AVX-512
+    /// (`cpu:avx512`), `Some(false)` without (`cpu:other`); floating-point sums taken in
+    /// another order there carry through a long training.
+    pub avx512: Option<bool>,
+    /// Whether it is a measured time (checked within two orders of magnitude only).
     pub timing: bool,
     /// The line it is on (1-based), for messages.
     pub line: usize,
+}
+
+impl Figure {
+    /// The figure that the run's metric values give (`metric` looks one up by name);
+    /// `None` when the run lacks one of them.
+    pub fn measured(&self, metric: impl Fn(&str) -> Option<f64>) -> Option<f64> {
+        let mut v = metric(&self.metric)?;
+        if let Some(d) = &self.divisor {
+            v /= metric(d)?;
+        }
+        Some(v * self.factor + self.offset)
+    }
+
+    /// Whether `got` (from [`Figure::measured`]) is the figure, within its tolerance.
+    pub fn agrees(&self, got: f64) -> bool {
+        if self.below {
+            got.abs() <= self.value
+        } else if self.timing {
+            // A measured time, within two orders of magnitude: the load, the build
+            // profile and the machine change it tenfold; a slip of units is a thousand.
+            got > 0.0 && (got / self.value).log10().abs() <= 2.0
+        } else if self.log {
+            got > 0.0 && (got.log10() - self.value.log10()).abs() <= self.tolerance + 1e-9
+        } else {
+            (got - self.value).abs() <= self.tolerance * (1.0 + 1e-9)
+        }
+    }
 }
 
 /// The tagged figures of a lesson text, in order; a malformed tag is an error that
@@ -130,15 +189,18 @@ pub fn figures(markdown: &str) -> Result<Vec<Figure>, String> {
             let end = rest[at..]
                 .find(PRESET_CLOSE)
                 .ok_or_else(|| format!("line {}: a figure tag without its `-->`", k + 1))?;
-            let before = &line[..before_len + at];
+            // The text before the tag, less the tags there: two tags may follow one
+            // number (`5.032<!-- fig: a --><!-- fig: b -->`, the same figure twice).
+            let before = without_figure_tags(&line[..before_len + at]);
             let tag = &rest[at + FIGURE_OPEN.len()..at + end];
-            if step == 0 {
+            let figure = parse_figure(&before, tag, step, k + 1)?;
+            if figure.step == 0 {
                 return Err(format!(
-                    "line {}: a figure tag in the introduction (tag figures in the step whose run gives them)",
+                    "line {}: a figure tag in the introduction names no step (add step:N, the step whose run gives it)",
                     k + 1
                 ));
             }
-            out.push(parse_figure(before, tag, step, k + 1)?);
+            out.push(figure);
             before_len += at + end + PRESET_CLOSE.len();
             rest = &rest[at + end + PRESET_CLOSE.len()..];
         }
@@ -146,64 +208,141 @@ pub fn figures(markdown: &str) -> Result<Vec<Figure>, String> {
     Ok(out)
 }
 
-/// The figure that `before` ends with (a number, perhaps with `%` or a unit of one
-/// word after it is not allowed: the tag follows the number), and its tag's words.
-fn parse_figure(before: &str, tag: &str, step: usize, line: usize) -> Result<Figure, String> {
-    let bad = |why: &str| format!("line {line}: {why} (tag `{}`)", tag.trim());
-    let text = before.trim_end().trim_end_matches('%').trim_end();
+/// Superscript digits, ⁰ to ⁹.
+const SUPERSCRIPTS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
+
+/// The number `text` ends with: as written, its value, and the place value of its last
+/// quoted digit (half of which is the default tolerance). A power of ten is
+/// `10⁻¹⁰` or `2.8 × 10⁻⁹`; a decimal may have thousands commas and a sign.
+fn trailing_number(text: &str) -> Option<(String, f64, f64)> {
+    let text = text.trim_end();
+    // A power of ten: superscript digits, perhaps a superscript minus, then `10`.
+    let exponent_digits: String = text
+        .chars()
+        .rev()
+        .take_while(|c| SUPERSCRIPTS.contains(c))
+        .collect::<Vec<char>>()
+        .into_iter()
+        .rev()
+        .collect();
+    if !exponent_digits.is_empty() {
+        let rest = &text[..text.len() - exponent_digits.len()];
+        let (negative, rest) = match rest.strip_suffix('⁻') {
+            Some(r) => (true, r),
+            None => (false, rest),
+        };
+        let rest = rest.strip_suffix("10")?;
+        let mut exponent: i32 = exponent_digits
+            .chars()
+            .map(|c| SUPERSCRIPTS.iter().position(|&s| s == c).unwrap_or(0) as i32)
+            .fold(0, |e, d| 10 * e + d);
+        if negative {
+            exponent = -exponent;
+        }
+        let power = 10f64.powi(exponent);
+        let literal = &text[rest.len()..];
+        // A mantissa: `2.8 × ` before the `10`.
+        if let Some(m) = rest.trim_end().strip_suffix('×')
+            && let Some((mantissa, value, place)) = trailing_number(m)
+        {
+            let start = m.trim_end().len() - mantissa.len();
+            let quoted = text[start..].to_owned();
+            return Some((quoted, value * power, place * power));
+        }
+        return Some((literal.to_owned(), power, power));
+    }
+    let text = text.trim_end_matches('%').trim_end();
     let start = text
         .char_indices()
         .rev()
         .take_while(|(_, c)| c.is_ascii_digit() || *c == '.' || *c == ',')
         .last()
-        .map(|(i, _)| i)
-        .ok_or_else(|| bad("no number right before the tag"))?;
+        .map(|(i, _)| i)?;
     let mut quoted = text[start..].trim_start_matches([',', '.']).to_owned();
     let start = text.len() - quoted.len();
     if text[..start].ends_with(['-', '−']) {
         quoted.insert(0, '-');
     }
-    let value: f64 = quoted
-        .replace(',', "")
-        .parse()
-        .map_err(|_| bad("the number before the tag does not parse"))?;
-    // Half a unit in the last quoted digit.
+    let value: f64 = quoted.replace(',', "").parse().ok()?;
     let decimals = quoted.split_once('.').map_or(0, |(_, d)| d.len());
+    Some((quoted, value, 10f64.powi(-(decimals as i32))))
+}
+
+/// The figure that `before` ends with (a number, perhaps with `%` after it: the tag
+/// follows the number), and its tag's words.
+fn parse_figure(before: &str, tag: &str, step: usize, line: usize) -> Result<Figure, String> {
+    let bad = |why: &str| format!("line {line}: {why} (tag `{}`)", tag.trim());
+    let (quoted, value, place) =
+        trailing_number(before).ok_or_else(|| bad("no number right before the tag"))?;
     let mut figure = Figure {
         step,
         quoted,
         value,
         metric: String::new(),
         factor: 1.0,
+        divisor: None,
+        offset: 0.0,
         mesh: FigureMesh::Step,
-        tolerance: 0.5 * 10f64.powi(-(decimals as i32)),
+        set: Vec::new(),
+        // Half a unit in the last quoted digit.
+        tolerance: 0.5 * place,
+        log: false,
+        below: false,
+        avx512: None,
         timing: false,
         line,
     };
+    let mut tolerance = None;
     for word in tag.split_whitespace() {
+        let number = |t: &str, what: &str| -> Result<f64, String> {
+            t.parse()
+                .map_err(|_| bad(&format!("{what} needs a number")))
+        };
         if word == "lab" {
             figure.mesh = FigureMesh::Lab;
         } else if word == "timing" {
             figure.timing = true;
+        } else if word == "log" {
+            figure.log = true;
+        } else if word == "below" {
+            figure.below = true;
+        } else if let Some(cpu) = word.strip_prefix("cpu:") {
+            figure.avx512 = Some(match cpu {
+                "avx512" => true,
+                "other" => false,
+                _ => return Err(bad("cpu: is avx512 or other")),
+            });
+        } else if let Some(file) = word.strip_prefix("mesh:") {
+            figure.mesh = FigureMesh::File(file.to_owned());
+        } else if let Some(pair) = word.strip_prefix("set:") {
+            if !pair.contains('=') {
+                return Err(bad("set: needs KEY=VALUE"));
+            }
+            figure.set.push(pair.to_owned());
+        } else if let Some(n) = word.strip_prefix("step:") {
+            figure.step = n
+                .parse()
+                .ok()
+                .filter(|&n| n >= 1)
+                .ok_or_else(|| bad("step: needs a step number from 1"))?;
+        } else if let Some(c) = word.strip_prefix("offset:") {
+            figure.offset = number(c, "offset:")?;
         } else if let Some(t) = word.strip_prefix('±') {
-            figure.tolerance = t
-                .parse()
-                .map_err(|_| bad("a tolerance ±X needs a number"))?;
+            tolerance = Some(number(t, "a tolerance ±X")?);
         } else if let Some(t) = word.strip_suffix('%') {
-            let percent: f64 = t
-                .parse()
-                .map_err(|_| bad("a tolerance X% needs a number"))?;
-            figure.tolerance = percent / 100.0 * value.abs();
+            tolerance = Some(number(t, "a tolerance X%")? / 100.0 * value.abs());
         } else if figure.metric.is_empty() {
-            let (name, factor) = match word.split_once(['*', '/']) {
+            match word.split_once(['*', '/']) {
                 Some((name, k)) => {
-                    let k: f64 = k.parse().map_err(|_| bad("a factor must be a number"))?;
-                    (name, if word.contains('/') { 1.0 / k } else { k })
+                    figure.metric = name.to_owned();
+                    match k.parse::<f64>() {
+                        Ok(k) => figure.factor = if word.contains('/') { 1.0 / k } else { k },
+                        Err(_) if word.contains('/') => figure.divisor = Some(k.to_owned()),
+                        Err(_) => return Err(bad("a factor must be a number")),
+                    }
                 }
-                None => (word, 1.0),
-            };
-            figure.metric = name.to_owned();
-            figure.factor = factor;
+                None => figure.metric = word.to_owned(),
+            }
         } else {
             return Err(bad("more than one metric"));
         }
@@ -211,6 +350,11 @@ fn parse_figure(before: &str, tag: &str, step: usize, line: usize) -> Result<Fig
     if figure.metric.is_empty() {
         return Err(bad("no metric named"));
     }
+    figure.tolerance = match tolerance {
+        Some(t) => t,
+        None if figure.log => 0.5,
+        None => figure.tolerance,
+    };
     Ok(figure)
 }
 
@@ -323,15 +467,21 @@ mod tests {
             ("volume_ratio", 100.0, 0.5)
         );
         assert_eq!(
-            (f[1].value, f[1].mesh, f[1].tolerance),
+            (f[1].value, f[1].mesh.clone(), f[1].tolerance),
             (11091.0, FigureMesh::Lab, 0.5)
         );
         assert_eq!((f[2].value, f[2].tolerance), (-0.34, 0.01));
         assert!(f[3].timing && f[3].step == 2 && (f[3].tolerance - 1.85).abs() < 1e-12);
+        assert!(f[3].agrees(300.0) && !f[3].agrees(400.0) && !f[3].agrees(0.03));
+        assert!(f[2].agrees(-0.35) && !f[2].agrees(-0.36));
         let t = parse_lesson_text(md);
         assert_eq!(t.steps[0].body, "keeps 50 % of it (11,091), −0.34.");
         assert_eq!(t.steps[1].body, "in 3.7 ms");
         for bad in [
+            "# T\n## S\n5<!-- fig: x step:0 -->\n",
+            "# T\n## S\n5<!-- fig: x set:y -->\n",
+            "# T\n## S\n5<!-- fig: x offset:z -->\n",
+            "# T\n## S\n10²<!-- fig: x y -->\n",
             "# T\n## S\nno number <!-- fig: x -->\n",
             "# T\n## S\n5 <!-- fig: -->\n",
             "# T\n## S\n5 <!-- fig: x\n",
@@ -340,6 +490,46 @@ mod tests {
         ] {
             assert!(figures(bad).is_err(), "{bad}");
         }
+    }
+
+    #[test]
+    fn powers_of_ten_ratios_and_runs_apart_from_the_preset() {
+        let md = "# T\nIntro: 4.185<!-- fig: volume step:2 -->.\n## S\nabout 10⁻¹⁰<!-- fig: err log --> and 2.8 × 10⁻⁹<!-- fig: err lab -->; 10³<!-- fig: n ±1 -->\n## U\n0.163<!-- fig: d_final/d_initial lab -->, grown by 1.3 %<!-- fig: ratio*100 offset:-100 set:iterations=1000 set:spectrum=true --> and 402<!-- fig: k mesh:cube_no_bottom.obj -->\n";
+        let f = figures(md).unwrap();
+        assert_eq!(f.len(), 7);
+        assert_eq!((f[0].step, f[0].value), (2, 4.185));
+        assert_eq!(f[1].quoted, "10⁻¹⁰");
+        assert!(f[1].log && f[1].tolerance == 0.5);
+        assert!((f[1].value - 1e-10).abs() < 1e-24);
+        assert!(f[1].agrees(3e-10) && !f[1].agrees(4e-10) && !f[1].agrees(0.0));
+        assert_eq!(f[2].quoted, "2.8 × 10⁻⁹");
+        assert!((f[2].value - 2.8e-9).abs() < 1e-22);
+        assert!((f[2].tolerance - 0.05e-9).abs() < 1e-22);
+        assert_eq!((f[3].value, f[3].tolerance), (1000.0, 1.0));
+        assert_eq!(f[4].divisor.as_deref(), Some("d_initial"));
+        let metric = |name: &str| match name {
+            "d_final" => Some(24.45),
+            "d_initial" => Some(150.0),
+            "ratio" => Some(1.0131),
+            _ => None,
+        };
+        assert!(f[4].agrees(f[4].measured(metric).unwrap()));
+        assert_eq!(f[5].set, ["iterations=1000", "spectrum=true"]);
+        let growth = f[5].measured(metric).unwrap();
+        assert!((growth - 1.31).abs() < 1e-9 && f[5].agrees(growth));
+        assert_eq!(f[6].mesh, FigureMesh::File("cube_no_bottom.obj".into()));
+        assert_eq!(f[6].measured(metric), None);
+        let t = parse_lesson_text(md);
+        assert_eq!(t.intro, "Intro: 4.185.");
+        let two = figures("# T\n## S\n5.032<!-- fig: a --><!-- fig: b below --> s\n").unwrap();
+        assert_eq!((two[0].value, two[1].value), (5.032, 5.032));
+        assert_eq!((two[0].metric.as_str(), two[1].metric.as_str()), ("a", "b"));
+        assert!(two[1].agrees(-5.0) && !two[1].agrees(5.04) && !two[0].agrees(5.0));
+        let cpu =
+            figures("# T\n## S\n0.22<!-- fig: a cpu:other --> 0.17<!-- fig: a cpu:avx512 -->\n")
+                .unwrap();
+        assert_eq!((cpu[0].avx512, cpu[1].avx512), (Some(false), Some(true)));
+        assert!(figures("# T\n## S\n1<!-- fig: a cpu:arm -->\n").is_err());
     }
 
     #[test]

@@ -6,11 +6,14 @@
 //!   with its input gradient;
 //! - [`mod@train`]: the `siren` and `supervised` objectives and the Adam loop;
 //! - [`evaluate`]: errors against the exact field;
+//! - [`experiment`]: the whole experiment of b5 and `geolab siren train` ([`fit`],
+//!   then [`evaluate`](experiment::evaluate));
 //! - [`io`]: safetensors files with metadata;
 //! - [`sine`]: the vectorised sine op with its backward;
 //! - [`fused`]: the single-pass ops of the hand-written training backward.
 
 pub mod evaluate;
+pub mod experiment;
 pub mod fused;
 pub mod io;
 pub mod model;
@@ -18,11 +21,12 @@ pub mod sine;
 pub mod train;
 
 pub use evaluate::{Validation, validate};
+pub use experiment::{FitSettings, Fitted, VALIDATION_POINTS_RANGE, evaluate, fit};
 pub use io::{FORMAT, ModelInfo, load, save};
 pub use model::{Activations, Architecture, EVAL_CHUNK, Normalization, OMEGA0, Siren};
 pub use train::{
     Ending, LossTerms, LossWeights, Objective, StepReport, TrainData, TrainSettings, Trained,
-    train, train_on_mesh, training_metadata,
+    train, training_metadata,
 };
 
 /// Why a neural-field operation failed.

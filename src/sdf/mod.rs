@@ -2,6 +2,7 @@
 //! after Ericson, *Real-Time Collision Detection* §5.1.5, by brute force or over a BVH;
 //! the lab's nearest-vertex distance over a kd-tree; and the sign methods of [`Sign`].
 
+mod experiment;
 mod field;
 mod plane;
 mod queries;
@@ -18,6 +19,9 @@ use crate::primitives::closest_point_triangle;
 use crate::spatial::{Bvh, QueryScratch, VertexKdTree, morton_order};
 
 pub use crate::primitives::{ClosestPoint, Feature};
+pub use experiment::{
+    REFERENCE, TimedField, TimingRow, TimingSettings, reference_distances, timing_table,
+};
 pub use field::{DistanceField, ExactField};
 pub use plane::{heights_mesh, zero_contour};
 pub use queries::{

@@ -3,14 +3,12 @@
 use std::ops::ControlFlow;
 use std::time::Instant;
 
-use candle_core::DType;
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 
 use crate::math::UnitRandom;
-use crate::mesh::TriMesh;
 
 use crate::neural::NeuralError;
-use crate::neural::model::{Architecture, Normalization, Siren};
+use crate::neural::model::Siren;
 
 use super::loss::{Backward, gradients, shard_pools};
 use super::sampling::draw_batch;
@@ -25,6 +23,8 @@ pub struct StepReport {
     pub steps: usize,
     /// Seconds of training so far (data preparation not counted).
     pub train_secs: f64,
+    /// Seconds the samples took to prepare, before the first step.
+    pub data_secs: f64,
     /// This step's loss terms (before its update).
     pub terms: LossTerms,
 }
@@ -113,6 +113,7 @@ pub fn train(
                 step,
                 steps: settings.steps,
                 train_secs: start.elapsed().as_secs_f64(),
+                data_secs,
                 terms,
             };
             if observe(&report, &model).is_break() {
@@ -145,21 +146,4 @@ pub fn train(
         history,
         ending,
     })
-}
-
-/// Builds the samples of `mesh` and a fresh model, and trains it: the whole of
-/// `geolab siren train`.
-pub fn train_on_mesh(
-    mesh: &TriMesh,
-    architecture: Architecture,
-    settings: &TrainSettings,
-    observe: &mut (dyn FnMut(&StepReport, &Siren) -> ControlFlow<()> + Send),
-) -> Result<Trained, NeuralError> {
-    settings.validate()?;
-    let normalization = Normalization::of_mesh(mesh);
-    let model = Siren::new(architecture, normalization, settings.seed, DType::F32)?;
-    let start = Instant::now();
-    let data = TrainData::from_mesh(mesh, &normalization, settings.objective, settings.seed)?;
-    let data_secs = start.elapsed().as_secs_f64();
-    train(model, &data, settings, data_secs, observe)
 }
