@@ -16,10 +16,12 @@ use std::path::Path;
 use geolab::lessons::{self, Figure, FigureMesh, Inputs, Lesson, Outcome, Progress, figures};
 use geolab::mesh::load_mesh;
 
-/// The runs of one lesson that its text's figures need, each once: (step, mesh,
-/// settings apart from the preset) → outcome (None: a shared mesh is absent and its
+/// The key of a run: (lesson, step, mesh, settings apart from the preset).
+type RunKey = (String, usize, FigureMesh, Vec<String>);
+
+/// The runs that texts' figures need, each once (None: a shared mesh is absent and its
 /// figures are skipped).
-type Runs = HashMap<(usize, FigureMesh, Vec<String>), Option<Outcome>>;
+type Runs = HashMap<RunKey, Option<Outcome>>;
 
 /// The mesh of `figure`'s run: the step's, its lab mesh or another file from
 /// `../shared/meshes`.
@@ -53,14 +55,25 @@ fn avx512() -> bool {
     }
 }
 
-/// The key of `figure`'s run in [`Runs`].
-fn run_key(figure: &Figure) -> (usize, FigureMesh, Vec<String>) {
-    (figure.step, figure.mesh.clone(), figure.set.clone())
+/// The key of `figure`'s run in [`Runs`], quoted in `text_of`'s text.
+fn run_key(text_of: &str, figure: &Figure) -> RunKey {
+    let lesson = figure.lesson.as_deref().unwrap_or(text_of).to_owned();
+    (lesson, figure.step, figure.mesh.clone(), figure.set.clone())
 }
 
-/// Runs `lesson` for `figure` (None when its shared mesh is absent).
-fn run_for(lesson: &dyn Lesson, figure: &Figure) -> Option<Outcome> {
-    let id = lesson.id();
+/// Runs the lesson of `key` for `figure` (None when its shared mesh is absent).
+fn run_for(key: &RunKey, figure: &Figure) -> Option<Outcome> {
+    let id = key.0.as_str();
+    let lesson = lessons::find(id)
+        .unwrap_or_else(|| panic!("line {}: no lesson `{id}` (lesson:ID)", figure.line));
+    let lesson = lesson.as_ref();
+    let steps = lesson.text().steps.len();
+    assert!(
+        (1..=steps).contains(&figure.step),
+        "line {}: step {} of {id}, which has {steps} steps",
+        figure.line,
+        figure.step
+    );
     let spec = mesh_of(lesson, figure)?;
     let input = Inputs::new(load_mesh(&spec).unwrap(), spec);
     let mut params = lesson.params_for_step(Some(figure.step)).unwrap();
@@ -79,26 +92,32 @@ fn check_figures(lesson: &dyn Lesson, markdown: &str, runs: &mut Runs) -> Vec<St
     let id = lesson.id();
     let figures = figures(markdown).unwrap_or_else(|e| panic!("{id}: {e}"));
     // The runs not made yet, each once, side by side: most are one-threaded searches.
-    let mut missing: Vec<&Figure> = Vec::new();
+    let mut missing: Vec<(RunKey, &Figure)> = Vec::new();
     for f in &figures {
-        if !runs.contains_key(&run_key(f)) && !missing.iter().any(|m| run_key(m) == run_key(f)) {
-            missing.push(f);
+        let key = run_key(id, f);
+        if !runs.contains_key(&key) && !missing.iter().any(|(k, _)| *k == key) {
+            missing.push((key, f));
         }
     }
     let made: Vec<_> = missing
         .into_par_iter()
         .with_max_len(1)
-        .map(|f| (run_key(f), run_for(lesson, f)))
+        .map(|(key, f)| {
+            let outcome = run_for(&key, f);
+            (key, outcome)
+        })
         .collect();
     runs.extend(made);
     let mut failures = Vec::new();
     for f in &figures {
-        let outcome = &runs[&run_key(f)];
+        let outcome = &runs[&run_key(id, f)];
         let Some(outcome) = outcome else { continue };
+        let (run_lesson, ..) = run_key(id, f);
         let what = format!(
-            "{id} step {} line {}: `{}` ({}{}{}{})",
-            f.step,
+            "{id} line {} (the run: {run_lesson} step {}, {:?} mesh): `{}` ({}{}{}{})",
             f.line,
+            f.step,
+            f.mesh,
             f.quoted,
             f.metric,
             f.divisor
@@ -166,6 +185,8 @@ fn texts() -> Vec<(Box<dyn Lesson>, String)> {
 #[test]
 fn every_tagged_figure_is_what_its_step_measures() {
     let only = std::env::var("GEOLAB_FIGURES_ONLY").ok();
+    // One map for every text: a run another lesson's text quotes is made once.
+    let mut runs = Runs::new();
     let mut count = 0;
     let mut failures = Vec::new();
     for (lesson, md) in texts() {
@@ -176,7 +197,7 @@ fn every_tagged_figure_is_what_its_step_measures() {
             continue;
         }
         count += figures(&md).unwrap().len();
-        failures.extend(check_figures(lesson.as_ref(), &md, &mut Runs::new()));
+        failures.extend(check_figures(lesson.as_ref(), &md, &mut runs));
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
     assert!(
@@ -196,11 +217,13 @@ fn an_edited_figure_fails() {
         .into_iter()
         .find(|f| {
             f.mesh == FigureMesh::Step
+                && f.lesson.is_none()
+                && f.set.is_empty()
                 && !f.timing
                 && md.contains(&format!("{}<!-- fig:", f.quoted))
         })
         .unwrap();
-    // One more in the last digit is past the rounding tolerance.
+    // Three more in the last digit is past the rounding tolerance.
     let mut edited = first.quoted.clone();
     let last = edited.pop().unwrap().to_digit(10).unwrap();
     edited.push(char::from_digit((last + 3) % 10, 10).unwrap());
@@ -216,6 +239,8 @@ fn an_edited_figure_fails() {
 
 /// The ways a figure may be typed again (`11,091`, `11091`, `11_091`).
 fn spellings(quoted: &str) -> Vec<String> {
+    let quoted = quoted.replace('−', "-");
+    let quoted = quoted.as_str();
     let plain = quoted.replace(',', "");
     let mut out = vec![quoted.to_owned(), plain.clone()];
     if quoted.contains(',') {
@@ -258,7 +283,7 @@ fn tagged_figures_are_not_copied() {
     let mut copies = Vec::new();
     for (lesson, md) in self::texts() {
         for f in figures(&md).unwrap() {
-            let digits = f.quoted.trim_start_matches(['-', '0', '.', ',']);
+            let digits = f.quoted.trim_start_matches(['-', '−', '0', '.', ',']);
             let significant = digits.chars().filter(char::is_ascii_digit).count();
             if significant < 4 && !f.quoted.contains(',') {
                 continue;

@@ -19,12 +19,16 @@ use egui_kittest::kittest::Queryable;
 use geolab::app::{GeolabApp, GuiOptions};
 
 fn harness(options: GuiOptions) -> Harness<'static, GeolabApp> {
+    harness_of_size(options, egui::vec2(1280.0, 800.0))
+}
+
+fn harness_of_size(options: GuiOptions, size: egui::Vec2) -> Harness<'static, GeolabApp> {
     let options = GuiOptions {
         ignore_storage: true,
         ..options
     };
     let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
+        .with_size(size)
         .wgpu()
         .build_eframe(move |cc| GeolabApp::new(cc, options).unwrap());
     settle(&mut h);
@@ -332,12 +336,16 @@ fn plots_follow_new_data_and_ignore_the_plain_wheel() {
 /// computes again (every repeat timed).
 #[test]
 fn display_parameters_redraw_and_repeat_computes() {
-    let mut h = harness(GuiOptions {
-        lesson: Some("b1".into()),
-        mesh: Some("builtin:cube".into()),
-        set: vec!["resolution=20".into()],
-        ..Default::default()
-    });
+    // 1920 × 1080: at 1280 × 800 the Repeat button is below the right panel's fold.
+    let mut h = harness_of_size(
+        GuiOptions {
+            lesson: Some("b1".into()),
+            mesh: Some("builtin:cube".into()),
+            set: vec!["resolution=20".into()],
+            ..Default::default()
+        },
+        egui::vec2(1920.0, 1080.0),
+    );
     assert!(h.state().outcome().unwrap().notes.is_empty());
     // "colour by" is a combo box: open it, pick the nearest-vertex error.
     h.query_all(egui_kittest::kittest::by().role(Role::ComboBox))
@@ -774,4 +782,188 @@ fn b5_trains_live_and_stop_keeps_the_model() {
         o.notes
     );
     assert_eq!(o.scene.planes[0].name, "network − exact");
+}
+
+/// Whether the whole extent of the scene on screen (every pose of its timeline)
+/// projects inside the view; the corner that does not, if any.
+fn scene_in_view(app: &GeolabApp) -> Result<(), String> {
+    let v = app.viewport();
+    let b = v.scene_bounds();
+    if b.is_empty() {
+        return Err("the scene is empty".into());
+    }
+    let clip = v.camera.clip_from_world(v.aspect());
+    for k in 0..8 {
+        let corner = glam::DVec3::new(
+            if k & 1 == 0 { b.min.x } else { b.max.x },
+            if k & 2 == 0 { b.min.y } else { b.max.y },
+            if k & 4 == 0 { b.min.z } else { b.max.z },
+        );
+        let p = clip.project_point3(corner.as_vec3());
+        if p.x.abs() > 1.0 + 1e-4 || p.y.abs() > 1.0 + 1e-4 || !(0.0..=1.0).contains(&p.z) {
+            return Err(format!("corner {corner} of {b:?} projects to {p}"));
+        }
+    }
+    Ok(())
+}
+
+/// The one framing rule, over every lesson: a new lesson, a new step and a new mesh
+/// are each framed whole (an animation's whole motion included), even after the user
+/// zoomed far in; a re-run whose extent did not change keeps the user's camera.
+#[test]
+fn every_new_scene_is_framed_whole() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a1".into()),
+        ..Default::default()
+    });
+    // From lesson to lesson in an order that changes the extent every time (b3's and
+    // b4's bodies travel far beyond one mesh).
+    for id in ["b3", "a1", "b4", "a2", "b1", "a3", "b2", "b5"] {
+        let lesson = geolab::lessons::find(id).unwrap();
+        // The user zooms far in first: a new lesson is framed all the same.
+        h.state_mut().viewport_mut().camera.zoom(1e-3);
+        h.state_mut().viewport_mut().moved_by_user = true;
+        h.get_by_label(&format!("{id} — {}", lesson.title()))
+            .click();
+        h.step();
+        settle(&mut h);
+        assert_eq!(h.state().lesson().id(), id);
+        scene_in_view(h.state()).unwrap_or_else(|e| panic!("{id}: {e}"));
+        if h.state().viewport().animation.is_some() {
+            assert!(
+                h.state().viewport().scene_bounds().diagonal()
+                    > 1.5 * h.state().inputs().unwrap().mesh.bounding_box().diagonal(),
+                "{id}: the framed extent is one pose, not the motion"
+            );
+        }
+    }
+    // A step and a mesh of another size (not b5's: each would train again).
+    for id in ["b1", "b3", "b4"] {
+        let lesson = geolab::lessons::find(id).unwrap();
+        h.get_by_label(&format!("{id} — {}", lesson.title()))
+            .click();
+        h.step();
+        settle(&mut h);
+        h.state_mut().viewport_mut().camera.zoom(1e-3);
+        h.state_mut().viewport_mut().moved_by_user = true;
+        // The student rewound the timeline of this step.
+        h.state_mut().viewport_mut().time_secs = 0.0;
+        h.get_by_label("Next >").click();
+        h.step();
+        settle(&mut h);
+        scene_in_view(h.state()).unwrap_or_else(|e| panic!("{id} next step: {e}"));
+        // A step opens at its own first time (b4: the contact), not where the last
+        // step's timeline was.
+        if let Some(animation) = &h.state().viewport().animation {
+            assert_eq!(
+                h.state().viewport().time_secs,
+                animation.initial_secs,
+                "{id}"
+            );
+        }
+        h.state_mut().viewport_mut().camera.zoom(1e-3);
+        h.state_mut().viewport_mut().moved_by_user = true;
+        h.get_by_label("torus").click();
+        h.step();
+        settle(&mut h);
+        wait_until(&mut h, "the torus", |app| {
+            app.inputs().is_some_and(|i| i.mesh_name.contains("torus")) && !app.is_busy()
+        });
+        scene_in_view(h.state()).unwrap_or_else(|e| panic!("{id} on the torus: {e}"));
+    }
+    // A re-run of the same extent keeps a camera the user moved.
+    let before = h.state().viewport().camera;
+    h.state_mut().viewport_mut().moved_by_user = true;
+    h.get_by_label("Run").click();
+    h.step();
+    settle(&mut h);
+    assert_eq!(
+        h.state().viewport().camera,
+        before,
+        "a re-run moved the user's camera"
+    );
+}
+
+/// The tick labels the plot on screen painted in the last frame, as (x axis, y axis):
+/// the text shapes under the plot's frame and left of it.
+fn drawn_tick_labels(h: &Harness<'static, GeolabApp>) -> (Vec<String>, Vec<String>) {
+    let id = h.state().shown_plot_id().expect("a plot on screen");
+    let frame = *egui_plot::PlotMemory::load(&h.ctx, id)
+        .expect("the plot was drawn")
+        .transform()
+        .frame();
+    let looks_like_a_tick = |t: &str| {
+        let t = t.replace(',', "");
+        !t.is_empty() && t.parse::<f64>().is_ok()
+    };
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    for clipped in &h.output().shapes {
+        let egui::epaint::Shape::Text(text) = &clipped.shape else {
+            continue;
+        };
+        let label = text.galley.text().to_owned();
+        if !looks_like_a_tick(&label) {
+            continue;
+        }
+        let r = text.visual_bounding_rect();
+        let centre = r.center();
+        if r.top() >= frame.bottom() - 1.0
+            && (frame.left()..=frame.right()).contains(&centre.x)
+            && r.top() < frame.bottom() + 30.0
+        {
+            xs.push(label);
+        } else if r.right() <= frame.left() + 1.0
+            && (frame.top()..=frame.bottom()).contains(&centre.y)
+            && r.left() > frame.left() - 80.0
+        {
+            ys.push(label);
+        }
+    }
+    (xs, ys)
+}
+
+/// Every plot of every lesson's first run is labelled: three ticks or more on each
+/// axis, counted from the text the plot painted (a2's volume showed only "4", b3's
+/// distance and b5's loss only "0" on x, log axes one power of ten).
+#[test]
+fn every_plot_axis_has_three_labelled_ticks() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a1".into()),
+        ..Default::default()
+    });
+    let mut plots = 0;
+    for lesson in geolab::lessons::all() {
+        let id = lesson.id();
+        // The lesson on screen is named twice (the list and its panel's heading).
+        if h.state().lesson().id() != id {
+            h.get_by_label(&format!("{id} — {}", lesson.title()))
+                .click();
+            h.step();
+            settle(&mut h);
+        }
+        let names: Vec<&'static str> = h
+            .state()
+            .outcome()
+            .unwrap()
+            .series
+            .iter()
+            .map(|s| s.name)
+            .collect();
+        for name in names {
+            h.state_mut().choose_plot(name);
+            h.run_steps(3);
+            let (xs, ys) = drawn_tick_labels(&h);
+            eprintln!("{id} {name}: x {xs:?}, y {ys:?}");
+            assert!(xs.len() >= 3, "{id} {name}: x labels {xs:?}");
+            assert!(ys.len() >= 3, "{id} {name}: y labels {ys:?}");
+            for labels in [&xs, &ys] {
+                let mut distinct = labels.clone();
+                distinct.sort();
+                distinct.dedup();
+                assert_eq!(distinct.len(), labels.len(), "{id} {name}: {labels:?}");
+            }
+            plots += 1;
+        }
+    }
+    assert!(plots >= 8, "only {plots} plots seen");
 }

@@ -24,6 +24,52 @@ fn registry_ids_are_unique_and_in_teaching_order() {
     assert_eq!(ids, ["a1", "a2", "a3", "b1", "b2", "b3", "b4", "b5"]);
 }
 
+/// Whether both axes of `series`'s plot get three labelled ticks or more by the one tick
+/// rule (`lessons::axis`), on the smallest plot the app draws (300 × 120 points at
+/// 1280 × 800, labels 80 and 30 points apart as the app asks).
+fn three_ticks_a_side(series: &geolab::lessons::Series) -> Result<(), String> {
+    use geolab::lessons::axis;
+    let range = |values: &mut dyn Iterator<Item = f64>| {
+        values
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            })
+    };
+    let (x0, x1) = range(&mut series.points.iter().map(|p| p[0]));
+    let ys = series
+        .points
+        .iter()
+        .map(|p| p[1])
+        .chain(
+            series
+                .companions
+                .iter()
+                .flat_map(|(_, y)| y.iter().copied()),
+        )
+        .filter(|&y| !series.log_y || y > 0.0)
+        .map(|y| if series.log_y { y.log10() } else { y });
+    let (y0, y1) = range(&mut ys.collect::<Vec<f64>>().into_iter());
+    if x1 > x0 {
+        let n = axis::linear_ticks(x0, x1, (x1 - x0) / 300.0 * 80.0).len();
+        if n < 3 {
+            return Err(format!("{}: {n} x ticks over {x0}..{x1}", series.name));
+        }
+    }
+    if y1 > y0 {
+        let gap = (y1 - y0) / 120.0 * 30.0;
+        let n = if series.log_y {
+            axis::log_ticks(y0, y1, gap).len()
+        } else {
+            axis::linear_ticks(y0, y1, gap).len()
+        };
+        if n < 3 {
+            return Err(format!("{}: {n} y ticks over {y0}..{y1}", series.name));
+        }
+    }
+    Ok(())
+}
+
 #[test]
 fn every_step_of_every_lesson_runs_headless() {
     for lesson in lessons::all() {
@@ -39,6 +85,15 @@ fn every_step_of_every_lesson_runs_headless() {
             assert!(!outcome.metrics.is_empty());
             assert!(!outcome.timings.is_empty());
             assert!(!outcome.scene.meshes.is_empty());
+            for series in &outcome.series {
+                three_ticks_a_side(series)
+                    .unwrap_or_else(|e| panic!("{} step {step}: {e}", lesson.id()));
+            }
+            // No note says the same thing twice.
+            let mut notes = outcome.notes.clone();
+            notes.sort();
+            notes.dedup();
+            assert_eq!(notes.len(), outcome.notes.len(), "{:?}", outcome.notes);
             // A step that shows a search finding nothing (B3's tunnelling) says so.
             let no_contact = outcome
                 .notes
@@ -784,11 +839,14 @@ fn b5_keeps_saves_and_loads_its_model_and_publishes_while_training() {
         .unwrap();
     let from_file = lesson.run(&input, &loaded, &Progress::default()).unwrap();
     assert_eq!(from_file.scene.planes[0].values, plane);
-    assert!(
-        from_file.notes.iter().any(|n| n.contains("loaded")),
-        "{:?}",
-        from_file.notes
-    );
+    // Said once, not twice.
+    let file_name = file.display().to_string();
+    let mentions = from_file
+        .notes
+        .iter()
+        .filter(|n| n.contains(&file_name))
+        .count();
+    assert_eq!(mentions, 1, "{:?}", from_file.notes);
     // A file that is not a model is the run's error, naming it.
     let bad = dir.path().join("bad.safetensors");
     std::fs::write(&bad, "not a model").unwrap();

@@ -3,11 +3,11 @@
 //! listing, its load and dialog jobs and the last load error, and hands a loaded mesh
 //! to the app as a [`MeshEvent`].
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use egui::RichText;
 
-use crate::lessons::Inputs;
+use crate::lessons::{Inputs, format};
 use crate::mesh::{BUILTIN_PREFIX, TriMesh, procedural};
 
 use super::ERROR_COLOR;
@@ -49,12 +49,47 @@ pub struct MeshPicker {
     dialog_started: Option<std::time::Instant>,
 }
 
+/// Where the mesh folder is looked for at start-up, in order: `assets/meshes` next to
+/// the executable (an installed geolab), the crate's own `assets/meshes` (a run
+/// through cargo, whose executable is in `target/`), and the working directory's.
+pub fn mesh_folder_candidates(exe: Option<&Path>, cwd: Option<&Path>) -> Vec<PathBuf> {
+    let relative = Path::new("assets").join("meshes");
+    let mut out = Vec::new();
+    if let Some(dir) = exe.and_then(Path::parent) {
+        out.push(dir.join(&relative));
+    }
+    out.push(Path::new(env!("CARGO_MANIFEST_DIR")).join(&relative));
+    if let Some(cwd) = cwd {
+        out.push(cwd.join(&relative));
+    }
+    out
+}
+
+/// The first of `candidates` that is a folder.
+pub fn first_folder(candidates: &[PathBuf]) -> Option<PathBuf> {
+    candidates.iter().find(|p| p.is_dir()).cloned()
+}
+
+/// The mesh folder to start with (see [`mesh_folder_candidates`]), or the places looked
+/// in when there is none.
+pub fn default_mesh_folder() -> Result<PathBuf, Vec<PathBuf>> {
+    let exe = std::env::current_exe().ok();
+    let cwd = std::env::current_dir().ok();
+    let candidates = mesh_folder_candidates(exe.as_deref(), cwd.as_deref());
+    first_folder(&candidates).ok_or(candidates)
+}
+
 /// A file dialog that answers "nothing chosen" faster than this was never shown.
 const NO_DIALOG_SECS: f64 = 0.2;
 
 impl MeshPicker {
-    /// A picker listing `folder`, with no mesh yet.
-    pub fn new(folder: PathBuf) -> Self {
+    /// A picker listing `folder` (or, with the places looked in, none: the built-in
+    /// meshes need no folder), with no mesh yet.
+    pub fn new(folder: Result<PathBuf, Vec<PathBuf>>) -> Self {
+        let (folder, missing) = match folder {
+            Ok(folder) => (folder, None),
+            Err(looked_in) => (PathBuf::new(), Some(looked_in)),
+        };
         let mut picker = Self {
             spec: String::new(),
             path_text: String::new(),
@@ -66,7 +101,17 @@ impl MeshPicker {
             dialog: JobSlot::new("dialog"),
             dialog_started: None,
         };
-        picker.refresh_folder();
+        match missing {
+            None => picker.refresh_folder(),
+            Some(looked_in) => {
+                let places: Vec<String> =
+                    looked_in.iter().map(|p| p.display().to_string()).collect();
+                picker.entries = Err(format!(
+                    "no mesh folder found (looked in {}): the built-in meshes above need none; type a folder and press List",
+                    places.join(", ")
+                ));
+            }
+        }
         picker
     }
 
@@ -194,10 +239,10 @@ impl MeshPicker {
         ui.heading("Mesh");
         match inputs {
             Some(inputs) => ui.label(format!(
-                "{}\n{} vertices, {} faces",
+                "{}\n{}, {}",
                 inputs.mesh_name,
-                inputs.mesh.vertex_count(),
-                inputs.mesh.face_count()
+                format::count_of(inputs.mesh.vertex_count(), "vertex"),
+                format::count_of(inputs.mesh.face_count(), "face")
             )),
             None => ui.label("loading…"),
         };
@@ -270,5 +315,39 @@ impl MeshPicker {
             self.load(&ctx, spec);
         }
         ui.label(RichText::new("Or drop an OBJ file on the window.").weak());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_mesh_folder_is_found_from_any_working_directory() {
+        let elsewhere = tempfile::tempdir().unwrap();
+        let exe = elsewhere.path().join("bin").join("geolab");
+        let candidates = mesh_folder_candidates(Some(&exe), Some(elsewhere.path()));
+        let beside = elsewhere.path().join("bin").join("assets").join("meshes");
+        assert_eq!(candidates[0], beside);
+        // Started from a folder with no meshes: the crate's own (a run through cargo).
+        let crate_folder = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("assets")
+            .join("meshes");
+        assert_eq!(first_folder(&candidates), Some(crate_folder));
+        // An installed geolab's folder beside it comes first.
+        std::fs::create_dir_all(&beside).unwrap();
+        assert_eq!(first_folder(&candidates), Some(beside));
+    }
+
+    #[test]
+    fn without_a_folder_the_picker_says_where_it_looked() {
+        let picker = MeshPicker::new(Err(vec![
+            PathBuf::from("/a/assets/meshes"),
+            PathBuf::from("b"),
+        ]));
+        let why = picker.entries.unwrap_err();
+        assert!(why.contains("looked in /a/assets/meshes, b"), "{why}");
+        assert!(why.contains("built-in"), "{why}");
+        assert_eq!(picker.folder, PathBuf::new());
     }
 }

@@ -40,8 +40,6 @@ use viewport::Viewport;
 const DEBOUNCE: Duration = Duration::from_millis(250);
 /// A run whose last completion (or estimate) took longer is not started at launch.
 const LONG_RUN_SECS: f64 = 3.0;
-/// The default mesh folder, like the original lab's folder of OBJ files.
-pub const DEFAULT_MESH_FOLDER: &str = "assets/meshes";
 /// Colour of error messages in the panels.
 const ERROR_COLOR: Color32 = Color32::from_rgb(230, 90, 80);
 
@@ -247,7 +245,7 @@ impl GeolabApp {
         let mut app = Self {
             book: LessonBook::new(),
             inputs: None,
-            meshes: MeshPicker::new(PathBuf::from(DEFAULT_MESH_FOLDER)),
+            meshes: MeshPicker::new(mesh_picker::default_mesh_folder()),
             runs: Runs::new(),
             viewport: Viewport::default(),
             exporter: Exporter::new(&export_dir),
@@ -346,6 +344,15 @@ impl GeolabApp {
         self.probe.as_ref().map(|p| &p.probe)
     }
 
+    /// Shows the plot of the series `name` of the run on screen (the row of series
+    /// buttons does this for a user).
+    pub fn choose_plot(&mut self, name: &str) {
+        let series = self.runs.shown.as_ref().map(|r| &r.outcome.series);
+        if let Some(s) = series.and_then(|all| all.iter().find(|s| s.name == name)) {
+            self.plots.chosen = Some(s.name);
+        }
+    }
+
     /// The id of the plot on screen (its view is in egui's memory under it), if any.
     pub fn shown_plot_id(&self) -> Option<egui::Id> {
         let series = &self.runs.shown.as_ref()?.outcome.series;
@@ -369,6 +376,11 @@ impl GeolabApp {
     /// The viewport state.
     pub fn viewport(&self) -> &Viewport {
         &self.viewport
+    }
+
+    /// The viewport, to change (tests move the camera as a user would).
+    pub fn viewport_mut(&mut self) -> &mut Viewport {
+        &mut self.viewport
     }
 
     /// Whether a run or a mesh load is in progress.
@@ -489,7 +501,8 @@ impl GeolabApp {
     pub fn select_lesson(&mut self, ctx: &egui::Context, index: usize) {
         if index < self.book.lessons.len() && index != self.book.current {
             self.book.current = index;
-            self.fit_on_next_scene = false;
+            // Another lesson is another scene: framed anew.
+            self.fit_on_next_scene = true;
             // The previous lesson's numbers and views must not appear under this one.
             self.runs.shown = None;
             self.probe = None;
@@ -505,6 +518,8 @@ impl GeolabApp {
             Ok(p) => {
                 self.book.enter_step(index, p);
                 self.runs.error = None;
+                // Another step is another scene: framed anew.
+                self.fit_on_next_scene = true;
                 if let Some(plot) = self.book.texts[self.book.current]
                     .steps
                     .get(index)
@@ -942,10 +957,11 @@ mod tests {
         };
         let mut first = app(options);
         first.state_mut().viewport.camera.yaw = 1.25;
+        let folder = tempfile::tempdir().unwrap();
         first
             .state_mut()
             .meshes
-            .set_folder(PathBuf::from("/tmp/meshes"));
+            .set_folder(folder.path().to_path_buf());
         let saved = first.state().persisted();
         // Through the same serialisation eframe's storage uses.
         let text = serde_json::to_string(&saved).unwrap();
@@ -960,8 +976,19 @@ mod tests {
         assert_eq!(b.params().float("lambda").unwrap(), 0.29);
         assert_eq!(b.params().float("mu").unwrap(), -0.3);
         assert_eq!(b.viewport.camera.yaw, 1.25);
-        assert_eq!(b.meshes.folder, PathBuf::from("/tmp/meshes"));
+        assert_eq!(b.meshes.folder, folder.path());
         assert_eq!(b.meshes.spec, "builtin:torus");
+        // A stored folder that is gone leaves the one found at start-up.
+        let mut gone = first.state().persisted();
+        gone.mesh_folder = folder.path().join("gone");
+        let mut third = app(GuiOptions {
+            ignore_storage: true,
+            ..Default::default()
+        });
+        let found = third.state().meshes.folder.clone();
+        third.state_mut().restore(gone);
+        assert_eq!(third.state().meshes.folder, found);
+        assert!(found.is_dir(), "{}", found.display());
     }
 
     #[test]

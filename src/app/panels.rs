@@ -9,7 +9,7 @@ use super::{ERROR_COLOR, GeolabApp};
 
 /// Colour of the "from the previous run" marks.
 const STALE_COLOR: Color32 = Color32::from_rgb(235, 180, 70);
-use crate::lessons::{ParamKind, SeriesStyle, Value};
+use crate::lessons::{ParamKind, SeriesStyle, Value, axis};
 
 /// Whether a choice's options fit side by side in the narrowest parameter panel
 /// (260 points: about 24 characters of buttons beside the labels); else a combo box.
@@ -532,17 +532,19 @@ impl GeolabApp {
             .allow_zoom(zoom)
             .x_axis_label(series.x_label)
             .y_axis_label(series.axis_label.unwrap_or(series.y_label));
-        if series.log_y {
-            // Only whole powers of ten are labelled.
-            plot = plot.y_axis_formatter(|mark, _| {
-                let k = mark.value.round();
-                if (mark.value - k).abs() < 1e-9 {
-                    format!("1e{k:.0}")
-                } else {
-                    String::new()
-                }
-            });
-        }
+        // The one tick rule (`lessons::axis`): three labels or more on each axis, a y
+        // label column of fixed width so the plot does not jump as labels change.
+        let log_y = series.log_y;
+        plot = plot
+            .x_grid_spacer(|input| grid_marks(input, false, X_LABEL_POINTS))
+            .y_grid_spacer(move |input| grid_marks(input, log_y, Y_LABEL_POINTS))
+            .x_axis_formatter(|mark, _| axis::linear_label(mark.value, mark.step_size))
+            .y_axis_min_width(Y_LABELS_WIDTH);
+        plot = if log_y {
+            plot.y_axis_formatter(|mark, _| axis::log_label(mark.value, mark.step_size))
+        } else {
+            plot.y_axis_formatter(|mark, _| axis::linear_label(mark.value, mark.step_size))
+        };
         plot.show(ui, |plot| {
             let curves = std::iter::once((series.y_label, points)).chain(companions);
             for (label, pts) in curves {
@@ -742,4 +744,49 @@ fn emptiest_corner(points: &[[f64; 2]], others: &[(&str, Vec<[f64; 2]>)]) -> Cor
                 .count()
         })
         .map_or(Corner::RightTop, |(c, _, _)| c)
+}
+
+/// Points between labelled ticks on a plot's x axis (egui_plot labels them from 60).
+const X_LABEL_POINTS: f64 = 80.0;
+/// Points between labelled ticks on a plot's y axis (egui_plot labels them from 20).
+const Y_LABEL_POINTS: f64 = 30.0;
+/// The width kept for the y axis's labels, so that the plot's left edge stays put.
+const Y_LABELS_WIDTH: f32 = 52.0;
+
+/// One plot axis's grid from the one tick rule ([`axis`]): its labelled ticks, at
+/// least `label_points` apart where the axis is long enough for three, and fainter
+/// unlabelled lines between them on a linear axis.
+pub(super) fn grid_marks(
+    input: egui_plot::GridInput,
+    log: bool,
+    label_points: f64,
+) -> Vec<egui_plot::GridMark> {
+    let (lo, hi) = input.bounds;
+    // egui_plot's base step is its smallest grid spacing, 8 points, in axis units.
+    let min_gap = input.base_step_size / 8.0 * label_points;
+    let ticks = if log {
+        axis::log_ticks(lo, hi, min_gap)
+    } else {
+        axis::linear_ticks(lo, hi, min_gap)
+    };
+    let mut marks: Vec<egui_plot::GridMark> = ticks
+        .iter()
+        .map(|t| egui_plot::GridMark {
+            value: t.position,
+            step_size: t.gap,
+        })
+        .collect();
+    if let (false, Some(first)) = (log, ticks.first()) {
+        let minor = first.gap / 5.0;
+        marks.extend(
+            axis::multiples(lo, hi, minor)
+                .into_iter()
+                .filter(|v| ticks.iter().all(|t| (t.position - v).abs() > minor * 0.5))
+                .map(|value| egui_plot::GridMark {
+                    value,
+                    step_size: minor,
+                }),
+        );
+    }
+    marks
 }

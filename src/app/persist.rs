@@ -21,7 +21,7 @@ pub struct PersistedState {
     params: Vec<(String, Vec<(String, String)>)>,
     camera: OrbitCamera,
     flags: DisplayFlags,
-    mesh_folder: PathBuf,
+    pub(super) mesh_folder: PathBuf,
     mesh: String,
     /// Per lesson id, the wall-clock seconds of its last completed run.
     #[serde(default)]
@@ -47,10 +47,16 @@ impl GeolabApp {
         }
         self.runs.last_secs = state.last_run_secs;
         self.viewport.camera = state.camera;
+        // The restored camera is the user's: the first scene keeps it.
+        self.viewport.moved_by_user = true;
         self.viewport.flags = state.flags;
         self.fit_on_next_scene = false;
         self.keep_camera = true;
-        self.meshes.set_folder(state.mesh_folder);
+        // A folder that is gone (or a relative one from another working directory)
+        // leaves the one found at start-up.
+        if state.mesh_folder.is_dir() {
+            self.meshes.set_folder(state.mesh_folder);
+        }
         self.meshes.spec = state.mesh;
     }
 

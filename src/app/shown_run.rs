@@ -76,7 +76,22 @@ impl ShownRun {
                     .iter()
                     .find(|(n, _)| *n == t.name)
                     .map_or(t.secs, |(_, s)| summary(s).0);
-                Bar::new(i as f64, secs * 1e3).name(t.name).width(0.7)
+                Bar::new(i as f64, secs).name(t.name).width(0.7)
+            })
+            .collect();
+        // The axis in the unit of the longest bar (a 6.8 s phase on an `ms` axis read
+        // as 6,800).
+        let longest = bars.iter().map(|b| b.value).fold(0.0, f64::max);
+        let (scale, unit) = match longest {
+            t if t >= 1.0 => (1.0, "s"),
+            t if t >= 1e-3 => (1e3, "ms"),
+            _ => (1e6, "µs"),
+        };
+        let bars: Vec<Bar> = bars
+            .into_iter()
+            .map(|mut b| {
+                b.value *= scale;
+                b
             })
             .collect();
         // Horizontal bars, a phase a row, named on the y axis: names under vertical bars
@@ -89,7 +104,11 @@ impl ShownRun {
             .allow_zoom(false)
             .allow_scroll(false)
             .show_grid([true, false])
-            .x_axis_label("ms")
+            .x_axis_label(unit)
+            .x_grid_spacer(|input| super::panels::grid_marks(input, false, 80.0))
+            .x_axis_formatter(|mark, _| {
+                crate::lessons::axis::linear_label(mark.value, mark.step_size)
+            })
             .y_axis_min_width(110.0)
             .y_axis_formatter(move |mark, _| {
                 let i = mark.value.round();

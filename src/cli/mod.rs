@@ -234,15 +234,8 @@ pub(crate) fn check_output(path: &std::path::Path) -> Result<crate::OutputKind, 
     Ok(kind)
 }
 
-/// `n` and the noun, singular for 1 (`1 row`, `3 rows`).
-pub(crate) fn count_of(n: usize, noun: &str) -> String {
-    match (n, noun.strip_suffix('y')) {
-        (1, _) => format!("1 {noun}"),
-        // query → queries (a consonant before the y)
-        (_, Some(stem)) if !stem.ends_with(['a', 'e', 'o', 'u']) => format!("{n} {stem}ies"),
-        _ => format!("{n} {noun}s"),
-    }
-}
+/// `n` and the noun, singular for 1 (`1 row`, `3 rows`): the one formatter's.
+pub(crate) use crate::lessons::format::count_of;
 
 fn run_command(command: Option<Command>) -> CliResult {
     let command = command.unwrap_or(Command::Gui(GuiArgs::default()));
@@ -524,10 +517,10 @@ fn run(args: &RunArgs) -> CliResult {
 fn print_outcome(lesson: &dyn Lesson, inputs: &Inputs, params: &Params, outcome: &Outcome) {
     println!("{} — {}", lesson.id(), lesson.title());
     println!(
-        "mesh: {} ({} vertices, {} faces)",
+        "mesh: {} ({}, {})",
         inputs.mesh_name,
-        lessons::format::count(inputs.mesh.vertex_count() as f64),
-        lessons::format::count(inputs.mesh.face_count() as f64)
+        count_of(inputs.mesh.vertex_count(), "vertex"),
+        count_of(inputs.mesh.face_count(), "face")
     );
     let p: Vec<String> = params.iter().map(|(k, v)| format!("{k}={v}")).collect();
     println!("params: {}", p.join(" "));

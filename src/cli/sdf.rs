@@ -377,14 +377,14 @@ pub struct BenchSdfArgs {
     /// An OBJ path or `builtin:NAME`.
     pub mesh: String,
     /// Number of query points.
-    #[arg(long, default_value_t = 200_000)]
+    #[arg(long, default_value_t = 200_000, conflicts_with = "points")]
     pub queries: usize,
     /// Query near the surface: offsets within ±BAND × diagonal of random surface points
     /// (default: uniform in the box grown by 10 %).
     #[arg(long, value_name = "BAND", conflicts_with = "points")]
     pub near: Option<f64>,
-    /// Time these queries instead (a CSV with an `x,y,z` header, e.g. b1's
-    /// samples.csv); --queries is then ignored.
+    /// Time these queries instead (a CSV with an `x,y,z` header, e.g. the samples.csv
+    /// of a b1 run without its timing table).
     #[arg(long, value_name = "FILE.csv")]
     pub points: Option<PathBuf>,
     /// Comma-separated methods (brute, kdtree, bvh; siren with --model).
@@ -490,7 +490,21 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
         Some(path) => {
             let start = std::time::Instant::now();
             let model = super::siren::load_model_for(path, &mesh, &args.mesh)?;
-            Some((model, start.elapsed().as_secs_f64()))
+            let load_secs = start.elapsed().as_secs_f64();
+            // The network's own errors (candle's, or weights that overflow here) before
+            // it is timed: the table only times it.
+            let d = with_threads(args.threads, || model.try_distances(&q))?
+                .map_err(anyhow::Error::from)?;
+            if let Some(i) = d.iter().position(|d| !d.is_finite()) {
+                return Err(Failure::Input(anyhow!(
+                    "the network's distance at query {} ({}) is not finite ({}): {} holds weights that overflow there",
+                    i + 1,
+                    q[i],
+                    d[i],
+                    super::shown_path(path)
+                )));
+            }
+            Some((model, load_secs))
         }
         None => None,
     };
@@ -509,13 +523,8 @@ pub(crate) fn bench_sdf(args: &BenchSdfArgs) -> CliResult {
             std::ops::ControlFlow::Continue(())
         })
     })?
+    // on_row never stops the table: it always runs to its end.
     .unwrap_or_default();
-    if let Some(row) = rows.iter().find(|r| r.max_abs_diff.is_nan()) {
-        return Err(Failure::Input(anyhow!(
-            "{}'s distances are not all finite numbers: the model file holds weights that overflow on these queries",
-            row.method
-        )));
-    }
     for row in &rows {
         text.push_str(&bench_line(row));
     }

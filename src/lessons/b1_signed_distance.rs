@@ -145,7 +145,7 @@ const PARAMS: &[ParamSpec] = &[
         label: "timing table",
         unit: "",
         kind: ParamKind::Bool { default: false },
-        help: "time every distance × sign method on the plane's samples against bvh + pseudonormal (the table of `geolab bench sdf --points`); exported as samples.csv",
+        help: "time every distance × sign method on the plane's samples against bvh + pseudonormal (the table of `geolab bench sdf --points`), exported as samples.csv; the O(F) ones take tens of seconds at 120 samples per side",
         display_only: false,
     },
     ParamSpec {
@@ -403,6 +403,16 @@ fn timing_table(
     })
     .ok_or(LessonError::Cancelled)?;
     Ok((rows, notes))
+}
+
+/// `0 brute, 1 kdtree, 2 bvh`: ids by their index, as the timing table's export has them.
+fn numbered(ids: &[&str]) -> String {
+    let each: Vec<String> = ids
+        .iter()
+        .enumerate()
+        .map(|(k, id)| format!("{k} {id}"))
+        .collect();
+    each.join(", ")
 }
 
 /// The timing table as the run's export (method and sign as their index in
@@ -737,11 +747,13 @@ impl Lesson for SignedDistance {
             let (table, series) = table_outputs(rows);
             outcome.notes.extend(notes.iter().cloned());
             outcome.notes.push(format!(
-                "timing table: {} distance × sign combinations on the plane's {} samples, one run each, against {} + {}; exported as samples.csv (method and sign by their index in the lists above)",
+                "timing table: {} distance × sign combinations on the plane's {} samples, one run each, against {} + {}; exported as samples.csv in place of the samples (method {}; sign {})",
                 rows.len(),
                 super::format::count(queries.len() as f64),
                 sdf::REFERENCE.0.id(),
-                sdf::REFERENCE.1.id()
+                sdf::REFERENCE.1.id(),
+                numbered(&SdfMethod::IDS),
+                numbered(&Sign::IDS)
             ));
             outcome.samples = Some(table);
             outcome.series.push(series);
@@ -798,10 +810,7 @@ impl SignedDistance {
         probe.row(shown, format!("{:.6}", at.value));
         probe.row("distance", format!("{distance:.6}"));
         probe.row("closest point", v3(closest));
-        probe.row(
-            "feature",
-            format!("{} of face {}", hit.closest.feature.name(), hit.face),
-        );
+        probe.row("feature", feature_words(hit.closest.feature, hit.face));
         probe.row("pseudonormal", v3(normal));
         let parity = if crossings % 2 == 1 {
             "inside"
@@ -815,6 +824,16 @@ impl SignedDistance {
             format!("{winding:.4} ({by_winding}: inside when w > ½)"),
         );
         Some(probe)
+    }
+}
+
+/// Where on the mesh a closest point lies, in words: `inside face 12`, `on an edge of
+/// face 12`, `at a vertex of face 12`.
+fn feature_words(feature: sdf::Feature, face: u32) -> String {
+    match feature {
+        sdf::Feature::Face => format!("inside face {face}"),
+        sdf::Feature::Edge(_) => format!("on an edge of face {face}"),
+        sdf::Feature::Vertex(_) => format!("at a vertex of face {face}"),
     }
 }
 
@@ -886,6 +905,17 @@ mod tests {
         let probe = lesson.probe(&input, &params, &outcome, &at).unwrap();
         let row = |label: &str| probe.value(label).unwrap();
         assert_eq!(row("distance"), "1.000000");
+        // Words, not `face of face N` (the cube's face centre is a vertex here).
+        assert!(
+            row("feature").starts_with("at a vertex of face "),
+            "{}",
+            row("feature")
+        );
+        assert_eq!(feature_words(sdf::Feature::Face, 3), "inside face 3");
+        assert_eq!(
+            feature_words(sdf::Feature::Edge(1), 7),
+            "on an edge of face 7"
+        );
         assert!(
             row("ray crossings").ends_with("(inside)"),
             "{}",

@@ -353,13 +353,15 @@ fn loss_series(history: &[neural::LossTerms], objective: Objective) -> Series {
     series
 }
 
-/// The state of a model loaded from `file` (not trained here), validated on `mesh`.
+/// The state of a model loaded from `file` (not trained here), validated on `mesh` as
+/// a model trained with `fit` would be (the same validation sets).
 fn loaded(
     mesh: &Arc<TriMesh>,
     key: Vec<(String, String)>,
-    objective: Objective,
+    fit: &FitSettings,
     file: String,
 ) -> Result<B5State, LessonError> {
+    let objective = fit.train.objective;
     let (model, info) = neural::load(Path::new(&file))?;
     let mut notes = vec![format!("loaded the model {file} (not trained here)")];
     if info
@@ -376,8 +378,7 @@ fn loaded(
             }
         ));
     }
-    let (validation, validation_secs) =
-        timed(|| neural::validate(&model, mesh, VALIDATION_POINTS, 1));
+    let (validation, validation_secs) = neural::evaluate(&model, mesh, fit)?;
     Ok(B5State {
         mesh: Arc::clone(mesh),
         key,
@@ -387,7 +388,7 @@ fn loaded(
         ending: None,
         train_secs: 0.0,
         data_secs: 0.0,
-        validation: validation?,
+        validation,
         validation_secs,
         loaded_from: Some(file),
         info,
@@ -411,7 +412,7 @@ impl NeuralSdf {
         let objective = run.fit.train.objective;
         let file = run.model_file.clone();
         if !file.is_empty() {
-            return loaded(mesh, key, objective, file);
+            return loaded(mesh, key, &run.fit, file);
         }
         progress.report(
             0.0,
@@ -587,7 +588,7 @@ fn timing_table(
             let Some(m) = METHODS.iter().position(|&m| m == row.method) else {
                 continue;
             };
-            if m == 3 && row.max_abs_diff.is_nan() {
+            if m == 3 && !row.max_abs_diff.is_finite() {
                 return Err(LessonError::Diverged(format!(
                     "the network's distances on the {name} set are not all finite numbers: its weights overflow there"
                 )));
@@ -890,7 +891,8 @@ fn draw_outcome(
     });
     outcome.notes.extend(state.notes.iter().cloned());
     match (&state.loaded_from, state.ending) {
-        (Some(file), _) => outcome.notes.push(format!("the model loaded from {file}")),
+        // A loaded model's own notes (above) say where it came from, once.
+        (Some(_), _) => {}
         (None, Some(Ending::TimeLimit)) => outcome.notes.push(format!(
             "the time limit ended the training after {steps} steps; the model so far is kept"
         )),

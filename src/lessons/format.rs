@@ -2,9 +2,11 @@
 //! the GUI's metrics, timings and colour bars, the CLI's text output and the report
 //! pages all call these, so that one number reads the same everywhere.
 //!
-//! - a count: every digit, grouped by threes (`1,048,576`);
-//! - a real: 4 significant digits, as a plain decimal for 10⁻⁴ ≤ |x| < 10⁶ (`0.0004058`,
-//!   `0.1623`, `5.036`, `123457`), `e` notation only outside that (`2.500e-7`, `1.500e6`);
+//! - a count: every digit, grouped by threes (`1,048,576`), with its noun in the
+//!   singular or the plural (`1 vertex`, `2,562 vertices`);
+//! - a real: 4 significant digits as a plain decimal for 10⁻⁴ ≤ |x| < 10⁴ (`0.0004058`,
+//!   `0.1623`, `5.036`), the whole number grouped from 10⁴ on (`403,641`), `e` notation
+//!   only outside 10⁻⁴ ≤ |x| < 10¹⁵ (`2.500e-7`);
 //! - a duration: seconds with the SI prefix that puts 1 to 999 before it (`23.00 ms`,
 //!   `3.700 µs`, `6.800 s`).
 
@@ -28,9 +30,34 @@ pub fn count(v: f64) -> String {
     out
 }
 
-/// A real number at a glance: 4 significant digits; plain for 10⁻⁴ ≤ |x| < 10⁶
-/// (trailing zeros kept: they say the precision), `e` notation otherwise; 0 as `0`;
-/// a non-finite value as `—`.
+/// A count with its noun, grouped and singular for 1 (`1 vertex`, `2,562 vertices`,
+/// `14,400 queries`, `3 rows`).
+pub fn count_of(n: usize, noun: &str) -> String {
+    if n == 1 {
+        return format!("1 {noun}");
+    }
+    let plural = if let Some(stem) = noun.strip_suffix("ex") {
+        // vertex → vertices, index → indices
+        format!("{stem}ices")
+    } else if let Some(stem) = noun
+        .strip_suffix('y')
+        .filter(|stem| !stem.ends_with(['a', 'e', 'o', 'u']))
+    {
+        // query → queries (a consonant before the y; day → days)
+        format!("{stem}ies")
+    } else if noun.ends_with(['s', 'x']) || noun.ends_with("ch") || noun.ends_with("sh") {
+        format!("{noun}es")
+    } else {
+        format!("{noun}s")
+    };
+    format!("{} {plural}", count(n as f64))
+}
+
+/// A real number at a glance: 4 significant digits as a plain decimal for
+/// 10⁻⁴ ≤ |x| < 10⁴ (trailing zeros kept: they say the precision); from 10⁴ on, the
+/// whole number grouped by threes (`403,641`, `1,048,576`: the digits past the fourth
+/// are there, and a reader counts groups faster than exponents); `e` notation only
+/// outside 10⁻⁴ ≤ |x| < 10¹⁵; 0 as `0`; a non-finite value as `—`.
 pub fn number(v: f64) -> String {
     if !v.is_finite() {
         return "—".to_owned();
@@ -39,8 +66,10 @@ pub fn number(v: f64) -> String {
         return "0".to_owned();
     }
     let magnitude = v.abs();
-    // Rounding to a whole number may reach 1e6 (999999.6): e notation then.
-    if (1e-4..1e6).contains(&magnitude) && magnitude.round() < 1e6 {
+    if (9_999.5..1e15).contains(&magnitude) {
+        return count(v.round());
+    }
+    if (1e-4..1e4).contains(&magnitude) {
         let exponent = magnitude.log10().floor() as i32;
         let decimals = (3 - exponent).max(0) as usize;
         let text = format!("{v:.decimals$}");
@@ -98,6 +127,17 @@ mod tests {
     use super::*;
 
     #[test]
+    fn counts_take_their_noun_in_the_right_number() {
+        assert_eq!(count_of(1, "vertex"), "1 vertex");
+        assert_eq!(count_of(2562, "vertex"), "2,562 vertices");
+        assert_eq!(count_of(14_400, "query"), "14,400 queries");
+        assert_eq!(count_of(0, "face"), "0 faces");
+        assert_eq!(count_of(2, "day"), "2 days");
+        assert_eq!(count_of(3, "box"), "3 boxes");
+        assert_eq!(count_of(1_048_576, "row"), "1,048,576 rows");
+    }
+
+    #[test]
     fn counts_group_by_threes() {
         assert_eq!(count(14400.0), "14,400");
         assert_eq!(count(52.0), "52");
@@ -117,9 +157,13 @@ mod tests {
         assert_eq!(number(9.99996), "10.00");
         assert_eq!(number(0.99996), "1.000");
         assert_eq!(number(-0.0099996), "-0.01000");
-        assert_eq!(number(123456.7), "123457");
-        assert_eq!(number(1.5e6), "1.500e6");
-        assert_eq!(number(999_999.6), "1.000e6");
+        assert_eq!(number(123456.7), "123,457");
+        assert_eq!(number(403_641.2), "403,641");
+        assert_eq!(number(1.5e6), "1,500,000");
+        assert_eq!(number(9999.6), "10,000");
+        assert_eq!(number(9999.4), "9999");
+        assert_eq!(number(-68_203.17), "-68,203");
+        assert_eq!(number(2.5e15), "2.500e15");
         assert_eq!(number(2.5e-7), "2.500e-7");
         assert_eq!(number(0.0), "0");
         assert_eq!(number(f64::INFINITY), "—");

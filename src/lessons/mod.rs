@@ -5,6 +5,7 @@
 mod a1_differential_coordinates;
 mod a2_laplacian_smoothing;
 mod a3_taubin_smoothing;
+pub mod axis;
 mod b1_signed_distance;
 mod b2_normals_field;
 mod b3_collision_detection;

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::math::{DMat4, DQuat, DVec3};
+use crate::math::{Aabb, DMat4, DQuat, DVec3};
 use crate::mesh::TriMesh;
 
 /// Everything a run of a lesson produced.
@@ -275,6 +275,64 @@ pub struct Scene {
     pub view_from: Option<DVec3>,
 }
 
+impl Scene {
+    /// The box that holds everything the scene draws over its whole timeline: each
+    /// mesh at its own pose and at every key of its track (the corners of its box, so
+    /// the box is conservative), the planes, the lines and the arrows' origins. The
+    /// viewport frames this box: an animation's whole motion is in view, not one pose.
+    pub fn framing_bounds(&self) -> Aabb {
+        let mut bounds = Aabb::EMPTY;
+        for (index, m) in self.meshes.iter().enumerate() {
+            let local = m.mesh.bounding_box();
+            if local.is_empty() {
+                continue;
+            }
+            let corners = (0..8).map(|k| {
+                DVec3::new(
+                    if k & 1 == 0 { local.min.x } else { local.max.x },
+                    if k & 2 == 0 { local.min.y } else { local.max.y },
+                    if k & 4 == 0 { local.min.z } else { local.max.z },
+                )
+            });
+            let track = self
+                .animation
+                .iter()
+                .flat_map(|a| &a.tracks)
+                .find(|t| t.mesh == index);
+            let poses: Vec<DMat4> = match track {
+                Some(t) if !t.keys.is_empty() => t
+                    .keys
+                    .iter()
+                    .map(|k| DMat4::from_rotation_translation(k.rotation, k.translation))
+                    .collect(),
+                _ => vec![m.world_from_body],
+            };
+            for pose in &poses {
+                for c in corners.clone() {
+                    bounds = bounds.including(pose.transform_point3(c));
+                }
+            }
+        }
+        for p in &self.planes {
+            for c in [
+                p.origin,
+                p.origin + p.u,
+                p.origin + p.v,
+                p.origin + p.u + p.v,
+            ] {
+                bounds = bounds.including(c);
+            }
+        }
+        for segment in self.lines.iter().flat_map(|l| &l.segments) {
+            bounds = bounds.including(segment[0]).including(segment[1]);
+        }
+        for o in self.arrows.iter().flat_map(|a| &a.origins) {
+            bounds = bounds.including(*o);
+        }
+        bounds
+    }
+}
+
 /// Line segments drawn in one colour.
 #[derive(Debug, Clone)]
 pub struct LineSet {
@@ -429,9 +487,8 @@ mod tests {
         assert_eq!(real(1.0), "1.000");
         assert_eq!(real(0.0015), "0.001500");
         assert_eq!(real(9.99996), "10.00");
-        assert_eq!(real(123456.7), "123457");
-        assert_eq!(real(1.5e6), "1.500e6");
-        assert_eq!(real(999_999.6), "1.000e6");
+        assert_eq!(real(123456.7), "123,457");
+        assert_eq!(real(1.5e6), "1,500,000");
         assert_eq!(real(2.5e-7), "2.500e-7");
         assert_eq!(real(0.0), "0");
         let timed = Metric {

@@ -31,7 +31,8 @@
 //! - `lab` (the run is on the step's `lab_mesh`) or `mesh:FILE` (on FILE from the mesh
 //!   folder); `set:KEY=VALUE` (a parameter of that run set apart from the step's
 //!   preset; repeatable); `step:N` (the run is step N's: required for a figure in the
-//!   introduction);
+//!   introduction); `lesson:ID` (the run is another lesson's, whose step N that is: a
+//!   text may quote a figure another lesson measures);
 //! - `±TOL` or `TOL%` (the tolerance; by default half a unit in the figure's last
 //!   quoted digit, the rounding of the text); `log` (compared in log10, within ±TOL
 //!   decades, by default ½: an order of magnitude); `below` (a bound: the measured
@@ -130,6 +131,8 @@ pub struct Figure {
     pub mesh: FigureMesh,
     /// Parameters of the run set apart from the step's preset (`KEY=VALUE`).
     pub set: Vec<String>,
+    /// The lesson whose run gives it, when not the text's own (`lesson:ID`).
+    pub lesson: Option<String>,
     /// How far the measured value may be from the figure (in decades for `log`).
     pub tolerance: f64,
     /// Whether it is compared in log10.
@@ -211,10 +214,12 @@ pub fn figures(markdown: &str) -> Result<Vec<Figure>, String> {
 /// Superscript digits, ⁰ to ⁹.
 const SUPERSCRIPTS: [char; 10] = ['⁰', '¹', '²', '³', '⁴', '⁵', '⁶', '⁷', '⁸', '⁹'];
 
-/// The number `text` ends with: as written, its value, and the place value of its last
-/// quoted digit (half of which is the default tolerance). A power of ten is
-/// `10⁻¹⁰` or `2.8 × 10⁻⁹`; a decimal may have thousands commas and a sign.
-fn trailing_number(text: &str) -> Option<(String, f64, f64)> {
+/// The number `text` ends with: where it starts (a byte index into `text`), its value,
+/// and the place value of its last quoted digit (half of which is the default
+/// tolerance). A power of ten is `10⁻¹⁰` or `2.8 × 10⁻⁹`; a decimal may have thousands
+/// commas and a sign (`-` or `−`). Anything else that ends in a power (`110²`,
+/// `2.8·10⁻⁹`) is no number: the tag's author hears of it.
+fn trailing_number(text: &str) -> Option<(usize, f64, f64)> {
     let text = text.trim_end();
     // A power of ten: superscript digits, perhaps a superscript minus, then `10`.
     let exponent_digits: String = text
@@ -232,6 +237,10 @@ fn trailing_number(text: &str) -> Option<(String, f64, f64)> {
             None => (false, rest),
         };
         let rest = rest.strip_suffix("10")?;
+        if rest.ends_with(|c: char| c.is_ascii_digit() || matches!(c, '.' | ',' | '·' | 'x' | '*'))
+        {
+            return None;
+        }
         let mut exponent: i32 = exponent_digits
             .chars()
             .map(|c| SUPERSCRIPTS.iter().position(|&s| s == c).unwrap_or(0) as i32)
@@ -240,40 +249,50 @@ fn trailing_number(text: &str) -> Option<(String, f64, f64)> {
             exponent = -exponent;
         }
         let power = 10f64.powi(exponent);
-        let literal = &text[rest.len()..];
         // A mantissa: `2.8 × ` before the `10`.
         if let Some(m) = rest.trim_end().strip_suffix('×')
-            && let Some((mantissa, value, place)) = trailing_number(m)
+            && let Some((start, value, place)) = trailing_number(m)
         {
-            let start = m.trim_end().len() - mantissa.len();
-            let quoted = text[start..].to_owned();
-            return Some((quoted, value * power, place * power));
+            return Some((start, value * power, place * power));
         }
-        return Some((literal.to_owned(), power, power));
+        return Some((rest.len(), power, power));
     }
     let text = text.trim_end_matches('%').trim_end();
-    let start = text
+    let mut start = text
         .char_indices()
         .rev()
         .take_while(|(_, c)| c.is_ascii_digit() || *c == '.' || *c == ',')
         .last()
         .map(|(i, _)| i)?;
-    let mut quoted = text[start..].trim_start_matches([',', '.']).to_owned();
-    let start = text.len() - quoted.len();
-    if text[..start].ends_with(['-', '−']) {
-        quoted.insert(0, '-');
+    // A comma before the number is the sentence's; so is a full stop after a word.
+    while text[start..].starts_with(',')
+        || (text[start..].starts_with('.')
+            && text[..start].ends_with(|c: char| c.is_alphanumeric()))
+    {
+        start += 1;
     }
-    let value: f64 = quoted.replace(',', "").parse().ok()?;
-    let decimals = quoted.split_once('.').map_or(0, |(_, d)| d.len());
-    Some((quoted, value, 10f64.powi(-(decimals as i32))))
+    let digits = &text[start..];
+    if !digits.starts_with(|c: char| c.is_ascii_digit() || c == '.') {
+        return None;
+    }
+    let negative = text[..start].ends_with(['-', '−']);
+    if negative {
+        start -= text[..start].chars().next_back().map_or(0, char::len_utf8);
+    }
+    let value: f64 = digits.replace(',', "").parse().ok()?;
+    let decimals = digits.split_once('.').map_or(0, |(_, d)| d.len());
+    let value = if negative { -value } else { value };
+    Some((start, value, 10f64.powi(-(decimals as i32))))
 }
 
 /// The figure that `before` ends with (a number, perhaps with `%` after it: the tag
 /// follows the number), and its tag's words.
 fn parse_figure(before: &str, tag: &str, step: usize, line: usize) -> Result<Figure, String> {
     let bad = |why: &str| format!("line {line}: {why} (tag `{}`)", tag.trim());
-    let (quoted, value, place) =
-        trailing_number(before).ok_or_else(|| bad("no number right before the tag"))?;
+    let trimmed = before.trim_end();
+    let (start, value, place) =
+        trailing_number(trimmed).ok_or_else(|| bad("no number right before the tag"))?;
+    let quoted = trimmed[start..].trim_end_matches('%').trim_end().to_owned();
     let mut figure = Figure {
         step,
         quoted,
@@ -284,6 +303,7 @@ fn parse_figure(before: &str, tag: &str, step: usize, line: usize) -> Result<Fig
         offset: 0.0,
         mesh: FigureMesh::Step,
         set: Vec::new(),
+        lesson: None,
         // Half a unit in the last quoted digit.
         tolerance: 0.5 * place,
         log: false,
@@ -314,6 +334,8 @@ fn parse_figure(before: &str, tag: &str, step: usize, line: usize) -> Result<Fig
             });
         } else if let Some(file) = word.strip_prefix("mesh:") {
             figure.mesh = FigureMesh::File(file.to_owned());
+        } else if let Some(id) = word.strip_prefix("lesson:") {
+            figure.lesson = Some(id.to_owned());
         } else if let Some(pair) = word.strip_prefix("set:") {
             if !pair.contains('=') {
                 return Err(bad("set: needs KEY=VALUE"));
@@ -349,6 +371,14 @@ fn parse_figure(before: &str, tag: &str, step: usize, line: usize) -> Result<Fig
     }
     if figure.metric.is_empty() {
         return Err(bad("no metric named"));
+    }
+    if figure.timing && tolerance.is_some() {
+        return Err(bad(
+            "a timing is checked within two orders of magnitude: it takes no tolerance",
+        ));
+    }
+    if figure.lesson.is_some() && !tag.split_whitespace().any(|w| w.starts_with("step:")) {
+        return Err(bad("lesson:ID needs step:N, the other lesson's step"));
     }
     figure.tolerance = match tolerance {
         Some(t) => t,
@@ -455,7 +485,7 @@ mod tests {
 
     #[test]
     fn figure_tags_are_read_and_hidden() {
-        let md = "# T\nIntro.\n## S\nkeeps 50 %<!-- fig: volume_ratio*100 --> of it (11,091<!-- fig: volume_final lab -->), −0.34<!-- fig: mu ±0.01 -->.\n## U\nin 3.7<!-- fig: ms_per_step timing 50% --> ms\n";
+        let md = "# T\nIntro.\n## S\nkeeps 50 %<!-- fig: volume_ratio*100 --> of it (11,091<!-- fig: volume_final lab -->), −0.34<!-- fig: mu ±0.01 -->.\n## U\nin 3.7<!-- fig: ms_per_step timing --> ms\n";
         let f = figures(md).unwrap();
         assert_eq!(f.len(), 4);
         assert_eq!(
@@ -471,13 +501,18 @@ mod tests {
             (11091.0, FigureMesh::Lab, 0.5)
         );
         assert_eq!((f[2].value, f[2].tolerance), (-0.34, 0.01));
-        assert!(f[3].timing && f[3].step == 2 && (f[3].tolerance - 1.85).abs() < 1e-12);
+        assert_eq!(f[2].quoted, "−0.34");
+        assert!(f[3].timing && f[3].step == 2);
         assert!(f[3].agrees(300.0) && !f[3].agrees(400.0) && !f[3].agrees(0.03));
         assert!(f[2].agrees(-0.35) && !f[2].agrees(-0.36));
         let t = parse_lesson_text(md);
         assert_eq!(t.steps[0].body, "keeps 50 % of it (11,091), −0.34.");
         assert_eq!(t.steps[1].body, "in 3.7 ms");
         for bad in [
+            "# T\n## S\n5<!-- fig: x timing 50% -->\n",
+            "# T\n## S\n5<!-- fig: x lesson:a3 -->\n",
+            "# T\n## S\n110²<!-- fig: x -->\n",
+            "# T\n## S\n2.8·10⁻⁹<!-- fig: x -->\n",
             "# T\n## S\n5<!-- fig: x step:0 -->\n",
             "# T\n## S\n5<!-- fig: x set:y -->\n",
             "# T\n## S\n5<!-- fig: x offset:z -->\n",
@@ -519,8 +554,19 @@ mod tests {
         assert!((growth - 1.31).abs() < 1e-9 && f[5].agrees(growth));
         assert_eq!(f[6].mesh, FigureMesh::File("cube_no_bottom.obj".into()));
         assert_eq!(f[6].measured(metric), None);
+        let other =
+            figures("# T\n## S\n1.50<!-- fig: eigenvalue_max lesson:a3 step:5 -->\n").unwrap();
+        assert_eq!((other[0].lesson.as_deref(), other[0].step), (Some("a3"), 5));
         let t = parse_lesson_text(md);
         assert_eq!(t.intro, "Intro: 4.185.");
+        let signed = figures(
+            "# T\n## S\nat −2.8 × 10⁻⁹<!-- fig: a --> and .5<!-- fig: b --> (x.5<!-- fig: c -->)\n",
+        )
+        .unwrap();
+        assert_eq!(signed[0].quoted, "−2.8 × 10⁻⁹");
+        assert!((signed[0].value + 2.8e-9).abs() < 1e-22);
+        assert_eq!((signed[1].quoted.as_str(), signed[1].value), (".5", 0.5));
+        assert_eq!((signed[2].quoted.as_str(), signed[2].value), ("5", 5.0));
         let two = figures("# T\n## S\n5.032<!-- fig: a --><!-- fig: b below --> s\n").unwrap();
         assert_eq!((two[0].value, two[1].value), (5.032, 5.032));
         assert_eq!((two[0].metric.as_str(), two[1].metric.as_str()), ("a", "b"));

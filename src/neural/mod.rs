@@ -5,7 +5,7 @@
 //! - [`model`]: the network, its initialisation and normalisation, the forward pass
 //!   with its input gradient;
 //! - [`mod@train`]: the `siren` and `supervised` objectives and the Adam loop;
-//! - [`evaluate`]: errors against the exact field;
+//! - [`mod@evaluate`]: errors against the exact field;
 //! - [`experiment`]: the whole experiment of b5 and `geolab siren train` ([`fit`],
 //!   then [`evaluate`](experiment::evaluate));
 //! - [`io`]: safetensors files with metadata;

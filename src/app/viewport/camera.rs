@@ -77,15 +77,51 @@ impl OrbitCamera {
         self.distance = (self.distance * factor).clamp(1e-6, 1e9);
     }
 
-    /// Looks at the whole box from the current direction.
-    pub fn fit(&mut self, bounds: &Aabb) {
+    /// Looks at the whole box from the current direction, in a view of `aspect`
+    /// (width / height): the camera backs off until each of the box's eight corners is
+    /// inside the view, with a margin of 5 % (a long, thin box, such as a collision's
+    /// whole motion, is framed by its own outline, not by its bounding sphere).
+    pub fn fit(&mut self, bounds: &Aabb, aspect: f32) {
         if bounds.is_empty() {
             return;
         }
         let center = bounds.center();
         self.target = [center.x as f32, center.y as f32, center.z as f32];
-        let radius = (bounds.diagonal() * 0.5).max(1e-9) as f32;
-        self.distance = radius / (self.fov_y * 0.5).sin() * 1.05;
+        let tan_y = (self.fov_y * 0.5).tan();
+        let tan_x = tan_y * aspect.max(1e-3);
+        // The view's axes, from the direction the camera looks.
+        self.distance = 1.0;
+        let forward = (Vec3::from(self.target) - self.eye()).normalize_or_zero();
+        let right = forward.cross(Vec3::Y).normalize_or_zero();
+        let up = right.cross(forward);
+        let mut distance = 1e-6f32;
+        for k in 0..8 {
+            let corner = Vec3::new(
+                if k & 1 == 0 {
+                    bounds.min.x
+                } else {
+                    bounds.max.x
+                } as f32,
+                if k & 2 == 0 {
+                    bounds.min.y
+                } else {
+                    bounds.max.y
+                } as f32,
+                if k & 4 == 0 {
+                    bounds.min.z
+                } else {
+                    bounds.max.z
+                } as f32,
+            ) - Vec3::from(self.target);
+            // In view at eye distance d when |c·right| ≤ tan_x (d + c·forward), and the
+            // same upwards: a corner ahead of the target (c·forward < 0) needs more.
+            let needed_x = corner.dot(right).abs() / tan_x;
+            let needed_y = corner.dot(up).abs() / tan_y;
+            distance = distance.max(needed_x.max(needed_y) - corner.dot(forward));
+        }
+        // The near plane (1 % of the distance) stays in front of every corner.
+        let radius = (bounds.diagonal() * 0.5) as f32;
+        self.distance = (distance * 1.05).max(radius * 1.02).max(1e-6);
     }
 }
 
@@ -97,18 +133,37 @@ mod tests {
     #[test]
     fn fit_puts_the_box_in_view() {
         let mut c = OrbitCamera::default();
-        c.fit(&Aabb::from_points(&[DVec3::splat(-1.0), DVec3::splat(3.0)]));
-        assert_eq!(c.target, [1.0; 3]);
-        let clip = c.clip_from_world(1.0);
-        for corner in [
-            Vec3::splat(-1.0),
-            Vec3::splat(3.0),
-            Vec3::new(-1.0, 3.0, -1.0),
-        ] {
-            let p = clip.project_point3(corner);
-            assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0, "{p}");
-            assert!((0.0..=1.0).contains(&p.z), "{p}");
+        let b = Aabb::from_points(&[DVec3::splat(-1.0), DVec3::splat(3.0)]);
+        for aspect in [0.4, 1.0, 2.5] {
+            c.fit(&b, aspect);
+            assert_eq!(c.target, [1.0; 3]);
+            let clip = c.clip_from_world(aspect);
+            for k in 0..8 {
+                let corner = Vec3::new(
+                    if k & 1 == 0 { -1.0 } else { 3.0 },
+                    if k & 2 == 0 { -1.0 } else { 3.0 },
+                    if k & 4 == 0 { -1.0 } else { 3.0 },
+                );
+                let p = clip.project_point3(corner);
+                assert!(p.x.abs() <= 1.0 && p.y.abs() <= 1.0, "{aspect}: {p}");
+                assert!((0.0..=1.0).contains(&p.z), "{p}");
+            }
         }
+    }
+
+    #[test]
+    fn a_long_thin_box_is_framed_by_its_outline() {
+        let mut c = OrbitCamera {
+            yaw: 0.0,
+            pitch: 0.0,
+            ..OrbitCamera::default()
+        };
+        // 20 long in x, seen from +z: the sphere would back off by its radius, 10.
+        let b = Aabb::from_points(&[DVec3::new(-10.0, -1.0, -1.0), DVec3::new(10.0, 1.0, 1.0)]);
+        c.fit(&b, 1.6);
+        let clip = c.clip_from_world(1.6);
+        let far_right = clip.project_point3(Vec3::new(10.0, 0.0, 1.0));
+        assert!(far_right.x <= 1.0 && far_right.x > 0.9, "{far_right}");
     }
 
     #[test]

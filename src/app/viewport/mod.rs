@@ -15,6 +15,7 @@ pub use gpu::{FrameParams, ViewportCallback, install};
 
 use crate::app::colormap::{self, Colormap};
 use crate::lessons::{Animation, Scene};
+use crate::math::{Aabb, DVec3};
 
 /// What to draw and how (the `W`, `S`, `A` toggles and friends).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -72,6 +73,37 @@ pub struct Viewport {
     pub upload_error: Option<String>,
     /// The world ray under the last click (origin, unit direction), until taken.
     clicked_ray: Option<(crate::math::DVec3, crate::math::DVec3)>,
+    /// What the scene on screen draws over its whole timeline ([`Scene::framing_bounds`]).
+    scene_bounds: Aabb,
+    /// The box the camera was last framed on (None: never framed).
+    framed: Option<Aabb>,
+    /// Whether the user has moved the camera since it was last framed (a restored
+    /// camera counts as moved).
+    pub moved_by_user: bool,
+}
+
+/// Whether a scene of `new` extent needs the view framed anew after one of `framed`:
+/// it reaches out of the framed box (grown by a quarter of its diagonal) or has shrunk
+/// to under a third of it.
+fn extent_changed(framed: &Aabb, new: &Aabb) -> bool {
+    if new.is_empty() {
+        return false;
+    }
+    let slack = DVec3::splat(0.25 * framed.diagonal());
+    let outside =
+        new.min.cmplt(framed.min - slack).any() || new.max.cmpgt(framed.max + slack).any();
+    outside || new.diagonal() < framed.diagonal() / 3.0
+}
+
+/// Whether the change is past what a user's own camera should survive: a scene ten
+/// times larger or smaller, or one that moved by more than its size (another scenario).
+fn extent_changed_beyond_recognition(framed: &Aabb, new: &Aabb) -> bool {
+    if new.is_empty() {
+        return false;
+    }
+    let (a, b) = (framed.diagonal().max(1e-12), new.diagonal().max(1e-12));
+    let moved = framed.center().distance(new.center());
+    b > 10.0 * a || b < a / 10.0 || moved > a.max(b)
 }
 
 impl Default for Viewport {
@@ -91,6 +123,9 @@ impl Default for Viewport {
             last_frame: None,
             upload_error: None,
             clicked_ray: None,
+            scene_bounds: Aabb::EMPTY,
+            framed: None,
+            moved_by_user: false,
         }
     }
 }
@@ -117,21 +152,36 @@ impl Viewport {
         Some([n.x, n.y, n.z, n.dot(point)])
     }
 
-    /// Shows a new scene; `fit` also moves the camera to frame it.
+    /// Shows a new scene. The one framing rule: the view is framed on the scene's
+    /// whole extent over its timeline when `fit` asks for it (a new lesson, step or
+    /// mesh), when the extent changed (see `extent_changed`) and the user has not moved
+    /// the camera since it was framed, and when it changed beyond recognition whatever
+    /// the user did.
     pub fn set_scene(&mut self, scene: &Scene, fit: bool) {
         self.geometry = build_geometry(scene, &self.settings);
-        // Keep the timeline going across re-runs; start over only for a new duration.
+        // Keep the timeline going across re-runs; start over for a new duration, and
+        // for a new lesson, step or mesh (`fit`): each opens at its own first time.
         let same_timeline = match (&self.animation, &scene.animation) {
             (Some(a), Some(b)) => a.duration_secs == b.duration_secs,
             _ => false,
         };
-        if !same_timeline {
+        if !same_timeline || fit {
             self.time_secs = scene.animation.as_ref().map_or(0.0, |a| a.initial_secs);
             self.playing = false;
         }
         self.animation = scene.animation.clone();
         self.version += 1;
-        if fit {
+        self.scene_bounds = scene.framing_bounds();
+        let frame = fit
+            || match &self.framed {
+                None => !self.moved_by_user,
+                Some(framed) => {
+                    let changed = extent_changed(framed, &self.scene_bounds);
+                    (changed && !self.moved_by_user)
+                        || extent_changed_beyond_recognition(framed, &self.scene_bounds)
+                }
+            };
+        if frame {
             if let Some(d) = scene.view_from.and_then(|d| d.try_normalize()) {
                 self.camera.yaw = d.x.atan2(d.z) as f32;
                 self.camera.pitch = d.y.clamp(-0.99, 0.99).asin() as f32;
@@ -140,11 +190,24 @@ impl Viewport {
         }
     }
 
-    /// Frames the whole scene.
+    /// Frames the whole scene over its timeline (`F`, a double click).
     pub fn fit(&mut self) {
-        if let Some(b) = &self.geometry.bounds {
-            self.camera.fit(b);
+        if self.scene_bounds.is_empty() {
+            return;
         }
+        self.camera.fit(&self.scene_bounds, self.aspect());
+        self.framed = Some(self.scene_bounds);
+        self.moved_by_user = false;
+    }
+
+    /// The width / height of the last frame (16 : 10 before the first).
+    pub fn aspect(&self) -> f32 {
+        self.rect.map_or(1.6, |r| r.width() / r.height().max(1.0))
+    }
+
+    /// What the scene on screen draws over its whole timeline.
+    pub fn scene_bounds(&self) -> &Aabb {
+        &self.scene_bounds
     }
 
     /// The uploaded geometry.
@@ -215,17 +278,20 @@ impl Viewport {
         let shift = ui.input(|i| i.modifiers.shift);
         if response.dragged_by(egui::PointerButton::Primary) && !shift {
             self.camera.orbit(delta.x * 0.01, delta.y * 0.01);
+            self.moved_by_user |= delta != Vec2::ZERO;
         } else if response.dragged_by(egui::PointerButton::Secondary)
             || response.dragged_by(egui::PointerButton::Middle)
             || (response.dragged_by(egui::PointerButton::Primary) && shift)
         {
             self.camera
                 .pan(delta.x / rect.height(), delta.y / rect.height());
+            self.moved_by_user |= delta != Vec2::ZERO;
         }
         if response.hovered() {
             let scroll = ui.input(|i| i.smooth_scroll_delta.y);
             if scroll != 0.0 {
                 self.camera.zoom((-scroll * 0.002).exp());
+                self.moved_by_user = true;
             }
         }
         if response.double_clicked() {
