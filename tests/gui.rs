@@ -532,6 +532,15 @@ fn keys_toggle_the_view_and_the_help() {
     h.key_press(egui::Key::F1);
     h.run_steps(2);
     h.get_by_label("wireframe on/off");
+    // Every key the view answers to is in the help, C and Esc included.
+    h.get_by_label("cut the mesh at the plane of samples on/off");
+    h.get_by_label("close this help");
+    h.key_press(egui::Key::C);
+    h.step();
+    assert!(!h.state().viewport().flags.cut);
+    h.key_press(egui::Key::Escape);
+    h.run_steps(2);
+    assert!(h.query_by_label("close this help").is_none());
 }
 
 #[test]
