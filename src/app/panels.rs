@@ -766,11 +766,26 @@ pub(super) fn grid_marks(
     let (lo, hi) = input.bounds;
     // egui_plot's base step is its smallest grid spacing, 8 points, in axis units.
     let min_gap = input.base_step_size / 8.0 * label_points;
-    let ticks = if log {
+    let mut ticks = if log {
         axis::log_ticks(lo, hi, min_gap)
     } else {
         axis::linear_ticks(lo, hi, min_gap)
     };
+    // egui_plot paints no label on ticks closer than its own limit (60 points on x, 20
+    // on y): on an axis too short for three, fewer labels that show beat three that do
+    // not (a narrow timing chart).
+    let floor = input.base_step_size / 8.0 * (label_points * 0.75 + 2.0);
+    if !log && ticks.first().is_some_and(|t| t.gap < floor) {
+        let step = axis::nice_ceil(floor);
+        ticks = axis::multiples(lo, hi, step)
+            .into_iter()
+            .map(|v| axis::Tick {
+                position: v,
+                gap: step,
+                label: axis::linear_label(v, step),
+            })
+            .collect();
+    }
     let mut marks: Vec<egui_plot::GridMark> = ticks
         .iter()
         .map(|t| egui_plot::GridMark {

@@ -19,7 +19,7 @@ pub struct Tick {
 }
 
 /// The smallest of 1, 2, 5 × 10ⁿ that is ≥ `x` (x > 0).
-fn nice_ceil(x: f64) -> f64 {
+pub fn nice_ceil(x: f64) -> f64 {
     let base = 10f64.powf(x.log10().floor());
     [1.0, 2.0, 5.0, 10.0]
         .into_iter()
