@@ -52,6 +52,17 @@ impl Aabb {
     pub fn center(&self) -> DVec3 {
         (self.min + self.max) * 0.5
     }
+
+    /// The eight corners (corner k takes max along x, y, z where bit 0, 1, 2 of k is set).
+    pub fn corners(&self) -> [DVec3; 8] {
+        std::array::from_fn(|k| {
+            DVec3::new(
+                if k & 1 == 0 { self.min.x } else { self.max.x },
+                if k & 2 == 0 { self.min.y } else { self.max.y },
+                if k & 4 == 0 { self.min.z } else { self.max.z },
+            )
+        })
+    }
 }
 
 /// Deterministic uniform numbers in [0, 1) from a 64-bit linear congruential generator

@@ -1433,15 +1433,10 @@ fn table_rows(csv: &str) -> Vec<TableRow> {
 /// b3's table, run through the lesson on `mesh` with `pairs` set, as the same rows
 /// (proxy and method by name, the TOI as the CSV writes it) with the notes.
 fn lesson_table(mesh: &str, pairs: &[&str]) -> (Vec<TableRow>, Vec<String>) {
-    use geolab::lessons::{self, Inputs, Progress};
     use geolab::physics::{ProxyKind, ToiMethod};
-    let lesson = lessons::find("b3").unwrap();
-    let mut params = lesson.params_for_step(None).unwrap();
-    for pair in pairs.iter().chain(&["table=true"]) {
-        params.set_pair("b3", lesson.params(), pair).unwrap();
-    }
-    let input = Inputs::new(geolab::mesh::load_mesh(mesh).unwrap(), mesh);
-    let outcome = lesson.run(&input, &params, &Progress::default()).unwrap();
+    let mut pairs = pairs.to_vec();
+    pairs.push("table=true");
+    let outcome = lesson_outcome("b3", mesh, &pairs);
     let table = outcome.samples.unwrap();
     let rows = table
         .rows

@@ -802,12 +802,7 @@ fn scene_in_view(app: &GeolabApp) -> Result<(), String> {
         return Err("the scene is empty".into());
     }
     let clip = v.camera.clip_from_world(v.aspect());
-    for k in 0..8 {
-        let corner = glam::DVec3::new(
-            if k & 1 == 0 { b.min.x } else { b.max.x },
-            if k & 2 == 0 { b.min.y } else { b.max.y },
-            if k & 4 == 0 { b.min.z } else { b.max.z },
-        );
+    for corner in b.corners() {
         let p = clip.project_point3(corner.as_vec3());
         if p.x.abs() > 1.0 + 1e-4 || p.y.abs() > 1.0 + 1e-4 || !(0.0..=1.0).contains(&p.z) {
             return Err(format!("corner {corner} of {b:?} projects to {p}"));

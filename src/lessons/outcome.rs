@@ -287,13 +287,7 @@ impl Scene {
             if local.is_empty() {
                 continue;
             }
-            let corners = (0..8).map(|k| {
-                DVec3::new(
-                    if k & 1 == 0 { local.min.x } else { local.max.x },
-                    if k & 2 == 0 { local.min.y } else { local.max.y },
-                    if k & 4 == 0 { local.min.z } else { local.max.z },
-                )
-            });
+            let corners = local.corners();
             let track = self
                 .animation
                 .iter()
@@ -308,7 +302,7 @@ impl Scene {
                 _ => vec![m.world_from_body],
             };
             for pose in &poses {
-                for c in corners.clone() {
+                for c in corners {
                     bounds = bounds.including(pose.transform_point3(c));
                 }
             }

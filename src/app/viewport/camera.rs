@@ -95,24 +95,8 @@ impl OrbitCamera {
         let right = forward.cross(Vec3::Y).normalize_or_zero();
         let up = right.cross(forward);
         let mut distance = 1e-6f32;
-        for k in 0..8 {
-            let corner = Vec3::new(
-                if k & 1 == 0 {
-                    bounds.min.x
-                } else {
-                    bounds.max.x
-                } as f32,
-                if k & 2 == 0 {
-                    bounds.min.y
-                } else {
-                    bounds.max.y
-                } as f32,
-                if k & 4 == 0 {
-                    bounds.min.z
-                } else {
-                    bounds.max.z
-                } as f32,
-            ) - Vec3::from(self.target);
+        for corner in bounds.corners() {
+            let corner = corner.as_vec3() - Vec3::from(self.target);
             // In view at eye distance d when |c·right| ≤ tan_x (d + c·forward), and the
             // same upwards: a corner ahead of the target (c·forward < 0) needs more.
             let needed_x = corner.dot(right).abs() / tan_x;
