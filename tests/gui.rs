@@ -971,3 +971,269 @@ fn every_plot_axis_has_three_labelled_ticks() {
     }
     assert!(plots >= 8, "only {plots} plots seen");
 }
+
+/// Selects lesson `index` as a click on its name would.
+fn select(h: &mut Harness<'static, GeolabApp>, index: usize) {
+    let ctx = h.ctx.clone();
+    h.state_mut().select_lesson(&ctx, index);
+    h.step();
+}
+
+/// A change of the lesson's first numeric parameter that is not display-only (to its
+/// smallest value, or its largest when it is there already): a new run.
+fn a_change_of(app: &GeolabApp) -> String {
+    use geolab::lessons::{ParamKind, Value};
+    let lesson = app.lesson();
+    for spec in lesson.params().iter().filter(|s| !s.display_only) {
+        let now = app.params().get(spec.id);
+        match (&spec.kind, now) {
+            (ParamKind::Int { min, max, .. }, Some(Value::Int(v))) => {
+                return format!("{}={}", spec.id, if v == min { max } else { min });
+            }
+            (ParamKind::Float { min, max, .. }, Some(Value::Float(v))) => {
+                return format!("{}={}", spec.id, if v == min { max } else { min });
+            }
+            _ => {}
+        }
+    }
+    panic!("{} has no numeric parameter", lesson.id())
+}
+
+/// The job lifecycle over every lesson: each keeps its last run when the student goes
+/// elsewhere (coming back shows it at once, running nothing); a cancelled run leaves
+/// that run on screen, marked; after a mesh change each lesson runs on the new mesh.
+#[test]
+fn every_lesson_keeps_its_last_run_and_cancel_keeps_it_on_screen() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("b5".into()),
+        mesh: Some("builtin:bumpy".into()),
+        set: vec!["hidden=16".into(), "batch=128".into(), "steps=40".into()],
+        ..Default::default()
+    });
+    let count = geolab::lessons::all().len();
+    let first = h.state().lesson().id().to_owned();
+    let mut kept = vec![None; count];
+    for i in 0..count {
+        select(&mut h, i);
+        settle(&mut h);
+        kept[i] = Some(h.state().outcome().unwrap().metrics.clone());
+    }
+    for i in 0..count {
+        select(&mut h, i);
+        let id = h.state().lesson().id().to_owned();
+        assert!(!h.state().is_busy(), "{id} ran again on re-entry");
+        assert_eq!(
+            Some(&h.state().outcome().unwrap().metrics),
+            kept[i].as_ref(),
+            "{id}: not its last run"
+        );
+        assert!(h.state().stale_reason().is_none(), "{id}");
+        // A new run, cancelled at once: the last run stays, marked.
+        let change = a_change_of(h.state());
+        let ctx = h.ctx.clone();
+        h.state_mut().set_param(&ctx, &change).unwrap();
+        h.state_mut().start_run(&ctx, 1);
+        h.state_mut().cancel_run();
+        h.run_steps(3);
+        assert!(!h.state().is_busy(), "{id}");
+        assert_eq!(
+            Some(&h.state().outcome().unwrap().metrics),
+            kept[i].as_ref(),
+            "{id}: cancel lost the last run"
+        );
+        assert_eq!(
+            h.state().stale_reason(),
+            Some("the new run was cancelled; press Run to start it again"),
+            "{id} after {change}"
+        );
+        h.get_by_label(
+            "from the previous run: the new run was cancelled; press Run to start it again",
+        );
+    }
+    assert_eq!(first, "b5");
+    // Another mesh: each lesson's kept run is of the old one, so it runs on the new.
+    let ctx = h.ctx.clone();
+    h.state_mut().load_mesh(&ctx, "builtin:torus".into());
+    wait_until(&mut h, "the torus", |app| {
+        app.inputs().is_some_and(|i| i.mesh_name == "builtin:torus") && !app.is_busy()
+    });
+    for i in [0, 3, 5] {
+        select(&mut h, i);
+        settle(&mut h);
+        let id = h.state().lesson().id().to_owned();
+        assert!(h.state().stale_reason().is_none(), "{id} on the torus");
+    }
+}
+
+/// A failed run keeps the last good result on screen, marked, with its error; in each
+/// lesson whose parameters can name a file that is not there.
+#[test]
+fn a_failed_run_keeps_the_last_good_result() {
+    for (id, bad) in [
+        ("b3", "scenario_file=/no/such/scenario.toml"),
+        ("b4", "body1=/no/such/body.obj"),
+        ("b5", "model_file=/no/such/model.safetensors"),
+    ] {
+        let mut set = vec![];
+        if id == "b5" {
+            set = vec!["hidden=16".into(), "batch=128".into(), "steps=40".into()];
+        }
+        let mut h = harness(GuiOptions {
+            lesson: Some(id.into()),
+            set,
+            ..Default::default()
+        });
+        let good = h.state().outcome().unwrap().metrics.clone();
+        let ctx = h.ctx.clone();
+        h.state_mut().set_param(&ctx, bad).unwrap();
+        wait_until(&mut h, "the failure", |app| {
+            app.run_error().is_some() && !app.is_busy()
+        });
+        let error = h.state().run_error().unwrap().to_owned();
+        assert!(error.contains("/no/such/"), "{id}: {error}");
+        assert_eq!(h.state().outcome().unwrap().metrics, good, "{id}");
+        assert_eq!(
+            h.state().stale_reason(),
+            Some("the new run failed (its error is above); press Run to try again"),
+            "{id}"
+        );
+        assert!(
+            !h.state().viewport().geometry().objects.is_empty(),
+            "{id}: the view went"
+        );
+    }
+}
+
+/// A display-only change re-draws from the last run: nothing expensive runs again
+/// (every display parameter of every lesson that has one, but the files it writes).
+#[test]
+fn display_only_changes_reuse_the_last_run() {
+    use geolab::lessons::{ParamKind, Value};
+    for lesson in geolab::lessons::all() {
+        let displayed: Vec<_> = lesson
+            .params()
+            .iter()
+            .filter(|s| s.display_only && !matches!(s.kind, ParamKind::Text { .. }))
+            // b5's timing table is a run of its own the first time.
+            .filter(|s| s.id != "timing")
+            .collect();
+        if displayed.is_empty() {
+            continue;
+        }
+        let set = if lesson.id() == "b5" {
+            vec!["hidden=16".into(), "batch=128".into(), "steps=40".into()]
+        } else {
+            vec![]
+        };
+        let mut h = harness(GuiOptions {
+            lesson: Some(lesson.id().into()),
+            set,
+            ..Default::default()
+        });
+        for spec in displayed {
+            let other = match (&spec.kind, h.state().params().get(spec.id)) {
+                (ParamKind::Choice { options, .. }, Some(Value::Choice(v))) => {
+                    let other = options.ids().iter().find(|o| **o != v.as_str()).unwrap();
+                    format!("{}={other}", spec.id)
+                }
+                (ParamKind::Bool { .. }, Some(Value::Bool(v))) => format!("{}={}", spec.id, !v),
+                (ParamKind::Float { min, .. }, Some(Value::Float(_))) => {
+                    format!("{}={min}", spec.id)
+                }
+                _ => continue,
+            };
+            let ctx = h.ctx.clone();
+            h.state_mut().set_param(&ctx, &other).unwrap();
+            settle(&mut h);
+            let o = h.state().outcome().unwrap();
+            assert!(
+                o.reused,
+                "{} {other}: computed again ({:?})",
+                lesson.id(),
+                o.notes
+            );
+        }
+    }
+}
+
+/// The right panel's edge and the mesh picker's buttons stay put: across every lesson,
+/// and when a load error appears.
+#[test]
+fn panels_keep_their_width_and_errors_move_nothing() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a1".into()),
+        ..Default::default()
+    });
+    let edge = |h: &Harness<'static, GeolabApp>| h.get_by_label("Metrics").rect().min.x;
+    let first = edge(&h);
+    // (Not b5: its default training takes a minute here.)
+    for (i, lesson) in geolab::lessons::all().iter().enumerate() {
+        if lesson.id() == "b5" {
+            continue;
+        }
+        select(&mut h, i);
+        settle(&mut h);
+        let id = h.state().lesson().id();
+        assert_eq!(edge(&h), first, "the right panel's edge moved in {id}");
+    }
+    select(&mut h, 0);
+    settle(&mut h);
+    let buttons = |h: &Harness<'static, GeolabApp>| {
+        ["Open file…", "torus", "Load", "List"].map(|l| h.get_by_label(l).rect())
+    };
+    let before = buttons(&h);
+    let ctx = h.ctx.clone();
+    h.state_mut().load_mesh(&ctx, "/no/such/mesh.obj".into());
+    wait_until(&mut h, "the load error", |app| app.mesh_error().is_some());
+    assert_eq!(
+        buttons(&h),
+        before,
+        "the error moved the mesh picker's buttons"
+    );
+    // Another lesson is not about that mesh: the error goes.
+    select(&mut h, 1);
+    settle(&mut h);
+    assert!(h.state().mesh_error().is_none());
+}
+
+/// Leaving b5 while it trains keeps the training going; coming back shows it (finished
+/// meanwhile), not a training started again.
+#[test]
+fn leaving_a_lesson_keeps_its_job_running() {
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1280.0, 800.0))
+        .wgpu()
+        .build_eframe(|cc| {
+            GeolabApp::new(
+                cc,
+                GuiOptions {
+                    ignore_storage: true,
+                    lesson: Some("b5".into()),
+                    mesh: Some("builtin:bumpy".into()),
+                    set: vec!["hidden=16".into(), "batch=128".into(), "steps=3000".into()],
+                    ..Default::default()
+                },
+            )
+            .unwrap()
+        });
+    wait_until(&mut h, "the training", |app| app.run_progress().is_some());
+    select(&mut h, 0);
+    settle(&mut h);
+    assert_eq!(h.state().lesson().id(), "a1");
+    assert!(
+        h.state().is_running("b5"),
+        "leaving b5 stopped its training"
+    );
+    // The lesson list says so.
+    h.get_by_label_contains("running:");
+    wait_until(&mut h, "the training's end", |app| !app.is_running("b5"));
+    let b5 = geolab::lessons::all()
+        .iter()
+        .position(|l| l.id() == "b5")
+        .unwrap();
+    select(&mut h, b5);
+    assert!(!h.state().is_busy(), "b5 trained again");
+    let o = h.state().outcome().unwrap();
+    assert_eq!(o.metric_value("steps"), Some(3000.0));
+    assert!(h.state().stale_reason().is_none());
+}

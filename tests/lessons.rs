@@ -70,6 +70,94 @@ fn three_ticks_a_side(series: &geolab::lessons::Series) -> Result<(), String> {
     Ok(())
 }
 
+/// A progress that records every fraction it is given.
+fn recorder() -> (Progress, std::sync::Arc<std::sync::Mutex<Vec<f64>>>) {
+    let reports = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+    let sink = std::sync::Arc::clone(&reports);
+    let progress = Progress::new(
+        std::sync::Arc::default(),
+        std::sync::Arc::new(move |fraction, _: &str| sink.lock().unwrap().push(fraction)),
+    );
+    (progress, reports)
+}
+
+/// How many times the fraction rose by at least 1 % over the last value it rose to.
+fn rising_reports(fractions: &[f64]) -> usize {
+    let mut last = f64::NEG_INFINITY;
+    let mut rising = 0;
+    for &f in fractions {
+        if f >= last + 0.01 {
+            rising += 1;
+            last = f;
+        } else if f < last - 0.5 {
+            // A new phase starts its bar again.
+            last = f;
+        }
+    }
+    rising
+}
+
+/// Every number of an outcome in the one formatter's style: no `e` notation where a
+/// decimal or a prefix fits (10⁻⁴ ≤ |x| < 10¹⁵; durations down to a nanosecond),
+/// counts grouped by threes, and no note with a number in `e` notation that would fit.
+fn numbers_read_at_a_glance(outcome: &lessons::Outcome) -> Result<(), String> {
+    use lessons::MetricKind;
+    let e_notation = |text: &str| -> Option<f64> {
+        // A mantissa with a fraction, `e`, an exponent: 2.814e-4, 1.939e1.
+        let bytes = text.as_bytes();
+        for (i, _) in text.match_indices('e') {
+            let before = &text[..i];
+            let mantissa_start = before
+                .rfind(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+                .map_or(0, |k| k + 1);
+            let mantissa = &before[mantissa_start..];
+            let after = &text[i + 1..];
+            let exponent: String = after
+                .char_indices()
+                .take_while(|&(k, c)| c.is_ascii_digit() || (k == 0 && c == '-'))
+                .map(|(_, c)| c)
+                .collect();
+            let is_number = mantissa.contains('.')
+                && mantissa
+                    .chars()
+                    .next()
+                    .is_some_and(|c| c.is_ascii_digit() || c == '-')
+                && exponent.chars().any(|c| c.is_ascii_digit())
+                && bytes
+                    .get(i + 1 + exponent.len())
+                    .is_none_or(|b| !b.is_ascii_alphabetic());
+            if is_number && let Ok(v) = format!("{mantissa}e{exponent}").parse::<f64>() {
+                return Some(v);
+            }
+        }
+        None
+    };
+    let fits = |v: f64| (1e-4..1e15).contains(&v.abs());
+    for m in &outcome.metrics {
+        let Some(v) = m.value else { continue };
+        let shown = m.display_with_unit();
+        if let Some(e) = e_notation(&shown) {
+            let fits_here = if m.unit == "s" {
+                v.abs() >= 1e-9
+            } else {
+                fits(e)
+            };
+            if fits_here {
+                return Err(format!("{} = {v} reads {shown}", m.name));
+            }
+        }
+        if m.kind == MetricKind::Count && v.abs() >= 1e4 && !shown.contains(',') {
+            return Err(format!("the count {} reads {shown}, not grouped", m.name));
+        }
+    }
+    for note in &outcome.notes {
+        if let Some(v) = e_notation(note).filter(|&v| fits(v)) {
+            return Err(format!("a note writes {v} in e notation: {note}"));
+        }
+    }
+    Ok(())
+}
+
 #[test]
 fn every_step_of_every_lesson_runs_headless() {
     for lesson in lessons::all() {
@@ -79,8 +167,27 @@ fn every_step_of_every_lesson_runs_headless() {
         let input = inputs(lesson.default_mesh());
         for step in 1..=text.steps.len() {
             let params = lesson.params_for_step(Some(step)).unwrap();
+            let estimate = lesson.estimated_secs(&input, &params);
+            assert!(
+                estimate.is_some_and(|e| e.is_finite() && e >= 0.0),
+                "{} step {step}: no estimate ({estimate:?})",
+                lesson.id()
+            );
+            let (progress, reports) = recorder();
+            let start = std::time::Instant::now();
             let outcome = lesson
-                .run(&input, &params, &Progress::default())
+                .run(&input, &params, &progress)
+                .unwrap_or_else(|e| panic!("{} step {step}: {e}", lesson.id()));
+            let secs = start.elapsed().as_secs_f64();
+            if secs > 2.0 {
+                let rising = rising_reports(&reports.lock().unwrap());
+                assert!(
+                    rising >= 3,
+                    "{} step {step} took {secs:.1} s and its progress rose only {rising} times",
+                    lesson.id()
+                );
+            }
+            numbers_read_at_a_glance(&outcome)
                 .unwrap_or_else(|e| panic!("{} step {step}: {e}", lesson.id()));
             assert!(!outcome.metrics.is_empty());
             assert!(!outcome.timings.is_empty());
@@ -798,14 +905,19 @@ fn b5_keeps_saves_and_loads_its_model_and_publishes_while_training() {
             sink.lock().unwrap().push(o.metric_value("steps").unwrap());
         }));
     let first = lesson.run(&input, &params, &progress).unwrap();
-    // Published at step 1 and every 25 steps, each with the steps so far.
-    assert_eq!(*seen.lock().unwrap(), vec![1.0, 25.0, 50.0]);
+    // Published at step 1, then at most every 250 ms, each with the steps so far.
+    let seen = seen.lock().unwrap().clone();
+    assert_eq!(seen.first(), Some(&1.0), "{seen:?}");
+    assert!(
+        seen.windows(2).all(|w| w[0] < w[1] && w[1] <= 60.0),
+        "{seen:?}"
+    );
     assert_eq!(first.metric_value("steps"), Some(60.0));
     let plane = first.scene.planes[0].values.clone();
     // A display change: re-drawn from the state, the same network.
     let mut again = input.clone();
     again.previous = first.state.clone();
-    again.redraw_only = true;
+    again.reuse = true;
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("b5.safetensors");
     let mut shown = params.clone();
@@ -865,4 +977,63 @@ fn b5_keeps_saves_and_loads_its_model_and_publishes_while_training() {
         e.contains("bad.safetensors") && e.contains("not a geolab SIREN model"),
         "{e}"
     );
+}
+
+/// The arrows at a contact (B3's normal, B4's impulse) are drawn only around the time of
+/// impact, over the bodies, in colours no body has, with their anchor where the two
+/// bodies meet: on two meshes as body 2.
+#[test]
+fn contact_arrows_are_drawn_at_the_contact_near_the_toi() {
+    for mesh in ["builtin:bumpy", "builtin:torus"] {
+        let input = inputs(mesh);
+        for id in ["b3", "b4"] {
+            let lesson = lessons::find(id).unwrap();
+            let params = Params::defaults(lesson.params());
+            let o = lesson.run(&input, &params, &Progress::default()).unwrap();
+            let animation = o.scene.animation.as_ref().unwrap();
+            let toi = animation.marks[0].0;
+            let contact: Vec<_> = o
+                .scene
+                .arrows
+                .iter()
+                .filter(|a| a.shown_between.is_some())
+                .collect();
+            assert_eq!(contact.len(), 1, "{id} on {mesh}: {:?}", o.scene.arrows);
+            let arrow = contact[0];
+            let [from, to] = arrow.shown_between.unwrap();
+            assert!(from < toi && toi <= to, "{id}: [{from}, {to}] misses {toi}");
+            assert!(from > 0.0, "{id}: shown from the start");
+            assert!(arrow.on_top, "{id}");
+            let color = arrow.color.unwrap();
+            for m in &o.scene.meshes {
+                assert_ne!(m.color, Some(color), "{id}: a body's colour");
+            }
+            // The anchor: the normal ends at the contact, the impulse starts there.
+            let anchor = if id == "b3" {
+                arrow.origins[0] + arrow.vectors[0]
+            } else {
+                arrow.origins[0]
+            };
+            // Both bodies' boxes, placed at the contact, hold it.
+            for m in &o.scene.meshes[..2] {
+                let b = m.mesh.bounding_box();
+                let mut world = geolab::math::Aabb::EMPTY;
+                for c in b.corners() {
+                    world = world.including(m.world_from_body.transform_point3(c));
+                }
+                let slack = 0.01 * world.diagonal();
+                let inside = (0..3).all(|k| {
+                    anchor[k] >= world.min[k] - slack && anchor[k] <= world.max[k] + slack
+                });
+                assert!(inside, "{id} on {mesh}: {anchor} is outside {}", m.name);
+            }
+            // Its length is the bodies' scale, not the view's.
+            let length = arrow.vectors[0].length() * arrow.scale;
+            let smaller = o.scene.meshes[..2]
+                .iter()
+                .map(|m| m.mesh.bounding_box().diagonal())
+                .fold(f64::INFINITY, f64::min);
+            assert!(length <= smaller, "{id}: {length} vs {smaller}");
+        }
+    }
 }

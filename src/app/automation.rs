@@ -21,12 +21,19 @@ enum Step {
     WaitingForImage { path: PathBuf },
     /// Orbiting and timing frames.
     Measuring { frames: u32, stamps: Vec<Instant> },
+    /// Timing whole runs in the window: each finished run's seconds, until `runs`.
+    TimingRuns {
+        runs: usize,
+        times: Arc<Mutex<Vec<f64>>>,
+    },
 }
 
 /// The `--screenshot` / `--frame-stats` driver, and the exit status it records.
 #[derive(Debug)]
 pub struct Automation {
     step: Option<Step>,
+    /// Where on a motion's timeline the screenshot is taken.
+    at: Option<super::TimelineAt>,
     /// Exit status for automated runs (0 unless the run or the save failed).
     pub exit_code: Arc<Mutex<i32>>,
 }
@@ -47,7 +54,47 @@ impl Automation {
         };
         Self {
             step,
+            at: None,
             exit_code: Arc::new(Mutex::new(0)),
+        }
+    }
+
+    /// The same, taking the screenshot at `at` on a motion's timeline.
+    #[must_use]
+    pub fn at(mut self, at: Option<super::TimelineAt>) -> Self {
+        self.at = at;
+        self
+    }
+
+    /// The driver that times `runs` runs of the lesson in the window (`geolab bench
+    /// gui`), putting each run's seconds into `times`, then closes it.
+    pub fn timing_runs(runs: usize, times: Arc<Mutex<Vec<f64>>>) -> Self {
+        Self {
+            step: Some(Step::TimingRuns {
+                runs: runs.max(1),
+                times,
+            }),
+            at: None,
+            exit_code: Arc::new(Mutex::new(0)),
+        }
+    }
+
+    /// A whole run of `secs` finished on screen: while timing runs, records it, and
+    /// says whether to run again (else closes the window once all are in).
+    pub fn run_finished(&mut self, ctx: &egui::Context, secs: f64) -> bool {
+        let Some(Step::TimingRuns { runs, times }) = &self.step else {
+            return false;
+        };
+        let done = times.lock().map_or(*runs, |mut t| {
+            t.push(secs);
+            t.len()
+        });
+        if done >= *runs {
+            self.step = None;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+            false
+        } else {
+            true
         }
     }
 
@@ -82,6 +129,18 @@ impl Automation {
     ) {
         match self.step.take() {
             Some(Step::WaitingForRun { path, frames_shown }) => {
+                // The timeline where it was asked, once the run is shown.
+                if idle
+                    && frames_shown == 1
+                    && let (Some(at), Some(animation)) = (self.at, &viewport.animation)
+                {
+                    viewport.playing = false;
+                    viewport.time_secs = match at {
+                        super::TimelineAt::Start => 0.0,
+                        super::TimelineAt::Contact => animation.initial_secs,
+                        super::TimelineAt::End => animation.duration_secs,
+                    };
+                }
                 // A few frames after the run is shown, so that the view is drawn.
                 if idle && frames_shown >= 3 {
                     screenshots.request(ctx);
@@ -121,6 +180,8 @@ impl Automation {
                 }
                 ctx.request_repaint();
             }
+            // Runs finish on their own; the app reports each (`run_finished`).
+            Some(timing @ Step::TimingRuns { .. }) => self.step = Some(timing),
             None => {}
         }
     }

@@ -23,6 +23,8 @@ pub struct Exporter {
     status: Option<Result<String, String>>,
     /// Where the viewport PNG goes, and when its screenshot was requested.
     pending_png: Option<(PathBuf, Instant)>,
+    /// The folder of the last export that wrote its files.
+    last_folder: Option<PathBuf>,
 }
 
 impl Exporter {
@@ -32,6 +34,7 @@ impl Exporter {
             folder_text: folder.display().to_string(),
             status: None,
             pending_png: None,
+            last_folder: None,
         }
     }
 
@@ -63,9 +66,13 @@ impl Exporter {
                     dir.display()
                 )));
                 self.pending_png = Some((dir.join("viewport.png"), Instant::now()));
+                self.last_folder = Some(dir);
                 screenshots.request(ctx);
             }
-            Err(e) => self.status = Some(Err(format!("export failed: {e:#}"))),
+            Err(e) => {
+                self.last_folder = None;
+                self.status = Some(Err(format!("export failed: {e:#}")));
+            }
         }
     }
 
@@ -95,20 +102,37 @@ impl Exporter {
     /// Draws the panel; returns whether Export was clicked.
     pub fn ui(&mut self, ui: &mut egui::Ui) -> bool {
         ui.heading("Export");
-        ui.horizontal(|ui| {
-            let label = ui.label("folder");
-            ui.add(egui::TextEdit::singleline(&mut self.folder_text).desired_width(170.0))
-                .labelled_by(label.id);
-        });
+        // The folder on a line of its own, the panel's whole width: a long path reads
+        // from its end (the field scrolls), not cut at a fixed 170 points.
+        let label = ui.label("folder");
+        ui.add(egui::TextEdit::singleline(&mut self.folder_text).desired_width(f32::INFINITY))
+            .labelled_by(label.id)
+            .on_hover_text(self.folder_text.clone());
         let clicked = ui.button("Export (Ctrl+E)").clicked();
-        match &self.status {
-            Some(Ok(m)) => {
+        match (&self.status, &self.last_folder) {
+            // The new folder's own name on its line (never broken inside it), the
+            // whole path on hover.
+            (Some(Ok(_)), Some(dir)) => {
+                let done = self.pending_png.is_none();
+                ui.label(if done {
+                    "exported the run and its viewport PNG to the folder"
+                } else {
+                    "exported the run to the folder (the viewport PNG follows)"
+                });
+                let name = dir.file_name().map_or_else(
+                    || dir.display().to_string(),
+                    |n| n.to_string_lossy().into_owned(),
+                );
+                ui.add(egui::Label::new(RichText::new(name).monospace()).truncate())
+                    .on_hover_text(dir.display().to_string());
+            }
+            (Some(Ok(m)), None) => {
                 ui.label(m);
             }
-            Some(Err(e)) => {
+            (Some(Err(e)), _) => {
                 ui.label(RichText::new(e).color(ERROR_COLOR));
             }
-            None => {}
+            (None, _) => {}
         }
         clicked
     }

@@ -29,7 +29,7 @@ pub struct ShownRun {
     /// Wall-clock seconds of one run (the job's over its repeats).
     pub run_secs: f64,
     /// Whether the run's time says nothing about a whole run: it re-drew from a
-    /// previous run's results (display-only change), or it was stopped early.
+    /// previous run's results ([`Outcome::reused`]), or it was stopped early.
     pub partial_time: bool,
 }
 
@@ -199,10 +199,10 @@ pub fn run_lesson_job(
     let outcome = last.ok_or(LessonError::Cancelled)?;
     let elapsed_secs = start.elapsed().as_secs_f64();
     // A stopped run says nothing about how long a whole run takes.
-    let partial_time = inputs.redraw_only || progress.is_stop_requested();
+    let partial_time = outcome.reused || progress.is_stop_requested();
     // The shown run must not keep the run before it alive.
     inputs.previous = None;
-    inputs.redraw_only = false;
+    inputs.reuse = false;
     Ok(ShownRun {
         lesson,
         inputs,

@@ -246,15 +246,6 @@ impl MeshPicker {
             )),
             None => ui.label("loading…"),
         };
-        if self.loads.is_running() {
-            ui.horizontal(|ui| {
-                ui.spinner();
-                ui.label("loading mesh");
-            });
-        }
-        if let Some(e) = &self.error {
-            ui.label(RichText::new(e).color(ERROR_COLOR));
-        }
         let ctx = ui.ctx().clone();
         ui.label("Built-in:");
         ui.horizontal_wrapped(|ui| {
@@ -315,6 +306,22 @@ impl MeshPicker {
             self.load(&ctx, spec);
         }
         ui.label(RichText::new("Or drop an OBJ file on the window.").weak());
+        // Below everything the student clicks: a message that appears must not move a
+        // button under the cursor (the next click would load another mesh).
+        if self.loads.is_running() {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("loading mesh");
+            });
+        }
+        if let Some(e) = &self.error {
+            ui.label(RichText::new(e).color(ERROR_COLOR));
+        }
+    }
+
+    /// Forgets the last load's error (another lesson is not about that mesh).
+    pub fn clear_error(&mut self) {
+        self.error = None;
     }
 }
 

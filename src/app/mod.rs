@@ -15,6 +15,7 @@ mod mesh_picker;
 mod panels;
 mod persist;
 pub mod probe;
+mod runs;
 mod screenshot;
 mod shown_run;
 pub mod viewport;
@@ -30,14 +31,16 @@ use crate::lessons::{self, Inputs, Lesson, LessonError, LessonText, Outcome, Par
 use crate::mesh::procedural;
 use automation::Automation;
 use export::Exporter;
-use jobs::{JobSlot, RunResult, ShownRun};
 use mesh_picker::{MeshEvent, MeshPicker};
 use persist::{PersistedState, STORAGE_KEY};
+use runs::{JobEnd, LessonRuns, RunEvent};
 use screenshot::ScreenshotSlot;
 use viewport::Viewport;
 
 /// How long parameters must stay unchanged before an automatic re-run.
 const DEBOUNCE: Duration = Duration::from_millis(250);
+/// How often the window redraws at most while a job reports progress.
+const REPAINT_WHILE_RUNNING: Duration = Duration::from_millis(100);
 /// A run whose last completion (or estimate) took longer is not started at launch.
 const LONG_RUN_SECS: f64 = 3.0;
 /// Colour of error messages in the panels.
@@ -66,6 +69,19 @@ pub struct GuiOptions {
     pub frame_stats: Option<u32>,
     /// The window's inner size in points (default 1280 × 800).
     pub window_size: Option<[f32; 2]>,
+    /// Where on a motion's timeline `screenshot` is taken (default: where it opens).
+    pub at: Option<TimelineAt>,
+}
+
+/// A place on the timeline of a motion, for a screenshot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TimelineAt {
+    /// Its first time.
+    Start,
+    /// The time of impact (where a collision's timeline opens).
+    Contact,
+    /// Its last time.
+    End,
 }
 
 /// The lessons, each with its parameters, its step and what last ran to completion.
@@ -138,15 +154,13 @@ impl LessonBook {
     }
 }
 
-/// The runs: the job slot, the run on screen, the last run error, auto-run with its
-/// debounce, the repeat count, and how long each lesson's last run took.
+/// The runs: each lesson's own ([`LessonRuns`]: its job, its last finished run), with
+/// what is common to all: auto-run, the repeat count, the launch hold, how long each
+/// lesson's last run took.
 struct Runs {
-    slot: JobSlot<RunResult>,
-    shown: Option<ShownRun>,
-    error: Option<String>,
+    /// One per lesson of the book, in its order.
+    lessons: Vec<LessonRuns>,
     auto_run: bool,
-    /// When the parameters last changed, while a debounced run waits.
-    pending: Option<Instant>,
     repeat_count: usize,
     /// Why the run at launch was not started (a long one), until a run starts.
     held: Option<String>,
@@ -154,12 +168,6 @@ struct Runs {
     last_secs: Vec<(String, f64)>,
     /// Counts the runs shown (a new one resets the plots' view).
     generation: u64,
-    /// What the running job computes from, to show its intermediate outcomes (a
-    /// model being trained) as runs of their own.
-    job_inputs: Option<(Arc<dyn Lesson>, Inputs, Params)>,
-    /// A display parameter changed while a run that can stop was going on: re-draw
-    /// once it has finished, instead of cancelling it (training is not thrown away).
-    redraw_after: bool,
 }
 
 /// The plot panel's choices: which series, and whether the view is pinned.
@@ -172,19 +180,14 @@ struct Plots {
 }
 
 impl Runs {
-    fn new() -> Self {
+    fn new(lessons: usize) -> Self {
         Self {
-            slot: JobSlot::new("run"),
-            shown: None,
-            error: None,
+            lessons: (0..lessons).map(|_| LessonRuns::new()).collect(),
             auto_run: true,
-            pending: None,
             repeat_count: 5,
             held: None,
             last_secs: Vec::new(),
             generation: 0,
-            job_inputs: None,
-            redraw_after: false,
         }
     }
 
@@ -222,6 +225,8 @@ pub struct GeolabApp {
     /// Whether the first mesh load (at launch) is still to come.
     launching: bool,
     show_help: bool,
+    /// The lesson and step whose text the text panel shows (a new one opens at the top).
+    text_page: Option<(usize, Option<usize>)>,
     has_gpu: bool,
     markdown: egui_commonmark::CommonMarkCache,
 }
@@ -242,21 +247,25 @@ impl GeolabApp {
             .export_dir
             .clone()
             .unwrap_or_else(export::default_export_folder);
+        let book = LessonBook::new();
+        let lesson_count = book.lessons.len();
         let mut app = Self {
-            book: LessonBook::new(),
+            book,
             inputs: None,
             meshes: MeshPicker::new(mesh_picker::default_mesh_folder()),
-            runs: Runs::new(),
+            runs: Runs::new(lesson_count),
             viewport: Viewport::default(),
             exporter: Exporter::new(&export_dir),
             screenshots: ScreenshotSlot::default(),
-            automation: Automation::new(options.screenshot.clone(), options.frame_stats),
+            automation: Automation::new(options.screenshot.clone(), options.frame_stats)
+                .at(options.at),
             probe: None,
             plots: Plots::default(),
             keep_camera: false,
             fit_on_next_scene: true,
             launching: true,
             show_help: false,
+            text_page: None,
             has_gpu,
             markdown: egui_commonmark::CommonMarkCache::default(),
         };
@@ -324,9 +333,32 @@ impl GeolabApp {
         &self.book.params[self.book.current]
     }
 
-    /// The last outcome shown.
+    /// The runs of the lesson on screen.
+    fn current_runs(&self) -> &LessonRuns {
+        &self.runs.lessons[self.book.current]
+    }
+
+    fn current_runs_mut(&mut self) -> &mut LessonRuns {
+        &mut self.runs.lessons[self.book.current]
+    }
+
+    /// The outcome on screen: the running job's intermediate one while there is one,
+    /// else the lesson's last finished run's.
     pub fn outcome(&self) -> Option<&Outcome> {
-        self.runs.shown.as_ref().map(|s| &s.outcome)
+        self.current_runs().shown().map(|s| &s.outcome)
+    }
+
+    /// The outcome of the lesson's last finished run (never an intermediate one).
+    pub fn finished_outcome(&self) -> Option<&Outcome> {
+        self.current_runs().finished().map(|s| &s.outcome)
+    }
+
+    /// Why the lesson's last job gave no result, while the panel says so.
+    pub fn run_error(&self) -> Option<&str> {
+        match self.current_runs().ended() {
+            Some(JobEnd::Failed(message)) => Some(message),
+            _ => None,
+        }
     }
 
     /// The mesh in use and where it came from.
@@ -347,7 +379,7 @@ impl GeolabApp {
     /// Shows the plot of the series `name` of the run on screen (the row of series
     /// buttons does this for a user).
     pub fn choose_plot(&mut self, name: &str) {
-        let series = self.runs.shown.as_ref().map(|r| &r.outcome.series);
+        let series = self.current_runs().shown().map(|r| &r.outcome.series);
         if let Some(s) = series.and_then(|all| all.iter().find(|s| s.name == name)) {
             self.plots.chosen = Some(s.name);
         }
@@ -355,7 +387,7 @@ impl GeolabApp {
 
     /// The id of the plot on screen (its view is in egui's memory under it), if any.
     pub fn shown_plot_id(&self) -> Option<egui::Id> {
-        let series = &self.runs.shown.as_ref()?.outcome.series;
+        let series = &self.current_runs().shown()?.outcome.series;
         let chosen = series
             .iter()
             .find(|s| Some(s.name) == self.plots.chosen)
@@ -365,7 +397,7 @@ impl GeolabApp {
 
     /// The running job's progress (fraction done, what it is doing), while one runs.
     pub fn run_progress(&self) -> Option<(f64, String)> {
-        self.runs.slot.progress()
+        self.current_runs().progress()
     }
 
     /// Why the run at launch was held back (a long run), while it is.
@@ -383,9 +415,17 @@ impl GeolabApp {
         &mut self.viewport
     }
 
-    /// Whether a run or a mesh load is in progress.
+    /// Whether a run of the lesson on screen or a mesh load is in progress (another
+    /// lesson's job, left running, is not).
     pub fn is_busy(&self) -> bool {
-        self.runs.slot.is_running() || self.meshes.is_loading() || self.runs.pending.is_some()
+        self.current_runs().is_busy() || self.meshes.is_loading()
+    }
+
+    /// Whether lesson `id`'s job is running (on screen or not).
+    pub fn is_running(&self, id: &str) -> bool {
+        self.book
+            .index_of(id)
+            .is_some_and(|i| self.runs.lessons[i].is_running())
     }
 
     /// The last export's message (Ok) or error.
@@ -398,64 +438,74 @@ impl GeolabApp {
         self.meshes.load(ctx, spec);
     }
 
-    /// Starts a run of the current lesson with its parameters, `repeats` times. A
-    /// previous run of the same lesson on the same mesh hands its state on (the lesson
-    /// may reuse a tree); every run computes afresh.
+    /// Starts a run of the current lesson with its parameters, `repeats` times, that
+    /// computes everything afresh (Run, Repeat). A previous run of the same lesson on
+    /// the same mesh still hands its state on (the lesson may reuse a tree).
     pub fn start_run(&mut self, ctx: &egui::Context, repeats: usize) {
         self.start_job(ctx, repeats, false);
     }
 
-    /// The run after a display-only change: the lesson may re-draw from its results.
-    fn start_redraw(&mut self, ctx: &egui::Context) {
+    /// Cancel, as the button does: the running job stops and the last finished run
+    /// stays on screen, marked.
+    pub fn cancel_run(&mut self) {
+        self.current_runs_mut().cancel();
+        self.show_current_scene();
+    }
+
+    /// Sets a parameter of the lesson on screen from `KEY=VALUE`, as its widget does
+    /// (a display parameter re-draws; another re-runs after the debounce).
+    pub fn set_param(&mut self, ctx: &egui::Context, pair: &str) -> Result<(), LessonError> {
+        let lesson = Arc::clone(self.book.lesson());
+        let id = pair.split_once('=').map_or(pair, |(k, _)| k.trim());
+        let display_only = lesson.params().iter().any(|s| s.id == id && s.display_only);
+        self.book.params[self.book.current].set_pair(lesson.id(), lesson.params(), pair)?;
+        self.params_changed(ctx, display_only);
+        Ok(())
+    }
+
+    /// The run the app starts by itself after a change (of parameters, step, lesson):
+    /// the lesson may reuse the results whose parameters did not change.
+    fn start_auto(&mut self, ctx: &egui::Context) {
         self.start_job(ctx, 1, true);
     }
 
-    fn start_job(&mut self, ctx: &egui::Context, repeats: usize, redraw_only: bool) {
-        self.runs.pending = None;
+    fn start_job(&mut self, ctx: &egui::Context, repeats: usize, reuse: bool) {
         self.runs.held = None;
-        let Some(mut inputs) = self.inputs.clone() else {
+        let Some(inputs) = self.inputs.clone() else {
+            self.current_runs_mut().pending = None;
             return;
         };
         let lesson = Arc::clone(self.book.lesson());
-        inputs.previous = self
-            .runs
-            .shown
-            .as_ref()
-            .filter(|s| s.lesson.id() == lesson.id() && Arc::ptr_eq(&s.inputs.mesh, &inputs.mesh))
-            .and_then(|s| s.outcome.state.clone());
-        inputs.redraw_only = redraw_only && inputs.previous.is_some();
         let params = self.book.params[self.book.current].clone();
-        let mut shown_inputs = inputs.clone();
-        shown_inputs.previous = None;
-        shown_inputs.redraw_only = false;
-        self.runs.job_inputs = Some((Arc::clone(&lesson), shown_inputs, params.clone()));
-        self.runs.redraw_after = false;
         let ctx = ctx.clone();
-        let started = self.runs.slot.start(
-            move || ctx.request_repaint(),
-            move |progress| jobs::run_lesson_job(lesson, inputs, params, repeats, progress),
-        );
-        if let Err(e) = started {
-            self.runs.error = Some(format!("cannot start a thread for the run: {e}"));
-        }
+        // At most ten frames a second while a job reports: drawing must not compete
+        // with the run it shows (a report calls this at every step).
+        let repaint = move || ctx.request_repaint_after(REPAINT_WHILE_RUNNING);
+        self.current_runs_mut()
+            .start(repaint, lesson, inputs, params, (repeats, reuse));
     }
 
     /// Marks the parameters as changed: re-run after [`DEBOUNCE`] if auto-run is on, or
     /// at once when only display parameters changed (the lesson re-draws from its state).
     fn params_changed(&mut self, ctx: &egui::Context, display_only: bool) {
+        let can_stop = self.book.lesson().can_stop();
+        let auto_run = self.runs.auto_run;
+        let runs = self.current_runs_mut();
         // A display change during a run that can stop (training) waits for its end.
-        if display_only && self.runs.slot.is_running() && self.book.lesson().can_stop() {
-            self.runs.redraw_after = true;
+        if display_only && runs.is_running() && can_stop {
+            runs.redraw_after = true;
             return;
         }
         // The running job computes with stale parameters: stop it now. A probe answers
         // for the sample it was asked of, which may have moved.
-        self.runs.slot.cancel();
+        runs.supersede();
+        let has_run = runs.shown().is_some();
+        if !(display_only && has_run) && auto_run {
+            runs.pending = Some(Instant::now());
+        }
         self.probe = None;
-        if display_only && self.runs.shown.is_some() {
-            self.start_redraw(ctx);
-        } else if self.runs.auto_run {
-            self.runs.pending = Some(Instant::now());
+        if display_only && has_run {
+            self.start_auto(ctx);
         }
     }
 
@@ -479,35 +529,55 @@ impl GeolabApp {
         }
     }
 
-    /// Why the run on screen is not the result of what the panel shows now (None when
-    /// it is): the view, metrics and plots are marked with it.
+    /// Why the run on screen is not the finished result of what the panel shows now
+    /// (None when it is): the view, metrics and plots are marked with it.
     pub fn stale_reason(&self) -> Option<&'static str> {
-        let shown = self.runs.shown.as_ref()?;
+        let runs = self.current_runs();
+        let shown = runs.shown()?;
+        if runs.is_live() {
+            return Some("the run is still going: these are its results so far");
+        }
         let mesh_changed = self
             .inputs
             .as_ref()
             .is_some_and(|i| !Arc::ptr_eq(&i.mesh, &shown.inputs.mesh));
         let params_changed = shown.params != self.book.params[self.book.current];
-        let busy = self.runs.slot.is_running() || self.runs.pending.is_some();
-        match (mesh_changed || params_changed, busy) {
-            (false, _) => None,
-            (true, true) => Some("the parameters changed; the new run is on its way"),
-            (true, false) if mesh_changed => Some("the mesh changed since; press Run"),
-            (true, false) => Some("the parameters changed since; press Run"),
+        if !(mesh_changed || params_changed) {
+            return None;
         }
+        Some(match runs.ended() {
+            _ if runs.is_busy() => "the parameters changed; the new run is on its way",
+            Some(JobEnd::Failed(_)) => {
+                "the new run failed (its error is above); press Run to try again"
+            }
+            Some(JobEnd::Cancelled) => "the new run was cancelled; press Run to start it again",
+            None if mesh_changed => "the mesh changed since; press Run",
+            None => "the parameters changed since; press Run",
+        })
     }
 
-    /// Switches lesson and runs it.
+    /// Switches lesson: its last run is shown again (and its job, if one was left
+    /// running, goes on); it runs only when that run is not of the parameters and the
+    /// mesh on screen now.
     pub fn select_lesson(&mut self, ctx: &egui::Context, index: usize) {
         if index < self.book.lessons.len() && index != self.book.current {
             self.book.current = index;
             // Another lesson is another scene: framed anew.
             self.fit_on_next_scene = true;
-            // The previous lesson's numbers and views must not appear under this one.
-            self.runs.shown = None;
             self.probe = None;
-            self.show_bare_mesh();
-            self.start_run(ctx, 1);
+            self.meshes.clear_error();
+            self.show_current_scene();
+            let runs = self.current_runs();
+            let current = self
+                .inputs
+                .as_ref()
+                .is_some_and(|i| runs.is_current(&self.book.params[index], &i.mesh));
+            if runs.is_running() || current {
+                // Nothing new will come to frame: the flag is spent.
+                self.fit_on_next_scene = runs.is_running() && !runs.is_live();
+            } else {
+                self.start_auto(ctx);
+            }
         }
     }
 
@@ -517,7 +587,6 @@ impl GeolabApp {
         match lesson.params_for_step(Some(index + 1)) {
             Ok(p) => {
                 self.book.enter_step(index, p);
-                self.runs.error = None;
                 // Another step is another scene: framed anew.
                 self.fit_on_next_scene = true;
                 if let Some(plot) = self.book.texts[self.book.current]
@@ -539,10 +608,10 @@ impl GeolabApp {
                         self.launching = false;
                         self.load_mesh(ctx, mesh);
                     }
-                    _ => self.start_run(ctx, 1),
+                    _ => self.start_auto(ctx),
                 }
             }
-            Err(e) => self.runs.error = Some(e.to_string()),
+            Err(e) => self.current_runs_mut().fail(e.to_string()),
         }
     }
 
@@ -586,16 +655,17 @@ impl GeolabApp {
                 self.inputs = Some(Inputs::new(mesh, spec));
                 // A restored camera is kept for the first mesh; later loads refit.
                 self.fit_on_next_scene = !std::mem::take(&mut self.keep_camera);
-                // The view shows the new mesh at once; the old run's views go.
-                self.runs.shown = None;
+                // The view shows the new mesh at once; the old run stays in the panels,
+                // marked, until the new one is in.
                 self.probe = None;
+                self.current_runs_mut().supersede();
                 self.show_bare_mesh();
                 let hold = std::mem::take(&mut self.launching)
                     .then(|| self.launch_hold())
                     .flatten();
                 match hold {
                     Some(reason) => self.runs.held = Some(reason),
-                    None => self.start_run(ctx, 1),
+                    None => self.start_auto(ctx),
                 }
             }
             Some(MeshEvent::Failed { spec, message }) => {
@@ -610,73 +680,81 @@ impl GeolabApp {
             }
             None => {}
         }
-        // A long run's intermediate outcome is shown as a run of its own (marked
-        // partial) while the job goes on; the plots follow it.
-        if let Some(outcome) = self.runs.slot.take_intermediate()
-            && let Some((lesson, inputs, params)) = &self.runs.job_inputs
-        {
-            self.viewport
-                .set_scene(&outcome.scene, self.fit_on_next_scene);
-            self.fit_on_next_scene = false;
-            self.runs.shown = Some(ShownRun {
-                lesson: Arc::clone(lesson),
-                inputs: inputs.clone(),
-                params: params.clone(),
-                outcome,
-                repeat_timings: Vec::new(),
-                elapsed_secs: 0.0,
-                run_secs: 0.0,
-                partial_time: true,
-            });
-            self.runs.generation += 1;
+        for i in 0..self.runs.lessons.len() {
+            if let Some(event) = self.runs.lessons[i].poll() {
+                self.run_event(ctx, i, event);
+            }
         }
-        match self.runs.slot.poll() {
-            Some(Ok(Ok(run))) => {
-                self.runs.error = None;
-                self.viewport
-                    .set_scene(&run.outcome.scene, self.fit_on_next_scene);
-                self.fit_on_next_scene = false;
-                // A probe answers for the run it was asked of.
-                self.probe = None;
-                if let Some(i) = self.book.index_of(run.lesson.id()) {
-                    self.book.completed[i] = Some(run.params.clone());
-                }
-                // What one run costs (not a re-draw's, not all repeats together).
-                if !run.partial_time {
-                    self.runs.record_secs(run.lesson.id(), run.run_secs);
-                }
-                self.runs.shown = Some(run);
-                self.runs.generation += 1;
-                if std::mem::take(&mut self.runs.redraw_after) {
-                    self.start_redraw(ctx);
-                }
-            }
-            Some(Ok(Err(LessonError::Cancelled))) => {}
-            Some(Ok(Err(e))) => {
-                self.show_failed_run(e.to_string());
-                self.automation.fail(ctx, &format!("lesson: {e}"));
-            }
-            Some(Err(died)) => {
-                self.show_failed_run(died.to_string());
-                self.automation.fail(ctx, &died.to_string());
-            }
-            None => {}
-        }
-        if let Some(t) = self.runs.pending {
+        if let Some(t) = self.current_runs().pending {
             if t.elapsed() >= DEBOUNCE {
-                self.start_run(ctx, 1);
+                self.start_auto(ctx);
             } else {
                 ctx.request_repaint_after(DEBOUNCE.saturating_sub(t.elapsed()));
             }
         }
     }
 
-    /// A run failed: show the error and the bare mesh, not a previous lesson's result.
-    fn show_failed_run(&mut self, message: String) {
-        self.runs.error = Some(message);
-        self.runs.shown = None;
-        self.probe = None;
-        self.show_bare_mesh();
+    /// What lesson `index`'s job brought: its run is kept; the view follows only the
+    /// lesson on screen.
+    fn run_event(&mut self, ctx: &egui::Context, index: usize, event: RunEvent) {
+        let on_screen = index == self.book.current;
+        match &event {
+            RunEvent::Finished => {
+                let runs = &mut self.runs.lessons[index];
+                let redraw = std::mem::take(&mut runs.redraw_after);
+                if let Some(run) = runs.finished() {
+                    self.book.completed[index] = Some(run.params.clone());
+                    // What one run costs (not a re-draw's, not all repeats together).
+                    if !run.partial_time {
+                        let (id, secs) = (run.lesson.id(), run.run_secs);
+                        self.runs.record_secs(id, secs);
+                    }
+                }
+                if on_screen {
+                    // A probe answers for the run it was asked of.
+                    self.probe = None;
+                    let whole = self.runs.lessons[index]
+                        .finished()
+                        .filter(|r| !r.partial_time)
+                        .map(|r| r.run_secs);
+                    if redraw {
+                        self.start_auto(ctx);
+                    } else if let Some(secs) = whole
+                        && self.automation.run_finished(ctx, secs)
+                    {
+                        self.start_run(ctx, 1);
+                    }
+                }
+            }
+            RunEvent::Intermediate => {}
+            RunEvent::Failed(message) => {
+                if on_screen {
+                    self.automation.fail(ctx, &format!("lesson: {message}"));
+                }
+            }
+        }
+        if on_screen {
+            self.show_current_scene();
+            self.runs.generation += 1;
+        }
+    }
+
+    /// The view shows the lesson's run on screen (intermediate or finished) when it is
+    /// of the mesh in use, else that mesh alone.
+    fn show_current_scene(&mut self) {
+        let mesh = self.inputs.as_ref().map(|i| &i.mesh);
+        let scene = self
+            .current_runs()
+            .shown()
+            .filter(|s| mesh.is_some_and(|m| Arc::ptr_eq(m, &s.inputs.mesh)))
+            .map(|s| s.outcome.scene.clone());
+        match scene {
+            Some(scene) => {
+                self.viewport.set_scene(&scene, self.fit_on_next_scene);
+                self.fit_on_next_scene = false;
+            }
+            None => self.show_bare_mesh(),
+        }
     }
 
     /// The view shows the mesh in use alone (no run's result).
@@ -760,8 +838,11 @@ impl GeolabApp {
     /// and metrics CSV, every series, the samples, run.json, the result mesh as OBJ and
     /// PLY, and a PNG of the viewport (written when the screenshot arrives).
     pub fn export(&mut self, ctx: &egui::Context) {
-        self.exporter
-            .export(ctx, self.runs.shown.as_ref(), &self.screenshots);
+        self.exporter.export(
+            ctx,
+            self.runs.lessons[self.book.current].finished(),
+            &self.screenshots,
+        );
     }
 }
 
@@ -777,7 +858,7 @@ impl eframe::App for GeolabApp {
         }
         // The automation takes the screenshots it asked for; exports take theirs.
         if self.automation.is_active() {
-            let idle = !self.is_busy() && self.runs.shown.is_some();
+            let idle = !self.is_busy() && self.current_runs().finished().is_some();
             self.automation.drive(
                 &ctx,
                 idle,
@@ -788,7 +869,7 @@ impl eframe::App for GeolabApp {
         } else {
             self.exporter.finish_png(&self.screenshots, &self.viewport);
         }
-        if self.runs.slot.is_running() || self.meshes.is_loading() {
+        if self.current_runs().is_running() || self.meshes.is_loading() {
             ctx.request_repaint_after(Duration::from_millis(100));
         }
     }
@@ -873,6 +954,53 @@ pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
     .map_err(|e| window_error(&e.to_string()))?;
     let code = exit_code.lock().map_or(1, |c| *c);
     Ok(code)
+}
+
+/// Opens the window on `options`' lesson and times `runs` whole runs of it there, as a
+/// student would wait for them (the window drawing while the run goes on): each run's
+/// wall-clock seconds, for `geolab bench gui`.
+pub fn time_runs(options: GuiOptions, runs: usize) -> anyhow::Result<Vec<f64>> {
+    anyhow::ensure!(
+        has_display(),
+        "no display: timing runs in the window needs X11 or Wayland (for example `Xvfb :99 &` and DISPLAY=:99)"
+    );
+    validate_options(&options)?;
+    let options = GuiOptions {
+        ignore_storage: true,
+        screenshot: None,
+        frame_stats: None,
+        ..options
+    };
+    let native = eframe::NativeOptions {
+        renderer: eframe::Renderer::Wgpu,
+        depth_buffer: 0,
+        multisampling: 1,
+        persist_window: false,
+        viewport: egui::ViewportBuilder::default()
+            .with_title("geolab bench gui")
+            .with_inner_size(options.window_size.unwrap_or([1280.0, 800.0])),
+        ..Default::default()
+    };
+    let times = Arc::new(Mutex::new(Vec::new()));
+    let sink = Arc::clone(&times);
+    eframe::run_native(
+        "geolab",
+        native,
+        Box::new(move |cc| {
+            let mut app = GeolabApp::new(cc, options).map_err(|e| e.to_string())?;
+            app.automation = Automation::timing_runs(runs, sink);
+            Ok(Box::new(app))
+        }),
+    )
+    .map_err(|e| window_error(&e.to_string()))?;
+    let times = times.lock().map(|t| t.clone()).unwrap_or_default();
+    anyhow::ensure!(
+        times.len() == runs.max(1),
+        "the window closed after {} of {} runs (a run failed, or the window was closed)",
+        times.len(),
+        runs.max(1)
+    );
+    Ok(times)
 }
 
 /// What to tell a user whose window did not open: the display it tried, what the

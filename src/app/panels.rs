@@ -17,6 +17,19 @@ fn fits_in_a_row(options: &[&str]) -> bool {
     options.len() <= 3 && options.iter().map(|o| o.chars().count() + 3).sum::<usize>() <= 24
 }
 
+/// "3 s of about 12 s" (the estimate rounded to what it is worth), or "3 s" without one.
+pub(super) fn run_clock(elapsed: f64, estimate: Option<f64>) -> String {
+    let so_far = crate::lessons::format::seconds_rounded(elapsed);
+    match estimate {
+        Some(e) if e >= 1.0 => format!(
+            "{so_far} of about {}",
+            crate::lessons::format::seconds_rounded(e)
+        ),
+        Some(_) => format!("{so_far} (estimated under a second)"),
+        None => so_far,
+    }
+}
+
 /// Median, min and max of samples.
 pub(super) fn summary(samples: &[f64]) -> (f64, f64, f64) {
     let mut s = samples.to_vec();
@@ -152,19 +165,31 @@ impl GeolabApp {
             .resizable(true)
             .default_size(250.0)
             .show(ui, |ui| {
-                ui.columns(2, |columns| {
+                // A run without series gives the plots' half to the text.
+                let has_plots = self.runs.lessons[self.book.current]
+                    .shown()
+                    .is_none_or(|s| !s.outcome.series.is_empty());
+                ui.columns(if has_plots { 2 } else { 1 }, |columns| {
                     self.step_controls_ui(&mut columns[0]);
                     // The scroll areas fill the panel (no shrinking to their content),
                     // so the panel, and the step buttons at its top, keep their place.
                     // Both ways: a wide formula scrolls instead of drawing over the plots.
-                    egui::ScrollArea::both()
+                    // Each lesson and step opens at its top (its heading in view).
+                    let page = (self.book.current, self.book.steps[self.book.current]);
+                    let mut text = egui::ScrollArea::both()
                         .id_salt("lesson text")
-                        .auto_shrink([false, false])
-                        .show(&mut columns[0], |ui| self.text_ui(ui));
-                    egui::ScrollArea::vertical()
-                        .id_salt("plots")
-                        .auto_shrink([false, false])
-                        .show(&mut columns[1], |ui| self.plots_ui(ui));
+                        .auto_shrink([false, false]);
+                    if self.text_page != Some(page) {
+                        self.text_page = Some(page);
+                        text = text.scroll_offset(egui::Vec2::ZERO);
+                    }
+                    text.show(&mut columns[0], |ui| self.text_ui(ui));
+                    if has_plots {
+                        egui::ScrollArea::vertical()
+                            .id_salt("plots")
+                            .auto_shrink([false, false])
+                            .show(&mut columns[1], |ui| self.plots_ui(ui));
+                    }
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| {
@@ -194,6 +219,16 @@ impl GeolabApp {
             if ui.selectable_label(i == self.book.current, text).clicked() {
                 chosen = Some(i);
             }
+            // A job left running in another lesson goes on; say so under its name.
+            if i != self.book.current
+                && let Some((fraction, _)) = self.runs.lessons[i].progress()
+            {
+                ui.label(
+                    RichText::new(format!("    running: {:.0} %", 100.0 * fraction))
+                        .small()
+                        .weak(),
+                );
+            }
         }
         if let Some(i) = chosen {
             let ctx = ui.ctx().clone();
@@ -209,9 +244,17 @@ impl GeolabApp {
         // Whether anything changed, and whether everything that changed is display-only.
         let (mut changed, mut display_only) = (false, true);
         let params = &mut self.book.params[self.book.current];
+        let inactive = lesson.inactive_params(params);
         egui::Grid::new("params").num_columns(2).show(ui, |ui| {
             for spec in lesson.params() {
                 let label = ui.label(spec.label).on_hover_text(spec.help);
+                // A parameter without effect says why instead of showing a value that
+                // seems to hold (the "lab" button lit beside a scenario file).
+                if let Some((_, why)) = inactive.iter().find(|(id, _)| *id == spec.id) {
+                    ui.label(RichText::new(*why).weak().italics());
+                    ui.end_row();
+                    continue;
+                }
                 let value = param_widget(ui, spec, params.get(spec.id), label.id);
                 ui.end_row();
                 if let Some(value) = value {
@@ -247,33 +290,56 @@ impl GeolabApp {
         if let Some(held) = &self.runs.held {
             ui.label(RichText::new(held).italics());
         }
-        if self.runs.slot.is_running() {
-            let (fraction, message) = self.runs.slot.progress().unwrap_or_default();
+        self.job_ui(ui, lesson.can_stop());
+    }
+
+    /// The running job's progress with Cancel (and Stop, for a run that can stop), and
+    /// how the last job ended when it gave no result.
+    fn job_ui(&mut self, ui: &mut egui::Ui, can_stop: bool) {
+        let mut cancel = false;
+        let runs = &mut self.runs.lessons[self.book.current];
+        if let Some((fraction, message)) = runs.progress() {
             ui.add(
                 egui::ProgressBar::new(fraction as f32)
                     .text(message)
                     .desired_width(250.0),
             );
+            // The lesson's estimate, given before the run started, beside the time so
+            // far: a long run says how long it will be.
+            if let Some((elapsed, estimate)) = runs.clock() {
+                ui.label(RichText::new(run_clock(elapsed, estimate)).weak());
+            }
             ui.horizontal(|ui| {
                 if ui
                     .button("Cancel")
-                    .on_hover_text("discard this run: the previous result stays, marked as not matching the parameters")
+                    .on_hover_text("discard this run: the last finished result stays, marked")
                     .clicked()
                 {
-                    self.runs.slot.cancel();
+                    cancel = true;
                 }
-                if lesson.can_stop()
+                if can_stop
                     && ui
                         .button("Stop")
-                        .on_hover_text("finish now and keep what the run has so far, marked \"stopped early\"")
+                        .on_hover_text(
+                            "finish now and keep what the run has so far, marked \"stopped early\"",
+                        )
                         .clicked()
                 {
-                    self.runs.slot.stop();
+                    runs.stop();
                 }
             });
         }
-        if let Some(e) = &self.runs.error {
-            ui.label(RichText::new(e).color(ERROR_COLOR));
+        if cancel {
+            self.cancel_run();
+        }
+        match self.runs.lessons[self.book.current].ended() {
+            Some(super::runs::JobEnd::Failed(e)) => {
+                ui.label(RichText::new(e).color(ERROR_COLOR));
+            }
+            Some(super::runs::JobEnd::Cancelled) => {
+                ui.label(RichText::new("cancelled").italics().color(STALE_COLOR));
+            }
+            None => {}
         }
     }
 
@@ -287,7 +353,7 @@ impl GeolabApp {
                     .color(STALE_COLOR),
             );
         }
-        match &self.runs.shown {
+        match self.runs.lessons[self.book.current].shown() {
             Some(shown) => shown.metrics_ui(ui, stale.is_some()),
             None => {
                 ui.label("no run yet");
@@ -297,7 +363,12 @@ impl GeolabApp {
 
     fn timings_ui(&mut self, ui: &mut egui::Ui) {
         ui.heading("Timings");
-        let Some(shown) = &self.runs.shown else {
+        let runs = &self.runs.lessons[self.book.current];
+        if runs.is_live() {
+            ui.label(RichText::new("the timings come when the run has finished").weak());
+            return;
+        }
+        let Some(shown) = runs.shown() else {
             return;
         };
         shown.timings_ui(ui);
@@ -469,7 +540,7 @@ impl GeolabApp {
     /// several stacked plots did not fit at 1280×800. New data resets the view unless
     /// it is pinned; the wheel zooms only with Ctrl held (else it scrolls the panel).
     fn plots_ui(&mut self, ui: &mut egui::Ui) {
-        let Some(shown) = self.runs.shown.as_ref() else {
+        let Some(shown) = self.runs.lessons[self.book.current].shown() else {
             ui.label("plots appear after a run");
             return;
         };
@@ -495,10 +566,9 @@ impl GeolabApp {
                     self.plots.chosen = Some(series.name);
                 }
             }
-            ui.checkbox(&mut self.plots.pinned, "pin view")
-                .on_hover_text("keep the zoom and pan when new data arrives");
-            ui.label(RichText::new("↕ taller").weak())
-                .on_hover_text("drag the panel's top edge for a taller plot");
+            ui.checkbox(&mut self.plots.pinned, "pin view").on_hover_text(
+                "keep the zoom and pan when new data arrives; drag the panel's top edge for a taller plot, Ctrl+wheel zooms",
+            );
         });
         let series = &outcome.series[chosen];
         // A log axis plots log10(y) of the positive values, labelled as powers of 10.
@@ -580,11 +650,8 @@ impl GeolabApp {
             if ui.button("Fit (F)").clicked() {
                 self.viewport.fit();
             }
-            let has_arrows = self
-                .runs
-                .shown
-                .as_ref()
-                .is_some_and(|s| !s.outcome.scene.arrows.is_empty());
+            let shown = self.runs.lessons[self.book.current].shown();
+            let has_arrows = shown.is_some_and(|s| !s.outcome.scene.arrows.is_empty());
             if has_arrows {
                 let mut scale = self.viewport.settings.arrow_scale;
                 let r = ui.add(
@@ -594,8 +661,9 @@ impl GeolabApp {
                 );
                 if r.changed() {
                     self.viewport.settings.arrow_scale = scale;
-                    if let Some(o) = self.runs.shown.as_ref().map(|s| &s.outcome) {
-                        self.viewport.set_scene(&o.scene, false);
+                    let shown = self.runs.lessons[self.book.current].shown();
+                    if let Some(scene) = shown.map(|s| s.outcome.scene.clone()) {
+                        self.viewport.set_scene(&scene, false);
                     }
                 }
             }
@@ -658,7 +726,7 @@ impl GeolabApp {
     /// stays on screen until the window is closed or a new run arrives.
     fn probe_ui(&mut self, ui: &mut egui::Ui) {
         if let Some((origin, dir)) = self.viewport.take_click()
-            && let Some(shown) = &self.runs.shown
+            && let Some(shown) = self.runs.lessons[self.book.current].shown()
             && let Some(at) = crate::lessons::pick_plane_sample(&shown.outcome.scene, origin, dir)
         {
             self.probe = shown

@@ -9,6 +9,15 @@ use super::jobs::ShownRun;
 use super::panels::summary;
 use crate::lessons::format::seconds as format_secs;
 
+/// One metric's value with its unit, its exact value and name on hover.
+fn metric_value_ui(ui: &mut egui::Ui, m: &crate::lessons::Metric) {
+    let exact = m
+        .value
+        .map_or("not computed".to_owned(), |v| format!("{v:e}"));
+    ui.label(m.display_with_unit())
+        .on_hover_text(format!("{}: {exact}", m.name));
+}
+
 impl ShownRun {
     /// The metrics and the run's notes; `dimmed` when they are the previous run's.
     pub fn metrics_ui(&self, ui: &mut egui::Ui, dimmed: bool) {
@@ -16,19 +25,64 @@ impl ShownRun {
         if dimmed {
             ui.set_opacity(0.55);
         }
-        egui::Grid::new("metrics")
-            .striped(true)
-            .num_columns(2)
+        // The metrics a table draws are drawn there, not as rows of their own.
+        let in_grids: Vec<&str> = outcome
+            .grids
+            .iter()
+            .flat_map(|g| g.metric_names())
+            .collect();
+        // In a scroll area of its own: a long metric name scrolls instead of widening
+        // the panel (its edge stays where the student put it, in every lesson).
+        egui::ScrollArea::horizontal()
+            .id_salt("metrics scroll")
             .show(ui, |ui| {
-                for m in &outcome.metrics {
-                    ui.label(m.name);
-                    let exact = m
-                        .value
-                        .map_or("not computed".to_owned(), |v| format!("{v:e}"));
-                    ui.label(m.display_with_unit()).on_hover_text(exact);
-                    ui.end_row();
-                }
+                egui::Grid::new("metrics")
+                    .striped(true)
+                    .num_columns(2)
+                    .show(ui, |ui| {
+                        for m in outcome
+                            .metrics
+                            .iter()
+                            .filter(|m| !in_grids.contains(&m.name))
+                        {
+                            ui.label(m.name);
+                            metric_value_ui(ui, m);
+                            ui.end_row();
+                        }
+                    });
             });
+        for (k, grid) in outcome.grids.iter().enumerate() {
+            ui.add_space(4.0);
+            ui.label(RichText::new(&grid.title).strong());
+            egui::ScrollArea::horizontal()
+                .id_salt(("metric grid scroll", k))
+                .show(ui, |ui| {
+                    egui::Grid::new(("metric grid", k))
+                        .striped(true)
+                        .num_columns(grid.columns.len() + 1)
+                        .show(ui, |ui| {
+                            ui.label(RichText::new(&grid.corner).weak());
+                            for c in &grid.columns {
+                                ui.label(RichText::new(c).strong());
+                            }
+                            ui.end_row();
+                            for (label, cells) in &grid.rows {
+                                ui.label(label);
+                                for cell in cells {
+                                    match cell
+                                        .and_then(|n| outcome.metrics.iter().find(|m| m.name == n))
+                                    {
+                                        Some(m) => metric_value_ui(ui, m),
+                                        None => {
+                                            ui.label("—");
+                                        }
+                                    }
+                                }
+                                ui.end_row();
+                            }
+                        });
+                });
+        }
         for note in &outcome.notes {
             ui.label(RichText::new(format!("note: {note}")).italics());
         }
@@ -36,6 +90,14 @@ impl ShownRun {
 
     /// The timings table and bars.
     pub fn timings_ui(&self, ui: &mut egui::Ui) {
+        egui::ScrollArea::horizontal()
+            .id_salt("timings scroll")
+            .show(ui, |ui| self.timings_grid_ui(ui));
+        self.timing_bars_ui(ui);
+    }
+
+    /// The timings as a table: median and min–max over the repeats, or each phase once.
+    fn timings_grid_ui(&self, ui: &mut egui::Ui) {
         let shown = self;
         let outcome = &shown.outcome;
         let repeats = shown.repeat_timings.first().map_or(0, |(_, v)| v.len());
@@ -66,6 +128,13 @@ impl ShownRun {
                     }
                 }
             });
+    }
+
+    /// The timings as horizontal bars, a phase a row, in the unit of the longest; the
+    /// hovered bar's phase and time in a tooltip (which egui keeps inside the window).
+    fn timing_bars_ui(&self, ui: &mut egui::Ui) {
+        let shown = self;
+        let outcome = &shown.outcome;
         let bars: Vec<Bar> = outcome
             .timings
             .iter()
@@ -98,7 +167,8 @@ impl ShownRun {
         // ran into each other.
         let names: Vec<&'static str> = outcome.timings.iter().map(|t| t.name).collect();
         let rows = names.len().max(1) as f32;
-        Plot::new("timing bars")
+        let values_secs: Vec<f64> = bars.iter().map(|b| b.value / scale).collect();
+        let response = Plot::new("timing bars")
             .height(24.0 * rows + 40.0)
             .allow_drag(false)
             .allow_zoom(false)
@@ -120,8 +190,31 @@ impl ShownRun {
                     String::new()
                 }
             })
+            // The plot's own hover readout is drawn beside the pointer and was cut off at
+            // the panel's edge: a tooltip instead.
+            .show_x(false)
+            .show_y(false)
             .show(ui, |plot| {
-                plot.bar_chart(BarChart::new("timings", bars).horizontal());
+                let count = bars.len();
+                plot.bar_chart(
+                    BarChart::new("timings", bars)
+                        .horizontal()
+                        .allow_hover(false),
+                );
+                // The bar under the pointer: its row is the nearest whole y.
+                plot.pointer_coordinate().and_then(|p| {
+                    let row = p.y.round();
+                    let on_bar = (p.y - row).abs() <= 0.35 && row >= 0.0;
+                    on_bar.then_some(row as usize).filter(|&r| r < count)
+                })
             });
+        if let Some(row) = response.inner
+            && let Some(t) = outcome.timings.get(row)
+        {
+            let secs = values_secs[row];
+            response
+                .response
+                .on_hover_text(format!("{}: {}", t.name, format_secs(secs)));
+        }
     }
 }

@@ -41,6 +41,28 @@ pub enum BenchCommand {
     /// One SIREN training step and inference, on the PyTorch peer's data (a sphere of
     /// radius 0.5 and uniform points in [−1, 1]³; no mesh needed).
     Siren(super::siren::BenchSirenArgs),
+    /// A lesson's whole run headless (as `geolab run`) and in the window (as a student
+    /// waits for it, the window drawing meanwhile): median and min–max of each, and
+    /// their ratio. Needs a display (X11 or Wayland; `Xvfb :99 &` and DISPLAY=:99).
+    Gui {
+        /// The lesson (`a3`, `b5`).
+        lesson: String,
+        /// Apply this step's preset (1-based) and load its mesh.
+        #[arg(long)]
+        step: Option<usize>,
+        /// An OBJ path or `builtin:NAME` (default: the step's or the lesson's mesh).
+        #[arg(long)]
+        mesh: Option<String>,
+        /// `KEY=VALUE` parameters, after the step.
+        #[arg(long)]
+        set: Vec<String>,
+        /// Timed runs of each (the window's first run is one of them).
+        #[arg(long, default_value_t = 3)]
+        repeats: usize,
+        /// Also write the CSV to this file.
+        #[arg(long, value_name = "FILE.csv")]
+        out: Option<PathBuf>,
+    },
     /// Time of impact by conservative advancement and the lab's SDF step (the mesh
     /// proxy), the bodies' build, and body 2's mass properties.
     Collide {
@@ -179,6 +201,20 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
             )?;
             write_rows(&rows, out.as_ref())
         }
+        BenchCommand::Gui {
+            lesson,
+            step,
+            mesh,
+            set,
+            repeats,
+            out,
+        } => {
+            if let Some(path) = out {
+                super::check_output(path)?;
+            }
+            let rows = bench_gui(lesson, *step, mesh.as_deref(), set, *repeats)?;
+            write_rows(&rows, out.as_ref())
+        }
         BenchCommand::Smooth {
             mesh,
             iterations,
@@ -195,6 +231,55 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
             write_rows(&rows, out.as_ref())
         }
     }
+}
+
+/// Times a lesson's whole run headless, then in the window (see `geolab bench gui`);
+/// prints the GUI / headless ratio of the medians on stderr.
+fn bench_gui(
+    id: &str,
+    step: Option<usize>,
+    mesh: Option<&str>,
+    set: &[String],
+    repeats: usize,
+) -> Result<Vec<BenchRow>, Failure> {
+    if !(1..=100).contains(&repeats) {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--repeats must be from 1 to 100, got {repeats}"
+        )));
+    }
+    let lesson = super::find_lesson(id).map_err(Failure::Input)?;
+    let params = super::build_params(lesson.as_ref(), step, set).map_err(Failure::Input)?;
+    let inputs = super::load_inputs(lesson.as_ref(), mesh, step).map_err(Failure::Input)?;
+    let vertices = inputs.mesh.vertex_count();
+    let mut headless = Vec::new();
+    for _ in 0..repeats {
+        let start = Instant::now();
+        let progress = crate::lessons::Progress::default();
+        std::hint::black_box(super::run_lesson_with(
+            lesson.as_ref(),
+            &inputs,
+            &params,
+            &progress,
+        )?);
+        headless.push(start.elapsed().as_secs_f64());
+    }
+    let options = crate::app::GuiOptions {
+        lesson: Some(id.to_owned()),
+        step,
+        mesh: Some(inputs.mesh_name.clone()),
+        set: set.to_vec(),
+        ..Default::default()
+    };
+    let window = crate::app::time_runs(options, repeats).map_err(Failure::Input)?;
+    let rows = vec![
+        BenchRow::from_samples("headless_run", vertices, headless),
+        BenchRow::from_samples("gui_run", vertices, window),
+    ];
+    eprintln!(
+        "{id}: the window's run takes {:.2}× the headless one (medians)",
+        rows[1].median_secs / rows[0].median_secs
+    );
+    Ok(rows)
 }
 
 /// Prints the rows as CSV (unless they go to standard output) and writes `out`.

@@ -114,7 +114,7 @@ fn search(
     proxy: ProxyKind,
     settings: &ToiSettings,
 ) -> Result<TimedImpact, Failure> {
-    timed_time_of_impact(bodies, proxy, settings, &|| false).map_err(|e| Failure::Input(e.into()))
+    timed_time_of_impact(bodies, proxy, settings, &|_| false).map_err(|e| Failure::Input(e.into()))
 }
 
 fn response_of(
@@ -218,7 +218,7 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
     let (scenario, bodies) = prepare(args)?;
     let settings = default_settings(&scenario, &bodies, method);
     if let Some(path) = &args.table {
-        let table = lab_table(&bodies, &settings, &|| false, |_| {})
+        let table = lab_table(&bodies, &settings, &|_| false, |_| {})
             .map_err(|e| Failure::Input(e.into()))?;
         // The cells that could not run are left out of the file, and said why, as b3
         // says in its notes.

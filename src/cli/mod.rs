@@ -96,9 +96,33 @@ pub struct GuiArgs {
     /// The window's size in points, WIDTHxHEIGHT (default 1280x800).
     #[arg(long, value_name = "WxH", value_parser = parse_window_size)]
     pub window_size: Option<[f32; 2]>,
+    /// With --screenshot: where on the timeline of a motion (B3, B4) to take it.
+    #[arg(long, value_enum, requires = "screenshot")]
+    pub at: Option<TimelineArg>,
     /// Orbit the view for N frames, print the frame times and exit (benchmark).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=100_000))]
     pub frame_stats: Option<u32>,
+}
+
+/// `--at`: where on a motion's timeline a screenshot is taken.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TimelineArg {
+    /// Its first time.
+    Start,
+    /// The time of impact (where a collision's timeline opens).
+    Contact,
+    /// Its last time.
+    End,
+}
+
+impl From<TimelineArg> for crate::app::TimelineAt {
+    fn from(a: TimelineArg) -> Self {
+        match a {
+            TimelineArg::Start => Self::Start,
+            TimelineArg::Contact => Self::Contact,
+            TimelineArg::End => Self::End,
+        }
+    }
 }
 
 /// `geolab run`.
@@ -321,6 +345,7 @@ fn gui(args: GuiArgs) -> CliResult {
         screenshot: args.screenshot,
         export_dir: args.export_dir,
         window_size: args.window_size,
+        at: args.at.map(Into::into),
     };
     match crate::app::run(options)? {
         0 => Ok(()),
@@ -457,11 +482,22 @@ pub(crate) fn run_lesson_with(
 }
 
 /// A progress bar on stderr (drawn only when stderr is a terminal) fed by the lesson,
-/// and the job's Ctrl-C registration (keep it while the run goes on).
-fn progress_bar() -> (indicatif::ProgressBar, Progress, interrupt::Cancellable) {
+/// with the time so far beside the lesson's estimate of the whole (`estimate`, in
+/// seconds, given before the run starts), and the job's Ctrl-C registration (keep it
+/// while the run goes on).
+fn progress_bar(
+    estimate: Option<f64>,
+) -> (indicatif::ProgressBar, Progress, interrupt::Cancellable) {
     let bar = indicatif::ProgressBar::new(1000);
+    let template = match estimate {
+        Some(e) => format!(
+            "{{bar:40}} {{percent:>3}}%  {{elapsed}} of about {}  {{msg}}",
+            crate::lessons::format::seconds_rounded(e.max(1.0))
+        ),
+        None => "{bar:40} {percent:>3}%  {elapsed}  {msg}".to_owned(),
+    };
     bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {percent:>3}%  {msg}")
+        indicatif::ProgressStyle::with_template(&template)
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let feed = bar.clone();
@@ -484,7 +520,7 @@ fn run(args: &RunArgs) -> CliResult {
         report::check_run_dir(dir).map_err(|e| Failure::Output(e.into()))?;
     }
     let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref(), args.step)?;
-    let (bar, progress, job) = progress_bar();
+    let (bar, progress, job) = progress_bar(lesson.estimated_secs(&inputs, &params));
     let outcome = run_lesson_with(lesson.as_ref(), &inputs, &params, &progress);
     bar.finish_and_clear();
     // Ctrl-C from here on ends the command at once (the writes are atomic).

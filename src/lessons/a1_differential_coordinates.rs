@@ -134,6 +134,11 @@ impl Lesson for DifferentialCoordinates {
     fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
         DifferentialSettings::try_from(params).map(drop)
     }
+    fn estimated_secs(&self, input: &Inputs, _params: &Params) -> Option<f64> {
+        // The Laplacian, δ and the health report: linear in the mesh, about 2 µs a
+        // vertex here (a fraction of a second for the 467k-face armadillo).
+        Some(2e-6 * input.mesh.vertex_count() as f64)
+    }
     fn run(
         &self,
         input: &Inputs,
@@ -245,6 +250,7 @@ impl Lesson for DifferentialCoordinates {
             origins: mesh.positions().to_vec(),
             vectors: delta,
             scale,
+            ..Default::default()
         });
         if let Some(positions) = output_positions {
             outcome.output_mesh = Some(Arc::new(mesh.with_positions(positions)?));

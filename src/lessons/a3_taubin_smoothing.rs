@@ -12,6 +12,12 @@ use super::{
     Series, WEIGHTS_PARAM, timed,
 };
 
+/// The seconds of the dense eigen-solve of an `n`-vertex Laplacian: O(n³), about 10 s
+/// for 2,562 vertices on this machine class.
+fn spectrum_secs(n: usize) -> f64 {
+    10.0 * (n as f64 / 2562.0).powi(3)
+}
+
 /// Lesson A3: alternate a shrinking λ pass and an inflating μ pass.
 #[derive(Debug, Default)]
 pub struct TaubinSmoothing;
@@ -117,10 +123,9 @@ impl Lesson for TaubinSmoothing {
         let settings = TaubinSettings::try_from(params).ok()?;
         let smoothing =
             super::smoothing_run::estimated_smoothing_secs(input, settings.iterations, 2.0);
-        // The dense eigen-solve is O(n³): about 10 s for 2,562 vertices here.
         let n = input.mesh.vertex_count();
         let spectrum = if settings.spectrum && n <= MAX_SPECTRUM_VERTICES {
-            10.0 * (n as f64 / 2562.0).powi(3)
+            spectrum_secs(n)
         } else {
             0.0
         };
@@ -199,9 +204,12 @@ impl Lesson for TaubinSmoothing {
                     "spectrum skipped: {n} vertices is more than the {MAX_SPECTRUM_VERTICES} a dense eigen-solve handles here"
                 ));
             } else {
-                progress.report(1.0, "spectrum of L");
                 let laplacian = Laplacian::new(&input.mesh, weights);
-                let (spectrum, secs) = timed(|| symmetric_spectrum(&laplacian));
+                // The eigen-solve cannot report: its bar follows its estimate.
+                let (spectrum, secs) =
+                    progress.estimated((0.0, 1.0), spectrum_secs(n), "spectrum of L", || {
+                        timed(|| symmetric_spectrum(&laplacian))
+                    });
                 outcome.timing("spectrum", secs);
                 match spectrum {
                     Ok(values) => {

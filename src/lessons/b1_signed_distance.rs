@@ -67,6 +67,9 @@ struct B1State {
 /// Above this many (query × face) ray and solid-angle tests the disagreement map is
 /// not computed (it runs every O(F) sign method on every sample).
 const MAX_DISAGREEMENT_WORK: f64 = 4e8;
+/// Triangle tests a second on 2 cores (brute force on armadillo.obj): what the
+/// estimates of a run and of its O(F)-per-query phases count with.
+const TRIANGLE_TESTS_PER_SEC: f64 = 8e7;
 
 const PARAMS: &[ParamSpec] = &[
     ParamSpec {
@@ -244,15 +247,21 @@ fn compute_field(
     let work = sdf::brute_work(queries.len(), mesh.face_count(), method, sign);
     if work > MAX_DISAGREEMENT_WORK * 10.0 {
         return Err(LessonError::TooLarge(format!(
-            "{} + {} on {} samples and {} faces needs {work:.1e} triangle tests: lower the samples per side, or use bvh with pseudonormal or fast-winding",
+            "{} + {} on {} samples and {} faces needs {} triangle tests: lower the samples per side, or use bvh with pseudonormal or fast-winding",
             method.id(),
             sign.id(),
-            queries.len(),
-            mesh.face_count()
+            super::format::count(queries.len() as f64),
+            super::format::count(mesh.face_count() as f64),
+            super::format::count(work)
         )));
     }
-    progress.report(0.1, "signed distance");
-    let (samples, t) = sdf::signed_distance_with(mesh, &queries, method, sign, tree);
+    // One parallel pass over every sample: its bar follows the work's estimate.
+    let (samples, t) = progress.estimated(
+        (0.1, 0.4),
+        work / TRIANGLE_TESTS_PER_SEC,
+        "signed distance",
+        || sdf::signed_distance_with(mesh, &queries, method, sign, tree),
+    );
     progress.check()?;
     outcome.timing("build", t.build_secs);
     outcome.timing("distance", t.distance_secs);
@@ -384,8 +393,9 @@ fn timing_table(
             .map(|(m, s)| format!("{} + {}", m.id(), s.id()))
             .collect();
         notes.push(format!(
-            "timing table: {} left out (each needs more than {MAX_DISAGREEMENT_WORK:.0e} triangle tests on {} samples): lower the samples per side",
+            "timing table: {} left out (each needs more than {} triangle tests on {} samples): lower the samples per side",
             names.join(", "),
+            super::format::count(MAX_DISAGREEMENT_WORK),
             super::format::count(queries.len() as f64)
         ));
     }
@@ -503,7 +513,9 @@ fn disagreement_of(
         disagreement = d.to_vec();
     } else if work > MAX_DISAGREEMENT_WORK {
         outcome.notes.push(format!(
-                "the disagreement map needs {work:.1e} triangle tests (every O(F) sign method on every sample), more than {MAX_DISAGREEMENT_WORK:.0e}: lower the resolution"
+                "the disagreement map needs {} triangle tests (every O(F) sign method on every sample), more than {}: lower the resolution",
+                super::format::count(work),
+                super::format::count(MAX_DISAGREEMENT_WORK)
             ));
     } else {
         progress.report(0.6, "sign disagreement map");
@@ -613,7 +625,7 @@ impl Lesson for SignedDistance {
                 .filter(|&w| w <= MAX_DISAGREEMENT_WORK)
                 .sum::<f64>();
         }
-        Some(work / 8e7)
+        Some(work / TRIANGLE_TESTS_PER_SEC)
     }
 
     fn run(
@@ -635,9 +647,10 @@ impl Lesson for SignedDistance {
             .filter(|s| Arc::ptr_eq(&s.mesh, mesh));
         let mut outcome = Outcome::default();
         let state = match previous {
-            Some(state) if input.redraw_only && state.field.key == key => {
+            Some(state) if input.reuse && state.field.key == key => {
+                outcome.reused = true;
                 outcome.notes.push(
-                    "re-drawn from the previous run's field: only display parameters changed (its timings are shown)".into(),
+                    "re-drawn from the previous run's field: only display parameters changed (its timings are shown; Run computes afresh)".into(),
                 );
                 state.clone()
             }
@@ -794,6 +807,7 @@ impl SignedDistance {
                 origins: vec![closest],
                 vectors: vec![normal],
                 scale: 0.5 * distance.max(1e-9),
+                ..Default::default()
             }],
             ..Probe::default()
         };
@@ -944,7 +958,7 @@ mod tests {
         // A Run with the same parameters computes afresh.
         let again = lesson.run(&input, &params, &Progress::default()).unwrap();
         assert!(again.notes.is_empty(), "{:?}", again.notes);
-        input.redraw_only = true;
+        input.reuse = true;
         // Only the colouring changes: the field is re-drawn, not recomputed.
         params
             .set_pair("b1", lesson.params(), "show=vertex_error")

@@ -174,6 +174,7 @@ fn gradient_plane(mesh: &TriMesh, outcome: &mut Outcome) -> Result<(), LessonErr
         origins,
         vectors,
         scale: 0.4 * b.diagonal() / GRADIENT_SAMPLES as f64,
+        ..Default::default()
     });
     Ok(())
 }
@@ -227,6 +228,11 @@ impl Lesson for NormalsField {
     }
     fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
         NormalsSettings::try_from(params).map(drop)
+    }
+    fn estimated_secs(&self, input: &Inputs, _params: &Params) -> Option<f64> {
+        // Every weighting's normals and the SDF gradient samples: linear in the faces,
+        // about 3 µs a face here.
+        Some(3e-6 * input.mesh.face_count() as f64)
     }
     fn run(
         &self,
@@ -341,6 +347,7 @@ impl Lesson for NormalsField {
             // Shorter than an edge: every vertex has one, and longer arrows bury the
             // mesh (the view's arrow slider lengthens them).
             scale: 0.8 * edge,
+            ..Default::default()
         });
 
         if settings.gradient {

@@ -118,10 +118,14 @@ impl Lesson for CollisionDetection {
     fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
         CollisionSettings::try_from(params).map(drop)
     }
+    fn inactive_params(&self, params: &Params) -> Vec<(&'static str, &'static str)> {
+        super::collision_run::inactive_scenario_params(params)
+    }
     fn estimated_secs(&self, _input: &Inputs, params: &Params) -> Option<f64> {
         // The table runs the lab's fixed step with the mesh proxy: seconds.
         let settings = CollisionSettings::try_from(params).ok()?;
-        settings.table.then_some(10.0)
+        // Else one search: a few tenths of a second on the lab's scenario.
+        Some(if settings.table { 10.0 } else { 0.3 })
     }
     fn run(
         &self,
@@ -140,7 +144,7 @@ impl Lesson for CollisionDetection {
         impact_metrics(&mut outcome, &found);
         if settings.table {
             let base = default_settings(&bodies.scenario, &bodies.bodies, settings.method);
-            let stop = || progress.is_cancelled();
+            let stop = |_: f64| progress.is_cancelled();
             let table = lab_table(&bodies.bodies, &base, &stop, |k| {
                 progress.report(0.3 + 0.7 * k as f64 / 12.0, "the lab's table");
             })?;
@@ -160,6 +164,21 @@ impl Lesson for CollisionDetection {
                     t.impact.iterations as f64,
                 ]);
             }
+            outcome.grids.push(super::MetricGrid {
+                title: "time of impact, proxy × method".into(),
+                corner: "proxy".into(),
+                columns: ToiMethod::ALL.iter().map(|m| m.id().to_owned()).collect(),
+                rows: ProxyKind::ALL
+                    .iter()
+                    .map(|&p| {
+                        let cells = ToiMethod::ALL
+                            .iter()
+                            .map(|&m| Some(table_metric(p, m)))
+                            .collect();
+                        (p.id().to_owned(), cells)
+                    })
+                    .collect(),
+            });
             outcome.notes.extend(table.skipped());
             outcome.notes.push(
                 "samples.csv holds the table: proxy (0 sphere, 1 aabb, 2 obb, 3 mesh), method (0 fixed-step, 1 sdf, 2 ca), toi, compute_secs, iterations".into(),

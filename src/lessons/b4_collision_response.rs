@@ -5,12 +5,16 @@ use crate::math::{DMat3, DVec3};
 use crate::physics::{BodyState, ProxyKind, ToiMethod, motions_after, respond};
 
 use super::collision_run::{
-    ScenarioSettings, build_bodies, impact_metrics, scenario_params, scene, search,
+    ScenarioSettings, build_bodies, contact_arrow_length, impact_metrics, near_contact,
+    scenario_params, scene, search,
 };
 use super::{
     Choices, Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params,
     Progress,
 };
+
+/// The colour of the impulse arrow: a magenta no body has.
+const IMPULSE_COLOR: [f32; 3] = [0.95, 0.35, 0.85];
 
 /// Lesson B4.
 #[derive(Debug, Default)]
@@ -112,6 +116,14 @@ impl Lesson for CollisionResponse {
     fn check_settings(&self, params: &Params) -> Result<(), ParamError> {
         ResponseSettings::try_from(params).map(drop)
     }
+    fn estimated_secs(&self, input: &Inputs, _params: &Params) -> Option<f64> {
+        // The time-of-impact search of B3 (a few tenths of a second on the lab's
+        // scenario) and both bodies' mass properties (linear in their faces).
+        Some(0.3 + 2e-6 * input.mesh.face_count() as f64)
+    }
+    fn inactive_params(&self, params: &Params) -> Vec<(&'static str, &'static str)> {
+        super::collision_run::inactive_scenario_params(params)
+    }
     fn run(
         &self,
         input: &Inputs,
@@ -209,15 +221,24 @@ impl Lesson for CollisionResponse {
             &found,
             (after > 0.0).then_some((end, [motions.0, motions.1])),
         );
-        // The impulse on body 1, −j n, drawn from the contact point out of body 2 (its
-        // length is fixed: the metrics give its size).
-        let length = 1.5 * bodies.bodies[0].diagonal().min(bodies.bodies[1].diagonal());
-        outcome.scene.arrows.push(super::Arrows {
-            name: format!("impulse on body 1 (−j n, j = {:.4e})", r.impulse),
-            origins: vec![p],
-            vectors: vec![-n * length * if r.impulse > 0.0 { 1.0 } else { 0.0 }],
-            scale: 1.0,
-        });
+        // The impulse on body 1, −j n, from the contact point (its length is fixed: the
+        // metrics give its size). It replaces the contact normal: the two lie on one
+        // line, opposite ways, and read as one double-headed arrow.
+        outcome
+            .scene
+            .arrows
+            .retain(|a| a.shown_between.is_none() || !a.name.starts_with("contact normal"));
+        if r.impulse > 0.0 {
+            outcome.scene.arrows.push(super::Arrows::at_contact(
+                format!(
+                    "impulse on body 1, −j n (j = {}; on body 2 it is +j n)",
+                    super::format::quantity(r.impulse, "mass·units/s")
+                ),
+                (p, -n * contact_arrow_length(&bodies)),
+                IMPULSE_COLOR,
+                near_contact(t, end),
+            ));
+        }
         if let Some(anim) = &mut outcome.scene.animation {
             anim.initial_secs = t;
         }

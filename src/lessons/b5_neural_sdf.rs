@@ -25,8 +25,6 @@ pub struct NeuralSdf;
 /// Training shards: fixed (not the machine's core count) so that a seed gives the
 /// same model on every machine; on one core the two shards run one after the other.
 const SHARDS: usize = 2;
-/// Loss terms are published for the plot every this many steps.
-const PUBLISH_EVERY: usize = 25;
 /// The plane is evaluated again every this many steps while training.
 const PLANE_EVERY: usize = 200;
 /// Validation points per set.
@@ -288,6 +286,9 @@ struct B5State {
     plane_history: Arc<Vec<[f64; 2]>>,
     /// What the user should know about this model (loaded from another mesh's file).
     notes: Vec<String>,
+    /// The timing table of this model, once timed: its metrics, series, grid and note
+    /// (a re-draw shows it again instead of timing for seconds).
+    timing: std::sync::OnceLock<Outcome>,
 }
 
 /// Draws a model's outcome from its state, the plane's values when already known, and
@@ -394,6 +395,7 @@ fn loaded(
         info,
         plane_history: Arc::new(Vec::new()),
         notes,
+        timing: std::sync::OnceLock::new(),
     })
 }
 
@@ -435,7 +437,6 @@ impl NeuralSdf {
         };
         let mut cancelled = false;
         let mut draw_error: Option<LessonError> = None;
-        let listening = progress.wants_intermediate();
         let placeholder = Validation {
             mae_near: f64::NAN,
             mae_box: f64::NAN,
@@ -450,8 +451,10 @@ impl NeuralSdf {
             progress.report(
                 report.step as f64 / report.steps as f64,
                 &format!(
-                    "step {} of {}: loss {:.3e}",
-                    report.step, report.steps, report.terms.total
+                    "step {} of {}: loss {}",
+                    report.step,
+                    report.steps,
+                    super::format::number(report.terms.total)
                 ),
             );
             // The plane every PLANE_EVERY steps (about 1 % of the training time).
@@ -461,7 +464,7 @@ impl NeuralSdf {
                     plane_history.push([report.step as f64, plane_mae(v)]);
                 }
             }
-            if listening && (report.step % PUBLISH_EVERY == 0 || report.step == 1) {
+            if progress.publish_due() {
                 let partial = B5State {
                     mesh: Arc::clone(mesh),
                     key: Vec::new(),
@@ -477,6 +480,7 @@ impl NeuralSdf {
                     info: ModelInfo::default(),
                     plane_history: Arc::new(plane_history.clone()),
                     notes: Vec::new(),
+                    timing: std::sync::OnceLock::new(),
                 };
                 let note = format!(
                     "training: step {} of {} ({:.0} s); the plane refreshes every {PLANE_EVERY} steps, the errors at the end (Stop keeps this model)",
@@ -528,6 +532,7 @@ impl NeuralSdf {
             info,
             plane_history: Arc::new(plane_history),
             notes: Vec::new(),
+            timing: std::sync::OnceLock::new(),
         })
     }
 }
@@ -638,6 +643,23 @@ fn timing_table(
             outcome.metric(name, *s, "s");
         }
     }
+    let set_names = ["plane", "sphere", "box", "box"];
+    outcome.grids.push(super::MetricGrid {
+        title: "query time, set × method (brute force on the 1M set: scaled from 14k)".into(),
+        corner: "points".into(),
+        columns: METHODS.iter().map(|m| (*m).to_owned()).collect(),
+        rows: NAMES
+            .iter()
+            .zip(&rows)
+            .zip(set_names)
+            .map(|((names, (n, _)), set)| {
+                (
+                    format!("{} ({set})", super::format::count(*n)),
+                    names.iter().map(|n| Some(*n)).collect(),
+                )
+            })
+            .collect(),
+    });
     let mut series = Series::line(
         "timing_table",
         "log10 queries",
@@ -746,7 +768,7 @@ impl Lesson for NeuralSdf {
             Ok(outcome)
         };
         let (state, redrawn) = match previous {
-            Some(state) if input.redraw_only => (state, true),
+            Some(state) if input.reuse => (state, true),
             _ => (
                 Arc::new(self.fit(
                     input,
@@ -763,18 +785,35 @@ impl Lesson for NeuralSdf {
         let mut outcome = draw(&state, Some(&values), &[])?;
         outcome.timing("network_plane", network_secs);
         if redrawn {
-            outcome.notes.push("re-drawn with the model on screen: only display parameters changed (not retrained)".into());
+            outcome.reused = true;
+            outcome.notes.push("re-drawn with the model on screen: its training parameters are unchanged, so it is not retrained (Run trains afresh)".into());
         }
         if settings.timing {
-            let trained = state.loaded_from.is_none().then_some(state.train_secs);
-            timing_table(
-                mesh,
-                &state.model,
-                trained,
-                &plane_points,
-                &mut outcome,
-                progress,
-            )?;
+            let table = match state.timing.get() {
+                Some(table) => {
+                    outcome.notes.push("the timing table is the one this model was timed with (on the plane of that run); Run times afresh".into());
+                    table.clone()
+                }
+                None => {
+                    let trained = state.loaded_from.is_none().then_some(state.train_secs);
+                    let mut table = Outcome::default();
+                    timing_table(
+                        mesh,
+                        &state.model,
+                        trained,
+                        &plane_points,
+                        &mut table,
+                        progress,
+                    )?;
+                    // Only a finished table is kept: a cancelled one is an error above.
+                    let _ = state.timing.set(table.clone());
+                    table
+                }
+            };
+            outcome.metrics.extend(table.metrics);
+            outcome.series.extend(table.series);
+            outcome.notes.extend(table.notes);
+            outcome.grids.extend(table.grids);
         }
         let save_to = settings.save_to.as_str();
         if !save_to.is_empty() {

@@ -71,6 +71,24 @@ impl TryFrom<&Params> for ScenarioSettings {
     }
 }
 
+/// The scenario parameters without effect with `params` (B3 and B4): a scenario file
+/// replaces the built-in choice and body 1's mesh; a built-in scenario other than the
+/// lab's brings its own bodies.
+pub(super) fn inactive_scenario_params(params: &Params) -> Vec<(&'static str, &'static str)> {
+    let file = params.text("scenario_file").unwrap_or_default();
+    let builtin = params.choice_id("scenario").unwrap_or_default();
+    if !file.trim().is_empty() {
+        vec![
+            ("scenario", "the scenario file replaces it"),
+            ("body1", "the scenario file brings its bodies"),
+        ]
+    } else if builtin != "lab" {
+        vec![("body1", "this scenario brings its own bodies")]
+    } else {
+        Vec::new()
+    }
+}
+
 /// The parameters both lessons share.
 pub(super) const fn scenario_params() -> [ParamSpec; 4] {
     [
@@ -209,7 +227,13 @@ pub(super) fn search(
     progress: &Progress,
 ) -> Result<Search, LessonError> {
     let settings = default_settings(&b.scenario, &b.bodies, method);
-    let stop = || progress.is_cancelled();
+    let label = format!("{} search, {} proxy", method.id(), proxy.id());
+    // The share of the horizon reached is the search's progress (it stops at the
+    // contact, before the horizon, when it finds one).
+    let stop = |reached: f64| {
+        progress.report(0.1 + 0.9 * reached, &label);
+        progress.is_cancelled()
+    };
     let timed = timed_time_of_impact(&b.bodies, proxy, &settings, &stop)?;
     Ok(Search::new(timed, settings))
 }
@@ -426,13 +450,30 @@ pub(super) fn scene(
         outcome.scene.view_from = (default - n * default.dot(n)).try_normalize();
     }
     if let (Some(p), Some(n)) = (i.contact_point, i.contact_normal) {
-        // Drawn ending at the contact point, so that it is not hidden inside body 2.
-        let length = 1.5 * b.bodies[0].diagonal().min(b.bodies[1].diagonal());
-        outcome.scene.arrows.push(super::Arrows {
-            name: "contact normal (body 1 → body 2), ending at the contact".into(),
-            origins: vec![p - n * length],
-            vectors: vec![n * length],
-            scale: 1.0,
-        });
+        // Ending at the contact point, over the bodies (it lies inside body 1), only
+        // around the time of impact: at other times the bodies are elsewhere.
+        let length = contact_arrow_length(b);
+        outcome.scene.arrows.push(super::Arrows::at_contact(
+            "contact normal n (body 1 → body 2), ending at the contact point",
+            (p - n * length, n * length),
+            CONTACT_NORMAL_COLOR,
+            near_contact(toi, end),
+        ));
     }
+}
+
+/// The colour of the contact normal: a cyan no body has.
+pub(super) const CONTACT_NORMAL_COLOR: [f32; 3] = [0.25, 0.85, 0.95];
+
+/// The length of an arrow at the contact: 40 % of the smaller body's box diagonal, so
+/// that it reads at the bodies' scale (the slider of the view lengthens it).
+pub(super) fn contact_arrow_length(b: &Bodies) -> f64 {
+    0.4 * b.bodies[0].diagonal().min(b.bodies[1].diagonal())
+}
+
+/// The times around the time of impact `toi` at which arrows at the contact are drawn:
+/// 4 % of the timeline (ending at `end`) on either side.
+pub(super) fn near_contact(toi: f64, end: f64) -> [f64; 2] {
+    let half = 0.04 * end.max(toi).max(1e-9);
+    [toi - half, toi + half]
 }

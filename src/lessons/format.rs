@@ -112,6 +112,20 @@ pub fn seconds(secs: f64) -> String {
     unreachable!("the loop returns at its last prefix")
 }
 
+/// A wall-clock duration as a person says it, to the second: `0 s`, `12 s`, `1 min 05
+/// s`, `2 h 03 min` (a run's time so far, an estimate); a non-finite value as `—`.
+pub fn seconds_rounded(secs: f64) -> String {
+    if !secs.is_finite() {
+        return "—".to_owned();
+    }
+    let whole = secs.max(0.0).round() as u64;
+    match whole {
+        s if s < 60 => format!("{s} s"),
+        s if s < 3600 => format!("{} min {:02} s", s / 60, s % 60),
+        s => format!("{} h {:02} min", s / 3600, (s % 3600) / 60),
+    }
+}
+
 /// A value with its unit: durations (`s`) through [`seconds`], everything else as
 /// [`number`] and the unit after a space (none when the unit is empty).
 pub fn quantity(v: f64, unit: &str) -> String {
@@ -125,6 +139,15 @@ pub fn quantity(v: f64, unit: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn durations_read_to_the_second() {
+        assert_eq!(seconds_rounded(0.2), "0 s");
+        assert_eq!(seconds_rounded(12.4), "12 s");
+        assert_eq!(seconds_rounded(65.0), "1 min 05 s");
+        assert_eq!(seconds_rounded(7385.0), "2 h 03 min");
+        assert_eq!(seconds_rounded(f64::NAN), "—");
+    }
 
     #[test]
     fn counts_take_their_noun_in_the_right_number() {

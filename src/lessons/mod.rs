@@ -32,8 +32,8 @@ pub use b3_collision_detection::CollisionDetection;
 pub use b4_collision_response::CollisionResponse;
 pub use b5_neural_sdf::NeuralSdf;
 pub use outcome::{
-    Animation, Arrows, LineSet, Marker, Metric, MetricKind, Outcome, PoseKey, SamplePlane, Scene,
-    SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars,
+    Animation, Arrows, LineSet, Marker, Metric, MetricGrid, MetricKind, Outcome, PoseKey,
+    SamplePlane, Scene, SceneMesh, Series, SeriesStyle, Table, Timing, Track, VertexScalars,
 };
 pub use params::{Choices, ParamError, ParamKind, ParamSpec, Params, Value};
 pub use probe::{LessonState, Probe, ProbePoint, ProbeRow, pick_plane_sample};
@@ -54,10 +54,11 @@ pub struct Inputs {
     /// one ([`Outcome::state`]): a lesson may reuse what it built (a tree). Lessons
     /// check that it is theirs and still fits.
     pub previous: Option<LessonState>,
-    /// Whether only display parameters changed since the run of `previous`: then a
-    /// lesson may re-draw from its computed results instead of computing them again
-    /// (false for an explicit Run or a Repeat, which must compute).
-    pub redraw_only: bool,
+    /// Whether the lesson may reuse `previous`'s results where the parameters they
+    /// depend on are unchanged (a field, a trained model, a timing table): true for a
+    /// run the app starts by itself after a change, false for Run or Repeat, which
+    /// compute everything afresh. A run that reuses says so ([`Outcome::reused`]).
+    pub reuse: bool,
 }
 
 impl Inputs {
@@ -67,7 +68,7 @@ impl Inputs {
             mesh: Arc::new(mesh),
             mesh_name: mesh_name.into(),
             previous: None,
-            redraw_only: false,
+            reuse: false,
         }
     }
 }
@@ -177,12 +178,18 @@ pub trait Lesson: Send + Sync {
         None
     }
 
-    /// A rough estimate of a run's wall-clock seconds on this machine class, when the
-    /// lesson can tell (None: unknown, assumed quick). The GUI does not start a run
-    /// estimated at more than a few seconds at launch.
-    fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64> {
-        let _ = (input, params);
-        None
+    /// A rough estimate of a run's wall-clock seconds on this machine class (2 cores),
+    /// before it starts; None only for parameters the lesson refuses. Every lesson
+    /// gives one: the GUI shows it beside the progress and does not start a run
+    /// estimated at more than a few seconds at launch; the CLI's bar shows it too.
+    fn estimated_secs(&self, input: &Inputs, params: &Params) -> Option<f64>;
+
+    /// The parameters that have no effect with `params`, each with why (a built-in
+    /// scenario's choice when a scenario file replaces it): the GUI says so in place of
+    /// a widget whose value would seem to hold. None by default.
+    fn inactive_params(&self, params: &Params) -> Vec<(&'static str, &'static str)> {
+        let _ = params;
+        Vec::new()
     }
 
     /// Whether a run can be stopped early and still give a result (see
@@ -263,8 +270,8 @@ pub(crate) fn orientation_notes(mesh: &TriMesh, signs: bool, fragile_sign: bool)
     let mut notes = Vec::new();
     if report.is_closed && report.is_oriented && report.volume < 0.0 {
         notes.push(format!(
-            "the mesh is inside out: it is closed and consistently oriented, but its signed volume is {:.4e} < 0 (faces clockwise seen from outside), so normals point inward{}; reverse every face's corner order",
-            report.volume,
+            "the mesh is inside out: it is closed and consistently oriented, but its signed volume is {} < 0 (faces clockwise seen from outside), so normals point inward{}; reverse every face's corner order",
+            format::number(report.volume),
             if signs { " and inside and outside swap" } else { "" }
         ));
     } else if fragile_sign && !(report.is_closed && report.is_oriented) {

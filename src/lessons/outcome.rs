@@ -13,6 +13,9 @@ pub struct Outcome {
     pub scene: Scene,
     /// Named numbers, in a stable order.
     pub metrics: Vec<Metric>,
+    /// Metrics that form tables (a proxy × method grid of times of impact, a timing
+    /// table): drawn as tables in place of their rows.
+    pub grids: Vec<MetricGrid>,
     /// Named x/y data to plot.
     pub series: Vec<Series>,
     /// Named phases and their duration in seconds.
@@ -25,6 +28,9 @@ pub struct Outcome {
     pub notes: Vec<String>,
     /// The lesson's own state (opaque here: what its probe needs, such as a BVH).
     pub state: Option<super::LessonState>,
+    /// Whether the run re-drew from its previous run's results ([`super::Inputs::reuse`]):
+    /// its timings are that run's, and its wall-clock time says nothing of a whole run.
+    pub reused: bool,
 }
 
 impl Outcome {
@@ -130,6 +136,30 @@ impl Metric {
             _ if self.unit.is_empty() => self.display(),
             _ => format!("{} {}", self.display(), self.unit),
         }
+    }
+}
+
+/// A table whose cells are metrics of the outcome: rows × columns, each cell the name
+/// of a metric (or None for a cell the run has no value for). The metrics stay metrics
+/// (JSON, CSV, figures); the GUI draws them as this table, each with its unit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MetricGrid {
+    /// What the table shows (`time of impact (s), proxy × method`).
+    pub title: String,
+    /// The header of the row labels' column (`proxy`).
+    pub corner: String,
+    /// The column headers.
+    pub columns: Vec<String>,
+    /// Each row: its label and one metric name per column.
+    pub rows: Vec<(String, Vec<Option<&'static str>>)>,
+}
+
+impl MetricGrid {
+    /// Every metric the grid names.
+    pub fn metric_names(&self) -> impl Iterator<Item = &'static str> + '_ {
+        self.rows
+            .iter()
+            .flat_map(|(_, cells)| cells.iter().flatten().copied())
     }
 }
 
@@ -446,9 +476,9 @@ pub struct VertexScalars {
 }
 
 /// Arrows from `origins` along `vectors` (same length), drawn `scale` times longer.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct Arrows {
-    /// Label.
+    /// Label (the view's legend names the set by it).
     pub name: String,
     /// Start points.
     pub origins: Vec<DVec3>,
@@ -456,6 +486,50 @@ pub struct Arrows {
     pub vectors: Vec<DVec3>,
     /// Suggested drawing scale.
     pub scale: f64,
+    /// sRGB colour of the heads (None: the vector fields' orange, dark at the tail).
+    pub color: Option<[f32; 3]>,
+    /// For arrows of one moment of the animation (a contact at the time of impact):
+    /// the times `[from, to]` in seconds between which they are drawn; None: always.
+    pub shown_between: Option<[f64; 2]>,
+    /// Drawn over the meshes instead of hidden by them: arrows at a contact lie along
+    /// the normal, inside one body or the other.
+    pub on_top: bool,
+}
+
+impl Arrows {
+    /// A vector field: arrows `scale` times their vectors, always drawn, depth-tested.
+    pub fn field(
+        name: impl Into<String>,
+        origins: Vec<DVec3>,
+        vectors: Vec<DVec3>,
+        scale: f64,
+    ) -> Self {
+        Self {
+            name: name.into(),
+            origins,
+            vectors,
+            scale,
+            ..Self::default()
+        }
+    }
+
+    /// One arrow at a contact: drawn on top, in `color`, between the times `shown`.
+    pub fn at_contact(
+        name: impl Into<String>,
+        (origin, vector): (DVec3, DVec3),
+        color: [f32; 3],
+        shown: [f64; 2],
+    ) -> Self {
+        Self {
+            name: name.into(),
+            origins: vec![origin],
+            vectors: vec![vector],
+            scale: 1.0,
+            color: Some(color),
+            shown_between: Some(shown),
+            on_top: true,
+        }
+    }
 }
 
 #[cfg(test)]

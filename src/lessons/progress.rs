@@ -8,8 +8,13 @@
 //!   result marked "stopped early" (the iterations done, a partial sweep, a partly
 //!   trained model). A lesson that cannot stop ignores it and runs to the end.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// The least time between two intermediate outcomes a run hands on: building and
+/// drawing one competes with the run itself (a few a second is live enough).
+pub const PUBLISH_INTERVAL: Duration = Duration::from_millis(250);
 
 use super::LessonError;
 
@@ -27,6 +32,8 @@ pub struct Progress {
     stop: Arc<AtomicBool>,
     report: Option<Arc<ProgressFn>>,
     publish: Option<Arc<PublishFn>>,
+    /// When the last intermediate outcome was handed on.
+    published_at: Arc<Mutex<Option<Instant>>>,
 }
 
 impl std::fmt::Debug for Progress {
@@ -45,6 +52,7 @@ impl Progress {
             stop: Arc::default(),
             report: Some(report),
             publish: None,
+            published_at: Arc::default(),
         }
     }
 
@@ -62,9 +70,22 @@ impl Progress {
         self.publish.is_some()
     }
 
+    /// Whether an intermediate outcome is due: someone listens, and none was handed on
+    /// in the last [`PUBLISH_INTERVAL`] (a run builds one only then).
+    pub fn publish_due(&self) -> bool {
+        self.wants_intermediate()
+            && self
+                .published_at
+                .lock()
+                .map_or(true, |t| t.is_none_or(|t| t.elapsed() >= PUBLISH_INTERVAL))
+    }
+
     /// Hands on an intermediate outcome (dropped when nobody listens).
     pub fn publish(&self, outcome: super::Outcome) {
         if let Some(p) = &self.publish {
+            if let Ok(mut t) = self.published_at.lock() {
+                *t = Some(Instant::now());
+            }
             p(outcome);
         }
     }
@@ -91,6 +112,45 @@ impl Progress {
         if let Some(r) = &self.report {
             r(fraction.clamp(0.0, 1.0), message);
         }
+    }
+
+    /// Runs `work`, a phase that cannot report its own progress (a dense eigen-solve),
+    /// while the fraction rises from `span.0` towards `span.1` at the pace of its
+    /// estimate `estimate_secs`: every 250 ms, `elapsed / estimate` of the span, never
+    /// past 95 % of it until the phase is done. The message says it is estimated.
+    /// Without a listener it only runs `work`.
+    pub fn estimated<T: Send>(
+        &self,
+        span: (f64, f64),
+        estimate_secs: f64,
+        message: &str,
+        work: impl FnOnce() -> T + Send,
+    ) -> T {
+        let Some(report) = &self.report else {
+            return work();
+        };
+        let (from, to) = span;
+        let text = format!("{message} (progress estimated)");
+        report(from.clamp(0.0, 1.0), &text);
+        let done = AtomicBool::new(false);
+        let start = Instant::now();
+        let estimate = estimate_secs.max(0.1);
+        std::thread::scope(|scope| {
+            scope.spawn(|| {
+                while !done.load(Ordering::Relaxed) {
+                    std::thread::sleep(Duration::from_millis(250));
+                    if done.load(Ordering::Relaxed) {
+                        break;
+                    }
+                    let share = (start.elapsed().as_secs_f64() / estimate).min(0.95);
+                    report((from + (to - from) * share).clamp(0.0, 1.0), &text);
+                }
+            });
+            let value = work();
+            done.store(true, Ordering::Relaxed);
+            report(to.clamp(0.0, 1.0), message);
+            value
+        })
     }
 
     /// Whether cancellation was asked for.

@@ -83,8 +83,9 @@ pub(crate) fn run_smoothing(
         // (The reach is +∞, never NaN, when a coordinate is not finite.)
         if reach > limit {
             return Err(LessonError::Diverged(format!(
-                "smoothing diverged at iteration {iteration} of {iterations}: a coordinate reached {reach:.3e}, beyond {DIVERGENCE_FACTOR:.0e} × the mesh's diagonal ({:.4}); the parameters amplify some frequency (|f(k)| > 1): use smaller |λ|, |μ| or fewer iterations",
-                bounds.diagonal()
+                "smoothing diverged at iteration {iteration} of {iterations}: a coordinate reached {}, beyond {DIVERGENCE_FACTOR:.0e} × the mesh's diagonal ({}); the parameters amplify some frequency (|f(k)| > 1): use smaller |λ|, |μ| or fewer iterations",
+                super::format::number(reach),
+                super::format::number(bounds.diagonal())
             )));
         }
         if iteration % measure_every == 0 || iteration == iterations {

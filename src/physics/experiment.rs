@@ -19,13 +19,13 @@ pub struct TimedImpact {
     pub search_secs: f64,
 }
 
-/// Runs `settings.method` with `proxy` standing in for body 1; `stop()` turning true
-/// ends the search with [`ToiError::Cancelled`].
+/// Runs `settings.method` with `proxy` standing in for body 1; `stop(reached)` turning
+/// true ends the search with [`ToiError::Cancelled`] (see [`Query::with_stop`]).
 pub fn timed_time_of_impact(
     bodies: &[Body; 2],
     proxy: ProxyKind,
     settings: &ToiSettings,
-    stop: &dyn Fn() -> bool,
+    stop: &dyn Fn(f64) -> bool,
 ) -> Result<TimedImpact, ToiError> {
     let start = Instant::now();
     let query = Query::new(&bodies[0], &bodies[1], proxy)?.with_stop(stop);
@@ -88,18 +88,19 @@ impl LabTable {
 /// Runs the lab's table on `bodies`: each method with `base`'s horizon, tolerance,
 /// step and iteration limit. A cell that cannot run (the mesh proxy of a body 1 that
 /// is not a solid, a proxy that cannot be built) records why and the table goes on;
-/// `stop()` ends it with [`ToiError::Cancelled`]. `on_cell(k)` is told before cell `k`
-/// of 12 runs (for progress).
+/// `stop(reached)` ends it with [`ToiError::Cancelled`] (`reached`: the share of the
+/// cell's horizon its search has reached). `on_cell(k)` is told before cell `k` of 12
+/// runs (for progress).
 pub fn lab_table(
     bodies: &[Body; 2],
     base: &ToiSettings,
-    stop: &dyn Fn() -> bool,
+    stop: &dyn Fn(f64) -> bool,
     mut on_cell: impl FnMut(usize),
 ) -> Result<LabTable, ToiError> {
     let mut cells = Vec::with_capacity(ProxyKind::ALL.len() * ToiMethod::ALL.len());
     for proxy in ProxyKind::ALL {
         for method in ToiMethod::ALL {
-            if stop() {
+            if stop(0.0) {
                 return Err(ToiError::Cancelled);
             }
             on_cell(cells.len());

@@ -44,6 +44,11 @@ pub struct GeometryObject {
     pub always_filled: bool,
     /// Index into `Scene::meshes` whose pose this object follows.
     pub scene_mesh: Option<usize>,
+    /// Lines drawn over everything else (arrows at a contact).
+    pub on_top: bool,
+    /// The times `[from, to]` (seconds on the timeline) between which it is drawn;
+    /// None: always.
+    pub shown_between: Option<[f64; 2]>,
     /// Placement when no animation moves it.
     pub world_from_body: glam::Mat4,
 }
@@ -57,6 +62,8 @@ impl Default for GeometryObject {
             is_lines: false,
             always_filled: false,
             scene_mesh: None,
+            on_top: false,
+            shown_between: None,
             world_from_body: glam::Mat4::IDENTITY,
         }
     }
@@ -76,6 +83,20 @@ pub struct SceneGeometry {
     /// A point and the unit normal of the first plane of samples (where the lesson's
     /// mesh can be cut open).
     pub cut_plane: Option<([f32; 3], [f32; 3])>,
+    /// What the arrows and lines are, in their colours (the view's legend), each with
+    /// the index of its object and its time window.
+    pub legend: Vec<LegendEntry>,
+}
+
+/// One line of the view's legend: a set of arrows or lines, named, in its colour.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LegendEntry {
+    /// The set's name.
+    pub name: String,
+    /// Its colour (sRGB).
+    pub color: [f32; 3],
+    /// When it is drawn (None: always).
+    pub shown_between: Option<[f64; 2]>,
 }
 
 /// Display settings that change the geometry (not just the camera).
@@ -158,11 +179,60 @@ fn mesh_object(
         vertices,
         triangles: mesh.faces().iter().flatten().copied().collect(),
         edges,
-        is_lines: false,
-        always_filled: false,
         scene_mesh,
-        world_from_body: glam::Mat4::IDENTITY,
+        ..GeometryObject::default()
     }
+}
+
+/// The default colours of a vector field's arrows: dark at the tail, bright at the head.
+const FIELD_TAIL: [f32; 3] = [0.45, 0.18, 0.02];
+const FIELD_HEAD: [f32; 3] = [1.0, 0.62, 0.1];
+
+/// One set of arrows as lines (a shaft and a two-barbed head each), with its legend
+/// line.
+fn arrow_object(set: &crate::lessons::Arrows, arrow_scale: f64) -> (GeometryObject, LegendEntry) {
+    let scale = set.scale * arrow_scale;
+    let head = set.color.unwrap_or(FIELD_HEAD);
+    // A set with its own colour is drawn in it whole; a field fades towards its tail.
+    let tail = set.color.unwrap_or(FIELD_TAIL);
+    let (tail, bright) = (
+        [tail[0], tail[1], tail[2], 1.0],
+        [head[0], head[1], head[2], 1.0],
+    );
+    let mut object = GeometryObject {
+        is_lines: true,
+        on_top: set.on_top,
+        shown_between: set.shown_between,
+        ..Default::default()
+    };
+    let mut line = |a: DVec3, b: DVec3, ca: [f32; 4], cb: [f32; 4]| {
+        for (p, color) in [(a, ca), (b, cb)] {
+            object.vertices.push(GpuVertex {
+                position: f32x3(p),
+                normal: [0.0; 3],
+                color,
+            });
+        }
+    };
+    for (o, v) in set.origins.iter().zip(&set.vectors) {
+        let shaft = *v * scale;
+        let tip = *o + shaft;
+        line(*o, tip, tail, bright);
+        // A head: two short barbs at 25 % of the length, in a plane through the shaft.
+        let length = shaft.length();
+        if length > 0.0 {
+            let side = shaft.any_orthonormal_vector() * (0.12 * length);
+            let back = tip - shaft * 0.25;
+            line(tip, back + side, bright, bright);
+            line(tip, back - side, bright, bright);
+        }
+    }
+    let entry = LegendEntry {
+        name: set.name.clone(),
+        color: head,
+        shown_between: set.shown_between,
+    };
+    (object, entry)
 }
 
 /// Turns a scene into GPU arrays.
@@ -237,44 +307,27 @@ pub fn build_geometry(scene: &Scene, settings: &GeometrySettings) -> SceneGeomet
         out.objects.push(object);
     }
     let diagonal = bounds.diagonal().max(1e-9);
-    let mut arrows = GeometryObject {
+    for set in &scene.arrows {
+        let (object, entry) = arrow_object(set, settings.arrow_scale);
+        out.legend.push(entry);
+        if !object.vertices.is_empty() {
+            out.objects.push(object);
+        }
+    }
+    let mut lines = GeometryObject {
         is_lines: true,
         ..Default::default()
     };
-    for set in &scene.arrows {
-        let scale = set.scale * settings.arrow_scale;
-        let (tail, bright) = ([0.45, 0.18, 0.02, 1.0], [1.0, 0.62, 0.1, 1.0]);
-        let line = |arrows: &mut GeometryObject, a: DVec3, b: DVec3, ca: [f32; 4], cb: [f32; 4]| {
-            arrows.vertices.push(GpuVertex {
-                position: f32x3(a),
-                normal: [0.0; 3],
-                color: ca,
-            });
-            arrows.vertices.push(GpuVertex {
-                position: f32x3(b),
-                normal: [0.0; 3],
-                color: cb,
-            });
-        };
-        for (o, v) in set.origins.iter().zip(&set.vectors) {
-            let shaft = *v * scale;
-            let tip = *o + shaft;
-            line(&mut arrows, *o, tip, tail, bright);
-            // A head: two short barbs at 25 % of the length, in a plane through the shaft.
-            let length = shaft.length();
-            if length > 0.0 {
-                let side = shaft.any_orthonormal_vector() * (0.12 * length);
-                let back = tip - shaft * 0.25;
-                line(&mut arrows, tip, back + side, bright, bright);
-                line(&mut arrows, tip, back - side, bright, bright);
-            }
-        }
-    }
     for set in &scene.lines {
         let [r, g, b] = set.color;
+        out.legend.push(LegendEntry {
+            name: set.name.clone(),
+            color: set.color,
+            shown_between: None,
+        });
         for [a, c] in &set.segments {
             for p in [a, c] {
-                arrows.vertices.push(GpuVertex {
+                lines.vertices.push(GpuVertex {
                     position: f32x3(*p),
                     normal: [0.0; 3],
                     color: [r, g, b, 1.0],
@@ -282,8 +335,8 @@ pub fn build_geometry(scene: &Scene, settings: &GeometrySettings) -> SceneGeomet
             }
         }
     }
-    if !arrows.vertices.is_empty() {
-        out.objects.push(arrows);
+    if !lines.vertices.is_empty() {
+        out.objects.push(lines);
     }
     let length = 0.5 * diagonal;
     let mut axes = GeometryObject {

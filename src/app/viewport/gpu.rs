@@ -36,6 +36,7 @@ struct GpuObject {
     triangles: Option<(wgpu::Buffer, u32)>,
     edges: Option<(wgpu::Buffer, u32)>,
     is_lines: bool,
+    on_top: bool,
     always_filled: bool,
     scene_mesh: Option<usize>,
     solid: (wgpu::Buffer, wgpu::BindGroup),
@@ -61,6 +62,8 @@ pub struct FrameParams {
     pub eye: [f32; 3],
     /// `world_from_body` per object of the uploaded geometry.
     pub models: Vec<Mat4>,
+    /// Whether each object is drawn at this frame's time (arrows of one moment).
+    pub visible: Vec<bool>,
     /// Draw filled triangles.
     pub solid: bool,
     /// Draw the edges.
@@ -81,6 +84,8 @@ pub struct FrameParams {
 pub struct ViewportResources {
     mesh_pipeline: wgpu::RenderPipeline,
     line_pipeline: wgpu::RenderPipeline,
+    /// Lines over everything: no depth test, no depth write.
+    overlay_pipeline: wgpu::RenderPipeline,
     point_pipeline: wgpu::RenderPipeline,
     blit_pipeline: wgpu::RenderPipeline,
     uniform_layout: wgpu::BindGroupLayout,
@@ -149,55 +154,62 @@ impl ViewportResources {
             step_mode: wgpu::VertexStepMode::Vertex,
             attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x4],
         };
-        let scene_pipeline = |topology: wgpu::PrimitiveTopology, bias: i32, label: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(label),
-                layout: Some(&scene_layout),
-                vertex: wgpu::VertexState {
-                    module: &shader,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(vertex_layout.clone())],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology,
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                    stencil: wgpu::StencilState::default(),
-                    // Filled triangles are pushed back a little so edges drawn on top
-                    // of them win the depth test.
-                    bias: wgpu::DepthBiasState {
-                        constant: bias,
-                        slope_scale: if bias > 0 { 1.0 } else { 0.0 },
-                        clamp: 0.0,
+        let scene_pipeline =
+            |topology: wgpu::PrimitiveTopology, bias: i32, label: &str, depth_test: bool| {
+                device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some(label),
+                    layout: Some(&scene_layout),
+                    vertex: wgpu::VertexState {
+                        module: &shader,
+                        entry_point: Some("vs_main"),
+                        compilation_options: Default::default(),
+                        buffers: &[Some(vertex_layout.clone())],
                     },
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: MSAA_SAMPLES,
-                    ..Default::default()
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &shader,
-                    entry_point: Some("fs_main"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format: COLOR_FORMAT,
-                        blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let mesh_pipeline = scene_pipeline(wgpu::PrimitiveTopology::TriangleList, 2, "geolab mesh");
-        let line_pipeline = scene_pipeline(wgpu::PrimitiveTopology::LineList, 0, "geolab lines");
-        let point_pipeline = scene_pipeline(wgpu::PrimitiveTopology::PointList, 0, "geolab points");
+                    primitive: wgpu::PrimitiveState {
+                        topology,
+                        cull_mode: None,
+                        ..Default::default()
+                    },
+                    depth_stencil: Some(wgpu::DepthStencilState {
+                        format: DEPTH_FORMAT,
+                        depth_write_enabled: Some(depth_test),
+                        depth_compare: Some(if depth_test {
+                            wgpu::CompareFunction::LessEqual
+                        } else {
+                            wgpu::CompareFunction::Always
+                        }),
+                        stencil: wgpu::StencilState::default(),
+                        // Filled triangles are pushed back a little so edges drawn on top
+                        // of them win the depth test.
+                        bias: wgpu::DepthBiasState {
+                            constant: bias,
+                            slope_scale: if bias > 0 { 1.0 } else { 0.0 },
+                            clamp: 0.0,
+                        },
+                    }),
+                    multisample: wgpu::MultisampleState {
+                        count: MSAA_SAMPLES,
+                        ..Default::default()
+                    },
+                    fragment: Some(wgpu::FragmentState {
+                        module: &shader,
+                        entry_point: Some("fs_main"),
+                        compilation_options: Default::default(),
+                        targets: &[Some(wgpu::ColorTargetState {
+                            format: COLOR_FORMAT,
+                            blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                            write_mask: wgpu::ColorWrites::ALL,
+                        })],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                })
+            };
+        use wgpu::PrimitiveTopology as Topology;
+        let mesh_pipeline = scene_pipeline(Topology::TriangleList, 2, "geolab mesh", true);
+        let line_pipeline = scene_pipeline(Topology::LineList, 0, "geolab lines", true);
+        let overlay_pipeline = scene_pipeline(Topology::LineList, 0, "geolab overlay", false);
+        let point_pipeline = scene_pipeline(Topology::PointList, 0, "geolab points", true);
         let blit_pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
             label: Some("geolab blit"),
             layout: Some(&blit_pipeline_layout),
@@ -232,6 +244,7 @@ impl ViewportResources {
         Self {
             mesh_pipeline,
             line_pipeline,
+            overlay_pipeline,
             point_pipeline,
             blit_pipeline,
             uniform_layout,
@@ -321,6 +334,7 @@ impl ViewportResources {
                 triangles: index_buffer(&o.triangles, "geolab triangles"),
                 edges: index_buffer(&o.edges, "geolab edges"),
                 is_lines: o.is_lines,
+                on_top: o.on_top,
                 always_filled: o.always_filled,
                 scene_mesh: o.scene_mesh,
                 solid: uniform("geolab solid uniforms"),
@@ -446,12 +460,18 @@ impl ViewportResources {
             multiview_mask: None,
         });
         for (i, o) in self.objects.iter().enumerate() {
-            if Some(i) == self.axes_object && !frame.axes {
+            if Some(i) == self.axes_object && !frame.axes
+                || !frame.visible.get(i).copied().unwrap_or(true)
+            {
                 continue;
             }
             pass.set_vertex_buffer(0, o.vertices.slice(..));
             if o.is_lines {
-                pass.set_pipeline(&self.line_pipeline);
+                pass.set_pipeline(if o.on_top {
+                    &self.overlay_pipeline
+                } else {
+                    &self.line_pipeline
+                });
                 pass.set_bind_group(0, &o.solid.1, &[]);
                 pass.draw(0..o.vertex_count, 0..1);
                 continue;

@@ -267,6 +267,24 @@ impl Viewport {
             .collect()
     }
 
+    /// Whether each object is drawn at the current time: arrows of one moment (the
+    /// contact) only within their window, and only when the timeline is there.
+    fn visible(&self) -> Vec<bool> {
+        self.geometry
+            .objects
+            .iter()
+            .map(|o| self.shown_now(o.shown_between))
+            .collect()
+    }
+
+    /// Whether something drawn between the times `window` is drawn now.
+    pub fn shown_now(&self, window: Option<[f64; 2]>) -> bool {
+        match (window, &self.animation) {
+            (Some([from, to]), Some(_)) => (from..=to).contains(&self.time_secs),
+            _ => true,
+        }
+    }
+
     /// Draws the viewport into the whole of `ui`'s available space and handles the
     /// mouse: left drag orbits, right or middle drag (or shift + left) pans, scroll
     /// zooms, double-click fits.
@@ -341,6 +359,7 @@ impl Viewport {
                 .clip_from_world(rect.width() / rect.height().max(1.0)),
             eye: self.camera.eye().to_array(),
             models: self.models(),
+            visible: self.visible(),
             solid: self.flags.solid,
             wireframe: self.flags.wireframe,
             points: self.flags.points,
@@ -356,6 +375,7 @@ impl Viewport {
             rect,
             ViewportCallback { frame },
         ));
+        self.legend_ui(ui, rect);
         if let Some((name, range, map)) = &self.geometry.colorbar {
             colorbar_ui(ui, rect, name, *range, *map);
         }
@@ -367,6 +387,33 @@ impl Viewport {
                 egui::FontId::proportional(14.0),
                 Color32::from_rgb(230, 90, 80),
             );
+        }
+    }
+}
+
+impl Viewport {
+    /// The legend in the view's top-left corner: each set of arrows and lines drawn now,
+    /// named, behind a swatch of its colour.
+    fn legend_ui(&self, ui: &egui::Ui, viewport: Rect) {
+        let painter = ui.painter_at(viewport);
+        let font = egui::FontId::proportional(12.0);
+        let mut at = viewport.left_top() + egui::vec2(10.0, 10.0);
+        for entry in &self.geometry.legend {
+            if !self.shown_now(entry.shown_between) {
+                continue;
+            }
+            let [r, g, b] = entry.color.map(|c| (c.clamp(0.0, 1.0) * 255.0) as u8);
+            let galley =
+                painter.layout_no_wrap(entry.name.clone(), font.clone(), Color32::LIGHT_GRAY);
+            let row = Rect::from_min_size(at, egui::vec2(26.0 + galley.size().x, galley.size().y));
+            painter.rect_filled(row.expand(3.0), 3.0, Color32::from_black_alpha(170));
+            let y = row.center().y;
+            painter.line_segment(
+                [egui::pos2(row.left(), y), egui::pos2(row.left() + 18.0, y)],
+                egui::Stroke::new(3.0, Color32::from_rgb(r, g, b)),
+            );
+            painter.galley(at + egui::vec2(26.0, 0.0), galley, Color32::LIGHT_GRAY);
+            at.y += row.height() + 7.0;
         }
     }
 }

@@ -68,7 +68,7 @@ impl Query<'_> {
         }
         let mut t = 0.0;
         for _ in 0..settings.max_iterations {
-            self.check_stop()?;
+            self.check_stop(t, settings.horizon)?;
             let sep = self.advancement_distance(t, settings.tolerance)?;
             if sep.distance < settings.tolerance {
                 self.record_contact(impact, t, &sep);
@@ -150,7 +150,7 @@ impl Query<'_> {
         self.binding.set(None);
         let mut t = 0.0;
         for _ in 0..settings.max_iterations {
-            self.check_stop()?;
+            self.check_stop(t, settings.horizon)?;
             let left = settings.horizon - t;
             if left <= 0.0 {
                 // A step that landed on the horizon: nothing within it.

@@ -13,7 +13,7 @@ impl Query<'_> {
         let steps = (settings.horizon / settings.dt).floor() as usize;
         for k in 0..=steps.min(settings.max_iterations) {
             if k % 64 == 0 {
-                self.check_stop()?;
+                self.check_stop(k as f64 * settings.dt, settings.horizon)?;
             }
             let t = k as f64 * settings.dt;
             let gap = self.sphere_gap(t);

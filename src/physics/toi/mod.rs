@@ -165,8 +165,9 @@ pub struct Query<'a> {
     /// What the per-pair walk keeps per node of the proxy's tree (when it moves
     /// rigidly with body 1) and of body 2's.
     nodes: [NodeData; 2],
-    /// Asked once per iteration: true stops the search (a GUI's Cancel).
-    stop: Option<&'a dyn Fn() -> bool>,
+    /// Asked once per iteration with the share of the horizon the search has reached
+    /// (0 to 1): true stops the search (a GUI's Cancel); it may report progress.
+    stop: Option<&'a dyn Fn(f64) -> bool>,
 }
 
 impl std::fmt::Debug for Query<'_> {
@@ -210,16 +211,23 @@ impl<'a> Query<'a> {
         })
     }
 
-    /// The same query, stopped with [`ToiError::Cancelled`] when `stop()` turns true
-    /// (it is asked once per iteration).
+    /// The same query, stopped with [`ToiError::Cancelled`] when `stop(reached)` turns
+    /// true: it is asked once per iteration (every 64 steps of the fixed step) with the
+    /// share of the horizon the search has reached, 0 to 1 (what a progress bar shows).
     #[must_use]
-    pub fn with_stop(mut self, stop: &'a dyn Fn() -> bool) -> Self {
+    pub fn with_stop(mut self, stop: &'a dyn Fn(f64) -> bool) -> Self {
         self.stop = Some(stop);
         self
     }
 
-    fn check_stop(&self) -> Result<(), ToiError> {
-        if self.stop.is_some_and(|f| f()) {
+    /// `Err(Cancelled)` when the stop test says so at `t` of `horizon` seconds.
+    fn check_stop(&self, t: f64, horizon: f64) -> Result<(), ToiError> {
+        let reached = if horizon > 0.0 {
+            (t / horizon).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        if self.stop.is_some_and(|f| f(reached)) {
             Err(ToiError::Cancelled)
         } else {
             Ok(())

@@ -22,7 +22,7 @@ impl Query<'_> {
             impact.distance_at_toi = Some(d);
         };
         for _ in 0..settings.max_iterations {
-            self.check_stop()?;
+            self.check_stop(t, settings.horizon)?;
             let found = self.least_vertex_sdf(t);
             let d = found.0;
             if d >= 0.0 && d < settings.tolerance {
@@ -53,7 +53,7 @@ impl Query<'_> {
                     step: mid - t,
                 });
                 while impact.trace.len() < settings.max_iterations {
-                    self.check_stop()?;
+                    self.check_stop(mid, settings.horizon)?;
                     let f = self.least_vertex_sdf(mid);
                     if (f.0 >= 0.0 && f.0 < settings.tolerance) || hi - lo < min_step {
                         impact.trace.push(TraceRow {
