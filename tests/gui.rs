@@ -205,7 +205,7 @@ fn stop_keeps_the_iterations_done_and_cancel_marks_the_old_result() {
     wait_until(&mut h, "the cancel", |app| !app.is_busy());
     let kept = h.state().outcome().unwrap().metric_value("iterations_done");
     assert_eq!(kept, Some(done));
-    h.get_by_label("from the previous run: the parameters changed since; press Run");
+    h.get_by_label("from the previous run: the new run was cancelled; press Run to start it again");
 }
 
 /// Steps frames until a button labelled `label` is on screen (a run shows Cancel and
@@ -980,7 +980,8 @@ fn select(h: &mut Harness<'static, GeolabApp>, index: usize) {
 }
 
 /// A change of the lesson's first numeric parameter that is not display-only (to its
-/// smallest value, or its largest when it is there already): a new run.
+/// smallest value, or its largest when it is there already), else of its first choice
+/// or flag: a new run.
 fn a_change_of(app: &GeolabApp) -> String {
     use geolab::lessons::{ParamKind, Value};
     let lesson = app.lesson();
@@ -996,7 +997,20 @@ fn a_change_of(app: &GeolabApp) -> String {
             _ => {}
         }
     }
-    panic!("{} has no numeric parameter", lesson.id())
+    // Else another choice, or a flag turned over.
+    for spec in lesson.params().iter().filter(|s| !s.display_only) {
+        match (&spec.kind, app.params().get(spec.id)) {
+            (ParamKind::Choice { options, .. }, Some(Value::Choice(v))) => {
+                let other = options.ids().iter().find(|o| **o != v.as_str()).unwrap();
+                return format!("{}={other}", spec.id);
+            }
+            (ParamKind::Bool { .. }, Some(Value::Bool(v))) => {
+                return format!("{}={}", spec.id, !v);
+            }
+            _ => {}
+        }
+    }
+    panic!("{} has no parameter to change", lesson.id())
 }
 
 /// The job lifecycle over every lesson: each keeps its last run when the student goes
@@ -1012,19 +1026,19 @@ fn every_lesson_keeps_its_last_run_and_cancel_keeps_it_on_screen() {
     });
     let count = geolab::lessons::all().len();
     let first = h.state().lesson().id().to_owned();
-    let mut kept = vec![None; count];
+    let mut kept = Vec::with_capacity(count);
     for i in 0..count {
         select(&mut h, i);
         settle(&mut h);
-        kept[i] = Some(h.state().outcome().unwrap().metrics.clone());
+        kept.push(Some(h.state().outcome().unwrap().metrics.clone()));
     }
-    for i in 0..count {
+    for (i, kept) in kept.iter().enumerate() {
         select(&mut h, i);
         let id = h.state().lesson().id().to_owned();
         assert!(!h.state().is_busy(), "{id} ran again on re-entry");
         assert_eq!(
             Some(&h.state().outcome().unwrap().metrics),
-            kept[i].as_ref(),
+            kept.as_ref(),
             "{id}: not its last run"
         );
         assert!(h.state().stale_reason().is_none(), "{id}");
@@ -1038,7 +1052,7 @@ fn every_lesson_keeps_its_last_run_and_cancel_keeps_it_on_screen() {
         assert!(!h.state().is_busy(), "{id}");
         assert_eq!(
             Some(&h.state().outcome().unwrap().metrics),
-            kept[i].as_ref(),
+            kept.as_ref(),
             "{id}: cancel lost the last run"
         );
         assert_eq!(

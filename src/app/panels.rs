@@ -30,6 +30,33 @@ pub(super) fn run_clock(elapsed: f64, estimate: Option<f64>) -> String {
     }
 }
 
+/// A label in a column `width` points wide, cut with "…" when it is longer (the whole
+/// text on hover) instead of widening the column and the panel: a long parameter or
+/// metric name in the right panel.
+pub(super) fn column_label(ui: &mut egui::Ui, text: &str, width: f32) -> egui::Response {
+    let height = ui.spacing().interact_size.y;
+    let response = ui
+        .allocate_ui_with_layout(
+            egui::vec2(width, height),
+            egui::Layout::left_to_right(egui::Align::Center),
+            |ui| {
+                ui.set_min_width(width);
+                ui.set_max_width(width);
+                ui.add(egui::Label::new(text).truncate())
+            },
+        )
+        .inner;
+    // The whole text when it did not fit (egui shows it on hover of a cut label too,
+    // but only the part that was cut away is lost otherwise).
+    response.on_hover_text(text)
+}
+
+/// The width of the name column of the right panel's grids, `share` of the panel as
+/// the student sized it: what leaves the values (and widgets) their room.
+pub(super) fn name_column_width(ui: &egui::Ui, share: f32) -> f32 {
+    (ui.available_width() * share).clamp(100.0, 300.0)
+}
+
 /// Median, min and max of samples.
 pub(super) fn summary(samples: &[f64]) -> (f64, f64, f64) {
     let mut s = samples.to_vec();
@@ -144,22 +171,29 @@ impl GeolabApp {
             .default_size(230.0)
             .size_range(160.0..=400.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| self.lessons_ui(ui));
+                // Scrolling both ways, filling the panel: content wider than the panel
+                // scrolls instead of widening it (its edge stays where the student put
+                // it, in every lesson).
+                egui::ScrollArea::both()
+                    .auto_shrink([false, true])
+                    .show(ui, |ui| self.lessons_ui(ui));
             });
         egui::Panel::right("parameters")
             .resizable(true)
-            .default_size(340.0)
+            .default_size(370.0)
             .size_range(260.0..=600.0)
             .show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
-                    self.params_ui(ui);
-                    ui.separator();
-                    self.metrics_ui(ui);
-                    ui.separator();
-                    self.timings_ui(ui);
-                    ui.separator();
-                    self.export_ui(ui);
-                });
+                egui::ScrollArea::both()
+                    .auto_shrink([false, true])
+                    .show(ui, |ui| {
+                        self.params_ui(ui);
+                        ui.separator();
+                        self.metrics_ui(ui);
+                        ui.separator();
+                        self.timings_ui(ui);
+                        ui.separator();
+                        self.export_ui(ui);
+                    });
             });
         egui::Panel::bottom("text")
             .resizable(true)
@@ -245,9 +279,13 @@ impl GeolabApp {
         let (mut changed, mut display_only) = (false, true);
         let params = &mut self.book.params[self.book.current];
         let inactive = lesson.inactive_params(params);
+        let name_width = name_column_width(ui, 0.4);
+        // Sliders take what the names and the value box leave.
+        let room = ui.available_width() - name_width - 90.0;
+        ui.spacing_mut().slider_width = room.clamp(60.0, 200.0);
         egui::Grid::new("params").num_columns(2).show(ui, |ui| {
             for spec in lesson.params() {
-                let label = ui.label(spec.label).on_hover_text(spec.help);
+                let label = column_label(ui, spec.label, name_width).on_hover_text(spec.help);
                 // A parameter without effect says why instead of showing a value that
                 // seems to hold (the "lab" button lit beside a scenario file).
                 if let Some((_, why)) = inactive.iter().find(|(id, _)| *id == spec.id) {

@@ -31,25 +31,22 @@ impl ShownRun {
             .iter()
             .flat_map(|g| g.metric_names())
             .collect();
-        // In a scroll area of its own: a long metric name scrolls instead of widening
-        // the panel (its edge stays where the student put it, in every lesson).
-        egui::ScrollArea::horizontal()
-            .id_salt("metrics scroll")
+        // Long names wrap in their column instead of widening the panel (its edge
+        // stays where the student put it, in every lesson).
+        let name_width = super::panels::name_column_width(ui, 0.5);
+        egui::Grid::new("metrics")
+            .striped(true)
+            .num_columns(2)
             .show(ui, |ui| {
-                egui::Grid::new("metrics")
-                    .striped(true)
-                    .num_columns(2)
-                    .show(ui, |ui| {
-                        for m in outcome
-                            .metrics
-                            .iter()
-                            .filter(|m| !in_grids.contains(&m.name))
-                        {
-                            ui.label(m.name);
-                            metric_value_ui(ui, m);
-                            ui.end_row();
-                        }
-                    });
+                for m in outcome
+                    .metrics
+                    .iter()
+                    .filter(|m| !in_grids.contains(&m.name))
+                {
+                    super::panels::column_label(ui, m.name, name_width);
+                    metric_value_ui(ui, m);
+                    ui.end_row();
+                }
             });
         for (k, grid) in outcome.grids.iter().enumerate() {
             ui.add_space(4.0);
