@@ -66,8 +66,9 @@ CRATES = {
     "cli": ["anyhow", "clap", "csv", "ctrlc", "indicatif", "serde_json"],
 }
 # (module, crate module) -> the only names the module may take from it: the command line
-# reaches the app only to launch the window (`geolab gui`).
-LIMITED = {("cli", "app"): {"GuiOptions", "run"}}
+# reaches the app only to launch the window (`geolab gui`, its `--at`) and to time runs
+# in it (`geolab bench gui`).
+LIMITED = {("cli", "app"): {"GuiOptions", "run", "time_runs", "TimelineAt"}}
 # Root-level re-exports (lib.rs `pub use`) and the module they belong to.
 REEXPORTS = {"write_atomic": "atomic", "output_kind": "atomic", "OutputKind": "atomic",
              "id_enum": "math"}  # `#[macro_export]` puts the macro at the root
@@ -278,7 +279,7 @@ SELF_TESTS = [  # (module, snippet, [(line, part of the message)][, top-level fi
      [(2, "crate `candle_core`")]),
     ("neural", "use candle_core::{DType, Tensor};\nlet d = my::egui::x;\n", []),
     ("cli", "crate::app::run(o);\nlet o = crate::app::GuiOptions {};\n"
-            "crate::app::Viewport::new();\n", [(3, "only GuiOptions, run")]),
+            "crate::app::Viewport::new();\n", [(3, "only GuiOptions, TimelineAt, run, time_runs")]),
 ]
 SELF_TEST_CRATES = frozenset({"egui", "candle_core", "rayon"})
 

@@ -71,7 +71,7 @@ impl Progress {
     }
 
     /// Whether an intermediate outcome is due: someone listens, and none was handed on
-    /// in the last [`PUBLISH_INTERVAL`] (a run builds one only then).
+    /// in the last 250 ms, `PUBLISH_INTERVAL` (a run builds one only then).
     pub fn publish_due(&self) -> bool {
         self.wants_intermediate()
             && self
