@@ -1251,3 +1251,80 @@ fn leaving_a_lesson_keeps_its_job_running() {
     assert_eq!(o.metric_value("steps"), Some(3000.0));
     assert!(h.state().stale_reason().is_none());
 }
+
+/// A parameter without effect says why instead of showing a value that seems to hold:
+/// with a scenario file, B3's and B4's built-in scenario buttons (and body 1's mesh)
+/// give way to the reason; emptying the file brings them back.
+#[test]
+fn parameters_without_effect_say_so() {
+    for id in ["b3", "b4"] {
+        let mut h = harness(GuiOptions {
+            lesson: Some(id.into()),
+            ..Default::default()
+        });
+        h.get_by_label("tunnel");
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("s.toml");
+        std::fs::write(&file, "not a scenario").unwrap();
+        let ctx = h.ctx.clone();
+        h.state_mut()
+            .set_param(&ctx, &format!("scenario_file={}", file.display()))
+            .unwrap();
+        h.run_steps(3);
+        assert!(
+            h.query_by_label("tunnel").is_none(),
+            "{id}: the built-in choice is shown"
+        );
+        h.get_by_label("the scenario file replaces it");
+        h.get_by_label("the scenario file brings its bodies");
+        h.state_mut().set_param(&ctx, "scenario_file=").unwrap();
+        h.run_steps(3);
+        h.get_by_label("tunnel");
+    }
+}
+
+/// Each lesson and step opens its text at the top (its heading in view), whatever the
+/// student scrolled to in the one before.
+#[test]
+fn the_text_opens_at_its_heading() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a1".into()),
+        step: Some(1),
+        ..Default::default()
+    });
+    for step in 2..=3 {
+        // Scroll the text far down: the heading of this step leaves the view.
+        let title = |k: usize| {
+            geolab::lessons::find("a1").unwrap().text().steps[k - 1]
+                .title
+                .clone()
+        };
+        let before = h.get_by_label(&title(step - 1)).rect();
+        let text = h.get_by_label("Next >").rect().center_bottom() + egui::vec2(0.0, 120.0);
+        h.hover_at(text);
+        for _ in 0..20 {
+            h.event(egui::Event::MouseWheel {
+                unit: egui::MouseWheelUnit::Point,
+                delta: egui::vec2(0.0, -200.0),
+                modifiers: egui::Modifiers::NONE,
+                phase: egui::TouchPhase::Move,
+                source: egui::MouseWheelSource::Wheel,
+            });
+            h.step();
+        }
+        let after = h.get_by_label(&title(step - 1)).rect();
+        assert!(
+            after.top() < before.top() - 100.0,
+            "the text did not scroll ({before:?} → {after:?})"
+        );
+        h.get_by_label("Next >").click();
+        h.step();
+        settle(&mut h);
+        let heading = h.get_by_label(&title(step)).rect();
+        let top = h.get_by_label("Next >").rect().bottom();
+        assert!(
+            heading.top() >= top,
+            "step {step}'s heading is scrolled off ({heading:?} above {top})"
+        );
+    }
+}

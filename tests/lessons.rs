@@ -905,7 +905,7 @@ fn b5_keeps_saves_and_loads_its_model_and_publishes_while_training() {
             sink.lock().unwrap().push(o.metric_value("steps").unwrap());
         }));
     let first = lesson.run(&input, &params, &progress).unwrap();
-    // Published at step 1, then at most every 250 ms, each with the steps so far.
+    // Published at step 1, then at most every half second, each with the steps so far.
     let seen = seen.lock().unwrap().clone();
     assert_eq!(seen.first(), Some(&1.0), "{seen:?}");
     assert!(

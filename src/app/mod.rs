@@ -39,8 +39,10 @@ use viewport::Viewport;
 
 /// How long parameters must stay unchanged before an automatic re-run.
 const DEBOUNCE: Duration = Duration::from_millis(250);
-/// How often the window redraws at most while a job reports progress.
-const REPAINT_WHILE_RUNNING: Duration = Duration::from_millis(100);
+/// How often the window redraws at most while a job runs (twice a second: the progress
+/// moves, and drawing, in software on a machine without a GPU, leaves the run its
+/// cores).
+const REPAINT_WHILE_RUNNING: Duration = Duration::from_millis(500);
 /// A run whose last completion (or estimate) took longer is not started at launch.
 const LONG_RUN_SECS: f64 = 3.0;
 /// Colour of error messages in the panels.
@@ -870,7 +872,7 @@ impl eframe::App for GeolabApp {
             self.exporter.finish_png(&self.screenshots, &self.viewport);
         }
         if self.current_runs().is_running() || self.meshes.is_loading() {
-            ctx.request_repaint_after(Duration::from_millis(100));
+            ctx.request_repaint_after(REPAINT_WHILE_RUNNING);
         }
     }
 

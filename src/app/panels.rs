@@ -57,6 +57,28 @@ pub(super) fn name_column_width(ui: &egui::Ui, share: f32) -> f32 {
     (ui.available_width() * share).clamp(100.0, 300.0)
 }
 
+/// The name column's width for rows of a name and a value (the metrics): the longest
+/// name when that leaves the longest value its room, else what is left, at least 100
+/// points (a longer name is cut, whole on hover).
+pub(super) fn fitted_name_column<'a>(
+    ui: &egui::Ui,
+    names: impl Iterator<Item = &'a str>,
+    values: impl Iterator<Item = String>,
+) -> f32 {
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let width = |text: String| {
+        ui.painter()
+            .layout_no_wrap(text, font.clone(), Color32::WHITE)
+            .size()
+            .x
+    };
+    let longest_name = names.map(|n| width(n.to_owned())).fold(0.0, f32::max);
+    let longest_value = values.map(width).fold(0.0, f32::max);
+    let spacing = ui.spacing().item_spacing.x + 8.0;
+    let room = ui.available_width() - longest_value - spacing;
+    longest_name.min(room).max(100.0) + 2.0
+}
+
 /// Median, min and max of samples.
 pub(super) fn summary(samples: &[f64]) -> (f64, f64, f64) {
     let mut s = samples.to_vec();
@@ -73,6 +95,21 @@ pub(super) fn summary(samples: &[f64]) -> (f64, f64, f64) {
     (median, s[0], s[n - 1])
 }
 
+/// Sizes the next slider to what its cell leaves beside a value box as wide as
+/// `widest` (its longest value with the unit): the row fits the panel instead of
+/// widening it.
+fn fit_slider(ui: &mut egui::Ui, widest: &str) {
+    let font = egui::TextStyle::Body.resolve(ui.style());
+    let value = ui
+        .painter()
+        .layout_no_wrap(widest.to_owned(), font, Color32::WHITE)
+        .size()
+        .x;
+    // Right to the panel's visible edge, less the value box and its padding.
+    let room = ui.clip_rect().right() - ui.cursor().left() - value - 28.0;
+    ui.spacing_mut().slider_width = room.clamp(50.0, 200.0);
+}
+
 /// The widget of one parameter, labelled by `label`: the new value when the user
 /// changed it.
 fn param_widget(
@@ -84,6 +121,7 @@ fn param_widget(
     match (&spec.kind, value) {
         (ParamKind::Float { min, max, log, .. }, Some(Value::Float(v))) => {
             let mut v = *v;
+            fit_slider(ui, &format!("{:.5} {}", max, spec.unit));
             let r = ui.add(
                 egui::Slider::new(&mut v, *min..=*max)
                     .logarithmic(*log)
@@ -98,6 +136,7 @@ fn param_widget(
         }
         (ParamKind::Int { min, max, .. }, Some(Value::Int(v))) => {
             let mut v = *v;
+            fit_slider(ui, &format!("{max}"));
             let r = ui.add(egui::Slider::new(&mut v, *min..=*max).logarithmic(*max - *min > 1000));
             r.labelled_by(label).changed().then_some(Value::Int(v))
         }
@@ -280,9 +319,6 @@ impl GeolabApp {
         let params = &mut self.book.params[self.book.current];
         let inactive = lesson.inactive_params(params);
         let name_width = name_column_width(ui, 0.4);
-        // Sliders take what the names and the value box leave.
-        let room = ui.available_width() - name_width - 90.0;
-        ui.spacing_mut().slider_width = room.clamp(60.0, 200.0);
         egui::Grid::new("params").num_columns(2).show(ui, |ui| {
             for spec in lesson.params() {
                 let label = column_label(ui, spec.label, name_width).on_hover_text(spec.help);

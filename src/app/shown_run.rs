@@ -31,18 +31,25 @@ impl ShownRun {
             .iter()
             .flat_map(|g| g.metric_names())
             .collect();
-        // Long names wrap in their column instead of widening the panel (its edge
-        // stays where the student put it, in every lesson).
-        let name_width = super::panels::name_column_width(ui, 0.5);
+        // The names in a column that leaves the values their room: a longer name is
+        // cut (whole on hover) instead of widening the panel, whose edge stays where
+        // the student put it, in every lesson.
+        let rows = || {
+            outcome
+                .metrics
+                .iter()
+                .filter(|m| !in_grids.contains(&m.name))
+        };
+        let name_width = super::panels::fitted_name_column(
+            ui,
+            rows().map(|m| m.name),
+            rows().map(crate::lessons::Metric::display_with_unit),
+        );
         egui::Grid::new("metrics")
             .striped(true)
             .num_columns(2)
             .show(ui, |ui| {
-                for m in outcome
-                    .metrics
-                    .iter()
-                    .filter(|m| !in_grids.contains(&m.name))
-                {
+                for m in rows() {
                     super::panels::column_label(ui, m.name, name_width);
                     metric_value_ui(ui, m);
                     ui.end_row();
@@ -165,7 +172,10 @@ impl ShownRun {
         let names: Vec<&'static str> = outcome.timings.iter().map(|t| t.name).collect();
         let rows = names.len().max(1) as f32;
         let values_secs: Vec<f64> = bars.iter().map(|b| b.value / scale).collect();
+        // No wider than the panel shows (a horizontal scroll would hide its end).
+        let width = (ui.clip_rect().right() - ui.cursor().left() - 6.0).max(120.0);
         let response = Plot::new("timing bars")
+            .width(width)
             .height(24.0 * rows + 40.0)
             .allow_drag(false)
             .allow_zoom(false)

@@ -13,8 +13,8 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// The least time between two intermediate outcomes a run hands on: building and
-/// drawing one competes with the run itself (a few a second is live enough).
-pub const PUBLISH_INTERVAL: Duration = Duration::from_millis(250);
+/// drawing one competes with the run itself (two a second is live enough).
+pub const PUBLISH_INTERVAL: Duration = Duration::from_millis(500);
 
 use super::LessonError;
 
@@ -71,7 +71,7 @@ impl Progress {
     }
 
     /// Whether an intermediate outcome is due: someone listens, and none was handed on
-    /// in the last 250 ms, `PUBLISH_INTERVAL` (a run builds one only then).
+    /// in the last half second, `PUBLISH_INTERVAL` (a run builds one only then).
     pub fn publish_due(&self) -> bool {
         self.wants_intermediate()
             && self

@@ -11,6 +11,17 @@ use super::buffers::{GpuVertex, SceneGeometry};
 
 /// Samples per pixel of the offscreen target.
 pub const MSAA_SAMPLES: u32 = 4;
+
+/// The samples per pixel on `adapter`: [`MSAA_SAMPLES`] on a GPU; 1 on a software
+/// renderer (lavapipe on a machine without one), where multisampling quadruples the
+/// work of every render on the very cores a lesson's run computes on.
+pub fn samples_for(adapter: &wgpu::AdapterInfo) -> u32 {
+    if adapter.device_type == wgpu::DeviceType::Cpu {
+        1
+    } else {
+        MSAA_SAMPLES
+    }
+}
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -96,11 +107,14 @@ pub struct ViewportResources {
     geometry_version: u64,
     targets: Option<Targets>,
     last_frame: Option<FrameParams>,
+    /// Samples per pixel of the offscreen target ([`samples_for`]).
+    samples: u32,
 }
 
 impl ViewportResources {
-    /// Builds the pipelines once; `target_format` is egui's framebuffer format.
-    pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat) -> Self {
+    /// Builds the pipelines once; `target_format` is egui's framebuffer format,
+    /// `samples` the offscreen target's samples per pixel.
+    pub fn new(device: &wgpu::Device, target_format: wgpu::TextureFormat, samples: u32) -> Self {
         let shader = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("geolab viewport shader"),
             source: wgpu::ShaderSource::Wgsl(include_str!("shader.wgsl").into()),
@@ -188,7 +202,7 @@ impl ViewportResources {
                         },
                     }),
                     multisample: wgpu::MultisampleState {
-                        count: MSAA_SAMPLES,
+                        count: samples,
                         ..Default::default()
                     },
                     fragment: Some(wgpu::FragmentState {
@@ -255,6 +269,7 @@ impl ViewportResources {
             geometry_version: 0,
             targets: None,
             last_frame: None,
+            samples,
         }
     }
 
@@ -372,13 +387,13 @@ impl ViewportResources {
                 .create_view(&wgpu::TextureViewDescriptor::default())
         };
         let attachment = wgpu::TextureUsages::RENDER_ATTACHMENT;
-        let color = texture(MSAA_SAMPLES, COLOR_FORMAT, attachment);
+        let color = texture(self.samples, COLOR_FORMAT, attachment);
         let resolve = texture(
             1,
             COLOR_FORMAT,
             attachment | wgpu::TextureUsages::TEXTURE_BINDING,
         );
-        let depth = texture(MSAA_SAMPLES, DEPTH_FORMAT, attachment);
+        let depth = texture(self.samples, DEPTH_FORMAT, attachment);
         let blit = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("geolab blit"),
             layout: &self.blit_layout,
@@ -438,13 +453,23 @@ impl ViewportResources {
         let [r, g, b] = frame.background.map(|c| f64::from(c).powf(1.0));
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("geolab viewport"),
+            // Multisampled: drawn into `color`, resolved into `resolve`; else drawn
+            // into `resolve` itself.
             color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &targets.color,
+                view: if self.samples > 1 {
+                    &targets.color
+                } else {
+                    &targets.resolve
+                },
                 depth_slice: None,
-                resolve_target: Some(&targets.resolve),
+                resolve_target: (self.samples > 1).then_some(&targets.resolve),
                 ops: wgpu::Operations {
                     load: wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a: 1.0 }),
-                    store: wgpu::StoreOp::Discard,
+                    store: if self.samples > 1 {
+                        wgpu::StoreOp::Discard
+                    } else {
+                        wgpu::StoreOp::Store
+                    },
                 },
             })],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
@@ -549,7 +574,9 @@ impl CallbackTrait for ViewportCallback {
 
 /// Installs the viewport's resources into a render state (once, at start-up).
 pub fn install(render_state: &egui_wgpu::RenderState) {
-    let resources = ViewportResources::new(&render_state.device, render_state.target_format);
+    let samples = samples_for(&render_state.adapter.get_info());
+    let resources =
+        ViewportResources::new(&render_state.device, render_state.target_format, samples);
     render_state
         .renderer
         .write()

@@ -407,10 +407,18 @@ impl Viewport {
                 painter.layout_no_wrap(entry.name.clone(), font.clone(), Color32::LIGHT_GRAY);
             let row = Rect::from_min_size(at, egui::vec2(26.0 + galley.size().x, galley.size().y));
             painter.rect_filled(row.expand(3.0), 3.0, Color32::from_black_alpha(170));
-            let y = row.center().y;
-            painter.line_segment(
-                [egui::pos2(row.left(), y), egui::pos2(row.left() + 18.0, y)],
-                egui::Stroke::new(3.0, Color32::from_rgb(r, g, b)),
+            // A swatch with a light rim: a dark line's colour (a black contour) still
+            // shows on the legend's dark ground.
+            let swatch = Rect::from_center_size(
+                egui::pos2(row.left() + 9.0, row.center().y),
+                egui::vec2(18.0, 8.0),
+            );
+            painter.rect_filled(swatch, 2.0, Color32::from_rgb(r, g, b));
+            painter.rect_stroke(
+                swatch,
+                2.0,
+                egui::Stroke::new(1.0, Color32::from_gray(200)),
+                egui::StrokeKind::Outside,
             );
             painter.galley(at + egui::vec2(26.0, 0.0), galley, Color32::LIGHT_GRAY);
             at.y += row.height() + 7.0;
