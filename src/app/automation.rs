@@ -145,11 +145,18 @@ impl Automation {
                 if idle && frames_shown >= 3 {
                     screenshots.request(ctx);
                     self.step = Some(Step::WaitingForImage { path });
+                    ctx.request_repaint();
                 } else {
                     let frames_shown = if idle { frames_shown + 1 } else { 0 };
                     self.step = Some(Step::WaitingForRun { path, frames_shown });
+                    // While the run goes on, the window's own pace (a frame at every
+                    // spin would take the run's cores); once it is shown, at once.
+                    if idle {
+                        ctx.request_repaint();
+                    } else {
+                        ctx.request_repaint_after(Duration::from_millis(250));
+                    }
                 }
-                ctx.request_repaint();
             }
             Some(Step::WaitingForImage { path }) => match screenshots.take() {
                 Some(image) => {

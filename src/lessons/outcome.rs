@@ -133,6 +133,8 @@ impl Metric {
     pub fn display_with_unit(&self) -> String {
         match (self.value, self.kind) {
             (Some(v), MetricKind::Real) => super::format::quantity(v, self.unit),
+            // An absent value has no unit to show ("—", not "— s").
+            (None, _) => self.display(),
             _ if self.unit.is_empty() => self.display(),
             _ => format!("{} {}", self.display(), self.unit),
         }
@@ -569,6 +571,11 @@ mod tests {
             ..m(Some(2002.0), MetricKind::Count)
         };
         assert_eq!(counted.display_with_unit(), "2,002 vertices");
+        let absent = Metric {
+            unit: "s",
+            ..m(None, MetricKind::Real)
+        };
+        assert_eq!(absent.display_with_unit(), "—");
         let mut o = Outcome::default();
         o.metric("nan", f64::NAN, "");
         o.count("n", 3, "");
