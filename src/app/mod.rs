@@ -480,8 +480,8 @@ impl GeolabApp {
         let lesson = Arc::clone(self.book.lesson());
         let params = self.book.params[self.book.current].clone();
         let ctx = ctx.clone();
-        // At most ten frames a second while a job reports: drawing must not compete
-        // with the run it shows (a report calls this at every step).
+        // At most twice a second while a job reports ([`REPAINT_WHILE_RUNNING`]):
+        // drawing must not compete with the run it shows (a run reports at every step).
         let repaint = move || ctx.request_repaint_after(REPAINT_WHILE_RUNNING);
         self.current_runs_mut()
             .start(repaint, lesson, inputs, params, (repeats, reuse));
@@ -544,7 +544,9 @@ impl GeolabApp {
             .as_ref()
             .is_some_and(|i| !Arc::ptr_eq(&i.mesh, &shown.inputs.mesh));
         let params_changed = shown.params != self.book.params[self.book.current];
-        if !(mesh_changed || params_changed) {
+        let failed = matches!(runs.ended(), Some(JobEnd::Failed(_)));
+        // (A run of the same parameters that failed, a file gone since, marks it too.)
+        if !(mesh_changed || params_changed || failed) {
             return None;
         }
         Some(match runs.ended() {

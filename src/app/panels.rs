@@ -105,8 +105,9 @@ fn fit_slider(ui: &mut egui::Ui, widest: &str) {
         .layout_no_wrap(widest.to_owned(), font, Color32::WHITE)
         .size()
         .x;
-    // Right to the panel's visible edge, less the value box and its padding.
-    let room = ui.clip_rect().right() - ui.cursor().left() - value - 28.0;
+    // Right to the panel's visible edge, less the value box, its padding and the
+    // scroll bar.
+    let room = ui.clip_rect().right() - ui.cursor().left() - value - 44.0;
     ui.spacing_mut().slider_width = room.clamp(50.0, 200.0);
 }
 
@@ -422,9 +423,12 @@ impl GeolabApp {
         let stale = self.stale_reason();
         if let Some(why) = stale {
             ui.label(
-                RichText::new(format!("from the previous run: {why}"))
-                    .italics()
-                    .color(STALE_COLOR),
+                RichText::new(format!(
+                    "{}: {why}",
+                    self.mark_prefix("from the previous run")
+                ))
+                .italics()
+                .color(STALE_COLOR),
             );
         }
         match self.runs.lessons[self.book.current].shown() {
@@ -780,12 +784,22 @@ impl GeolabApp {
         }
     }
 
+    /// What a mark on the run on screen begins with: "intermediate results" while a
+    /// job's outcome so far is shown, else `previous`.
+    fn mark_prefix(&self, previous: &'static str) -> &'static str {
+        if self.runs.lessons[self.book.current].is_live() {
+            "intermediate results"
+        } else {
+            previous
+        }
+    }
+
     /// Over the view, when what it shows is not the current parameters' result: says so.
     fn stale_view_ui(&self, ui: &egui::Ui) {
         let (Some(why), Some(rect)) = (self.stale_reason(), self.viewport.rect) else {
             return;
         };
-        let text = format!("showing the previous run: {why}");
+        let text = format!("{}: {why}", self.mark_prefix("showing the previous run"));
         let galley =
             ui.painter()
                 .layout_no_wrap(text, egui::FontId::proportional(14.0), STALE_COLOR);
