@@ -1328,3 +1328,45 @@ fn the_text_opens_at_its_heading() {
         );
     }
 }
+
+/// A lesson text's Markdown table is drawn with all its columns side by side (b5's
+/// timing table was clipped to one).
+#[test]
+fn a_markdown_table_shows_all_its_columns() {
+    for size in [egui::vec2(1280.0, 800.0), egui::vec2(1920.0, 1080.0)] {
+        markdown_table_columns_side_by_side(size);
+    }
+}
+
+fn markdown_table_columns_side_by_side(size: egui::Vec2) {
+    let mut h = harness_of_size(
+        GuiOptions {
+            lesson: Some("b5".into()),
+            step: Some(3),
+            set: vec![
+                "hidden=16".into(),
+                "batch=128".into(),
+                "steps=40".into(),
+                "timing=false".into(),
+            ],
+            ..Default::default()
+        },
+        size,
+    );
+    h.run_steps(2);
+    let headers: Vec<egui::Rect> = ["brute", "kdtree (nearest vertex)", "bvh", "SIREN"]
+        .iter()
+        .map(|l| {
+            h.query_all_by_label(l)
+                .map(|n| n.rect())
+                .min_by(|a, b| a.top().total_cmp(&b.top()))
+                .unwrap_or_else(|| panic!("no table header {l}"))
+        })
+        .collect();
+    for pair in headers.windows(2) {
+        assert!(
+            pair[1].left() > pair[0].right() - 1.0 && (pair[1].top() - pair[0].top()).abs() < 4.0,
+            "at {size:?} the table's columns are not side by side: {headers:?}"
+        );
+    }
+}
