@@ -475,3 +475,46 @@ fn bad_scenarios_name_the_line_and_key() {
         .to_string();
     assert!(e.contains("1 MiB"), "{e}");
 }
+
+/// A body that starts inside the other (their surfaces apart) is in contact at t = 0,
+/// for every proxy and every method: the sphere proxy, which has no vertices to test,
+/// reported 1.87 s on the bunny before. On two outer bodies.
+#[test]
+fn a_start_inside_is_a_contact_at_zero_for_every_proxy_and_method() {
+    for outer in ["builtin:icosphere:3", "builtin:torus"] {
+        // Small, inside the outer body's material (the torus's tube is at radius 1).
+        // (`body` turns every body by the same Euler angles about its origin.)
+        let at = if outer.contains("torus") {
+            euler_xyz(DVec3::new(0.3, 0.2, -0.1)) * DVec3::X
+        } else {
+            DVec3::ZERO
+        };
+        let small = body(
+            "builtin:icosphere:2",
+            0.05,
+            MotionModel::Rigid,
+            at,
+            DVec3::new(0.3, 0.0, 0.0),
+            DVec3::new(0.0, 1.0, 0.0),
+        );
+        let big = body(
+            outer,
+            1.0,
+            MotionModel::Rigid,
+            DVec3::ZERO,
+            DVec3::ZERO,
+            DVec3::ZERO,
+        );
+        for proxy in ProxyKind::ALL {
+            let q = Query::new(&small, &big, proxy).unwrap();
+            for method in ToiMethod::ALL {
+                let impact = q.time_of_impact(&settings(method, 5.0, 1e-4)).unwrap();
+                assert_eq!(
+                    impact.toi,
+                    Some(0.0),
+                    "{outer}: {proxy:?} with {method:?} starting inside"
+                );
+            }
+        }
+    }
+}

@@ -47,7 +47,9 @@ pub struct LossWeights {
 }
 
 impl LossWeights {
-    /// The reference code's weights (`sdf_loss` in `loss_functions.py`).
+    /// The reference code's weights (the function `sdf` in `loss_functions.py`, which
+    /// `train_sdf.py` uses as `loss_fn = loss_functions.sdf`: `sdf` × 3e3,
+    /// `normal_constraint` × 1e2, `inter` × 1e2, `grad_constraint` × 5e1).
     pub const REFERENCE: Self = Self {
         surface: 3e3,
         normal: 1e2,

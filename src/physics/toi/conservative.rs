@@ -2,8 +2,6 @@
 //! body systems", PhD thesis; the FCL and parry implementations]: no contact can happen
 //! within a step, so the time found is never after the first contact.
 
-use crate::math::DVec3;
-
 use super::{Impact, PairStep, Query, Separation, ToiError, ToiSettings, TraceRow};
 
 /// The relative error of conservative advancement's distance query while the bodies
@@ -44,25 +42,6 @@ impl Query<'_> {
         impact: &mut Impact,
     ) -> Result<(), ToiError> {
         let mu = self.proxy.approach_speed_bound(self.body1, self.body2);
-        // Already overlapping at the start (one inside the other, surfaces apart):
-        // contact at t = 0. Only possible when the bounding spheres overlap.
-        let start = if self.sphere_gap(0.0) > 0.0 {
-            (f64::INFINITY, DVec3::ZERO, DVec3::X)
-        } else {
-            self.least_vertex_sdf(0.0)
-        };
-        if start.0 < 0.0 {
-            impact.trace.push(TraceRow {
-                t: 0.0,
-                distance: start.0,
-                step: 0.0,
-            });
-            impact.toi = Some(0.0);
-            impact.contact_point = Some(start.1);
-            impact.contact_normal = Some(start.2);
-            impact.distance_at_toi = Some(0.0);
-            return Ok(());
-        }
         if self.rigid_tree().is_some() {
             return self.pairwise_advancement(settings, mu, impact);
         }

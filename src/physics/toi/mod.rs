@@ -364,6 +364,29 @@ impl<'a> Query<'a> {
         best
     }
 
+    /// How far the proxy is into body 2 at t = 0, where a point lies (and the normal,
+    /// body 1 → body 2): negative when one is inside the other, even with their
+    /// surfaces apart. The vertex test ([`Query::least_vertex_sdf`]) and, for the
+    /// sphere proxy, which has no vertices, its centre: the sphere overlaps body 2
+    /// exactly when the centre's signed distance is under the radius.
+    fn start_overlap(&self) -> (f64, DVec3, DVec3) {
+        // Only possible when the bounding spheres overlap.
+        if self.sphere_gap(0.0) > 0.0 {
+            return (f64::INFINITY, DVec3::ZERO, DVec3::X);
+        }
+        let mut best = self.least_vertex_sdf(0.0);
+        if let Proxy::Sphere { center, radius } = &self.proxy {
+            let c = self.body1.pose(0.0).apply(*center);
+            let p2 = self.body2.pose(0.0);
+            let (d, q) = body_signed_distance(self.body2, &self.signer2, &p2, c);
+            if d - radius < best.0 {
+                let n = if d >= 0.0 { q - c } else { c - q };
+                best = (d - radius, c, n.try_normalize().unwrap_or(DVec3::X));
+            }
+        }
+        best
+    }
+
     /// The gap between the bounding spheres of the proxy and body 2 at `t` (about
     /// the pivots): a lower bound of their distance.
     fn sphere_gap(&self, t: f64) -> f64 {
@@ -387,6 +410,22 @@ impl<'a> Query<'a> {
             gave_up: false,
             trace: Vec::new(),
         };
+        // One body inside the other at the start, surfaces apart: contact at t = 0, by
+        // every method (each tests the same overlap first).
+        let start = self.start_overlap();
+        if start.0 < 0.0 {
+            impact.trace.push(TraceRow {
+                t: 0.0,
+                distance: start.0,
+                step: 0.0,
+            });
+            impact.toi = Some(0.0);
+            impact.contact_point = Some(start.1);
+            impact.contact_normal = Some(start.2);
+            impact.distance_at_toi = Some(0.0);
+            impact.iterations = 1;
+            return Ok(impact);
+        }
         match settings.method {
             ToiMethod::Ca => self.conservative_advancement(settings, &mut impact)?,
             ToiMethod::FixedStep => self.fixed_step(settings, &mut impact)?,
