@@ -15,9 +15,11 @@ crate::id_enum! {
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
     #[serde(rename_all = "kebab-case")]
     pub enum MotionModel {
-        /// Physical rigid motion: the centre of mass c moves as `position + R0·c + U·t`,
-        /// and the body turns about it with constant world angular velocity:
-        /// `R(t) = exp([Ω]× t)·R0`.
+        /// Constant angular velocity about the centre of mass: c moves as `position +
+        /// R0·c + U·t`, and the body turns about it with constant world angular
+        /// velocity, `R(t) = exp([Ω]× t)·R0`. Kinematics, not free motion: a free body
+        /// keeps its angular momentum, and constant Ω is torque-free only about a
+        /// principal axis or for equal principal moments.
         #[default]
         Rigid = "rigid",
         /// The lab's model, kept to reproduce it: `R(t) = R0·Rx(Ωx t)·Ry(Ωy t)·Rz(Ωz t)`
