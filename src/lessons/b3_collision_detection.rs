@@ -189,6 +189,10 @@ impl Lesson for CollisionDetection {
             });
         }
         scene(&mut outcome, &bodies, &found, None);
+        outcome
+            .scene
+            .arrows
+            .extend(super::collision_run::contact_normal_arrow(&bodies, &found));
         Ok(outcome)
     }
 }

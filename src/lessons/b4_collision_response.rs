@@ -222,12 +222,8 @@ impl Lesson for CollisionResponse {
             (after > 0.0).then_some((end, [motions.0, motions.1])),
         );
         // The impulse on body 1, −j n, from the contact point (its length is fixed: the
-        // metrics give its size). It replaces the contact normal: the two lie on one
-        // line, opposite ways, and read as one double-headed arrow.
-        outcome
-            .scene
-            .arrows
-            .retain(|a| a.shown_between.is_none() || !a.name.starts_with("contact normal"));
+        // metrics give its size), in place of B3's contact normal: the two lie on one
+        // line, opposite ways, and would read as one double-headed arrow.
         if r.impulse > 0.0 {
             outcome.scene.arrows.push(super::Arrows::at_contact(
                 format!(

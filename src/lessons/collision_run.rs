@@ -449,17 +449,22 @@ pub(super) fn scene(
         );
         outcome.scene.view_from = (default - n * default.dot(n)).try_normalize();
     }
-    if let (Some(p), Some(n)) = (i.contact_point, i.contact_normal) {
-        // Ending at the contact point, over the bodies (it lies inside body 1), only
-        // around the time of impact: at other times the bodies are elsewhere.
-        let length = contact_arrow_length(b);
-        outcome.scene.arrows.push(super::Arrows::at_contact(
-            "contact normal n (body 1 → body 2), ending at the contact point",
-            (p - n * length, n * length),
-            CONTACT_NORMAL_COLOR,
-            near_contact(toi, end),
-        ));
-    }
+}
+
+/// B3's arrow at the contact: the normal n (body 1 → body 2) ending at the contact
+/// point, over the bodies (it lies inside body 1), only around the time of impact (at
+/// other times the bodies are elsewhere). None without a contact. (B4 draws the impulse
+/// there instead: the two lie on one line, opposite ways.)
+pub(super) fn contact_normal_arrow(b: &Bodies, s: &Search) -> Option<super::Arrows> {
+    let i = &s.impact;
+    let (p, n, toi) = (i.contact_point?, i.contact_normal?, i.toi?);
+    let length = contact_arrow_length(b);
+    Some(super::Arrows::at_contact(
+        "contact normal n (body 1 → body 2), ending at the contact point",
+        (p - n * length, n * length),
+        CONTACT_NORMAL_COLOR,
+        near_contact(toi, toi),
+    ))
 }
 
 /// The colour of the contact normal: a cyan no body has.
