@@ -3,8 +3,9 @@
 //!
 //! The divergence theorem turns each volume integral (of 1, x, y, z, x², …, xy, …)
 //! into a sum over the triangles of polynomials in their corners (D. Eberly,
-//! "Polyhedral Mass Properties (Revisited)", Geometric Tools, 2002; Mirtich 1996 for
-//! polygons). Here the field is taken radial from a reference point o: for f
+//! "Polyhedral Mass Properties (Revisited)", Geometric Tools, 2002; B. Mirtich, "Fast
+//! and Accurate Computation of Polyhedral Mass Properties", Journal of Graphics Tools
+//! 1(2), 1996, for polygons). Here the field is taken radial from a reference point o: for f
 //! homogeneous of degree k in r = x − o, F = r f / (k + 3) has div F = f (Euler's
 //! theorem: r·∇f = k f). F is radial, so F·n = 0 on the three faces of the tetrahedron
 //! (o, a, b, c) that pass through o, and the divergence theorem on that tetrahedron
