@@ -701,27 +701,37 @@ fn a_text_parameter_applies_on_enter() {
     });
 }
 
-/// B5 from the GUI: a long training runs live (the loss and the plane arrive while it
-/// runs), Stop keeps the model trained so far, and a
-/// display parameter then re-draws that model instead of training again.
-#[test]
-fn b5_trains_live_and_stop_keeps_the_model() {
-    let mut h = Harness::builder()
+/// B5 on `builtin:bumpy` with a small network training `steps` steps, at 1280 × 800,
+/// not settled: the training is still going when it returns.
+fn b5_training(steps: u32) -> Harness<'static, GeolabApp> {
+    Harness::builder()
         .with_size(egui::vec2(1280.0, 800.0))
         .wgpu()
-        .build_eframe(|cc| {
+        .build_eframe(move |cc| {
             GeolabApp::new(
                 cc,
                 GuiOptions {
                     ignore_storage: true,
                     lesson: Some("b5".into()),
                     mesh: Some("builtin:bumpy".into()),
-                    set: vec!["hidden=16".into(), "batch=128".into(), "steps=20000".into()],
+                    set: vec![
+                        "hidden=16".into(),
+                        "batch=128".into(),
+                        format!("steps={steps}"),
+                    ],
                     ..Default::default()
                 },
             )
             .unwrap()
-        });
+        })
+}
+
+/// B5 from the GUI: a long training runs live (the loss and the plane arrive while it
+/// runs), Stop keeps the model trained so far, and a
+/// display parameter then re-draws that model instead of training again.
+#[test]
+fn b5_trains_live_and_stop_keeps_the_model() {
+    let mut h = b5_training(20000);
     // A long run may be held at launch (its estimate): then Run starts it.
     wait_until(&mut h, "the launch run", |app| {
         app.held_run().is_some() || app.is_busy()
@@ -1214,22 +1224,7 @@ fn panels_keep_their_width_and_errors_move_nothing() {
 /// meanwhile), not a training started again.
 #[test]
 fn leaving_a_lesson_keeps_its_job_running() {
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1280.0, 800.0))
-        .wgpu()
-        .build_eframe(|cc| {
-            GeolabApp::new(
-                cc,
-                GuiOptions {
-                    ignore_storage: true,
-                    lesson: Some("b5".into()),
-                    mesh: Some("builtin:bumpy".into()),
-                    set: vec!["hidden=16".into(), "batch=128".into(), "steps=3000".into()],
-                    ..Default::default()
-                },
-            )
-            .unwrap()
-        });
+    let mut h = b5_training(3000);
     wait_until(&mut h, "the training", |app| app.run_progress().is_some());
     select(&mut h, 0);
     settle(&mut h);

@@ -923,6 +923,23 @@ fn has_display() -> bool {
         .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
 }
 
+/// The window's options: wgpu (the viewport draws with it; its own depth and samples,
+/// none in egui's pass), `title`, the inner size in points (1280 × 800 by default), and
+/// whether its place and size are kept for the next start.
+fn native_options(title: &str, size: Option<[f32; 2]>, persist: bool) -> eframe::NativeOptions {
+    eframe::NativeOptions {
+        renderer: eframe::Renderer::Wgpu,
+        depth_buffer: 0,
+        multisampling: 1,
+        persist_window: persist,
+        viewport: egui::ViewportBuilder::default()
+            .with_title(title)
+            .with_inner_size(size.unwrap_or([1280.0, 800.0]))
+            .with_drag_and_drop(true),
+        ..Default::default()
+    }
+}
+
 /// Opens the lab window; returns the process exit status (0, or what `--screenshot`
 /// recorded).
 pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
@@ -933,17 +950,8 @@ pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
     );
     // Check the options before a window opens, so a typo is a message, not a window.
     validate_options(&options)?;
-    let native = eframe::NativeOptions {
-        renderer: eframe::Renderer::Wgpu,
-        depth_buffer: 0,
-        multisampling: 1,
-        persist_window: options.screenshot.is_none() && options.frame_stats.is_none(),
-        viewport: egui::ViewportBuilder::default()
-            .with_title("geolab")
-            .with_inner_size(options.window_size.unwrap_or([1280.0, 800.0]))
-            .with_drag_and_drop(true),
-        ..Default::default()
-    };
+    let persist = options.screenshot.is_none() && options.frame_stats.is_none();
+    let native = native_options("geolab", options.window_size, persist);
     let exit_code = Arc::new(Mutex::new(0));
     let shared = Arc::clone(&exit_code);
     eframe::run_native(
@@ -975,16 +983,7 @@ pub fn time_runs(options: GuiOptions, runs: usize) -> anyhow::Result<Vec<f64>> {
         frame_stats: None,
         ..options
     };
-    let native = eframe::NativeOptions {
-        renderer: eframe::Renderer::Wgpu,
-        depth_buffer: 0,
-        multisampling: 1,
-        persist_window: false,
-        viewport: egui::ViewportBuilder::default()
-            .with_title("geolab bench gui")
-            .with_inner_size(options.window_size.unwrap_or([1280.0, 800.0])),
-        ..Default::default()
-    };
+    let native = native_options("geolab bench gui", options.window_size, false);
     let times = Arc::new(Mutex::new(Vec::new()));
     let sink = Arc::clone(&times);
     eframe::run_native(
