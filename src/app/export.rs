@@ -157,11 +157,21 @@ pub fn export_run(base: &Path, shown: &ShownRun) -> anyhow::Result<(PathBuf, usi
         dir = base.join(format!("{stamp}_{lesson}-{k}"));
     }
     let run = report::run_json(lesson, &shown.inputs, params, outcome);
-    let mut files = report::write_run(&dir, &run, outcome)
+    let command = report::run_command(shown.lesson.as_ref(), &shown.inputs.mesh_name, params);
+    let page = report::page::run_page(
+        shown.lesson.as_ref(),
+        None,
+        &shown.inputs,
+        params,
+        outcome,
+        &command,
+        None,
+    );
+    let mut files = report::write_run(&dir, &run, outcome, Some(&page))
         .with_context(|| format!("exporting to {}", dir.display()))?
         .len();
-    let mut metrics = SweepWriter::create(&dir.join("metrics.csv"))?;
-    metrics.push(&shown.inputs, params, outcome)?;
+    let mut metrics = SweepWriter::create(&dir.join("metrics.csv"), &shown.inputs)?;
+    metrics.push(&report::SweepRow::of_outcome(params, outcome))?;
     metrics.finish()?;
     files += 1;
     Ok((dir, files))

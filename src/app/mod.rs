@@ -8,7 +8,6 @@
 //! and the launch. Runs and mesh loads happen on background threads ([`jobs`]).
 
 mod automation;
-pub mod colormap;
 mod export;
 pub mod jobs;
 mod mesh_picker;

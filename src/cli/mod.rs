@@ -139,7 +139,8 @@ pub struct RunArgs {
     /// Apply the parameter preset of step N of the lesson text (1-based).
     #[arg(long)]
     pub step: Option<usize>,
-    /// Write run.json, series-*.csv, samples.csv and mesh.obj into this folder.
+    /// Write run.json, series-*.csv, samples.csv, mesh.obj and the report page
+    /// (report.md, report.html and its plots) into this folder.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
     /// Print the run as one JSON object.
@@ -534,7 +535,18 @@ fn run(args: &RunArgs) -> CliResult {
     let run = report::run_json(lesson.id(), &inputs, &params, &outcome);
     let written = match &args.out {
         Some(dir) => {
-            report::write_run(dir, &run, &outcome).map_err(|e| Failure::Output(e.into()))?
+            let command = report::run_command(lesson.as_ref(), &inputs.mesh_name, &params);
+            let page = report::page::run_page(
+                lesson.as_ref(),
+                args.step,
+                &inputs,
+                &params,
+                &outcome,
+                &command,
+                None,
+            );
+            report::write_run(dir, &run, &outcome, Some(&page))
+                .map_err(|e| Failure::Output(e.into()))?
         }
         None => Vec::new(),
     };

@@ -1,28 +1,29 @@
-//! `geolab sweep`: the cartesian product of parameter values, one CSV row per run.
+//! `geolab sweep`: a grid of runs (the sweep engine of `report::sweep`), one CSV row
+//! per run, failures included, and the sweep's report page beside the CSV.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, anyhow};
+use anyhow::anyhow;
 use indicatif::{ProgressBar, ProgressStyle};
 
-use crate::lessons::{Lesson, Params};
-use crate::report::SweepWriter;
+use crate::lessons::{Lesson, SweepPreset};
+use crate::report::page::{self, write_page};
+use crate::report::sweep::{self as engine, Axis, SweepPlan};
+use crate::report::{SweepWriter, sweep_command};
 
 use super::{CliResult, Failure, build_params, ensure_input, find_lesson, load_inputs};
-
-/// The most runs one sweep may ask for (a typo like 1:2:100000000 fails fast).
-const MAX_RUNS: usize = 100_000;
 
 /// `geolab sweep`.
 #[derive(Debug, clap::Args)]
 pub struct SweepArgs {
     /// Lesson id.
     pub lesson: String,
-    /// An OBJ path or `builtin:NAME`; default: the lesson's own.
+    /// An OBJ path or `builtin:NAME`; default: the preset's, else the lesson's own.
     #[arg(long)]
     pub mesh: Option<String>,
-    /// `KEY=v1,v2,…` or `KEY=start:stop:count` (repeatable; the first varies slowest).
-    #[arg(long, value_name = "KEY=VALUES", required = true)]
+    /// `KEY=v1,v2,…`, `KEY=start:stop:count` or `KEY=log:start:stop:count`
+    /// (repeatable; the first varies slowest).
+    #[arg(long, value_name = "KEY=VALUES")]
     pub vary: Vec<String>,
     /// Fixed parameters, `KEY=VALUE` (repeatable).
     #[arg(long = "set", value_name = "KEY=VALUE")]
@@ -30,220 +31,227 @@ pub struct SweepArgs {
     /// Start from the preset of step N.
     #[arg(long)]
     pub step: Option<usize>,
-    /// The CSV file to write.
+    /// One of the lesson's own sweeps (its tables and maps; `--preset list` lists them).
+    #[arg(long, value_name = "NAME")]
+    pub preset: Option<String>,
+    /// Time every run N times, one at a time (median, min and max columns).
+    #[arg(long, value_name = "N")]
+    pub repeats: Option<usize>,
+    /// Runs at once (default: every core; a timed sweep runs one at a time).
+    #[arg(long, value_name = "N")]
+    pub workers: Option<usize>,
+    /// The metrics the report page plots (comma separated; default: the preset's, else
+    /// the first metric).
+    #[arg(long, value_name = "M1,M2")]
+    pub plot: Option<String>,
+    /// The CSV file to write; the report page (`STEM-report.md`, `.html`, plots) goes
+    /// beside it.
     #[arg(long, value_name = "FILE.csv")]
     pub out: PathBuf,
 }
 
-/// Parses one `--vary` into its key and value texts.
-pub(crate) fn parse_vary(spec: &str) -> anyhow::Result<(String, Vec<String>)> {
-    let (key, values) = spec
-        .split_once('=')
-        .ok_or_else(|| anyhow!("--vary `{spec}` is not KEY=v1,v2,… or KEY=start:stop:count"))?;
-    let key = key.trim().to_owned();
-    if values.contains(':') {
-        let parts: Vec<&str> = values.split(':').collect();
-        let [start, stop, count] = parts[..] else {
-            return Err(anyhow!(
-                "--vary {key}: `{values}` should be start:stop:count, e.g. 0.1:0.5:5"
-            ));
-        };
-        let number = |t: &str| -> anyhow::Result<f64> {
-            let v: f64 = t
-                .trim()
-                .parse()
-                .with_context(|| format!("--vary {key}: `{t}` is not a number"))?;
-            ensure_input(v.is_finite(), || {
-                format!("--vary {key}: `{t}` is not finite")
-            })?;
-            Ok(v)
-        };
-        let (start, stop) = (number(start)?, number(stop)?);
-        let count: usize = count
-            .trim()
-            .parse()
-            .ok()
-            .filter(|&c| c >= 1)
-            .ok_or_else(|| anyhow!("--vary {key}: count `{count}` must be a whole number ≥ 1"))?;
-        ensure_input(count <= MAX_RUNS, || {
-            format!("--vary {key}: {count} values is more than {MAX_RUNS}")
-        })?;
-        let values = (0..count)
-            .map(|i| {
-                // Exact endpoints: `stop` itself, not start + (stop − start), which can
-                // land just outside a parameter's range.
-                let value = match i {
-                    0 => start,
-                    i if i == count - 1 => stop,
-                    i => {
-                        let t = i as f64 / (count - 1) as f64;
-                        start * (1.0 - t) + stop * t
-                    }
-                };
-                // 12 significant digits: 0.5, not 0.49999999999999994.
-                let value: f64 = format!("{value:.11e}").parse().unwrap_or(value);
-                crate::report::format_number(value)
-            })
-            .collect();
-        Ok((key, values))
-    } else {
-        let values: Vec<String> = values.split(',').map(|v| v.trim().to_owned()).collect();
-        ensure_input(values.iter().all(|v| !v.is_empty()), || {
-            format!("--vary {key}: empty value in `{values:?}`")
-        })?;
-        Ok((key, values))
-    }
-}
-
-/// Every parameter set of the cartesian product, validated before anything runs.
-pub(crate) fn grid(
-    lesson: &dyn Lesson,
-    base: &Params,
-    axes: &[(String, Vec<String>)],
-) -> anyhow::Result<Vec<Params>> {
-    let total = axes
+/// The preset `name` of `lesson`, or an error listing them.
+fn find_preset(lesson: &dyn Lesson, name: &str) -> anyhow::Result<SweepPreset> {
+    let presets = lesson.text().sweeps;
+    let names: Vec<&str> = presets.iter().map(|p| p.name.as_str()).collect();
+    presets
         .iter()
-        .try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()));
-    let total = total.filter(|&t| t <= MAX_RUNS).ok_or_else(|| {
-        anyhow!("the sweep asks for more than {MAX_RUNS} runs; vary fewer values")
-    })?;
-    let mut out = Vec::with_capacity(total);
-    for index in 0..total {
-        let mut params = base.clone();
-        let mut rest = index;
-        // The last axis varies fastest.
-        for (key, values) in axes.iter().rev() {
-            let value = &values[rest % values.len()];
-            rest /= values.len();
-            params.set_text(lesson.id(), lesson.params(), key, value)?;
-        }
-        out.push(params);
-    }
-    Ok(out)
+        .find(|p| p.name == name)
+        .cloned()
+        .ok_or_else(|| {
+            if names.is_empty() {
+                anyhow!("lesson {} has no sweep presets", lesson.id())
+            } else {
+                anyhow!(
+                    "lesson {} has no sweep preset `{name}`; its presets are {}",
+                    lesson.id(),
+                    names.join(", ")
+                )
+            }
+        })
 }
 
 pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
     let lesson = find_lesson(&args.lesson)?;
-    let base = build_params(lesson.as_ref(), args.step, &args.set)?;
-    let axes = args
-        .vary
-        .iter()
-        .map(|v| parse_vary(v))
-        .collect::<anyhow::Result<Vec<_>>>()?;
-    for (i, (key, _)) in axes.iter().enumerate() {
-        ensure_input(!axes[..i].iter().any(|(k, _)| k == key), || {
-            format!(
-                "--vary {key} is given twice: give one --vary per parameter, with all its values (e.g. --vary {key}=0.1,0.2,0.3)"
-            )
-        })?;
+    if args.preset.as_deref() == Some("list") {
+        for p in lesson.text().sweeps {
+            println!("{:<14} {}", p.name, p.vary.join(" × "));
+        }
+        return Ok(());
     }
-    let runs = grid(lesson.as_ref(), &base, &axes)?;
-    super::check_output(&args.out)?;
-    let inputs = load_inputs(lesson.as_ref(), args.mesh.as_deref(), args.step)?;
-    let mut writer = SweepWriter::create(&args.out).map_err(|e| Failure::Output(e.into()))?;
+    let preset = args
+        .preset
+        .as_deref()
+        .map(|n| find_preset(lesson.as_ref(), n))
+        .transpose()?;
+    // The preset first, then the command line's own --set and --vary on top.
+    let mut set: Vec<String> = preset.iter().flat_map(|p| p.set.clone()).collect();
+    set.extend(args.set.iter().cloned());
+    let base = build_params(lesson.as_ref(), args.step, &set)?;
+    let mut vary_texts: Vec<String> = preset.iter().flat_map(|p| p.vary.clone()).collect();
+    for v in &args.vary {
+        let key = v.split_once('=').map_or(v.as_str(), |(k, _)| k).trim();
+        vary_texts.retain(|p| p.split_once('=').map(|(k, _)| k.trim()) != Some(key));
+        vary_texts.push(v.clone());
+    }
+    ensure_input(!vary_texts.is_empty(), || {
+        "give --vary KEY=VALUES (e.g. --vary lambda=0.1:0.5:5) or --preset NAME (--preset list lists them)".into()
+    })?;
+    let axes = vary_texts
+        .iter()
+        .map(|v| Axis::parse(v))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(anyhow::Error::from)?;
+    let repeats = args
+        .repeats
+        .or(preset.as_ref().map(|p| p.repeats))
+        .unwrap_or(0);
+    let plan =
+        SweepPlan::new(lesson.as_ref(), &base, axes, repeats).map_err(anyhow::Error::from)?;
+    if let Some(w) = args.workers {
+        ensure_input(w >= 1, || "--workers must be at least 1".into())?;
+    }
+    let out_kind = super::check_output(&args.out)?;
+    let mesh = args
+        .mesh
+        .clone()
+        .or_else(|| preset.as_ref().and_then(|p| p.mesh.clone()));
+    let inputs = load_inputs(lesson.as_ref(), mesh.as_deref(), args.step)?;
+    let workers = plan.workers(args.workers.unwrap_or_else(engine::all_workers));
+    let estimate = plan.estimated_secs(lesson.as_ref(), &inputs, workers);
+    let mut writer =
+        SweepWriter::create(&args.out, &inputs).map_err(|e| Failure::Output(e.into()))?;
 
-    let bar = ProgressBar::new(runs.len() as u64);
+    let bar = ProgressBar::new(plan.runs.len() as u64);
+    let about = estimate.map_or_else(String::new, |e| {
+        format!(
+            " of about {}",
+            crate::lessons::format::seconds_rounded(e.max(1.0))
+        )
+    });
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} runs  {elapsed_precise} (eta {eta})")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} runs  {{elapsed}}{about}  {{msg}}"
+        ))
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    // Ctrl-C cancels the run in progress; the finished rows are kept.
-    let (_job, progress) = super::interrupt::Cancellable::new(|cancel| {
+    // Ctrl-C cancels the runs in progress; the finished rows are kept.
+    let (job, progress) = super::interrupt::Cancellable::new(|cancel| {
         crate::lessons::Progress::new(cancel, std::sync::Arc::new(|_, _: &str| {}))
     });
-    for params in &runs {
-        let outcome = match super::run_lesson_with(lesson.as_ref(), &inputs, params, &progress) {
-            Ok(o) => o,
-            Err(e) => {
-                // Keep the rows that finished, then report the failing run.
-                bar.finish_and_clear();
-                let kept = writer.finish().map_err(|w| Failure::Output(w.into()))?;
-                let rows = match kept {
-                    1 => "1 finished row is".to_owned(),
-                    n => format!("{n} finished rows are"),
-                };
-                let shown = super::shown_path(&args.out);
-                if super::interrupt::interrupted() {
-                    return Err(Failure::Interrupted(format!(
-                        "interrupted (Ctrl-C): the sweep stopped; {rows} in {shown}"
-                    )));
-                }
-                return Err(Failure::Input(
-                    e.context(format!("sweep stopped; {rows} in {shown}")),
-                ));
-            }
-        };
-        writer
-            .push(&inputs, params, &outcome)
-            .map_err(|e| Failure::Output(e.into()))?;
+    let mut write_error = None;
+    let mut failed = 0usize;
+    let result = engine::run_sweep(lesson.as_ref(), &inputs, &plan, workers, &progress, |row| {
+        failed += usize::from(row.status != engine::RunStatus::Ok);
         bar.inc(1);
-    }
+        if failed > 0 {
+            bar.set_message(format!("{failed} failed"));
+        }
+        if write_error.is_none()
+            && let Err(e) = writer.push(row)
+        {
+            write_error = Some(e);
+        }
+    });
     bar.finish_and_clear();
-    writer.finish().map_err(|e| Failure::Output(e.into()))?;
+    drop(job);
+    if let Some(e) = write_error {
+        return Err(Failure::Output(e.into()));
+    }
+    let kept = writer.finish().map_err(|e| Failure::Output(e.into()))?;
+    let shown = super::shown_path(&args.out);
+    if result.cancelled {
+        return Err(Failure::Interrupted(format!(
+            "interrupted (Ctrl-C): the sweep stopped; {} in {shown}",
+            match kept {
+                1 => "1 finished row is".to_owned(),
+                n => format!(
+                    "{} finished rows are",
+                    crate::lessons::format::count(n as f64)
+                ),
+            }
+        )));
+    }
     eprintln!(
-        "wrote {} to {}",
-        super::count_of(runs.len(), "row"),
-        super::shown_path(&args.out)
+        "wrote {} to {shown} ({} failed) in {}",
+        super::count_of(kept, "row"),
+        crate::lessons::format::count(result.failed() as f64),
+        crate::lessons::format::seconds(result.secs)
     );
+    if out_kind.is_stream() {
+        return Ok(());
+    }
+    // The report page beside the CSV.
+    let metrics = plot_metrics(args.plot.as_deref(), preset.as_ref(), &result);
+    let command = sweep_command(
+        lesson.as_ref(),
+        &inputs.mesh_name,
+        &plan,
+        &metrics,
+        &args.out,
+    );
+    let title = preset.as_ref().map_or_else(
+        || "sweep".to_owned(),
+        |p| format!("sweep preset {}", p.name),
+    );
+    let csv_name = args
+        .out
+        .file_name()
+        .map_or_else(|| shown.clone(), |n| n.to_string_lossy().into_owned());
+    let page = page::sweep_page(
+        lesson.as_ref(),
+        &inputs,
+        &plan,
+        &result,
+        &metrics,
+        &csv_name,
+        &title,
+        &command,
+    );
+    let (dir, stem) = report_place(&args.out);
+    let written = write_page(&dir, &format!("{stem}-report"), &page)
+        .map_err(|e| Failure::Output(e.into()))?;
+    if let Some(html) = written
+        .iter()
+        .find(|p| p.extension().is_some_and(|e| e == "html"))
+    {
+        eprintln!("wrote the report page {}", html.display());
+    }
     Ok(())
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn vary_forms() {
-        assert_eq!(
-            parse_vary("lambda=0.1,0.2").unwrap(),
-            ("lambda".into(), vec!["0.1".into(), "0.2".into()])
-        );
-        let (_, v) = parse_vary("iterations=10:50:5").unwrap();
-        assert_eq!(v, ["10", "20", "30", "40", "50"]);
-        let (_, v) = parse_vary("mu=-1:-0.0001:5").unwrap();
-        assert_eq!(v.last().map(String::as_str), Some("-0.0001"));
-        let (_, v) = parse_vary("lambda=0.3:0.9:4").unwrap();
-        assert_eq!(v, ["0.3", "0.5", "0.7", "0.9"]);
-        assert!(parse_vary("lambda").is_err());
-        assert!(parse_vary("lambda=1:2").is_err());
-        assert!(parse_vary("lambda=1:2:0").is_err());
-        assert!(parse_vary("lambda=a:2:3").is_err());
-        assert!(parse_vary("lambda=0.1,,0.2").is_err());
+/// The metrics to plot: `--plot`, else the preset's, else the first metric a run gave.
+fn plot_metrics(
+    asked: Option<&str>,
+    preset: Option<&SweepPreset>,
+    result: &engine::SweepResult,
+) -> Vec<String> {
+    if let Some(list) = asked {
+        return list
+            .split(',')
+            .map(|s| s.trim().to_owned())
+            .filter(|s| !s.is_empty())
+            .collect();
     }
-
-    #[test]
-    fn grid_is_the_cartesian_product_validated() {
-        let lesson = crate::lessons::find("a3").unwrap();
-        let base = Params::defaults(lesson.params());
-        let axes = vec![
-            parse_vary("lambda=0.1,0.2").unwrap(),
-            parse_vary("iterations=1:3:3").unwrap(),
-        ];
-        let g = grid(lesson.as_ref(), &base, &axes).unwrap();
-        assert_eq!(g.len(), 6);
-        assert_eq!(
-            (
-                g[0].float("lambda").unwrap(),
-                g[0].int("iterations").unwrap()
-            ),
-            (0.1, 1)
-        );
-        assert_eq!(
-            (
-                g[1].float("lambda").unwrap(),
-                g[1].int("iterations").unwrap()
-            ),
-            (0.1, 2)
-        );
-        assert_eq!(
-            (
-                g[5].float("lambda").unwrap(),
-                g[5].int("iterations").unwrap()
-            ),
-            (0.2, 3)
-        );
-        let bad = vec![parse_vary("lambda=0.1,7").unwrap()];
-        let e = grid(lesson.as_ref(), &base, &bad).unwrap_err().to_string();
-        assert!(e.contains("lambda") && e.contains("`7`"), "{e}");
+    if let Some(p) = preset.filter(|p| !p.plot.is_empty()) {
+        return p.plot.clone();
     }
+    result
+        .rows
+        .iter()
+        .find_map(|r| r.metrics.first())
+        .map(|m| vec![m.name.to_owned()])
+        .unwrap_or_default()
+}
+
+/// The folder and file stem of the report beside `csv`.
+fn report_place(csv: &Path) -> (PathBuf, String) {
+    let dir = csv
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .map_or_else(|| PathBuf::from("."), Path::to_path_buf);
+    let stem = csv
+        .file_stem()
+        .map_or_else(|| "sweep".to_owned(), |s| s.to_string_lossy().into_owned());
+    (dir, stem)
 }

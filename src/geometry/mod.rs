@@ -22,4 +22,4 @@ pub use laplacian::{Laplacian, Weights, cotangent_weight_matrix};
 pub use measures::{Measures, measures, principal_spreads, scatter, symmetric_eigen};
 pub use normals::{NormalWeights, vertex_normals};
 pub use smoothing::{Smoother, laplacian_smooth, pass_band, taubin_smooth, transfer_function};
-pub use spectrum::{MAX_SPECTRUM_VERTICES, symmetric_spectrum};
+pub use spectrum::{MAX_SPECTRUM_VERTICES, largest_frequency, symmetric_spectrum};

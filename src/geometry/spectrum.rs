@@ -51,6 +51,49 @@ pub fn symmetric_spectrum(laplacian: &Laplacian) -> Result<Vec<f64>, GeometryErr
     Ok(eigenvalues)
 }
 
+/// The largest frequency k_max of L that a filter must stay stable at: 2 for uniform
+/// weights (a bound: the eigenvalues of I − D⁻¹A lie in [0, 2]); for cotangent weights,
+/// whose spectrum can leave [0, 2] on obtuse triangles, an estimate by `iterations`
+/// power iterations on three deterministic start vectors: the largest growth
+/// ‖L x‖ / ‖x‖ of the last iteration, an estimate of the largest |eigenvalue| that
+/// approaches it from below (not a bound).
+pub fn largest_frequency(laplacian: &Laplacian, iterations: usize) -> f64 {
+    use crate::math::DVec3;
+    if laplacian.weights() == super::Weights::Uniform {
+        return 2.0;
+    }
+    let n = laplacian.vertex_count();
+    if n == 0 {
+        return 0.0;
+    }
+    // Three start vectors in one DVec3 per vertex, deterministic and without symmetry
+    // (a hash of the index), so that no top mode is missed by orthogonality.
+    let mut x: Vec<DVec3> = (0..n)
+        .map(|i| {
+            let h = |k: u64| {
+                let v = (i as u64 ^ k).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                ((v >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+            };
+            DVec3::new(h(1), h(2), h(3))
+        })
+        .collect();
+    let norms = |v: &[DVec3]| {
+        let s = v.iter().fold(DVec3::ZERO, |s, p| s + *p * *p);
+        DVec3::new(s.x.sqrt(), s.y.sqrt(), s.z.sqrt())
+    };
+    let mut estimate = 0.0f64;
+    for _ in 0..iterations {
+        let before = norms(&x);
+        let y: Vec<DVec3> = (0..n).map(|i| laplacian.apply_row(i, &x)).collect();
+        let after = norms(&y);
+        let ratio = after / before.max(DVec3::splat(1e-300));
+        estimate = ratio.max_element();
+        let scale = DVec3::ONE / after.max(DVec3::splat(1e-300));
+        x = y.into_iter().map(|p| p * scale).collect();
+    }
+    estimate
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

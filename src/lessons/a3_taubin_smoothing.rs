@@ -1,7 +1,8 @@
 //! A3 — Taubin λ|μ smoothing, its transfer function and the spectrum of L.
 
 use crate::geometry::{
-    Laplacian, MAX_SPECTRUM_VERTICES, pass_band, symmetric_spectrum, transfer_function,
+    Laplacian, MAX_SPECTRUM_VERTICES, largest_frequency, pass_band, symmetric_spectrum,
+    transfer_function,
 };
 use crate::lessons::smoothing_run::{describe_smoothing, run_smoothing};
 
@@ -11,6 +12,88 @@ use super::{
     Inputs, Lesson, LessonError, Outcome, ParamError, ParamKind, ParamSpec, Params, Progress,
     Series, WEIGHTS_PARAM, timed,
 };
+
+/// The largest frequency a run must stay stable at: 2 for uniform weights (a bound),
+/// a power-iteration estimate for cotangent weights ([`largest_frequency`]).
+fn k_max(input: &Inputs, weights: Weights) -> f64 {
+    match weights {
+        Weights::Uniform => 2.0,
+        _ => largest_frequency(&Laplacian::new(&input.mesh, weights), K_MAX_ITERATIONS),
+    }
+}
+
+/// Power iterations for the cotangent Laplacian's largest frequency.
+const K_MAX_ITERATIONS: usize = 30;
+
+/// A run amplifies some frequency when its largest gain max |f(k)|^N exceeds 10
+/// (log10 > 1). Every Taubin run has f slightly above 1 inside its pass band by design
+/// (1.0003 for the lab's λ = 0.29, μ = −0.30: 1.33 after 1,000 iterations); the bound
+/// separates that from a blow-up.
+pub const AMPLIFY_LOG10: f64 = 1.0;
+
+/// log10 of the largest gain max |f(k)|^N over k ∈ [0, k_max]: f is a quadratic in k,
+/// so its largest |f| is at an end (k = 0, f = 1; k = k_max) or at its vertex
+/// k = (λ + μ) / (2λμ) when that lies inside. In log10, so that a blow-up stays a
+/// finite number.
+pub fn largest_gain_log10(lambda: f64, mu: f64, iterations: usize, k_max: f64) -> f64 {
+    let vertex = if lambda * mu != 0.0 {
+        (lambda + mu) / (2.0 * lambda * mu)
+    } else {
+        f64::NAN
+    };
+    let largest = [0.0, k_max, vertex]
+        .into_iter()
+        .filter(|k| (0.0..=k_max).contains(k))
+        .map(|k| transfer_function(lambda, mu, k).abs())
+        .fold(1.0f64, f64::max);
+    iterations as f64 * largest.log10()
+}
+
+/// The (λ, μ) curves where |f(k_max)| = 1, the edges of stability at the top
+/// frequency, the line where the pass band's own bump reaches the bound after
+/// `iterations`, and the line μ = −λ (no pass band above it): f(k_max) = +1 is
+/// μ = −λ / (1 − λ k) (k_PB = k_max: below it, the top frequency grows), f(k_max) = −1
+/// is μ = (1 + 1/(1 − λ k)) / k (the top frequency flips sign and grows). The bump's
+/// top, at k = (λ + μ)/(2λμ), is f = 1 + (λ + μ)²/(4λ|μ|); it reaches g = 10^(1/N)
+/// on μ = −λ (1 + 2h + √((1 + 2h)² − 1)) with h = g − 1.
+pub fn stability_curves(k: f64, iterations: usize) -> Vec<(String, Vec<[f64; 2]>)> {
+    let lambdas: Vec<f64> = (1..=400).map(|i| i as f64 / 400.0).collect();
+    let branch = |f: &dyn Fn(f64) -> f64| -> Vec<[f64; 2]> {
+        lambdas
+            .iter()
+            .map(|&l| [l, f(l)])
+            .map(|[l, m]| {
+                if m.is_finite() && m < 0.0 {
+                    [l, m]
+                } else {
+                    [l, f64::NAN]
+                }
+            })
+            .collect()
+    };
+    vec![
+        (
+            format!(
+                "f(k_max) = +1 (k_PB = k_max = {})",
+                super::format::number(k)
+            ),
+            branch(&|l| -l / (1.0 - l * k)),
+        ),
+        (
+            "f(k_max) = −1".to_owned(),
+            branch(&|l| (1.0 + 1.0 / (1.0 - l * k)) / k),
+        ),
+        (format!("pass-band gain^N = 10 (N = {iterations})"), {
+            let h = 10f64.powf(AMPLIFY_LOG10 / iterations.max(1) as f64) - 1.0;
+            let slope = 1.0 + 2.0 * h + ((1.0 + 2.0 * h).powi(2) - 1.0).sqrt();
+            lambdas.iter().map(|&l| [l, -slope * l]).collect()
+        }),
+        (
+            "μ = −λ".to_owned(),
+            lambdas.iter().map(|&l| [l, -l]).collect(),
+        ),
+    ]
+}
 
 /// The seconds of the dense eigen-solve of an `n`-vertex Laplacian: O(n³), about 10 s
 /// for 2,562 vertices on this machine class.
@@ -132,6 +215,31 @@ impl Lesson for TaubinSmoothing {
         Some(smoothing + spectrum)
     }
 
+    fn sweep_overlays(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        x: &str,
+        y: &str,
+    ) -> Vec<(String, Vec<[f64; 2]>)> {
+        let Ok(settings) = TaubinSettings::try_from(params) else {
+            return Vec::new();
+        };
+        let k = k_max(input, settings.weights);
+        stability_curves(k, settings.iterations)
+            .into_iter()
+            .map(|(name, points)| {
+                let points = match (x, y) {
+                    ("lambda", "mu") => points,
+                    ("mu", "lambda") => points.into_iter().map(|[l, m]| [m, l]).collect(),
+                    _ => return None,
+                };
+                Some((name, points))
+            })
+            .collect::<Option<Vec<_>>>()
+            .unwrap_or_default()
+    }
+
     fn run(
         &self,
         input: &Inputs,
@@ -170,6 +278,19 @@ impl Lesson for TaubinSmoothing {
         describe_smoothing(input, run, &mut outcome)?;
         outcome.metric("pass_band", k_pb, "");
         outcome.metric("transfer_at_2", transfer_function(lambda, mu, 2.0), "");
+        let k_max = k_max(input, weights);
+        let gain = largest_gain_log10(lambda, mu, iterations, k_max);
+        outcome.metric("k_max", k_max, "");
+        outcome.metric("gain_max_log10", gain, "");
+        outcome.count("amplifies", usize::from(gain > AMPLIFY_LOG10), "");
+        if gain > AMPLIFY_LOG10 {
+            outcome.notes.push(format!(
+                "amplifies: some frequency in [0, k_max = {}] grows by max |f(k)|^N = 10^{} over the {} iterations (the bound is 10): the mesh blows up or roughens",
+                super::format::number(k_max),
+                super::format::number(gain),
+                iterations
+            ));
+        }
 
         let curve = |power: i32| -> Vec<[f64; 2]> {
             (0..TRANSFER_SAMPLES)

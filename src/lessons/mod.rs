@@ -38,7 +38,7 @@ pub use outcome::{
 pub use params::{Choices, ParamError, ParamKind, ParamSpec, Params, Value};
 pub use probe::{LessonState, Probe, ProbePoint, ProbeRow, pick_plane_sample};
 pub use progress::{Progress, ProgressFn, PublishFn};
-pub use steps::{Figure, FigureMesh, LessonText, Step, figures, parse_lesson_text};
+pub use steps::{Figure, FigureMesh, LessonText, Step, SweepPreset, figures, parse_lesson_text};
 
 use crate::geometry::GeometryError;
 use crate::mesh::{MeshError, TriMesh};
@@ -189,6 +189,20 @@ pub trait Lesson: Send + Sync {
     /// a widget whose value would seem to hold. None by default.
     fn inactive_params(&self, params: &Params) -> Vec<(&'static str, &'static str)> {
         let _ = params;
+        Vec::new()
+    }
+
+    /// Curves to draw over a sweep's heat map of parameters `x` against `y` (a
+    /// stability boundary in (λ, μ)), each with its legend name, in (x, y) parameter
+    /// values; `params` are the sweep's fixed parameters. None by default.
+    fn sweep_overlays(
+        &self,
+        input: &Inputs,
+        params: &Params,
+        x: &str,
+        y: &str,
+    ) -> Vec<(String, Vec<[f64; 2]>)> {
+        let _ = (input, params, x, y);
         Vec::new()
     }
 

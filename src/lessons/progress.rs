@@ -56,6 +56,20 @@ impl Progress {
         }
     }
 
+    /// A progress for one part of a larger job (one run of a sweep): it shares this
+    /// one's cancel and stop but reports nothing and publishes nothing (the job
+    /// reports for its parts as a whole).
+    #[must_use]
+    pub fn quiet_part(&self) -> Self {
+        Self {
+            cancel: Arc::clone(&self.cancel),
+            stop: Arc::clone(&self.stop),
+            report: None,
+            publish: None,
+            published_at: Arc::default(),
+        }
+    }
+
     /// The same, handing intermediate outcomes to `publish` (the GUI shows them while
     /// the run goes on; the CLI does not listen).
     #[must_use]

@@ -92,6 +92,65 @@ pub struct LessonText {
     pub intro: String,
     /// The steps.
     pub steps: Vec<Step>,
+    /// The lesson's own tables and maps as sweeps (`<!-- sweep: … -->` lines).
+    pub sweeps: Vec<SweepPreset>,
+}
+
+/// One of the lab's tables as a sweep, declared in the lesson text beside the steps:
+///
+/// ```text
+/// <!-- sweep: name=stability mesh=builtin:bumpy vary=lambda=0.05:0.6:20 vary=mu=-0.65:-0.06:20 set=iterations=100 plot=volume_ratio -->
+/// ```
+///
+/// (`repeats=N` makes it a timing report; `plot=` names the metrics to plot, comma
+/// separated; `mesh=` the mesh, else the lesson's default.)
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct SweepPreset {
+    /// Its name (`geolab sweep LESSON --preset NAME`).
+    pub name: String,
+    /// The mesh it runs on, if named.
+    pub mesh: Option<String>,
+    /// Its axes, `KEY=VALUES` as `--vary` takes them.
+    pub vary: Vec<String>,
+    /// Fixed parameters, `KEY=VALUE`.
+    pub set: Vec<String>,
+    /// Timed repeats per run (0: untimed).
+    pub repeats: usize,
+    /// The metrics its plots show.
+    pub plot: Vec<String>,
+}
+
+const SWEEP_OPEN: &str = "<!-- sweep:";
+
+/// Parses a sweep line's words (after `<!-- sweep:`); an unknown word is kept in
+/// `set` so that the sweep's own checks name it.
+fn parse_sweep(rest: &str) -> SweepPreset {
+    let mut preset = SweepPreset {
+        name: String::new(),
+        mesh: None,
+        vary: Vec::new(),
+        set: Vec::new(),
+        repeats: 0,
+        plot: Vec::new(),
+    };
+    for word in rest.split_whitespace() {
+        if let Some(v) = word.strip_prefix("name=") {
+            preset.name = v.to_owned();
+        } else if let Some(v) = word.strip_prefix("mesh=") {
+            preset.mesh = Some(v.to_owned());
+        } else if let Some(v) = word.strip_prefix("vary=") {
+            preset.vary.push(v.to_owned());
+        } else if let Some(v) = word.strip_prefix("set=") {
+            preset.set.push(v.to_owned());
+        } else if let Some(v) = word.strip_prefix("repeats=") {
+            preset.repeats = v.parse().unwrap_or(usize::MAX);
+        } else if let Some(v) = word.strip_prefix("plot=") {
+            preset.plot = v.split(',').map(str::to_owned).collect();
+        } else {
+            preset.set.push(word.to_owned());
+        }
+    }
+    preset
 }
 
 const PRESET_OPEN: &str = "<!-- preset:";
@@ -414,7 +473,17 @@ pub fn parse_lesson_text(markdown: &str) -> LessonText {
     let mut title = String::new();
     let mut intro = String::new();
     let mut steps: Vec<Step> = Vec::new();
+    let mut sweeps = Vec::new();
     for line in markdown.lines() {
+        if let Some(rest) = line.trim().strip_prefix(SWEEP_OPEN) {
+            sweeps.push(parse_sweep(
+                rest.strip_suffix(PRESET_CLOSE)
+                    .unwrap_or(rest)
+                    .trim_end()
+                    .trim_end_matches("-->"),
+            ));
+            continue;
+        }
         if let Some(t) = line.strip_prefix("# ")
             && title.is_empty()
         {
@@ -462,6 +531,7 @@ pub fn parse_lesson_text(markdown: &str) -> LessonText {
         title,
         intro: intro.trim().to_owned(),
         steps,
+        sweeps,
     }
 }
 

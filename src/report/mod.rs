@@ -9,6 +9,13 @@ use crate::lessons::{Inputs, Metric, MetricKind, Outcome, Params, Table};
 use crate::mesh::{write_obj, write_ply};
 use crate::write_atomic;
 
+pub mod colormap;
+pub mod page;
+pub mod plot;
+pub mod sweep;
+
+pub use sweep::{Axis, RunStatus, SweepError, SweepPlan, SweepResult, SweepRow, run_sweep};
+
 /// A failed export, naming the file.
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
@@ -102,6 +109,79 @@ fn write_csv<'a>(
         csv.flush()
     })
     .map_err(io_error(path))
+}
+
+/// The `geolab run` command that reproduces a run: the lesson, its mesh, and every
+/// parameter that differs from the lesson's default (quoted for a POSIX shell where
+/// needed).
+pub fn run_command(lesson: &dyn crate::lessons::Lesson, mesh: &str, params: &Params) -> String {
+    let mut parts = vec![
+        "geolab".to_owned(),
+        "run".to_owned(),
+        lesson.id().to_owned(),
+    ];
+    parts.extend(["--mesh".to_owned(), shell_word(mesh)]);
+    parts.extend(changed_params(lesson, params, &[]));
+    parts.join(" ")
+}
+
+/// `--set KEY=VALUE` for every parameter of `params` not at its default and not in
+/// `skip`.
+pub fn changed_params(
+    lesson: &dyn crate::lessons::Lesson,
+    params: &Params,
+    skip: &[&str],
+) -> Vec<String> {
+    let defaults = Params::defaults(lesson.params());
+    params
+        .iter()
+        .filter(|(id, v)| !skip.contains(id) && defaults.get(id) != Some(*v))
+        .flat_map(|(id, v)| ["--set".to_owned(), shell_word(&format!("{id}={v}"))])
+        .collect()
+}
+
+/// A word as a POSIX shell reads it back: as it is when it holds only safe
+/// characters, else in single quotes.
+pub fn shell_word(word: &str) -> String {
+    let safe = !word.is_empty()
+        && word
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || "-_.,:=/+@%".contains(c));
+    if safe {
+        word.to_owned()
+    } else {
+        format!("'{}'", word.replace('\'', "'\\''"))
+    }
+}
+
+/// The `geolab sweep` command that reproduces a sweep: every axis as its values.
+pub fn sweep_command(
+    lesson: &dyn crate::lessons::Lesson,
+    mesh: &str,
+    plan: &sweep::SweepPlan,
+    metrics: &[String],
+    out: &Path,
+) -> String {
+    let keys: Vec<&str> = plan.axes.iter().map(|a| a.key.as_str()).collect();
+    let mut parts = vec![
+        "geolab".to_owned(),
+        "sweep".to_owned(),
+        lesson.id().to_owned(),
+        "--mesh".to_owned(),
+        shell_word(mesh),
+    ];
+    for axis in &plan.axes {
+        parts.extend(["--vary".to_owned(), shell_word(&axis.to_arg())]);
+    }
+    parts.extend(changed_params(lesson, &plan.base, &keys));
+    if plan.repeats > 0 {
+        parts.extend(["--repeats".to_owned(), plan.repeats.to_string()]);
+    }
+    if !metrics.is_empty() {
+        parts.extend(["--plot".to_owned(), shell_word(&metrics.join(","))]);
+    }
+    parts.extend(["--out".to_owned(), shell_word(&out.display().to_string())]);
+    parts.join(" ")
 }
 
 /// Shortest round-trip text of a number (integers without `.0`, NaN as empty).
@@ -206,7 +286,10 @@ fn listed_outputs(dir: &Path) -> Result<Vec<String>, ReportError> {
             || name == "samples.csv"
             || name == "mesh.obj"
             || name == "mesh.ply"
-            || (name.starts_with("series-") && name.ends_with(".csv"));
+            || (name.starts_with("series-") && name.ends_with(".csv"))
+            || name == "report.md"
+            || name == "report.html"
+            || (name.starts_with("report-") && (name.ends_with(".svg") || name.ends_with(".png")));
         let plain = one_component && ours;
         let path = dir.join(name);
         // Absent is fine (nothing to remove); present must be a plain file, not a link.
@@ -227,11 +310,28 @@ fn listed_outputs(dir: &Path) -> Result<Vec<String>, ReportError> {
 /// Writes everything a run produced into `dir` (created if missing): `run.json` (which
 /// lists the files in `files`), `series-NAME.csv` per series, `samples.csv`, and
 /// `mesh.obj` plus `mesh.ply` (with the scene's per-vertex scalar) when the lesson
-/// produced a mesh. Files an earlier run wrote there and this one does not are removed
-/// (only plain file names its run.json listed). Returns the files written.
-pub fn write_run(dir: &Path, run: &Json, outcome: &Outcome) -> Result<Vec<PathBuf>, ReportError> {
+/// produced a mesh, and the run's report page (`report.md`, `report.html` and its
+/// plots, [`page::write_page`]) when given. Files an earlier run wrote there and this
+/// one does not are removed (only plain file names its run.json listed). Returns the
+/// files written.
+pub fn write_run(
+    dir: &Path,
+    run: &Json,
+    outcome: &Outcome,
+    report_page: Option<&page::Page>,
+) -> Result<Vec<PathBuf>, ReportError> {
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
-    let names = run_files(outcome);
+    let mut names = run_files(outcome);
+    let mut page_files = Vec::new();
+    if let Some(p) = report_page {
+        page_files = page::write_page(dir, "report", p)?;
+        names.extend(
+            page_files
+                .iter()
+                .filter_map(|f| f.file_name())
+                .map(|n| n.to_string_lossy().into_owned()),
+        );
+    }
     remove_stale_outputs(dir, &names)?;
     let mut run = run.clone();
     if let Some(object) = run.as_object_mut() {
@@ -245,6 +345,7 @@ pub fn write_run(dir: &Path, run: &Json, outcome: &Outcome) -> Result<Vec<PathBu
     })
     .map_err(io_error(&path))?;
     written.push(path);
+    written.extend(page_files);
     for series in &outcome.series {
         let path = dir.join(format!("series-{}.csv", series.name));
         // Companion curves are more columns beside y (empty where one is short).
@@ -284,23 +385,26 @@ pub fn write_run(dir: &Path, run: &Json, outcome: &Outcome) -> Result<Vec<PathBu
     Ok(written)
 }
 
-/// One CSV file of sweep results: a header of parameters, then every metric and every
-/// timing that any run produced (a run that lacks one leaves its cell empty), then one
-/// row per run.
+/// One CSV file of sweep results: a header of parameters, `status` (`ok`, `failed`)
+/// and `message` (why a run failed), then every metric and every timing that any run
+/// produced (a run that lacks one leaves its cell empty; a timed sweep adds each
+/// timing's `_min` and `_max` over the repeats beside its median), then one row per
+/// run in grid order, ending with its `notes` (the run's warnings, ` | ` between
+/// them), `geolab_version` and `mesh_hash`.
 ///
 /// The file is rewritten atomically with all rows so far at most every
-/// [`SWEEP_CHECKPOINT_SECS`] and by [`SweepWriter::finish`], so an interrupted or
-/// failed sweep keeps the rows it finished, and a late run that adds a metric (say
+/// [`SWEEP_CHECKPOINT_SECS`] and by [`SweepWriter::finish`], so an interrupted
+/// sweep keeps the rows it finished, and a late run that adds a metric (say
 /// `spectrum=true`) adds its column to every row.
 pub struct SweepWriter {
     path: PathBuf,
     param_names: Vec<&'static str>,
     metric_names: Vec<&'static str>,
     timing_names: Vec<&'static str>,
-    rows: Vec<SweepRow>,
+    spread: bool,
+    rows: Vec<WrittenRow>,
     last_write: Option<std::time::Instant>,
-    /// The last mesh pushed and its hash.
-    last_hash: Option<(std::sync::Arc<crate::mesh::TriMesh>, String)>,
+    mesh_hash: String,
     /// Whether the output is a stream (`-`, a pipe): rewriting it would repeat the
     /// rows, so it is written once, at the end.
     is_stream: bool,
@@ -309,16 +413,20 @@ pub struct SweepWriter {
 /// Seconds between checkpoints of a running sweep.
 pub const SWEEP_CHECKPOINT_SECS: f64 = 2.0;
 
-struct SweepRow {
+struct WrittenRow {
     params: Vec<String>,
+    status: &'static str,
+    message: String,
     metrics: Vec<(&'static str, Option<f64>)>,
     timings: Vec<(&'static str, Option<f64>)>,
-    mesh_hash: String,
+    spread: Vec<(&'static str, f64, f64)>,
+    notes: String,
 }
 
 impl SweepWriter {
-    /// Prepares `path` (creating its folder); nothing is written before the first run.
-    pub fn create(path: &Path) -> Result<Self, ReportError> {
+    /// Prepares `path` (creating its folder) for a sweep on `inputs`' mesh; nothing is
+    /// written before the first row.
+    pub fn create(path: &Path, inputs: &Inputs) -> Result<Self, ReportError> {
         let is_stream = crate::output_kind(path).is_ok_and(|k| k.is_stream());
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty())
             && !is_stream
@@ -330,44 +438,38 @@ impl SweepWriter {
             param_names: Vec::new(),
             metric_names: Vec::new(),
             timing_names: Vec::new(),
+            spread: false,
             rows: Vec::new(),
             last_write: None,
-            last_hash: None,
+            mesh_hash: inputs.mesh.content_hash_hex(),
             is_stream,
         })
     }
 
-    /// Adds one run (on `inputs`' mesh); checkpoints the file when the last write is
-    /// old enough.
-    pub fn push(
-        &mut self,
-        inputs: &Inputs,
-        params: &Params,
-        outcome: &Outcome,
-    ) -> Result<(), ReportError> {
+    /// Adds one row; checkpoints the file when the last write is old enough.
+    pub fn push(&mut self, row: &SweepRow) -> Result<(), ReportError> {
         if self.param_names.is_empty() {
-            self.param_names = params.iter().map(|(id, _)| id).collect();
+            self.param_names = row.params.iter().map(|(id, _)| id).collect();
         }
-        for m in &outcome.metrics {
+        for m in &row.metrics {
             if !self.metric_names.contains(&m.name) {
                 self.metric_names.push(m.name);
             }
         }
-        for t in &outcome.timings {
+        for t in &row.timings {
             if !self.timing_names.contains(&t.name) {
                 self.timing_names.push(t.name);
             }
         }
-        let mesh_hash = self.hash_of(inputs);
-        self.rows.push(SweepRow {
-            params: params.iter().map(|(_, v)| v.to_string()).collect(),
-            metrics: outcome.metrics.iter().map(|m| (m.name, m.value)).collect(),
-            timings: outcome
-                .timings
-                .iter()
-                .map(|t| (t.name, Some(t.secs)))
-                .collect(),
-            mesh_hash,
+        self.spread |= !row.timing_spread.is_empty();
+        self.rows.push(WrittenRow {
+            params: row.params.iter().map(|(_, v)| v.to_string()).collect(),
+            status: row.status.word(),
+            message: row.status.message().to_owned(),
+            metrics: row.metrics.iter().map(|m| (m.name, m.value)).collect(),
+            timings: row.timings.iter().map(|t| (t.name, Some(t.secs))).collect(),
+            spread: row.timing_spread.clone(),
+            notes: row.notes.join(" | "),
         });
         let due = !self.is_stream
             && self
@@ -376,33 +478,32 @@ impl SweepWriter {
         if due { self.write() } else { Ok(()) }
     }
 
-    /// The mesh's hash, computed once per mesh (a sweep runs on one).
-    fn hash_of(&mut self, inputs: &Inputs) -> String {
-        match &self.last_hash {
-            Some((mesh, hash)) if std::sync::Arc::ptr_eq(mesh, &inputs.mesh) => hash.clone(),
-            _ => {
-                let hash = inputs.mesh.content_hash_hex();
-                self.last_hash = Some((std::sync::Arc::clone(&inputs.mesh), hash.clone()));
-                hash
-            }
-        }
-    }
-
-    /// Writes every row so far.
+    /// Writes every row so far; returns how many.
     pub fn finish(mut self) -> Result<usize, ReportError> {
         self.write()?;
         Ok(self.rows.len())
     }
 
     fn write(&mut self) -> Result<(), ReportError> {
-        let header: Vec<String> = self
+        let mut header: Vec<String> = self
             .param_names
             .iter()
             .map(|s| (*s).to_owned())
+            .chain(["status".to_owned(), "message".to_owned()])
             .chain(self.metric_names.iter().map(|s| (*s).to_owned()))
-            .chain(self.timing_names.iter().map(|t| format!("{t}_secs")))
-            .chain(["geolab_version".to_owned(), "mesh_hash".to_owned()])
             .collect();
+        for t in &self.timing_names {
+            header.push(format!("{t}_secs"));
+            if self.spread {
+                header.push(format!("{t}_secs_min"));
+                header.push(format!("{t}_secs_max"));
+            }
+        }
+        header.extend([
+            "notes".to_owned(),
+            "geolab_version".to_owned(),
+            "mesh_hash".to_owned(),
+        ]);
         // An absent value, or a metric a run did not produce, is an empty cell.
         let cell = |pairs: &[(&'static str, Option<f64>)], name: &str| {
             pairs
@@ -411,20 +512,25 @@ impl SweepWriter {
                 .and_then(|(_, v)| v.map(format_number))
                 .unwrap_or_default()
         };
-        let rows = &self.rows;
+        let (rows, spread, hash) = (&self.rows, self.spread, &self.mesh_hash);
         let (metric_names, timing_names) = (&self.metric_names, &self.timing_names);
         write_atomic(&self.path, |w| {
             let mut csv = csv::Writer::from_writer(w);
             csv.write_record(&header)?;
             for row in rows {
-                let record: Vec<String> = row
-                    .params
-                    .iter()
-                    .cloned()
-                    .chain(metric_names.iter().map(|n| cell(&row.metrics, n)))
-                    .chain(timing_names.iter().map(|n| cell(&row.timings, n)))
-                    .chain([GEOLAB_VERSION.to_owned(), row.mesh_hash.clone()])
-                    .collect();
+                let mut record: Vec<String> = row.params.clone();
+                record.push(row.status.to_owned());
+                record.push(row.message.clone());
+                record.extend(metric_names.iter().map(|n| cell(&row.metrics, n)));
+                for name in timing_names {
+                    record.push(cell(&row.timings, name));
+                    if spread {
+                        let found = row.spread.iter().find(|(n, _, _)| n == name);
+                        record.push(found.map(|s| format_number(s.1)).unwrap_or_default());
+                        record.push(found.map(|s| format_number(s.2)).unwrap_or_default());
+                    }
+                }
+                record.extend([row.notes.clone(), GEOLAB_VERSION.to_owned(), hash.clone()]);
                 csv.write_record(&record)?;
             }
             csv.flush()

@@ -2,10 +2,10 @@
 //! vertex and index arrays with colours from the colour map. Built only when the
 //! scene or the colour settings change.
 
-use crate::app::colormap::{self, Colormap};
 use crate::lessons::{Scene, VertexScalars};
 use crate::math::{Aabb, DVec3};
 use crate::mesh::{Topology, TriMesh};
+use crate::report::colormap::{self, Colormap};
 
 /// One vertex as the shader reads it (40 bytes).
 #[repr(C)]

@@ -13,9 +13,9 @@ pub use buffers::{GeometrySettings, SceneGeometry, build_geometry};
 pub use camera::OrbitCamera;
 pub use gpu::{FrameParams, ViewportCallback, install};
 
-use crate::app::colormap::{self, Colormap};
 use crate::lessons::{Animation, Scene};
 use crate::math::{Aabb, DVec3};
+use crate::report::colormap::{self, Colormap};
 
 /// What to draw and how (the `W`, `S`, `A` toggles and friends).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
