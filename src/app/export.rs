@@ -38,6 +38,12 @@ impl Exporter {
         }
     }
 
+    /// The export folder as typed (absolute where it can be made so).
+    pub fn folder(&self) -> PathBuf {
+        let base = PathBuf::from(self.folder_text.trim());
+        std::path::absolute(&base).unwrap_or(base)
+    }
+
     /// The last export's message (Ok) or error.
     pub fn status(&self) -> Option<&Result<String, String>> {
         self.status.as_ref()
@@ -143,19 +149,7 @@ impl Exporter {
 pub fn export_run(base: &Path, shown: &ShownRun) -> anyhow::Result<(PathBuf, usize)> {
     let (lesson, params, outcome) = (shown.lesson.id(), &shown.params, &shown.outcome);
     let base = std::path::absolute(base).unwrap_or_else(|_| base.to_owned());
-    let stamp = utc_stamp(
-        SystemTime::now()
-            .duration_since(UNIX_EPOCH)
-            .map_or(0, |d| d.as_secs()),
-    );
-    // Two exports in the same second get -2, -3 …
-    let mut dir = base.join(format!("{stamp}_{lesson}"));
-    for k in 2.. {
-        if !dir.exists() {
-            break;
-        }
-        dir = base.join(format!("{stamp}_{lesson}-{k}"));
-    }
+    let dir = new_export_dir(&base, lesson);
     let run = report::run_json(lesson, &shown.inputs, params, outcome);
     let command = report::run_command(shown.lesson.as_ref(), &shown.inputs.mesh_name, params);
     let page = report::page::run_page(
@@ -175,6 +169,24 @@ pub fn export_run(base: &Path, shown: &ShownRun) -> anyhow::Result<(PathBuf, usi
     metrics.finish()?;
     files += 1;
     Ok((dir, files))
+}
+
+/// A folder under `base` named by the UTC time and `name` that does not exist yet
+/// (two exports in the same second get -2, -3 …).
+pub fn new_export_dir(base: &Path, name: &str) -> PathBuf {
+    let stamp = utc_stamp(
+        SystemTime::now()
+            .duration_since(UNIX_EPOCH)
+            .map_or(0, |d| d.as_secs()),
+    );
+    let mut dir = base.join(format!("{stamp}_{name}"));
+    for k in 2.. {
+        if !dir.exists() {
+            break;
+        }
+        dir = base.join(format!("{stamp}_{name}-{k}"));
+    }
+    dir
 }
 
 /// The default export folder: `exports` in the platform's data folder for geolab

@@ -17,6 +17,7 @@ pub mod probe;
 mod runs;
 mod screenshot;
 mod shown_run;
+mod sweep_panel;
 pub mod viewport;
 
 use std::path::{Path, PathBuf};
@@ -72,6 +73,9 @@ pub struct GuiOptions {
     pub window_size: Option<[f32; 2]>,
     /// Where on a motion's timeline `screenshot` is taken (default: where it opens).
     pub at: Option<TimelineAt>,
+    /// Open the Sweep window and run this sweep preset of the lesson once the mesh is
+    /// loaded (`--screenshot` then waits for the sweep).
+    pub sweep: Option<String>,
 }
 
 /// A place on the timeline of a motion, for a screenshot.
@@ -220,6 +224,10 @@ pub struct GeolabApp {
     automation: Automation,
     probe: Option<probe::ShownProbe>,
     plots: Plots,
+    /// The Sweep window.
+    sweep: sweep_panel::SweepPanel,
+    /// The sweep preset to start once the mesh is loaded (`--sweep`).
+    sweep_at_launch: Option<String>,
     /// Keep the restored camera for the first mesh; fit the view on the next scene.
     keep_camera: bool,
     fit_on_next_scene: bool,
@@ -262,6 +270,8 @@ impl GeolabApp {
                 .at(options.at),
             probe: None,
             plots: Plots::default(),
+            sweep: sweep_panel::SweepPanel::default(),
+            sweep_at_launch: options.sweep.clone(),
             keep_camera: false,
             fit_on_next_scene: true,
             launching: true,
@@ -419,7 +429,10 @@ impl GeolabApp {
     /// Whether a run of the lesson on screen or a mesh load is in progress (another
     /// lesson's job, left running, is not).
     pub fn is_busy(&self) -> bool {
-        self.current_runs().is_busy() || self.meshes.is_loading()
+        self.current_runs().is_busy()
+            || self.meshes.is_loading()
+            || self.sweep.is_running()
+            || self.sweep_at_launch.is_some()
     }
 
     /// Whether lesson `id`'s job is running (on screen or not).
@@ -856,6 +869,8 @@ impl eframe::App for GeolabApp {
         self.handle_keys(&ctx);
         self.handle_dropped_files(&ctx);
         self.panels_ui(ui);
+        self.launch_sweep(&ctx);
+        self.sweep_window(&ctx);
         if let Some(rs) = frame.wgpu_render_state() {
             self.viewport.upload(rs);
         }

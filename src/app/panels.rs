@@ -227,6 +227,13 @@ impl GeolabApp {
                     .auto_shrink([false, true])
                     .show(ui, |ui| {
                         self.params_ui(ui);
+                        if ui
+                            .button("Sweep…")
+                            .on_hover_text("run this lesson over a range of a parameter, or two, or one of its own tables")
+                            .clicked()
+                        {
+                            self.sweep.open = true;
+                        }
                         ui.separator();
                         self.metrics_ui(ui);
                         ui.separator();
@@ -905,9 +912,9 @@ fn emptiest_corner(points: &[[f64; 2]], others: &[(&str, Vec<[f64; 2]>)]) -> Cor
 }
 
 /// Points between labelled ticks on a plot's x axis (egui_plot labels them from 60).
-const X_LABEL_POINTS: f64 = 80.0;
+pub(super) const X_LABEL_POINTS: f64 = 80.0;
 /// Points between labelled ticks on a plot's y axis (egui_plot labels them from 20).
-const Y_LABEL_POINTS: f64 = 30.0;
+pub(super) const Y_LABEL_POINTS: f64 = 30.0;
 /// The width kept for the y axis's labels, so that the plot's left edge stays put.
 const Y_LABELS_WIDTH: f32 = 52.0;
 

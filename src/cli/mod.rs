@@ -61,6 +61,8 @@ pub enum Command {
     Sdf(sdf::SdfArgs),
     /// Run a lesson over a grid of parameter values, one CSV row per run.
     Sweep(sweep::SweepArgs),
+    /// Plot columns of a CSV file geolab wrote (a sweep, a series) as SVG or PNG.
+    Plot(PlotArgs),
     /// Time of impact of two moving bodies (and the response, the lab's table).
     Collide(collide::CollideArgs),
     /// Train a neural signed distance field (SIREN) on a mesh.
@@ -99,6 +101,10 @@ pub struct GuiArgs {
     /// With --screenshot: where on the timeline of a motion (B3, B4) to take it.
     #[arg(long, value_enum, requires = "screenshot")]
     pub at: Option<TimelineArg>,
+    /// Open the Sweep window and run this sweep preset of the lesson (`geolab sweep
+    /// LESSON --preset list` lists them).
+    #[arg(long, value_name = "PRESET", requires = "lesson")]
+    pub sweep: Option<String>,
     /// Orbit the view for N frames, print the frame times and exit (benchmark).
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(2..=100_000))]
     pub frame_stats: Option<u32>,
@@ -146,6 +152,76 @@ pub struct RunArgs {
     /// Print the run as one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `geolab plot`.
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// The CSV file (a sweep's, a series-NAME.csv).
+    pub csv: PathBuf,
+    /// The x column.
+    #[arg(long)]
+    pub x: String,
+    /// The y column(s), comma separated (one for a heat map: its second axis).
+    #[arg(long, value_name = "COL[,COL]")]
+    pub y: String,
+    /// Draw a heat map of this column over the x and y columns' values.
+    #[arg(long, value_name = "COL")]
+    pub heat: Option<String>,
+    /// A log10 x axis.
+    #[arg(long)]
+    pub log_x: bool,
+    /// A log10 y axis.
+    #[arg(long)]
+    pub log_y: bool,
+    /// The picture to write: FILE.svg or FILE.png.
+    #[arg(long, value_name = "FILE.svg|png")]
+    pub out: PathBuf,
+}
+
+fn plot(args: &PlotArgs) -> CliResult {
+    let shown = shown_path(&args.csv);
+    let text = std::fs::read_to_string(&args.csv)
+        .map_err(|e| Failure::Input(anyhow::anyhow!("cannot read {shown}: {e}")))?;
+    let spec = report::plot::CsvPlotSpec {
+        x: args.x.clone(),
+        ys: args
+            .y
+            .split(',')
+            .map(|c| c.trim().to_owned())
+            .filter(|c| !c.is_empty())
+            .collect(),
+        heat: args.heat.clone(),
+        log_x: args.log_x,
+        log_y: args.log_y,
+    };
+    let picture = report::plot::from_csv(&text, &shown, &spec)
+        .map_err(|e| Failure::Input(anyhow::anyhow!(e)))?;
+    let extension = args
+        .out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let bytes = match extension.as_deref() {
+        Some("svg") => report::plot::to_svg(&picture).map(String::into_bytes),
+        Some("png") => report::plot::to_png(&picture),
+        _ => {
+            return Err(Failure::Input(anyhow::anyhow!(
+                "--out {}: name a .svg or a .png file",
+                shown_path(&args.out)
+            )));
+        }
+    }
+    .map_err(|e| Failure::Input(e.into()))?;
+    check_output(&args.out)?;
+    crate::write_atomic(&args.out, |w| w.write_all(&bytes)).map_err(|e| {
+        Failure::Output(anyhow::anyhow!(
+            "cannot write {}: {e}",
+            shown_path(&args.out)
+        ))
+    })?;
+    eprintln!("wrote {}", shown_path(&args.out));
+    Ok(())
 }
 
 /// An error with the exit status it deserves.
@@ -316,6 +392,7 @@ fn run_command(command: Option<Command>) -> CliResult {
         Command::Sdf(args) => sdf::sdf_command(&args),
         Command::Siren(command) => siren::siren_command(&command),
         Command::Sweep(args) => sweep::sweep(&args),
+        Command::Plot(args) => plot(&args),
         Command::Bench(command) => bench::bench(&command),
     }
 }
@@ -347,6 +424,7 @@ fn gui(args: GuiArgs) -> CliResult {
         export_dir: args.export_dir,
         window_size: args.window_size,
         at: args.at.map(Into::into),
+        sweep: args.sweep,
     };
     match crate::app::run(options)? {
         0 => Ok(()),

@@ -44,6 +44,10 @@ pub struct SweepArgs {
     /// the first metric).
     #[arg(long, value_name = "M1,M2")]
     pub plot: Option<String>,
+    /// The values a heat map's colours span, LO:HI (beyond them: the end colours;
+    /// default: the preset's, else the values' own range).
+    #[arg(long, value_name = "LO:HI")]
+    pub colors: Option<String>,
     /// The CSV file to write; the report page (`STEM-report.md`, `.html`, plots) goes
     /// beside it.
     #[arg(long, value_name = "FILE.csv")]
@@ -111,6 +115,13 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
     if let Some(w) = args.workers {
         ensure_input(w >= 1, || "--workers must be at least 1".into())?;
     }
+    let colors = args
+        .colors
+        .clone()
+        .or_else(|| preset.as_ref().and_then(|p| p.colors.clone()))
+        .map(|c| page::parse_colors(&c))
+        .transpose()
+        .map_err(|e| Failure::Input(anyhow!("--colors: {e}")))?;
     let out_kind = super::check_output(&args.out)?;
     let mesh = args
         .mesh
@@ -204,6 +215,7 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
         &plan,
         &result,
         &metrics,
+        colors,
         &csv_name,
         &title,
         &command,

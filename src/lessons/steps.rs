@@ -102,7 +102,8 @@ pub struct LessonText {
 /// <!-- sweep: name=stability mesh=builtin:bumpy vary=lambda=0.05:0.6:20 vary=mu=-0.65:-0.06:20 set=iterations=100 plot=volume_ratio -->
 /// ```
 ///
-/// (`repeats=N` makes it a timing report; `plot=` names the metrics to plot, comma
+/// (`repeats=N` makes it a timing report; `colors=LO:HI` the span of a heat map's
+/// colours; `plot=` names the metrics to plot, comma
 /// separated; `mesh=` the mesh, else the lesson's default.)
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct SweepPreset {
@@ -118,6 +119,8 @@ pub struct SweepPreset {
     pub repeats: usize,
     /// The metrics its plots show.
     pub plot: Vec<String>,
+    /// The values a heat map's colours span (`colors=0.5:1.5`), else the values' own.
+    pub colors: Option<String>,
 }
 
 const SWEEP_OPEN: &str = "<!-- sweep:";
@@ -132,6 +135,7 @@ fn parse_sweep(rest: &str) -> SweepPreset {
         set: Vec::new(),
         repeats: 0,
         plot: Vec::new(),
+        colors: None,
     };
     for word in rest.split_whitespace() {
         if let Some(v) = word.strip_prefix("name=") {
@@ -144,6 +148,8 @@ fn parse_sweep(rest: &str) -> SweepPreset {
             preset.set.push(v.to_owned());
         } else if let Some(v) = word.strip_prefix("repeats=") {
             preset.repeats = v.parse().unwrap_or(usize::MAX);
+        } else if let Some(v) = word.strip_prefix("colors=") {
+            preset.colors = Some(v.to_owned());
         } else if let Some(v) = word.strip_prefix("plot=") {
             preset.plot = v.split(',').map(str::to_owned).collect();
         } else {

@@ -326,11 +326,10 @@ pub fn series_plot(series: &Series) -> Plot {
         });
     }
     Plot {
-        title: format!(
-            "{} ({})",
-            series.name,
-            series.axis_label.unwrap_or(series.y_label)
-        ),
+        title: match series.axis_label.unwrap_or(series.y_label) {
+            y if y == series.name => y.to_owned(),
+            y => format!("{} ({y})", series.name),
+        },
         x_label: series.x_label.to_owned(),
         y_label: series.axis_label.unwrap_or(series.y_label).to_owned(),
         log_x: false,
@@ -431,6 +430,15 @@ pub fn run_page(
     }
 }
 
+/// Parses a colour span `LO:HI` (`0.5:1.5`): two finite numbers, LO < HI.
+pub fn parse_colors(text: &str) -> Result<(f64, f64), String> {
+    let parsed = text
+        .split_once(':')
+        .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)))
+        .filter(|(a, b)| a.is_finite() && b.is_finite() && a < b);
+    parsed.ok_or_else(|| format!("colours `{text}`: write LO:HI with LO < HI, e.g. 0.5:1.5"))
+}
+
 /// A row's value of `name`: its metric of that name, else its timing (seconds).
 pub fn sweep_value(row: &super::SweepRow, name: &str) -> Option<f64> {
     match row.metrics.iter().find(|m| m.name == name) {
@@ -476,6 +484,7 @@ pub fn sweep_plots(
     plan: &SweepPlan,
     result: &SweepResult,
     metrics: &[String],
+    colors: Option<(f64, f64)>,
 ) -> Vec<(String, Plot)> {
     // A numeric axis at its values; a word axis (a method) at 0, 1, 2 … with its
     // words as the tick labels.
@@ -578,6 +587,7 @@ pub fn sweep_plots(
                             failed,
                             value_label: metric_title(result, name),
                             overlays: overlays.clone(),
+                            color_range: colors,
                         }),
                     },
                 ));
@@ -598,6 +608,7 @@ pub fn sweep_page(
     plan: &SweepPlan,
     result: &SweepResult,
     metrics: &[String],
+    colors: Option<(f64, f64)>,
     csv_name: &str,
     title: &str,
     command: &str,
@@ -640,7 +651,7 @@ pub fn sweep_page(
         },
     );
     blocks.push(Block::Text(summary));
-    for (name, plot) in sweep_plots(lesson, inputs, plan, result, metrics) {
+    for (name, plot) in sweep_plots(lesson, inputs, plan, result, metrics, colors) {
         blocks.push(Block::Plot { name, plot });
     }
     // Over two axes, each plotted value also as a table (the lab's tables read so).

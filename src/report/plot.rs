@@ -80,6 +80,9 @@ pub struct HeatMap {
     pub value_label: String,
     /// Curves over the map (a stability boundary), each in the legend.
     pub overlays: Vec<Line>,
+    /// The values the colours span (beyond them: the end colours, and the bar's end
+    /// labels say ≤ and ≥); None: the values' own range.
+    pub color_range: Option<(f64, f64)>,
 }
 
 /// A plot that cannot be drawn.
@@ -426,7 +429,7 @@ fn draw<DB: DrawingBackend>(
                 .as_ref()
                 .map(|(m, x, y)| (*m, x, y))
                 .ok_or_else(|| PlotError::Draw("heat map".into()))?;
-            let scale = ColourScale::of(&map.values);
+            let scale = ColourScale::within(&map.values, map.color_range);
             let ny = map.ys.len();
             for ix in 0..map.xs.len() {
                 for iy in 0..ny {
@@ -654,6 +657,10 @@ pub struct ColourScale {
     pub hi: f64,
     /// Whether the scale is log10.
     pub log: bool,
+    /// Whether some value lies below `lo` (a fixed range): the bar says ≤.
+    pub below: bool,
+    /// Whether some value lies above `hi`: the bar says ≥.
+    pub above: bool,
 }
 
 impl ColourScale {
@@ -675,6 +682,8 @@ impl ColourScale {
                 lo: 0.0,
                 hi: 1.0,
                 log: false,
+                below: false,
+                above: false,
             };
         }
         let log = lo > 0.0 && hi / lo > 100.0;
@@ -684,7 +693,31 @@ impl ColourScale {
             (lo, hi)
         };
         let hi = if hi > lo { hi } else { lo + 1.0 };
-        Self { lo, hi, log }
+        Self {
+            lo,
+            hi,
+            log,
+            below: false,
+            above: false,
+        }
+    }
+
+    /// The scale of `values` over a fixed `range` when given (linear; the values
+    /// beyond it take the end colours), else [`ColourScale::of`].
+    pub fn within(values: &[Option<f64>], range: Option<(f64, f64)>) -> Self {
+        match range {
+            Some((lo, hi)) if hi > lo => {
+                let present = || values.iter().flatten().filter(|v| v.is_finite());
+                Self {
+                    lo,
+                    hi,
+                    log: false,
+                    below: present().any(|&v| v < lo),
+                    above: present().any(|&v| v > hi),
+                }
+            }
+            _ => Self::of(values),
+        }
     }
 
     /// Where `v` falls, 0 to 1.
@@ -730,7 +763,19 @@ fn colour_bar<DB: DrawingBackend>(
         hi: scale.hi,
     };
     let font = |size: f64| TextStyle::from((FONT, size * s).into_font()).color(&BLACK);
-    for t in ticks(range, scale.log, f64::from(bottom - top), 40.0 * s) {
+    let mut bar_ticks = ticks(range, scale.log, f64::from(bottom - top), 40.0 * s);
+    // A fixed range's ends, marked ≤ / ≥ where values lie beyond them.
+    for (flag, at, sign) in [(scale.below, scale.lo, "≤ "), (scale.above, scale.hi, "≥ ")] {
+        if flag {
+            bar_ticks.retain(|t| (t.position - at).abs() > 0.08 * (scale.hi - scale.lo));
+            bar_ticks.push(Tick {
+                position: at,
+                gap: 1.0,
+                label: format!("{sign}{}", crate::lessons::format::number(at)),
+            });
+        }
+    }
+    for t in bar_ticks {
         let y = bottom
             - ((t.position - scale.lo) / (scale.hi - scale.lo) * f64::from(bottom - top)).round()
                 as i32;
@@ -753,6 +798,146 @@ fn colour_bar<DB: DrawingBackend>(
             .pos(Pos::new(HPos::Center, VPos::Top)),
     ))?;
     Ok(())
+}
+
+/// What `geolab plot` draws from a CSV file geolab wrote.
+#[derive(Debug, Clone, Default)]
+pub struct CsvPlotSpec {
+    /// The x column.
+    pub x: String,
+    /// The y columns (one line each), or the one y column of a heat map.
+    pub ys: Vec<String>,
+    /// The heat map's value column: then x and the one y are the grid's axes.
+    pub heat: Option<String>,
+    /// Log10 x axis.
+    pub log_x: bool,
+    /// Log10 y axis.
+    pub log_y: bool,
+}
+
+/// A plot of columns of a CSV text (a sweep's rows, a series): lines of `ys` against
+/// `x` (rows whose `status` column says `failed` as crosses), or a heat map of `heat`
+/// over the distinct values of `x` and `y`. Errors name the missing column and list
+/// the file's columns; a cell that is not a number is a gap.
+pub fn from_csv(text: &str, name: &str, spec: &CsvPlotSpec) -> Result<Plot, String> {
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| format!("{name}: cannot read its header: {e}"))?
+        .iter()
+        .map(str::to_owned)
+        .collect();
+    let column = |c: &str| {
+        header.iter().position(|h| h == c).ok_or_else(|| {
+            format!(
+                "{name} has no column `{c}`; its columns are {}",
+                header.join(", ")
+            )
+        })
+    };
+    let x = column(&spec.x)?;
+    let ys = spec
+        .ys
+        .iter()
+        .map(|c| column(c))
+        .collect::<Result<Vec<_>, _>>()?;
+    if ys.is_empty() {
+        return Err("name at least one y column (--y COL)".into());
+    }
+    let status = header.iter().position(|h| h == "status");
+    let mut rows: Vec<Vec<String>> = Vec::new();
+    for (i, record) in reader.records().enumerate() {
+        let record = record.map_err(|e| format!("{name}: row {}: {e}", i + 2))?;
+        rows.push(record.iter().map(str::to_owned).collect());
+    }
+    let number = |row: &[String], c: usize| row.get(c).and_then(|v| v.trim().parse::<f64>().ok());
+    let failed = |row: &[String]| status.is_some_and(|s| row.get(s).is_some_and(|v| v == "failed"));
+    if let Some(heat) = &spec.heat {
+        let [y] = ys[..] else {
+            return Err("a heat map takes one --y column (the grid's second axis)".into());
+        };
+        let z = column(heat)?;
+        let distinct = |c: usize| {
+            let mut v: Vec<f64> = rows.iter().filter_map(|r| number(r, c)).collect();
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+            v
+        };
+        let (xs, yv) = (distinct(x), distinct(y));
+        if xs.is_empty() || yv.is_empty() {
+            return Err(format!(
+                "{name}: no numbers in `{}` or `{}`",
+                spec.x, spec.ys[0]
+            ));
+        }
+        let mut values = vec![None; xs.len() * yv.len()];
+        let mut fails = vec![false; xs.len() * yv.len()];
+        for r in &rows {
+            let (Some(a), Some(b)) = (number(r, x), number(r, y)) else {
+                continue;
+            };
+            let (Ok(ix), Ok(iy)) = (
+                xs.binary_search_by(|v| v.total_cmp(&a)),
+                yv.binary_search_by(|v| v.total_cmp(&b)),
+            ) else {
+                continue;
+            };
+            values[ix * yv.len() + iy] = number(r, z);
+            fails[ix * yv.len() + iy] = failed(r);
+        }
+        return Ok(Plot {
+            title: format!("{heat} over {} × {}", spec.x, spec.ys[0]),
+            x_label: spec.x.clone(),
+            y_label: spec.ys[0].clone(),
+            log_x: spec.log_x,
+            log_y: spec.log_y,
+            x_categories: None,
+            y_categories: None,
+            content: PlotContent::Heat(HeatMap {
+                xs,
+                ys: yv,
+                values,
+                failed: fails,
+                value_label: heat.clone(),
+                overlays: Vec::new(),
+                color_range: None,
+            }),
+        });
+    }
+    let lines = ys
+        .iter()
+        .zip(&spec.ys)
+        .map(|(&c, label)| Line {
+            name: label.clone(),
+            points: rows
+                .iter()
+                .filter_map(|r| Some([number(r, x)?, number(r, c).unwrap_or(f64::NAN)]))
+                .collect(),
+            points_only: false,
+        })
+        .collect();
+    let failed_x = rows
+        .iter()
+        .filter(|r| failed(r))
+        .filter_map(|r| number(r, x))
+        .collect();
+    Ok(Plot {
+        title: format!("{} against {}", spec.ys.join(", "), spec.x),
+        x_label: spec.x.clone(),
+        y_label: match &spec.ys[..] {
+            [one] => one.clone(),
+            _ => "value".to_owned(),
+        },
+        log_x: spec.log_x,
+        log_y: spec.log_y,
+        x_categories: None,
+        y_categories: None,
+        content: PlotContent::Lines {
+            lines,
+            failed_x,
+            markers: Vec::new(),
+        },
+    })
 }
 
 #[cfg(test)]
@@ -800,6 +985,7 @@ mod tests {
                     points: vec![[0.1, -0.1], [0.3, -0.3]],
                     points_only: false,
                 }],
+                color_range: None,
             }),
         }
     }
@@ -831,6 +1017,50 @@ mod tests {
     }
 
     #[test]
+    fn a_csv_plots_as_lines_or_a_heat_map_and_names_a_missing_column() {
+        let text = "a,b,status,v\n1,1,ok,0.5\n1,2,failed,\n2,1,ok,0.7\n2,2,ok,0.9\n";
+        let spec = CsvPlotSpec {
+            x: "a".into(),
+            ys: vec!["v".into()],
+            ..Default::default()
+        };
+        let plot = from_csv(text, "t.csv", &spec).unwrap();
+        let PlotContent::Lines {
+            lines, failed_x, ..
+        } = &plot.content
+        else {
+            panic!()
+        };
+        assert_eq!(
+            (lines[0].points.len(), failed_x.as_slice()),
+            (4, &[1.0][..])
+        );
+        let heat = CsvPlotSpec {
+            x: "a".into(),
+            ys: vec!["b".into()],
+            heat: Some("v".into()),
+            ..Default::default()
+        };
+        let PlotContent::Heat(map) = from_csv(text, "t.csv", &heat).unwrap().content else {
+            panic!()
+        };
+        assert_eq!(
+            (map.values.clone(), map.failed.clone()),
+            (
+                vec![Some(0.5), None, Some(0.7), Some(0.9)],
+                vec![false, true, false, false]
+            )
+        );
+        let bad = CsvPlotSpec {
+            x: "nope".into(),
+            ys: vec!["v".into()],
+            ..Default::default()
+        };
+        let e = from_csv(text, "t.csv", &bad).unwrap_err();
+        assert!(e.contains("`nope`") && e.contains("a, b, status, v"), "{e}");
+    }
+
+    #[test]
     fn an_empty_plot_is_an_error_not_a_blank_picture() {
         let mut plot = lines();
         plot.content = PlotContent::Lines {
@@ -847,5 +1077,7 @@ mod tests {
         assert!(s.log && (s.fraction(1e3) - 0.5).abs() < 1e-12);
         let s = ColourScale::of(&[Some(-1.0), Some(1.0)]);
         assert!(!s.log && s.fraction(0.0) == 0.5);
+        let s = ColourScale::within(&[Some(-3e16), Some(1.0), Some(4e15)], Some((0.5, 1.5)));
+        assert!(!s.log && s.below && s.above && s.fraction(1.0) == 0.5 && s.fraction(4e15) == 1.0);
     }
 }

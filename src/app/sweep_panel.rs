@@ -1,0 +1,985 @@
+//! The Sweep window, for the current lesson: the lesson's own sweep presets (one
+//! click each), or one or two parameters over a range; run in the background on every
+//! core but one (the window keeps one for itself) through the same sweep engine as
+//! `geolab sweep`; the rows plotted as they arrive — a metric against the parameter
+//! (failed runs as red crosses) or, over two, a heat map with the lesson's overlays
+//! (a3's stability curves) and failed cells crossed out. A click on a point or a cell
+//! loads that run's parameters into the lesson and runs it. Save writes the CSV and the
+//! sweep's report page, as `geolab sweep --out` does.
+
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::Instant;
+
+use egui::{Color32, RichText};
+use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points, Polygon};
+
+use crate::lessons::{Inputs, Lesson, ParamKind, format};
+use crate::report::plot::ColourScale;
+use crate::report::sweep::{
+    Axis, RunStatus, SweepPlan, SweepResult, SweepRow, run_sweep, workers_beside_window,
+};
+use crate::report::{SweepWriter, colormap, page, sweep_command};
+
+use super::jobs::JobSlot;
+use super::{ERROR_COLOR, GeolabApp};
+
+/// One axis as the student types it: a parameter and a range.
+#[derive(Debug, Clone)]
+struct AxisEdit {
+    key: String,
+    start: String,
+    stop: String,
+    count: String,
+    log: bool,
+}
+
+impl AxisEdit {
+    /// The parameter's whole range in 5 values (its slider's ends).
+    fn of(lesson: &dyn Lesson, key: &str) -> Self {
+        let (start, stop, log) = match lesson
+            .params()
+            .iter()
+            .find(|s| s.id == key)
+            .map(|s| &s.kind)
+        {
+            Some(ParamKind::Float { min, max, log, .. }) => {
+                (format::number(*min), format::number(*max), *log)
+            }
+            Some(ParamKind::Int { min, max, .. }) => (min.to_string(), max.to_string(), false),
+            _ => ("0".to_owned(), "1".to_owned(), false),
+        };
+        Self {
+            key: key.to_owned(),
+            start,
+            stop,
+            count: "5".to_owned(),
+            log,
+        }
+    }
+
+    fn spec(&self) -> String {
+        let log = if self.log { "log:" } else { "" };
+        format!(
+            "{}={log}{}:{}:{}",
+            self.key,
+            self.start.trim(),
+            self.stop.trim(),
+            self.count.trim()
+        )
+    }
+}
+
+/// A sweep that ran (or runs): its lesson, plan, mesh and what the plot needs.
+struct SweepRun {
+    lesson: Arc<dyn Lesson>,
+    plan: Arc<SweepPlan>,
+    inputs: Inputs,
+    title: String,
+    metrics: Vec<String>,
+    colors: Option<(f64, f64)>,
+    overlays: Vec<(String, Vec<[f64; 2]>)>,
+    started: Instant,
+    estimate: Option<f64>,
+    result: Option<SweepResult>,
+}
+
+/// The Sweep window's state.
+pub struct SweepPanel {
+    /// Whether the window is open.
+    pub open: bool,
+    lesson_id: &'static str,
+    axes: Vec<AxisEdit>,
+    two: bool,
+    metric: String,
+    /// The heat map's colour span as typed (`0.5:1.5`), empty for the values' own.
+    colors: String,
+    job: JobSlot<SweepResult>,
+    live: Arc<Mutex<Vec<SweepRow>>>,
+    run: Option<SweepRun>,
+    message: Option<Result<String, String>>,
+}
+
+impl Default for SweepPanel {
+    fn default() -> Self {
+        Self {
+            open: false,
+            lesson_id: "",
+            axes: Vec::new(),
+            two: false,
+            metric: String::new(),
+            colors: String::new(),
+            job: JobSlot::new("sweep"),
+            live: Arc::default(),
+            run: None,
+            message: None,
+        }
+    }
+}
+
+/// The numeric parameters of a lesson (the ones a range can sweep).
+fn numeric_params(lesson: &dyn Lesson) -> Vec<&'static str> {
+    lesson
+        .params()
+        .iter()
+        .filter(|s| {
+            matches!(s.kind, ParamKind::Float { .. } | ParamKind::Int { .. }) && !s.display_only
+        })
+        .map(|s| s.id)
+        .collect()
+}
+
+impl SweepPanel {
+    /// Whether a sweep is running.
+    pub fn is_running(&self) -> bool {
+        self.job.is_running()
+    }
+
+    /// The rows so far (running) or of the finished sweep.
+    fn rows(&self) -> Vec<SweepRow> {
+        match self.run.as_ref().and_then(|r| r.result.as_ref()) {
+            Some(result) => result.rows.clone(),
+            None => self.live.lock().map(|r| r.clone()).unwrap_or_default(),
+        }
+    }
+
+    /// Takes a finished sweep from its job.
+    fn poll(&mut self) {
+        if let Some(done) = self.job.poll() {
+            match (done, self.run.as_mut()) {
+                (Ok(result), Some(run)) => {
+                    self.message = Some(Ok(format!(
+                        "{} of {} finished, {} failed, in {}{}",
+                        format::count_of(result.rows.len(), "run"),
+                        format::count(run.plan.runs.len() as f64),
+                        format::count(result.failed() as f64),
+                        format::seconds(result.secs),
+                        if result.cancelled {
+                            " (cancelled: the finished rows are kept)"
+                        } else {
+                            ""
+                        }
+                    )));
+                    run.result = Some(result);
+                }
+                (Err(e), _) => self.message = Some(Err(e.to_string())),
+                (Ok(_), None) => {}
+            }
+        }
+    }
+}
+
+impl GeolabApp {
+    /// The Sweep window (when open).
+    pub(super) fn sweep_window(&mut self, ctx: &egui::Context) {
+        self.sweep.poll();
+        if !self.sweep.open {
+            return;
+        }
+        let mut open = true;
+        egui::Window::new("Sweep")
+            .open(&mut open)
+            .default_size([620.0, 560.0])
+            // Over the 3D view, clear of the lesson list.
+            .default_pos([250.0, 40.0])
+            .vscroll(true)
+            .show(ctx, |ui| self.sweep_ui(ui));
+        self.sweep.open = open;
+        if self.sweep.is_running() {
+            ctx.request_repaint_after(super::REPAINT_WHILE_RUNNING);
+        }
+    }
+
+    fn sweep_ui(&mut self, ui: &mut egui::Ui) {
+        let lesson = Arc::clone(self.book.lesson());
+        if self.sweep.lesson_id != lesson.id() {
+            // A new lesson: its first numeric parameters, its whole ranges.
+            let numeric = numeric_params(lesson.as_ref());
+            self.sweep.lesson_id = lesson.id();
+            self.sweep.axes = numeric
+                .iter()
+                .take(2)
+                .map(|k| AxisEdit::of(lesson.as_ref(), k))
+                .collect();
+            self.sweep.two = false;
+        }
+        ui.label(format!(
+            "{} — {} on {}",
+            lesson.id(),
+            lesson.title(),
+            self.inputs
+                .as_ref()
+                .map_or("no mesh yet", |i| i.mesh_name.as_str())
+        ));
+        let presets = lesson.text().sweeps;
+        if !presets.is_empty() {
+            ui.horizontal_wrapped(|ui| {
+                ui.label("the lesson's sweeps:");
+                for p in &presets {
+                    let hover = format!("{} ({})", p.vary.join(" × "), p.set.join(" "));
+                    if ui.button(&p.name).on_hover_text(hover).clicked() {
+                        let mut set = p.set.clone();
+                        set.retain(|s| !s.is_empty());
+                        self.sweep.colors = p.colors.clone().unwrap_or_default();
+                        self.start_sweep(
+                            ui.ctx(),
+                            &p.vary,
+                            &set,
+                            p.repeats,
+                            &p.plot,
+                            &format!("preset {}", p.name),
+                        );
+                    }
+                }
+            });
+        }
+        ui.separator();
+        let numeric = numeric_params(lesson.as_ref());
+        if numeric.is_empty() {
+            ui.label("This lesson has no numeric parameter to sweep by range; its presets above sweep its choices.");
+        } else {
+            let rows = if self.sweep.two { 2 } else { 1 };
+            for (i, axis) in self.sweep.axes.iter_mut().enumerate().take(rows) {
+                ui.horizontal(|ui| {
+                    ui.label(if i == 0 { "vary" } else { "and" });
+                    egui::ComboBox::from_id_salt(("sweep axis", i))
+                        .selected_text(axis.key.clone())
+                        .show_ui(ui, |ui| {
+                            for k in &numeric {
+                                if ui.selectable_label(axis.key == *k, *k).clicked() {
+                                    *axis = AxisEdit::of(lesson.as_ref(), k);
+                                }
+                            }
+                        });
+                    ui.label("from");
+                    ui.add(egui::TextEdit::singleline(&mut axis.start).desired_width(70.0));
+                    ui.label("to");
+                    ui.add(egui::TextEdit::singleline(&mut axis.stop).desired_width(70.0));
+                    ui.label("in");
+                    ui.add(egui::TextEdit::singleline(&mut axis.count).desired_width(36.0));
+                    ui.label("values");
+                    ui.checkbox(&mut axis.log, "log");
+                });
+            }
+            ui.horizontal(|ui| {
+                if numeric.len() > 1 {
+                    ui.checkbox(&mut self.sweep.two, "two parameters (a heat map)");
+                }
+                let running = self.sweep.is_running();
+                if ui
+                    .add_enabled(!running, egui::Button::new("Run sweep"))
+                    .clicked()
+                {
+                    let specs: Vec<String> = self
+                        .sweep
+                        .axes
+                        .iter()
+                        .take(rows)
+                        .map(AxisEdit::spec)
+                        .collect();
+                    let metric = (!self.sweep.metric.is_empty())
+                        .then(|| vec![self.sweep.metric.clone()])
+                        .unwrap_or_default();
+                    self.start_sweep(ui.ctx(), &specs, &[], 0, &metric, "sweep");
+                }
+            });
+        }
+        self.sweep_progress_ui(ui);
+        self.sweep_plot_ui(ui);
+    }
+
+    /// Starts the `--sweep` preset once the mesh is loaded (an unknown name is the
+    /// window's error, and the launch goes on).
+    pub(super) fn launch_sweep(&mut self, ctx: &egui::Context) {
+        if self.inputs.is_none() || self.meshes.is_loading() {
+            return;
+        }
+        let Some(name) = self.sweep_at_launch.take() else {
+            return;
+        };
+        self.sweep.open = true;
+        let lesson = Arc::clone(self.book.lesson());
+        match lesson.text().sweeps.into_iter().find(|p| p.name == name) {
+            Some(p) => {
+                self.sweep.colors = p.colors.clone().unwrap_or_default();
+                self.start_sweep(
+                    ctx,
+                    &p.vary,
+                    &p.set,
+                    p.repeats,
+                    &p.plot,
+                    &format!("preset {}", p.name),
+                );
+            }
+            None => {
+                let names: Vec<String> = lesson.text().sweeps.into_iter().map(|p| p.name).collect();
+                self.sweep.message = Some(Err(format!(
+                    "lesson {} has no sweep preset `{name}`; its presets are {}",
+                    lesson.id(),
+                    if names.is_empty() {
+                        "none".to_owned()
+                    } else {
+                        names.join(", ")
+                    }
+                )));
+            }
+        }
+    }
+
+    /// Plans and starts a sweep of the current lesson on the mesh on screen, with the
+    /// lesson's current parameters under `set` and the axes `vary`.
+    fn start_sweep(
+        &mut self,
+        ctx: &egui::Context,
+        vary: &[String],
+        set: &[String],
+        repeats: usize,
+        metrics: &[String],
+        title: &str,
+    ) {
+        let lesson = Arc::clone(self.book.lesson());
+        let Some(inputs) = self.inputs.clone() else {
+            self.sweep.message = Some(Err("no mesh is loaded yet".into()));
+            return;
+        };
+        let mut base = self.book.params[self.book.current].clone();
+        let planned = (|| -> Result<SweepPlan, String> {
+            for pair in set {
+                base.set_pair(lesson.id(), lesson.params(), pair)
+                    .map_err(|e| e.to_string())?;
+            }
+            let axes = vary
+                .iter()
+                .map(|v| Axis::parse(v))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| e.to_string())?;
+            SweepPlan::new(lesson.as_ref(), &base, axes, repeats).map_err(|e| e.to_string())
+        })();
+        let plan = match planned {
+            Ok(plan) => Arc::new(plan),
+            Err(e) => {
+                self.sweep.message = Some(Err(e));
+                return;
+            }
+        };
+        let workers = plan.workers(workers_beside_window());
+        let estimate = plan.estimated_secs(lesson.as_ref(), &inputs, workers);
+        let overlays = match plan.axes.as_slice() {
+            [x, y] => lesson.sweep_overlays(&inputs, &plan.base, &x.key, &y.key),
+            _ => Vec::new(),
+        };
+        if let Some(m) = metrics.first() {
+            self.sweep.metric = m.clone();
+        }
+        self.sweep.live = Arc::default();
+        let (live, job_lesson, job_inputs, job_plan) = (
+            Arc::clone(&self.sweep.live),
+            Arc::clone(&lesson),
+            inputs.clone(),
+            Arc::clone(&plan),
+        );
+        let repaint = ctx.clone();
+        let started = self.sweep.job.start(
+            move || repaint.request_repaint(),
+            move |progress| {
+                run_sweep(
+                    job_lesson.as_ref(),
+                    &job_inputs,
+                    &job_plan,
+                    workers,
+                    progress,
+                    |row| {
+                        if let Ok(mut rows) = live.lock() {
+                            rows.push(row.clone());
+                        }
+                    },
+                )
+            },
+        );
+        if let Err(e) = started {
+            self.sweep.message = Some(Err(format!("cannot start the sweep: {e}")));
+            return;
+        }
+        self.sweep.message = None;
+        self.sweep.run = Some(SweepRun {
+            lesson,
+            plan,
+            inputs,
+            title: title.to_owned(),
+            metrics: metrics.to_vec(),
+            colors: None,
+            overlays,
+            started: Instant::now(),
+            estimate,
+            result: None,
+        });
+    }
+
+    fn sweep_progress_ui(&mut self, ui: &mut egui::Ui) {
+        let Some(run) = &self.sweep.run else {
+            return;
+        };
+        let (total, estimate, started) = (run.plan.runs.len(), run.estimate, run.started);
+        if self.sweep.is_running() {
+            let done = self.sweep.live.lock().map_or(0, |r| r.len());
+            ui.horizontal(|ui| {
+                ui.add(
+                    egui::ProgressBar::new(done as f32 / total.max(1) as f32)
+                        .desired_width(220.0)
+                        .text(format!("{done} of {total} runs")),
+                );
+                let about = estimate.map_or_else(String::new, |e| {
+                    format!(" of about {}", format::seconds_rounded(e.max(1.0)))
+                });
+                ui.label(format!(
+                    "{}{about}",
+                    format::seconds_rounded(started.elapsed().as_secs_f64())
+                ));
+                if ui
+                    .button("Cancel")
+                    .on_hover_text("stop the sweep; the finished rows are kept")
+                    .clicked()
+                {
+                    self.sweep.job.stop();
+                    self.sweep.job.cancel();
+                    let rows = self
+                        .sweep
+                        .live
+                        .lock()
+                        .map(|r| r.clone())
+                        .unwrap_or_default();
+                    let kept = SweepResult {
+                        rows,
+                        cancelled: true,
+                        secs: started.elapsed().as_secs_f64(),
+                    };
+                    self.sweep.message = Some(Ok(format!(
+                        "cancelled: {} of {total} kept",
+                        format::count_of(kept.rows.len(), "finished run")
+                    )));
+                    if let Some(run) = self.sweep.run.as_mut() {
+                        run.result = Some(kept);
+                    }
+                }
+            });
+        }
+        match &self.sweep.message {
+            Some(Ok(m)) => {
+                ui.label(m);
+            }
+            Some(Err(e)) => {
+                ui.label(RichText::new(e).color(ERROR_COLOR));
+            }
+            None => {}
+        }
+    }
+
+    fn sweep_plot_ui(&mut self, ui: &mut egui::Ui) {
+        let rows = self.sweep.rows();
+        let Some(run) = &self.sweep.run else {
+            return;
+        };
+        // The metrics the rows have; the chosen one, else the first.
+        let mut names: Vec<&'static str> = Vec::new();
+        for r in &rows {
+            for m in &r.metrics {
+                if !names.contains(&m.name) {
+                    names.push(m.name);
+                }
+            }
+            for t in &r.timings {
+                if !names.contains(&t.name) {
+                    names.push(t.name);
+                }
+            }
+        }
+        if names.is_empty() {
+            if !rows.is_empty() {
+                ui.label("every run so far failed: nothing to plot (the failures are in the CSV)");
+            }
+            return;
+        }
+        if !names.iter().any(|n| *n == self.sweep.metric) {
+            self.sweep.metric = names[0].to_owned();
+        }
+        let mut metric = self.sweep.metric.clone();
+        let mut save = false;
+        ui.horizontal(|ui| {
+            ui.label("plot");
+            egui::ComboBox::from_id_salt("sweep metric")
+                .selected_text(metric.clone())
+                .show_ui(ui, |ui| {
+                    for n in &names {
+                        ui.selectable_value(&mut metric, (*n).to_owned(), *n);
+                    }
+                });
+            if run.plan.axes.len() == 2 {
+                ui.label("colours");
+                ui.add(egui::TextEdit::singleline(&mut self.sweep.colors).desired_width(70.0).hint_text("auto"))
+                    .on_hover_text("LO:HI, the values the colours span (beyond: the end colours); empty: the values' own range");
+            }
+            let saveable = run.result.is_some();
+            save = ui.add_enabled(saveable, egui::Button::new("Save CSV and report")).clicked();
+        });
+        let colors = match self.sweep.colors.trim() {
+            "" => None,
+            text => match page::parse_colors(text) {
+                Ok(c) => Some(c),
+                Err(e) => {
+                    ui.label(RichText::new(e).color(ERROR_COLOR));
+                    None
+                }
+            },
+        };
+        let clicked = match run.plan.axes.len() {
+            1 => line_plot(ui, run, &rows, &metric),
+            2 => heat_plot(ui, run, &rows, &metric, colors),
+            _ => None,
+        };
+        ui.label(RichText::new("click a point or a cell to load that run into the lesson").weak());
+        self.sweep.metric = metric;
+        if save {
+            self.sweep.message = Some(self.save_sweep());
+        }
+        if let Some(index) = clicked {
+            self.load_sweep_run(ui.ctx(), index);
+        }
+    }
+
+    /// Loads run `index` of the shown sweep into the lesson (its parameters) and runs it.
+    fn load_sweep_run(&mut self, ctx: &egui::Context, index: usize) {
+        let Some(run) = &self.sweep.run else { return };
+        if run.lesson.id() != self.book.lesson().id() {
+            self.sweep.message = Some(Err(format!(
+                "this sweep is of lesson {}: open it to load its runs",
+                run.lesson.id()
+            )));
+            return;
+        }
+        let Some(params) = run.plan.runs.get(index).cloned() else {
+            return;
+        };
+        let at: Vec<String> = run
+            .plan
+            .axes
+            .iter()
+            .map(|a| {
+                format!(
+                    "{} = {}",
+                    a.key,
+                    params
+                        .get(&a.key)
+                        .map(ToString::to_string)
+                        .unwrap_or_default()
+                )
+            })
+            .collect();
+        let i = self.book.current;
+        self.book.params[i] = params;
+        self.params_changed(ctx, false);
+        self.start_run(ctx, 1);
+        self.sweep.message = Some(Ok(format!(
+            "loaded run {} ({}) into the lesson",
+            index + 1,
+            at.join(", ")
+        )));
+    }
+
+    /// Writes the sweep's CSV and report page into a new folder under the export
+    /// folder.
+    fn save_sweep(&self) -> Result<String, String> {
+        let run = self.sweep.run.as_ref().ok_or("no sweep to save")?;
+        let result = run.result.as_ref().ok_or("the sweep is still running")?;
+        let dir = super::export::new_export_dir(
+            &self.exporter.folder(),
+            &format!("{}-sweep", run.lesson.id()),
+        );
+        std::fs::create_dir_all(&dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        let csv = dir.join("sweep.csv");
+        let mut writer = SweepWriter::create(&csv, &run.inputs).map_err(|e| e.to_string())?;
+        for row in &result.rows {
+            writer.push(row).map_err(|e| e.to_string())?;
+        }
+        writer.finish().map_err(|e| e.to_string())?;
+        let metrics = if run.metrics.is_empty() {
+            vec![self.sweep.metric.clone()]
+        } else {
+            run.metrics.clone()
+        };
+        let command = sweep_command(
+            run.lesson.as_ref(),
+            &run.inputs.mesh_name,
+            &run.plan,
+            &metrics,
+            &PathBuf::from("sweep.csv"),
+        );
+        let colors = page::parse_colors(self.sweep.colors.trim())
+            .ok()
+            .or(run.colors);
+        let page = page::sweep_page(
+            run.lesson.as_ref(),
+            &run.inputs,
+            &run.plan,
+            result,
+            &metrics,
+            colors,
+            "sweep.csv",
+            &run.title,
+            &command,
+        );
+        page::write_page(&dir, "report", &page).map_err(|e| e.to_string())?;
+        Ok(format!(
+            "saved sweep.csv and report.html to {}",
+            dir.display()
+        ))
+    }
+}
+
+/// The value of `metric` in `row` (a metric, else a timing).
+fn value(row: &SweepRow, metric: &str) -> Option<f64> {
+    page::sweep_value(row, metric)
+}
+
+/// An axis's values as numbers, or 0, 1, 2 … with their words for a choice.
+fn positions(axis: &Axis) -> (Vec<f64>, Option<Vec<String>>) {
+    match axis
+        .values
+        .iter()
+        .map(|v| v.parse::<f64>().ok())
+        .collect::<Option<Vec<f64>>>()
+    {
+        Some(v) => (v, None),
+        None => (
+            (0..axis.values.len()).map(|i| i as f64).collect(),
+            Some(axis.values.clone()),
+        ),
+    }
+}
+
+const FAILED_COLOR: Color32 = Color32::from_rgb(220, 40, 40);
+
+/// A metric against the one parameter; failed runs as red crosses on the x axis.
+/// Returns the index of a clicked run.
+fn line_plot(ui: &mut egui::Ui, run: &SweepRun, rows: &[SweepRow], metric: &str) -> Option<usize> {
+    let (xs, words) = positions(&run.plan.axes[0]);
+    let points: Vec<[f64; 2]> = rows
+        .iter()
+        .filter_map(|r| Some([xs[r.index], value(r, metric)?]))
+        .collect();
+    let low = points.iter().map(|p| p[1]).fold(f64::INFINITY, f64::min);
+    let failed: Vec<[f64; 2]> = rows
+        .iter()
+        .filter(|r| r.status != RunStatus::Ok)
+        .map(|r| [xs[r.index], if low.is_finite() { low } else { 0.0 }])
+        .collect();
+    let key = run.plan.axes[0].key.clone();
+    let response = Plot::new(("sweep line", run.plan.runs.len()))
+        .height(320.0)
+        .x_axis_label(key)
+        .y_axis_label(metric.to_owned())
+        .allow_drag(false)
+        .allow_zoom(false)
+        .allow_scroll(false)
+        .x_grid_spacer(|input| {
+            super::panels::grid_marks(input, false, super::panels::X_LABEL_POINTS)
+        })
+        .y_grid_spacer(|input| {
+            super::panels::grid_marks(input, false, super::panels::Y_LABEL_POINTS)
+        })
+        .x_axis_formatter(move |mark, _| match &words {
+            Some(w) => w
+                .get(mark.value.round() as usize)
+                .cloned()
+                .unwrap_or_default(),
+            None => crate::lessons::axis::linear_label(mark.value, mark.step_size),
+        })
+        .y_axis_formatter(|mark, _| crate::lessons::axis::linear_label(mark.value, mark.step_size))
+        .legend(egui_plot::Legend::default())
+        .show(ui, |plot| {
+            plot.line(Line::new(metric.to_owned(), PlotPoints::from(points.clone())).width(2.0));
+            plot.points(
+                Points::new(metric.to_owned(), PlotPoints::from(points.clone())).radius(3.0),
+            );
+            if !failed.is_empty() {
+                plot.points(
+                    Points::new(
+                        format!("failed run ({})", failed.len()),
+                        PlotPoints::from(failed.clone()),
+                    )
+                    .shape(MarkerShape::Cross)
+                    .radius(6.0)
+                    .color(FAILED_COLOR),
+                );
+            }
+        });
+    let at = response
+        .response
+        .clicked()
+        .then(|| response.response.interact_pointer_pos())
+        .flatten()?;
+    let x = response.transform.value_from_position(at).x;
+    rows.iter()
+        .min_by(|a, b| (xs[a.index] - x).abs().total_cmp(&(xs[b.index] - x).abs()))
+        .map(|r| r.index)
+}
+
+/// A heat map of a metric over the two parameters, with a colour bar, failed cells
+/// crossed out and the lesson's overlays. Returns the index of a clicked cell.
+fn heat_plot(
+    ui: &mut egui::Ui,
+    run: &SweepRun,
+    rows: &[SweepRow],
+    metric: &str,
+    colors: Option<(f64, f64)>,
+) -> Option<usize> {
+    let (xs, x_words) = positions(&run.plan.axes[0]);
+    let (ys, y_words) = positions(&run.plan.axes[1]);
+    let ny = ys.len();
+    let edges = |v: &[f64]| -> Vec<f64> {
+        match v.len() {
+            0 => Vec::new(),
+            1 => vec![v[0] - 0.5, v[0] + 0.5],
+            n => {
+                let mut e = vec![v[0] - 0.5 * (v[1] - v[0])];
+                e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
+                e.push(v[n - 1] + 0.5 * (v[n - 1] - v[n - 2]));
+                e
+            }
+        }
+    };
+    let (xe, ye) = (edges(&xs), edges(&ys));
+    let values: Vec<Option<f64>> = rows.iter().map(|r| value(r, metric)).collect();
+    let scale = ColourScale::within(&values, colors);
+    let colour = |v: f64| {
+        let [r, g, b] = colormap::viridis(scale.fraction(v) as f32);
+        Color32::from_rgb((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8)
+    };
+    let (x_key, y_key) = (run.plan.axes[0].key.clone(), run.plan.axes[1].key.clone());
+    let (lo, hi) = (
+        xe.first().copied().unwrap_or(0.0),
+        xe.last().copied().unwrap_or(1.0),
+    );
+    let (ylo, yhi) = (
+        ye.first().copied().unwrap_or(0.0),
+        ye.last().copied().unwrap_or(1.0),
+    );
+    let mut clicked = None;
+    ui.horizontal(|ui| {
+        let width = (ui.available_width() - 90.0).max(200.0);
+        let response = Plot::new(("sweep heat", run.plan.runs.len()))
+            .width(width)
+            .height(360.0)
+            .x_axis_label(x_key)
+            .y_axis_label(y_key)
+            .allow_drag(false)
+            .allow_zoom(false)
+            .allow_scroll(false)
+            .include_x(lo)
+            .include_x(hi)
+            .include_y(ylo)
+            .include_y(yhi)
+            .x_grid_spacer(|input| {
+                super::panels::grid_marks(input, false, super::panels::X_LABEL_POINTS)
+            })
+            .y_grid_spacer(|input| {
+                super::panels::grid_marks(input, false, super::panels::Y_LABEL_POINTS)
+            })
+            .x_axis_formatter(move |mark, _| match &x_words {
+                Some(w) if (mark.value - mark.value.round()).abs() < 1e-9 => w
+                    .get(mark.value.round() as usize)
+                    .cloned()
+                    .unwrap_or_default(),
+                Some(_) => String::new(),
+                None => crate::lessons::axis::linear_label(mark.value, mark.step_size),
+            })
+            .y_axis_formatter(move |mark, _| match &y_words {
+                Some(w) if (mark.value - mark.value.round()).abs() < 1e-9 => w
+                    .get(mark.value.round() as usize)
+                    .cloned()
+                    .unwrap_or_default(),
+                Some(_) => String::new(),
+                None => crate::lessons::axis::linear_label(mark.value, mark.step_size),
+            })
+            .show(ui, |plot| {
+                for r in rows {
+                    let (ix, iy) = (r.index / ny, r.index % ny);
+                    let cell = vec![
+                        [xe[ix], ye[iy]],
+                        [xe[ix + 1], ye[iy]],
+                        [xe[ix + 1], ye[iy + 1]],
+                        [xe[ix], ye[iy + 1]],
+                    ];
+                    let fill = match (r.status == RunStatus::Ok, value(r, metric)) {
+                        (true, Some(v)) => colour(v),
+                        _ => Color32::from_gray(225),
+                    };
+                    plot.polygon(
+                        Polygon::new("", PlotPoints::from(cell))
+                            .fill_color(fill)
+                            .stroke(egui::Stroke::NONE),
+                    );
+                }
+                let failed: Vec<[f64; 2]> = rows
+                    .iter()
+                    .filter(|r| r.status != RunStatus::Ok)
+                    .map(|r| [xs[r.index / ny], ys[r.index % ny]])
+                    .collect();
+                if !failed.is_empty() {
+                    plot.points(
+                        Points::new(
+                            format!("failed run ({})", failed.len()),
+                            PlotPoints::from(failed),
+                        )
+                        .shape(MarkerShape::Cross)
+                        .radius(5.0)
+                        .color(FAILED_COLOR),
+                    );
+                }
+                let overlay_colours = [
+                    Color32::WHITE,
+                    Color32::from_rgb(230, 40, 140),
+                    Color32::from_rgb(255, 140, 0),
+                    Color32::BLACK,
+                ];
+                for (k, (name, points)) in run.overlays.iter().enumerate() {
+                    let inside: Vec<[f64; 2]> = points
+                        .iter()
+                        .copied()
+                        .filter(|p| p[0] >= lo && p[0] <= hi && p[1] >= ylo && p[1] <= yhi)
+                        .collect();
+                    if inside.len() > 1 {
+                        plot.line(
+                            Line::new(name.clone(), PlotPoints::from(inside))
+                                .width(2.5)
+                                .color(overlay_colours[k % overlay_colours.len()]),
+                        );
+                    }
+                }
+            });
+        // The colour bar: viridis from the smallest value to the largest.
+        colour_bar(ui, &scale, metric);
+        if let Some(at) = response
+            .response
+            .clicked()
+            .then(|| response.response.interact_pointer_pos())
+            .flatten()
+        {
+            let p = response.transform.value_from_position(at);
+            let ix = xe
+                .windows(2)
+                .position(|w| p.x >= w[0].min(w[1]) && p.x <= w[0].max(w[1]));
+            let iy = ye
+                .windows(2)
+                .position(|w| p.y >= w[0].min(w[1]) && p.y <= w[0].max(w[1]));
+            if let (Some(ix), Some(iy)) = (ix, iy) {
+                clicked = Some(ix * ny + iy);
+            }
+        }
+        if let Some(pos) = response.response.hover_pos() {
+            let p = response.transform.value_from_position(pos);
+            let ix = xe
+                .windows(2)
+                .position(|w| p.x >= w[0].min(w[1]) && p.x <= w[0].max(w[1]));
+            let iy = ye
+                .windows(2)
+                .position(|w| p.y >= w[0].min(w[1]) && p.y <= w[0].max(w[1]));
+            if let (Some(ix), Some(iy)) = (ix, iy)
+                && let Some(r) = rows.iter().find(|r| r.index == ix * ny + iy)
+            {
+                let text = match &r.status {
+                    RunStatus::Ok => format!(
+                        "{metric} = {}",
+                        value(r, metric).map_or("—".to_owned(), format::number)
+                    ),
+                    RunStatus::Failed(m) => format!("failed: {m}"),
+                };
+                response.response.on_hover_text_at_pointer(text);
+            }
+        }
+    });
+    // The legend below the map, never over it.
+    let overlay_colours = [
+        Color32::WHITE,
+        Color32::from_rgb(230, 40, 140),
+        Color32::from_rgb(255, 140, 0),
+        Color32::BLACK,
+    ];
+    for (k, (name, points)) in run.overlays.iter().enumerate() {
+        if points
+            .iter()
+            .any(|p| p[0] >= lo && p[0] <= hi && p[1] >= ylo && p[1] <= yhi)
+        {
+            ui.horizontal(|ui| {
+                ui.label(
+                    RichText::new("━━")
+                        .color(overlay_colours[k % overlay_colours.len()])
+                        .strong(),
+                );
+                ui.label(name);
+            });
+        }
+    }
+    let failed = rows.iter().filter(|r| r.status != RunStatus::Ok).count();
+    if failed > 0 {
+        ui.horizontal(|ui| {
+            ui.label(RichText::new(" ✕ ").color(FAILED_COLOR).strong());
+            ui.label(format!("failed run ({failed}): hover a cell for why"));
+        });
+    }
+    clicked
+}
+
+/// A vertical colour bar with its smallest, middle and largest values.
+fn colour_bar(ui: &mut egui::Ui, scale: &ColourScale, metric: &str) {
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(80.0, 360.0), egui::Sense::hover());
+    let bar = egui::Rect::from_min_size(
+        rect.min + egui::vec2(4.0, 10.0),
+        egui::vec2(16.0, rect.height() - 40.0),
+    );
+    let painter = ui.painter();
+    let steps = 48;
+    for i in 0..steps {
+        let t0 = i as f32 / steps as f32;
+        let t1 = (i + 1) as f32 / steps as f32;
+        let [r, g, b] = colormap::viridis((t0 + t1) / 2.0);
+        let band = egui::Rect::from_min_max(
+            egui::pos2(bar.left(), bar.bottom() - bar.height() * t1),
+            egui::pos2(bar.right(), bar.bottom() - bar.height() * t0),
+        );
+        painter.rect_filled(
+            band,
+            0.0,
+            Color32::from_rgb((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8),
+        );
+    }
+    let text = ui.visuals().text_color();
+    let label = |v: f64| {
+        let v = if scale.log { 10f64.powf(v) } else { v };
+        format::number(v)
+    };
+    for (t, v, sign) in [
+        (0.0, scale.lo, if scale.below { "≤ " } else { "" }),
+        (0.5, 0.5 * (scale.lo + scale.hi), ""),
+        (1.0, scale.hi, if scale.above { "≥ " } else { "" }),
+    ] {
+        painter.text(
+            egui::pos2(bar.right() + 4.0, bar.bottom() - bar.height() * t),
+            egui::Align2::LEFT_CENTER,
+            format!("{sign}{}", label(v)),
+            egui::FontId::proportional(11.0),
+            text,
+        );
+    }
+    painter.text(
+        egui::pos2(bar.left(), bar.bottom() + 16.0),
+        egui::Align2::LEFT_CENTER,
+        if scale.log {
+            format!("{metric} (log)")
+        } else {
+            metric.to_owned()
+        },
+        egui::FontId::proportional(11.0),
+        text,
+    );
+}
