@@ -392,6 +392,120 @@ fn sweep_columns_cover_metrics_that_appear_in_later_runs() {
     assert!(rows[0].contains(&"spectrum_secs"));
 }
 
+/// A diverging run is a row (`status` failed, `message` why) and the sweep goes on; the
+/// sweep's report page and its plot are written beside the CSV.
+#[test]
+fn a_failing_run_is_a_row_and_the_sweep_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("grid.csv");
+    let o = geolab(&[
+        "sweep",
+        "a3",
+        "--mesh",
+        "builtin:icosphere:2",
+        "--vary",
+        "lambda=0.1,0.3",
+        "--vary",
+        "mu=-0.9,-0.31",
+        "--set",
+        "iterations=200",
+        "--workers",
+        "2",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut reader = csv::Reader::from_reader(text.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let at = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 4);
+    let failed: Vec<_> = rows
+        .iter()
+        .filter(|r| &r[at("status")] == "failed")
+        .collect();
+    assert!(!failed.is_empty(), "λ 0.1, μ −0.9 diverges");
+    assert!(failed.iter().all(|r| r[at("message")].contains("diverged")));
+    // The stable corner ran, with its gain below the bound.
+    let ok = rows
+        .iter()
+        .find(|r| &r[at("lambda")] == "0.3" && &r[at("mu")] == "-0.31")
+        .unwrap();
+    assert_eq!((&ok[at("status")], &ok[at("amplifies")]), ("ok", "0"));
+    assert!(
+        dir.path().join("grid-report.html").exists() && dir.path().join("grid-report.md").exists()
+    );
+    assert!(stderr(&o).contains("failed"), "{}", stderr(&o));
+    // The presets: listed, and an unknown one names them.
+    let listed = geolab(&[
+        "sweep",
+        "a3",
+        "--preset",
+        "list",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(stdout(&listed).contains("stability"), "{}", stdout(&listed));
+    fails_with(
+        &[
+            "sweep",
+            "a3",
+            "--preset",
+            "nope",
+            "--out",
+            csv.to_str().unwrap(),
+        ],
+        &["no sweep preset `nope`", "stability"],
+    );
+    // `geolab plot` of the sweep: a heat map and lines; a missing column is named.
+    let svg = dir.path().join("map.svg");
+    let o = geolab(&[
+        "plot",
+        csv.to_str().unwrap(),
+        "--x",
+        "lambda",
+        "--y",
+        "mu",
+        "--heat",
+        "volume_ratio",
+        "--out",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        std::fs::read_to_string(&svg)
+            .unwrap()
+            .contains("volume_ratio")
+    );
+    fails_with(
+        &[
+            "plot",
+            csv.to_str().unwrap(),
+            "--x",
+            "lam",
+            "--y",
+            "mu",
+            "--out",
+            svg.to_str().unwrap(),
+        ],
+        &["no column `lam`", "lambda"],
+    );
+    fails_with(
+        &[
+            "plot",
+            csv.to_str().unwrap(),
+            "--x",
+            "lambda",
+            "--y",
+            "mu",
+            "--out",
+            "x.jpg",
+        ],
+        &[".svg or a .png"],
+    );
+}
+
 #[test]
 fn sweep_validates_before_running() {
     let dir = tempfile::tempdir().unwrap();

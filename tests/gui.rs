@@ -512,11 +512,97 @@ fn export_writes_every_file() {
     }
     let metrics = std::fs::read_to_string(folder.join("metrics.csv")).unwrap();
     assert!(
-        metrics.starts_with("lambda,iterations,weights,iterations_done,volume_initial"),
+        metrics
+            .starts_with("lambda,iterations,weights,status,message,iterations_done,volume_initial"),
         "{metrics}"
     );
     let png = image::open(folder.join("viewport.png")).unwrap();
     assert!(png.width() > 100 && png.height() > 100);
+    // The report page, with the viewport picture once it arrived and every plot.
+    let html = std::fs::read_to_string(folder.join("report.html")).unwrap();
+    assert!(html.contains("the 3D view when exported") && html.contains("data:image/png;base64,"));
+    assert!(
+        folder.join("report-viewport.png").is_file() && folder.join("report-volume.svg").is_file()
+    );
+    let md = std::fs::read_to_string(folder.join("report.md")).unwrap();
+    assert!(md.contains("geolab run a2 --mesh builtin:bumpy"), "{md}");
+}
+
+/// The Sweep window over every lesson: it opens and draws; a2's and a3's presets run
+/// in it (on two meshes), give every row, a3's with failed ones marked, and loading a
+/// run sets that run's parameters in the lesson and shows its result.
+#[test]
+fn the_sweep_window_runs_presets_and_a_run_loads_into_the_lesson() {
+    let mut h = harness(GuiOptions {
+        lesson: Some("a1".into()),
+        mesh: Some("builtin:icosphere:2".into()),
+        ..Default::default()
+    });
+    let ctx = h.ctx.clone();
+    for i in 0..geolab::lessons::all().len() {
+        h.state_mut().select_lesson(&ctx, i);
+        h.state_mut().open_sweep();
+        h.run_steps(3);
+        let presets = h.state().lesson().text().sweeps;
+        for p in &presets {
+            let _ = h.get_by_role_and_label(Role::Button, &p.name);
+        }
+    }
+    for (lesson, preset, mesh, runs) in [
+        ("a3", "stability", "builtin:icosphere:2", 400),
+        ("a2", "lambda", "builtin:torus", 9),
+    ] {
+        let mut h = harness(GuiOptions {
+            lesson: Some(lesson.into()),
+            mesh: Some(mesh.into()),
+            sweep: Some(preset.into()),
+            ..Default::default()
+        });
+        wait_until(&mut h, "the sweep", |app| {
+            !app.is_sweeping() && !app.sweep_rows().is_empty()
+        });
+        let rows = h.state().sweep_rows();
+        assert_eq!(
+            rows.len(),
+            runs,
+            "{lesson}: {:?}",
+            h.state().sweep_message()
+        );
+        assert!(
+            rows.iter().enumerate().all(|(i, r)| r.index == i),
+            "rows in grid order"
+        );
+        if lesson == "a3" {
+            assert!(
+                rows.iter()
+                    .any(|r| r.status != geolab::report::RunStatus::Ok)
+            );
+        }
+        let _ = h.get_by_role_and_label(Role::Button, "Save CSV and report");
+        let chosen = rows
+            .iter()
+            .rev()
+            .find(|r| r.status == geolab::report::RunStatus::Ok)
+            .unwrap()
+            .clone();
+        let ctx = h.ctx.clone();
+        h.state_mut().load_sweep_run(&ctx, chosen.index);
+        settle(&mut h);
+        for (key, value) in chosen.params.iter() {
+            assert_eq!(h.state().params().get(key), Some(value), "{lesson}: {key}");
+        }
+        let shown = h
+            .state()
+            .finished_outcome()
+            .unwrap()
+            .metric_value("volume_ratio");
+        let swept = chosen
+            .metrics
+            .iter()
+            .find(|m| m.name == "volume_ratio")
+            .and_then(|m| m.value);
+        assert_eq!(shown, swept, "{lesson}: the loaded run is the swept one");
+    }
 }
 
 #[test]

@@ -118,6 +118,12 @@ impl Automation {
         }
     }
 
+    /// Whether it measures frame times (`--frame-stats`): they are taken while a sweep
+    /// runs (its cost to the window), where a screenshot waits for the sweep.
+    pub fn measures_frames(&self) -> bool {
+        matches!(self.step, Some(Step::Measuring { .. }))
+    }
+
     /// One frame of automation: `idle` when a run is shown and nothing is running.
     pub fn drive(
         &mut self,

@@ -25,6 +25,9 @@ pub struct Exporter {
     pending_png: Option<(PathBuf, Instant)>,
     /// The folder of the last export that wrote its files.
     last_folder: Option<PathBuf>,
+    /// The last export's report page, written again with the viewport picture once it
+    /// arrives.
+    pending_page: Option<(PathBuf, report::page::Page)>,
 }
 
 impl Exporter {
@@ -35,6 +38,7 @@ impl Exporter {
             status: None,
             pending_png: None,
             last_folder: None,
+            pending_page: None,
         }
     }
 
@@ -65,7 +69,8 @@ impl Exporter {
         // The lesson, parameters and mesh the shown outcome was computed with, not the
         // current (possibly edited, not yet run) ones.
         match export_run(&base, shown) {
-            Ok((dir, files)) => {
+            Ok((dir, files, page)) => {
+                self.pending_page = Some((dir.clone(), page));
                 self.status = Some(Ok(format!(
                     "exported {} files to {} (the viewport PNG follows)",
                     files,
@@ -100,9 +105,36 @@ impl Exporter {
         };
         let crop = viewport.rect.map(|r| (r, viewport.pixels_per_point));
         self.status = Some(match save_png(&path, &image, crop) {
-            Ok(()) => Ok(format!("exported the run and {}", path.display())),
+            Ok(()) => self.add_picture_to_page(&path),
             Err(e) => Err(format!("cannot write {}: {e}", path.display())),
         });
+    }
+
+    /// Writes the last export's report page again with the viewport picture at `png`,
+    /// before its plots.
+    fn add_picture_to_page(&mut self, png: &Path) -> Result<String, String> {
+        let done = format!("exported the run and {}", png.display());
+        let Some((dir, mut page)) = self.pending_page.take() else {
+            return Ok(done);
+        };
+        let bytes =
+            std::fs::read(png).map_err(|e| format!("cannot read {}: {e}", png.display()))?;
+        let at = page
+            .blocks
+            .iter()
+            .position(|b| matches!(b, report::page::Block::Plot { .. }))
+            .unwrap_or(page.blocks.len());
+        page.blocks.insert(
+            at,
+            report::page::Block::Picture {
+                name: "viewport".into(),
+                caption: "the 3D view when exported".into(),
+                png: bytes,
+            },
+        );
+        report::page::write_page(&dir, "report", &page)
+            .map_err(|e| format!("the report page could not take the viewport picture: {e}"))?;
+        Ok(done)
     }
 
     /// Draws the panel; returns whether Export was clicked.
@@ -144,9 +176,13 @@ impl Exporter {
     }
 }
 
-/// Writes everything but the PNG into a new folder under `base`; returns the folder
-/// and the number of files written.
-pub fn export_run(base: &Path, shown: &ShownRun) -> anyhow::Result<(PathBuf, usize)> {
+/// Writes everything but the PNG into a new folder under `base` (the report page
+/// without the viewport picture, which follows); returns the folder, the number of
+/// files written and the page.
+pub fn export_run(
+    base: &Path,
+    shown: &ShownRun,
+) -> anyhow::Result<(PathBuf, usize, report::page::Page)> {
     let (lesson, params, outcome) = (shown.lesson.id(), &shown.params, &shown.outcome);
     let base = std::path::absolute(base).unwrap_or_else(|_| base.to_owned());
     let dir = new_export_dir(&base, lesson);
@@ -168,7 +204,7 @@ pub fn export_run(base: &Path, shown: &ShownRun) -> anyhow::Result<(PathBuf, usi
     metrics.push(&report::SweepRow::of_outcome(params, outcome))?;
     metrics.finish()?;
     files += 1;
-    Ok((dir, files))
+    Ok((dir, files, page))
 }
 
 /// A folder under `base` named by the UTC time and `name` that does not exist yet

@@ -876,7 +876,11 @@ impl eframe::App for GeolabApp {
         }
         // The automation takes the screenshots it asked for; exports take theirs.
         if self.automation.is_active() {
-            let idle = !self.is_busy() && self.current_runs().finished().is_some();
+            let lesson_idle = !self.current_runs().is_busy() && !self.meshes.is_loading();
+            let sweep_idle = !self.sweep.is_running() && self.sweep_at_launch.is_none();
+            let idle = lesson_idle
+                && (sweep_idle || self.automation.measures_frames())
+                && self.current_runs().finished().is_some();
             self.automation.drive(
                 &ctx,
                 idle,

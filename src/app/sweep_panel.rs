@@ -241,7 +241,7 @@ impl GeolabApp {
             let rows = if self.sweep.two { 2 } else { 1 };
             for (i, axis) in self.sweep.axes.iter_mut().enumerate().take(rows) {
                 ui.horizontal(|ui| {
-                    ui.label(if i == 0 { "vary" } else { "and" });
+                    let vary = ui.label(if i == 0 { "vary" } else { "and" });
                     egui::ComboBox::from_id_salt(("sweep axis", i))
                         .selected_text(axis.key.clone())
                         .show_ui(ui, |ui| {
@@ -250,13 +250,18 @@ impl GeolabApp {
                                     *axis = AxisEdit::of(lesson.as_ref(), k);
                                 }
                             }
-                        });
-                    ui.label("from");
-                    ui.add(egui::TextEdit::singleline(&mut axis.start).desired_width(70.0));
-                    ui.label("to");
-                    ui.add(egui::TextEdit::singleline(&mut axis.stop).desired_width(70.0));
-                    ui.label("in");
-                    ui.add(egui::TextEdit::singleline(&mut axis.count).desired_width(36.0));
+                        })
+                        .response
+                        .labelled_by(vary.id);
+                    let from = ui.label("from");
+                    ui.add(egui::TextEdit::singleline(&mut axis.start).desired_width(70.0))
+                        .labelled_by(from.id);
+                    let to = ui.label("to");
+                    ui.add(egui::TextEdit::singleline(&mut axis.stop).desired_width(70.0))
+                        .labelled_by(to.id);
+                    let count = ui.label("in");
+                    ui.add(egui::TextEdit::singleline(&mut axis.count).desired_width(36.0))
+                        .labelled_by(count.id);
                     ui.label("values");
                     ui.checkbox(&mut axis.log, "log");
                 });
@@ -277,9 +282,11 @@ impl GeolabApp {
                         .take(rows)
                         .map(AxisEdit::spec)
                         .collect();
-                    let metric = (!self.sweep.metric.is_empty())
-                        .then(|| vec![self.sweep.metric.clone()])
-                        .unwrap_or_default();
+                    let metric = if self.sweep.metric.is_empty() {
+                        Vec::new()
+                    } else {
+                        vec![self.sweep.metric.clone()]
+                    };
                     self.start_sweep(ui.ctx(), &specs, &[], 0, &metric, "sweep");
                 }
             });
@@ -505,17 +512,20 @@ impl GeolabApp {
         let mut metric = self.sweep.metric.clone();
         let mut save = false;
         ui.horizontal(|ui| {
-            ui.label("plot");
+            let plot = ui.label("plot");
             egui::ComboBox::from_id_salt("sweep metric")
                 .selected_text(metric.clone())
                 .show_ui(ui, |ui| {
                     for n in &names {
                         ui.selectable_value(&mut metric, (*n).to_owned(), *n);
                     }
-                });
+                })
+                .response
+                .labelled_by(plot.id);
             if run.plan.axes.len() == 2 {
-                ui.label("colours");
+                let colours = ui.label("colours");
                 ui.add(egui::TextEdit::singleline(&mut self.sweep.colors).desired_width(70.0).hint_text("auto"))
+                    .labelled_by(colours.id)
                     .on_hover_text("LO:HI, the values the colours span (beyond: the end colours); empty: the values' own range");
             }
             let saveable = run.result.is_some();
@@ -546,8 +556,64 @@ impl GeolabApp {
         }
     }
 
-    /// Loads run `index` of the shown sweep into the lesson (its parameters) and runs it.
-    fn load_sweep_run(&mut self, ctx: &egui::Context, index: usize) {
+    /// Opens the Sweep window and starts the current lesson's sweep preset `name` on
+    /// the mesh on screen, as its button does; an unknown name is an error naming the
+    /// presets.
+    pub fn start_sweep_preset(&mut self, ctx: &egui::Context, name: &str) -> Result<(), String> {
+        self.sweep.open = true;
+        let lesson = Arc::clone(self.book.lesson());
+        let presets = lesson.text().sweeps;
+        let Some(p) = presets.iter().find(|p| p.name == name) else {
+            let names: Vec<&str> = presets.iter().map(|p| p.name.as_str()).collect();
+            return Err(format!(
+                "lesson {} has no sweep preset `{name}`; its presets are {}",
+                lesson.id(),
+                if names.is_empty() {
+                    "none".to_owned()
+                } else {
+                    names.join(", ")
+                }
+            ));
+        };
+        self.sweep.colors = p.colors.clone().unwrap_or_default();
+        self.start_sweep(
+            ctx,
+            &p.vary,
+            &p.set,
+            p.repeats,
+            &p.plot,
+            &format!("preset {}", p.name),
+        );
+        match &self.sweep.message {
+            Some(Err(e)) => Err(e.clone()),
+            _ => Ok(()),
+        }
+    }
+
+    /// Opens the Sweep window (the Sweep… button).
+    pub fn open_sweep(&mut self) {
+        self.sweep.open = true;
+    }
+
+    /// The rows of the sweep in the window: so far while it runs, else all.
+    pub fn sweep_rows(&self) -> Vec<SweepRow> {
+        self.sweep.rows()
+    }
+
+    /// Whether the window's sweep is running.
+    pub fn is_sweeping(&self) -> bool {
+        self.sweep.is_running()
+    }
+
+    /// The Sweep window's last message: a finished sweep's summary, a loaded run, or an
+    /// error.
+    pub fn sweep_message(&self) -> Option<&Result<String, String>> {
+        self.sweep.message.as_ref()
+    }
+
+    /// Loads run `index` of the shown sweep into the lesson (its parameters) and runs
+    /// it: what a click on its point or cell does.
+    pub fn load_sweep_run(&mut self, ctx: &egui::Context, index: usize) {
         let Some(run) = &self.sweep.run else { return };
         if run.lesson.id() != self.book.lesson().id() {
             self.sweep.message = Some(Err(format!(
@@ -866,26 +932,12 @@ fn heat_plot(
             .flatten()
         {
             let p = response.transform.value_from_position(at);
-            let ix = xe
-                .windows(2)
-                .position(|w| p.x >= w[0].min(w[1]) && p.x <= w[0].max(w[1]));
-            let iy = ye
-                .windows(2)
-                .position(|w| p.y >= w[0].min(w[1]) && p.y <= w[0].max(w[1]));
-            if let (Some(ix), Some(iy)) = (ix, iy) {
-                clicked = Some(ix * ny + iy);
-            }
+            clicked = cell_at(&xe, &ye, [p.x, p.y]);
         }
         if let Some(pos) = response.response.hover_pos() {
             let p = response.transform.value_from_position(pos);
-            let ix = xe
-                .windows(2)
-                .position(|w| p.x >= w[0].min(w[1]) && p.x <= w[0].max(w[1]));
-            let iy = ye
-                .windows(2)
-                .position(|w| p.y >= w[0].min(w[1]) && p.y <= w[0].max(w[1]));
-            if let (Some(ix), Some(iy)) = (ix, iy)
-                && let Some(r) = rows.iter().find(|r| r.index == ix * ny + iy)
+            if let Some(index) = cell_at(&xe, &ye, [p.x, p.y])
+                && let Some(r) = rows.iter().find(|r| r.index == index)
             {
                 let text = match &r.status {
                     RunStatus::Ok => format!(
@@ -928,6 +980,18 @@ fn heat_plot(
         });
     }
     clicked
+}
+
+/// The run index (grid order: the second axis fastest) of the cell under `p`, with
+/// cell edges `xe`, `ye` (increasing or decreasing), or None outside the map.
+fn cell_at(xe: &[f64], ye: &[f64], p: [f64; 2]) -> Option<usize> {
+    let find = |edges: &[f64], v: f64| {
+        edges
+            .windows(2)
+            .position(|w| v >= w[0].min(w[1]) && v <= w[0].max(w[1]))
+    };
+    let (ix, iy) = (find(xe, p[0])?, find(ye, p[1])?);
+    Some(ix * (ye.len().saturating_sub(1)) + iy)
 }
 
 /// A vertical colour bar with its smallest, middle and largest values.
@@ -982,4 +1046,21 @@ fn colour_bar(ui: &mut egui::Ui, scale: &ColourScale, metric: &str) {
         egui::FontId::proportional(11.0),
         text,
     );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_finds_its_cell_in_grid_order() {
+        // x edges for values 0.1, 0.2, 0.3; y edges for −0.5, −0.3 (decreasing order too).
+        let xe = [0.05, 0.15, 0.25, 0.35];
+        let ye = [-0.6, -0.4, -0.2];
+        assert_eq!(cell_at(&xe, &ye, [0.1, -0.5]), Some(0));
+        assert_eq!(cell_at(&xe, &ye, [0.1, -0.3]), Some(1));
+        assert_eq!(cell_at(&xe, &ye, [0.3, -0.3]), Some(5));
+        assert_eq!(cell_at(&xe, &ye, [0.4, -0.3]), None);
+        assert_eq!(cell_at(&[0.35, 0.25, 0.15], &ye, [0.3, -0.5]), Some(0));
+    }
 }

@@ -41,8 +41,8 @@ pub enum Block {
     Plot {
         /// Its file name part (`volume`).
         name: String,
-        /// The plot.
-        plot: Plot,
+        /// The plot (boxed: a plot is far larger than the other blocks).
+        plot: Box<Plot>,
     },
     /// A picture given as PNG bytes (the viewport), written as `STEM-NAME.png`.
     Picture {
@@ -98,6 +98,7 @@ pub fn write_page(dir: &Path, stem: &str, page: &Page) -> Result<Vec<PathBuf>, R
             }
             Block::Plot { name, plot } => {
                 let file = format!("{stem}-{name}");
+                let plot: &Plot = plot;
                 let drawn = plot::to_svg(plot).and_then(|svg| Ok((svg, plot::to_png(plot)?)));
                 match drawn {
                     Ok((svg, png)) => {
@@ -306,6 +307,26 @@ fn params_table(lesson: &dyn Lesson, params: &Params, caption: &str, skip: &[&st
     }
 }
 
+/// The run's timings as a bar chart, one bar per phase (seconds).
+pub fn timing_chart(timings: &[crate::lessons::Timing]) -> Plot {
+    Plot {
+        title: "timings".into(),
+        x_label: "phase".into(),
+        y_label: "wall-clock time (s)".into(),
+        log_x: false,
+        log_y: false,
+        x_categories: Some(
+            timings
+                .iter()
+                .enumerate()
+                .map(|(i, t)| (i as f64, t.name.to_owned()))
+                .collect(),
+        ),
+        y_categories: None,
+        content: PlotContent::Timings(timings.iter().map(|t| t.secs).collect()),
+    }
+}
+
 /// A lesson series as a plot (its companions as more lines, its markers kept).
 pub fn series_plot(series: &Series) -> Plot {
     let mut lines = vec![Line {
@@ -405,6 +426,12 @@ pub fn run_page(
                 .collect(),
         });
     }
+    if outcome.timings.len() > 1 {
+        blocks.push(Block::Plot {
+            name: "timings".into(),
+            plot: Box::new(timing_chart(&outcome.timings)),
+        });
+    }
     if let Some(png) = viewport_png {
         blocks.push(Block::Picture {
             name: "viewport".into(),
@@ -415,7 +442,7 @@ pub fn run_page(
     for series in &outcome.series {
         blocks.push(Block::Plot {
             name: series.name.to_owned(),
-            plot: series_plot(series),
+            plot: Box::new(series_plot(series)),
         });
     }
     if !outcome.notes.is_empty() {
@@ -601,7 +628,10 @@ pub fn sweep_plots(
 /// The page of a sweep: what ran, the axes and fixed parameters, a summary (runs,
 /// failures, time), the plots, a table of the failed runs, the timing report when
 /// timed, the CSV's name, and the command that reproduces it.
-#[allow(clippy::too_many_arguments)]
+#[expect(
+    clippy::too_many_arguments,
+    reason = "the page's parts, each named at the call: a struct would only repeat them"
+)]
 pub fn sweep_page(
     lesson: &dyn Lesson,
     inputs: &Inputs,
@@ -652,7 +682,10 @@ pub fn sweep_page(
     );
     blocks.push(Block::Text(summary));
     for (name, plot) in sweep_plots(lesson, inputs, plan, result, metrics, colors) {
-        blocks.push(Block::Plot { name, plot });
+        blocks.push(Block::Plot {
+            name,
+            plot: Box::new(plot),
+        });
     }
     // Over two axes, each plotted value also as a table (the lab's tables read so).
     if let [xa, ya] = plan.axes.as_slice() {

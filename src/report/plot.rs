@@ -52,6 +52,9 @@ pub enum PlotContent {
     },
     /// One value per cell of an x × y grid.
     Heat(HeatMap),
+    /// A timing chart: one bar of seconds per phase at x = 0, 1, 2 …, its value above
+    /// it (name the phases through [`Plot::x_categories`]).
+    Timings(Vec<f64>),
 }
 
 /// One curve.
@@ -262,6 +265,25 @@ fn draw<DB: DrawingBackend>(
             let yr = Range::of(ye.iter().copied(), false).ok_or_else(none)?;
             (xr, yr, Some((map, xe, ye)))
         }
+        PlotContent::Timings(values) => {
+            let top = values
+                .iter()
+                .copied()
+                .filter(|v| v.is_finite())
+                .fold(f64::NEG_INFINITY, f64::max);
+            if values.is_empty() || !(top.is_finite()) {
+                return Err(PlotError::Empty(plot.title.clone()));
+            }
+            let xr = Range {
+                lo: -0.6,
+                hi: values.len() as f64 - 0.4,
+            };
+            let yr = Range {
+                lo: 0.0,
+                hi: if top > 0.0 { top * 1.08 } else { 1.0 },
+            };
+            (xr, yr, None)
+        }
     };
 
     // The frame: title on top, y title and labels left, x labels and title below,
@@ -383,6 +405,27 @@ fn draw<DB: DrawingBackend>(
     let local = |(x, y): (i32, i32)| (x - left, y - top);
     let thin = px(2.0).max(1) as u32;
     match &plot.content {
+        PlotContent::Timings(values) => {
+            for (i, v) in values.iter().enumerate() {
+                if !v.is_finite() {
+                    continue;
+                }
+                let (x0, y0) = local(at(i as f64 - 0.3, *v));
+                let (x1, y1) = local(at(i as f64 + 0.3, 0.0));
+                area.draw(&Rectangle::new(
+                    [(x0, y0), (x1, y1)],
+                    LINE_COLORS[0].filled(),
+                ))
+                .map_err(fail)?;
+                // Its value above it, in the one formatter's words.
+                area.draw(&Text::new(
+                    crate::lessons::format::seconds(*v),
+                    ((x0 + x1) / 2, y0 - px(4.0)),
+                    font(13.0).pos(Pos::new(HPos::Center, VPos::Bottom)),
+                ))
+                .map_err(fail)?;
+            }
+        }
         PlotContent::Lines {
             lines,
             failed_x,
@@ -519,6 +562,7 @@ const OVERLAY_COLORS: [RGBColor; 4] = [
 fn legend_entries(plot: &Plot, xr: Range, yr: Range) -> Vec<(String, Option<RGBColor>, bool)> {
     let mut out = Vec::new();
     match &plot.content {
+        PlotContent::Timings(_) => {}
         PlotContent::Lines {
             lines, failed_x, ..
         } => {

@@ -115,7 +115,7 @@ impl Axis {
         if count > MAX_RUNS {
             return Err(fail(format!("{count} values is more than {MAX_RUNS}")));
         }
-        if spacing == Spacing::Log && !(start * stop > 0.0) {
+        if spacing == Spacing::Log && start * stop <= 0.0 {
             return Err(fail(
                 "a log range needs both ends of one sign and neither zero, e.g. log:0.001:1:4"
                     .into(),
