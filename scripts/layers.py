@@ -59,7 +59,8 @@ CRATES = {
     "physics": ["nalgebra", "pulp", "toml"],
     "neural": ["candle_core", "candle_nn", "pulp", "safetensors"],
     "lessons": [],
-    "report": ["csv", "serde_json", "plotters", "image", "epaint_default_fonts", "base64"],
+    "report": ["csv", "serde_json", "plotters", "image", "epaint_default_fonts", "base64",
+               "thread_priority"],
     # glam for the viewport's f32 matrices (geometry stays in math's f64 vocabulary).
     "app": ["anyhow", "eframe", "egui", "egui_commonmark", "egui_plot", "egui_wgpu", "wgpu",
             "glam", "image", "rfd"],

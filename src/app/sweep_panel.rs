@@ -17,7 +17,7 @@ use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points, Polygon};
 use crate::lessons::{Inputs, Lesson, ParamKind, format};
 use crate::report::plot::ColourScale;
 use crate::report::sweep::{
-    Axis, RunStatus, SweepPlan, SweepResult, SweepRow, run_sweep, workers_beside_window,
+    Axis, RunStatus, SweepPlan, SweepResult, SweepRow, Workers, run_sweep, workers_beside_window,
 };
 use crate::report::{SweepWriter, colormap, page, sweep_command};
 
@@ -94,6 +94,8 @@ pub struct SweepPanel {
     metric: String,
     /// The heat map's colour span as typed (`0.5:1.5`), empty for the values' own.
     colors: String,
+    /// The heat map's image and the key of what it shows.
+    texture: Option<(u64, egui::TextureHandle)>,
     job: JobSlot<SweepResult>,
     live: Arc<Mutex<Vec<SweepRow>>>,
     run: Option<SweepRun>,
@@ -109,6 +111,7 @@ impl Default for SweepPanel {
             two: false,
             metric: String::new(),
             colors: String::new(),
+            texture: None,
             job: JobSlot::new("sweep"),
             live: Arc::default(),
             run: None,
@@ -177,7 +180,10 @@ impl GeolabApp {
             return;
         }
         let mut open = true;
+        // No shadow: on a software renderer its blur costs a frame more than the plot.
+        let frame = egui::Frame::window(&ctx.global_style()).shadow(egui::Shadow::NONE);
         egui::Window::new("Sweep")
+            .frame(frame)
             .open(&mut open)
             .default_size([620.0, 560.0])
             // Over the 3D view, clear of the lesson list.
@@ -369,8 +375,11 @@ impl GeolabApp {
                 return;
             }
         };
-        let workers = plan.workers(workers_beside_window());
-        let estimate = plan.estimated_secs(lesson.as_ref(), &inputs, workers);
+        let workers = Workers {
+            count: plan.workers(workers_beside_window()),
+            background: true,
+        };
+        let estimate = plan.estimated_secs(lesson.as_ref(), &inputs, workers.count);
         let overlays = match plan.axes.as_slice() {
             [x, y] => lesson.sweep_overlays(&inputs, &plan.base, &x.key, &y.key),
             _ => Vec::new(),
@@ -543,7 +552,7 @@ impl GeolabApp {
         };
         let clicked = match run.plan.axes.len() {
             1 => line_plot(ui, run, &rows, &metric),
-            2 => heat_plot(ui, run, &rows, &metric, colors),
+            2 => heat_plot(ui, run, &rows, &metric, colors, &mut self.sweep.texture),
             _ => None,
         };
         ui.label(RichText::new("click a point or a cell to load that run into the lesson").weak());
@@ -798,6 +807,7 @@ fn heat_plot(
     rows: &[SweepRow],
     metric: &str,
     colors: Option<(f64, f64)>,
+    texture: &mut Option<(u64, egui::TextureHandle)>,
 ) -> Option<usize> {
     let (xs, x_words) = positions(&run.plan.axes[0]);
     let (ys, y_words) = positions(&run.plan.axes[1]);
@@ -821,6 +831,18 @@ fn heat_plot(
         let [r, g, b] = colormap::viridis(scale.fraction(v) as f32);
         Color32::from_rgb((r * 255.0) as u8, (g * 255.0) as u8, (b * 255.0) as u8)
     };
+    let image = heat_image(
+        ui.ctx(),
+        texture,
+        &xe,
+        &ye,
+        rows,
+        &|r: &SweepRow| match (r.status == RunStatus::Ok, value(r, metric)) {
+            (true, Some(v)) => colour(v),
+            _ => Color32::from_gray(225),
+        },
+        (metric, colors),
+    );
     let (x_key, y_key) = (run.plan.axes[0].key.clone(), run.plan.axes[1].key.clone());
     let (lo, hi) = (
         xe.first().copied().unwrap_or(0.0),
@@ -868,7 +890,12 @@ fn heat_plot(
                 None => crate::lessons::axis::linear_label(mark.value, mark.step_size),
             })
             .show(ui, |plot| {
-                for r in rows {
+                // Evenly spaced cells are one image (a texel per cell, drawn once a
+                // frame at no cost); uneven ones (log-spaced values) a polygon each.
+                if let Some(image) = &image {
+                    plot.image(image.clone());
+                }
+                for r in rows.iter().filter(|_| image.is_none()) {
                     let (ix, iy) = (r.index / ny, r.index % ny);
                     let cell = vec![
                         [xe[ix], ye[iy]],
@@ -982,6 +1009,72 @@ fn heat_plot(
     clicked
 }
 
+/// Whether `edges` are evenly spaced (each gap within 0.1 % of the first).
+fn even(edges: &[f64]) -> bool {
+    let gap = edges
+        .get(1)
+        .zip(edges.first())
+        .map(|(b, a)| b - a)
+        .unwrap_or(0.0);
+    gap != 0.0
+        && edges
+            .windows(2)
+            .all(|w| ((w[1] - w[0]) - gap).abs() <= 1e-3 * gap.abs())
+}
+
+/// The heat map as one image over the cells' extent, a texel per cell, when the cells
+/// are evenly spaced (else None: polygons draw it). The texture is made again only
+/// when what it shows changes (`key`: the rows so far, the metric, the colours).
+fn heat_image(
+    ctx: &egui::Context,
+    texture: &mut Option<(u64, egui::TextureHandle)>,
+    xe: &[f64],
+    ye: &[f64],
+    rows: &[SweepRow],
+    colour_of: &dyn Fn(&SweepRow) -> Color32,
+    key: (&str, Option<(f64, f64)>),
+) -> Option<egui_plot::PlotImage> {
+    use std::hash::{Hash, Hasher};
+    if !(even(xe) && even(ye)) || rows.is_empty() {
+        return None;
+    }
+    let (nx, ny) = (xe.len() - 1, ye.len() - 1);
+    let mut hasher = std::collections::hash_map::DefaultHasher::new();
+    (rows.len(), nx, ny, key.0).hash(&mut hasher);
+    key.1
+        .map(|(a, b)| (a.to_bits(), b.to_bits()))
+        .hash(&mut hasher);
+    xe.iter()
+        .chain(ye)
+        .for_each(|v| v.to_bits().hash(&mut hasher));
+    let hash = hasher.finish();
+    if texture.as_ref().is_none_or(|(k, _)| *k != hash) {
+        let mut image = egui::ColorImage::filled([nx, ny], Color32::TRANSPARENT);
+        // Image rows go down; plot y goes up (or down, for decreasing edges).
+        let up = ye[ny] > ye[0];
+        let right = xe[nx] > xe[0];
+        for r in rows {
+            let (ix, iy) = (r.index / ny, r.index % ny);
+            let (px, py) = (
+                if right { ix } else { nx - 1 - ix },
+                if up { ny - 1 - iy } else { iy },
+            );
+            image.pixels[py * nx + px] = colour_of(r);
+        }
+        let handle = ctx.load_texture("sweep heat map", image, egui::TextureOptions::NEAREST);
+        *texture = Some((hash, handle));
+    }
+    let (_, handle) = texture.as_ref()?;
+    let (x0, x1) = (xe[0].min(xe[nx]), xe[0].max(xe[nx]));
+    let (y0, y1) = (ye[0].min(ye[ny]), ye[0].max(ye[ny]));
+    Some(egui_plot::PlotImage::new(
+        "",
+        handle.id(),
+        egui_plot::PlotPoint::new(0.5 * (x0 + x1), 0.5 * (y0 + y1)),
+        egui::vec2((x1 - x0) as f32, (y1 - y0) as f32),
+    ))
+}
+
 /// The run index (grid order: the second axis fastest) of the cell under `p`, with
 /// cell edges `xe`, `ye` (increasing or decreasing), or None outside the map.
 fn cell_at(xe: &[f64], ye: &[f64], p: [f64; 2]) -> Option<usize> {
@@ -1051,6 +1144,12 @@ fn colour_bar(ui: &mut egui::Ui, scale: &ColourScale, metric: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn even_edges_are_told_from_uneven() {
+        assert!(even(&[0.0, 0.1, 0.2, 0.3]) && even(&[3.0, 2.0, 1.0]));
+        assert!(!even(&[0.001, 0.01, 0.1]) && !even(&[1.0]));
+    }
 
     #[test]
     fn a_point_finds_its_cell_in_grid_order() {

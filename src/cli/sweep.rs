@@ -152,7 +152,11 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
     });
     let mut write_error = None;
     let mut failed = 0usize;
-    let result = engine::run_sweep(lesson.as_ref(), &inputs, &plan, workers, &progress, |row| {
+    let threads = engine::Workers {
+        count: workers,
+        background: false,
+    };
+    let result = engine::run_sweep(lesson.as_ref(), &inputs, &plan, threads, &progress, |row| {
         failed += usize::from(row.status != engine::RunStatus::Ok);
         bar.inc(1);
         if failed > 0 {

@@ -57,7 +57,7 @@ pub fn largest_gain_log10(lambda: f64, mu: f64, iterations: usize, k_max: f64) -
 /// top, at k = (λ + μ)/(2λμ), is f = 1 + (λ + μ)²/(4λ|μ|); it reaches g = 10^(1/N)
 /// on μ = −λ (1 + 2h + √((1 + 2h)² − 1)) with h = g − 1.
 pub fn stability_curves(k: f64, iterations: usize) -> Vec<(String, Vec<[f64; 2]>)> {
-    let lambdas: Vec<f64> = (1..=400).map(|i| i as f64 / 400.0).collect();
+    let lambdas: Vec<f64> = (1..=160).map(|i| i as f64 / 160.0).collect();
     let branch = |f: &dyn Fn(f64) -> f64| -> Vec<[f64; 2]> {
         lambdas
             .iter()

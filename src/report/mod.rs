@@ -14,7 +14,9 @@ pub mod page;
 pub mod plot;
 pub mod sweep;
 
-pub use sweep::{Axis, RunStatus, SweepError, SweepPlan, SweepResult, SweepRow, run_sweep};
+pub use sweep::{
+    Axis, RunStatus, SweepError, SweepPlan, SweepResult, SweepRow, Workers, run_sweep,
+};
 
 /// A failed export, naming the file.
 #[derive(Debug, thiserror::Error)]

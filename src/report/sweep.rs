@@ -390,43 +390,106 @@ impl SweepResult {
     }
 }
 
-/// Runs every run of `plan` on `workers` threads (one when timed) and hands each row
-/// to `on_row` in grid order as soon as it and every row before it are done. Progress
-/// is the share of runs done; Cancel (through `progress`) stops starting runs, cancels
-/// the ones going, and keeps the rows finished in grid order before them.
+/// How many threads a sweep runs on, and whether it runs beside a window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Workers {
+    /// Runs at once (one when the sweep is timed).
+    pub count: usize,
+    /// Beside a window: the threads run at the lowest priority (nice 19), so that the
+    /// window's frames come first and the sweep takes the time they leave.
+    pub background: bool,
+}
+
+impl Workers {
+    /// The command line's: every core, normal priority.
+    pub fn all() -> Self {
+        Self {
+            count: all_workers(),
+            background: false,
+        }
+    }
+
+    /// A window's: every core but one, lowest priority.
+    pub fn beside_window() -> Self {
+        Self {
+            count: workers_beside_window(),
+            background: true,
+        }
+    }
+}
+
+/// Runs every run of `plan` on `workers.count` threads (one when timed) and hands each
+/// row to `on_row` in grid order as soon as it and every row before it are done.
+/// Progress is the share of runs done; Cancel (through `progress`) stops starting
+/// runs, cancels the ones going, and keeps the rows finished in grid order before them.
 pub fn run_sweep(
     lesson: &dyn Lesson,
     inputs: &Inputs,
     plan: &SweepPlan,
-    workers: usize,
+    workers: Workers,
     progress: &Progress,
     mut on_row: impl FnMut(&SweepRow),
 ) -> SweepResult {
+    let background = workers.background;
+    let workers = workers.count;
     let start = Instant::now();
     let total = plan.runs.len();
     let workers = plan.workers(workers);
     let next = AtomicUsize::new(0);
     let (send, receive) = mpsc::channel::<SweepRow>();
     let mut rows: Vec<SweepRow> = Vec::with_capacity(total);
+    // The runs, and the parallel loops inside them, go on a pool of `workers` threads
+    // of their own: a sweep beside the window leaves the window its core, whatever
+    // the lesson parallelises inside a run.
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(workers)
+        .thread_name(|i| format!("geolab-sweep-{i}"))
+        .start_handler(move |_| {
+            if background {
+                // Best effort: where the OS refuses, the sweep runs at normal priority.
+                let _ = thread_priority::set_current_thread_priority(
+                    thread_priority::ThreadPriority::Min,
+                );
+            }
+        })
+        .build();
     std::thread::scope(|scope| {
-        for _ in 0..workers {
+        let work = {
             let send = send.clone();
             let next = &next;
-            scope.spawn(move || {
-                loop {
-                    let index = next.fetch_add(1, Ordering::Relaxed);
-                    if index >= total || progress.is_cancelled() {
-                        break;
+            move || {
+                let worker = |send: mpsc::Sender<SweepRow>| {
+                    loop {
+                        let index = next.fetch_add(1, Ordering::Relaxed);
+                        if index >= total || progress.is_cancelled() {
+                            break;
+                        }
+                        let Some(row) = run_one(lesson, inputs, plan, index, progress) else {
+                            break;
+                        };
+                        if send.send(row).is_err() {
+                            break;
+                        }
                     }
-                    let Some(row) = run_one(lesson, inputs, plan, index, progress) else {
-                        break;
-                    };
-                    if send.send(row).is_err() {
-                        break;
-                    }
+                };
+                match &pool {
+                    Ok(pool) => pool.scope(|s| {
+                        for _ in 0..workers {
+                            let send = send.clone();
+                            s.spawn(move |_| worker(send));
+                        }
+                    }),
+                    // No pool (the OS refused threads): plain threads, sharing rayon's.
+                    Err(_) => std::thread::scope(|s| {
+                        for _ in 0..workers {
+                            let send = send.clone();
+                            s.spawn(move || worker(send));
+                        }
+                    }),
                 }
-            });
-        }
+            }
+        };
+        scope.spawn(work);
         drop(send);
         // Rows that finished ahead of an earlier one wait here for it.
         let mut waiting: BTreeMap<usize, SweepRow> = BTreeMap::new();
@@ -645,7 +708,10 @@ mod tests {
                 lesson.as_ref(),
                 &inputs,
                 &plan,
-                workers,
+                Workers {
+                    count: workers,
+                    background: workers > 1,
+                },
                 &Progress::default(),
                 |r| seen.push(r.index),
             );
@@ -688,7 +754,14 @@ mod tests {
         .unwrap();
         let progress = Progress::default();
         progress.cancel();
-        let result = run_sweep(lesson.as_ref(), &inputs, &plan, 2, &progress, |_| {});
+        let result = run_sweep(
+            lesson.as_ref(),
+            &inputs,
+            &plan,
+            Workers::all(),
+            &progress,
+            |_| {},
+        );
         assert!(result.cancelled && result.rows.is_empty());
     }
 
