@@ -816,11 +816,34 @@ fn a_run_folder_holds_only_its_own_files() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    assert_eq!(names, ["notes.txt", "run.json", "samples.csv"]);
+    // The a2 run's series, mesh and plots are gone; b1's report page and its timing
+    // chart are there.
+    assert_eq!(
+        names,
+        [
+            "notes.txt",
+            "report-timings.png",
+            "report-timings.svg",
+            "report.html",
+            "report.md",
+            "run.json",
+            "samples.csv"
+        ]
+    );
     let run: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.path().join("run.json")).unwrap())
             .unwrap();
-    assert_eq!(run["files"], serde_json::json!(["run.json", "samples.csv"]));
+    assert_eq!(
+        run["files"],
+        serde_json::json!([
+            "run.json",
+            "samples.csv",
+            "report-timings.svg",
+            "report-timings.png",
+            "report.md",
+            "report.html"
+        ])
+    );
     // A run.json that lists a path outside the folder, or a file a run never writes,
     // is refused before the run, and nothing is removed.
     for listed in ["../outside.txt", "notes.txt"] {

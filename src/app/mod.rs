@@ -426,8 +426,9 @@ impl GeolabApp {
         &mut self.viewport
     }
 
-    /// Whether a run of the lesson on screen or a mesh load is in progress (another
-    /// lesson's job, left running, is not).
+    /// Whether a run of the lesson on screen, a mesh load or a sweep (or the `--sweep`
+    /// waiting for its mesh) is in progress (another lesson's job, left running, is
+    /// not).
     pub fn is_busy(&self) -> bool {
         self.current_runs().is_busy()
             || self.meshes.is_loading()

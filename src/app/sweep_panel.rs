@@ -43,9 +43,11 @@ impl AxisEdit {
             .find(|s| s.id == key)
             .map(|s| &s.kind)
         {
-            Some(ParamKind::Float { min, max, log, .. }) => {
-                (format::number(*min), format::number(*max), *log)
-            }
+            Some(ParamKind::Float { min, max, log, .. }) => (
+                crate::report::format_number(*min),
+                crate::report::format_number(*max),
+                *log,
+            ),
             Some(ParamKind::Int { min, max, .. }) => (min.to_string(), max.to_string(), false),
             _ => ("0".to_owned(), "1".to_owned(), false),
         };
@@ -221,20 +223,18 @@ impl GeolabApp {
         if !presets.is_empty() {
             ui.horizontal_wrapped(|ui| {
                 ui.label("the lesson's sweeps:");
+                let running = self.sweep.is_running();
                 for p in &presets {
-                    let hover = format!("{} ({})", p.vary.join(" × "), p.set.join(" "));
-                    if ui.button(&p.name).on_hover_text(hover).clicked() {
-                        let mut set = p.set.clone();
-                        set.retain(|s| !s.is_empty());
-                        self.sweep.colors = p.colors.clone().unwrap_or_default();
-                        self.start_sweep(
-                            ui.ctx(),
-                            &p.vary,
-                            &set,
-                            p.repeats,
-                            &p.plot,
-                            &format!("preset {}", p.name),
-                        );
+                    let hover = format!(
+                        "{} ({}), from the lesson's defaults, on the mesh on screen",
+                        p.vary.join(" × "),
+                        p.set.join(" ")
+                    );
+                    let button = ui.add_enabled(!running, egui::Button::new(&p.name));
+                    if button.on_hover_text(hover).clicked()
+                        && let Err(e) = self.start_sweep_preset(ui.ctx(), &p.name)
+                    {
+                        self.sweep.message = Some(Err(e));
                     }
                 }
             });
@@ -293,7 +293,8 @@ impl GeolabApp {
                     } else {
                         vec![self.sweep.metric.clone()]
                     };
-                    self.start_sweep(ui.ctx(), &specs, &[], 0, &metric, "sweep");
+                    let base = self.book.params[self.book.current].clone();
+                    self.start_sweep(ui.ctx(), base, &specs, &[], 0, &metric, "sweep");
                 }
             });
         }
@@ -304,46 +305,36 @@ impl GeolabApp {
     /// Starts the `--sweep` preset once the mesh is loaded (an unknown name is the
     /// window's error, and the launch goes on).
     pub(super) fn launch_sweep(&mut self, ctx: &egui::Context) {
-        if self.inputs.is_none() || self.meshes.is_loading() {
+        if self.meshes.is_loading() {
             return;
         }
         let Some(name) = self.sweep_at_launch.take() else {
             return;
         };
         self.sweep.open = true;
-        let lesson = Arc::clone(self.book.lesson());
-        match lesson.text().sweeps.into_iter().find(|p| p.name == name) {
-            Some(p) => {
-                self.sweep.colors = p.colors.clone().unwrap_or_default();
-                self.start_sweep(
-                    ctx,
-                    &p.vary,
-                    &p.set,
-                    p.repeats,
-                    &p.plot,
-                    &format!("preset {}", p.name),
-                );
-            }
-            None => {
-                let names: Vec<String> = lesson.text().sweeps.into_iter().map(|p| p.name).collect();
-                self.sweep.message = Some(Err(format!(
-                    "lesson {} has no sweep preset `{name}`; its presets are {}",
-                    lesson.id(),
-                    if names.is_empty() {
-                        "none".to_owned()
-                    } else {
-                        names.join(", ")
-                    }
-                )));
-            }
+        if self.inputs.is_none() {
+            // The mesh did not load (its error is on screen): no sweep, no wait.
+            self.sweep.message = Some(Err(format!(
+                "the sweep preset {name} did not start: no mesh is loaded"
+            )));
+            return;
+        }
+        if let Err(e) = self.start_sweep_preset(ctx, &name) {
+            self.sweep.message = Some(Err(e));
         }
     }
 
-    /// Plans and starts a sweep of the current lesson on the mesh on screen, with the
-    /// lesson's current parameters under `set` and the axes `vary`.
+    /// Plans and starts a sweep of the current lesson on the mesh on screen: `base`
+    /// (the lesson's current parameters for a range, its defaults for a preset) under
+    /// `set`, over the axes `vary`.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "a sweep's parts, each named at its two calls"
+    )]
     fn start_sweep(
         &mut self,
         ctx: &egui::Context,
+        mut base: crate::lessons::Params,
         vary: &[String],
         set: &[String],
         repeats: usize,
@@ -355,7 +346,6 @@ impl GeolabApp {
             self.sweep.message = Some(Err("no mesh is loaded yet".into()));
             return;
         };
-        let mut base = self.book.params[self.book.current].clone();
         let planned = (|| -> Result<SweepPlan, String> {
             for pair in set {
                 base.set_pair(lesson.id(), lesson.params(), pair)
@@ -388,6 +378,7 @@ impl GeolabApp {
             self.sweep.metric = m.clone();
         }
         self.sweep.live = Arc::default();
+        self.sweep.texture = None;
         let (live, job_lesson, job_inputs, job_plan) = (
             Arc::clone(&self.sweep.live),
             Arc::clone(&lesson),
@@ -456,7 +447,6 @@ impl GeolabApp {
                     .on_hover_text("stop the sweep; the finished rows are kept")
                     .clicked()
                 {
-                    self.sweep.job.stop();
                     self.sweep.job.cancel();
                     let rows = self
                         .sweep
@@ -587,6 +577,7 @@ impl GeolabApp {
         self.sweep.colors = p.colors.clone().unwrap_or_default();
         self.start_sweep(
             ctx,
+            crate::lessons::Params::defaults(lesson.params()),
             &p.vary,
             &p.set,
             p.repeats,
@@ -677,21 +668,25 @@ impl GeolabApp {
             writer.push(row).map_err(|e| e.to_string())?;
         }
         writer.finish().map_err(|e| e.to_string())?;
-        let metrics = if run.metrics.is_empty() {
-            vec![self.sweep.metric.clone()]
-        } else {
-            run.metrics.clone()
-        };
+        // The metric on screen first, then the sweep's own.
+        let mut metrics = vec![self.sweep.metric.clone()];
+        metrics.extend(
+            run.metrics
+                .iter()
+                .filter(|m| **m != self.sweep.metric)
+                .cloned(),
+        );
+        let colors = page::parse_colors(self.sweep.colors.trim())
+            .ok()
+            .or(run.colors);
         let command = sweep_command(
             run.lesson.as_ref(),
             &run.inputs.mesh_name,
             &run.plan,
             &metrics,
+            colors,
             &PathBuf::from("sweep.csv"),
         );
-        let colors = page::parse_colors(self.sweep.colors.trim())
-            .ok()
-            .or(run.colors);
         let page = page::sweep_page(
             run.lesson.as_ref(),
             &run.inputs,
@@ -844,14 +839,15 @@ fn heat_plot(
         (metric, colors),
     );
     let (x_key, y_key) = (run.plan.axes[0].key.clone(), run.plan.axes[1].key.clone());
-    let (lo, hi) = (
-        xe.first().copied().unwrap_or(0.0),
-        xe.last().copied().unwrap_or(1.0),
-    );
-    let (ylo, yhi) = (
-        ye.first().copied().unwrap_or(0.0),
-        ye.last().copied().unwrap_or(1.0),
-    );
+    // The map's extent, whichever way its values run.
+    let span = |e: &[f64]| {
+        let (a, b) = (
+            e.first().copied().unwrap_or(0.0),
+            e.last().copied().unwrap_or(1.0),
+        );
+        (a.min(b), a.max(b))
+    };
+    let ((lo, hi), (ylo, yhi)) = (span(&xe), span(&ye));
     let mut clicked = None;
     ui.horizontal(|ui| {
         let width = (ui.available_width() - 90.0).max(200.0);

@@ -92,12 +92,16 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
     let mut set: Vec<String> = preset.iter().flat_map(|p| p.set.clone()).collect();
     set.extend(args.set.iter().cloned());
     let base = build_params(lesson.as_ref(), args.step, &set)?;
-    let mut vary_texts: Vec<String> = preset.iter().flat_map(|p| p.vary.clone()).collect();
-    for v in &args.vary {
-        let key = v.split_once('=').map_or(v.as_str(), |(k, _)| k).trim();
-        vary_texts.retain(|p| p.split_once('=').map(|(k, _)| k.trim()) != Some(key));
-        vary_texts.push(v.clone());
-    }
+    // The preset's axes, less those the command line varies itself, then the command
+    // line's (a key it gives twice is refused by the plan).
+    let key_of = |v: &str| v.split_once('=').map_or(v, |(k, _)| k).trim().to_owned();
+    let given: Vec<String> = args.vary.iter().map(|v| key_of(v)).collect();
+    let mut vary_texts: Vec<String> = preset
+        .iter()
+        .flat_map(|p| p.vary.clone())
+        .filter(|v| !given.contains(&key_of(v)))
+        .collect();
+    vary_texts.extend(args.vary.iter().cloned());
     ensure_input(!vary_texts.is_empty(), || {
         "give --vary KEY=VALUES (e.g. --vary lambda=0.1:0.5:5) or --preset NAME (--preset list lists them)".into()
     })?;
@@ -165,7 +169,9 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
         if write_error.is_none()
             && let Err(e) = writer.push(row)
         {
+            // No point running on when the rows cannot be kept.
             write_error = Some(e);
+            progress.cancel();
         }
     });
     bar.finish_and_clear();
@@ -197,12 +203,14 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
         return Ok(());
     }
     // The report page beside the CSV.
-    let metrics = plot_metrics(args.plot.as_deref(), preset.as_ref(), &result);
+    let metrics = plot_metrics(args.plot.as_deref(), preset.as_ref(), &result)
+        .map_err(|e| Failure::Input(anyhow!("{e}; the rows are in {shown}")))?;
     let command = sweep_command(
         lesson.as_ref(),
         &inputs.mesh_name,
         &plan,
         &metrics,
+        colors,
         &args.out,
     );
     let title = preset.as_ref().map_or_else(
@@ -236,28 +244,50 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
     Ok(())
 }
 
-/// The metrics to plot: `--plot`, else the preset's, else the first metric a run gave.
+/// The metrics to plot: `--plot`, else the preset's, else the first metric a run
+/// gave; each must be a metric or a timing of some row (none when every run failed).
 fn plot_metrics(
     asked: Option<&str>,
     preset: Option<&SweepPreset>,
     result: &engine::SweepResult,
-) -> Vec<String> {
-    if let Some(list) = asked {
-        return list
+) -> Result<Vec<String>, String> {
+    let known: Vec<&str> = result
+        .rows
+        .iter()
+        .flat_map(|r| {
+            r.metrics
+                .iter()
+                .map(|m| m.name)
+                .chain(r.timings.iter().map(|t| t.name))
+        })
+        .fold(Vec::new(), |mut v, n| {
+            if !v.contains(&n) {
+                v.push(n);
+            }
+            v
+        });
+    let chosen: Vec<String> = match (asked, preset.filter(|p| !p.plot.is_empty())) {
+        (Some(list), _) => list
             .split(',')
             .map(|s| s.trim().to_owned())
             .filter(|s| !s.is_empty())
-            .collect();
+            .collect(),
+        (None, Some(p)) => p.plot.clone(),
+        (None, None) => known
+            .first()
+            .map(|m| vec![(*m).to_owned()])
+            .unwrap_or_default(),
+    };
+    if known.is_empty() {
+        return Ok(Vec::new());
     }
-    if let Some(p) = preset.filter(|p| !p.plot.is_empty()) {
-        return p.plot.clone();
+    match chosen.iter().find(|m| !known.contains(&m.as_str())) {
+        Some(m) => Err(format!(
+            "--plot {m}: no run gave a metric or timing of that name; they are {}",
+            known.join(", ")
+        )),
+        None => Ok(chosen),
     }
-    result
-        .rows
-        .iter()
-        .find_map(|r| r.metrics.first())
-        .map(|m| vec![m.name.to_owned()])
-        .unwrap_or_default()
 }
 
 /// The folder and file stem of the report beside `csv`.

@@ -54,9 +54,10 @@ pub fn symmetric_spectrum(laplacian: &Laplacian) -> Result<Vec<f64>, GeometryErr
 /// The largest frequency k_max of L that a filter must stay stable at: 2 for uniform
 /// weights (a bound: the eigenvalues of I − D⁻¹A lie in [0, 2]); for cotangent weights,
 /// whose spectrum can leave [0, 2] on obtuse triangles, an estimate by `iterations`
-/// power iterations on three deterministic start vectors: the largest growth
-/// ‖L x‖ / ‖x‖ of the last iteration, an estimate of the largest |eigenvalue| that
-/// approaches it from below (not a bound).
+/// power iterations on three deterministic start vectors (hashes of the vertex index
+/// with three different keys): the largest growth ‖L x‖ / ‖x‖ of the last iteration,
+/// an estimate of the largest |eigenvalue| (not a bound: L is not symmetric, so a
+/// growth in the plain norm can also overshoot it a little).
 pub fn largest_frequency(laplacian: &Laplacian, iterations: usize) -> f64 {
     use crate::math::DVec3;
     if laplacian.weights() == super::Weights::Uniform {
@@ -71,7 +72,10 @@ pub fn largest_frequency(laplacian: &Laplacian, iterations: usize) -> f64 {
     let mut x: Vec<DVec3> = (0..n)
         .map(|i| {
             let h = |k: u64| {
-                let v = (i as u64 ^ k).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                let v = (i as u64)
+                    .wrapping_add(k.wrapping_mul(0xD1B5_4A32_D192_ED03))
+                    .wrapping_mul(0x9E37_79B9_7F4A_7C15);
+                let v = v ^ (v >> 29);
                 ((v >> 11) as f64 / (1u64 << 53) as f64) - 0.5
             };
             DVec3::new(h(1), h(2), h(3))

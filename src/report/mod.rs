@@ -162,6 +162,7 @@ pub fn sweep_command(
     mesh: &str,
     plan: &sweep::SweepPlan,
     metrics: &[String],
+    colors: Option<(f64, f64)>,
     out: &Path,
 ) -> String {
     let keys: Vec<&str> = plan.axes.iter().map(|a| a.key.as_str()).collect();
@@ -181,6 +182,12 @@ pub fn sweep_command(
     }
     if !metrics.is_empty() {
         parts.extend(["--plot".to_owned(), shell_word(&metrics.join(","))]);
+    }
+    if let Some((lo, hi)) = colors {
+        parts.extend([
+            "--colors".to_owned(),
+            format!("{}:{}", format_number(lo), format_number(hi)),
+        ]);
     }
     parts.extend(["--out".to_owned(), shell_word(&out.display().to_string())]);
     parts.join(" ")
@@ -323,6 +330,9 @@ pub fn write_run(
     report_page: Option<&page::Page>,
 ) -> Result<Vec<PathBuf>, ReportError> {
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
+    // An earlier run's listing that geolab may not act on stops the export before
+    // anything new lands beside it.
+    listed_outputs(dir)?;
     let mut names = run_files(outcome);
     let mut page_files = Vec::new();
     if let Some(p) = report_page {

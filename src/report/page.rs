@@ -111,7 +111,7 @@ pub fn write_page(dir: &Path, stem: &str, page: &Page) -> Result<Vec<PathBuf>, R
                         written.extend([svg_path, png_path]);
                         let _ = write!(
                             md,
-                            "![{}]({file}.png)\n\n*{}* ([SVG]({file}.svg), [PNG]({file}.png))\n\n",
+                            "![{}](<{file}.png>)\n\n*{}* ([SVG](<{file}.svg>), [PNG](<{file}.png>))\n\n",
                             plot.title, plot.title
                         );
                         let _ = writeln!(
@@ -138,7 +138,7 @@ pub fn write_page(dir: &Path, stem: &str, page: &Page) -> Result<Vec<PathBuf>, R
                 let path = dir.join(&file);
                 write_atomic(&path, |w| w.write_all(png)).map_err(io_error(&path))?;
                 written.push(path);
-                let _ = write!(md, "![{caption}]({file})\n\n*{caption}*\n\n");
+                let _ = write!(md, "![{caption}](<{file}>)\n\n*{caption}*\n\n");
                 let _ = writeln!(
                     html,
                     "<figure><img alt=\"{}\" src=\"data:image/png;base64,{}\"><figcaption>{}</figcaption></figure>",

@@ -202,6 +202,13 @@ impl SweepPlan {
         axes: Vec<Axis>,
         repeats: usize,
     ) -> Result<Self, SweepError> {
+        let axes = axes
+            .into_iter()
+            .map(|a| whole_values(lesson, a))
+            .collect::<Result<Vec<_>, _>>()?;
+        for axis in &axes {
+            ordered(axis)?;
+        }
         if axes.is_empty() {
             return Err(SweepError::Plan(
                 "a sweep varies at least one parameter: give --vary KEY=VALUES".into(),
@@ -210,7 +217,7 @@ impl SweepPlan {
         for (i, axis) in axes.iter().enumerate() {
             if axes[..i].iter().any(|a| a.key == axis.key) {
                 return Err(SweepError::Plan(format!(
-                    "{} is varied twice: give one --vary per parameter, with all its values (e.g. --vary {}=0.1,0.2,0.3)",
+                    "--vary {} is given twice: give one --vary per parameter, with all its values (e.g. --vary {}=0.1,0.2,0.3)",
                     axis.key, axis.key
                 )));
             }
@@ -306,6 +313,66 @@ impl SweepPlan {
     }
 }
 
+/// An integer parameter's range values rounded to whole numbers (`iterations=1:100:5`
+/// gives 1, 26, 50, 75, 100); a range with fewer whole numbers than values is refused.
+fn whole_values(lesson: &dyn Lesson, mut axis: Axis) -> Result<Axis, SweepError> {
+    let is_int = lesson
+        .params()
+        .iter()
+        .any(|s| s.id == axis.key && matches!(s.kind, crate::lessons::ParamKind::Int { .. }));
+    if !is_int {
+        return Ok(axis);
+    }
+    let rounded: Vec<String> = axis
+        .values
+        .iter()
+        .map(|v| match v.parse::<f64>() {
+            Ok(x) if x.is_finite() && x.fract() != 0.0 => super::format_number(x.round()),
+            _ => v.clone(),
+        })
+        .collect();
+    let changed = rounded != axis.values;
+    let repeated = rounded
+        .iter()
+        .enumerate()
+        .any(|(i, v)| rounded[..i].contains(v));
+    if changed && repeated {
+        return Err(SweepError::Axis {
+            spec: axis.to_arg(),
+            why: format!(
+                "{} is a whole number, and this range has fewer whole values than the {} asked for: ask for fewer values",
+                axis.key,
+                axis.values.len()
+            ),
+        });
+    }
+    axis.values = rounded;
+    Ok(axis)
+}
+
+/// Numeric values must run one way (increasing or decreasing): the plots put each
+/// value at its place on the axis, and a cell of the heat map between its neighbours.
+fn ordered(axis: &Axis) -> Result<(), SweepError> {
+    let Some(numbers) = axis
+        .values
+        .iter()
+        .map(|v| v.parse::<f64>().ok())
+        .collect::<Option<Vec<f64>>>()
+    else {
+        return Ok(());
+    };
+    let up = numbers.windows(2).all(|w| w[1] > w[0]);
+    let down = numbers.windows(2).all(|w| w[1] < w[0]);
+    if up || down {
+        Ok(())
+    } else {
+        Err(SweepError::Axis {
+            spec: axis.to_arg(),
+            why: "give the values in increasing (or decreasing) order, each once".into(),
+        })
+    }
+}
+
 /// How one run of a sweep ended.
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunStatus {
@@ -393,7 +460,8 @@ impl SweepResult {
 /// How many threads a sweep runs on, and whether it runs beside a window.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Workers {
-    /// Runs at once (one when the sweep is timed).
+    /// Threads: as many runs at once (one when the sweep is timed, which then has
+    /// them all for its own parallel loops).
     pub count: usize,
     /// Beside a window: the threads run at the lowest priority (nice 19), so that the
     /// window's frames come first and the sweep takes the time they leave.
@@ -431,18 +499,19 @@ pub fn run_sweep(
     mut on_row: impl FnMut(&SweepRow),
 ) -> SweepResult {
     let background = workers.background;
-    let workers = workers.count;
+    let threads = workers.count.max(1);
     let start = Instant::now();
     let total = plan.runs.len();
-    let workers = plan.workers(workers);
+    // Grid points at once (one when timed), and the threads their runs, and the
+    // parallel loops inside them, share: a pool of their own, so that a sweep beside
+    // the window leaves the window its core whatever a lesson parallelises, and a
+    // timed run keeps every thread the command line gives it.
+    let at_once = plan.workers(threads);
     let next = AtomicUsize::new(0);
     let (send, receive) = mpsc::channel::<SweepRow>();
     let mut rows: Vec<SweepRow> = Vec::with_capacity(total);
-    // The runs, and the parallel loops inside them, go on a pool of `workers` threads
-    // of their own: a sweep beside the window leaves the window its core, whatever
-    // the lesson parallelises inside a run.
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(workers)
+        .num_threads(threads)
         .thread_name(|i| format!("geolab-sweep-{i}"))
         .start_handler(move |_| {
             if background {
@@ -452,44 +521,32 @@ pub fn run_sweep(
                 );
             }
         })
-        .build();
+        .build()
+        .ok();
     std::thread::scope(|scope| {
-        let work = {
-            let send = send.clone();
-            let next = &next;
-            move || {
-                let worker = |send: mpsc::Sender<SweepRow>| {
-                    loop {
-                        let index = next.fetch_add(1, Ordering::Relaxed);
-                        if index >= total || progress.is_cancelled() {
-                            break;
-                        }
-                        let Some(row) = run_one(lesson, inputs, plan, index, progress) else {
-                            break;
-                        };
-                        if send.send(row).is_err() {
-                            break;
-                        }
+        // Plain threads take the grid points, each run entering the pool by itself
+        // (not one pool job per worker loop, which a thread waiting inside a run
+        // could take up and run to the sweep's end before that run finishes).
+        for _ in 0..at_once {
+            let (send, next, pool) = (send.clone(), &next, pool.as_ref());
+            scope.spawn(move || {
+                loop {
+                    let index = next.fetch_add(1, Ordering::Relaxed);
+                    if index >= total || progress.is_cancelled() {
+                        break;
                     }
-                };
-                match &pool {
-                    Ok(pool) => pool.scope(|s| {
-                        for _ in 0..workers {
-                            let send = send.clone();
-                            s.spawn(move |_| worker(send));
-                        }
-                    }),
-                    // No pool (the OS refused threads): plain threads, sharing rayon's.
-                    Err(_) => std::thread::scope(|s| {
-                        for _ in 0..workers {
-                            let send = send.clone();
-                            s.spawn(move || worker(send));
-                        }
-                    }),
+                    let run = || run_one(lesson, inputs, plan, index, progress);
+                    let row = match pool {
+                        Some(pool) => pool.install(run),
+                        None => run(),
+                    };
+                    let Some(row) = row else { break };
+                    if send.send(row).is_err() {
+                        break;
+                    }
                 }
-            }
-        };
-        scope.spawn(work);
+            });
+        }
         drop(send);
         // Rows that finished ahead of an earlier one wait here for it.
         let mut waiting: BTreeMap<usize, SweepRow> = BTreeMap::new();
@@ -512,7 +569,9 @@ pub fn run_sweep(
     }
 }
 
-/// One grid point: its run (or `repeats` timed runs), or None when cancelled.
+/// One grid point: its run (or `repeats` timed runs), or None when the sweep was
+/// cancelled. A run that fails, panics, or ends itself as cancelled without the sweep
+/// being cancelled is a failed row.
 fn run_one(
     lesson: &dyn Lesson,
     inputs: &Inputs,
@@ -522,21 +581,38 @@ fn run_one(
 ) -> Option<SweepRow> {
     let params = &plan.runs[index];
     let part = progress.quiet_part();
+    let failed = |message: String| SweepRow {
+        index,
+        params: params.clone(),
+        status: RunStatus::Failed(message),
+        metrics: Vec::new(),
+        timings: Vec::new(),
+        timing_spread: Vec::new(),
+        notes: Vec::new(),
+    };
     let mut outcomes = Vec::with_capacity(plan.repeats.max(1));
     for _ in 0..plan.repeats.max(1) {
-        match lesson.run(inputs, params, &part) {
-            Ok(outcome) => outcomes.push(outcome),
-            Err(LessonError::Cancelled) => return None,
-            Err(e) => {
-                return Some(SweepRow {
-                    index,
-                    params: params.clone(),
-                    status: RunStatus::Failed(e.to_string()),
-                    metrics: Vec::new(),
-                    timings: Vec::new(),
-                    timing_spread: Vec::new(),
-                    notes: Vec::new(),
-                });
+        let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            lesson.run(inputs, params, &part)
+        }));
+        if progress.is_cancelled() {
+            return None;
+        }
+        match ran {
+            Ok(Ok(outcome)) => outcomes.push(outcome),
+            Ok(Err(LessonError::Cancelled)) => {
+                return Some(failed("the run stopped itself as cancelled".into()));
+            }
+            Ok(Err(e)) => return Some(failed(e.to_string())),
+            Err(panic) => {
+                let what = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| (*s).to_owned())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "no message".to_owned());
+                return Some(failed(format!(
+                    "the run stopped on an internal error ({what}); please report it"
+                )));
             }
         }
     }
@@ -676,6 +752,33 @@ mod tests {
         assert_eq!(plan.runs.len(), 6);
         assert_eq!([pick(0), pick(1), pick(5)], [(0.1, 1), (0.1, 2), (0.2, 3)]);
         assert_eq!(plan.position(4), [1, 1]);
+        // An integer range is rounded; an unordered list is refused.
+        let rounded = SweepPlan::new(
+            lesson.as_ref(),
+            &base,
+            vec![Axis::parse("iterations=1:100:5").unwrap()],
+            0,
+        )
+        .unwrap();
+        assert_eq!(rounded.axes[0].values, ["1", "26", "50", "75", "100"]);
+        assert!(
+            SweepPlan::new(
+                lesson.as_ref(),
+                &base,
+                vec![Axis::parse("iterations=1:3:5").unwrap()],
+                0
+            )
+            .is_err()
+        );
+        assert!(
+            SweepPlan::new(
+                lesson.as_ref(),
+                &base,
+                vec![Axis::parse("lambda=0.3,0.1,0.2").unwrap()],
+                0
+            )
+            .is_err()
+        );
         let bad = vec![Axis::parse("lambda=0.1,7").unwrap()];
         let e = SweepPlan::new(lesson.as_ref(), &base, bad, 0)
             .unwrap_err()
