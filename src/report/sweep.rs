@@ -314,7 +314,7 @@ impl SweepPlan {
 }
 
 /// An integer parameter's range values rounded to whole numbers (`iterations=1:100:5`
-/// gives 1, 26, 50, 75, 100); a range with fewer whole numbers than values is refused.
+/// gives 1, 26, 51, 75, 100: halves round away from zero); a range with fewer whole numbers than values is refused.
 fn whole_values(lesson: &dyn Lesson, mut axis: Axis) -> Result<Axis, SweepError> {
     let is_int = lesson
         .params()
@@ -760,7 +760,7 @@ mod tests {
             0,
         )
         .unwrap();
-        assert_eq!(rounded.axes[0].values, ["1", "26", "50", "75", "100"]);
+        assert_eq!(rounded.axes[0].values, ["1", "26", "51", "75", "100"]);
         assert!(
             SweepPlan::new(
                 lesson.as_ref(),
