@@ -116,7 +116,7 @@ fn every_preset_page_and_a_run_page_open_in_a_browser_with_every_image_decoded()
                 .path()
                 .join(format!("{}-{}-report.html", lesson.id(), preset.name));
             let md = std::fs::read_to_string(html.with_extension("md")).unwrap();
-            assert!(md.contains("geolab sweep") && md.contains(".png)"), "{md}");
+            assert!(md.contains("geolab sweep") && md.contains(".png>)"), "{md}");
             // Every plot: an SVG with its axis titles, a PNG that decodes.
             let stem = format!("{}-{}-report-", lesson.id(), preset.name);
             let mut plots = 0;
