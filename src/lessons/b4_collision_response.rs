@@ -2,7 +2,7 @@
 //! impulse with restitution, the motion after it, and what it conserves.
 
 use crate::math::{DMat3, DVec3};
-use crate::physics::{BodyState, ProxyKind, ToiMethod, motions_after, respond};
+use crate::physics::{BodyState, MassModel, ProxyKind, ToiMethod, motions_after, respond};
 
 use super::collision_run::{
     ScenarioSettings, build_bodies, contact_arrow_length, impact_metrics, near_contact,
@@ -26,7 +26,8 @@ crate::id_enum! {
     enum InertiaModel {
         /// The exact inertia of the solid (surface integrals).
         Solid = "solid",
-        /// The lab's: the mass spread equally over the vertices.
+        /// The lab's: the mass spread equally over the vertices, centred on their
+        /// mean (the tensor, the lever arms and the motion after the impulse).
         PointMasses = "point-masses",
     }
 }
@@ -133,7 +134,10 @@ impl Lesson for CollisionResponse {
         let settings = ResponseSettings::try_from(params)?;
         let mut outcome = Outcome::default();
         let e = settings.restitution;
-        let point_masses = settings.inertia == InertiaModel::PointMasses;
+        let model = match settings.inertia {
+            InertiaModel::PointMasses => MassModel::PointMasses,
+            InertiaModel::Solid => MassModel::Solid,
+        };
         let after = settings.after;
         progress.report(0.0, "building the bodies");
         let bodies = build_bodies(input, &settings.scenario, &mut outcome)?;
@@ -157,14 +161,12 @@ impl Lesson for CollisionResponse {
                     .clone()
                     .unwrap_or_else(|| "it is not a solid".to_owned()),
             };
-            let mut state = BodyState::of(body, t).ok_or_else(no_mass)?;
+            // The point-mass model is the lab's throughout: its centre (the vertices'
+            // mean) carries the tensor, the lever arms and the motion after.
+            let state = BodyState::of_model(body, t, model).ok_or_else(no_mass)?;
             let mp = body.mass_properties.ok_or_else(no_mass)?;
             let solid = mp.inertia_matrix() * body.density;
             let lumped = mp.point_mass_matrix() * body.density;
-            if point_masses {
-                let r = body.pose(t).rotation;
-                state.inertia = r * lumped * r.transpose();
-            }
             // The trace (the sum of the principal moments, 2∫r² dm) compares the two
             // models in one number that does not depend on the axes.
             let (name_solid, name_points) = if k == 0 {
@@ -172,6 +174,17 @@ impl Lesson for CollisionResponse {
             } else {
                 ("inertia_trace_solid_2", "inertia_trace_point_masses_2")
             };
+            // How far the lab's centre (the vertices' mean) lies from the solid's,
+            // absolutely and as a share of the body's reach from its centre of mass.
+            if model == MassModel::PointMasses && k == 0 {
+                let offset = model.center(body).distance(body.motion.center_of_mass);
+                outcome.metric("center_offset_1", offset, "units");
+                outcome.metric(
+                    "center_offset_1_relative",
+                    offset / body.radius_about_pivot.max(f64::MIN_POSITIVE),
+                    "",
+                );
+            }
             let trace = |m: DMat3| m.x_axis.x + m.y_axis.y + m.z_axis.z;
             outcome.metric(name_solid, trace(solid), "mass·units²");
             outcome.metric(name_points, trace(lumped), "mass·units²");
@@ -213,7 +226,7 @@ impl Lesson for CollisionResponse {
         );
         outcome.metric("speed_1_after", r.after_1.velocity.length(), "units/s");
         outcome.metric("spin_1_after", r.after_1.angular_velocity.length(), "rad/s");
-        let motions = motions_after(&bodies.bodies[0], &bodies.bodies[1], t, &r);
+        let motions = motions_after(&bodies.bodies[0], &bodies.bodies[1], t, &r, model);
         let end = t * (1.0 + after);
         scene(
             &mut outcome,

@@ -23,7 +23,7 @@ pub use mass::{
 };
 pub use motion::{BodyMotion, MotionModel, Pose, euler_xyz};
 pub use proxy::{BoxShape, PlacedProxy, Proxy, ProxyKind, body_signed_distance, principal_box};
-pub use response::{BodyState, Ledger, Response, motions_after, respond};
+pub use response::{BodyState, Ledger, MassModel, Response, motions_after, respond};
 pub use scenario::{BodySpec, BuiltinScenario, Scenario, ScenarioError};
 pub use toi::{
     Impact, Query, Separation, ToiError, ToiMethod, ToiSettings, TraceRow, tree_distance,

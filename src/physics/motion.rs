@@ -135,15 +135,29 @@ impl BodyMotion {
         velocity: DVec3,
         angular_velocity: DVec3,
     ) -> Self {
-        // position + R0·c = the world centre of mass at t0.
-        let center = pose.apply(self.center_of_mass);
+        self.continued_about(pose, t0, self.center_of_mass, velocity, angular_velocity)
+    }
+
+    /// The rigid motion that continues from `pose` at time `t0` in which the
+    /// body-frame point `center` moves at `velocity` and the body turns at
+    /// `angular_velocity` about it: the centre of the mass model the response used
+    /// (the solid centre of mass, or the point masses' mean). That point is the new
+    /// motion's `center_of_mass`.
+    pub fn continued_about(
+        &self,
+        pose: &Pose,
+        t0: f64,
+        center: DVec3,
+        velocity: DVec3,
+        angular_velocity: DVec3,
+    ) -> Self {
         Self {
             model: MotionModel::Rigid,
-            position: center - pose.rotation * self.center_of_mass,
+            position: pose.translation,
             orientation: pose.rotation,
             velocity,
             angular_velocity,
-            center_of_mass: self.center_of_mass,
+            center_of_mass: center,
             start_time: t0,
         }
     }
@@ -318,6 +332,30 @@ mod tests {
         // Rotation by |Ω| t about Ω: the relative rotation R(t)·R0ᵀ keeps Ω fixed.
         let r = m.world_from_body(2.0).rotation * m.orientation.transpose();
         assert!((r * m.angular_velocity).distance(m.angular_velocity) < 1e-13);
+    }
+
+    /// The motion after an impulse starts where the body is, and the point it is
+    /// continued about (the mass model's centre) moves in a line at the given velocity
+    /// while the body turns about it.
+    #[test]
+    fn a_motion_continued_about_a_point_starts_at_the_pose_and_carries_that_point() {
+        for model in [MotionModel::Rigid, MotionModel::LabEuler] {
+            let m = motion(model);
+            let (t0, pose) = (1.7, m.world_from_body(1.7));
+            let center = DVec3::new(0.3, -0.2, 0.5);
+            let (v, w) = (DVec3::new(0.4, 0.1, -0.3), DVec3::new(0.2, -0.7, 0.5));
+            let after = m.continued_about(&pose, t0, center, v, w);
+            let start = after.world_from_body(t0);
+            assert!((start.rotation - pose.rotation).abs_diff_eq(DMat3::ZERO, 1e-15));
+            assert!(start.translation.distance(pose.translation) < 1e-15);
+            let c0 = pose.apply(center);
+            for dt in [0.5, 2.0] {
+                let c = after.world_from_body(t0 + dt).apply(center);
+                assert!(c.distance(c0 + v * dt) < 1e-13, "{model:?}");
+            }
+            assert!(after.point_velocity(c0, t0).distance(v) < 1e-15);
+            assert!(after.world_angular_velocity(t0 + 1.0).distance(w) < 1e-15);
+        }
     }
 
     #[test]

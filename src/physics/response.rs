@@ -33,7 +33,51 @@ pub struct BodyState {
     pub angular_velocity: DVec3,
 }
 
+/// How a body's mass is spread, for the response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MassModel {
+    /// The solid: its centre of mass and inertia tensor (Mirtich).
+    Solid,
+    /// The lab's: the mass in equal point masses at the vertices, so the centre is
+    /// the vertices' mean and the tensor is taken about it; the lever arms, the point
+    /// whose velocity the impulse changes and the motion after it follow that centre.
+    PointMasses,
+}
+
+impl MassModel {
+    /// The body-frame point the model's mass is centred on: the solid centre of mass,
+    /// or the vertices' mean.
+    pub fn center(self, body: &Body) -> DVec3 {
+        match self {
+            Self::Solid => body.motion.center_of_mass,
+            Self::PointMasses => crate::mesh::vertex_mean(body.mesh.positions()),
+        }
+    }
+}
+
 impl BodyState {
+    /// The state of `body` at time `t` under a mass model: for the solid,
+    /// [`BodyState::of`]; for point masses, the same mass and angular velocity with
+    /// the centre at the vertices' mean, its velocity, and the point masses' tensor
+    /// about it. None when the body has no mass (its mesh is not a solid).
+    pub fn of_model(body: &Body, t: f64, model: MassModel) -> Option<Self> {
+        let solid = Self::of(body, t)?;
+        match model {
+            MassModel::Solid => Some(solid),
+            MassModel::PointMasses => {
+                let pose = body.pose(t);
+                let lumped = body.mass_properties?.point_mass_matrix() * body.density;
+                let center = pose.apply(model.center(body));
+                Some(Self {
+                    inertia: pose.rotation * lumped * pose.rotation.transpose(),
+                    center,
+                    velocity: body.motion.point_velocity(center, t),
+                    ..solid
+                })
+            }
+        }
+    }
+
     /// The state of `body` at time `t`, or None when the body has no mass (its mesh
     /// is not a solid).
     pub fn of(body: &Body, t: f64) -> Option<Self> {
@@ -166,17 +210,25 @@ pub fn respond(a: &BodyState, b: &BodyState, p: DVec3, n: DVec3, e: f64, dt: f64
 
 /// The motions after the contact at `t`: rigid, from the poses at `t`, with the new
 /// velocities.
-pub fn motions_after(body1: &Body, body2: &Body, t: f64, r: &Response) -> (BodyMotion, BodyMotion) {
+pub fn motions_after(
+    body1: &Body,
+    body2: &Body,
+    t: f64,
+    r: &Response,
+    model: MassModel,
+) -> (BodyMotion, BodyMotion) {
     (
-        body1.motion.continued_from(
+        body1.motion.continued_about(
             &body1.pose(t),
             t,
+            model.center(body1),
             r.after_1.velocity,
             r.after_1.angular_velocity,
         ),
-        body2.motion.continued_from(
+        body2.motion.continued_about(
             &body2.pose(t),
             t,
+            model.center(body2),
             r.after_2.velocity,
             r.after_2.angular_velocity,
         ),
