@@ -197,6 +197,19 @@ impl Lesson for CollisionResponse {
         outcome.metric("impulse", r.impulse, "mass·units/s");
         outcome.metric("force", r.force, "mass·units/s²");
         outcome.metric("normal_speed_before", r.normal_speed_before, "units/s");
+        // K's four terms: each body's ease of being pushed (1/m) and of being turned
+        // at the contact point; the energy e < 1 costs is (1 − e²) · ½ v_n² / K.
+        let [push_1, push_2, turn_1, turn_2] = r.denominator_terms;
+        outcome.metric("k_push_1", push_1, "1/mass");
+        outcome.metric("k_push_2", push_2, "1/mass");
+        outcome.metric("k_turn_1", turn_1, "1/mass");
+        outcome.metric("k_turn_2", turn_2, "1/mass");
+        let k: f64 = r.denominator_terms.iter().sum();
+        outcome.metric(
+            "energy_lost_predicted",
+            (1.0 - e * e) * 0.5 * r.normal_speed_before.powi(2) / k.max(f64::MIN_POSITIVE),
+            "mass·units²/s²",
+        );
         outcome.metric("normal_speed_after", r.normal_speed_after, "units/s");
         outcome.metric("energy_before", r.ledger_before.energy, "mass·units²/s²");
         outcome.metric("energy_after", r.ledger_after.energy, "mass·units²/s²");

@@ -158,6 +158,11 @@ pub struct Response {
     pub normal_speed_before: f64,
     /// v_r·n after (−e times the one before, when j > 0).
     pub normal_speed_after: f64,
+    /// The terms of the impulse's denominator K = 1/m₁ + 1/m₂ + n·((I₁⁻¹(r₁ × n)) × r₁)
+    /// + n·((I₂⁻¹(r₂ × n)) × r₂), in that order: each body's ease of being pushed and
+    /// of being turned at the contact (units 1/mass). j = −(1 + e) v_n / K, and the
+    /// kinetic energy lost is (1 − e²) · ½ v_n² / K.
+    pub denominator_terms: [f64; 4],
 }
 
 /// Relative velocity at contact `p` along `n`.
@@ -175,10 +180,13 @@ pub fn respond(a: &BodyState, b: &BodyState, p: DVec3, n: DVec3, e: f64, dt: f64
     let inv1 = a.inertia.inverse();
     let inv2 = b.inertia.inverse();
     let before = normal_speed(a, b, p, n);
-    let denominator = 1.0 / a.mass
-        + 1.0 / b.mass
-        + n.dot((inv1 * r1.cross(n)).cross(r1))
-        + n.dot((inv2 * r2.cross(n)).cross(r2));
+    let terms = [
+        1.0 / a.mass,
+        1.0 / b.mass,
+        n.dot((inv1 * r1.cross(n)).cross(r1)),
+        n.dot((inv2 * r2.cross(n)).cross(r2)),
+    ];
+    let denominator: f64 = terms.iter().sum();
     let impulse = if before < 0.0 {
         -(1.0 + e) * before / denominator
     } else {
@@ -205,6 +213,7 @@ pub fn respond(a: &BodyState, b: &BodyState, p: DVec3, n: DVec3, e: f64, dt: f64
         ledger_after: Ledger::of(&after_1, &after_2),
         normal_speed_before: before,
         normal_speed_after: normal_speed(&after_1, &after_2, p, n),
+        denominator_terms: terms,
     }
 }
 
