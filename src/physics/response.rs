@@ -158,10 +158,10 @@ pub struct Response {
     pub normal_speed_before: f64,
     /// v_r·n after (−e times the one before, when j > 0).
     pub normal_speed_after: f64,
-    /// The terms of the impulse's denominator K = 1/m₁ + 1/m₂ + n·((I₁⁻¹(r₁ × n)) × r₁)
-    /// + n·((I₂⁻¹(r₂ × n)) × r₂), in that order: each body's ease of being pushed and
-    /// of being turned at the contact (units 1/mass). j = −(1 + e) v_n / K, and the
-    /// kinetic energy lost is (1 − e²) · ½ v_n² / K.
+    /// The terms of the impulse's denominator, in this order: 1/m₁, 1/m₂,
+    /// n·((I₁⁻¹(r₁ × n)) × r₁) and n·((I₂⁻¹(r₂ × n)) × r₂), each body's ease of being
+    /// pushed and of being turned at the contact (units 1/mass). With K their sum,
+    /// j = −(1 + e) v_n / K, and the kinetic energy lost is (1 − e²) · ½ v_n² / K.
     pub denominator_terms: [f64; 4],
 }
 
