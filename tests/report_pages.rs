@@ -33,39 +33,33 @@ fn chromium() -> Option<PathBuf> {
         })
 }
 
-/// The DOM of `file` after its load event, as headless Chromium serialises it.
-fn dump_dom(browser: &Path, file: &Path, profile: &Path) -> String {
-    let out = Command::new(browser)
+/// Headless Chromium on `file` with `mode` (`--dump-dom`, `--screenshot=…`): its
+/// own profile, no sandbox or GPU, 5 s of page time for the load event.
+fn headless(browser: &Path, file: &Path, profile: &Path, mode: &[&str]) -> std::process::Output {
+    Command::new(browser)
         .args([
             "--headless",
             "--no-sandbox",
             "--disable-gpu",
             "--no-first-run",
-            &format!("--user-data-dir={}", profile.display()),
-            "--virtual-time-budget=5000",
-            "--dump-dom",
         ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg("--virtual-time-budget=5000")
+        .args(mode)
         .arg(format!("file://{}", file.display()))
         .output()
-        .unwrap();
+        .unwrap()
+}
+
+/// The DOM of `file` after its load event, as headless Chromium serialises it.
+fn dump_dom(browser: &Path, file: &Path, profile: &Path) -> String {
+    let out = headless(browser, file, profile, &["--dump-dom"]);
     String::from_utf8_lossy(&out.stdout).into_owned()
 }
 
 fn screenshot(browser: &Path, file: &Path, png: &Path, profile: &Path) {
-    let out = Command::new(browser)
-        .args([
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--no-first-run",
-            &format!("--user-data-dir={}", profile.display()),
-            "--window-size=1280,2400",
-            "--virtual-time-budget=5000",
-            &format!("--screenshot={}", png.display()),
-        ])
-        .arg(format!("file://{}", file.display()))
-        .output()
-        .unwrap();
+    let shot = format!("--screenshot={}", png.display());
+    let out = headless(browser, file, profile, &["--window-size=1280,2400", &shot]);
     assert!(
         png.exists(),
         "no screenshot of {}: {}",

@@ -711,20 +711,9 @@ fn value(row: &SweepRow, metric: &str) -> Option<f64> {
     page::sweep_value(row, metric)
 }
 
-/// An axis's values as numbers, or 0, 1, 2 … with their words for a choice.
-fn positions(axis: &Axis) -> (Vec<f64>, Option<Vec<String>>) {
-    match axis
-        .values
-        .iter()
-        .map(|v| v.parse::<f64>().ok())
-        .collect::<Option<Vec<f64>>>()
-    {
-        Some(v) => (v, None),
-        None => (
-            (0..axis.values.len()).map(|i| i as f64).collect(),
-            Some(axis.values.clone()),
-        ),
-    }
+/// The overlays' colours, the plot files' own ([`crate::report::plot::OVERLAY_RGB`]).
+fn overlay_colours() -> [Color32; 4] {
+    crate::report::plot::OVERLAY_RGB.map(|[r, g, b]| Color32::from_rgb(r, g, b))
 }
 
 const FAILED_COLOR: Color32 = Color32::from_rgb(220, 40, 40);
@@ -732,7 +721,7 @@ const FAILED_COLOR: Color32 = Color32::from_rgb(220, 40, 40);
 /// A metric against the one parameter; failed runs as red crosses on the x axis.
 /// Returns the index of a clicked run.
 fn line_plot(ui: &mut egui::Ui, run: &SweepRun, rows: &[SweepRow], metric: &str) -> Option<usize> {
-    let (xs, words) = positions(&run.plan.axes[0]);
+    let (xs, words) = run.plan.axes[0].positions();
     let points: Vec<[f64; 2]> = rows
         .iter()
         .filter_map(|r| Some([xs[r.index], value(r, metric)?]))
@@ -804,21 +793,10 @@ fn heat_plot(
     colors: Option<(f64, f64)>,
     texture: &mut Option<(u64, egui::TextureHandle)>,
 ) -> Option<usize> {
-    let (xs, x_words) = positions(&run.plan.axes[0]);
-    let (ys, y_words) = positions(&run.plan.axes[1]);
+    let (xs, x_words) = run.plan.axes[0].positions();
+    let (ys, y_words) = run.plan.axes[1].positions();
     let ny = ys.len();
-    let edges = |v: &[f64]| -> Vec<f64> {
-        match v.len() {
-            0 => Vec::new(),
-            1 => vec![v[0] - 0.5, v[0] + 0.5],
-            n => {
-                let mut e = vec![v[0] - 0.5 * (v[1] - v[0])];
-                e.extend(v.windows(2).map(|w| 0.5 * (w[0] + w[1])));
-                e.push(v[n - 1] + 0.5 * (v[n - 1] - v[n - 2]));
-                e
-            }
-        }
-    };
+    let edges = |v: &[f64]| crate::report::plot::cell_edges(v, false);
     let (xe, ye) = (edges(&xs), edges(&ys));
     let values: Vec<Option<f64>> = rows.iter().map(|r| value(r, metric)).collect();
     let scale = ColourScale::within(&values, colors);
@@ -925,12 +903,7 @@ fn heat_plot(
                         .color(FAILED_COLOR),
                     );
                 }
-                let overlay_colours = [
-                    Color32::WHITE,
-                    Color32::from_rgb(230, 40, 140),
-                    Color32::from_rgb(255, 140, 0),
-                    Color32::BLACK,
-                ];
+                let overlay_colours = overlay_colours();
                 for (k, (name, points)) in run.overlays.iter().enumerate() {
                     let inside: Vec<[f64; 2]> = points
                         .iter()
@@ -974,12 +947,7 @@ fn heat_plot(
         }
     });
     // The legend below the map, never over it.
-    let overlay_colours = [
-        Color32::WHITE,
-        Color32::from_rgb(230, 40, 140),
-        Color32::from_rgb(255, 140, 0),
-        Color32::BLACK,
-    ];
+    let overlay_colours = overlay_colours();
     for (k, (name, points)) in run.overlays.iter().enumerate() {
         if points
             .iter()

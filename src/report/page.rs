@@ -516,19 +516,9 @@ pub fn sweep_plots(
     // A numeric axis at its values; a word axis (a method) at 0, 1, 2 … with its
     // words as the tick labels.
     let positions = |i: usize| -> (Vec<f64>, Option<Vec<(f64, String)>>) {
-        let values = &plan.axes[i].values;
-        match values
-            .iter()
-            .map(|v| v.parse::<f64>().ok())
-            .collect::<Option<Vec<f64>>>()
-        {
-            Some(numbers) => (numbers, None),
-            None => {
-                let at: Vec<f64> = (0..values.len()).map(|k| k as f64).collect();
-                let labels = at.iter().copied().zip(values.iter().cloned()).collect();
-                (at, Some(labels))
-            }
-        }
+        let (at, words) = plan.axes[i].positions();
+        let labels = words.map(|w| at.iter().copied().zip(w).collect());
+        (at, labels)
     };
     let value_at = |row: &super::SweepRow, name: &str| sweep_value(row, name);
     let mut out = Vec::new();

@@ -551,11 +551,15 @@ fn draw<DB: DrawingBackend>(
 }
 
 /// Overlay colours on a heat map: visible on viridis's blue and its yellow.
+/// The overlays' colours, in order (sRGB): white, magenta, orange, black — visible on
+/// viridis's blue and its yellow. The window's heat map uses them too.
+pub const OVERLAY_RGB: [[u8; 3]; 4] = [[255, 255, 255], [230, 40, 140], [255, 140, 0], [0, 0, 0]];
+
 const OVERLAY_COLORS: [RGBColor; 4] = [
-    RGBColor(255, 255, 255),
-    RGBColor(230, 40, 140),
-    RGBColor(255, 140, 0),
-    RGBColor(0, 0, 0),
+    RGBColor(OVERLAY_RGB[0][0], OVERLAY_RGB[0][1], OVERLAY_RGB[0][2]),
+    RGBColor(OVERLAY_RGB[1][0], OVERLAY_RGB[1][1], OVERLAY_RGB[1][2]),
+    RGBColor(OVERLAY_RGB[2][0], OVERLAY_RGB[2][1], OVERLAY_RGB[2][2]),
+    RGBColor(OVERLAY_RGB[3][0], OVERLAY_RGB[3][1], OVERLAY_RGB[3][2]),
 ];
 
 /// The legend's entries: (name, colour, whether it is the failed-run cross).
@@ -673,7 +677,7 @@ fn cross<DB: DrawingBackend>(
 
 /// The cell edges around grid values (midpoints; the outer cells as wide as their
 /// neighbour's half-gap), in axis units.
-fn cell_edges(values: &[f64], log: bool) -> Vec<f64> {
+pub fn cell_edges(values: &[f64], log: bool) -> Vec<f64> {
     let v: Vec<f64> = values
         .iter()
         .map(|&x| axis_value(x, log).unwrap_or(f64::NAN))

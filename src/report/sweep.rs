@@ -141,6 +141,23 @@ impl Axis {
         format!("{}={}", self.key, self.spec)
     }
 
+    /// The values as positions on a plot's axis: the numbers themselves, or, for words
+    /// (a method), 0, 1, 2 … with the words as their labels.
+    pub fn positions(&self) -> (Vec<f64>, Option<Vec<String>>) {
+        match self
+            .values
+            .iter()
+            .map(|v| v.parse::<f64>().ok())
+            .collect::<Option<Vec<f64>>>()
+        {
+            Some(numbers) => (numbers, None),
+            None => (
+                (0..self.values.len()).map(|k| k as f64).collect(),
+                Some(self.values.clone()),
+            ),
+        }
+    }
+
     /// The values for a person: the range as given and the count (`0.05:0.6:20 (20
     /// values)`), or the list.
     pub fn describe(&self) -> String {
