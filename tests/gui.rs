@@ -528,24 +528,54 @@ fn export_writes_every_file() {
     assert!(md.contains("geolab run a2 --mesh builtin:bumpy"), "{md}");
 }
 
-/// The Sweep window over every lesson: it opens and draws; a2's and a3's presets run
-/// in it (on two meshes), give every row, a3's with failed ones marked, and loading a
-/// run sets that run's parameters in the lesson and shows its result.
+/// The Sweep view over every lesson, at two window sizes: it opens and draws beside
+/// the 3D view (docked, never over it: the view and its toolbar end where the Sweep
+/// view begins); a2's and a3's presets run in it (on two meshes), give every row,
+/// a3's with failed ones marked, and loading a run sets that run's parameters in the
+/// lesson and shows its result.
 #[test]
 fn the_sweep_window_runs_presets_and_a_run_loads_into_the_lesson() {
-    let mut h = harness(GuiOptions {
-        lesson: Some("a1".into()),
-        mesh: Some("builtin:icosphere:2".into()),
-        ..Default::default()
-    });
-    let ctx = h.ctx.clone();
-    for i in 0..geolab::lessons::all().len() {
-        h.state_mut().select_lesson(&ctx, i);
-        h.state_mut().open_sweep();
-        h.run_steps(3);
-        let presets = h.state().lesson().text().sweeps;
-        for p in &presets {
-            let _ = h.get_by_role_and_label(Role::Button, &p.name);
+    for size in [egui::vec2(1280.0, 800.0), egui::vec2(1920.0, 1080.0)] {
+        let mut h = harness_of_size(
+            GuiOptions {
+                lesson: Some("a1".into()),
+                mesh: Some("builtin:icosphere:2".into()),
+                ..Default::default()
+            },
+            size,
+        );
+        let ctx = h.ctx.clone();
+        for i in 0..geolab::lessons::all().len() {
+            h.state_mut().select_lesson(&ctx, i);
+            h.state_mut().open_sweep();
+            // Its run shown: B3/B4 add the timeline row under the toolbar.
+            settle(&mut h);
+            let lesson = h.state().lesson().id();
+            let presets = h.state().lesson().text().sweeps;
+            for p in &presets {
+                let _ = h.get_by_role_and_label(Role::Button, &p.name);
+            }
+            let sweep = h.get_by_label("Sweep").rect();
+            let close = h.get_by_role_and_label(Role::Button, "Close").rect();
+            let view = h.get_by_label("3D viewport").rect();
+            let fit = h.get_by_label("Fit (F)").rect();
+            assert!(
+                view.width() > 150.0,
+                "{lesson} at {size:?}: the 3D view is {view:?}"
+            );
+            let mut parts = vec![("3D view", view), ("its toolbar", fit)];
+            if let Some(play) = h.query_by_label("Play (Space)") {
+                parts.push(("its timeline", play.rect()));
+            }
+            if ["b3", "b4"].contains(&lesson) {
+                assert!(parts.len() == 3, "{lesson}: no timeline");
+            }
+            for (what, r) in parts {
+                assert!(
+                    r.max.x <= sweep.min.x && r.max.x <= close.min.x,
+                    "{lesson} at {size:?}: {what} {r:?} reaches into the Sweep view at {sweep:?}"
+                );
+            }
         }
     }
     for (lesson, preset, mesh, runs) in [

@@ -19,8 +19,11 @@ enum Step {
     WaitingForRun { path: PathBuf, frames_shown: u32 },
     /// Screenshot requested; waiting for the image.
     WaitingForImage { path: PathBuf },
-    /// Orbiting and timing frames.
-    Measuring { frames: u32, stamps: Vec<Instant> },
+    /// Orbiting and timing frames: each frame's time and whether a sweep ran then.
+    Measuring {
+        frames: u32,
+        stamps: Vec<(Instant, bool)>,
+    },
     /// Timing whole runs in the window: each finished run's seconds, until `runs`.
     TimingRuns {
         runs: usize,
@@ -124,11 +127,15 @@ impl Automation {
         matches!(self.step, Some(Step::Measuring { .. }))
     }
 
-    /// One frame of automation: `idle` when a run is shown and nothing is running.
+    /// One frame of automation: `idle` when a run is shown and nothing is running;
+    /// `sweeping` is `None` without a sweep, else whether it still runs (frame times
+    /// are taken while it runs, then as many again once it has finished, the same view
+    /// at rest, so that the sweep's own cost is their ratio).
     pub fn drive(
         &mut self,
         ctx: &egui::Context,
         idle: bool,
+        sweeping: Option<bool>,
         screenshots: &ScreenshotSlot,
         viewport: &mut Viewport,
         inputs: Option<&Inputs>,
@@ -181,12 +188,22 @@ impl Automation {
                 }
             },
             Some(Step::Measuring { frames, mut stamps }) => {
+                let running = sweeping == Some(true);
                 if idle {
-                    stamps.push(Instant::now());
+                    stamps.push((Instant::now(), running));
                     viewport.camera.orbit(0.02, 0.0);
                 }
-                if stamps.len() > frames as usize {
-                    report_frame_times(&stamps, viewport, inputs);
+                let (during, after) = frame_times(&stamps);
+                let done = match sweeping {
+                    None => after.len() >= frames as usize,
+                    // While it runs (or until it finishes), then the same count at rest.
+                    Some(running) => {
+                        (!running || during.len() >= frames as usize)
+                            && after.len() >= frames as usize
+                    }
+                };
+                if done {
+                    report_frame_times(&during, &after, sweeping.is_some(), viewport, inputs);
                     ctx.send_viewport_cmd(egui::ViewportCommand::Close);
                 } else {
                     self.step = Some(Step::Measuring { frames, stamps });
@@ -200,25 +217,92 @@ impl Automation {
     }
 }
 
-/// Prints the median, min and max of the frame times between `stamps`.
-fn report_frame_times(stamps: &[Instant], viewport: &Viewport, inputs: Option<&Inputs>) {
-    let mut ms: Vec<f64> = stamps
-        .windows(2)
-        .map(|w| (w[1] - w[0]).as_secs_f64() * 1e3)
-        .collect();
+/// The frame times (ms) between consecutive `stamps`: those while a sweep ran, and
+/// those with none running (before it started: none; after it finished: the view at
+/// rest). A frame across the sweep's end is in neither.
+fn frame_times(stamps: &[(Instant, bool)]) -> (Vec<f64>, Vec<f64>) {
+    let mut during = Vec::new();
+    let mut after = Vec::new();
+    for w in stamps.windows(2) {
+        let ms = (w[1].0 - w[0].0).as_secs_f64() * 1e3;
+        match (w[0].1, w[1].1) {
+            (true, true) => during.push(ms),
+            (false, false) => after.push(ms),
+            _ => {}
+        }
+    }
+    (during, after)
+}
+
+/// Median, min and max of `ms` (sorted in place); `None` when empty.
+fn summary(ms: &mut [f64]) -> Option<(f64, f64, f64)> {
     if ms.is_empty() {
-        return;
+        return None;
     }
     ms.sort_by(f64::total_cmp);
+    Some((ms[ms.len() / 2], ms[0], ms[ms.len() - 1]))
+}
+
+/// Prints the median, min and max of the frame times: with a sweep, those while it
+/// ran, those at rest after it, and the ratio of the medians.
+fn report_frame_times(
+    during: &[f64],
+    after: &[f64],
+    with_sweep: bool,
+    viewport: &Viewport,
+    inputs: Option<&Inputs>,
+) {
     let (faces, name) = inputs.map_or((0, ""), |i| (i.mesh.face_count(), i.mesh_name.as_str()));
     let size = viewport.last_frame.as_ref().map_or([0, 0], |f| f.size);
-    println!(
-        "frame time over {} orbiting frames: median {:.1} ms, min {:.1} ms, max {:.1} ms ({name}, {faces} faces, viewport {}×{} px)",
-        ms.len(),
-        ms[ms.len() / 2],
-        ms[0],
-        ms[ms.len() - 1],
-        size[0],
-        size[1]
-    );
+    let line = |what: &str, ms: &[f64]| {
+        let mut ms = ms.to_vec();
+        summary(&mut ms).map(|(median, min, max)| {
+            println!(
+                "frame time over {} orbiting frames{what}: median {median:.1} ms, min {min:.1} ms, max {max:.1} ms ({name}, {faces} faces, viewport {}×{} px)",
+                ms.len(),
+                size[0],
+                size[1]
+            );
+            median
+        })
+    };
+    if !with_sweep {
+        line("", after);
+        return;
+    }
+    let running = line(" while the sweep ran", during);
+    let rest = line(" after it finished (the same view at rest)", after);
+    if let (Some(running), Some(rest)) = (running, rest) {
+        println!(
+            "the running sweep's cost to the window: {:.2}× the frame time at rest",
+            running / rest
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_times_split_at_the_sweeps_end() {
+        let t0 = Instant::now();
+        let at = |ms: u64, running: bool| (t0 + Duration::from_millis(ms), running);
+        // Two frames while it runs, one across its end, two at rest.
+        let stamps = [
+            at(0, true),
+            at(100, true),
+            at(220, true),
+            at(300, false),
+            at(360, false),
+            at(430, false),
+        ];
+        let (during, after) = frame_times(&stamps);
+        let round = |v: Vec<f64>| v.iter().map(|x| x.round() as i64).collect::<Vec<_>>();
+        assert_eq!(round(during), [100, 120]);
+        assert_eq!(round(after), [60, 70]);
+        let mut ms = vec![70.0, 60.0, 90.0];
+        assert_eq!(summary(&mut ms), Some((70.0, 60.0, 90.0)));
+        assert_eq!(summary(&mut []), None);
+    }
 }

@@ -73,7 +73,7 @@ pub struct GuiOptions {
     pub window_size: Option<[f32; 2]>,
     /// Where on a motion's timeline `screenshot` is taken (default: where it opens).
     pub at: Option<TimelineAt>,
-    /// Open the Sweep window and run this sweep preset of the lesson once the mesh is
+    /// Open the Sweep view and run this sweep preset of the lesson once the mesh is
     /// loaded (`--screenshot` then waits for the sweep).
     pub sweep: Option<String>,
 }
@@ -224,7 +224,7 @@ pub struct GeolabApp {
     automation: Automation,
     probe: Option<probe::ShownProbe>,
     plots: Plots,
-    /// The Sweep window.
+    /// The Sweep view.
     sweep: sweep_panel::SweepPanel,
     /// The sweep preset to start once the mesh is loaded (`--sweep`).
     sweep_at_launch: Option<String>,
@@ -871,7 +871,6 @@ impl eframe::App for GeolabApp {
         self.handle_dropped_files(&ctx);
         self.panels_ui(ui);
         self.launch_sweep(&ctx);
-        self.sweep_window(&ctx);
         if let Some(rs) = frame.wgpu_render_state() {
             self.viewport.upload(rs);
         }
@@ -882,9 +881,13 @@ impl eframe::App for GeolabApp {
             let idle = lesson_idle
                 && (sweep_idle || self.automation.measures_frames())
                 && self.current_runs().finished().is_some();
+            // For frame times: whether a sweep is asked for (`--sweep`) and still running.
+            let sweeping =
+                (self.sweep_at_launch.is_some() || self.sweep.has_run()).then(|| !sweep_idle);
             self.automation.drive(
                 &ctx,
                 idle,
+                sweeping,
                 &self.screenshots,
                 &mut self.viewport,
                 self.inputs.as_ref(),

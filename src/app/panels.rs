@@ -203,6 +203,10 @@ fn param_widget(
     }
 }
 
+/// The width a slider with its value box and a short label needs in a toolbar row
+/// (egui's default slider, 100 points, and about 70 more).
+const SLIDER_ROW_WIDTH: f32 = 170.0;
+
 impl GeolabApp {
     /// Lays out every panel.
     pub(super) fn panels_ui(&mut self, ui: &mut egui::Ui) {
@@ -274,18 +278,28 @@ impl GeolabApp {
                 });
             });
         egui::CentralPanel::default().show(ui, |ui| {
-            self.toolbar_ui(ui);
-            if self.has_gpu {
-                self.viewport.ui(ui);
-                self.stale_view_ui(ui);
-                self.probe_ui(ui);
-            } else {
-                ui.centered_and_justified(|ui| {
-                    ui.label(
-                        "No wgpu renderer: the 3D view is unavailable (the panels still work).",
-                    );
-                });
+            let whole = ui.available_rect_before_wrap();
+            // The Sweep view, when open, takes the area's right part; the 3D view and its
+            // toolbar keep the rest (a child with that rect: the panel alone does not
+            // narrow what a top-down layout offers to the widgets after it).
+            let mut view = whole;
+            if let Some(left) = self.sweep_dock(ui) {
+                view.max.x = (left - ui.spacing().item_spacing.x).max(view.min.x + 64.0);
             }
+            ui.scope_builder(egui::UiBuilder::new().max_rect(view), |ui| {
+                self.toolbar_ui(ui);
+                if self.has_gpu {
+                    self.viewport.ui(ui);
+                    self.stale_view_ui(ui);
+                    self.probe_ui(ui);
+                } else {
+                    ui.centered_and_justified(|ui| {
+                        ui.label(
+                            "No wgpu renderer: the 3D view is unavailable (the panels still work).",
+                        );
+                    });
+                }
+            });
         });
         if self.show_help {
             self.help_ui(ui.ctx());
@@ -722,7 +736,7 @@ impl GeolabApp {
     }
 
     fn toolbar_ui(&mut self, ui: &mut egui::Ui) {
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             let flags = &mut self.viewport.flags;
             ui.checkbox(&mut flags.solid, "solid (S)");
             ui.checkbox(&mut flags.wireframe, "wireframe (W)");
@@ -738,6 +752,11 @@ impl GeolabApp {
             let shown = self.runs.lessons[self.book.current].shown();
             let has_arrows = shown.is_some_and(|s| !s.outcome.scene.arrows.is_empty());
             if has_arrows {
+                // A slider is a group of widgets, which a wrapping row does not move to
+                // the next line by itself: it would widen the view's area instead.
+                if ui.available_size_before_wrap().x < SLIDER_ROW_WIDTH {
+                    ui.end_row();
+                }
                 let mut scale = self.viewport.settings.arrow_scale;
                 let r = ui.add(
                     egui::Slider::new(&mut scale, 0.1..=20.0)
@@ -762,7 +781,9 @@ impl GeolabApp {
             .as_ref()
             .map(|a| (a.duration_secs, a.marks.clone()))
         {
-            ui.horizontal(|ui| {
+            // Wrapped: in a narrow view (the Sweep view beside it) the row folds
+            // instead of widening the view's area over its neighbour.
+            ui.horizontal_wrapped(|ui| {
                 let label = if self.viewport.playing {
                     "Pause (Space)"
                 } else {
@@ -774,6 +795,13 @@ impl GeolabApp {
                 {
                     self.toggle_play();
                 }
+                // The time slider takes the row's rest (on a row of its own when
+                // little is left): see the arrows slider above.
+                if ui.available_size_before_wrap().x < SLIDER_ROW_WIDTH {
+                    ui.end_row();
+                }
+                let rest = ui.available_size_before_wrap().x;
+                ui.spacing_mut().slider_width = (rest - 110.0).clamp(60.0, 240.0);
                 ui.add(
                     egui::Slider::new(&mut self.viewport.time_secs, 0.0..=duration).text("t (s)"),
                 );

@@ -1,4 +1,4 @@
-//! The Sweep window, for the current lesson: the lesson's own sweep presets (one
+//! The Sweep view, for the current lesson: the lesson's own sweep presets (one
 //! click each), or one or two parameters over a range; run in the background on every
 //! core but one (the window keeps one for itself) through the same sweep engine as
 //! `geolab sweep`; the rows plotted as they arrive — a metric against the parameter
@@ -86,7 +86,7 @@ struct SweepRun {
     result: Option<SweepResult>,
 }
 
-/// The Sweep window's state.
+/// The Sweep view's state.
 pub struct SweepPanel {
     /// Whether the window is open.
     pub open: bool,
@@ -136,6 +136,11 @@ fn numeric_params(lesson: &dyn Lesson) -> Vec<&'static str> {
 
 impl SweepPanel {
     /// Whether a sweep is running.
+    /// Whether a sweep was started (running or finished) in this view.
+    pub fn has_run(&self) -> bool {
+        self.run.is_some()
+    }
+
     pub fn is_running(&self) -> bool {
         self.job.is_running()
     }
@@ -175,27 +180,55 @@ impl SweepPanel {
 }
 
 impl GeolabApp {
-    /// The Sweep window (when open).
-    pub(super) fn sweep_window(&mut self, ctx: &egui::Context) {
+    /// The Sweep view (when open), docked at the right of the 3D view's area: the
+    /// view shrinks beside it instead of being drawn over. On a software renderer a
+    /// window over the 3D view cost half the idle frame time again (103 ms a frame
+    /// against 65 ms idle, lavapipe, a3 on the armadillo); docked, the view draws fewer
+    /// pixels and nothing is composited over it.
+    ///
+    /// Returns the panel's left edge (the x the 3D view must end at), or `None` when
+    /// the view is closed.
+    pub(super) fn sweep_dock(&mut self, ui: &mut egui::Ui) -> Option<f32> {
         self.sweep.poll();
         if !self.sweep.open {
-            return;
+            return None;
         }
-        let mut open = true;
-        // No shadow: on a software renderer its blur costs a frame more than the plot.
-        let frame = egui::Frame::window(&ctx.global_style()).shadow(egui::Shadow::NONE);
-        egui::Window::new("Sweep")
+        let width = ui.available_width();
+        // No fill of its own: the central area's is under it already (on a software
+        // renderer every layer of pixels counts).
+        let frame = egui::Frame::side_top_panel(ui.style()).fill(Color32::TRANSPARENT);
+        let panel = egui::Panel::right("sweep")
             .frame(frame)
-            .open(&mut open)
-            .default_size([620.0, 560.0])
-            // Over the 3D view, clear of the lesson list.
-            .default_pos([250.0, 40.0])
-            .vscroll(true)
-            .show(ctx, |ui| self.sweep_ui(ui));
-        self.sweep.open = open;
+            .resizable(true)
+            .default_size((width * 0.5).max(320.0))
+            // Capped: content wider than this scrolls; the 3D view keeps two fifths.
+            .size_range(320.0..=(width * 0.6).max(320.0))
+            .show(ui, |ui| {
+                ui.horizontal(|ui| {
+                    ui.heading("Sweep");
+                    ui.with_layout(egui::Layout::right_to_left(egui::Align::Center), |ui| {
+                        if ui
+                            .button("Close")
+                            .on_hover_text(
+                                "hide the sweep (a running sweep goes on; Sweep… shows it again)",
+                            )
+                            .clicked()
+                        {
+                            self.sweep.open = false;
+                        }
+                    });
+                });
+                // Both ways: content wider than the panel scrolls instead of widening
+                // it over the 3D view.
+                egui::ScrollArea::both()
+                    .id_salt("sweep scroll")
+                    .auto_shrink([false, false])
+                    .show(ui, |ui| self.sweep_ui(ui));
+            });
         if self.sweep.is_running() {
-            ctx.request_repaint_after(super::REPAINT_WHILE_RUNNING);
+            ui.ctx().request_repaint_after(super::REPAINT_WHILE_RUNNING);
         }
+        Some(panel.response.rect.min.x)
     }
 
     fn sweep_ui(&mut self, ui: &mut egui::Ui) {
@@ -246,7 +279,7 @@ impl GeolabApp {
         } else {
             let rows = if self.sweep.two { 2 } else { 1 };
             for (i, axis) in self.sweep.axes.iter_mut().enumerate().take(rows) {
-                ui.horizontal(|ui| {
+                ui.horizontal_wrapped(|ui| {
                     let vary = ui.label(if i == 0 { "vary" } else { "and" });
                     egui::ComboBox::from_id_salt(("sweep axis", i))
                         .selected_text(axis.key.clone())
@@ -555,7 +588,7 @@ impl GeolabApp {
         }
     }
 
-    /// Opens the Sweep window and starts the current lesson's sweep preset `name` on
+    /// Opens the Sweep view and starts the current lesson's sweep preset `name` on
     /// the mesh on screen, as its button does; an unknown name is an error naming the
     /// presets.
     pub fn start_sweep_preset(&mut self, ctx: &egui::Context, name: &str) -> Result<(), String> {
@@ -590,7 +623,7 @@ impl GeolabApp {
         }
     }
 
-    /// Opens the Sweep window (the Sweep… button).
+    /// Opens the Sweep view (the Sweep… button).
     pub fn open_sweep(&mut self) {
         self.sweep.open = true;
     }
@@ -600,12 +633,12 @@ impl GeolabApp {
         self.sweep.rows()
     }
 
-    /// Whether the window's sweep is running.
+    /// Whether the Sweep view's sweep is running.
     pub fn is_sweeping(&self) -> bool {
         self.sweep.is_running()
     }
 
-    /// The Sweep window's last message: a finished sweep's summary, a loaded run, or an
+    /// The Sweep view's last message: a finished sweep's summary, a loaded run, or an
     /// error.
     pub fn sweep_message(&self) -> Option<&Result<String, String>> {
         self.sweep.message.as_ref()
@@ -892,7 +925,8 @@ fn heat_plot(
                     .filter(|r| r.status != RunStatus::Ok)
                     .map(|r| [xs[r.index / ny], ys[r.index % ny]])
                     .collect();
-                if !failed.is_empty() {
+                // (In the image the crosses are texels.)
+                if !failed.is_empty() && image.is_none() {
                     plot.points(
                         Points::new(
                             format!("failed run ({})", failed.len()),
@@ -986,9 +1020,11 @@ fn even(edges: &[f64]) -> bool {
             .all(|w| ((w[1] - w[0]) - gap).abs() <= 1e-3 * gap.abs())
 }
 
-/// The heat map as one image over the cells' extent, a texel per cell, when the cells
-/// are evenly spaced (else None: polygons draw it). The texture is made again only
-/// when what it shows changes (`key`: the rows so far, the metric, the colours).
+/// The heat map as one image over the cells' extent, when the cells are evenly spaced
+/// (else None: polygons draw it). Each cell is a square of texels, and a failed cell
+/// carries its cross in them: drawn as plot markers, 70 crosses cost a software
+/// renderer (lavapipe) 11 ms a frame, in the texture nothing. The texture is made again
+/// only when what it shows changes (`key`: the rows so far, the metric, the colours).
 fn heat_image(
     ctx: &egui::Context,
     texture: &mut Option<(u64, egui::TextureHandle)>,
@@ -1013,7 +1049,10 @@ fn heat_image(
         .for_each(|v| v.to_bits().hash(&mut hasher));
     let hash = hasher.finish();
     if texture.as_ref().is_none_or(|(k, _)| *k != hash) {
-        let mut image = egui::ColorImage::filled([nx, ny], Color32::TRANSPARENT);
+        // About 400 texels across the map, at most 24 a cell, at least 1.
+        let side = (400 / nx.max(ny).max(1)).clamp(1, 24);
+        let (w, h) = (nx * side, ny * side);
+        let mut image = egui::ColorImage::filled([w, h], Color32::TRANSPARENT);
         // Image rows go down; plot y goes up (or down, for decreasing edges).
         let up = ye[ny] > ye[0];
         let right = xe[nx] > xe[0];
@@ -1023,7 +1062,18 @@ fn heat_image(
                 if right { ix } else { nx - 1 - ix },
                 if up { ny - 1 - iy } else { iy },
             );
-            image.pixels[py * nx + px] = colour_of(r);
+            let fill = colour_of(r);
+            let failed = r.status != RunStatus::Ok;
+            for v in 0..side {
+                for u in 0..side {
+                    image.pixels[(py * side + v) * w + px * side + u] =
+                        if failed && on_cross(u, v, side) {
+                            FAILED_COLOR
+                        } else {
+                            fill
+                        };
+                }
+            }
         }
         let handle = ctx.load_texture("sweep heat map", image, egui::TextureOptions::NEAREST);
         *texture = Some((hash, handle));
@@ -1037,6 +1087,21 @@ fn heat_image(
         egui_plot::PlotPoint::new(0.5 * (x0 + x1), 0.5 * (y0 + y1)),
         egui::vec2((x1 - x0) as f32, (y1 - y0) as f32),
     ))
+}
+
+/// Whether texel (`u`, `v`) of a cell `side` texels wide lies on its cross: the two
+/// diagonals of the cell's middle half, about an eighth of the cell thick (one texel
+/// at least). None on cells under 4 texels (too small to draw a cross in).
+fn on_cross(u: usize, v: usize, side: usize) -> bool {
+    if side < 4 {
+        return false;
+    }
+    let (lo, hi) = (side / 4, side - side / 4);
+    let inside = (lo..hi).contains(&u) && (lo..hi).contains(&v);
+    let thick = (side / 8).max(1) as isize;
+    let (u, v) = (u as isize, v as isize);
+    let last = side as isize - 1;
+    inside && ((u - v).abs() < thick || (u + v - last).abs() < thick)
 }
 
 /// The run index (grid order: the second axis fastest) of the cell under `p`, with
@@ -1108,6 +1173,23 @@ fn colour_bar(ui: &mut egui::Ui, scale: &ColourScale, metric: &str) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_failed_cell_has_a_cross_and_small_cells_none() {
+        let side = 16;
+        let on: Vec<(usize, usize)> = (0..side)
+            .flat_map(|v| (0..side).map(move |u| (u, v)))
+            .filter(|&(u, v)| on_cross(u, v, side))
+            .collect();
+        // Both diagonals through the middle, nothing at the cell's edge.
+        assert!(on.contains(&(5, 5)) && on.contains(&(10, 5)) && on.contains(&(5, 10)));
+        assert!(!on.contains(&(0, 0)) && !on.contains(&(8, 4)) && !on.contains(&(15, 15)));
+        assert!(
+            on.iter()
+                .all(|&(u, v)| (4..12).contains(&u) && (4..12).contains(&v))
+        );
+        assert!((0..3).all(|u| (0..3).all(|v| !on_cross(u, v, 3))));
+    }
 
     #[test]
     fn even_edges_are_told_from_uneven() {

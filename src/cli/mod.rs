@@ -101,7 +101,7 @@ pub struct GuiArgs {
     /// With --screenshot: where on the timeline of a motion (B3, B4) to take it.
     #[arg(long, value_enum, requires = "screenshot")]
     pub at: Option<TimelineArg>,
-    /// Open the Sweep window and run this sweep preset of the lesson (`geolab sweep
+    /// Open the Sweep view and run this sweep preset of the lesson (`geolab sweep
     /// LESSON --preset list` lists them).
     #[arg(long, value_name = "PRESET", requires = "lesson")]
     pub sweep: Option<String>,
