@@ -43,6 +43,7 @@ fn body(
             angular_velocity: omega,
             center_of_mass: DVec3::ZERO,
             start_time: 0.0,
+            spin: None,
         },
     )
 }
@@ -122,7 +123,7 @@ fn a_spinning_sphere_falls_on_a_plate_at_the_analytic_time() {
             ..plate.motion
         },
     );
-    for model in [MotionModel::Rigid, MotionModel::LabEuler] {
+    for model in [MotionModel::Rigid, MotionModel::LabEuler, MotionModel::Free] {
         let ball = body(
             "builtin:icosphere:4",
             1.0,
@@ -248,12 +249,12 @@ fn reference_toi(
 }
 
 /// Conservative advancement is never later than the brute-force reference's first
-/// contact, and within the tolerance there, for both motion models, on small
+/// contact, and within the tolerance there, for every motion model, on small
 /// procedural meshes turning fast.
 #[test]
 fn ca_is_never_later_than_a_brute_force_reference() {
     let mut checked = 0;
-    for model in [MotionModel::Rigid, MotionModel::LabEuler] {
+    for model in [MotionModel::Rigid, MotionModel::LabEuler, MotionModel::Free] {
         for (m1, m2, s1) in [
             ("builtin:cube", "builtin:icosphere:1", 0.7),
             ("builtin:icosphere:1", "builtin:cube", 0.6),
@@ -293,7 +294,7 @@ fn ca_is_never_later_than_a_brute_force_reference() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 4);
+    assert_eq!(checked, 6);
 }
 
 /// The same on the lab's scenario with a real mesh as body 2, against fine sampling of
@@ -305,7 +306,7 @@ fn ca_is_never_later_than_the_reference_on_the_labs_armadillo() {
     };
     let scenario = Scenario::load("builtin:lab").unwrap();
     let mut checked = 0;
-    for model in [MotionModel::LabEuler, MotionModel::Rigid] {
+    for model in [MotionModel::LabEuler, MotionModel::Rigid, MotionModel::Free] {
         let mut s = scenario.clone();
         s.motion = model;
         let bodies = s.build([None, Some(&path.to_string_lossy())]).unwrap();
@@ -322,7 +323,7 @@ fn ca_is_never_later_than_the_reference_on_the_labs_armadillo() {
         assert!(d(toi) < settings.tolerance);
         checked += 1;
     }
-    assert_eq!(checked, 2);
+    assert_eq!(checked, 3);
 }
 
 /// Every proxy contains body 1, so none touches later than the mesh itself; every

@@ -67,6 +67,13 @@ impl Body {
             Some(mp) => mp.center(),
             None => vertex_mean(mesh.positions()),
         };
+        // A free motion turns by its inertia: the solid's, else (a mesh that is not a
+        // solid) that of equal point masses at the vertices about their mean.
+        let inertia = match &mass_properties {
+            Some(mp) => mp.inertia_matrix(),
+            None => super::mass::point_mass_inertia(mesh.positions(), 1.0),
+        };
+        let motion = motion.with_inertia(inertia);
         let pivot = motion.pivot();
         let radius_about_pivot = mesh
             .positions()

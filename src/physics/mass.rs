@@ -389,7 +389,7 @@ fn point_mass_from_sums(sums: [f64; 9], n: usize, mass: f64) -> DMat3 {
 /// Eigenvalues (ascending) and unit eigenvectors (rows) of a symmetric 3×3. A tensor
 /// whose bounded solve does not converge (pathological input) gives its diagonal and
 /// the world axes.
-fn principal(rows: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
+pub(super) fn principal(rows: [[f64; 3]; 3]) -> ([f64; 3], [[f64; 3]; 3]) {
     let m = Matrix3::from_fn(|r, c| rows[r][c]);
     let Some(eigen) = crate::geometry::symmetric_eigen(m) else {
         return (

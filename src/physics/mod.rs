@@ -9,6 +9,7 @@
 mod body;
 mod distance;
 mod experiment;
+mod free_spin;
 mod mass;
 mod motion;
 mod proxy;
@@ -18,6 +19,7 @@ mod toi;
 
 pub use body::Body;
 pub use experiment::{LabTable, TableCell, TimedImpact, lab_table, timed_time_of_impact};
+pub use free_spin::{FreeSpin, MAX_TURN, STEP_TURN};
 pub use mass::{
     MassProperties, mass_properties, mass_properties_unchecked, point_mass_inertia, solid_problem,
 };

@@ -1,17 +1,22 @@
-//! How a rigid body moves: a named transform `world_from_body(t)` for each of two
-//! motion models, and a bound on the speed of any of its points.
+//! How a rigid body moves: a named transform `world_from_body(t)` for each of three
+//! motion models, and bounds on the speed and acceleration of any of its points.
 //!
 //! Conventions: a body's frame holds its (scaled) mesh vertices; `position` is where
 //! the body's origin is at t = 0; `R0 = Rx(α)·Ry(β)·Rz(γ)` from `orientation_deg`
 //! (α, β, γ in degrees); `U` the velocity (units/s) and `Ω` the angular velocity
-//! (rad/s), both in world axes for `rigid`.
+//! (rad/s), both in world axes for `rigid` and `free` (for `free`, Ω is the angular
+//! velocity at the start).
+
+use std::sync::Arc;
 
 use serde::{Deserialize, Serialize};
 
 use crate::math::{DMat3, DVec3};
 
+use super::free_spin::FreeSpin;
+
 crate::id_enum! {
-    /// The two motion models.
+    /// The three motion models.
     #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
     #[serde(rename_all = "kebab-case")]
     pub enum MotionModel {
@@ -22,6 +27,12 @@ crate::id_enum! {
         /// principal axis or for equal principal moments.
         #[default]
         Rigid = "rigid",
+        /// Torque-free motion: c moves as for `rigid`, and the body turns about it
+        /// keeping its angular momentum `L = R0 I R0ᵀ Ω` fixed in the world, so that its
+        /// angular velocity `ω(t) = R(t) I⁻¹ R(t)ᵀ L` starts at Ω and turns with the body
+        /// ([`FreeSpin`]; I the body's inertia about its centre of mass). The motion
+        /// after a collision response is always this one.
+        Free = "free",
         /// The lab's model, kept to reproduce it: `R(t) = R0·Rx(Ωx t)·Ry(Ωy t)·Rz(Ωz t)`
         /// about the body's origin (its own axes, not the centre of mass), the origin at
         /// `position + U·t`.
@@ -77,7 +88,7 @@ impl Pose {
 }
 
 /// One body's motion.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BodyMotion {
     /// The model.
     pub model: MotionModel,
@@ -95,22 +106,58 @@ pub struct BodyMotion {
     /// The time at which `position` and `orientation` hold (0, or the contact time
     /// for the motion after a collision response).
     pub start_time: f64,
+    /// For `free`: the rotation, from the body's inertia ([`BodyMotion::with_inertia`],
+    /// which [`super::Body::new`] calls). Until it is set a `free` motion turns as
+    /// `rigid` does.
+    pub spin: Option<Arc<FreeSpin>>,
 }
 
 impl BodyMotion {
+    /// The motion with its free rotation worked out from the body-frame inertia
+    /// `inertia` about `center_of_mass` (for `free`; other models are returned as
+    /// they are). A tensor that is not positive definite leaves the body turning at
+    /// constant Ω, as `rigid` does.
+    pub fn with_inertia(mut self, inertia: DMat3) -> Self {
+        if self.model == MotionModel::Free {
+            self.spin = FreeSpin::new(inertia, self.orientation, self.angular_velocity)
+                .ok()
+                .map(Arc::new);
+        }
+        self
+    }
+
+    /// The free rotation, for `free` once it is worked out.
+    fn free_spin(&self) -> Option<&FreeSpin> {
+        match self.model {
+            MotionModel::Free => self.spin.as_deref(),
+            _ => None,
+        }
+    }
+
+    /// Whether `seconds` after the start stay within what a `free` motion can
+    /// integrate (always, for the other models): Err with what to do.
+    pub fn check_span(&self, seconds: f64) -> Result<(), String> {
+        self.free_spin().map_or(Ok(()), |s| s.turn_within(seconds))
+    }
+
     /// The body's pose at time `t` (seconds).
     pub fn world_from_body(&self, t: f64) -> Pose {
         let t = t - self.start_time;
         match self.model {
-            MotionModel::Rigid => {
-                let w = self.angular_velocity;
-                let angle = w.length() * t;
-                let turn = if angle != 0.0 {
-                    DMat3::from_axis_angle(w.normalize(), angle)
-                } else {
-                    DMat3::IDENTITY
+            MotionModel::Rigid | MotionModel::Free => {
+                let rotation = match self.free_spin() {
+                    Some(spin) => spin.rotation_at(t),
+                    None => {
+                        let w = self.angular_velocity;
+                        let angle = w.length() * t;
+                        let turn = if angle != 0.0 {
+                            DMat3::from_axis_angle(w.normalize(), angle)
+                        } else {
+                            DMat3::IDENTITY
+                        };
+                        turn * self.orientation
+                    }
                 };
-                let rotation = turn * self.orientation;
                 let center =
                     self.position + self.orientation * self.center_of_mass + self.velocity * t;
                 Pose {
@@ -125,24 +172,13 @@ impl BodyMotion {
         }
     }
 
-    /// The rigid motion that continues from `pose` at time `t0` with centre-of-mass
-    /// velocity `velocity` and world angular velocity `angular_velocity` (the motion
-    /// after a collision response).
-    pub fn continued_from(
-        &self,
-        pose: &Pose,
-        t0: f64,
-        velocity: DVec3,
-        angular_velocity: DVec3,
-    ) -> Self {
-        self.continued_about(pose, t0, self.center_of_mass, velocity, angular_velocity)
-    }
-
-    /// The rigid motion that continues from `pose` at time `t0` in which the
-    /// body-frame point `center` moves at `velocity` and the body turns at
-    /// `angular_velocity` about it: the centre of the mass model the response used
-    /// (the solid centre of mass, or the point masses' mean). That point is the new
-    /// motion's `center_of_mass`.
+    /// The free motion that continues from `pose` at time `t0` in which the
+    /// body-frame point `center` moves at `velocity` and the body, of body-frame
+    /// inertia `inertia` about `center`, starts turning at world angular velocity
+    /// `angular_velocity` and keeps its angular momentum (the motion after a
+    /// collision response; `center` is the centre of the mass model the response used,
+    /// the solid centre of mass or the point masses' mean, and becomes the new
+    /// motion's `center_of_mass`).
     pub fn continued_about(
         &self,
         pose: &Pose,
@@ -150,16 +186,19 @@ impl BodyMotion {
         center: DVec3,
         velocity: DVec3,
         angular_velocity: DVec3,
+        inertia: DMat3,
     ) -> Self {
         Self {
-            model: MotionModel::Rigid,
+            model: MotionModel::Free,
             position: pose.translation,
             orientation: pose.rotation,
             velocity,
             angular_velocity,
             center_of_mass: center,
             start_time: t0,
+            spin: None,
         }
+        .with_inertia(inertia)
     }
 
     /// The world velocity of the centre of mass at `t`.
@@ -173,10 +212,10 @@ impl BodyMotion {
     }
 
     /// The point about which the body turns, in the body frame: the centre of mass
-    /// for `rigid`, the origin for `lab-euler`.
+    /// for `rigid` and `free`, the origin for `lab-euler`.
     pub fn pivot(&self) -> DVec3 {
         match self.model {
-            MotionModel::Rigid => self.center_of_mass,
+            MotionModel::Rigid | MotionModel::Free => self.center_of_mass,
             MotionModel::LabEuler => DVec3::ZERO,
         }
     }
@@ -187,21 +226,28 @@ impl BodyMotion {
     /// `x̂·Rx Ry ẑ = sin θy`; so `|ω|² = |Ω|² + 2 Ωx Ωz sin θy ≤ |Ω|² + 2|Ωx Ωz|`, which
     /// is reached when Ωy turns θy through ±90° (and is at most the lab's `(|Ωx| + |Ωy| + |Ωz|)²`, far under it when
     /// all three turn: 5 against 9 for Ω = (a, a, a)).
+    /// For `free`, [`FreeSpin::speed_bound`]: `min(|L| / I1, √(2E / I1))`.
     pub fn angular_speed_bound(&self) -> f64 {
+        if let Some(spin) = self.free_spin() {
+            return spin.speed_bound();
+        }
         let w = self.angular_velocity;
         match self.model {
-            MotionModel::Rigid => w.length(),
+            MotionModel::Rigid | MotionModel::Free => w.length(),
             MotionModel::LabEuler => (w.length_squared() + 2.0 * (w.x * w.z).abs()).sqrt(),
         }
     }
 
     /// The lab's simple bound on |angular velocity|: |Ω| for `rigid`, |Ωx| + |Ωy| + |Ωz|
-    /// for `lab-euler`. It sizes the default fixed step (the lab's own rule), which the
-    /// texts' fixed-step figures are measured with.
+    /// for `lab-euler` (for `free`, its |ω| bound). It sizes the default fixed step
+    /// (the lab's own rule), which the texts' fixed-step figures are measured with.
     pub fn angular_rate_sum(&self) -> f64 {
+        if let Some(spin) = self.free_spin() {
+            return spin.speed_bound();
+        }
         let w = self.angular_velocity;
         match self.model {
-            MotionModel::Rigid => w.length(),
+            MotionModel::Rigid | MotionModel::Free => w.length(),
             MotionModel::LabEuler => w.x.abs() + w.y.abs() + w.z.abs(),
         }
     }
@@ -211,11 +257,18 @@ impl BodyMotion {
     /// axis is `R0ᵀ Ω̂`, as `R(t) = exp([Ω]× t)·R0` keeps Ω fixed), and for `lab-euler`
     /// when at most one component of Ω is not zero (then `R(t) = R0·Rk(Ωk t)` turns
     /// about the body's own axis k). None when the body does not turn, or when its
-    /// axis moves (`lab-euler` with two or more components).
+    /// axis moves (`lab-euler` with two or more components, and `free` once its
+    /// rotation is worked out: its ω turns with the body, even where a spin about a
+    /// principal axis keeps it to rounding).
     pub fn body_axis(&self) -> Option<DVec3> {
         let w = self.angular_velocity;
+        if self.free_spin().is_some() {
+            return None;
+        }
         match self.model {
-            MotionModel::Rigid => (self.orientation.transpose() * w).try_normalize(),
+            MotionModel::Rigid | MotionModel::Free => {
+                (self.orientation.transpose() * w).try_normalize()
+            }
             MotionModel::LabEuler => {
                 let turning = [w.x, w.y, w.z].iter().filter(|c| **c != 0.0).count();
                 if turning == 1 {
@@ -251,10 +304,15 @@ impl BodyMotion {
     /// quadratic in s whose largest value on [−1, 1] is at an end or at its vertex
     /// `s = −Ωy²/(Ωx Ωz)`; α = max |ω|² + max |ω̇| (7a² for Ω = (a, a, a), against the
     /// 12a² of the lab's sums).
+    ///
+    /// `free`: [`FreeSpin::acceleration_bound`], `ω_max² + |L| ω_max / I1`.
     pub fn acceleration_bound(&self) -> f64 {
+        if let Some(spin) = self.free_spin() {
+            return spin.acceleration_bound();
+        }
         let w = self.angular_velocity;
         match self.model {
-            MotionModel::Rigid => w.length_squared(),
+            MotionModel::Rigid | MotionModel::Free => w.length_squared(),
             MotionModel::LabEuler => {
                 let spin = w.length_squared() + 2.0 * (w.x * w.z).abs();
                 let turn = |s: f64| {
@@ -292,8 +350,11 @@ impl BodyMotion {
     /// The world angular velocity at `t`.
     pub fn world_angular_velocity(&self, t: f64) -> DVec3 {
         let t = t - self.start_time;
+        if let Some(spin) = self.free_spin() {
+            return spin.angular_velocity_at(t);
+        }
         match self.model {
-            MotionModel::Rigid => self.angular_velocity,
+            MotionModel::Rigid | MotionModel::Free => self.angular_velocity,
             MotionModel::LabEuler => {
                 let w = self.angular_velocity;
                 let rx = DMat3::from_rotation_x(w.x * t);
@@ -318,6 +379,7 @@ mod tests {
             angular_velocity: DVec3::new(0.7, 0.2, -0.4),
             center_of_mass: DVec3::new(0.2, 0.1, -0.3),
             start_time: 0.0,
+            spin: None,
         }
     }
 
@@ -344,7 +406,9 @@ mod tests {
             let (t0, pose) = (1.7, m.world_from_body(1.7));
             let center = DVec3::new(0.3, -0.2, 0.5);
             let (v, w) = (DVec3::new(0.4, 0.1, -0.3), DVec3::new(0.2, -0.7, 0.5));
-            let after = m.continued_about(&pose, t0, center, v, w);
+            // Equal moments: ω stays w (a free body with a spherical inertia).
+            let after = m.continued_about(&pose, t0, center, v, w, DMat3::IDENTITY * 2.0);
+            assert_eq!(after.model, MotionModel::Free);
             let start = after.world_from_body(t0);
             assert!((start.rotation - pose.rotation).abs_diff_eq(DMat3::ZERO, 1e-15));
             assert!(start.translation.distance(pose.translation) < 1e-15);
@@ -354,7 +418,7 @@ mod tests {
                 assert!(c.distance(c0 + v * dt) < 1e-13, "{model:?}");
             }
             assert!(after.point_velocity(c0, t0).distance(v) < 1e-15);
-            assert!(after.world_angular_velocity(t0 + 1.0).distance(w) < 1e-15);
+            assert!(after.world_angular_velocity(t0 + 1.0).distance(w) < 1e-14);
         }
     }
 

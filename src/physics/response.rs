@@ -217,8 +217,9 @@ pub fn respond(a: &BodyState, b: &BodyState, p: DVec3, n: DVec3, e: f64, dt: f64
     }
 }
 
-/// The motions after the contact at `t`: rigid, from the poses at `t`, with the new
-/// velocities.
+/// The motions after the contact at `t`: free (each body keeps its new angular
+/// momentum), from the poses at `t`, with the new velocities, about the mass model's
+/// centre and with its inertia.
 pub fn motions_after(
     body1: &Body,
     body2: &Body,
@@ -226,22 +227,20 @@ pub fn motions_after(
     r: &Response,
     model: MassModel,
 ) -> (BodyMotion, BodyMotion) {
-    (
-        body1.motion.continued_about(
-            &body1.pose(t),
+    let after = |body: &Body, state: &BodyState| {
+        let pose = body.pose(t);
+        // The response's tensor is the world one at t: back to the body frame.
+        let inertia = pose.rotation.transpose() * state.inertia * pose.rotation;
+        body.motion.continued_about(
+            &pose,
             t,
-            model.center(body1),
-            r.after_1.velocity,
-            r.after_1.angular_velocity,
-        ),
-        body2.motion.continued_about(
-            &body2.pose(t),
-            t,
-            model.center(body2),
-            r.after_2.velocity,
-            r.after_2.angular_velocity,
-        ),
-    )
+            model.center(body),
+            state.velocity,
+            state.angular_velocity,
+            inertia,
+        )
+    };
+    (after(body1, &r.after_1), after(body2, &r.after_2))
 }
 
 #[cfg(test)]

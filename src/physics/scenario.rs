@@ -528,6 +528,7 @@ impl Scenario {
                 angular_velocity: spec.angular_velocity,
                 center_of_mass: DVec3::ZERO,
                 start_time: 0.0,
+                spin: None,
             };
             bodies.push(Body::new(Arc::new(scaled), name, spec.density, motion));
         }

@@ -489,6 +489,7 @@ mod tests {
             angular_velocity: omega,
             center_of_mass: DVec3::ZERO,
             start_time: 0.0,
+            spin: None,
         };
         Body::new(Arc::new(mesh), spec.into(), 1.0, motion)
     }
@@ -524,7 +525,8 @@ mod tests {
 
     /// The per-pair step is safe: from many start times, the exact distance stays
     /// above the margin at dense samples across the step, for two fast-turning bodies
-    /// in both motion models and with body 2 turning about one fixed axis (the reach
+    /// in every motion model (`free`: the torus turns with a moving axis, the cube, of
+    /// equal moments, at constant ω) and with body 2 turning about one fixed axis (the reach
     /// from the axis), with and without the walk's slack (a sign slip in the approach
     /// speed, a wrong slab side, or an acceleration bound too small lets the bodies
     /// come closer inside a step). And it is useful: on average the exact walk's step
@@ -537,6 +539,7 @@ mod tests {
             (MotionModel::Rigid, DVec3::new(0.0, 1.1, -0.4)),
             (MotionModel::LabEuler, DVec3::new(0.0, 1.1, -0.4)),
             (MotionModel::LabEuler, DVec3::new(0.0, 1.6, 0.0)),
+            (MotionModel::Free, DVec3::new(0.9, 1.1, -0.4)),
         ];
         for ((model, omega), proxy, slack) in turning
             .into_iter()
@@ -579,8 +582,11 @@ mod tests {
                 samples >= 400,
                 "{model:?} {omega} {proxy:?}: {samples} samples"
             );
+            // `free`'s axis moves, so its reach is from the centre and the walk gains
+            // less over the global bound (1.18× measured on the OBB, without slack).
+            let gain = if model == MotionModel::Free { 1.1 } else { 1.2 };
             assert!(
-                pairwise > 1.2 / (1.0 + slack) * global,
+                pairwise > gain / (1.0 + slack) * global,
                 "{model:?} {omega} {proxy:?} slack {slack}: pairwise {pairwise} against global {global}"
             );
         }
