@@ -26,7 +26,7 @@ pub struct CollideArgs {
     /// Use this mesh for body 2.
     #[arg(long, value_name = "M")]
     pub mesh2: Option<String>,
-    /// rigid or lab-euler (default: the scenario's).
+    /// rigid, free or lab-euler (default: the scenario's).
     #[arg(long)]
     pub motion: Option<String>,
     /// What stands in for body 1: sphere, aabb, obb or mesh.

@@ -2,7 +2,7 @@
 //! impulse with restitution, the motion after it, and what it conserves.
 
 use crate::math::{DMat3, DVec3};
-use crate::physics::{BodyState, MassModel, ProxyKind, ToiMethod, motions_after, respond};
+use crate::physics::{Body, BodyState, MassModel, ProxyKind, ToiMethod, motions_after, respond};
 
 use super::collision_run::{
     ScenarioSettings, build_bodies, contact_arrow_length, impact_metrics, near_contact,
@@ -190,6 +190,7 @@ impl Lesson for CollisionResponse {
             outcome.metric(name_points, trace(lumped), "mass·units²");
             states.push(state);
         }
+        spin_ledger(&mut outcome, &bodies.bodies[0], t);
         let (a, b) = (states[0], states[1]);
         let r = respond(&a, &b, p, n, e, bodies.scenario.contact_duration);
         outcome.metric("mass_1", a.mass, "mass");
@@ -266,4 +267,80 @@ impl Lesson for CollisionResponse {
         }
         Ok(outcome)
     }
+}
+
+/// Body 1's own rotation from t = 0 to the contact at `t`, before the impulse: how
+/// much its angular momentum about its centre of mass (`momentum_drift_1`, relative)
+/// and its rotational energy (`energy_drift_1`) changed under the scenario's motion,
+/// what constant Ω from the same start would have done to the momentum
+/// (`momentum_drift_rigid_1`: `R(t) I Rᵀ Ω` with `R(t) = exp([Ω]× t) R0`), and the
+/// series `axis_along_momentum`: the component of the body's middle principal axis
+/// along the direction of its momentum at t = 0, whose sign changes are the flips
+/// (`flips_1`, the first at `first_flip_1`; only for a body whose three principal
+/// moments differ by more than 1 %). Nothing for a body that does not turn.
+fn spin_ledger(outcome: &mut Outcome, body: &Body, t: f64) {
+    let (Some(start), Some(end), Some(inertia), Some(mp)) = (
+        BodyState::of(body, 0.0),
+        BodyState::of(body, t),
+        body.inertia(),
+        body.mass_properties,
+    ) else {
+        return;
+    };
+    let own = |s: &BodyState| s.inertia * s.angular_velocity;
+    let energy = |s: &BodyState| 0.5 * s.angular_velocity.dot(own(s));
+    let l0 = own(&start);
+    if l0.length() == 0.0 {
+        return;
+    }
+    let relative = |x: f64, scale: f64| x / scale.max(f64::MIN_POSITIVE);
+    outcome.metric(
+        "momentum_drift_1",
+        relative((own(&end) - l0).length(), l0.length()),
+        "",
+    );
+    outcome.metric(
+        "energy_drift_1",
+        relative((energy(&end) - energy(&start)).abs(), energy(&start)),
+        "",
+    );
+    let omega = start.angular_velocity;
+    let r0 = body.pose(0.0).rotation;
+    let turned = DMat3::from_axis_angle(omega.normalize(), omega.length() * t) * r0;
+    let rigid = turned * inertia * turned.transpose() * omega;
+    outcome.metric(
+        "momentum_drift_rigid_1",
+        relative((rigid - l0).length(), l0.length()),
+        "",
+    );
+    // The flips need three distinct moments (an axisymmetric body's middle axis is
+    // any axis of its equal pair).
+    let [i1, i2, i3] = mp.principal_moments;
+    if i2 - i1 < 0.01 * i2 || i3 - i2 < 0.01 * i2 {
+        return;
+    }
+    let middle = DVec3::from_array(mp.principal_axes[1]);
+    let direction = l0.normalize();
+    const SAMPLES: usize = 600;
+    let points: Vec<[f64; 2]> = (0..=SAMPLES)
+        .map(|k| {
+            let s = t * k as f64 / SAMPLES as f64;
+            [s, (body.pose(s).rotation * middle).dot(direction)]
+        })
+        .collect();
+    let crossings: Vec<f64> = points
+        .windows(2)
+        .filter(|w| (w[0][1] > 0.0) != (w[1][1] > 0.0))
+        .map(|w| w[1][0])
+        .collect();
+    outcome.count("flips_1", crossings.len(), "");
+    if let Some(first) = crossings.first() {
+        outcome.metric("first_flip_1", *first, "s");
+    }
+    outcome.series.push(super::Series::line(
+        "axis_along_momentum",
+        "t (s)",
+        "body 1's middle axis · L(0)/|L(0)|",
+        points,
+    ));
 }

@@ -26,6 +26,8 @@ crate::id_enum! {
         Scenario = "scenario",
         /// Constant angular velocity about the centre of mass.
         Rigid = "rigid",
+        /// Torque-free: the angular momentum is kept, the angular velocity turns.
+        Free = "free",
         /// The lab's Euler angles about the body origin.
         LabEuler = "lab-euler",
     }
@@ -37,6 +39,7 @@ impl MotionChoice {
         match self {
             Self::Scenario => None,
             Self::Rigid => Some(MotionModel::Rigid),
+            Self::Free => Some(MotionModel::Free),
             Self::LabEuler => Some(MotionModel::LabEuler),
         }
     }

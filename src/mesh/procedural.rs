@@ -21,6 +21,10 @@ pub const BUILTINS: &[(&str, &str)] = &[
     ),
     ("cube", "the cube [-1, 1]³, 8 triangles per side (volume 8)"),
     (
+        "brick",
+        "a 3 × 2 × 1 box centred at the origin (x, y, z): three distinct principal moments, 5 : 10 : 13",
+    ),
+    (
         "skittle",
         "a ten-pin bowling pin by surface of revolution, metres, Y up, base at y = 0",
     ),
@@ -65,6 +69,7 @@ pub fn builtin(spec: &str) -> Result<TriMesh, MeshError> {
         },
         ("torus", None) => Ok(torus()),
         ("cube", None) => Ok(cube()),
+        ("brick", None) => Ok(brick()),
         ("skittle", None) => Ok(skittle()),
         ("bumpy", None) => Ok(bumpy()),
         ("plate", None) => Ok(plate()),
@@ -186,6 +191,16 @@ pub fn plate() -> TriMesh {
         .map(|p| DVec3::new(p.x, p.y * 0.01, p.z))
         .collect();
     generated(positions, c.faces().to_vec())
+}
+
+/// [`cube`] stretched to 3 × 2 × 1 (half-sides 1.5, 1, 0.5): its principal moments
+/// about x, y and z are m(b² + c²)/12, m(a² + c²)/12, m(a² + b²)/12 for sides a, b, c,
+/// in the ratio 5 : 10 : 13, so y is the middle axis (the intermediate-axis flip).
+pub fn brick() -> TriMesh {
+    let box_ = cube();
+    let half = DVec3::new(1.5, 1.0, 0.5);
+    box_.with_positions(box_.positions().iter().map(|p| *p * half).collect())
+        .unwrap_or(box_)
 }
 
 /// The cube [-1, 1]³, each side a 2 × 2 grid of quads (8 triangles per side, 26

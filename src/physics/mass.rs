@@ -419,6 +419,19 @@ mod tests {
         );
     }
 
+    /// The brick's moments are 5 : 10 : 13 (the solid's, exactly), about the axes.
+    #[test]
+    fn the_brick_has_three_distinct_principal_moments() {
+        let mp = mass_properties(&procedural::builtin("brick").unwrap()).unwrap();
+        assert!((mp.volume - 6.0).abs() < 1e-12);
+        let i = mp.inertia;
+        let m = 6.0 / 12.0;
+        for (k, want) in [5.0, 10.0, 13.0].into_iter().enumerate() {
+            assert!((i[k][k] - m * want).abs() < 1e-12, "{k}: {}", i[k][k]);
+        }
+        assert!(i[0][1].abs() + i[1][2].abs() + i[0][2].abs() < 1e-12);
+    }
+
     #[test]
     fn cube_inertia_is_m_l_squared_over_six() {
         // builtin:cube is [-1, 1]³: l = 2, m = 8, I = m l² / 6 on the diagonal.

@@ -1,7 +1,7 @@
 //! Collision scenarios: two bodies, their meshes and motions, read from TOML or built in.
 //!
 //! ```toml
-//! motion = "rigid"          # or "lab-euler"
+//! motion = "rigid"          # or "free", "lab-euler"
 //! horizon = 10.0            # seconds searched (default: twice the time to close
 //!                           # the gap between the bounding spheres)
 //! tolerance = 0.001         # contact distance, mesh units (default 1e-3 × the
@@ -177,6 +177,9 @@ crate::id_enum! {
         /// Two cubes whose first contact is edge against edge, which no vertex test
         /// sees.
         Edges = "edges",
+        /// A free brick (three distinct moments) spun close to its middle axis flips
+        /// over and back before it meets a small sphere.
+        Flip = "flip",
     }
 }
 
@@ -190,6 +193,9 @@ impl BuiltinScenario {
             Self::Tunnel => "a fast small sphere and a thin plate: a fixed step steps through it",
             Self::Edges => {
                 "two cubes whose first contact is edge against edge, which no vertex test sees"
+            }
+            Self::Flip => {
+                "a free brick spun close to its middle axis flips over and back before it meets a small sphere"
             }
         }
     }
@@ -285,6 +291,21 @@ impl Scenario {
                     ..base(MotionModel::Rigid, [one, two])
                 })
             }
+            BuiltinScenario::Flip => {
+                // 4 rad/s about the middle axis (y), a tenth of that about the others:
+                // the spin's axis leaves y and comes back, flipping the brick over
+                // (about 2.6 s) and back (about 6.5 s) on its way to the sphere.
+                let mut one = BodySpec::new("builtin:brick");
+                one.position = DVec3::new(-9.0, 0.0, 0.0);
+                one.velocity = DVec3::new(1.0, 0.0, 0.0);
+                one.angular_velocity = DVec3::new(0.4, 4.0, 0.4);
+                let mut two = BodySpec::new("builtin:icosphere:2");
+                two.scale = 0.25;
+                Ok(Self {
+                    horizon: Some(12.0),
+                    ..base(MotionModel::Free, [one, two])
+                })
+            }
         }
     }
 
@@ -326,8 +347,9 @@ impl Scenario {
                 invalid(
                     m.span().start,
                     format!(
-                        "motion = \"{}\" is not a motion model: use \"rigid\" or \"lab-euler\"",
-                        m.get_ref()
+                        "motion = \"{}\" is not a motion model: use {}",
+                        m.get_ref(),
+                        MotionModel::IDS.map(|id| format!("\"{id}\"")).join(", ")
                     ),
                 )
             })?,

@@ -398,6 +398,12 @@ impl<'a> Query<'a> {
     /// Runs `settings.method` from t = 0.
     pub fn time_of_impact(&self, settings: &ToiSettings) -> Result<Impact, ToiError> {
         check_settings(settings)?;
+        // A free motion is integrated as far as the horizon: refuse one too long.
+        for (k, body) in [self.body1, self.body2].iter().enumerate() {
+            body.motion
+                .check_span(settings.horizon)
+                .map_err(|e| ToiError::Settings(format!("body {}: {e}", k + 1)))?;
+        }
         let mut impact = Impact {
             method: settings.method,
             proxy: self.proxy.kind(),
