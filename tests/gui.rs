@@ -1364,7 +1364,7 @@ fn leaving_a_lesson_keeps_its_job_running() {
 }
 
 /// A parameter without effect says why instead of showing a value that seems to hold:
-/// with a scenario file, B3's and B4's built-in scenario buttons (and body 1's mesh)
+/// with a scenario file, B3's and B4's built-in scenario menu (and body 1's mesh)
 /// give way to the reason; emptying the file brings them back.
 #[test]
 fn parameters_without_effect_say_so() {
@@ -1373,7 +1373,7 @@ fn parameters_without_effect_say_so() {
             lesson: Some(id.into()),
             ..Default::default()
         });
-        h.get_by_label("tunnel");
+        h.get_by_role_and_label(Role::ComboBox, "scenario");
         let dir = tempfile::tempdir().unwrap();
         let file = dir.path().join("s.toml");
         std::fs::write(&file, "not a scenario").unwrap();
@@ -1383,14 +1383,14 @@ fn parameters_without_effect_say_so() {
             .unwrap();
         h.run_steps(3);
         assert!(
-            h.query_by_label("tunnel").is_none(),
+            h.query_by_role_and_label(Role::ComboBox, "scenario").is_none(),
             "{id}: the built-in choice is shown"
         );
         h.get_by_label("the scenario file replaces it");
         h.get_by_label("the scenario file brings its bodies");
         h.state_mut().set_param(&ctx, "scenario_file=").unwrap();
         h.run_steps(3);
-        h.get_by_label("tunnel");
+        h.get_by_role_and_label(Role::ComboBox, "scenario");
     }
 }
 

@@ -694,7 +694,7 @@ fn every_step_names_its_shipped_mesh_and_the_labs() {
             checked += 1;
         }
     }
-    assert_eq!(checked, 40);
+    assert_eq!(checked, 41);
 }
 
 /// A3's text derives figures from the transfer function alone: they are checked here

@@ -442,6 +442,8 @@ impl NeuralSdf {
             mae_box: f64::NAN,
             max_error: f64::NAN,
             sign_error_rate: f64::NAN,
+            inside_rate: f64::NAN,
+            inside_sign_error_rate: f64::NAN,
             eikonal_residual: f64::NAN,
             diagonal: mesh.bounding_box().diagonal(),
             points: 0,
@@ -864,6 +866,14 @@ fn draw_outcome(
         outcome.metric("mae_box_pct", 100.0 * val.mae_box / diag, "% of diagonal");
         outcome.metric("max_error", val.max_error, "");
         outcome.metric("sign_error_pct", 100.0 * val.sign_error_rate, "%");
+        outcome.metric("inside_pct", 100.0 * val.inside_rate, "% of the box");
+        if val.inside_sign_error_rate.is_finite() {
+            outcome.metric(
+                "inside_sign_error_pct",
+                100.0 * val.inside_sign_error_rate,
+                "% of the inside",
+            );
+        }
         outcome.metric("eikonal_residual", val.eikonal_residual, "");
         outcome.timing("validation", state.validation_secs);
     }

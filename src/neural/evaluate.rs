@@ -22,6 +22,11 @@ pub struct Validation {
     pub max_error: f64,
     /// The fraction of the box set where f and d have different signs.
     pub sign_error_rate: f64,
+    /// The fraction of the box set inside the solid (d < 0).
+    pub inside_rate: f64,
+    /// Of the box set's points inside the solid, the fraction the network puts
+    /// outside (f ≥ 0); NaN when none is inside.
+    pub inside_sign_error_rate: f64,
     /// Mean | |∇f| − 1 | on the box set (0 for a true distance field).
     pub eikonal_residual: f64,
     /// The bounding box's diagonal, to read the errors against.
@@ -65,6 +70,12 @@ pub fn validate(
         .zip(&exact_box)
         .filter(|((a, _), b)| (*a < 0.0) != (**b < 0.0))
         .count();
+    let inside = exact_box.iter().filter(|d| **d < 0.0).count();
+    let inside_errors = net_box
+        .iter()
+        .zip(&exact_box)
+        .filter(|((a, _), b)| **b < 0.0 && *a >= 0.0)
+        .count();
     let eikonal: Vec<f64> = net_box
         .iter()
         .map(|(_, g)| (g.length() - 1.0).abs())
@@ -74,6 +85,12 @@ pub fn validate(
         mae_box: mean(&err_box),
         max_error: err_near.iter().chain(&err_box).copied().fold(0.0, f64::max),
         sign_error_rate: sign_errors as f64 / n.max(1) as f64,
+        inside_rate: inside as f64 / n.max(1) as f64,
+        inside_sign_error_rate: if inside > 0 {
+            inside_errors as f64 / inside as f64
+        } else {
+            f64::NAN
+        },
         eikonal_residual: mean(&eikonal),
         diagonal: mesh.bounding_box().diagonal(),
         points: n,
