@@ -1821,3 +1821,69 @@ fn siren_train_and_b5_agree() {
         metric("sign_error_pct")
     );
 }
+
+/// A closed stdout (a reader that stops early, `| true`) ends every command quietly
+/// with the status a shell shows for a tool that SIGPIPE ended (141), no panic and no
+/// message; the same when stderr goes to the same closed pipe (`2>&1`), and for a
+/// writer to `--out -`.
+#[test]
+fn a_closed_stdout_ends_every_command_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.safetensors");
+    let commands: Vec<Vec<String>> = [
+        "text a1",
+        "list",
+        "info builtin:cube",
+        "info builtin:cube --json",
+        "meshes",
+        "collide builtin:edges",
+        "collide builtin:edges --json",
+        "run a1 --mesh builtin:cube",
+        "sdf builtin:cube --plane y=0 --resolution 8 --out -",
+        "bench sdf builtin:cube --methods bvh --queries 1000 --out -",
+    ]
+    .iter()
+    .map(|c| c.split(' ').map(str::to_owned).collect())
+    .chain([vec![
+        "siren".into(),
+        "train".into(),
+        "builtin:icosphere:1".into(),
+        "--steps".into(),
+        "2".into(),
+        "--hidden".into(),
+        "8".into(),
+        "--batch".into(),
+        "64".into(),
+        "--validation-points".into(),
+        "100".into(),
+        "--json".into(),
+        "--out".into(),
+        model.to_string_lossy().into_owned(),
+    ]])
+    .collect();
+    for args in &commands {
+        for both in [false, true] {
+            let (reader, writer) = std::io::pipe().unwrap();
+            drop(reader);
+            let mut command = Command::new(env!("CARGO_BIN_EXE_geolab"));
+            command.args(args).stdout(writer.try_clone().unwrap());
+            if both {
+                command.stderr(writer);
+            } else {
+                command.stderr(std::process::Stdio::piped());
+            }
+            let out = command.output().unwrap();
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert_eq!(
+                out.status.code(),
+                Some(141),
+                "{args:?} (stderr closed too: {both}): {stderr}"
+            );
+            // (bench sdf shows its rows on stderr as they come: that is its progress.)
+            assert!(
+                !stderr.contains("panicked") && !stderr.contains("error"),
+                "{args:?}: {stderr}"
+            );
+        }
+    }
+}

@@ -1383,7 +1383,8 @@ fn parameters_without_effect_say_so() {
             .unwrap();
         h.run_steps(3);
         assert!(
-            h.query_by_role_and_label(Role::ComboBox, "scenario").is_none(),
+            h.query_by_role_and_label(Role::ComboBox, "scenario")
+                .is_none(),
             "{id}: the built-in choice is shown"
         );
         h.get_by_label("the scenario file replaces it");

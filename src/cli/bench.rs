@@ -292,7 +292,7 @@ fn write_rows(rows: &[BenchRow], out: Option<&PathBuf>) -> CliResult {
     if let Some(path) = out {
         let shown = super::shown_path(path);
         write_atomic(path, |w| w.write_all(text.as_bytes()))
-            .map_err(|e| Failure::Output(anyhow::anyhow!("cannot write {shown}: {e}")))?;
+            .map_err(|e| super::write_failure(path, e))?;
         if !to_stdout {
             eprintln!("wrote {shown}");
         }

@@ -225,8 +225,7 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
         for line in table.skipped() {
             eprintln!("note: {line}");
         }
-        write_table(path, &table)
-            .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", shown_path(path))))?;
+        write_table(path, &table).map_err(|e| super::write_failure(path, e))?;
         if !args.json {
             let rows = table.cells.iter().filter(|c| c.result.is_ok()).count();
             println!("wrote {} ({rows} rows)", shown_path(path));
@@ -235,8 +234,7 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
     let timed = search(&bodies, proxy, &settings)?;
     let impact = &timed.impact;
     if let Some(path) = &args.trace {
-        write_trace(path, impact)
-            .map_err(|e| Failure::Output(anyhow!("cannot write {}: {e}", shown_path(path))))?;
+        write_trace(path, impact).map_err(|e| super::write_failure(path, e))?;
     }
     let response = if args.respond {
         response_of(&scenario, &bodies, impact)?

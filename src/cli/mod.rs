@@ -6,6 +6,7 @@
 mod bench;
 mod collide;
 mod interrupt;
+mod pipe;
 mod sdf;
 mod siren;
 mod sweep;
@@ -214,12 +215,8 @@ fn plot(args: &PlotArgs) -> CliResult {
     }
     .map_err(|e| Failure::Input(e.into()))?;
     check_output(&args.out)?;
-    crate::write_atomic(&args.out, |w| w.write_all(&bytes)).map_err(|e| {
-        Failure::Output(anyhow::anyhow!(
-            "cannot write {}: {e}",
-            shown_path(&args.out)
-        ))
-    })?;
+    crate::write_atomic(&args.out, |w| w.write_all(&bytes))
+        .map_err(|e| write_failure(&args.out, e))?;
     eprintln!("wrote {}", shown_path(&args.out));
     Ok(())
 }
@@ -245,6 +242,20 @@ pub(crate) type CliResult = Result<(), Failure>;
 
 /// Parses the process arguments and runs; returns the exit status.
 pub fn main() -> ExitCode {
+    pipe::install_hook();
+    // A closed stdout or stderr, wherever it is written (the messages below included),
+    // ends the program quietly (see `pipe`).
+    match std::panic::catch_unwind(run_main) {
+        Ok(code) => code,
+        Err(payload) if pipe::is_closed_pipe_panic(payload.as_ref()) => {
+            ExitCode::from(pipe::CLOSED_PIPE_STATUS)
+        }
+        Err(payload) => std::panic::resume_unwind(payload),
+    }
+}
+
+/// The command line's command, its error reported, as an exit status.
+fn run_main() -> ExitCode {
     let cli = Cli::parse();
     // The desktop lab handles its own window; every other command stops on Ctrl-C.
     if !matches!(cli.command, None | Some(Command::Gui(_))) {
@@ -252,6 +263,9 @@ pub fn main() -> ExitCode {
     }
     match run_command(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Input(e) | Failure::Output(e)) if pipe::is_closed_pipe_error(&e) => {
+            ExitCode::from(pipe::CLOSED_PIPE_STATUS)
+        }
         Err(Failure::Interrupted(message)) => {
             eprintln!("{message}");
             ExitCode::from(interrupt::INTERRUPTED_STATUS)
@@ -300,6 +314,15 @@ pub(crate) fn describe(e: &anyhow::Error) -> String {
         text.push_str(&part);
     }
     text
+}
+
+/// A failed write of `path`, its cause kept (a closed pipe among them is told
+/// from other errors: see `pipe`).
+pub(crate) fn write_failure(path: &std::path::Path, e: impl Into<anyhow::Error>) -> Failure {
+    Failure::Output(
+        e.into()
+            .context(format!("cannot write {}", shown_path(path))),
+    )
 }
 
 /// An output path for messages: absolute, or "standard output" for `-`.
@@ -678,7 +701,7 @@ pub(crate) fn write_bench_csv(out: &std::path::Path, text: &str) -> CliResult {
         print!("{text}");
     }
     crate::write_atomic(out, |w| w.write_all(text.as_bytes()))
-        .map_err(|e| Failure::Output(anyhow::anyhow!("cannot write {}: {e}", shown_path(out))))?;
+        .map_err(|e| write_failure(out, e))?;
     if out.as_os_str() != "-" {
         eprintln!("wrote {}", shown_path(out));
     }

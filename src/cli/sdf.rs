@@ -247,12 +247,7 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
             s.sdf
         )));
     }
-    write_samples(&args.out, &q, &samples).map_err(|e| {
-        Failure::Output(anyhow!(
-            "cannot write {}: {e}",
-            super::shown_path(&args.out)
-        ))
-    })?;
+    write_samples(&args.out, &q, &samples).map_err(|e| super::write_failure(&args.out, e))?;
     let total = timings.total_secs();
     let report = serde_json::json!({
         "build_secs": timings.build_secs,
@@ -332,12 +327,7 @@ fn siren_sdf(args: &SdfArgs) -> CliResult {
             none(),
         ]
     })
-    .map_err(|e| {
-        Failure::Output(anyhow!(
-            "cannot write {}: {e}",
-            super::shown_path(&args.out)
-        ))
-    })?;
+    .map_err(|e| super::write_failure(&args.out, e))?;
     let summary = if args.json {
         let report = serde_json::json!({
             "build_secs": load_secs,
