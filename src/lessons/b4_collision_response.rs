@@ -328,10 +328,14 @@ fn spin_ledger(outcome: &mut Outcome, body: &Body, t: f64) {
             [s, (body.pose(s).rotation * middle).dot(direction)]
         })
         .collect();
+    // Each sign change's time, interpolated linearly between its two samples.
     let crossings: Vec<f64> = points
         .windows(2)
         .filter(|w| (w[0][1] > 0.0) != (w[1][1] > 0.0))
-        .map(|w| w[1][0])
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            a[0] + (b[0] - a[0]) * a[1] / (a[1] - b[1])
+        })
         .collect();
     outcome.count("flips_1", crossings.len(), "");
     if let Some(first) = crossings.first() {

@@ -1,7 +1,7 @@
 //! The rotation of a torque-free rigid body: its angular momentum L is fixed in the
-//! world, and its angular velocity is `ω(t) = R(t) I⁻¹ R(t)ᵀ L`, which turns with the
-//! body (unlike the constant Ω of the `rigid` model, torque-free only about a
-//! principal axis or for equal moments).
+//! world, and its angular velocity is `ω(t) = R(t) I⁻¹ R(t)ᵀ L`, which moves both over
+//! the body and in space (unlike the constant Ω of the `rigid` model, torque-free only
+//! about a principal axis or for equal moments).
 //!
 //! In the principal frame (axes `P`, moments `I1 ≤ I2 ≤ I3`) the body-frame momentum
 //! `m = Rᵀ L` follows Euler's equations `ṁ = m × ω`, `ω = I⁻¹ m`, and the orientation

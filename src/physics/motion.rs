@@ -29,7 +29,8 @@ crate::id_enum! {
         Rigid = "rigid",
         /// Torque-free motion: c moves as for `rigid`, and the body turns about it
         /// keeping its angular momentum `L = R0 I R0ᵀ Ω` fixed in the world, so that its
-        /// angular velocity `ω(t) = R(t) I⁻¹ R(t)ᵀ L` starts at Ω and turns with the body
+        /// angular velocity `ω(t) = R(t) I⁻¹ R(t)ᵀ L` starts at Ω and moves both over the
+        /// body and in space
         /// ([`FreeSpin`]; I the body's inertia about its centre of mass). The motion
         /// after a collision response is always this one.
         Free = "free",
@@ -258,7 +259,7 @@ impl BodyMotion {
     /// when at most one component of Ω is not zero (then `R(t) = R0·Rk(Ωk t)` turns
     /// about the body's own axis k). None when the body does not turn, or when its
     /// axis moves (`lab-euler` with two or more components, and `free` once its
-    /// rotation is worked out: its ω turns with the body, even where a spin about a
+    /// rotation is worked out: its ω moves over the body, even where a spin about a
     /// principal axis keeps it to rounding).
     pub fn body_axis(&self) -> Option<DVec3> {
         let w = self.angular_velocity;
