@@ -402,7 +402,7 @@ fn bad_scenarios_name_the_line_and_key() {
         ),
         (
             "motion = \"wobbly\"\n[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n",
-            "lab-euler",
+            "\"free\"",
             1,
         ),
         (
@@ -438,6 +438,29 @@ fn bad_scenarios_name_the_line_and_key() {
         ),
         ("tolerance = 0.1\n[[body]\nmesh = \"builtin:cube\"\n", "", 2),
     ];
+    // Every vector key takes exactly three numbers: a fourth is not dropped, one or
+    // two are not padded.
+    let mut cases = cases.to_vec();
+    let lengths: Vec<(String, &str)> = ["position", "velocity", "angular_velocity", "orientation_deg"]
+        .iter()
+        .flat_map(|key| {
+            ["[-3, 0, 0, 7]", "[1]", "[1, 2]", "[]"].map(|v| {
+                (
+                    format!(
+                        "[[body]]\nmesh = \"builtin:cube\"\n[[body]]\nmesh = \"builtin:cube\"\n{key} = {v}\n"
+                    ),
+                    *key,
+                )
+            })
+        })
+        .collect();
+    for (text, key) in &lengths {
+        let e = Scenario::parse(text, "s.toml", dir.path())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("exactly three"), "{e}");
+        cases.push((text.as_str(), key, 5));
+    }
     for (text, needle, line) in cases {
         let e = Scenario::parse(text, "s.toml", dir.path())
             .unwrap_err()

@@ -100,10 +100,12 @@ struct RawScenario {
 struct RawBody {
     mesh: Spanned<String>,
     scale: Option<Spanned<f64>>,
-    position: Option<Spanned<[f64; 3]>>,
-    orientation_deg: Option<Spanned<[f64; 3]>>,
-    velocity: Option<Spanned<[f64; 3]>>,
-    angular_velocity: Option<Spanned<[f64; 3]>>,
+    // Lists, not `[f64; 3]`: serde reads the first three of a longer array and drops
+    // the rest without a word; the length is checked below, with the line.
+    position: Option<Spanned<Vec<f64>>>,
+    orientation_deg: Option<Spanned<Vec<f64>>>,
+    velocity: Option<Spanned<Vec<f64>>>,
+    angular_velocity: Option<Spanned<Vec<f64>>>,
     density: Option<Spanned<f64>>,
 }
 
@@ -406,12 +408,21 @@ impl Scenario {
         for b in &raw.body {
             let b = b.get_ref();
             let vector = |key: &str,
-                          v: &Option<Spanned<[f64; 3]>>|
+                          v: &Option<Spanned<Vec<f64>>>|
              -> Result<DVec3, ScenarioError> {
                 match v {
                     None => Ok(DVec3::ZERO),
+                    Some(s) if s.get_ref().len() != 3 => Err(invalid(
+                        s.span().start,
+                        format!(
+                            "{key} = {:?} has {} numbers: give exactly three, [x, y, z]",
+                            s.get_ref(),
+                            s.get_ref().len()
+                        ),
+                    )),
                     Some(s) => {
-                        let x = DVec3::from_array(*s.get_ref());
+                        let v = s.get_ref();
+                        let x = DVec3::new(v[0], v[1], v[2]);
                         if x.is_finite() && x.abs().max_element() <= MAX_MAGNITUDE {
                             Ok(x)
                         } else {
