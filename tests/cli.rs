@@ -1887,3 +1887,50 @@ fn a_closed_stdout_ends_every_command_quietly() {
         }
     }
 }
+
+/// An inside-out body 2 is refused by `sdf` and `fixed-step`, naming body 2 (exit 2),
+/// while `ca` runs.
+#[test]
+fn collide_refuses_an_inside_out_body_2_for_the_methods_that_need_its_inside() {
+    let dir = tempfile::tempdir().unwrap();
+    let cube = geolab::mesh::procedural::builtin("cube").unwrap();
+    let mut text = String::new();
+    for p in cube.positions() {
+        text.push_str(&format!("v {} {} {}\n", p.x, p.y, p.z));
+    }
+    for f in cube.faces() {
+        text.push_str(&format!("f {} {} {}\n", f[0] + 1, f[2] + 1, f[1] + 1));
+    }
+    let path = dir.path().join("inside_out.obj");
+    std::fs::write(&path, text).unwrap();
+    let mesh2 = path.to_string_lossy().into_owned();
+    for method in ["sdf", "fixed-step"] {
+        let out = geolab(&[
+            "collide",
+            "builtin:edges",
+            "--mesh2",
+            &mesh2,
+            "--method",
+            method,
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{method}: {stderr}");
+        assert!(
+            stderr.contains("body 2") && stderr.contains("inside out"),
+            "{stderr}"
+        );
+    }
+    let out = geolab(&[
+        "collide",
+        "builtin:edges",
+        "--mesh2",
+        &mesh2,
+        "--method",
+        "ca",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}

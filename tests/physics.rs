@@ -542,3 +542,58 @@ fn a_start_inside_is_a_contact_at_zero_for_every_proxy_and_method() {
         }
     }
 }
+
+/// An inside-out body 2 (its faces reversed) is refused, naming body 2, by the two
+/// methods that test points inside it (`sdf` reported contact at 0 with the bodies 5
+/// apart, `fixed-step` 2.14 for a contact at 2.5); `ca`, which needs only distances,
+/// still finds the contact.
+#[test]
+fn an_inside_out_body_2_is_refused_by_the_methods_that_need_its_inside() {
+    let cube = load_mesh("builtin:cube").unwrap();
+    let reversed: Vec<[u32; 3]> = cube.faces().iter().map(|f| [f[0], f[2], f[1]]).collect();
+    let inside_out = geolab::mesh::TriMesh::new(cube.positions().to_vec(), reversed).unwrap();
+    let a = body(
+        "builtin:cube",
+        1.0,
+        MotionModel::Rigid,
+        DVec3::new(-3.5, 0.0, 0.0),
+        DVec3::X,
+        DVec3::ZERO,
+    );
+    let b = Body::new(
+        Arc::new(inside_out),
+        "inside-out cube".into(),
+        1.0,
+        BodyMotion {
+            position: DVec3::new(3.5, 0.0, 0.0),
+            velocity: -DVec3::X,
+            ..a.motion.clone()
+        },
+    );
+    assert!(b.solid_problem.is_some());
+    let q = Query::new(&a, &b, ProxyKind::Mesh).unwrap();
+    for method in [ToiMethod::Sdf, ToiMethod::FixedStep] {
+        let e = q
+            .time_of_impact(&settings(method, 6.0, 1e-3))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("body 2 (inside-out cube)") && e.contains(method.id()),
+            "{e}"
+        );
+    }
+    // The same contact as with the cube the right way out (its distances are the same).
+    let outward = Body::new(Arc::new(cube), "cube".into(), 1.0, b.motion.clone());
+    let toi = |q: &Query| {
+        q.time_of_impact(&settings(ToiMethod::Ca, 6.0, 1e-3))
+            .unwrap()
+            .toi
+            .unwrap()
+    };
+    let right = toi(&Query::new(&a, &outward, ProxyKind::Mesh).unwrap());
+    assert!(
+        right > 2.0 && (toi(&q) - right).abs() < 1e-12,
+        "{} against {right}",
+        toi(&q)
+    );
+}

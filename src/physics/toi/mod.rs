@@ -138,6 +138,19 @@ pub enum ToiError {
         /// Why it is not a solid.
         why: String,
     },
+    /// Body 2 is not a solid, and the method tests points inside it (the sign of its
+    /// distance): `sdf` and `fixed-step`.
+    #[error(
+        "body 2 ({mesh}) is not a solid: {why}; the {method} method tests points inside body 2 (the sign of its distance), which an open or inside-out mesh gets wrong: use --method ca, or repair the mesh"
+    )]
+    Body2NotSolid {
+        /// The method asked for.
+        method: &'static str,
+        /// Body 2's mesh.
+        mesh: String,
+        /// Why it is not a solid.
+        why: String,
+    },
     /// Stopped by the caller's stop test ([`Query::with_stop`]).
     #[error("cancelled")]
     Cancelled,
@@ -398,6 +411,17 @@ impl<'a> Query<'a> {
     /// Runs `settings.method` from t = 0.
     pub fn time_of_impact(&self, settings: &ToiSettings) -> Result<Impact, ToiError> {
         check_settings(settings)?;
+        // The SDF step and the fixed step ask whether points are inside body 2: an
+        // inside-out or open body 2 answers wrongly (an inside-out one everywhere).
+        if settings.method != ToiMethod::Ca
+            && let Some(why) = &self.body2.solid_problem
+        {
+            return Err(ToiError::Body2NotSolid {
+                method: settings.method.id(),
+                mesh: self.body2.mesh_name.clone(),
+                why: why.clone(),
+            });
+        }
         // A free motion is integrated as far as the horizon: refuse one too long.
         for (k, body) in [self.body1, self.body2].iter().enumerate() {
             body.motion
