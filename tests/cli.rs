@@ -1934,3 +1934,26 @@ fn collide_refuses_an_inside_out_body_2_for_the_methods_that_need_its_inside() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+/// A sweep that cannot start, or finishes no row, leaves the file it was given as it
+/// was.
+#[test]
+fn a_sweep_that_finishes_no_row_keeps_the_old_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s.csv");
+    std::fs::write(&out, "keep\n").unwrap();
+    let point = dir.path().join("single_point.obj");
+    std::fs::write(&point, "v 0 0 0\n").unwrap();
+    let o = geolab(&[
+        "sweep",
+        "a1",
+        "--mesh",
+        &point.to_string_lossy(),
+        "--vary",
+        "anchors=1,2",
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep\n");
+}

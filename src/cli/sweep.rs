@@ -181,6 +181,17 @@ pub(crate) fn sweep(args: &SweepArgs) -> CliResult {
     }
     let kept = writer.finish().map_err(|e| Failure::Output(e.into()))?;
     let shown = super::shown_path(&args.out);
+    if kept == 0 {
+        // Nothing to write: a file already there keeps its content.
+        let why = if result.cancelled {
+            "interrupted (Ctrl-C) before any run finished"
+        } else {
+            "no run finished"
+        };
+        return Err(Failure::Interrupted(format!(
+            "the sweep stopped: {why}; {shown} was not written (a file already there keeps its content)"
+        )));
+    }
     if result.cancelled {
         return Err(Failure::Interrupted(format!(
             "interrupted (Ctrl-C): the sweep stopped; {} in {shown}",

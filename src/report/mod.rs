@@ -490,9 +490,13 @@ impl SweepWriter {
         if due { self.write() } else { Ok(()) }
     }
 
-    /// Writes every row so far; returns how many.
+    /// Writes every row so far; returns how many. With none, nothing is written: a
+    /// file already at the path keeps what it holds (a sweep that finished no row
+    /// has nothing to replace it with).
     pub fn finish(mut self) -> Result<usize, ReportError> {
-        self.write()?;
+        if !self.rows.is_empty() {
+            self.write()?;
+        }
         Ok(self.rows.len())
     }
 
@@ -580,5 +584,18 @@ mod tests {
         assert_eq!(run["metrics"]["undefined"], Json::Null);
         assert_eq!(run["geolab_version"], json!(GEOLAB_VERSION));
         assert_eq!(run["mesh_hash"], json!(inputs.mesh.content_hash_hex()));
+    }
+
+    /// A sweep that finished no row leaves a file already at its path as it was (a
+    /// Ctrl-C before the first row, or no run done): nothing replaces it.
+    #[test]
+    fn a_sweep_with_no_row_keeps_the_file_it_was_given() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("s.csv");
+        std::fs::write(&path, "keep\n").unwrap();
+        let inputs = Inputs::new(crate::mesh::procedural::cube(), "builtin:cube");
+        let writer = SweepWriter::create(&path, &inputs).unwrap();
+        assert_eq!(writer.finish().unwrap(), 0);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "keep\n");
     }
 }
