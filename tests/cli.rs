@@ -1957,3 +1957,24 @@ fn a_sweep_that_finishes_no_row_keeps_the_old_file() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep\n");
 }
+
+/// A binary output never goes to standard output: `siren train --out -` is refused
+/// before training (it wrote the model's bytes and then `--json`'s object there).
+#[test]
+fn a_model_is_never_written_to_standard_output() {
+    let o = geolab(&[
+        "siren",
+        "train",
+        "builtin:icosphere:1",
+        "--steps",
+        "2",
+        "--hidden",
+        "8",
+        "--json",
+        "--out",
+        "-",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(o.stdout.is_empty());
+    assert!(stderr(&o).contains("binary"), "{}", stderr(&o));
+}

@@ -358,6 +358,23 @@ pub(crate) fn check_output(path: &std::path::Path) -> Result<crate::OutputKind, 
     Ok(kind)
 }
 
+/// Checks a binary output (a model file) before any work, as [`check_output`], and
+/// refuses standard output: its bytes would mix with the text geolab prints there
+/// (`--json`'s object among it).
+pub(crate) fn check_binary_output(
+    path: &std::path::Path,
+    what: &str,
+) -> Result<crate::OutputKind, Failure> {
+    let kind = check_output(path)?;
+    if matches!(kind, crate::OutputKind::Stdout) {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--out {}: {what} is binary and standard output carries text: name a file",
+            path.display()
+        )));
+    }
+    Ok(kind)
+}
+
 /// `n` and the noun, singular for 1 (`1 row`, `3 rows`): the one formatter's.
 pub(crate) use crate::lessons::format::count_of;
 

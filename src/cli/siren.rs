@@ -167,7 +167,7 @@ fn train(args: &TrainArgs) -> CliResult {
     let fit_settings = fit_settings(args)?;
     let (objective, architecture) = (fit_settings.train.objective, fit_settings.architecture);
     let settings = &fit_settings.train;
-    super::check_output(&args.out)?;
+    super::check_binary_output(&args.out, "the model (safetensors)")?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
     for note in crate::lessons::orientation_notes(&mesh, true, true) {
         eprintln!("warning: {note}");
