@@ -1978,3 +1978,37 @@ fn a_model_is_never_written_to_standard_output() {
     assert!(o.stdout.is_empty());
     assert!(stderr(&o).contains("binary"), "{}", stderr(&o));
 }
+
+/// A model whose weights are finite but overflow to NaN outputs is refused by
+/// `bench sdf` before it is timed (it scored error 0), as `sdf --method siren`
+/// refuses it.
+#[test]
+fn a_model_that_outputs_nan_is_refused_by_sdf_and_bench() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("m.safetensors");
+    let m = model.to_string_lossy().into_owned();
+    let o = geolab(&[
+        "siren", "train", "builtin:icosphere:1", "--steps", "2", "--hidden", "8", "--batch", "64",
+        "--validation-points", "100", "--out", &m,
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Every weight of every tensor set to f32::MAX: the first layer's products
+    // overflow to ±inf, the sines to NaN.
+    let bytes = std::fs::read(&model).unwrap();
+    let header_len = u64::from_le_bytes(bytes[..8].try_into().unwrap()) as usize;
+    let mut edited = bytes.clone();
+    for chunk in edited[8 + header_len..].chunks_exact_mut(4) {
+        chunk.copy_from_slice(&f32::MAX.to_le_bytes());
+    }
+    std::fs::write(&model, edited).unwrap();
+    let csv = dir.path().join("out.csv").to_string_lossy().into_owned();
+    for args in [
+        vec!["sdf", "builtin:icosphere:1", "--method", "siren", "--model", &m, "--plane", "y=0", "--resolution", "4", "--out", &csv],
+        vec!["bench", "sdf", "builtin:icosphere:1", "--methods", "bvh,siren", "--model", &m, "--queries", "100", "--out", &csv],
+    ] {
+        let o = geolab(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("not finite"), "{args:?}: {}", stderr(&o));
+        assert!(!Path::new(&csv).exists(), "{args:?} wrote {csv}");
+    }
+}
