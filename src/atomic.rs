@@ -78,6 +78,13 @@ pub fn output_kind(path: &Path) -> std::io::Result<OutputKind> {
     }
 }
 
+/// The longest file name most file systems take (ext4, XFS, APFS, NTFS: 255 bytes).
+pub const MAX_NAME_BYTES: usize = 255;
+
+/// What a temporary name adds to the target's: `.` + `.tmp-` + pid, nanoseconds and a
+/// counter (at most 10 + 9 + 20 digits and two dashes).
+const TEMPORARY_SUFFIX_BYTES: usize = 1 + 5 + 10 + 1 + 9 + 1 + 20;
+
 /// A new temporary file beside the target, created with `create_new` (never an
 /// existing file or link), under a name no other write uses.
 fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(File, PathBuf)> {
@@ -86,9 +93,19 @@ fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(File, PathBuf)> 
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.subsec_nanos());
+    // The name's start, cut (at a character boundary) so that the temporary name
+    // keeps within the file systems' 255-byte limit whatever the target's length.
+    let mut stem = name;
+    while stem.len() > MAX_NAME_BYTES - TEMPORARY_SUFFIX_BYTES {
+        let mut end = stem.len() - 1;
+        while !stem.is_char_boundary(end) {
+            end -= 1;
+        }
+        stem = &stem[..end];
+    }
     loop {
         let k = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let tmp = dir.join(format!(".{name}.tmp-{}-{nanos}-{k}", std::process::id()));
+        let tmp = dir.join(format!(".{stem}.tmp-{}-{nanos}-{k}", std::process::id()));
         match OpenOptions::new().write(true).create_new(true).open(&tmp) {
             Ok(file) => return Ok((file, tmp)),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,

@@ -1988,8 +1988,19 @@ fn a_model_that_outputs_nan_is_refused_by_sdf_and_bench() {
     let model = dir.path().join("m.safetensors");
     let m = model.to_string_lossy().into_owned();
     let o = geolab(&[
-        "siren", "train", "builtin:icosphere:1", "--steps", "2", "--hidden", "8", "--batch", "64",
-        "--validation-points", "100", "--out", &m,
+        "siren",
+        "train",
+        "builtin:icosphere:1",
+        "--steps",
+        "2",
+        "--hidden",
+        "8",
+        "--batch",
+        "64",
+        "--validation-points",
+        "100",
+        "--out",
+        &m,
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     // Every weight of every tensor set to f32::MAX: the first layer's products
@@ -2003,12 +2014,97 @@ fn a_model_that_outputs_nan_is_refused_by_sdf_and_bench() {
     std::fs::write(&model, edited).unwrap();
     let csv = dir.path().join("out.csv").to_string_lossy().into_owned();
     for args in [
-        vec!["sdf", "builtin:icosphere:1", "--method", "siren", "--model", &m, "--plane", "y=0", "--resolution", "4", "--out", &csv],
-        vec!["bench", "sdf", "builtin:icosphere:1", "--methods", "bvh,siren", "--model", &m, "--queries", "100", "--out", &csv],
+        vec![
+            "sdf",
+            "builtin:icosphere:1",
+            "--method",
+            "siren",
+            "--model",
+            &m,
+            "--plane",
+            "y=0",
+            "--resolution",
+            "4",
+            "--out",
+            &csv,
+        ],
+        vec![
+            "bench",
+            "sdf",
+            "builtin:icosphere:1",
+            "--methods",
+            "bvh,siren",
+            "--model",
+            &m,
+            "--queries",
+            "100",
+            "--out",
+            &csv,
+        ],
     ] {
         let o = geolab(&args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-        assert!(stderr(&o).contains("not finite"), "{args:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("not finite"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
         assert!(!Path::new(&csv).exists(), "{args:?} wrote {csv}");
     }
+}
+
+/// Output names: one at the file systems' 255-byte limit is written (its temporary
+/// name is cut to fit), one over it is refused before any work, naming the limit.
+#[test]
+fn long_output_names_are_written_or_refused_before_the_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let name = format!("{}.csv", "n".repeat(251));
+    assert_eq!(name.len(), 255);
+    let out = dir.path().join(&name);
+    let o = geolab(&[
+        "sdf",
+        "builtin:cube",
+        "--plane",
+        "y=0",
+        "--resolution",
+        "4",
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.is_file());
+    let too_long = dir.path().join(format!("{}.csv", "n".repeat(252)));
+    for args in [
+        vec![
+            "sdf",
+            "builtin:cube",
+            "--plane",
+            "y=0",
+            "--resolution",
+            "4",
+            "--out",
+        ],
+        vec![
+            "siren",
+            "train",
+            "builtin:icosphere:1",
+            "--steps",
+            "2",
+            "--hidden",
+            "8",
+            "--out",
+        ],
+    ] {
+        let mut args: Vec<String> = args.iter().map(|s| (*s).to_owned()).collect();
+        args.push(too_long.to_string_lossy().into_owned());
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = geolab(&args);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("255"), "{}", stderr(&o));
+        // Refused before the work: siren train did not train.
+        assert!(!stderr(&o).contains("final loss"), "{}", stderr(&o));
+    }
+    // No temporary file is left.
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1, "{left:?}");
 }

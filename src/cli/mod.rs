@@ -344,6 +344,13 @@ pub(crate) fn check_output(path: &std::path::Path) -> Result<crate::OutputKind, 
     let kind = crate::output_kind(path)
         .map_err(|e| Failure::Output(anyhow::anyhow!("cannot write {shown}: {e}")))?;
     if let crate::OutputKind::File(target) = &kind {
+        let name = target.file_name().map_or(0, |n| n.len());
+        if name > crate::MAX_NAME_BYTES {
+            return Err(Failure::Output(anyhow::anyhow!(
+                "cannot write {shown}: its file name is {name} bytes long, over the {} that file systems take: shorten it",
+                crate::MAX_NAME_BYTES
+            )));
+        }
         let folder = target
             .parent()
             .filter(|p| !p.as_os_str().is_empty())
