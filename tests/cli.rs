@@ -2108,3 +2108,26 @@ fn long_output_names_are_written_or_refused_before_the_work() {
     let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
     assert_eq!(left.len(), 1, "{left:?}");
 }
+
+/// A scenario with lone-CR line ends reads as lines at every padding (a CR that was
+/// the last byte of a read was refused, at a wrong line, for 5 paddings of 41): a
+/// wrong key on line 4 is reported at line 4, whatever comes before it.
+#[test]
+fn lone_cr_line_ends_are_lines_at_every_read_boundary() {
+    let dir = tempfile::tempdir().unwrap();
+    for pad in 0..41 {
+        let text = format!(
+            "# {}\rmotion = \"rigid\"\rhorizon = 3.0\rcolour = 3\r[[body]]\rmesh = \"builtin:cube\"\r[[body]]\rmesh = \"builtin:cube\"\r",
+            "x".repeat(pad)
+        );
+        let path = dir.path().join(format!("s{pad}.toml"));
+        std::fs::write(&path, text).unwrap();
+        let o = geolab(&["collide", &path.to_string_lossy()]);
+        assert_eq!(o.status.code(), Some(2), "pad {pad}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("s{pad}.toml:4:")) && stderr(&o).contains("colour"),
+            "pad {pad}: {}",
+            stderr(&o)
+        );
+    }
+}

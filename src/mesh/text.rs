@@ -57,53 +57,67 @@ impl<R: Read> Read for TextGuard<R> {
         if let Some(not_text) = self.pending.take() {
             return Err(std::io::Error::new(ErrorKind::InvalidData, not_text));
         }
-        let n = self.inner.read(buf)?;
-        for i in 0..n {
-            let b = buf[i];
-            // A lone \r ends a line: handed on as \n, so that readers that count
-            // lines by \n (the csv crate) count the same lines.
-            if b == b'\r' && buf.get(i + 1).is_some_and(|&next| next != b'\n') && i + 1 < n {
-                buf[i] = b'\n';
+        loop {
+            let n = self.inner.read(buf)?;
+            if n == 0 {
+                return Ok(0);
             }
-            let reason = match b {
-                0 => Some(
-                    "a NUL byte: this is binary data, not a text file (OBJ and CSV files are text)"
-                        .to_owned(),
-                ),
-                b'\n' if self.after_cr => {
-                    // The \n of a \r\n: the line already ended.
-                    self.after_cr = false;
-                    continue;
-                }
-                b'\n' | b'\r' => {
-                    self.line += 1;
-                    self.line_bytes = 0;
-                    self.after_cr = b == b'\r';
-                    continue;
-                }
-                _ => {
-                    self.after_cr = false;
-                    self.line_bytes += 1;
-                    (self.line_bytes > MAX_LINE_BYTES).then(|| {
-                        format!(
-                            "longer than {MAX_LINE_BYTES} bytes: this is not a text file of lines (OBJ and CSV lines are far shorter)"
-                        )
-                    })
-                }
-            };
-            if let Some(reason) = reason {
-                let not_text = NotText {
-                    line: self.line,
-                    reason,
+            // Every line end is handed on as one \n: a lone \r and the \r of a \r\n
+            // become \n and the \n after a \r is dropped, whichever read it comes in
+            // (a \r that ends one read and the \n that starts the next are one line
+            // end), so that readers that count lines by \n (the csv crate, TOML's
+            // spans) count the same lines.
+            let mut out = 0;
+            for i in 0..n {
+                let b = buf[i];
+                let reason = match b {
+                    0 => Some(
+                        "a NUL byte: this is binary data, not a text file (OBJ and CSV files are text)"
+                            .to_owned(),
+                    ),
+                    b'\n' if self.after_cr => {
+                        // The \n of a \r\n: the line already ended.
+                        self.after_cr = false;
+                        continue;
+                    }
+                    b'\n' | b'\r' => {
+                        self.line += 1;
+                        self.line_bytes = 0;
+                        self.after_cr = b == b'\r';
+                        buf[out] = b'\n';
+                        out += 1;
+                        continue;
+                    }
+                    _ => {
+                        self.after_cr = false;
+                        self.line_bytes += 1;
+                        (self.line_bytes > MAX_LINE_BYTES).then(|| {
+                            format!(
+                                "longer than {MAX_LINE_BYTES} bytes: this is not a text file of lines (OBJ and CSV lines are far shorter)"
+                            )
+                        })
+                    }
                 };
-                if i == 0 {
-                    return Err(std::io::Error::new(ErrorKind::InvalidData, not_text));
+                if let Some(reason) = reason {
+                    let not_text = NotText {
+                        line: self.line,
+                        reason,
+                    };
+                    if out == 0 {
+                        return Err(std::io::Error::new(ErrorKind::InvalidData, not_text));
+                    }
+                    self.pending = Some(not_text);
+                    return Ok(out);
                 }
-                self.pending = Some(not_text);
-                return Ok(i);
+                buf[out] = b;
+                out += 1;
+            }
+            // A read of nothing but the \n of a \r\n hands on nothing: read on (0
+            // would say the input ended).
+            if out > 0 {
+                return Ok(out);
             }
         }
-        Ok(n)
     }
 }
 
@@ -193,6 +207,45 @@ mod tests {
             out.push((n, String::from_utf8_lossy(line).into_owned()));
         }
         Ok(out)
+    }
+
+    /// A reader that hands on one byte at a time: every \r sits at a read's end.
+    struct OneByte<'a>(&'a [u8]);
+    impl Read for OneByte<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            match self.0.split_first() {
+                Some((b, rest)) if !buf.is_empty() => {
+                    buf[0] = *b;
+                    self.0 = rest;
+                    Ok(1)
+                }
+                _ => Ok(0),
+            }
+        }
+    }
+
+    /// Whatever the reads' boundaries, the guard hands on each line end as one \n: a
+    /// lone \r at the end of a read (it was left as \r, and a reader counting \n saw
+    /// a wrong line), and a \r\n split across two reads.
+    #[test]
+    fn line_ends_are_one_newline_across_read_boundaries() {
+        for text in [&b"a\rb\r\nc\nd\r"[..], b"\r\r\n\n\r", b"x = 1\ry = 2\r"] {
+            let mut whole = String::new();
+            TextGuard::new(text).read_to_string(&mut whole).unwrap();
+            let mut split = String::new();
+            TextGuard::new(OneByte(text))
+                .read_to_string(&mut split)
+                .unwrap();
+            assert_eq!(whole, split, "{text:?}");
+            assert!(!whole.contains('\r'), "{whole:?}");
+            let ends = text.iter().filter(|b| **b == b'\r').count()
+                + text
+                    .windows(2)
+                    .filter(|w| w[1] == b'\n' && w[0] != b'\r')
+                    .count()
+                + usize::from(text.first() == Some(&b'\n'));
+            assert_eq!(whole.matches('\n').count(), ends, "{text:?}: {whole:?}");
+        }
     }
 
     #[test]
