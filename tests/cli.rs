@@ -2131,3 +2131,23 @@ fn lone_cr_line_ends_are_lines_at_every_read_boundary() {
         );
     }
 }
+
+/// A body scaled so small that its volume underflows is said to be that, not inside
+/// out (it was "signed volume 0 … inside out").
+#[test]
+fn a_volume_that_underflows_is_not_called_inside_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tiny.toml");
+    std::fs::write(
+        &path,
+        "motion = \"rigid\"\n[[body]]\nmesh = \"builtin:cube\"\nscale = 1e-300\nposition = [-3, 0, 0]\nvelocity = [1, 0, 0]\n[[body]]\nmesh = \"builtin:cube\"\n",
+    )
+    .unwrap();
+    let o = geolab(&["collide", &path.to_string_lossy()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("underflows") && !stderr(&o).contains("inside out"),
+        "{}",
+        stderr(&o)
+    );
+}

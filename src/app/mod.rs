@@ -1082,7 +1082,19 @@ fn validate_options(options: &GuiOptions) -> anyhow::Result<()> {
         if let Some(name) = mesh.strip_prefix(crate::mesh::BUILTIN_PREFIX) {
             procedural::builtin(name)?;
         } else {
-            anyhow::ensure!(Path::new(mesh).is_file(), "mesh file {mesh} does not exist");
+            match std::fs::metadata(mesh) {
+                Ok(m) if m.is_file() => {}
+                Ok(m) if m.is_dir() => {
+                    anyhow::bail!("mesh {mesh} is a folder: name an OBJ or PLY file in it")
+                }
+                Ok(_) => anyhow::bail!(
+                    "mesh {mesh} is not a regular file (a device or a pipe): name an OBJ or PLY file"
+                ),
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                    anyhow::bail!("mesh file {mesh} does not exist")
+                }
+                Err(e) => anyhow::bail!("cannot read mesh file {mesh}: {e}"),
+            }
         }
     }
     Ok(())
@@ -1235,6 +1247,14 @@ mod tests {
                 ..Default::default()
             })
             .contains("does not exist")
+        );
+        // A device exists: it is not a regular file (it was "does not exist").
+        assert!(
+            bad(GuiOptions {
+                mesh: Some("/dev/zero".into()),
+                ..Default::default()
+            })
+            .contains("not a regular file")
         );
     }
 }

@@ -97,7 +97,13 @@ pub fn solid_problem(report: &HealthReport) -> Option<String> {
     if !report.is_oriented {
         return Some("its faces are not consistently oriented".into());
     }
-    if report.volume <= 0.0 {
+    if report.volume == 0.0 {
+        // Closed and oriented: flat, or so small that lengths cubed underflow.
+        return Some(
+            "its signed volume is 0: the solid is flat, or so small that its volume underflows (lengths cubed below about 1e-308): scale it up".into(),
+        );
+    }
+    if report.volume < 0.0 {
         return Some(format!(
             "its signed volume is {:.4e}: the faces wind clockwise seen from outside (inside out)",
             report.volume
