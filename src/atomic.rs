@@ -158,6 +158,23 @@ pub fn write_atomic(
     result
 }
 
+/// Reads the whole of `path`, at most `limit` bytes: a longer input (a file, or a
+/// device or pipe whose size its metadata does not tell, `/dev/zero`) fails with
+/// [`std::io::ErrorKind::FileTooLarge`] after reading `limit + 1` bytes, so no read is
+/// unbounded.
+pub fn read_capped(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    File::open(path)?.take(limit + 1).read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::FileTooLarge,
+            format!("it holds more than {limit} bytes"),
+        ));
+    }
+    Ok(bytes)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

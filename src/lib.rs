@@ -40,7 +40,7 @@ pub mod report;
 pub mod sdf;
 pub mod spatial;
 
-pub use atomic::{MAX_NAME_BYTES, OutputKind, output_kind, write_atomic};
+pub use atomic::{MAX_NAME_BYTES, OutputKind, output_kind, read_capped, write_atomic};
 
 // The global allocator is the binary's choice, not the library's: `main.rs` and each
 // test and bench binary that trains or times declares mimalloc itself. This one is the

@@ -2151,3 +2151,32 @@ fn a_volume_that_underflows_is_not_called_inside_out() {
         stderr(&o)
     );
 }
+
+/// A model file read from a device reads at most the limit and a byte, then is
+/// refused (it read until memory ran out: a device's size is 0).
+#[test]
+fn a_model_from_an_endless_device_is_refused_at_the_limit() {
+    if !Path::new("/dev/zero").exists() {
+        eprintln!("SKIPPED: no /dev/zero");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o.csv");
+    let o = geolab(&[
+        "sdf",
+        "builtin:cube",
+        "--method",
+        "siren",
+        "--model",
+        "/dev/zero",
+        "--plane",
+        "y=0",
+        "--resolution",
+        "4",
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("more than"), "{}", stderr(&o));
+    assert!(!out.exists());
+}

@@ -182,7 +182,13 @@ pub struct PlotArgs {
 
 fn plot(args: &PlotArgs) -> CliResult {
     let shown = shown_path(&args.csv);
-    let text = std::fs::read_to_string(&args.csv)
+    // A CSV geolab wrote: at most 1 GiB (a device or a pipe is read no further).
+    let text = crate::read_capped(&args.csv, 1 << 30)
+        .and_then(|b| {
+            String::from_utf8(b).map_err(|_| {
+                std::io::Error::new(std::io::ErrorKind::InvalidData, "it is not UTF-8 text")
+            })
+        })
         .map_err(|e| Failure::Input(anyhow::anyhow!("cannot read {shown}: {e}")))?;
     let spec = report::plot::CsvPlotSpec {
         x: args.x.clone(),

@@ -99,8 +99,16 @@ pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
             "{shown} is {size} bytes, more than any geolab SIREN ({MAX_FILE_BYTES} bytes at most): is it the right file?"
         )));
     }
-    let bytes = std::fs::read(path)
-        .map_err(|e| NeuralError::io(format!("cannot read the model {shown}"), e))?;
+    // At most the limit + 1 byte: a device or a pipe has no size to check above.
+    let bytes = crate::read_capped(path, MAX_FILE_BYTES).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::FileTooLarge {
+            NeuralError::Format(format!(
+                "{shown} holds more than any geolab SIREN ({MAX_FILE_BYTES} bytes at most): is it the right file?"
+            ))
+        } else {
+            NeuralError::io(format!("cannot read the model {shown}"), e)
+        }
+    })?;
     let not_ours = |why: String| {
         NeuralError::Format(format!(
             "{shown} is not a geolab SIREN model: {why} (make one with `geolab siren train MESH --out FILE.safetensors`)"
