@@ -2180,3 +2180,28 @@ fn a_model_from_an_endless_device_is_refused_at_the_limit() {
     assert!(stderr(&o).contains("more than"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+/// Every output of `run --out` is checked before the first is written: a folder in
+/// the way of one fails the run with nothing written (it wrote run.json and six
+/// series, then failed).
+#[test]
+fn run_out_checks_every_file_before_writing_any() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("d");
+    std::fs::create_dir_all(out.join("samples.csv")).unwrap();
+    let o = geolab(&[
+        "run",
+        "a2",
+        "--mesh",
+        "builtin:icosphere:1",
+        "--out",
+        &out.to_string_lossy(),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("samples.csv"), "{}", stderr(&o));
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, ["samples.csv"], "written before the error: {left:?}");
+}

@@ -334,6 +334,24 @@ pub fn write_run(
     // anything new lands beside it.
     listed_outputs(dir)?;
     let mut names = run_files(outcome);
+    // Every file this run writes is checked before the first is written: a folder
+    // (or anything but a file) in the way fails now, not after half the files.
+    let known = names.iter().map(String::as_str).chain(["run.json"]).chain(
+        report_page
+            .map_or(&[][..], |_| &["report.md", "report.html"][..])
+            .iter()
+            .copied(),
+    );
+    for name in known {
+        let path = dir.join(name);
+        let output = crate::output_kind(&path).map_err(io_error(&path))?;
+        if output.is_stream() {
+            return Err(io_error(&path)(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "it is not a regular file (a device or a pipe): a run's folder holds its own files",
+            )));
+        }
+    }
     let mut page_files = Vec::new();
     if let Some(p) = report_page {
         page_files = page::write_page(dir, "report", p)?;
