@@ -2205,3 +2205,43 @@ fn run_out_checks_every_file_before_writing_any() {
         .collect();
     assert_eq!(left, ["samples.csv"], "written before the error: {left:?}");
 }
+
+/// A points file that opens a quote and goes on in short lines is refused at once
+/// (one record grew until memory ran out), and a long bad value is not echoed whole.
+#[test]
+fn quoted_fields_cannot_grow_a_record_and_long_values_are_cut_in_messages() {
+    let dir = tempfile::tempdir().unwrap();
+    let quoted = dir.path().join("quoted.csv");
+    let mut text = String::from("x,y,z\n\"1");
+    text.push_str(&"2\n".repeat(2_000_000));
+    std::fs::write(&quoted, text).unwrap();
+    let long = dir.path().join("long.csv");
+    std::fs::write(&long, format!("x,y,z\n{},0,0\n", "9".repeat(500_000) + "x")).unwrap();
+    let out = dir.path().join("o.csv");
+    for input in [&quoted, &long] {
+        let o = geolab(&[
+            "sdf",
+            "builtin:cube",
+            "--points",
+            &input.to_string_lossy(),
+            "--out",
+            &out.to_string_lossy(),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}",
+            &stderr(&o)[..stderr(&o).len().min(500)]
+        );
+        assert!(
+            stderr(&o).len() < 1000,
+            "{} bytes of message",
+            stderr(&o).len()
+        );
+        assert!(
+            stderr(&o).contains(":2:") || stderr(&o).contains("line 2"),
+            "{}",
+            stderr(&o)
+        );
+    }
+}

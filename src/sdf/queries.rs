@@ -147,6 +147,16 @@ pub fn grid_queries(bounds: &Aabb, n: usize, margin: f64) -> Result<Vec<DVec3>, 
 /// finite.
 pub const MAX_COORDINATE: f64 = 1e150;
 
+/// A value as an error message quotes it: at most 40 characters, then how long it is
+/// (a 60 MB field is not echoed whole).
+fn shown_value(text: &str) -> String {
+    const SHOWN: usize = 40;
+    match text.char_indices().nth(SHOWN) {
+        None => text.to_owned(),
+        Some((end, _)) => format!("{}… ({} bytes)", &text[..end], text.len()),
+    }
+}
+
 /// Points from a CSV file whose header has `x`, `y` and `z` columns (others ignored),
 /// each coordinate finite and within ±[`MAX_COORDINATE`].
 pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
@@ -157,8 +167,13 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
     })?;
     // Streamed through the text guard: a binary or endless file is refused at its
     // first bad line instead of being read into memory.
+    // No quoting: a points file is numbers, and a quoted field may span lines, which
+    // the guard's line cap cannot bound (a file that opens a quote and streams short
+    // lines grew one record until memory ran out). A quote is then a character, and
+    // the number it is part of is refused.
     let mut reader = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
+        .quoting(false)
         .from_reader(crate::mesh::text::TextGuard::new(file));
     // A csv error: the guard's verdict with its line, or the parser's.
     let parse_error = |e: csv::Error, fallback_line: usize| {
@@ -203,14 +218,15 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
                 .ok_or_else(|| QueryError::Parse {
                     path: name.clone(),
                     line,
-                    message: format!("`{text}` is not a finite number"),
+                    message: format!("`{}` is not a finite number", shown_value(text)),
                 })?;
             if value.abs() > MAX_COORDINATE {
                 return Err(QueryError::Parse {
                     path: name.clone(),
                     line,
                     message: format!(
-                        "`{text}` is too large: coordinates must be within ±{MAX_COORDINATE:e} (squared distances would overflow)"
+                        "`{}` is too large: coordinates must be within ±{MAX_COORDINATE:e} (squared distances would overflow)",
+                        shown_value(text)
                     ),
                 });
             }
