@@ -72,6 +72,7 @@ CRATES = {
 LIMITED = {("cli", "app"): {"GuiOptions", "run", "time_runs", "TimelineAt"}}
 # Root-level re-exports (lib.rs `pub use`) and the module they belong to.
 REEXPORTS = {"write_atomic": "atomic", "output_kind": "atomic", "OutputKind": "atomic",
+             "read_capped": "atomic", "MAX_NAME_BYTES": "atomic",
              "id_enum": "math"}  # `#[macro_export]` puts the macro at the root
 EXEMPT = {"lib.rs", "main.rs"}  # the crate root: it names every module
 
