@@ -20,7 +20,7 @@ mod shown_run;
 mod sweep_panel;
 pub mod viewport;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
@@ -883,7 +883,7 @@ impl eframe::App for GeolabApp {
                 && self.current_runs().finished().is_some();
             // For frame times: whether a sweep is asked for (`--sweep`) and still running.
             let sweeping =
-                (self.sweep_at_launch.is_some() || self.sweep.has_run()).then(|| !sweep_idle);
+                (self.sweep_at_launch.is_some() || self.sweep.has_run()).then_some(!sweep_idle);
             self.automation.drive(
                 &ctx,
                 idle,

@@ -180,7 +180,7 @@ crate::id_enum! {
         /// sees.
         Edges = "edges",
         /// A free brick (three distinct moments) spun close to its middle axis flips
-        /// over and back before it meets a small sphere.
+        /// over and back before a small sphere drifting towards it meets it.
         Flip = "flip",
     }
 }
@@ -197,7 +197,7 @@ impl BuiltinScenario {
                 "two cubes whose first contact is edge against edge, which no vertex test sees"
             }
             Self::Flip => {
-                "a free brick spun close to its middle axis flips over and back before it meets a small sphere"
+                "a free brick spun close to its middle axis flips over and back before a small sphere drifting towards it meets it"
             }
         }
     }
@@ -296,13 +296,14 @@ impl Scenario {
             BuiltinScenario::Flip => {
                 // 4 rad/s about the middle axis (y), a tenth of that about the others:
                 // the spin's axis leaves y and comes back, flipping the brick over
-                // (about 2.6 s) and back (about 6.5 s) on its way to the sphere.
+                // (about 2.6 s) and back (about 6.5 s) where it is, while the sphere
+                // drifts towards it (the view stays on the brick).
                 let mut one = BodySpec::new("builtin:brick");
-                one.position = DVec3::new(-9.0, 0.0, 0.0);
-                one.velocity = DVec3::new(1.0, 0.0, 0.0);
                 one.angular_velocity = DVec3::new(0.4, 4.0, 0.4);
                 let mut two = BodySpec::new("builtin:icosphere:2");
                 two.scale = 0.25;
+                two.position = DVec3::new(4.5, 0.0, 0.0);
+                two.velocity = DVec3::new(-0.35, 0.0, 0.0);
                 Ok(Self {
                     horizon: Some(12.0),
                     ..base(MotionModel::Free, [one, two])
