@@ -128,8 +128,16 @@ fn screenshot_of_lesson_a3_is_a_real_picture() {
         .env("DISPLAY", display)
         .env_remove("WAYLAND_DISPLAY")
         .env("XDG_RUNTIME_DIR", dir.path());
+    // The user's data folder: an automated run leaves it as it was.
+    let home = tempfile::tempdir().unwrap();
+    command
+        .env("HOME", home.path())
+        .env("XDG_DATA_HOME", home.path().join("data"))
+        .env("XDG_CONFIG_HOME", home.path().join("config"));
     let (code, err) = run_with_deadline(command, Duration::from_secs(180));
     assert_eq!(code, Some(0), "{err}");
+    let saved: Vec<_> = walk(home.path());
+    assert!(saved.is_empty(), "the screenshot run wrote {saved:?}");
     let image = image::open(&png).unwrap().to_rgba8();
     assert!(
         image.width() >= 800 && image.height() >= 600,
@@ -162,4 +170,18 @@ fn without_a_display_the_gui_says_how_to_use_the_cli() {
         err.contains("no display") && err.contains("geolab run"),
         "{err}"
     );
+}
+
+/// Every file under `dir`, depth first.
+fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            files.extend(walk(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
 }

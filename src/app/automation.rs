@@ -39,6 +39,9 @@ pub struct Automation {
     at: Option<super::TimelineAt>,
     /// Exit status for automated runs (0 unless the run or the save failed).
     pub exit_code: Arc<Mutex<i32>>,
+    /// Whether this window was started for automation (it stays so after the last
+    /// step, when the window closes and eframe asks to save).
+    automated: bool,
 }
 
 impl Automation {
@@ -56,6 +59,7 @@ impl Automation {
             (None, None) => None,
         };
         Self {
+            automated: step.is_some(),
             step,
             at: None,
             exit_code: Arc::new(Mutex::new(0)),
@@ -79,6 +83,7 @@ impl Automation {
             }),
             at: None,
             exit_code: Arc::new(Mutex::new(0)),
+            automated: true,
         }
     }
 
@@ -104,6 +109,12 @@ impl Automation {
     /// Whether automation is driving the window (nothing is persisted then).
     pub fn is_active(&self) -> bool {
         self.step.is_some()
+    }
+
+    /// Whether the window was started for automation (`--screenshot`, `--frame-stats`,
+    /// timing runs), before and after its last step: such a run saves no state.
+    pub fn is_automated(&self) -> bool {
+        self.automated
     }
 
     fn set_exit_code(&self, code: i32) {

@@ -901,9 +901,15 @@ impl eframe::App for GeolabApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        if !self.automation.is_active() {
+        if !self.automation.is_automated() {
             eframe::set_value(storage, STORAGE_KEY, &self.persisted());
         }
+    }
+
+    /// An automated run (a screenshot, frame times) leaves the user's saved state as
+    /// it was: neither the lab's settings (`save`) nor egui's memory are written.
+    fn persist_egui_memory(&self) -> bool {
+        !self.automation.is_automated()
     }
 }
 
