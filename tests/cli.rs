@@ -2245,3 +2245,17 @@ fn quoted_fields_cannot_grow_a_record_and_long_values_are_cut_in_messages() {
         );
     }
 }
+
+/// A tolerance finer than the scene's coordinates resolve is refused before the search
+/// (1e-16 ran for a minute on the lab's scene; 1e-300 ended at the iteration limit
+/// with "no contact"), naming the finest one that works; 1e-12 runs.
+#[test]
+fn tolerances_below_the_scenes_resolution_are_refused() {
+    for t in ["1e-16", "1e-300"] {
+        let o = geolab(&["collide", "builtin:lab", "--tolerance", t]);
+        assert_eq!(o.status.code(), Some(2), "{t}: {}", stderr(&o));
+        assert!(stderr(&o).contains("resolve"), "{}", stderr(&o));
+    }
+    let o = geolab(&["collide", "builtin:lab", "--tolerance", "1e-12"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -408,6 +408,19 @@ impl<'a> Query<'a> {
         c1.distance(c2) - self.proxy.radius_about_pivot(self.body1) - self.body2.radius_about_pivot
     }
 
+    /// The finest distance the scene's coordinates resolve over `horizon`: 64 ulps of
+    /// the largest coordinate a body point reaches (each body's pivot at t = 0, its
+    /// pivot speed times the horizon, and its radius about the pivot).
+    fn position_resolution(&self, horizon: f64) -> f64 {
+        let reach = |b: &Body| {
+            let pivot = b.pose(0.0).apply(b.motion.pivot());
+            pivot.abs().max_element()
+                + b.motion.pivot_velocity().length() * horizon
+                + b.radius_about_pivot
+        };
+        64.0 * f64::EPSILON * reach(self.body1).max(reach(self.body2))
+    }
+
     /// Runs `settings.method` from t = 0.
     pub fn time_of_impact(&self, settings: &ToiSettings) -> Result<Impact, ToiError> {
         check_settings(settings)?;
@@ -421,6 +434,16 @@ impl<'a> Query<'a> {
                 mesh: self.body2.mesh_name.clone(),
                 why: why.clone(),
             });
+        }
+        // A tolerance finer than the scene's coordinates can resolve is never met: the
+        // distances computed there are rounding (1e-16 on the lab's scene ran for a
+        // minute; 1e-300 ended at the iteration limit with "no contact").
+        let resolution = self.position_resolution(settings.horizon);
+        if settings.tolerance < resolution {
+            return Err(ToiError::Settings(format!(
+                "the tolerance {:e} is below what the scene's coordinates resolve ({resolution:.3e}: 64 ulps of its largest coordinate over the horizon); use a tolerance of at least that",
+                settings.tolerance
+            )));
         }
         // A free motion is integrated as far as the horizon: refuse one too long.
         for (k, body) in [self.body1, self.body2].iter().enumerate() {
