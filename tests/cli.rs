@@ -26,6 +26,22 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
+/// `siren train` on a tiny network for a couple of steps (a model in a fraction of a
+/// second), up to its `--out`.
+const TINY_SIREN: [&str; 11] = [
+    "siren",
+    "train",
+    "builtin:icosphere:1",
+    "--steps",
+    "2",
+    "--hidden",
+    "8",
+    "--batch",
+    "64",
+    "--validation-points",
+    "100",
+];
+
 /// Runs and expects exit status 2 with every `needle` in stderr.
 fn fails_with(args: &[&str], needles: &[&str]) {
     let o = geolab(args);
@@ -1844,22 +1860,15 @@ fn a_closed_stdout_ends_every_command_quietly() {
     ]
     .iter()
     .map(|c| c.split(' ').map(str::to_owned).collect())
-    .chain([vec![
-        "siren".into(),
-        "train".into(),
-        "builtin:icosphere:1".into(),
-        "--steps".into(),
-        "2".into(),
-        "--hidden".into(),
-        "8".into(),
-        "--batch".into(),
-        "64".into(),
-        "--validation-points".into(),
-        "100".into(),
-        "--json".into(),
-        "--out".into(),
-        model.to_string_lossy().into_owned(),
-    ]])
+    .chain([TINY_SIREN
+        .iter()
+        .map(|a| (*a).to_owned())
+        .chain([
+            "--json".into(),
+            "--out".into(),
+            model.to_string_lossy().into_owned(),
+        ])
+        .collect()])
     .collect();
     for args in &commands {
         for both in [false, true] {
@@ -1962,18 +1971,7 @@ fn a_sweep_that_finishes_no_row_keeps_the_old_file() {
 /// before training (it wrote the model's bytes and then `--json`'s object there).
 #[test]
 fn a_model_is_never_written_to_standard_output() {
-    let o = geolab(&[
-        "siren",
-        "train",
-        "builtin:icosphere:1",
-        "--steps",
-        "2",
-        "--hidden",
-        "8",
-        "--json",
-        "--out",
-        "-",
-    ]);
+    let o = geolab(&[&TINY_SIREN[..], &["--json", "--out", "-"]].concat());
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(o.stdout.is_empty());
     assert!(stderr(&o).contains("binary"), "{}", stderr(&o));
@@ -1987,21 +1985,7 @@ fn a_model_that_outputs_nan_is_refused_by_sdf_and_bench() {
     let dir = tempfile::tempdir().unwrap();
     let model = dir.path().join("m.safetensors");
     let m = model.to_string_lossy().into_owned();
-    let o = geolab(&[
-        "siren",
-        "train",
-        "builtin:icosphere:1",
-        "--steps",
-        "2",
-        "--hidden",
-        "8",
-        "--batch",
-        "64",
-        "--validation-points",
-        "100",
-        "--out",
-        &m,
-    ]);
+    let o = geolab(&[&TINY_SIREN[..], &["--out", &m]].concat());
     assert!(o.status.success(), "{}", stderr(&o));
     // Every weight of every tensor set to f32::MAX: the first layer's products
     // overflow to ±inf, the sines to NaN.
@@ -2084,16 +2068,7 @@ fn long_output_names_are_written_or_refused_before_the_work() {
             "4",
             "--out",
         ],
-        vec![
-            "siren",
-            "train",
-            "builtin:icosphere:1",
-            "--steps",
-            "2",
-            "--hidden",
-            "8",
-            "--out",
-        ],
+        [&TINY_SIREN[..], &["--out"]].concat(),
     ] {
         let mut args: Vec<String> = args.iter().map(|s| (*s).to_owned()).collect();
         args.push(too_long.to_string_lossy().into_owned());
