@@ -762,6 +762,98 @@ fn overflowing_inputs_are_refused_not_written_as_infinity() {
     );
 }
 
+/// An axis-aligned cube with corners at 0 and `size`, faces counter-clockwise from
+/// outside.
+fn cube_obj(size: f64) -> String {
+    let mut text = String::new();
+    for i in 0..8 {
+        let c = |bit: usize| if i & bit != 0 { size } else { 0.0 };
+        text += &format!("v {:e} {:e} {:e}\n", c(4), c(2), c(1));
+    }
+    for [a, b, c, d] in [
+        [1, 2, 4, 3],
+        [5, 7, 8, 6],
+        [1, 5, 6, 2],
+        [3, 4, 8, 7],
+        [1, 3, 7, 5],
+        [2, 6, 8, 4],
+    ] {
+        text += &format!("f {a} {b} {c}\nf {a} {c} {d}\n");
+    }
+    text
+}
+
+/// Issue 25, class 4: coordinates beyond what every computation survives are refused
+/// where they enter (the OBJ line, a scenario's scale), and every lesson run on a mesh
+/// just inside the limit writes finite numbers only.
+#[test]
+fn huge_coordinates_are_refused_where_they_enter_or_computed_finitely() {
+    let dir = tempfile::tempdir().unwrap();
+    let far = dir.path().join("far.obj");
+    std::fs::write(&far, cube_obj(1e78)).unwrap();
+    fails_with(
+        &["info", far.to_str().unwrap()],
+        &["far.obj:", "1e20", "scale the mesh down"],
+    );
+    let big = dir.path().join("big.obj");
+    std::fs::write(&big, cube_obj(1e19)).unwrap();
+    let big = big.to_str().unwrap();
+    let text = stdout(&geolab(&["info", big]));
+    assert!(
+        text.contains("1.000e19") && !text.contains("inf") && !text.contains("NaN"),
+        "{text}"
+    );
+    let info = json(&geolab(&["info", big, "--json"]));
+    let mass = &info["mass_properties"];
+    let numbers = [
+        &mass["center_of_mass"],
+        &mass["principal_moments"],
+        &mass["inertia"],
+    ];
+    assert!(
+        numbers.iter().all(|v| !v.to_string().contains("null")) && info["area"].is_f64(),
+        "{info}"
+    );
+    for lesson in ["a1", "a2", "a3", "b1", "b2", "b3", "b4", "b5"] {
+        let out = dir.path().join(lesson);
+        let mut args = vec!["run", lesson, "--mesh", big, "--out", out.to_str().unwrap()];
+        if lesson == "b5" {
+            args.extend(["--set", "steps=20"]);
+        }
+        let o = geolab(&args);
+        assert!(o.status.success(), "{lesson}: {}", stderr(&o));
+        for entry in std::fs::read_dir(&out).unwrap() {
+            let path = entry.unwrap().path();
+            let body = std::fs::read_to_string(&path).unwrap_or_default();
+            let bad = body
+                .split(|c: char| c == ',' || c == '\n' || c.is_whitespace())
+                .find(|cell| {
+                    matches!(
+                        cell.to_lowercase().as_str(),
+                        "inf" | "-inf" | "nan" | "+inf"
+                    )
+                });
+            assert!(bad.is_none(), "{lesson}: {} holds {bad:?}", path.display());
+        }
+    }
+    // A scale that lifts a mesh inside the limit beyond it is refused, naming the body.
+    let wide = dir.path().join("wide.obj");
+    std::fs::write(&wide, cube_obj(1e10)).unwrap();
+    let scenario = dir.path().join("s.toml");
+    std::fs::write(
+        &scenario,
+        format!(
+            "[[body]]\nmesh = {:?}\nscale = 1e11\n[[body]]\nmesh = \"builtin:icosphere\"\nposition = [5, 0, 0]\n",
+            wide.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    fails_with(
+        &["collide", scenario.to_str().unwrap()],
+        &["body 1", "scaled by", "1e20"],
+    );
+}
+
 /// Vertex lines take 3, 4 or 6 numbers; a lone CR ends a line.
 #[test]
 fn lenient_vertex_lines_are_refused_and_cr_files_read() {

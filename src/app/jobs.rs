@@ -181,7 +181,7 @@ pub fn run_lesson_job(
     let mut repeat_timings: Vec<(&'static str, Vec<f64>)> = Vec::new();
     let mut last = None;
     for _ in 0..repeats.max(1) {
-        let outcome = lesson.run(&inputs, &params, progress)?;
+        let outcome = crate::lessons::run_experiment(lesson.as_ref(), &inputs, &params, progress)?;
         // Stop ends the repeats too: this run's result is kept, no later repeat runs
         // (it would stop at once) and its timings, partial, are not counted.
         if progress.is_stop_requested() {

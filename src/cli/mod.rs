@@ -583,18 +583,23 @@ fn info(spec: &str, json: bool) -> CliResult {
             println!("genus                  - ({why})");
         }
     }
-    println!("volume                 {}", r.volume);
-    println!("area                   {}", r.area);
-    println!("bbox min               {:?}", r.bbox_min);
-    println!("bbox max               {:?}", r.bbox_max);
+    // Reals through the lab's one formatter (4 significant digits); `--json` has them
+    // in full.
+    let num = crate::lessons::format::number;
+    let triple = |v: [f64; 3]| format!("({}, {}, {})", num(v[0]), num(v[1]), num(v[2]));
+    println!("volume                 {}", num(r.volume));
+    println!("area                   {}", num(r.area));
+    println!("bbox min               {}", triple(r.bbox_min));
+    println!("bbox max               {}", triple(r.bbox_max));
     match &mass {
         Ok(mp) => {
-            let c = mp.center_of_mass;
-            println!("centre of mass         ({}, {}, {})", c[0], c[1], c[2]);
+            println!("centre of mass         {}", triple(mp.center_of_mass));
             let m = mp.principal_moments;
             println!(
                 "principal moments      {}, {}, {} (density 1, about the centre of mass)",
-                m[0], m[1], m[2]
+                num(m[0]),
+                num(m[1]),
+                num(m[2])
             );
         }
         Err(why) => println!("mass properties        - ({why})"),
@@ -608,8 +613,7 @@ pub(crate) fn run_lesson_with(
     params: &Params,
     progress: &Progress,
 ) -> anyhow::Result<Outcome> {
-    lesson
-        .run(inputs, params, progress)
+    crate::lessons::run_experiment(lesson, inputs, params, progress)
         .with_context(|| format!("lesson {} on {}", lesson.id(), inputs.mesh_name))
 }
 

@@ -1,5 +1,5 @@
 //! The lesson contract: a lesson is a pure function from parameters to an
-//! [`Outcome`]. The CLI, the tests and the GUI all call [`Lesson::run`]; nothing here or
+//! [`Outcome`]. The CLI, the GUI and sweeps all call [`run_experiment`]; nothing here or
 //! below imports a UI toolkit.
 
 mod a1_differential_coordinates;
@@ -268,6 +268,20 @@ pub fn find(id: &str) -> Option<Box<dyn Lesson>> {
 }
 
 /// Runs `f` and returns its result with the wall-clock seconds it took.
+/// Runs `lesson` once: the one entry every front-end (the CLI's `run`, the window's
+/// jobs, a sweep's cells) goes through, so that what holds for one holds for all.
+/// Today it adds [`Outcome::note_non_finite`]'s note to the lesson's own.
+pub fn run_experiment(
+    lesson: &dyn Lesson,
+    input: &Inputs,
+    params: &Params,
+    progress: &Progress,
+) -> Result<Outcome, LessonError> {
+    let mut outcome = lesson.run(input, params, progress)?;
+    outcome.note_non_finite();
+    Ok(outcome)
+}
+
 pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let start = Instant::now();
     let value = f();

@@ -92,6 +92,52 @@ impl Outcome {
     pub fn series_named(&self, name: &str) -> Option<&Series> {
         self.series.iter().find(|s| s.name == name)
     }
+
+    /// Notes every series, sample table and vertex scalar that holds an infinite
+    /// number (an overflow the lesson did not foresee). NaN is the lessons' mark for
+    /// "absent here" (a cell not computed, a gap in a curve) and is not noted. The
+    /// exports write both as an empty cell and leave such a scalar out of `mesh.ply`,
+    /// so a file never holds `inf` or `NaN`; this note says where the gaps came from.
+    /// Every front-end runs a lesson through [`super::run_experiment`], which calls
+    /// this.
+    pub fn note_non_finite(&mut self) {
+        let mut gaps = Vec::new();
+        for s in &self.series {
+            let n = s
+                .points
+                .iter()
+                .flatten()
+                .filter(|v| v.is_infinite())
+                .count()
+                + (s.companions.iter())
+                    .flat_map(|(_, y)| y)
+                    .filter(|v| v.is_infinite())
+                    .count();
+            if n > 0 {
+                gaps.push(format!("{n} in series {}", s.name));
+            }
+        }
+        if let Some(t) = &self.samples {
+            let n = t.rows.iter().flatten().filter(|v| v.is_infinite()).count();
+            if n > 0 {
+                gaps.push(format!("{n} in samples"));
+            }
+        }
+        for m in &self.scene.meshes {
+            if let Some(s) = &m.scalars {
+                let n = s.values.iter().filter(|v| v.is_infinite()).count();
+                if n > 0 {
+                    gaps.push(format!("{n} in vertex values {}", s.id));
+                }
+            }
+        }
+        if !gaps.is_empty() {
+            self.notes.push(format!(
+                "some numbers could not be computed here (they came out infinite: an overflow of f64, from coordinates or parameters at the edge of their range): {}; the exported files leave them empty",
+                gaps.join(", ")
+            ));
+        }
+    }
 }
 
 /// A named number with its unit.
@@ -587,6 +633,32 @@ mod tests {
         );
         assert_eq!(o.metric_value("nan"), None);
         assert_eq!(o.metric_value("n"), Some(3.0));
+    }
+
+    #[test]
+    fn infinities_in_series_and_samples_are_noted_and_nan_gaps_are_not() {
+        let mut o = Outcome::default();
+        o.series.push(Series::line(
+            "area",
+            "iteration",
+            "area",
+            vec![[0.0, 1.0], [1.0, f64::NAN], [2.0, f64::INFINITY]],
+        ));
+        o.samples = Some(Table {
+            columns: vec!["a"],
+            rows: vec![vec![f64::NAN], vec![f64::NEG_INFINITY], vec![f64::INFINITY]],
+        });
+        o.note_non_finite();
+        assert_eq!(o.notes.len(), 1, "{:?}", o.notes);
+        assert!(o.notes[0].contains("1 in series area"), "{}", o.notes[0]);
+        assert!(o.notes[0].contains("2 in samples"), "{}", o.notes[0]);
+        let mut clean = Outcome::default();
+        clean.samples = Some(Table {
+            columns: vec!["a"],
+            rows: vec![vec![f64::NAN], vec![1.0]],
+        });
+        clean.note_non_finite();
+        assert!(clean.notes.is_empty(), "{:?}", clean.notes);
     }
 
     #[test]

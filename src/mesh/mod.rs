@@ -23,4 +23,4 @@ pub use obj::{parse_obj, read_obj, write_obj};
 pub use ply::write_ply;
 pub use source::{BUILTIN_PREFIX, load_mesh};
 pub use topology::{HealthReport, Topology, health_report};
-pub use trimesh::{MAX_COORDINATE, TriMesh};
+pub use trimesh::{MAX_COORDINATE, MAX_INPUT_COORDINATE, TriMesh};

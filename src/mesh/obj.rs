@@ -16,7 +16,7 @@ use crate::atomic::write_atomic;
 use crate::math::DVec3;
 
 use super::text::{Lines, NotText};
-use super::trimesh::MAX_COORDINATE;
+use super::trimesh::MAX_INPUT_COORDINATE;
 use super::{MeshError, TriMesh};
 
 /// OBJ statements that are valid but carry nothing geolab uses.
@@ -176,11 +176,11 @@ impl<'a> ObjParser<'a> {
                             ),
                         ));
                     }
-                    if value.abs() > MAX_COORDINATE {
+                    if value.abs() > MAX_INPUT_COORDINATE {
                         return Err(self.error(
                             line_no,
                             format!(
-                                "vertex coordinate `{token}` is too large: geolab computes squares and cubes of coordinates (distances, volumes), which overflow beyond ±{MAX_COORDINATE:e}; scale the mesh down"
+                                "vertex coordinate `{token}` is too large: coordinates must be within ±{MAX_INPUT_COORDINATE:e}, as geolab computes up to fifth powers of them (moments of inertia) and products of those; scale the mesh down"
                             ),
                         ));
                     }

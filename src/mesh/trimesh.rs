@@ -5,8 +5,18 @@ use crate::math::{Aabb, DVec3};
 use super::MeshError;
 
 /// The largest coordinate magnitude a mesh may have: its cube (volumes) stays finite
-/// with room to spare, and so do squared distances to points within ±1e150.
+/// with room to spare, and so do squared distances to points within ±1e150. A guard
+/// on every mesh geolab builds (the meshes lessons derive included); what a user gives
+/// is held to the tighter [`MAX_INPUT_COORDINATE`].
 pub const MAX_COORDINATE: f64 = 1e100;
+
+/// The largest coordinate magnitude a mesh that a user gives may have (an OBJ file, a
+/// scenario body after its `scale`). Every computation survives it with room for the
+/// meshes lessons derive from it (a few × larger): moments of inertia grow as
+/// density × x⁵ (≤ 1e12 × 1e100 here), angular momentum as that × ω (≤ 1e12), and
+/// squares of those (1e248) stay finite, where a limit of 1e100 let a cube at 1e78
+/// report an infinite area and NaN moments.
+pub const MAX_INPUT_COORDINATE: f64 = 1e20;
 
 /// A triangle mesh: f64 positions and `[u32; 3]` faces, validated once on construction
 /// (every index in range, every coordinate finite, at least one face).

@@ -546,7 +546,25 @@ impl Scenario {
                 .positions()
                 .iter()
                 .map(|p| *p * spec.scale + shifts[k])
-                .collect();
+                .collect::<Vec<_>>();
+            // The scale may lift a mesh that loaded within the input limit beyond it.
+            if let Some((vertex, p)) = positions
+                .iter()
+                .enumerate()
+                .find(|(_, p)| p.abs().max_element() > crate::mesh::MAX_INPUT_COORDINATE)
+            {
+                return Err(ScenarioError::Mesh {
+                    path: self.name.clone(),
+                    body: k + 1,
+                    message: format!(
+                        "scaled by {}, vertex {} is at {:?}: coordinates must be within ±{:e} (geolab computes up to fifth powers of them); use a smaller scale",
+                        spec.scale,
+                        vertex + 1,
+                        p.to_array(),
+                        crate::mesh::MAX_INPUT_COORDINATE
+                    ),
+                });
+            }
             let scaled = mesh
                 .with_positions(positions)
                 .map_err(|e| ScenarioError::Mesh {

@@ -193,9 +193,11 @@ pub fn sweep_command(
     parts.join(" ")
 }
 
-/// Shortest round-trip text of a number (integers without `.0`, NaN as empty).
+/// Shortest round-trip text of a number (integers without `.0`; NaN and ±inf as an
+/// empty cell: a file never holds a non-finite number, see
+/// [`Outcome::note_non_finite`]).
 pub fn format_number(v: f64) -> String {
-    if v.is_nan() {
+    if !v.is_finite() {
         String::new()
     } else if v.fract() == 0.0 && v.abs() < 1e15 {
         format!("{v:.0}")
@@ -212,7 +214,7 @@ pub fn ply_scalars(outcome: &Outcome, vertices: usize) -> Vec<(&str, &[f64])> {
         .meshes
         .iter()
         .filter_map(|m| m.scalars.as_ref())
-        .filter(|s| s.values.len() == vertices)
+        .filter(|s| s.values.len() == vertices && s.values.iter().all(|v| v.is_finite()))
         .map(|s| (s.id, s.values.as_slice()))
         .take(1)
         .collect()
@@ -584,6 +586,8 @@ mod tests {
         assert_eq!(format_number(100.0), "100");
         assert_eq!(format_number(0.1), "0.1");
         assert_eq!(format_number(f64::NAN), "");
+        assert_eq!(format_number(f64::INFINITY), "");
+        assert_eq!(format_number(f64::NEG_INFINITY), "");
         assert_eq!(number(f64::INFINITY), Json::Null);
     }
 

@@ -610,7 +610,7 @@ fn run_one(
     let mut outcomes = Vec::with_capacity(plan.repeats.max(1));
     for _ in 0..plan.repeats.max(1) {
         let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            lesson.run(inputs, params, &part)
+            crate::lessons::run_experiment(lesson, inputs, params, &part)
         }));
         if progress.is_cancelled() {
             return None;
