@@ -28,18 +28,19 @@ from pathlib import Path
 LAYERS = {
     "math": [],
     "atomic": ["math"],
+    "memory": ["math"],
     "mesh": ["math", "atomic"],
     "primitives": ["math"],
     "geometry": ["math", "atomic", "mesh"],
     "spatial": ["math", "mesh", "primitives"],
-    "sdf": ["math", "mesh", "primitives", "spatial"],
-    "physics": ["math", "atomic", "mesh", "primitives", "geometry", "spatial", "sdf"],
-    "neural": ["math", "atomic", "mesh", "primitives", "geometry", "spatial", "sdf"],
-    "lessons": ["math", "atomic", "mesh", "primitives", "geometry", "spatial", "sdf",
+    "sdf": ["math", "memory", "mesh", "primitives", "spatial"],
+    "physics": ["math", "atomic", "memory", "mesh", "primitives", "geometry", "spatial", "sdf"],
+    "neural": ["math", "atomic", "memory", "mesh", "primitives", "geometry", "spatial", "sdf"],
+    "lessons": ["math", "atomic", "memory", "mesh", "primitives", "geometry", "spatial", "sdf",
                 "physics", "neural"],
-    "report": ["math", "atomic", "mesh", "lessons"],
-    "app": ["math", "atomic", "mesh", "lessons", "report"],
-    "cli": ["math", "atomic", "mesh", "primitives", "geometry", "spatial", "sdf", "physics",
+    "report": ["math", "atomic", "memory", "mesh", "lessons"],
+    "app": ["math", "atomic", "memory", "mesh", "lessons", "report"],
+    "cli": ["math", "atomic", "memory", "mesh", "primitives", "geometry", "spatial", "sdf", "physics",
             "neural", "lessons", "report", "app"],
 }
 # Module -> the outside crates (Cargo.toml [dependencies], `-` written `_`) it may name,
@@ -51,6 +52,7 @@ ANY_LAYER = ["thiserror", "serde", "rayon", "bytemuck"]
 CRATES = {
     "math": ["glam"],
     "atomic": [],
+    "memory": [],
     "mesh": [],
     "primitives": [],
     "geometry": ["nalgebra", "nalgebra_sparse"],
@@ -73,6 +75,9 @@ LIMITED = {("cli", "app"): {"GuiOptions", "run", "time_runs", "TimelineAt"}}
 # Root-level re-exports (lib.rs `pub use`) and the module they belong to.
 REEXPORTS = {"write_atomic": "atomic", "output_kind": "atomic", "OutputKind": "atomic",
              "read_capped": "atomic", "MAX_NAME_BYTES": "atomic",
+             "check_memory": "memory", "memory_limit": "memory", "set_memory_limit": "memory",
+             "parse_gigabytes": "memory", "bytes_for": "memory", "MemoryError": "memory",
+             "DEFAULT_MEMORY_LIMIT": "memory", "MEMORY_LIMIT_VAR": "memory",
              "id_enum": "math"}  # `#[macro_export]` puts the macro at the root
 EXEMPT = {"lib.rs", "main.rs"}  # the crate root: it names every module
 

@@ -10,7 +10,7 @@
 //!
 //! | layer | may import |
 //! |---|---|
-//! | [`math`] (with the atomic writes, [`write_atomic`]) | — |
+//! | [`math`] (with the atomic writes, [`write_atomic`], and the memory budget, [`check_memory`]) | — |
 //! | [`mesh`] | math |
 //! | [`primitives`] | math |
 //! | [`geometry`] | math, mesh |
@@ -32,6 +32,7 @@ pub mod cli;
 pub mod geometry;
 pub mod lessons;
 pub mod math;
+mod memory;
 pub mod mesh;
 pub mod neural;
 pub mod physics;
@@ -41,6 +42,10 @@ pub mod sdf;
 pub mod spatial;
 
 pub use atomic::{MAX_NAME_BYTES, OutputKind, output_kind, read_capped, write_atomic};
+pub use memory::{
+    DEFAULT_MEMORY_LIMIT, MEMORY_LIMIT_VAR, MemoryError, bytes_for, check_memory, memory_limit,
+    parse_gigabytes, set_memory_limit,
+};
 
 // The global allocator is the binary's choice, not the library's: `main.rs` and each
 // test and bench binary that trains or times declares mimalloc itself. This one is the

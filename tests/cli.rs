@@ -854,6 +854,146 @@ fn huge_coordinates_are_refused_where_they_enter_or_computed_finitely() {
     );
 }
 
+/// Issue 25, class 9: sizes that the range checks allow but memory does not are
+/// refused before anything is allocated, with the estimate, the limit and both ways
+/// out; `--max-memory` and `GEOLAB_MAX_MEMORY` move the limit. Run under a 3 GB
+/// address-space cap (as a laptop or CI container may impose), where each of these
+/// aborted with SIGABRT.
+#[test]
+fn sizes_beyond_the_memory_budget_are_refused_before_allocating() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("o.csv");
+    let model = dir.path().join("m.safetensors");
+    let (csv, model) = (csv.to_str().unwrap(), model.to_str().unwrap());
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &[
+                "sdf",
+                "builtin:cube",
+                "--plane",
+                "y=0",
+                "--resolution",
+                "4096",
+                "--out",
+                csv,
+            ],
+            "lower resolution",
+        ),
+        (
+            &["sdf", "builtin:cube", "--grid", "512", "--out", csv],
+            "grid",
+        ),
+        (
+            &[
+                "siren",
+                "train",
+                "builtin:icosphere:1",
+                "--batch",
+                "1000000",
+                "--out",
+                model,
+            ],
+            "batch",
+        ),
+        (
+            &[
+                "siren",
+                "train",
+                "builtin:icosphere:1",
+                "--hidden",
+                "1024",
+                "--layers",
+                "16",
+                "--out",
+                model,
+            ],
+            "hidden",
+        ),
+        (
+            &[
+                "siren",
+                "train",
+                "builtin:icosphere:1",
+                "--validation-points",
+                "10000000",
+                "--out",
+                model,
+            ],
+            "validation points",
+        ),
+        (
+            &["bench", "siren", "--batch", "1000000", "--out", csv],
+            "batch",
+        ),
+        (
+            &[
+                "run",
+                "b5",
+                "--set",
+                "batch=16384",
+                "--set",
+                "hidden=256",
+                "--set",
+                "layers=5",
+            ],
+            "batch",
+        ),
+    ];
+    for (args, way_out) in cases {
+        let o = Command::new("sh")
+            .arg("-c")
+            .arg("ulimit -v 3000000 && exec \"$0\" \"$@\"")
+            .arg(env!("CARGO_BIN_EXE_geolab"))
+            .args(args)
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        for needle in [
+            "GB of memory",
+            "limit of 1.50 GB",
+            way_out,
+            "--max-memory",
+            "GEOLAB_MAX_MEMORY",
+        ] {
+            assert!(
+                err.contains(needle),
+                "{args:?}: stderr lacks `{needle}`:\n{err}"
+            );
+        }
+        assert!(!std::path::Path::new(csv).exists() && !std::path::Path::new(model).exists());
+    }
+    // The limit moves both ways: a small run refused under a tiny limit, by flag or by
+    // the environment; a bad value is a usage error naming the flag.
+    let small = [
+        "sdf",
+        "builtin:cube",
+        "--plane",
+        "y=0",
+        "--resolution",
+        "200",
+        "--out",
+        csv,
+    ];
+    fails_with(
+        &[&small[..], &["--max-memory", "0.001"]].concat(),
+        &["40000 query points", "limit of 0.00 GB"],
+    );
+    let o = Command::new(env!("CARGO_BIN_EXE_geolab"))
+        .args(small)
+        .env("GEOLAB_MAX_MEMORY", "0.001")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("limit of 0.00 GB"), "{}", stderr(&o));
+    fails_with(
+        &[&small[..], &["--max-memory", "lots"]].concat(),
+        &["--max-memory", "not a memory size"],
+    );
+    let o = geolab(&[&small[..], &["--max-memory", "8"]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 /// Vertex lines take 3, 4 or 6 numbers; a lone CR ends a line.
 #[test]
 fn lenient_vertex_lines_are_refused_and_cr_files_read() {

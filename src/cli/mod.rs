@@ -28,6 +28,10 @@ pub struct Cli {
     /// What to do (none: open the desktop lab).
     #[command(subcommand)]
     pub command: Option<Command>,
+    /// The memory a run may plan to use, in GB (default 1.5, or GEOLAB_MAX_MEMORY): a
+    /// run estimated above it is refused before it allocates.
+    #[arg(long, global = true, value_name = "GB", value_parser = crate::parse_gigabytes)]
+    pub max_memory: Option<u64>,
 }
 
 /// The subcommands.
@@ -263,6 +267,9 @@ pub fn main() -> ExitCode {
 /// The command line's command, its error reported, as an exit status.
 fn run_main() -> ExitCode {
     let cli = Cli::parse();
+    if let Some(bytes) = cli.max_memory {
+        crate::set_memory_limit(bytes);
+    }
     // The desktop lab handles its own window; every other command stops on Ctrl-C.
     if !matches!(cli.command, None | Some(Command::Gui(_))) {
         interrupt::install();

@@ -126,6 +126,17 @@ fn parse_plane(text: &str) -> anyhow::Result<(usize, f64)> {
     Ok((axis, offset))
 }
 
+/// How many queries `args` asks for, known before any is generated (None for a points
+/// file, whose count is known once it is read): the work and memory checks come first.
+fn query_count(args: &SdfArgs) -> Option<usize> {
+    match (&args.points, &args.plane, args.grid) {
+        (Some(_), _, _) => None,
+        (None, Some(_), _) => Some(args.resolution.saturating_mul(args.resolution)),
+        (None, None, Some(n)) => Some(n.saturating_mul(n).saturating_mul(n)),
+        (None, None, None) => None,
+    }
+}
+
 fn queries(args: &SdfArgs, mesh: &TriMesh) -> anyhow::Result<Vec<DVec3>> {
     let b = mesh.bounding_box();
     Ok(match (&args.points, &args.plane, args.grid) {
@@ -215,6 +226,9 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
     let sign = parse_sign(&args.sign)?;
     let output = super::check_output(&args.out)?;
     let mesh = load_mesh(&args.mesh).map_err(anyhow::Error::from)?;
+    if let Some(n) = query_count(args) {
+        check_work(n, &mesh, method, sign)?;
+    }
     let q = queries(args, &mesh)?;
     check_work(q.len(), &mesh, method, sign)?;
     // Signs that b1 teaches are unreliable on open or non-manifold meshes: say so.
@@ -431,6 +445,9 @@ fn bench_settings(args: &BenchSdfArgs) -> anyhow::Result<TimingSettings> {
         .collect::<anyhow::Result<Vec<_>>>()?;
     if args.points.is_none() && !(1..=10_000_000).contains(&args.queries) {
         bail!("--queries must be from 1 to 10000000, got {}", args.queries);
+    }
+    if args.points.is_none() {
+        sdf::check_query_memory(args.queries, "use fewer --queries")?;
     }
     if !(1..=1000).contains(&args.repeats) {
         bail!("--repeats must be from 1 to 1000, got {}", args.repeats);

@@ -652,11 +652,13 @@ mod tests {
         assert_eq!(o.notes.len(), 1, "{:?}", o.notes);
         assert!(o.notes[0].contains("1 in series area"), "{}", o.notes[0]);
         assert!(o.notes[0].contains("2 in samples"), "{}", o.notes[0]);
-        let mut clean = Outcome::default();
-        clean.samples = Some(Table {
-            columns: vec!["a"],
-            rows: vec![vec![f64::NAN], vec![1.0]],
-        });
+        let mut clean = Outcome {
+            samples: Some(Table {
+                columns: vec!["a"],
+                rows: vec![vec![f64::NAN], vec![1.0]],
+            }),
+            ..Outcome::default()
+        };
         clean.note_non_finite();
         assert!(clean.notes.is_empty(), "{:?}", clean.notes);
     }

@@ -42,7 +42,21 @@ impl FitSettings {
                 VALIDATION_POINTS_RANGE.end()
             )));
         }
+        super::train::check_training_memory(&self.architecture, self.train.batch)?;
+        crate::check_memory(
+            || format!("validating on 2 × {} points", self.validation_points),
+            self.validation_bytes(rayon::current_num_threads()),
+            "use fewer validation points",
+        )?;
         Ok(())
+    }
+
+    /// The peak bytes of the validation: both sets with their exact distances (as for
+    /// any query, [`crate::sdf::QUERY_BYTES`]), the network's outputs, and the chunks in
+    /// flight on `threads` threads.
+    pub fn validation_bytes(&self, threads: usize) -> u64 {
+        crate::bytes_for(2 * self.validation_points, crate::sdf::QUERY_BYTES + 40, 0)
+            .saturating_add(self.architecture.eval_bytes(threads))
     }
 }
 

@@ -53,6 +53,9 @@ pub enum NeuralError {
     /// candle failed.
     #[error("tensor computation failed: {0}")]
     Candle(#[from] candle_core::Error),
+    /// The settings need more memory than the budget ([`crate::check_memory`]).
+    #[error(transparent)]
+    Memory(#[from] crate::MemoryError),
 }
 
 impl NeuralError {

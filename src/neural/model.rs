@@ -22,8 +22,23 @@ use super::sine::{Sine, sine};
 /// The SIREN paper's ω0: the first layer sees `sin(30 · (x·w + b))`.
 pub const OMEGA0: f64 = 30.0;
 
-/// Points per evaluation chunk (one 262k chunk was twice as slow as 16k ones).
+/// Points per evaluation chunk (one 262k chunk was twice as slow as 16k ones), for
+/// the default network on two threads; [`Architecture::eval_chunk`] shrinks it for
+/// wider, deeper networks and more threads, so that what is in flight stays bounded.
 pub const EVAL_CHUNK: usize = 16_384;
+
+/// Activations (rows × width × (layers + 2)) in flight at once over all threads while
+/// the network is evaluated: two chunks of the default network, about 16 B each
+/// measured with gradients (340 MB for 100k validation points, 2 threads).
+pub const EVAL_UNITS_IN_FLIGHT: usize = 2 * EVAL_CHUNK * 128 * 5;
+
+/// Bytes per activation in flight while evaluating (measured, gradients included).
+pub const EVAL_BYTES_PER_UNIT: u64 = 16;
+
+/// Bytes per activation of a training batch (forward, the input gradient, their
+/// backward pass, in f32; measured: 0.54 GB for a batch of 16,384 at 128 × 3, 1.1 GB
+/// for 4,096 at 512 × 8).
+pub const TRAIN_BYTES_PER_UNIT: u64 = 52;
 
 /// The network's shape.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,6 +86,39 @@ impl Architecture {
     pub fn parameter_count(&self) -> usize {
         let h = self.hidden;
         (3 * h + h) + self.layers * (h * h + h) + (h + 1)
+    }
+
+    /// Activations one input point costs: its width times its sine layers and the two
+    /// ends (the unit of the memory estimates).
+    pub fn units_per_point(&self) -> usize {
+        self.hidden * (self.layers + 2)
+    }
+
+    /// Points per evaluation chunk on `threads` threads: [`EVAL_CHUNK`] for the default
+    /// network on two, fewer (at least 256) where that would hold more than
+    /// [`EVAL_UNITS_IN_FLIGHT`] activations at once (a 512 × 8 network held 2.5 GB).
+    pub fn eval_chunk(&self, threads: usize) -> usize {
+        (EVAL_UNITS_IN_FLIGHT / (threads.max(1) * self.units_per_point().max(1)))
+            .clamp(256, EVAL_CHUNK)
+    }
+
+    /// The peak bytes of evaluating the network (chunks in flight), whatever the
+    /// number of points.
+    pub fn eval_bytes(&self, threads: usize) -> u64 {
+        let rows = self.eval_chunk(threads) * threads.max(1);
+        crate::bytes_for(rows * self.units_per_point(), EVAL_BYTES_PER_UNIT, 0)
+    }
+
+    /// The peak bytes of one training step on `batch` surface points (as many
+    /// off-surface points join them), with the weights, their gradients and Adam's two
+    /// moments.
+    pub fn training_bytes(&self, batch: usize) -> u64 {
+        crate::bytes_for(
+            batch.saturating_mul(self.units_per_point()),
+            TRAIN_BYTES_PER_UNIT,
+            0,
+        )
+        .saturating_add(16 * self.parameter_count() as u64)
     }
 
     /// The `(in, out)` sizes of each linear layer, input first, output last.
@@ -447,10 +495,11 @@ impl Siren {
     }
 
     /// Signed distances (mesh units) at `points`, evaluated in chunks of
-    /// [`EVAL_CHUNK`] on rayon's current pool.
+    /// [`Architecture::eval_chunk`] on rayon's current pool.
     pub fn try_distances(&self, points: &[DVec3]) -> Result<Vec<f64>, NeuralError> {
+        let chunk = self.architecture.eval_chunk(rayon::current_num_threads());
         let chunks: Vec<Vec<f64>> = points
-            .par_chunks(EVAL_CHUNK)
+            .par_chunks(chunk)
             .map(|chunk| -> Result<Vec<f64>, NeuralError> {
                 let f = self.forward(&self.input_tensor(chunk)?)?;
                 let f: Vec<f64> = f.flatten_all()?.to_dtype(DType::F64)?.to_vec1()?;
@@ -468,8 +517,9 @@ impl Siren {
         &self,
         points: &[DVec3],
     ) -> Result<Vec<(f64, DVec3)>, NeuralError> {
+        let chunk = self.architecture.eval_chunk(rayon::current_num_threads());
         let chunks: Vec<Vec<(f64, DVec3)>> = points
-            .par_chunks(EVAL_CHUNK)
+            .par_chunks(chunk)
             .map(|chunk| -> Result<Vec<(f64, DVec3)>, NeuralError> {
                 let (f, g, _) = self.forward_for_training(&self.input_tensor(chunk)?)?;
                 let f: Vec<f64> = f.flatten_all()?.to_dtype(DType::F64)?.to_vec1()?;

@@ -25,8 +25,8 @@ pub use experiment::{
 pub use field::{DistanceField, ExactField};
 pub use plane::{heights_mesh, zero_contour};
 pub use queries::{
-    MAX_COORDINATE, QueryError, box_queries, grid_queries, near_surface_queries, plane_queries,
-    read_points_csv,
+    MAX_COORDINATE, QUERY_BYTES, QueryError, box_queries, check_query_memory, grid_queries,
+    near_surface_queries, plane_queries, read_points_csv,
 };
 pub use sign::{FAST_WINDING_BETA, PARITY_RAY, Sign, Signer};
 

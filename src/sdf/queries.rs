@@ -30,6 +30,25 @@ pub enum QueryError {
     /// Bad parameters.
     #[error("{0}")]
     Invalid(String),
+    /// More queries than the memory budget holds ([`crate::check_memory`]).
+    #[error(transparent)]
+    Memory(#[from] crate::MemoryError),
+}
+
+/// Bytes a query costs at its peak, from its generation through the engine (the point,
+/// its sample, the sign's and the parallel collection's copies, the CSV row being
+/// written): 1.65 GB measured for 12.25M plane queries, 0.18 GB for 1M (with a
+/// 20 MB base).
+pub const QUERY_BYTES: u64 = 140;
+
+/// Refuses `n` queries beyond the memory budget, before they are generated; `shrink`
+/// says how to ask for fewer (`use a lower --resolution`).
+pub fn check_query_memory(n: usize, shrink: &str) -> Result<(), crate::MemoryError> {
+    crate::check_memory(
+        || format!("{n} query points"),
+        crate::bytes_for(n, QUERY_BYTES, 0),
+        shrink,
+    )
 }
 
 /// `n` deterministic points, uniform in `bounds` grown by 10 % of its diagonal on every
@@ -103,6 +122,7 @@ pub fn plane_queries(
             "margin must be from 0 to 10 and the offset finite (got margin {margin}, offset {offset})"
         )));
     }
+    check_query_memory(resolution * resolution, "use a lower resolution")?;
     let b = grown(bounds, margin);
     let (u_axis, v_axis) = ((axis + 1) % 3, (axis + 2) % 3);
     let mut origin = b.min;
@@ -132,6 +152,7 @@ pub fn grid_queries(bounds: &Aabb, n: usize, margin: f64) -> Result<Vec<DVec3>, 
             "margin must be from 0 to 10, got {margin}"
         )));
     }
+    check_query_memory(n * n * n, "use a smaller grid")?;
     let b = grown(bounds, margin);
     let d = (b.max - b.min) / (n - 1) as f64;
     Ok((0..n)
@@ -231,6 +252,14 @@ pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
                 });
             }
             *slot = value;
+        }
+        // The file is capped in lines' length, not in their number: check the budget
+        // as the points grow (every 2²⁰ of them).
+        if points.len() % (1 << 20) == 0 && !points.is_empty() {
+            check_query_memory(
+                points.len(),
+                &format!("query fewer points than {name} holds"),
+            )?;
         }
         points.push(DVec3::from_array(xyz));
     }

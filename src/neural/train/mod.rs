@@ -14,7 +14,7 @@ pub mod run;
 pub mod sampling;
 
 pub use metadata::training_metadata;
-pub use run::{Ending, StepReport, Trained, train};
+pub use run::{Ending, StepReport, Trained, check_training_memory, train};
 pub use sampling::{MeshSamples, SUPERVISED_BAND, TrainData};
 
 use crate::neural::NeuralError;

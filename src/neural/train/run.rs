@@ -64,6 +64,24 @@ impl Trained {
     }
 }
 
+/// Refuses a batch whose step would not fit the memory budget (before any sample is
+/// drawn).
+pub fn check_training_memory(
+    architecture: &crate::neural::Architecture,
+    batch: usize,
+) -> Result<(), crate::MemoryError> {
+    crate::check_memory(
+        || {
+            format!(
+                "training a {} × {} network on batches of {batch} points",
+                architecture.layers, architecture.hidden
+            )
+        },
+        architecture.training_bytes(batch),
+        "use a smaller batch, hidden width or fewer layers",
+    )
+}
+
 /// Trains `model` on `data` with `settings`, the batch split over
 /// `settings.threads` threads. `observe` is called after every step; returning
 /// `Break` ends the run there, keeping the model. A loss that stops being a finite
@@ -76,6 +94,7 @@ pub fn train(
     observe: &mut (dyn FnMut(&StepReport, &Siren) -> ControlFlow<()> + Send),
 ) -> Result<Trained, NeuralError> {
     settings.validate()?;
+    check_training_memory(&model.architecture, settings.batch)?;
     let pools = shard_pools(settings.threads)?;
     let params = ParamsAdamW {
         lr: settings.learning_rate,
