@@ -994,6 +994,75 @@ fn sizes_beyond_the_memory_budget_are_refused_before_allocating() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// Issue 25, classes 7 and 13: a fixed-step search that its first timed step says
+/// would run for over a minute is refused before it goes on (`--allow-long` runs it),
+/// two bodies at rest are tested once, and `--respond` on a body with no mass is
+/// refused before the table or the trace is written.
+#[test]
+fn long_searches_are_refused_up_front_and_outputs_wait_for_every_check() {
+    let dir = tempfile::tempdir().unwrap();
+    let at = |name: &str| dir.path().join(name).to_str().unwrap().to_owned();
+    // A fine sphere crossing a torus's hole: 100,000 steps over the horizon, contact
+    // after about 55.
+    let scenario = at("hole.toml");
+    let body = |mesh: &str, scale: f64, vx: f64| {
+        format!("[[body]]\nmesh = \"{mesh}\"\nscale = {scale}\nvelocity = [{vx}, 0, 0]\n")
+    };
+    std::fs::write(
+        &scenario,
+        body("builtin:icosphere:5", 0.2, 1.0) + &body("builtin:torus", 1.0, 0.0),
+    )
+    .unwrap();
+    let long = [
+        "collide",
+        &scenario,
+        "--method",
+        "fixed-step",
+        "--dt",
+        "0.01",
+        "--horizon",
+        "1000",
+    ];
+    fails_with(&long, &["would take about", "100000 steps", "--allow-long"]);
+    let o = geolab(&[&long[..], &["--allow-long", "--json"]].concat());
+    let v = json(&o);
+    let toi = v["toi"].as_f64().unwrap();
+    assert!((0.5..0.6).contains(&toi), "{v}");
+    // At rest, one step decides, whatever the horizon.
+    std::fs::write(
+        &scenario,
+        body("builtin:icosphere:5", 0.2, 0.0) + &body("builtin:torus", 1.0, 0.0),
+    )
+    .unwrap();
+    let v = json(&geolab(&[&long[..], &["--json"]].concat()));
+    assert_eq!(
+        (v["hit"].as_bool(), v["iterations"].as_u64()),
+        (Some(false), Some(1)),
+        "{v}"
+    );
+    // An open body 2 (a cube without its top): ca runs on it, --respond cannot.
+    let open = at("open.obj");
+    let cube = cube_obj(1.0);
+    let lines: Vec<&str> = cube.lines().collect();
+    std::fs::write(&open, lines[..lines.len() - 2].join("\n")).unwrap();
+    let (trace, table) = (at("trace.csv"), at("table.csv"));
+    fails_with(
+        &[
+            "collide",
+            "builtin:lab",
+            "--mesh2",
+            &open,
+            "--respond",
+            "--trace",
+            &trace,
+            "--table",
+            &table,
+        ],
+        &["--respond", "body 2", "not a solid"],
+    );
+    assert!(!Path::new(&trace).exists() && !Path::new(&table).exists());
+}
+
 /// Vertex lines take 3, 4 or 6 numbers; a lone CR ends a line.
 #[test]
 fn lenient_vertex_lines_are_refused_and_cr_files_read() {

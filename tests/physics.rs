@@ -55,6 +55,7 @@ fn settings(method: ToiMethod, horizon: f64, tolerance: f64) -> ToiSettings {
         tolerance,
         dt: 1e-3,
         max_iterations: 100_000,
+        max_secs: None,
     }
 }
 

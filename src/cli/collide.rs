@@ -58,6 +58,10 @@ pub struct CollideArgs {
     /// Print one JSON object instead of a summary.
     #[arg(long)]
     pub json: bool,
+    /// Run a fixed-step search estimated (from its first timed step) to take over a
+    /// minute, instead of refusing it.
+    #[arg(long)]
+    pub allow_long: bool,
 }
 
 fn positive(name: &str, v: Option<f64>) -> Result<Option<f64>, Failure> {
@@ -109,12 +113,56 @@ fn prepare(args: &CollideArgs) -> Result<(Scenario, [Body; 2]), Failure> {
     Ok((scenario, bodies))
 }
 
+/// A bar on stderr (drawn only on a terminal) for a search, fed with the share of the
+/// horizon it has reached; Ctrl-C stops the search there.
+fn search_bar(
+    what: &str,
+) -> (
+    indicatif::ProgressBar,
+    super::interrupt::Cancellable,
+    crate::lessons::Progress,
+) {
+    let bar = indicatif::ProgressBar::new(1000);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{percent:>3}}% of the horizon  {{elapsed}}  {what} (Ctrl-C stops)"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let (job, progress) = super::interrupt::Cancellable::new(|cancel| {
+        crate::lessons::Progress::new(cancel, std::sync::Arc::new(|_, _: &str| {}))
+    });
+    (bar, job, progress)
+}
+
+/// A cancelled search as the command's interruption, other errors as bad input.
+fn search_failure(e: crate::physics::ToiError) -> Failure {
+    match e {
+        crate::physics::ToiError::Cancelled => Failure::Interrupted(
+            "interrupted (Ctrl-C): the search stopped before its outputs were written".into(),
+        ),
+        e => Failure::Input(e.into()),
+    }
+}
+
 fn search(
     bodies: &[Body; 2],
     proxy: ProxyKind,
     settings: &ToiSettings,
 ) -> Result<TimedImpact, Failure> {
-    timed_time_of_impact(bodies, proxy, settings, &|_| false).map_err(|e| Failure::Input(e.into()))
+    let (bar, job, progress) = search_bar(&format!(
+        "{} with the {} proxy",
+        settings.method.id(),
+        proxy.id()
+    ));
+    let stop = |reached: f64| {
+        bar.set_position((reached * 1000.0) as u64);
+        progress.is_cancelled()
+    };
+    let found = timed_time_of_impact(bodies, proxy, settings, &stop);
+    bar.finish_and_clear();
+    drop(job);
+    found.map_err(search_failure)
 }
 
 fn response_of(
@@ -216,10 +264,32 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
         check_output(path)?;
     }
     let (scenario, bodies) = prepare(args)?;
-    let settings = default_settings(&scenario, &bodies, method);
+    // Every precondition before the first output is written (the table and the trace
+    // were written before `--respond` found a body with no mass).
+    if args.respond {
+        for (k, body) in bodies.iter().enumerate() {
+            if let Some(why) = &body.solid_problem {
+                return Err(Failure::Input(anyhow!(
+                    "--respond needs the mass of body {}, but its mesh ({}) is not a solid: {why}",
+                    k + 1,
+                    body.mesh_name
+                )));
+            }
+        }
+    }
+    let mut settings = default_settings(&scenario, &bodies, method);
+    if args.allow_long {
+        settings.max_secs = None;
+    }
     if let Some(path) = &args.table {
-        let table = lab_table(&bodies, &settings, &|_| false, |_| {})
-            .map_err(|e| Failure::Input(e.into()))?;
+        let (bar, job, progress) = search_bar("the lab's table, 12 searches");
+        let stop = |_: f64| progress.is_cancelled();
+        let table = lab_table(&bodies, &settings, &stop, |k| {
+            bar.set_position((k * 1000 / 12) as u64)
+        });
+        bar.finish_and_clear();
+        drop(job);
+        let table = table.map_err(search_failure)?;
         // The cells that could not run are left out of the file, and said why, as b3
         // says in its notes.
         for line in table.skipped() {
@@ -343,9 +413,9 @@ fn print_text(args: &CollideArgs, run: &Run<'_>) {
             let p = impact.contact_point.unwrap_or_default();
             let n = impact.contact_normal.unwrap_or_default();
             println!(
-                "{}: contact at t = {t:.6} s after {} iterations in {:.3} ms (build {:.3} ms){}",
+                "{}: contact at t = {t:.6} s after {} in {:.3} ms (build {:.3} ms){}",
                 method.id(),
-                impact.iterations,
+                super::count_of(impact.iterations, "iteration"),
                 timed.search_secs * 1e3,
                 timed.build_secs * 1e3,
                 if impact.conservative {
@@ -366,16 +436,16 @@ fn print_text(args: &CollideArgs, run: &Run<'_>) {
             );
         }
         None if impact.gave_up => println!(
-            "{}: no contact found before the iteration limit ({} iterations, up to t = {:.6} s)",
+            "{}: no contact found before the iteration limit ({}, up to t = {:.6} s)",
             method.id(),
-            impact.iterations,
+            super::count_of(impact.iterations, "iteration"),
             impact.trace.last().map_or(0.0, |r| r.t)
         ),
         None => println!(
-            "{}: no contact within the horizon of {:.6} s ({} iterations, {:.3} ms)",
+            "{}: no contact within the horizon of {:.6} s ({}, {:.3} ms)",
             method.id(),
             settings.horizon,
-            impact.iterations,
+            super::count_of(impact.iterations, "iteration"),
             timed.search_secs * 1e3
         ),
     }

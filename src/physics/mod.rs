@@ -28,8 +28,8 @@ pub use proxy::{BoxShape, PlacedProxy, Proxy, ProxyKind, body_signed_distance, p
 pub use response::{BodyState, Ledger, MassModel, Response, motions_after, respond};
 pub use scenario::{BodySpec, BuiltinScenario, Scenario, ScenarioError};
 pub use toi::{
-    Impact, Query, Separation, ToiError, ToiMethod, ToiSettings, TraceRow, tree_distance,
-    tree_distance_within,
+    DEFAULT_MAX_SEARCH_SECS, Impact, Query, Separation, ToiError, ToiMethod, ToiSettings, TraceRow,
+    tree_distance, tree_distance_within,
 };
 
 /// The search settings a scenario implies, sized from its bodies where it names none:
@@ -68,5 +68,6 @@ pub fn default_settings(scenario: &Scenario, bodies: &[Body; 2], method: ToiMeth
         tolerance,
         dt,
         max_iterations: 200_000,
+        max_secs: Some(toi::DEFAULT_MAX_SEARCH_SECS),
     }
 }

@@ -239,6 +239,12 @@ impl BodyMotion {
         }
     }
 
+    /// Whether the body stays where it starts: no velocity and no angular velocity
+    /// (its pose is the same at every time).
+    pub fn is_at_rest(&self) -> bool {
+        self.velocity == DVec3::ZERO && self.angular_rate_sum() == 0.0
+    }
+
     /// The lab's simple bound on |angular velocity|: |Ω| for `rigid`, |Ωx| + |Ωy| + |Ωz|
     /// for `lab-euler` (for `free`, its |ω| bound). It sizes the default fixed step
     /// (the lab's own rule), which the texts' fixed-step figures are measured with.

@@ -10,7 +10,15 @@ impl Query<'_> {
         settings: &ToiSettings,
         impact: &mut Impact,
     ) -> Result<(), ToiError> {
-        let steps = (settings.horizon / settings.dt).floor() as usize;
+        // Two bodies at rest are where they started at every step: the first decides
+        // (a sphere resting in a torus's hole took 10,000 identical steps).
+        let at_rest = self.body1.motion.is_at_rest() && self.body2.motion.is_at_rest();
+        let steps = if at_rest {
+            0
+        } else {
+            (settings.horizon / settings.dt).floor() as usize
+        };
+        let mut estimated = false;
         for k in 0..=steps.min(settings.max_iterations) {
             if k % 64 == 0 {
                 self.check_stop(k as f64 * settings.dt, settings.horizon)?;
@@ -25,7 +33,23 @@ impl Query<'_> {
                 });
                 continue;
             }
+            let timed = std::time::Instant::now();
             let (d, p, n) = self.least_vertex_sdf(t);
+            if !estimated && let Some(limit) = settings.max_secs {
+                // Every later step may test vertices too: this one stands for them.
+                estimated = true;
+                let per_step = timed.elapsed().as_secs_f64();
+                let left = steps.min(settings.max_iterations) - k;
+                if per_step * left as f64 > limit {
+                    return Err(ToiError::TooLong {
+                        estimate: per_step * left as f64,
+                        steps: left,
+                        per_step_ms: per_step * 1e3,
+                        horizon: settings.horizon,
+                        limit,
+                    });
+                }
+            }
             if d < 0.0 {
                 impact.trace.push(TraceRow {
                     t,

@@ -73,7 +73,14 @@ pub struct ToiSettings {
     pub dt: f64,
     /// Iterations at most (the search gives up with no result past it).
     pub max_iterations: usize,
+    /// The longest a `fixed-step` search may be estimated to take, in seconds: its
+    /// first step that tests vertices is timed, and a search whose remaining steps
+    /// would take longer is refused there ([`ToiError::TooLong`]). None: no limit.
+    pub max_secs: Option<f64>,
 }
+
+/// The default of [`ToiSettings::max_secs`]: a minute.
+pub const DEFAULT_MAX_SEARCH_SECS: f64 = 60.0;
 
 /// One iteration of a search.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -154,6 +161,23 @@ pub enum ToiError {
     /// Stopped by the caller's stop test ([`Query::with_stop`]).
     #[error("cancelled")]
     Cancelled,
+    /// A fixed-step search estimated, from its first timed step, to take longer than
+    /// [`ToiSettings::max_secs`].
+    #[error(
+        "the fixed step would take about {estimate:.0} s ({steps} steps of {per_step_ms:.1} ms, the first one timed) over the horizon of {horizon} s, more than the {limit:.0} s allowed: use a larger dt, a shorter horizon or the ca method (on the command line, --allow-long runs it anyway)"
+    )]
+    TooLong {
+        /// The estimated seconds of the remaining steps.
+        estimate: f64,
+        /// The steps left.
+        steps: usize,
+        /// The timed step, in milliseconds.
+        per_step_ms: f64,
+        /// The horizon, in seconds.
+        horizon: f64,
+        /// The limit, in seconds.
+        limit: f64,
+    },
 }
 
 /// The most steps a fixed-step search may take over its horizon (each may test every
