@@ -29,7 +29,7 @@ LAYERS = {
     "math": [],
     "atomic": ["math"],
     "memory": ["math"],
-    "mesh": ["math", "atomic"],
+    "mesh": ["math", "atomic", "memory"],
     "primitives": ["math"],
     "geometry": ["math", "atomic", "mesh"],
     "spatial": ["math", "mesh", "primitives"],

@@ -11,7 +11,7 @@
 //! | layer | may import |
 //! |---|---|
 //! | [`math`] (with the atomic writes, [`write_atomic`], and the memory budget, [`check_memory`]) | — |
-//! | [`mesh`] | math |
+//! | [`mesh`] | math (and the memory budget) |
 //! | [`primitives`] | math |
 //! | [`geometry`] | math, mesh |
 //! | [`spatial`] | math, mesh, primitives |

@@ -660,6 +660,50 @@ fn endless_and_binary_inputs_are_refused_at_once() {
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("NUL"), "{}", stderr(&o));
     assert!(!out.exists());
+    // Issue 25, class 8: well-formed lines streamed without end, through a FIFO (its
+    // size says 0), an OBJ and a points file: refused once the budget is spent, here
+    // a small one so that the test streams a few megabytes.
+    for (what, line, args) in [
+        ("obj", "v 0 0 0\n", vec!["info"]),
+        ("f", "f 1 1 1\n", vec!["info"]),
+        ("csv", "0,0,0\n", vec!["sdf", "builtin:cube", "--points"]),
+    ] {
+        let fifo = dir.path().join(format!("endless-{what}"));
+        let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+        assert!(made.success());
+        let feed = fifo.clone();
+        let header = if what == "csv" {
+            "x,y,z\n"
+        } else if what == "f" {
+            "v 0 0 0\n"
+        } else {
+            ""
+        };
+        let writer = std::thread::spawn(move || {
+            use std::io::Write;
+            let mut f = std::fs::OpenOptions::new().write(true).open(&feed).unwrap();
+            let block = line.repeat(4096);
+            // Ends when the reader has gone (a broken pipe).
+            let _ = f.write_all(header.as_bytes());
+            while f.write_all(block.as_bytes()).is_ok() {}
+        });
+        let mut full = args.clone();
+        let fifo_text = fifo.to_str().unwrap().to_owned();
+        full.push(&fifo_text);
+        full.extend(["--out", out.to_str().unwrap(), "--max-memory", "0.02"]);
+        if what != "csv" {
+            full.retain(|a| *a != "--out" && *a != out.to_str().unwrap());
+        }
+        let o = geolab(&full);
+        writer.join().unwrap();
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("GB of memory") && stderr(&o).contains("endless-"),
+            "{what}: {}",
+            stderr(&o)
+        );
+        assert!(!out.exists());
+    }
 }
 
 /// Outputs: a link is followed and kept, a device is written through, `-` is stdout.

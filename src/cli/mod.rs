@@ -186,8 +186,9 @@ pub struct PlotArgs {
 
 fn plot(args: &PlotArgs) -> CliResult {
     let shown = shown_path(&args.csv);
-    // A CSV geolab wrote: at most 1 GiB (a device or a pipe is read no further).
-    let text = crate::read_capped(&args.csv, 1 << 30)
+    // A CSV geolab wrote: at most 256 MiB (a device or a pipe is read no further),
+    // parsed into a few times that, within the memory budget.
+    let text = crate::read_capped(&args.csv, 256 << 20)
         .and_then(|b| {
             String::from_utf8(b).map_err(|_| {
                 std::io::Error::new(std::io::ErrorKind::InvalidData, "it is not UTF-8 text")

@@ -71,7 +71,14 @@ pub fn read_obj(path: &Path) -> Result<TriMesh, MeshError> {
     let mut parser = ObjParser::new(path);
     loop {
         match lines.next_line() {
-            Ok(Some((line_no, raw))) => parser.line(line_no, raw)?,
+            Ok(Some((line_no, raw))) => {
+                parser.line(line_no, raw)?;
+                // A file's size says nothing of a FIFO's or a device's: the budget is
+                // checked as the mesh grows.
+                if line_no % (1 << 20) == 0 {
+                    parser.check_memory(line_no)?;
+                }
+            }
             Ok(None) => break,
             Err(e) => {
                 return Err(match NotText::of(&e) {
@@ -102,6 +109,14 @@ pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
     parser.finish()
 }
 
+/// Bytes a face costs once read: its indices and line, the mesh, and the health
+/// report's edge maps (130 MB measured for `info` on a 466,720-face mesh).
+pub const MESH_BYTES_PER_FACE: u64 = 300;
+
+/// Bytes a vertex costs once read, beside its faces (a vertex with no face: a point
+/// cloud).
+pub const MESH_BYTES_PER_VERTEX: u64 = 60;
+
 /// The state of a parse, one line at a time.
 struct ObjParser<'a> {
     path: &'a Path,
@@ -122,6 +137,26 @@ impl<'a> ObjParser<'a> {
             face_lines: Vec::new(),
             polygon: Vec::new(),
         }
+    }
+
+    /// Refuses a mesh grown past the memory budget by `line` ([`MESH_BYTES_PER_FACE`]
+    /// and [`MESH_BYTES_PER_VERTEX`]).
+    fn check_memory(&self, line: usize) -> Result<(), MeshError> {
+        let bytes = crate::bytes_for(self.faces.len(), MESH_BYTES_PER_FACE, 0).saturating_add(
+            crate::bytes_for(self.positions.len(), MESH_BYTES_PER_VERTEX, 0),
+        );
+        crate::check_memory(
+            || {
+                format!(
+                    "the mesh read so far ({} vertices, {} faces)",
+                    self.positions.len(),
+                    self.faces.len()
+                )
+            },
+            bytes,
+            "use a smaller mesh (is the file endless, a pipe or a device?)",
+        )
+        .map_err(|e| self.error(line, e.to_string()))
     }
 
     fn error(&self, line: usize, message: String) -> MeshError {
