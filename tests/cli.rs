@@ -1737,6 +1737,37 @@ fn siren_train_then_sdf_with_the_model() {
     // The centre of the cube is inside: negative.
     let centre: f64 = rows[13].split(',').nth(3).unwrap().parse().unwrap();
     assert!(centre < 0.0, "{centre}");
+    // A query far beyond the training box is refused for what it is (issue 25, class
+    // 15: at 1e8 it was blamed on the model's weights); 100 half-sizes out is answered.
+    let points = dir.path().join("far.csv");
+    for (x, ok) in [("100", true), ("1e8", false)] {
+        std::fs::write(&points, format!("x,y,z\n{x},0,0\n")).unwrap();
+        let args = [
+            "sdf",
+            "builtin:cube",
+            "--method",
+            "siren",
+            "--model",
+            model_arg,
+        ];
+        let o = geolab(
+            &[
+                &args[..],
+                &["--points", points.to_str().unwrap(), "--out", "-"],
+            ]
+            .concat(),
+        );
+        if ok {
+            assert!(o.status.success(), "{}", stderr(&o));
+        } else {
+            assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+            let err = stderr(&o);
+            assert!(
+                err.contains("too far from the mesh") && !err.contains("weights"),
+                "{err}"
+            );
+        }
+    }
     // Another mesh: a warning, still an answer.
     let o = geolab(&[
         "sdf",

@@ -275,10 +275,10 @@ pub(crate) fn sdf_command(args: &SdfArgs) -> CliResult {
         serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.into()))?
     } else {
         format!(
-            "{} queries on {} ({} faces), {} + {}: build {:.4} s, distance {:.4} s, sign {:.4} s",
-            q.len(),
+            "{} on {} ({}), {} + {}: build {:.4} s, distance {:.4} s, sign {:.4} s",
+            super::count_of(q.len(), "query"),
             args.mesh,
-            mesh.face_count(),
+            super::count_of(mesh.face_count(), "face"),
             method.id(),
             sign.id(),
             timings.build_secs,
@@ -354,8 +354,8 @@ fn siren_sdf(args: &SdfArgs) -> CliResult {
         serde_json::to_string_pretty(&report).map_err(|e| Failure::Output(e.into()))?
     } else {
         format!(
-            "{} queries on {} by the SIREN {}: load {:.4} s, evaluation {:.4} s",
-            q.len(),
+            "{} on {} by the SIREN {}: load {:.4} s, evaluation {:.4} s",
+            super::count_of(q.len(), "query"),
             args.mesh,
             model_path.display(),
             load_secs,

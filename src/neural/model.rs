@@ -32,6 +32,11 @@ pub const EVAL_CHUNK: usize = 16_384;
 /// measured with gradients (340 MB for 100k validation points, 2 threads).
 pub const EVAL_UNITS_IN_FLIGHT: usize = 2 * EVAL_CHUNK * 128 * 5;
 
+/// The largest coordinate, in the network's frame (the training box's longest side
+/// spans [−1, 1]), at which the network is evaluated: its sine kernel reduces
+/// arguments exactly up to about 6,800 there.
+pub const MAX_NET_COORDINATE: f64 = 1000.0;
+
 /// Bytes per activation in flight while evaluating (measured, gradients included).
 pub const EVAL_BYTES_PER_UNIT: u64 = 16;
 
@@ -494,9 +499,30 @@ impl Siren {
         Tensor::from_vec(flat, (points.len(), 3), &Device::Cpu)?.to_dtype(self.dtype())
     }
 
+    /// Refuses a point beyond [`MAX_NET_COORDINATE`] in the network's frame: a SIREN is
+    /// a function of points near the box it was trained on, and far beyond it the sine
+    /// kernel's range reduction no longer holds (NaN from about 10⁶ box half-sizes,
+    /// which was blamed on the model's weights).
+    pub fn check_domain(&self, points: &[DVec3]) -> Result<(), NeuralError> {
+        let Some((i, p)) = points.iter().enumerate().find(|(_, p)| {
+            !(self.normalization.to_net(**p).abs().max_element() <= MAX_NET_COORDINATE)
+        }) else {
+            return Ok(());
+        };
+        let reach = MAX_NET_COORDINATE / self.normalization.scale;
+        Err(NeuralError::Invalid(format!(
+            "query {} ({}, {}, {}) is too far from the mesh for the network: a SIREN is a function of points near the box it was trained on, and is evaluated within {MAX_NET_COORDINATE} half-sizes of it (here {reach:.4e} mesh units from the box's centre); use an exact method (bvh) for points that far",
+            i + 1,
+            p.x,
+            p.y,
+            p.z,
+        )))
+    }
+
     /// Signed distances (mesh units) at `points`, evaluated in chunks of
     /// [`Architecture::eval_chunk`] on rayon's current pool.
     pub fn try_distances(&self, points: &[DVec3]) -> Result<Vec<f64>, NeuralError> {
+        self.check_domain(points)?;
         let chunk = self.architecture.eval_chunk(rayon::current_num_threads());
         let chunks: Vec<Vec<f64>> = points
             .par_chunks(chunk)
@@ -517,6 +543,7 @@ impl Siren {
         &self,
         points: &[DVec3],
     ) -> Result<Vec<(f64, DVec3)>, NeuralError> {
+        self.check_domain(points)?;
         let chunk = self.architecture.eval_chunk(rayon::current_num_threads());
         let chunks: Vec<Vec<(f64, DVec3)>> = points
             .par_chunks(chunk)
