@@ -279,3 +279,234 @@ fn mutated_meshes_through_the_binary() {
     }
     assert!(zero > 0 && two > 0, "{zero} succeeded, {two} refused");
 }
+
+/// A scenario to mutate: every key, vectors of three, two small built-in bodies that
+/// meet within the horizon.
+const SCENARIO: &str = "motion = \"rigid\"
+horizon = 4.0
+tolerance = 0.001
+dt = 0.01
+restitution = 0.5
+contact_duration = 0.001
+
+[[body]]
+mesh = \"builtin:icosphere:1\"
+scale = 1.0
+position = [-3.0, 0.0, 0.0]
+orientation_deg = [0.0, 10.0, 0.0]
+velocity = [1.5, 0.0, 0.0]
+angular_velocity = [0.0, 0.0, 2.0]
+density = 1.0
+
+[[body]]
+mesh = \"builtin:cube\"
+scale = 0.5
+position = [1.0, 0.0, 0.0]
+orientation_deg = [0.0, 0.0, 0.0]
+velocity = [0.0, 0.0, 0.0]
+angular_velocity = [0.0, 0.0, 0.0]
+density = 2.0
+";
+
+/// `text` with one to three of its numbers replaced by values that are well-formed
+/// but odd (zero, negative, tiny, huge, past a limit).
+fn odd_values(text: &str, random: &mut UnitRandom) -> String {
+    const ODD: [&str; 14] = [
+        "0", "-1", "2.5", "1e-3", "10", "1e6", "-7e3", "0.1", "1e12", "1e13", "-0.0", "3", "1e-9",
+        "400",
+    ];
+    let mut pick = |n: usize| ((random.next_f64() * n as f64) as usize).min(n - 1);
+    let mut out = text.to_owned();
+    for _ in 0..1 + pick(3) {
+        let numbers: Vec<(usize, usize)> = {
+            let b = out.as_bytes();
+            let mut spans = Vec::new();
+            let mut i = 0;
+            while i < b.len() {
+                let starts = (b[i].is_ascii_digit() || b[i] == b'-')
+                    && (i == 0 || matches!(b[i - 1], b' ' | b'[' | b','));
+                if starts {
+                    let end = (i + 1..b.len())
+                        .find(|&j| !(b[j].is_ascii_digit() || matches!(b[j], b'.' | b'e' | b'-')))
+                        .unwrap_or(b.len());
+                    spans.push((i, end));
+                    i = end;
+                } else {
+                    i += 1;
+                }
+            }
+            spans
+        };
+        let (start, end) = numbers[pick(numbers.len())];
+        out.replace_range(start..end, ODD[pick(ODD.len())]);
+    }
+    out
+}
+
+/// Mutated scenario files through the parser, the bodies and every method's search
+/// (iterations capped, so that a hostile horizon cannot hang the harness): an error,
+/// or a contact time within the horizon.
+#[test]
+fn mutated_scenarios_give_an_error_or_a_contact_within_the_horizon() {
+    use geolab::physics::{
+        ProxyKind, Scenario, ToiMethod, ToiSettings, default_settings, timed_time_of_impact,
+    };
+    let (mut ran, mut refused) = (0, 0);
+    for seed in 0..160u64 {
+        let mut random = UnitRandom::new(0x5CE7 + seed);
+        // Half syntactic damage, half odd values in a well-formed file (which reach
+        // the bodies and the searches).
+        let input = if seed % 2 == 0 {
+            mutate(SCENARIO.as_bytes(), &mut random)
+        } else {
+            odd_values(SCENARIO, &mut random).into_bytes()
+        };
+        let text = String::from_utf8_lossy(&input).into_owned();
+        let ok = guarded("scenario", seed, &input, || {
+            let Ok(scenario) = Scenario::parse(&text, "fuzz.toml", Path::new(".")) else {
+                return false;
+            };
+            let Ok(bodies) = scenario.build([None, None]) else {
+                return false;
+            };
+            for method in ToiMethod::ALL {
+                let settings = ToiSettings {
+                    max_iterations: 3000,
+                    max_secs: Some(2.0),
+                    ..default_settings(&scenario, &bodies, method)
+                };
+                if let Ok(t) = timed_time_of_impact(&bodies, ProxyKind::Mesh, &settings, &|_| false)
+                    && let Some(toi) = t.impact.toi
+                {
+                    assert!(
+                        toi.is_finite() && (0.0..=settings.horizon).contains(&toi),
+                        "{method:?}: toi {toi} beyond the horizon {}",
+                        settings.horizon
+                    );
+                    let p = t.impact.contact_point.unwrap();
+                    assert!(p.is_finite(), "{method:?}: contact point {p}");
+                }
+            }
+            true
+        });
+        if ok {
+            ran += 1;
+        } else {
+            refused += 1;
+        }
+    }
+    eprintln!("fuzz scenario: 160 cases, {ran} ran, {refused} refused");
+    assert!(ran > 10 && refused > 10, "{ran} ran, {refused} refused");
+}
+
+/// A tiny SIREN's file (8 wide, one hidden layer, untrained) to mutate.
+fn tiny_model_file(dir: &Path) -> Vec<u8> {
+    use geolab::neural::{Architecture, ModelInfo, Normalization, Siren, save};
+    let cube = geolab::mesh::procedural::cube();
+    let architecture = Architecture {
+        hidden: 8,
+        layers: 1,
+        omega0: geolab::neural::OMEGA0,
+    };
+    let model = Siren::new_f32(architecture, Normalization::of_mesh(&cube), 1).unwrap();
+    let info = ModelInfo {
+        mesh_hash: Some(cube.content_hash_hex()),
+        mesh_name: "builtin:cube".into(),
+        training: vec![("steps".into(), "0".into())],
+        geolab_version: String::new(),
+    };
+    let path = dir.join("seed.safetensors");
+    save(&model, &info, &path).unwrap();
+    std::fs::read(path).unwrap()
+}
+
+/// Mutated model files through the loader and the network, and a few through `geolab
+/// sdf --method siren`: an error, or distances (finite ones from the binary, which
+/// refuses a model that outputs NaN).
+#[test]
+fn mutated_model_files_give_an_error_or_a_network() {
+    let dir = tempfile::tempdir().unwrap();
+    let seed_file = tiny_model_file(dir.path());
+    let queries = [DVec3::ZERO, DVec3::new(0.5, -0.25, 0.75)];
+    let (mut loaded, mut refused) = (0, 0);
+    for seed in 0..200u64 {
+        let mut random = UnitRandom::new(0x5AFE + seed);
+        // Half anywhere (mostly the header: a broken file), half in the weights only
+        // (a file that loads, with odd weights: NaN, inf, huge).
+        let input = if seed % 2 == 0 {
+            mutate(&seed_file, &mut random)
+        } else {
+            let header = 8 + u64::from_le_bytes(seed_file[..8].try_into().unwrap()) as usize;
+            let mut bytes = seed_file.clone();
+            for _ in 0..1 + (random.next_f64() * 6.0) as usize {
+                let last = bytes.len() - 1;
+                let at = header + (random.next_f64() * (bytes.len() - header) as f64) as usize;
+                bytes[at.min(last)] = (random.next_f64() * 256.0) as u8;
+            }
+            bytes
+        };
+        let path = dir.path().join(format!("m{seed}.safetensors"));
+        std::fs::write(&path, &input).unwrap();
+        let ok = guarded("model", seed, &input[..input.len().min(400)], || {
+            match geolab::neural::load(&path) {
+                Ok((model, _)) => {
+                    // A weight mutated to NaN may give NaN; an error is fine too.
+                    let _ = model.try_distances(&queries);
+                    true
+                }
+                Err(e) => {
+                    assert!(!e.to_string().is_empty());
+                    false
+                }
+            }
+        });
+        if ok {
+            loaded += 1;
+        } else {
+            refused += 1;
+        }
+        if seed < 16 {
+            let out = dir.path().join(format!("o{seed}.csv"));
+            let start = Instant::now();
+            let o = Command::new(env!("CARGO_BIN_EXE_geolab"))
+                .args([
+                    "sdf",
+                    "builtin:cube",
+                    "--method",
+                    "siren",
+                    "--grid",
+                    "2",
+                    "--model",
+                ])
+                .arg(&path)
+                .arg("--out")
+                .arg(&out)
+                .output()
+                .unwrap();
+            assert!(
+                start.elapsed() < Duration::from_secs(20),
+                "seed {seed} hung"
+            );
+            let err = String::from_utf8_lossy(&o.stderr).into_owned();
+            match o.status.code() {
+                Some(0) => {
+                    let csv = std::fs::read_to_string(&out).unwrap();
+                    for line in csv.lines().skip(1) {
+                        let sdf: f64 = line.split(',').nth(3).unwrap().parse().unwrap();
+                        assert!(sdf.is_finite(), "seed {seed}: {line}");
+                    }
+                }
+                Some(2) => {
+                    assert!(err.starts_with("error: "), "seed {seed}: {err}");
+                    assert!(!out.exists(), "seed {seed}: an output after an error");
+                }
+                other => panic!("seed {seed}: status {other:?}: {err}"),
+            }
+        }
+    }
+    eprintln!("fuzz model: 200 cases, {loaded} loaded, {refused} refused");
+    assert!(
+        loaded > 10 && refused > 10,
+        "{loaded} loaded, {refused} refused"
+    );
+}
