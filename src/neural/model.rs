@@ -505,7 +505,8 @@ impl Siren {
     /// which was blamed on the model's weights).
     pub fn check_domain(&self, points: &[DVec3]) -> Result<(), NeuralError> {
         let Some((i, p)) = points.iter().enumerate().find(|(_, p)| {
-            !(self.normalization.to_net(**p).abs().max_element() <= MAX_NET_COORDINATE)
+            let x = self.normalization.to_net(**p).abs().max_element();
+            x.is_nan() || x > MAX_NET_COORDINATE
         }) else {
             return Ok(());
         };
