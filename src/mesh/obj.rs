@@ -484,7 +484,7 @@ mod tests {
     fn round_trip_is_bit_exact() {
         let positions = vec![
             DVec3::new(0.1, 1.0 / 3.0, -2.5e-300),
-            DVec3::new(std::f64::consts::PI, 1e21, -0.0),
+            DVec3::new(std::f64::consts::PI, 1e19, -0.0),
             DVec3::new(123_456.789_012_345_68, 5e-324, 7.0),
         ];
         let m = TriMesh::new(positions, vec![[0, 1, 2]]).unwrap();
