@@ -1067,7 +1067,10 @@ fn long_searches_are_refused_up_front_and_outputs_wait_for_every_check() {
         "--horizon",
         "1000",
     ];
-    fails_with(&long, &["would take about", "100000 steps", "--allow-long"]);
+    fails_with(
+        &long,
+        &["could take up to about", "100000 steps", "--allow-long"],
+    );
     let o = geolab(&[&long[..], &["--allow-long", "--json"]].concat());
     let v = json(&o);
     let toi = v["toi"].as_f64().unwrap();

@@ -67,7 +67,21 @@ pub enum BenchCommand {
     /// proxy), the bodies' build, and body 2's mass properties.
     Collide {
         /// A scenario file or builtin:lab, builtin:tunnel, builtin:edges.
-        scene: String,
+        #[arg(required_unless_present = "mixed")]
+        scene: Option<String>,
+        /// Time conservative advancement (the mesh proxy) on the fixed mixed set
+        /// instead (see `scripts/fcl_ca.py`, its peer on FCL): one row per scenario
+        /// with its time of impact, iterations and times.
+        #[arg(long, conflicts_with_all = ["scene", "mesh1", "mesh2", "motion"])]
+        mixed: bool,
+        /// The folder of the shared test meshes, for `--mixed` (a scenario whose
+        /// meshes are not there is skipped, and said so).
+        #[arg(long, value_name = "DIR", default_value = "../shared/meshes")]
+        meshes: PathBuf,
+        /// With `--mixed`: write each scenario's bodies (OBJ, in the body frame) and
+        /// motions (`scene.json`) into DIR/NAME, for the FCL peer.
+        #[arg(long, value_name = "DIR", requires = "mixed")]
+        export: Option<PathBuf>,
         /// Use this mesh for body 1.
         #[arg(long, value_name = "M")]
         mesh1: Option<String>,
@@ -184,6 +198,9 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
         BenchCommand::Siren(args) => super::siren::bench_siren(args),
         BenchCommand::Collide {
             scene,
+            mixed,
+            meshes,
+            export,
             mesh1,
             mesh2,
             motion,
@@ -193,6 +210,15 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
             if let Some(path) = out {
                 super::check_output(path)?;
             }
+            if *mixed {
+                let text = bench_mixed(meshes, *repeats, export.as_deref())?;
+                return write_text(&text, out.as_ref());
+            }
+            let Some(scene) = scene else {
+                return Err(Failure::Input(anyhow::anyhow!(
+                    "say which scenario to time, or give --mixed"
+                )));
+            };
             let rows = bench_collide(
                 scene,
                 [mesh1.as_deref(), mesh2.as_deref()],
@@ -284,7 +310,11 @@ fn bench_gui(
 
 /// Prints the rows as CSV (unless they go to standard output) and writes `out`.
 fn write_rows(rows: &[BenchRow], out: Option<&PathBuf>) -> CliResult {
-    let text = bench_csv(rows);
+    write_text(&bench_csv(rows), out)
+}
+
+/// Prints `text` (a CSV) and writes it to `out` (`-`: standard output only).
+fn write_text(text: &str, out: Option<&PathBuf>) -> CliResult {
     let to_stdout = out.is_some_and(|p| p.as_os_str() == "-");
     if !to_stdout {
         print!("{text}");
@@ -357,4 +387,206 @@ pub(crate) fn bench_collide(
         rows.push(BenchRow::from_samples(name, vertices, samples));
     }
     Ok(rows)
+}
+
+/// One scenario of the mixed set of `geolab bench collide --mixed`.
+struct MixedScenario {
+    /// Its name (a CSV row, an export folder).
+    name: &'static str,
+    /// A built-in scenario, or a scenario file's text (mesh paths relative to the
+    /// shared meshes folder).
+    scene: &'static str,
+    /// Meshes in the shared folder that replace body 1's and body 2's.
+    meshes: [Option<&'static str>; 2],
+}
+
+/// The fixed mixed set (issue "conservative advancement that never loses to plain
+/// CA"): the lab's scenario on its own meshes and with the lab's armadillo, the
+/// crossing edges, a long body spinning fast past a small one, and a rotating pair
+/// with a 100k-face body.
+const MIXED_SET: [MixedScenario; 5] = [
+    MixedScenario {
+        name: "lab_bumpy",
+        scene: "builtin:lab",
+        meshes: [None, None],
+    },
+    MixedScenario {
+        name: "lab_armadillo",
+        scene: "builtin:lab",
+        meshes: [None, Some("armadillo_low_low.obj")],
+    },
+    MixedScenario {
+        name: "edges",
+        scene: "builtin:edges",
+        meshes: [None, None],
+    },
+    MixedScenario {
+        name: "spinning_long_body",
+        // The skittle ×40 (about 15 units long, 28,160 faces) at 3 rad/s about its
+        // centre of mass (tips at about 23 units/s) swats a unit sphere.
+        scene: "motion = \"rigid\"
+horizon = 2.0
+tolerance = 0.001
+[[body]]
+mesh = \"skittle.obj\"
+scale = 40.0
+angular_velocity = [0.0, 0.0, 3.0]
+[[body]]
+mesh = \"sphere.obj\"
+position = [-5.0, 7.0, 0.5]
+",
+        meshes: [None, None],
+    },
+    MixedScenario {
+        name: "skull_spot",
+        // The skull (100,002 faces, 14 units tall) turning slowly; spot ×4 spinning
+        // towards it.
+        scene: "motion = \"rigid\"
+horizon = 5.0
+[[body]]
+mesh = \"spot.obj\"
+scale = 4.0
+position = [14.0, 7.0, 0.5]
+velocity = [-3.0, 0.0, 0.0]
+angular_velocity = [0.0, 0.5, 1.5]
+[[body]]
+mesh = \"skull.obj\"
+angular_velocity = [0.0, 0.8, 0.0]
+",
+        meshes: [None, None],
+    },
+];
+
+/// The header of `geolab bench collide --mixed`'s CSV.
+const MIXED_COLUMNS: &str =
+    "scenario,faces_1,faces_2,toi,iterations,repeats,median_secs,min_secs,max_secs";
+
+/// Times `ca` with the mesh proxy on every scenario of [`MIXED_SET`] whose meshes are
+/// in `meshes` (the others are skipped, and said so), `repeats` searches each; with
+/// `export`, writes each scenario's bodies and motions there for the FCL peer.
+fn bench_mixed(
+    meshes: &std::path::Path,
+    repeats: usize,
+    export: Option<&std::path::Path>,
+) -> Result<String, Failure> {
+    if !(1..=10_000).contains(&repeats) {
+        return Err(Failure::Input(anyhow::anyhow!(
+            "--repeats must be from 1 to 10000, got {repeats}"
+        )));
+    }
+    let mut text = format!("{MIXED_COLUMNS}\n");
+    for mixed in &MIXED_SET {
+        let needed: Vec<PathBuf> = mixed
+            .meshes
+            .iter()
+            .flatten()
+            .map(|m| meshes.join(m))
+            .chain(
+                ["skittle.obj", "sphere.obj", "spot.obj", "skull.obj"]
+                    .iter()
+                    .filter(|m| mixed.scene.contains(*m))
+                    .map(|m| meshes.join(m)),
+            )
+            .collect();
+        if let Some(missing) = needed.iter().find(|p| !p.is_file()) {
+            eprintln!(
+                "note: {} skipped: it needs {} (--meshes DIR: the shared test meshes)",
+                mixed.name,
+                missing.display()
+            );
+            continue;
+        }
+        let scenario = if mixed.scene.starts_with("builtin:") {
+            crate::physics::Scenario::load(mixed.scene)
+        } else {
+            crate::physics::Scenario::parse(mixed.scene, mixed.name, meshes)
+        }
+        .map_err(|e| Failure::Input(e.into()))?;
+        let paths: Vec<Option<String>> = mixed
+            .meshes
+            .iter()
+            .map(|m| m.map(|m| meshes.join(m).display().to_string()))
+            .collect();
+        let bodies = scenario
+            .build([paths[0].as_deref(), paths[1].as_deref()])
+            .map_err(|e| Failure::Input(anyhow::anyhow!("{}: {e}", mixed.name)))?;
+        let settings = default_settings(&scenario, &bodies, ToiMethod::Ca);
+        let query = Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh)
+            .map_err(|e| Failure::Input(e.into()))?;
+        // One untimed search first (caches, the pools), which gives the row's answer.
+        let search = || {
+            query
+                .time_of_impact(&settings)
+                .map_err(|e| Failure::Input(e.into()))
+        };
+        let impact = search()?;
+        let mut samples = Vec::with_capacity(repeats);
+        for _ in 0..repeats {
+            let start = Instant::now();
+            std::hint::black_box(search()?);
+            samples.push(start.elapsed().as_secs_f64());
+        }
+        let row = BenchRow::from_samples("toi_ca", bodies[1].mesh.vertex_count(), samples);
+        text += &format!(
+            "{},{},{},{},{},{},{:e},{:e},{:e}\n",
+            mixed.name,
+            bodies[0].mesh.face_count(),
+            bodies[1].mesh.face_count(),
+            impact.toi.map_or_else(String::new, |t| t.to_string()),
+            impact.iterations,
+            row.repeats,
+            row.median_secs,
+            row.min_secs,
+            row.max_secs
+        );
+        if let Some(dir) = export {
+            export_scene(&dir.join(mixed.name), &bodies, &settings)?;
+        }
+    }
+    Ok(text)
+}
+
+/// Writes `bodies` (each mesh in its body frame, `body1.obj`, `body2.obj`) and their
+/// motions with `settings`' horizon and tolerance (`scene.json`) into `dir`: what
+/// `scripts/fcl_ca.py` needs to search the very same bodies. Matrices are row-major.
+fn export_scene(
+    dir: &std::path::Path,
+    bodies: &[crate::physics::Body; 2],
+    settings: &crate::physics::ToiSettings,
+) -> Result<(), Failure> {
+    std::fs::create_dir_all(dir).map_err(|e| super::write_failure(dir, e))?;
+    let v = |x: crate::math::DVec3| serde_json::json!([x.x, x.y, x.z]);
+    let mut described = Vec::new();
+    for (k, body) in bodies.iter().enumerate() {
+        let file = format!("body{}.obj", k + 1);
+        crate::mesh::write_obj(&dir.join(&file), &body.mesh)
+            .map_err(|e| Failure::Output(e.into()))?;
+        let m = &body.motion;
+        let r = m.orientation;
+        described.push(serde_json::json!({
+            "mesh": file,
+            "model": m.model.id(),
+            "orientation": [
+                [r.x_axis.x, r.y_axis.x, r.z_axis.x],
+                [r.x_axis.y, r.y_axis.y, r.z_axis.y],
+                [r.x_axis.z, r.y_axis.z, r.z_axis.z],
+            ],
+            "position": v(m.position),
+            "velocity": v(m.velocity),
+            "angular_velocity": v(m.angular_velocity),
+            "center_of_mass": v(m.center_of_mass),
+            "angular_speed_bound": m.angular_speed_bound(),
+            "radius_about_pivot": body.radius_about_pivot,
+        }));
+    }
+    let scene = serde_json::json!({
+        "horizon": settings.horizon,
+        "tolerance": settings.tolerance,
+        "max_iterations": settings.max_iterations,
+        "bodies": described,
+    });
+    let path = dir.join("scene.json");
+    let text = serde_json::to_string_pretty(&scene).map_err(|e| Failure::Output(e.into()))?;
+    write_atomic(&path, |w| w.write_all(text.as_bytes()))
+        .map_err(|e| super::write_failure(&path, e))
 }

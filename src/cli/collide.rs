@@ -278,8 +278,8 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
         }
     }
     let mut settings = default_settings(&scenario, &bodies, method);
-    if args.allow_long {
-        settings.max_secs = None;
+    if !args.allow_long {
+        settings.max_secs = Some(crate::physics::DEFAULT_MAX_SEARCH_SECS);
     }
     if let Some(path) = &args.table {
         let (bar, job, progress) = search_bar("the lab's table, 12 searches");

@@ -68,6 +68,8 @@ pub fn default_settings(scenario: &Scenario, bodies: &[Body; 2], method: ToiMeth
         tolerance,
         dt,
         max_iterations: 200_000,
-        max_secs: Some(toi::DEFAULT_MAX_SEARCH_SECS),
+        // The window and the lessons have their own estimate, bar and Stop; the
+        // command line sets a limit.
+        max_secs: None,
     }
 }

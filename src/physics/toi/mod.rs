@@ -79,7 +79,7 @@ pub struct ToiSettings {
     pub max_secs: Option<f64>,
 }
 
-/// The default of [`ToiSettings::max_secs`]: a minute.
+/// The limit `geolab collide` sets on [`ToiSettings::max_secs`]: a minute.
 pub const DEFAULT_MAX_SEARCH_SECS: f64 = 60.0;
 
 /// One iteration of a search.
@@ -164,7 +164,7 @@ pub enum ToiError {
     /// A fixed-step search estimated, from its first timed step, to take longer than
     /// [`ToiSettings::max_secs`].
     #[error(
-        "the fixed step would take about {estimate:.0} s ({steps} steps of {per_step_ms:.1} ms, the first one timed) over the horizon of {horizon} s, more than the {limit:.0} s allowed: use a larger dt, a shorter horizon or the ca method (on the command line, --allow-long runs it anyway)"
+        "the fixed step could take up to about {estimate:.0} s ({steps} steps of {per_step_ms:.1} ms, the first one timed, if no contact comes before the horizon of {horizon} s), more than the {limit:.0} s allowed: use a larger dt, a shorter horizon or the ca method (on the command line, --allow-long runs it anyway)"
     )]
     TooLong {
         /// The estimated seconds of the remaining steps.
