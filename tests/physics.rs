@@ -327,6 +327,111 @@ fn ca_is_never_later_than_the_reference_on_the_labs_armadillo() {
     assert_eq!(checked, 3);
 }
 
+/// The fast-spinning long body (the skittle ×40, 15 units long, at 3 rad/s,
+/// tips at about 23 units/s, swatting a unit sphere): never later than a dense
+/// sampling of the exact distance, rigid and under the free motion (its spin is then
+/// about an axis near z, and the body wobbles).
+#[test]
+fn ca_is_never_later_on_the_fast_spinning_long_body() {
+    let Some(dir) = common::shared_meshes() else {
+        return;
+    };
+    if common::shared_mesh("skittle.obj").is_none() || common::shared_mesh("sphere.obj").is_none() {
+        return;
+    }
+    let text = "horizon = 2.0\ntolerance = 0.001\n[[body]]\nmesh = \"skittle.obj\"\nscale = 40.0\nangular_velocity = [0.0, 0.0, 3.0]\n[[body]]\nmesh = \"sphere.obj\"\nposition = [-5.0, 7.0, 0.5]\n";
+    let mut checked = 0;
+    for (model, spin) in [
+        (MotionModel::Rigid, DVec3::new(0.0, 0.0, 3.0)),
+        (MotionModel::Free, DVec3::new(0.3, 0.2, 3.0)),
+    ] {
+        let mut s = Scenario::parse(text, "spin.toml", &dir).unwrap();
+        s.motion = model;
+        s.bodies[0].angular_velocity = spin;
+        let bodies = s.build([None, None]).unwrap();
+        let q = Query::new(&bodies[0], &bodies[1], ProxyKind::Mesh).unwrap();
+        let settings = default_settings(&s, &bodies, ToiMethod::Ca);
+        let toi = q.time_of_impact(&settings).unwrap().toi.unwrap();
+        let d = |t: f64| q.separation(t).unwrap().distance;
+        let reference = reference_toi(d, toi + 0.05, 3000, 0.0).unwrap();
+        assert!(
+            toi <= reference + 1e-12,
+            "{model:?}: ca {toi} after {reference}"
+        );
+        assert!(
+            d(toi) < settings.tolerance,
+            "{model:?}: {} at the contact",
+            d(toi)
+        );
+        assert!(
+            reference - toi < 0.01,
+            "{model:?}: ca {toi} far before {reference}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 2);
+}
+
+/// The start-inside test checks one vertex per connected component (where surfaces
+/// do not cross, a component is wholly inside or outside): a body 1 of two spheres,
+/// one inside the ball and one far outside, is in contact at t = 0 by every method,
+/// and so is one whose inner sphere is listed second.
+#[test]
+fn a_start_inside_is_found_by_one_vertex_per_component() {
+    let sphere = load_mesh("builtin:icosphere:2").unwrap();
+    let n = sphere.vertex_count() as u32;
+    let pair = |inner_first: bool| {
+        let place = |c: DVec3| sphere.positions().iter().map(move |p| c + *p * 0.1);
+        let (first, second) = if inner_first {
+            (DVec3::ZERO, DVec3::new(5.0, 0.0, 0.0))
+        } else {
+            (DVec3::new(5.0, 0.0, 0.0), DVec3::ZERO)
+        };
+        let positions = place(first).chain(place(second)).collect();
+        let faces = (sphere.faces().iter())
+            .copied()
+            .chain(sphere.faces().iter().map(|f| f.map(|i| i + n)))
+            .collect();
+        TriMesh::new(positions, faces).unwrap()
+    };
+    for inner_first in [true, false] {
+        let motion = |x: f64| BodyMotion {
+            model: MotionModel::Rigid,
+            position: DVec3::new(x, 0.0, 0.0),
+            orientation: geolab::math::DMat3::IDENTITY,
+            velocity: DVec3::new(0.2, 0.0, 0.0),
+            angular_velocity: DVec3::ZERO,
+            center_of_mass: DVec3::ZERO,
+            start_time: 0.0,
+            spin: None,
+        };
+        let two = Body::new(
+            Arc::new(pair(inner_first)),
+            "two spheres".into(),
+            1.0,
+            motion(0.0),
+        );
+        assert_eq!(two.component_roots.len(), 2);
+        let ball = body(
+            "builtin:icosphere:3",
+            1.0,
+            MotionModel::Rigid,
+            DVec3::ZERO,
+            DVec3::ZERO,
+            DVec3::ZERO,
+        );
+        let q = Query::new(&two, &ball, ProxyKind::Mesh).unwrap();
+        for method in ToiMethod::ALL {
+            let impact = q.time_of_impact(&settings(method, 5.0, 1e-4)).unwrap();
+            assert_eq!(
+                impact.toi,
+                Some(0.0),
+                "{method:?}, inner sphere first: {inner_first}"
+            );
+        }
+    }
+}
+
 /// Every proxy contains body 1, so none touches later than the mesh itself; every
 /// method works with every proxy.
 #[test]

@@ -22,5 +22,5 @@ pub use measure::{
 pub use obj::{parse_obj, read_obj, write_obj};
 pub use ply::write_ply;
 pub use source::{BUILTIN_PREFIX, load_mesh};
-pub use topology::{HealthReport, Topology, health_report};
+pub use topology::{HealthReport, Topology, component_roots, health_report};
 pub use trimesh::{MAX_COORDINATE, MAX_INPUT_COORDINATE, TriMesh};

@@ -229,6 +229,24 @@ fn count_non_manifold_vertices(mesh: &TriMesh) -> usize {
     count
 }
 
+/// One vertex of each connected component of the faces (its lowest index), in
+/// increasing order: where two closed surfaces do not cross, each component lies
+/// wholly inside or wholly outside the other, so one vertex each says which.
+pub fn component_roots(mesh: &TriMesh) -> Vec<u32> {
+    let mut sets = DisjointSets::new(mesh.vertex_count());
+    let mut referenced = vec![false; mesh.vertex_count()];
+    for &[a, b, c] in mesh.faces() {
+        for v in [a, b, c] {
+            referenced[v as usize] = true;
+        }
+        sets.union(a, b);
+        sets.union(b, c);
+    }
+    (0..mesh.vertex_count() as u32)
+        .filter(|&v| referenced[v as usize] && sets.find(v) == v)
+        .collect()
+}
+
 /// The full health report of a mesh.
 pub fn health_report(mesh: &TriMesh) -> HealthReport {
     let topo = Topology::new(mesh);

@@ -37,6 +37,11 @@ pub struct Body {
     /// another motion needs a body built with it ([`Body::new`]), not `motion`
     /// changed in place.
     pub radius_of_turn: f64,
+    /// One vertex of each connected component of the mesh
+    /// ([`crate::mesh::component_roots`]): what the test of one body inside the other
+    /// at the start checks, as surfaces that do not cross leave each component wholly
+    /// inside or outside.
+    pub component_roots: Vec<u32>,
 }
 
 impl std::fmt::Debug for Body {
@@ -86,7 +91,9 @@ impl Body {
             .map(|p| motion.reach(*p))
             .fold(0.0, f64::max);
         let bvh = Bvh::new(&mesh);
+        let component_roots = crate::mesh::component_roots(&mesh);
         Self {
+            component_roots,
             mesh,
             mesh_name,
             bvh,
@@ -120,6 +127,14 @@ impl Body {
     /// build it once per query, not per iteration).
     pub fn signer(&self) -> Signer<'_> {
         Signer::new(&self.mesh, Some(&self.bvh))
+    }
+
+    /// The world positions at `t` of [`Body::component_roots`].
+    pub fn world_component_roots(&self, t: f64) -> Vec<DVec3> {
+        let pose = self.pose(t);
+        (self.component_roots.iter())
+            .map(|&v| pose.apply(self.mesh.positions()[v as usize]))
+            .collect()
     }
 
     /// The world positions of the vertices at `t`.

@@ -379,9 +379,24 @@ impl<'a> Query<'a> {
     /// the point that has it (world) and the unit normal from body 1 towards body 2
     /// there.
     pub fn least_vertex_sdf(&self, t: f64) -> (f64, DVec3, DVec3) {
+        self.least_sdf_of(
+            self.proxy.world_points(self.body1, t),
+            self.body2.world_vertices(t),
+            t,
+        )
+    }
+
+    /// [`Query::least_vertex_sdf`] over `points1` (body 1's, or its proxy's, world
+    /// points) against body 2 and `points2` (body 2's) against the proxy, at `t`.
+    fn least_sdf_of(
+        &self,
+        points1: Vec<DVec3>,
+        points2: Vec<DVec3>,
+        t: f64,
+    ) -> (f64, DVec3, DVec3) {
         let p2 = self.body2.pose(t);
         let mut best = (f64::INFINITY, DVec3::ZERO, DVec3::X);
-        for p in self.proxy.world_points(self.body1, t) {
+        for p in points1 {
             let (d, q) = body_signed_distance(self.body2, &self.signer2, &p2, p);
             if d < best.0 {
                 // A body-1 point: towards body 2 is towards q outside, away inside.
@@ -390,7 +405,7 @@ impl<'a> Query<'a> {
             }
         }
         let placed = self.proxy.placed(self.body1, t);
-        for p in self.body2.world_vertices(t) {
+        for p in points2 {
             let (d, q) = placed.signed_distance(&self.signer1, p);
             if d < best.0 {
                 // A body-2 point: from body 1 towards it is from q to p outside.
@@ -411,7 +426,17 @@ impl<'a> Query<'a> {
         if self.sphere_gap(0.0) > 0.0 {
             return (f64::INFINITY, DVec3::ZERO, DVec3::X);
         }
-        let mut best = self.least_vertex_sdf(0.0);
+        // Where the surfaces cross, the distance is 0 and every method finds the
+        // contact at t = 0 by itself; where they do not, each connected component of
+        // one surface is wholly inside or outside the other, so one vertex of each
+        // says whether it is inside (the mesh proxy's components are body 1's; a
+        // box's corners are few). Every vertex was tested here before: 50k signed
+        // distances, most of a search's time, on a 100k-face body.
+        let points1 = match &self.proxy {
+            Proxy::Mesh => self.body1.world_component_roots(0.0),
+            _ => self.proxy.world_points(self.body1, 0.0),
+        };
+        let mut best = self.least_sdf_of(points1, self.body2.world_component_roots(0.0), 0.0);
         if let Proxy::Sphere { center, radius } = &self.proxy {
             let c = self.body1.pose(0.0).apply(*center);
             let p2 = self.body2.pose(0.0);
