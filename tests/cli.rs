@@ -1110,6 +1110,62 @@ fn long_searches_are_refused_up_front_and_outputs_wait_for_every_check() {
     assert!(!Path::new(&trace).exists() && !Path::new(&table).exists());
 }
 
+/// `bench collide --mixed`: one row per scenario of the set whose meshes are there
+/// (the others said skipped), and with `--export` each one's bodies and motions for
+/// the FCL peer.
+#[test]
+fn bench_collide_mixed_times_the_set_and_exports_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let export = dir.path().join("scenes");
+    let o = geolab(&[
+        "bench",
+        "collide",
+        "--mixed",
+        "--meshes",
+        "/no/such/folder",
+        "--repeats",
+        "1",
+        "--export",
+        export.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let rows: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        rows[0],
+        "scenario,faces_1,faces_2,toi,iterations,repeats,median_secs,min_secs,max_secs"
+    );
+    let names: Vec<&str> = rows[1..]
+        .iter()
+        .map(|r| r.split(',').next().unwrap())
+        .collect();
+    assert_eq!(names, ["lab_bumpy", "edges"], "{text}");
+    for row in &rows[1..] {
+        let toi: f64 = row.split(',').nth(3).unwrap().parse().unwrap();
+        assert!(toi > 0.0, "{row}");
+    }
+    let err = stderr(&o);
+    for skipped in ["lab_armadillo", "spinning_long_body", "skull_spot"] {
+        assert!(err.contains(&format!("{skipped} skipped")), "{err}");
+    }
+    for name in ["lab_bumpy", "edges"] {
+        let scene: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(export.join(name).join("scene.json")).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(scene["bodies"].as_array().map(Vec::len), Some(2), "{scene}");
+        assert!(scene["tolerance"].as_f64().unwrap() > 0.0);
+        for body in ["body1.obj", "body2.obj"] {
+            let o = geolab(&[
+                "info",
+                export.join(name).join(body).to_str().unwrap(),
+                "--json",
+            ]);
+            assert!(json(&o)["faces"].as_u64().unwrap() > 0);
+        }
+    }
+}
+
 /// Vertex lines take 3, 4 or 6 numbers; a lone CR ends a line.
 #[test]
 fn lenient_vertex_lines_are_refused_and_cr_files_read() {
