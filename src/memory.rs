@@ -47,7 +47,8 @@ fn gigabytes(bytes: u64) -> String {
 /// Parses a limit in GB (`8`, `0.5`): a finite number above 0 and at most 1e6.
 pub fn parse_gigabytes(text: &str) -> Result<u64, String> {
     match text.trim().parse::<f64>() {
-        Ok(gb) if gb.is_finite() && gb > 0.0 && gb <= 1e6 => Ok((gb * 1e9) as u64),
+        // At least a byte: 0 is the "not set" mark of the process-wide limit.
+        Ok(gb) if gb.is_finite() && gb > 0.0 && gb <= 1e6 => Ok(((gb * 1e9) as u64).max(1)),
         _ => Err(format!(
             "`{text}` is not a memory size in GB: give a number above 0 and at most 1e6 (e.g. 8)"
         )),

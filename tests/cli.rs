@@ -663,12 +663,16 @@ fn endless_and_binary_inputs_are_refused_at_once() {
     // Issue 25, class 8: well-formed lines streamed without end, through a FIFO (its
     // size says 0), an OBJ and a points file: refused once the budget is spent, here
     // a small one so that the test streams a few megabytes.
+    // One `f` line of half a megabyte fans into a quarter of a million triangles.
+    let wide_face: &'static str =
+        Box::leak(format!("f {}\n", "1 ".repeat(250_000)).into_boxed_str());
     for (what, line, args) in [
         ("obj", "v 0 0 0\n", vec!["info"]),
         ("f", "f 1 1 1\n", vec!["info"]),
+        ("f", wide_face, vec!["info"]),
         ("csv", "0,0,0\n", vec!["sdf", "builtin:cube", "--points"]),
     ] {
-        let fifo = dir.path().join(format!("endless-{what}"));
+        let fifo = dir.path().join(format!("endless-{what}-{}", line.len()));
         let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
         assert!(made.success());
         let feed = fifo.clone();
@@ -682,7 +686,7 @@ fn endless_and_binary_inputs_are_refused_at_once() {
         let writer = std::thread::spawn(move || {
             use std::io::Write;
             let mut f = std::fs::OpenOptions::new().write(true).open(&feed).unwrap();
-            let block = line.repeat(4096);
+            let block = line.repeat((4096 / line.len()).max(1));
             // Ends when the reader has gone (a broken pipe).
             let _ = f.write_all(header.as_bytes());
             while f.write_all(block.as_bytes()).is_ok() {}

@@ -20,7 +20,7 @@ use geolab::sdf::{SdfMethod, Sign, read_points_csv, signed_distance};
 
 /// Byte-level and token-level mutations, drawn from `random`.
 fn mutate(seed: &[u8], random: &mut UnitRandom) -> Vec<u8> {
-    const EXTREMES: [&str; 12] = [
+    const EXTREMES: [&str; 15] = [
         "1e308",
         "-1e308",
         "nan",
@@ -33,6 +33,9 @@ fn mutate(seed: &[u8], random: &mut UnitRandom) -> Vec<u8> {
         "",
         "-",
         "1e150",
+        "1e20",
+        "1.0000001e20",
+        "1e78",
     ];
     const BYTES: [u8; 12] = [
         0, b'\r', b'\n', b' ', b'-', b'e', b'9', b'/', b'#', 0xFF, b'f', b'v',

@@ -200,11 +200,14 @@ fn write_trace(path: &std::path::Path, impact: &Impact) -> std::io::Result<()> {
         let mut csv = csv::Writer::from_writer(w);
         csv.write_record(["iteration", "t", "distance", "step"])?;
         for (i, row) in impact.trace.iter().enumerate() {
+            // An infinite step (nothing ever closes) is an empty cell, as in every
+            // file geolab writes.
+            let cell = crate::report::format_number;
             csv.write_record([
                 i.to_string(),
-                row.t.to_string(),
-                row.distance.to_string(),
-                row.step.to_string(),
+                cell(row.t),
+                cell(row.distance),
+                cell(row.step),
             ])?;
         }
         csv.flush()

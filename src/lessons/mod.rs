@@ -267,7 +267,6 @@ pub fn find(id: &str) -> Option<Box<dyn Lesson>> {
     all().into_iter().find(|l| l.id() == id)
 }
 
-/// Runs `f` and returns its result with the wall-clock seconds it took.
 /// Runs `lesson` once: the one entry every front-end (the CLI's `run`, the window's
 /// jobs, a sweep's cells) goes through, so that what holds for one holds for all.
 /// Today it adds [`Outcome::note_non_finite`]'s note to the lesson's own.
@@ -282,6 +281,7 @@ pub fn run_experiment(
     Ok(outcome)
 }
 
+/// Runs `f` and returns its result with the wall-clock seconds it took.
 pub(crate) fn timed<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let start = Instant::now();
     let value = f();

@@ -69,14 +69,18 @@ pub fn read_obj(path: &Path) -> Result<TriMesh, MeshError> {
     let file = std::fs::File::open(path).map_err(io_error)?;
     let mut lines = Lines::new(file);
     let mut parser = ObjParser::new(path);
+    // A file's size says nothing of a FIFO's or a device's: the budget is checked as
+    // the mesh grows, each time it has 2^20 more vertices and faces (one `f` line of a
+    // megabyte fans into half a million triangles).
+    let mut next_check = 1 << 20;
     loop {
         match lines.next_line() {
             Ok(Some((line_no, raw))) => {
                 parser.line(line_no, raw)?;
-                // A file's size says nothing of a FIFO's or a device's: the budget is
-                // checked as the mesh grows.
-                if line_no % (1 << 20) == 0 {
+                let grown = parser.positions.len() + parser.faces.len();
+                if grown >= next_check {
                     parser.check_memory(line_no)?;
+                    next_check = grown + (1 << 20);
                 }
             }
             Ok(None) => break,

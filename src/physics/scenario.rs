@@ -557,11 +557,16 @@ impl Scenario {
                     path: self.name.clone(),
                     body: k + 1,
                     message: format!(
-                        "scaled by {}, vertex {} is at {:?}: coordinates must be within ±{:e} (geolab computes up to fifth powers of them); use a smaller scale",
+                        "scaled by {}, vertex {} is at {:?}: coordinates must be within ±{:e} (geolab computes up to fifth powers of them); {}",
                         spec.scale,
                         vertex + 1,
                         p.to_array(),
-                        crate::mesh::MAX_INPUT_COORDINATE
+                        crate::mesh::MAX_INPUT_COORDINATE,
+                        if self.lab_layout {
+                            "the lab's layout scales body 1 to 0.3 of body 2's size: the two meshes' sizes differ too much, scale one of them"
+                        } else {
+                            "use a smaller scale"
+                        }
                     ),
                 });
             }

@@ -214,9 +214,11 @@ pub fn ply_scalars(outcome: &Outcome, vertices: usize) -> Vec<(&str, &[f64])> {
         .meshes
         .iter()
         .filter_map(|m| m.scalars.as_ref())
-        .filter(|s| s.values.len() == vertices && s.values.iter().all(|v| v.is_finite()))
-        .map(|s| (s.id, s.values.as_slice()))
+        .filter(|s| s.values.len() == vertices)
         .take(1)
+        // PLY has no empty cell: a scalar with a gap or an overflow is left out.
+        .filter(|s| s.values.iter().all(|v| v.is_finite()))
+        .map(|s| (s.id, s.values.as_slice()))
         .collect()
 }
 

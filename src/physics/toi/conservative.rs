@@ -127,6 +127,7 @@ impl Query<'_> {
         // A search starts afresh: a binding pair left by an earlier search on this
         // query would still give safe steps, but another count of iterations.
         self.binding.set(None);
+        self.seed.set(None);
         let mut t = 0.0;
         for _ in 0..settings.max_iterations {
             self.check_stop(t, settings.horizon)?;

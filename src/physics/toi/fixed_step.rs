@@ -35,8 +35,21 @@ impl Query<'_> {
             }
             let timed = std::time::Instant::now();
             let (d, p, n) = self.least_vertex_sdf(t);
+            if d < 0.0 {
+                impact.trace.push(TraceRow {
+                    t,
+                    distance: d,
+                    step: 0.0,
+                });
+                impact.toi = Some(t);
+                impact.contact_point = Some(p);
+                impact.contact_normal = Some(n);
+                impact.distance_at_toi = Some(d);
+                return Ok(());
+            }
             if !estimated && let Some(limit) = settings.max_secs {
-                // Every later step may test vertices too: this one stands for them.
+                // Every later step may test vertices too: this one stands for them (a
+                // contact found by it is the answer, whatever the estimate).
                 estimated = true;
                 let per_step = timed.elapsed().as_secs_f64();
                 let left = steps.min(settings.max_iterations) - k;
@@ -49,18 +62,6 @@ impl Query<'_> {
                         limit,
                     });
                 }
-            }
-            if d < 0.0 {
-                impact.trace.push(TraceRow {
-                    t,
-                    distance: d,
-                    step: 0.0,
-                });
-                impact.toi = Some(t);
-                impact.contact_point = Some(p);
-                impact.contact_normal = Some(n);
-                impact.distance_at_toi = Some(d);
-                return Ok(());
             }
             impact.trace.push(TraceRow {
                 t,

@@ -432,8 +432,13 @@ impl<'a> Query<'a> {
         // says whether it is inside (the mesh proxy's components are body 1's; a
         // box's corners are few). Every vertex was tested here before: 50k signed
         // distances, most of a search's time, on a 100k-face body.
+        // Only against a closed surface: the sign of an open body 2 may change along a
+        // piece that never meets it, so all of body 1's vertices are asked then (the
+        // proxies are closed, and the mesh proxy needs a solid body 1).
         let points1 = match &self.proxy {
-            Proxy::Mesh => self.body1.world_component_roots(0.0),
+            Proxy::Mesh if self.body2.solid_problem.is_none() => {
+                self.body1.world_component_roots(0.0)
+            }
             _ => self.proxy.world_points(self.body1, 0.0),
         };
         let mut best = self.least_sdf_of(points1, self.body2.world_component_roots(0.0), 0.0);
