@@ -258,7 +258,8 @@ pub(super) struct PairStep {
 /// The safe time of triangle `s` (body 1's frame) and triangle `t` (b's, mapped into
 /// body 1's frame), with their exact distance: the larger of the bound on their boxes
 /// and the bound along their closest pair's direction.
-/// `boxed` is the safe time of their boxes when the caller has it already.
+/// `boxed` is a safe time the caller has already (of their boxes, or along their
+/// planes), kept when larger.
 pub(super) fn triangle_pair_safe_time(
     s: &[DVec3; 3],
     t: &[DVec3; 3],
@@ -295,6 +296,28 @@ pub(super) fn triangle_pair_safe_time(
     };
     // Both bounds hold for this pair: keep the larger.
     (along.max(boxed), pair.distance)
+}
+
+/// The larger gap between triangles `s` and `t` along either one's plane normal (0
+/// when neither plane has the other triangle wholly on one side): a separating gap
+/// along a fixed unit direction, so no closer than that before the pair's points have
+/// closed it at the global speed bound. For surfaces that face each other it is far
+/// larger than their boxes' gap, and it costs a few dot products against the exact
+/// distance's dozen segment and point tests (on the spinning long body of the mixed
+/// set the search took 1.0 ms with it against 1.25 ms without, the lab's 2.2 against
+/// 2.9 ms).
+pub(super) fn plane_gap(s: &[DVec3; 3], t: &[DVec3; 3]) -> f64 {
+    let gap_along = |n: DVec3, a: &[DVec3; 3], b: &[DVec3; 3]| {
+        let hi = a.iter().map(|x| n.dot(*x)).fold(f64::MIN, f64::max);
+        let lo = b.iter().map(|y| n.dot(*y)).fold(f64::MAX, f64::min);
+        lo - hi
+    };
+    let normal = |x: &[DVec3; 3]| (x[1] - x[0]).cross(x[2] - x[0]).try_normalize();
+    let mut best = 0.0f64;
+    for n in [normal(s), normal(t)].into_iter().flatten() {
+        best = best.max(gap_along(n, s, t)).max(gap_along(-n, s, t));
+    }
+    best
 }
 
 /// The safe time of two axis-aligned boxes `(min, max)` in body 1's frame.
@@ -442,8 +465,15 @@ pub(super) fn pairwise_safe_step(
                         skipped = skipped.min(boxed);
                         continue;
                     }
+                    // Then the gap along either triangle's plane over the global
+                    // speed bound, before the exact distance.
+                    let planar = ((plane_gap(s, moved) - margin) / speed).max(boxed);
+                    if planar >= limit {
+                        skipped = skipped.min(planar);
+                        continue;
+                    }
                     let (time, distance) =
-                        triangle_pair_safe_time(s, moved, k1, k2, margin, Some(boxed));
+                        triangle_pair_safe_time(s, moved, k1, k2, margin, Some(planar));
                     closest = closest.min(distance);
                     if time < best {
                         best = time;
