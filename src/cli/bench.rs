@@ -192,7 +192,37 @@ pub fn bench_csv(rows: &[BenchRow]) -> String {
     text
 }
 
+/// A spinner on stderr while a benchmark times (drawn only on a terminal; the rows
+/// come at the end): a run of several seconds is never silent.
+fn timing_spinner(what: &str) -> indicatif::ProgressBar {
+    let spinner = indicatif::ProgressBar::new_spinner();
+    spinner.set_message(format!("timing {what} (Ctrl-C stops)"));
+    spinner.enable_steady_tick(std::time::Duration::from_millis(120));
+    spinner
+}
+
 pub(crate) fn bench(command: &BenchCommand) -> CliResult {
+    let what = match command {
+        BenchCommand::Smooth { .. } => Some("the smoothing operations"),
+        BenchCommand::Collide { mixed: true, .. } => Some("the mixed set of collisions"),
+        BenchCommand::Collide { .. } => Some("the collision operations"),
+        _ => None,
+    };
+    let spinner = what.map(timing_spinner);
+    let result = bench_command(command, spinner.as_ref());
+    if let Some(s) = spinner {
+        s.finish_and_clear();
+    }
+    result
+}
+
+fn bench_command(command: &BenchCommand, spinner: Option<&indicatif::ProgressBar>) -> CliResult {
+    // The rows are printed once the spinner is gone.
+    let done = || {
+        if let Some(s) = spinner {
+            s.finish_and_clear();
+        }
+    };
     match command {
         BenchCommand::Sdf(args) => super::sdf::bench_sdf(args),
         BenchCommand::Siren(args) => super::siren::bench_siren(args),
@@ -212,6 +242,7 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
             }
             if *mixed {
                 let text = bench_mixed(meshes, *repeats, export.as_deref())?;
+                done();
                 return write_text(&text, out.as_ref());
             }
             let Some(scene) = scene else {
@@ -225,6 +256,7 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
                 motion.as_deref(),
                 *repeats,
             )?;
+            done();
             write_rows(&rows, out.as_ref())
         }
         BenchCommand::Gui {
@@ -254,6 +286,7 @@ pub(crate) fn bench(command: &BenchCommand) -> CliResult {
                 super::check_output(path)?;
             }
             let rows = bench_smooth(mesh, *iterations, weights)?;
+            done();
             write_rows(&rows, out.as_ref())
         }
     }
