@@ -28,6 +28,7 @@
 
 pub mod app;
 mod atomic;
+#[cfg(not(target_arch = "wasm32"))]
 pub mod cli;
 pub mod geometry;
 pub mod lessons;
@@ -50,6 +51,6 @@ pub use memory::{
 // The global allocator is the binary's choice, not the library's: `main.rs` and each
 // test and bench binary that trains or times declares mimalloc itself. This one is the
 // library's own unit-test binary.
-#[cfg(test)]
+#[cfg(all(test, not(target_arch = "wasm32")))]
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -531,8 +531,10 @@ pub fn run_sweep(
         .num_threads(threads)
         .thread_name(|i| format!("geolab-sweep-{i}"))
         .start_handler(move |_| {
+            // Best effort: where the OS refuses, the sweep runs at normal priority (the
+            // web has no thread priorities).
+            #[cfg(not(target_arch = "wasm32"))]
             if background {
-                // Best effort: where the OS refuses, the sweep runs at normal priority.
                 let _ = thread_priority::set_current_thread_priority(
                     thread_priority::ThreadPriority::Min,
                 );
