@@ -230,6 +230,41 @@ fn mutated_parameters_give_an_error_or_a_valid_value() {
     assert!(checked > 500, "{checked}");
 }
 
+/// Runs `geolab sdf ARGS --out OUT` for fuzz case `seed` and checks its answer: no
+/// hang, status 0 with finite distances in `out`, or status 2 with a message and no
+/// output; never a panic. Returns the status.
+fn sdf_through_the_binary(seed: u64, args: &[&std::ffi::OsStr], out: &Path) -> i32 {
+    let start = Instant::now();
+    let o = Command::new(env!("CARGO_BIN_EXE_geolab"))
+        .arg("sdf")
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(
+        start.elapsed() < Duration::from_secs(20),
+        "seed {seed} hung"
+    );
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    match o.status.code() {
+        Some(0) => {
+            let csv = std::fs::read_to_string(out).unwrap();
+            for line in csv.lines().skip(1) {
+                let sdf: f64 = line.split(',').nth(3).unwrap().parse().unwrap();
+                assert!(sdf.is_finite(), "seed {seed}: {line}");
+            }
+            0
+        }
+        Some(2) => {
+            assert!(err.starts_with("error: "), "seed {seed}: {err}");
+            assert!(!out.exists(), "seed {seed}: an output after an error");
+            2
+        }
+        other => panic!("seed {seed}: status {other:?}: {err}"),
+    }
+}
+
 /// A few mutated meshes through the real binary: status 0 with finite CSV values, or
 /// status 2 with a message; never a panic (101) and never a hang.
 #[test]
@@ -244,40 +279,11 @@ fn mutated_meshes_through_the_binary() {
         let mesh = dir.path().join(format!("m{seed}.obj"));
         std::fs::write(&mesh, &input).unwrap();
         let out = dir.path().join(format!("o{seed}.csv"));
-        let start = Instant::now();
-        let o = Command::new(env!("CARGO_BIN_EXE_geolab"))
-            .args([
-                "sdf",
-                mesh.to_str().unwrap(),
-                "--grid",
-                "3",
-                "--sign",
-                "winding",
-                "--out",
-            ])
-            .arg(&out)
-            .output()
-            .unwrap();
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "seed {seed} hung"
-        );
-        let err = String::from_utf8_lossy(&o.stderr).into_owned();
-        match o.status.code() {
-            Some(0) => {
-                let csv = std::fs::read_to_string(&out).unwrap();
-                for line in csv.lines().skip(1) {
-                    let sdf: f64 = line.split(',').nth(3).unwrap().parse().unwrap();
-                    assert!(sdf.is_finite(), "seed {seed}: {line}");
-                }
-                zero += 1;
-            }
-            Some(2) => {
-                assert!(err.starts_with("error: "), "seed {seed}: {err}");
-                assert!(!out.exists(), "seed {seed}: an output after an error");
-                two += 1;
-            }
-            other => panic!("seed {seed}: status {other:?}: {err}"),
+        let rest = ["--grid", "3", "--sign", "winding"].map(std::ffi::OsStr::new);
+        let args = [&[mesh.as_os_str()][..], &rest].concat();
+        match sdf_through_the_binary(seed, &args, &out) {
+            0 => zero += 1,
+            _ => two += 1,
         }
     }
     assert!(zero > 0 && two > 0, "{zero} succeeded, {two} refused");
@@ -470,41 +476,16 @@ fn mutated_model_files_give_an_error_or_a_network() {
         }
         if seed < 16 {
             let out = dir.path().join(format!("o{seed}.csv"));
-            let start = Instant::now();
-            let o = Command::new(env!("CARGO_BIN_EXE_geolab"))
-                .args([
-                    "sdf",
-                    "builtin:cube",
-                    "--method",
-                    "siren",
-                    "--grid",
-                    "2",
-                    "--model",
-                ])
-                .arg(&path)
-                .arg("--out")
-                .arg(&out)
-                .output()
-                .unwrap();
-            assert!(
-                start.elapsed() < Duration::from_secs(20),
-                "seed {seed} hung"
-            );
-            let err = String::from_utf8_lossy(&o.stderr).into_owned();
-            match o.status.code() {
-                Some(0) => {
-                    let csv = std::fs::read_to_string(&out).unwrap();
-                    for line in csv.lines().skip(1) {
-                        let sdf: f64 = line.split(',').nth(3).unwrap().parse().unwrap();
-                        assert!(sdf.is_finite(), "seed {seed}: {line}");
-                    }
-                }
-                Some(2) => {
-                    assert!(err.starts_with("error: "), "seed {seed}: {err}");
-                    assert!(!out.exists(), "seed {seed}: an output after an error");
-                }
-                other => panic!("seed {seed}: status {other:?}: {err}"),
-            }
+            let args = [
+                "builtin:cube",
+                "--method",
+                "siren",
+                "--grid",
+                "2",
+                "--model",
+            ]
+            .map(std::ffi::OsStr::new);
+            sdf_through_the_binary(seed, &[&args[..], &[path.as_os_str()]].concat(), &out);
         }
     }
     eprintln!("fuzz model: 200 cases, {loaded} loaded, {refused} refused");

@@ -431,6 +431,8 @@ struct MixedScenario {
     scene: &'static str,
     /// Meshes in the shared folder that replace body 1's and body 2's.
     meshes: [Option<&'static str>; 2],
+    /// Every shared mesh it uses (the replacements and the scenario text's).
+    needs: &'static [&'static str],
 }
 
 /// The fixed mixed set (issue "conservative advancement that never loses to plain
@@ -442,16 +444,19 @@ const MIXED_SET: [MixedScenario; 5] = [
         name: "lab_bumpy",
         scene: "builtin:lab",
         meshes: [None, None],
+        needs: &[],
     },
     MixedScenario {
         name: "lab_armadillo",
         scene: "builtin:lab",
         meshes: [None, Some("armadillo_low_low.obj")],
+        needs: &["armadillo_low_low.obj"],
     },
     MixedScenario {
         name: "edges",
         scene: "builtin:edges",
         meshes: [None, None],
+        needs: &[],
     },
     MixedScenario {
         name: "spinning_long_body",
@@ -469,6 +474,7 @@ mesh = \"sphere.obj\"
 position = [-5.0, 7.0, 0.5]
 ",
         meshes: [None, None],
+        needs: &["skittle.obj", "sphere.obj"],
     },
     MixedScenario {
         name: "skull_spot",
@@ -487,6 +493,7 @@ mesh = \"skull.obj\"
 angular_velocity = [0.0, 0.8, 0.0]
 ",
         meshes: [None, None],
+        needs: &["spot.obj", "skull.obj"],
     },
 ];
 
@@ -509,18 +516,7 @@ fn bench_mixed(
     }
     let mut text = format!("{MIXED_COLUMNS}\n");
     for mixed in &MIXED_SET {
-        let needed: Vec<PathBuf> = mixed
-            .meshes
-            .iter()
-            .flatten()
-            .map(|m| meshes.join(m))
-            .chain(
-                ["skittle.obj", "sphere.obj", "spot.obj", "skull.obj"]
-                    .iter()
-                    .filter(|m| mixed.scene.contains(*m))
-                    .map(|m| meshes.join(m)),
-            )
-            .collect();
+        let needed: Vec<PathBuf> = mixed.needs.iter().map(|m| meshes.join(m)).collect();
         if let Some(missing) = needed.iter().find(|p| !p.is_file()) {
             eprintln!(
                 "note: {} skipped: it needs {} (--meshes DIR: the shared test meshes)",

@@ -113,28 +113,6 @@ fn prepare(args: &CollideArgs) -> Result<(Scenario, [Body; 2]), Failure> {
     Ok((scenario, bodies))
 }
 
-/// A bar on stderr (drawn only on a terminal) for a search, fed with the share of the
-/// horizon it has reached; Ctrl-C stops the search there.
-fn search_bar(
-    what: &str,
-) -> (
-    indicatif::ProgressBar,
-    super::interrupt::Cancellable,
-    crate::lessons::Progress,
-) {
-    let bar = indicatif::ProgressBar::new(1000);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(&format!(
-            "{{bar:40}} {{percent:>3}}% of the horizon  {{elapsed}}  {what} (Ctrl-C stops)"
-        ))
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let (job, progress) = super::interrupt::Cancellable::new(|cancel| {
-        crate::lessons::Progress::new(cancel, std::sync::Arc::new(|_, _: &str| {}))
-    });
-    (bar, job, progress)
-}
-
 /// A cancelled search as the command's interruption, other errors as bad input.
 fn search_failure(e: crate::physics::ToiError) -> Failure {
     match e {
@@ -150,13 +128,16 @@ fn search(
     proxy: ProxyKind,
     settings: &ToiSettings,
 ) -> Result<TimedImpact, Failure> {
-    let (bar, job, progress) = search_bar(&format!(
-        "{} with the {} proxy",
+    // The run's bar (on a terminal only), fed the share of the horizon searched;
+    // Ctrl-C stops the search there.
+    let (bar, progress, job) = super::progress_bar(None);
+    let what = format!(
+        "{} with the {} proxy: share of the horizon searched (Ctrl-C stops)",
         settings.method.id(),
         proxy.id()
-    ));
+    );
     let stop = |reached: f64| {
-        bar.set_position((reached * 1000.0) as u64);
+        progress.report(reached, &what);
         progress.is_cancelled()
     };
     let found = timed_time_of_impact(bodies, proxy, settings, &stop);
@@ -285,10 +266,14 @@ pub(crate) fn collide_command(args: &CollideArgs) -> CliResult {
         settings.max_secs = Some(crate::physics::DEFAULT_MAX_SEARCH_SECS);
     }
     if let Some(path) = &args.table {
-        let (bar, job, progress) = search_bar("the lab's table, 12 searches");
+        let (bar, progress, job) = super::progress_bar(None);
         let stop = |_: f64| progress.is_cancelled();
+        let cells = (ProxyKind::ALL.len() * ToiMethod::ALL.len()) as f64;
         let table = lab_table(&bodies, &settings, &stop, |k| {
-            bar.set_position((k * 1000 / 12) as u64)
+            progress.report(
+                k as f64 / cells,
+                "the lab's table, every proxy × method (Ctrl-C stops)",
+            );
         });
         bar.finish_and_clear();
         drop(job);

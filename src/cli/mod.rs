@@ -629,7 +629,7 @@ pub(crate) fn run_lesson_with(
 /// with the time so far beside the lesson's estimate of the whole (`estimate`, in
 /// seconds, given before the run starts), and the job's Ctrl-C registration (keep it
 /// while the run goes on).
-fn progress_bar(
+pub(crate) fn progress_bar(
     estimate: Option<f64>,
 ) -> (indicatif::ProgressBar, Progress, interrupt::Cancellable) {
     let bar = indicatif::ProgressBar::new(1000);
