@@ -29,6 +29,7 @@ LAYERS = {
     "math": [],
     "atomic": ["math"],
     "memory": ["math"],
+    "platform": [],
     "mesh": ["math", "atomic", "memory"],
     "primitives": ["math"],
     "geometry": ["math", "atomic", "mesh"],
@@ -43,6 +44,12 @@ LAYERS = {
     "cli": ["math", "atomic", "memory", "mesh", "primitives", "geometry", "spatial", "sdf", "physics",
             "neural", "lessons", "report", "app"],
 }
+# The platform seam (the clock, whether threads exist) sits under every layer: every
+# module may take its clock from it.
+for _module, _below in LAYERS.items():
+    if _module not in ("math", "platform"):
+        _below.append("platform")
+
 # Module -> the outside crates (Cargo.toml [dependencies], `-` written `_`) it may name,
 # besides those of ANY_LAYER. A crate joins a layer by one line; a dependency named in no
 # list is refused wherever it appears. The UI toolkit (egui, eframe, wgpu, their plots,
@@ -53,6 +60,7 @@ CRATES = {
     "math": ["glam"],
     "atomic": [],
     "memory": [],
+    "platform": ["web_time", "thread_priority"],
     "mesh": [],
     "primitives": [],
     "geometry": ["nalgebra", "nalgebra_sparse"],
@@ -61,11 +69,11 @@ CRATES = {
     "physics": ["nalgebra", "pulp", "toml"],
     "neural": ["candle_core", "candle_nn", "pulp", "safetensors"],
     "lessons": [],
-    "report": ["csv", "serde_json", "plotters", "image", "epaint_default_fonts", "base64",
-               "thread_priority"],
+    "report": ["csv", "serde_json", "plotters", "image", "epaint_default_fonts", "base64"],
     # glam for the viewport's f32 matrices (geometry stays in math's f64 vocabulary).
     "app": ["anyhow", "eframe", "egui", "egui_commonmark", "egui_plot", "egui_wgpu", "wgpu",
-            "glam", "image", "rfd"],
+            "glam", "image", "rfd", "zip", "wasm_bindgen", "wasm_bindgen_futures", "web_sys",
+            "js_sys"],
     "cli": ["anyhow", "clap", "csv", "ctrlc", "indicatif", "serde_json"],
 }
 # (module, crate module) -> the only names the module may take from it: the command line
@@ -75,6 +83,7 @@ LIMITED = {("cli", "app"): {"GuiOptions", "run", "time_runs", "TimelineAt"}}
 # Root-level re-exports (lib.rs `pub use`) and the module they belong to.
 REEXPORTS = {"write_atomic": "atomic", "output_kind": "atomic", "OutputKind": "atomic",
              "read_capped": "atomic", "MAX_NAME_BYTES": "atomic",
+             "create_dir_all": "atomic", "take_written": "atomic", "read_written": "atomic",
              "check_memory": "memory", "memory_limit": "memory", "set_memory_limit": "memory",
              "parse_gigabytes": "memory", "bytes_for": "memory", "MemoryError": "memory",
              "DEFAULT_MEMORY_LIMIT": "memory", "MEMORY_LIMIT_VAR": "memory",

@@ -8,6 +8,7 @@
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// How an output path will be written.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -90,8 +91,8 @@ const TEMPORARY_SUFFIX_BYTES: usize = 1 + 5 + 10 + 1 + 9 + 1 + 20;
 fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(File, PathBuf)> {
     use std::sync::atomic::{AtomicU64, Ordering};
     static COUNTER: AtomicU64 = AtomicU64::new(0);
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
+    let nanos = crate::platform::SystemTime::now()
+        .duration_since(crate::platform::UNIX_EPOCH)
         .map_or(0, |d| d.subsec_nanos());
     // The name's start, cut (at a character boundary) so that the temporary name
     // keeps within the file systems' 255-byte limit whatever the target's length.
@@ -114,12 +115,78 @@ fn create_temporary(dir: &Path, name: &str) -> std::io::Result<(File, PathBuf)> 
     }
 }
 
+/// What was written where there is no file system (the web page), in the order
+/// written; a path written again replaces its bytes.
+static MEMORY_FILES: Mutex<Vec<(PathBuf, Vec<u8>)>> = Mutex::new(Vec::new());
+
+/// Writes `path` through `write` into [`MEMORY_FILES`] (all at once: a failed write
+/// leaves what was there).
+fn write_to_memory(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
+    let mut bytes = Vec::new();
+    write(&mut bytes)?;
+    let mut files = MEMORY_FILES
+        .lock()
+        .map_err(|_| std::io::Error::other("the in-memory files were poisoned"))?;
+    match files.iter_mut().find(|(p, _)| p == path) {
+        Some((_, old)) => *old = bytes,
+        None => files.push((path.to_path_buf(), bytes)),
+    }
+    Ok(())
+}
+
+/// Takes every file written under `dir` where there is no file system (the web page):
+/// each path relative to `dir`, with its bytes, in the order first written. Empty on
+/// the desktop, where the files are on disk.
+pub fn take_written(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let Ok(mut files) = MEMORY_FILES.lock() else {
+        return Vec::new();
+    };
+    let (taken, kept) = std::mem::take(&mut *files)
+        .into_iter()
+        .partition::<Vec<_>, _>(|(p, _)| p.starts_with(dir));
+    *files = kept;
+    taken
+        .into_iter()
+        .filter_map(|(p, b)| Some((p.strip_prefix(dir).ok()?.to_path_buf(), b)))
+        .collect()
+}
+
+/// The bytes of `path`: from the disk, or where there is no file system (the web
+/// page) from what geolab wrote there and has not handed over yet.
+pub fn read_written(path: &Path) -> std::io::Result<Vec<u8>> {
+    if crate::platform::FILE_SYSTEM {
+        return std::fs::read(path);
+    }
+    MEMORY_FILES
+        .lock()
+        .ok()
+        .and_then(|files| files.iter().find(|(p, _)| p == path).map(|(_, b)| b.clone()))
+        .ok_or_else(|| std::io::Error::from(std::io::ErrorKind::NotFound))
+}
+
+/// Makes `dir` and its parents (nothing to make where there is no file system: the
+/// in-memory files need no folders).
+pub fn create_dir_all(dir: &Path) -> std::io::Result<()> {
+    if crate::platform::FILE_SYSTEM {
+        std::fs::create_dir_all(dir)
+    } else {
+        Ok(())
+    }
+}
+
 /// Writes `path` through `write` (see the module docs for links, pipes, devices and
-/// `-`); a regular file atomically.
+/// `-`); a regular file atomically. Where there is no file system (the web page) the
+/// file is kept in memory for [`take_written`].
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> std::io::Result<()> {
+    if !crate::platform::FILE_SYSTEM {
+        return write_to_memory(path, write);
+    }
     let target = match output_kind(path)? {
         OutputKind::Stdout => {
             let mut w = BufWriter::new(std::io::stdout().lock());
@@ -178,6 +245,28 @@ pub fn read_capped(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn without_a_file_system_writes_wait_in_memory_for_their_folder() {
+        let dir = Path::new("memory-test/2026_a1");
+        write_to_memory(&dir.join("run.json"), |w| w.write_all(b"{}")).unwrap();
+        write_to_memory(Path::new("memory-test/other.csv"), |w| w.write_all(b"x")).unwrap();
+        write_to_memory(&dir.join("series/a.csv"), |w| w.write_all(b"1")).unwrap();
+        // Written again: replaced, in its first place. A failed write changes nothing.
+        write_to_memory(&dir.join("run.json"), |w| w.write_all(b"{\"a\":1}")).unwrap();
+        assert!(write_to_memory(&dir.join("series/a.csv"), |_| Err(std::io::Error::other("x"))).is_err());
+        let taken = take_written(dir);
+        assert_eq!(
+            taken,
+            vec![
+                (PathBuf::from("run.json"), b"{\"a\":1}".to_vec()),
+                (PathBuf::from("series/a.csv"), b"1".to_vec()),
+            ]
+        );
+        // Taken once; the other folder's file stays.
+        assert!(take_written(dir).is_empty());
+        assert_eq!(take_written(Path::new("memory-test")).len(), 1);
+    }
 
     #[test]
     fn failed_write_keeps_the_old_file() {

@@ -10,7 +10,7 @@
 //!
 //! | layer | may import |
 //! |---|---|
-//! | [`math`] (with the atomic writes, [`write_atomic`], and the memory budget, [`check_memory`]) | — |
+//! | [`math`] (with the atomic writes, [`write_atomic`], the memory budget, [`check_memory`], and the [`platform`] seam: the clock and whether threads exist) | — |
 //! | [`mesh`] | math (and the memory budget) |
 //! | [`primitives`] | math |
 //! | [`geometry`] | math, mesh |
@@ -34,6 +34,7 @@ pub mod geometry;
 pub mod lessons;
 pub mod math;
 mod memory;
+pub mod platform;
 pub mod mesh;
 pub mod neural;
 pub mod physics;
@@ -42,7 +43,10 @@ pub mod report;
 pub mod sdf;
 pub mod spatial;
 
-pub use atomic::{MAX_NAME_BYTES, OutputKind, output_kind, read_capped, write_atomic};
+pub use atomic::{
+    MAX_NAME_BYTES, OutputKind, create_dir_all, output_kind, read_capped, read_written, take_written,
+    write_atomic,
+};
 pub use memory::{
     DEFAULT_MEMORY_LIMIT, MEMORY_LIMIT_VAR, MemoryError, bytes_for, check_memory, memory_limit,
     parse_gigabytes, set_memory_limit,

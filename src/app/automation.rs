@@ -4,7 +4,9 @@
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use crate::platform::Instant;
 
 use crate::lessons::Inputs;
 
@@ -25,6 +27,8 @@ enum Step {
         stamps: Vec<(Instant, bool)>,
     },
     /// Timing whole runs in the window: each finished run's seconds, until `runs`.
+    // `geolab bench gui`'s: the desktop's alone.
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     TimingRuns {
         runs: usize,
         times: Arc<Mutex<Vec<f64>>>,
@@ -75,6 +79,7 @@ impl Automation {
 
     /// The driver that times `runs` runs of the lesson in the window (`geolab bench
     /// gui`), putting each run's seconds into `times`, then closes it.
+    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     pub fn timing_runs(runs: usize, times: Arc<Mutex<Vec<f64>>>) -> Self {
         Self {
             step: Some(Step::TimingRuns {

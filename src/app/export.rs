@@ -1,9 +1,14 @@
 //! Exports from the GUI, through the same writers as the CLI (`report`): a folder per
 //! export with run.json, metrics.csv (parameters, metrics, timings: one row),
 //! series-*.csv, samples.csv, mesh.obj and mesh.ply, and viewport.png.
+//!
+//! The web page has no folder to write to: there an export's files are made the same
+//! way and handed to the browser as one zip download ([`hand_over`]).
 
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
+
+use crate::platform::{Instant, SystemTime, UNIX_EPOCH};
 
 use anyhow::Context as _;
 use egui::RichText;
@@ -98,6 +103,7 @@ impl Exporter {
                 self.status = Some(Err(
                     "the data files were exported, but the viewport picture did not arrive (no renderer?)".into(),
                 ));
+                self.hand_over_last();
             } else {
                 self.pending_png = Some((path, requested_at));
             }
@@ -108,6 +114,22 @@ impl Exporter {
             Ok(()) => self.add_picture_to_page(&path),
             Err(e) => Err(format!("cannot write {}: {e}", path.display())),
         });
+        self.hand_over_last();
+    }
+
+    /// In the web page, hands the last export's files to the browser (one zip), and
+    /// says so after what the export said.
+    fn hand_over_last(&mut self) {
+        let Some(dir) = &self.last_folder else { return };
+        if let Some(handed) = hand_over(dir) {
+            let said = self.status.take().unwrap_or(Ok(String::new()));
+            self.status = Some(match (said, handed) {
+                (Ok(_), Ok(download)) => Ok(download),
+                (Err(e), Ok(download)) => Err(format!("{e}; {download}")),
+                (_, Err(e)) => Err(e),
+            });
+            self.last_folder = None;
+        }
     }
 
     /// Writes the last export's report page again with the viewport picture at `png`,
@@ -117,8 +139,8 @@ impl Exporter {
         let Some((dir, mut page)) = self.pending_page.take() else {
             return Ok(done);
         };
-        let bytes =
-            std::fs::read(png).map_err(|e| format!("cannot read {}: {e}", png.display()))?;
+        let bytes = crate::read_written(png)
+            .map_err(|e| format!("cannot read {}: {e}", png.display()))?;
         let at = page
             .blocks
             .iter()
@@ -225,17 +247,81 @@ pub fn new_export_dir(base: &Path, name: &str) -> PathBuf {
     dir
 }
 
+/// Where there is no file system (the web page): takes the files written under `dir`
+/// and hands them to the browser as one download, `DIR-NAME.zip`; what to tell the
+/// student, or why it failed. None on the desktop, whose files are in the folder.
+pub fn hand_over(dir: &Path) -> Option<Result<String, String>> {
+    if crate::platform::FILE_SYSTEM {
+        return None;
+    }
+    let files = crate::take_written(dir);
+    let name = format!(
+        "{}.zip",
+        dir.file_name().map_or_else(|| "geolab-export".into(), |n| n.to_string_lossy())
+    );
+    Some(zip_files(&files).and_then(|bytes| {
+        download(Path::new(&name), &bytes)?;
+        Ok(format!("downloaded {name} ({})", crate::lessons::format::count_of(files.len(), "file")))
+    }))
+}
+
+/// `files` (paths relative to the zip's root, and their bytes) as one zip archive,
+/// stored uncompressed (CSVs and PNGs: the download is local).
+pub fn zip_files(files: &[(PathBuf, Vec<u8>)]) -> Result<Vec<u8>, String> {
+    use std::io::Write as _;
+    let fail = |e: &dyn std::fmt::Display| format!("cannot make the export's zip: {e}");
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let options = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored);
+    for (path, bytes) in files {
+        // Forward slashes whatever the platform (the zip format's separator).
+        let name: Vec<String> = path
+            .components()
+            .map(|c| c.as_os_str().to_string_lossy().into_owned())
+            .collect();
+        zip.start_file(name.join("/"), options).map_err(|e| fail(&e))?;
+        zip.write_all(bytes).map_err(|e| fail(&e))?;
+    }
+    let cursor = zip.finish().map_err(|e| fail(&e))?;
+    Ok(cursor.into_inner())
+}
+
+#[cfg(target_arch = "wasm32")]
+fn download(name: &Path, bytes: &[u8]) -> Result<(), String> {
+    super::web::download(name, bytes, "application/zip")
+}
+
+#[cfg(not(target_arch = "wasm32"))]
+fn download(name: &Path, _: &[u8]) -> Result<(), String> {
+    Err(format!("{}: downloads are the web page's; the desktop writes its exports to a folder", name.display()))
+}
+
 /// The default export folder: `exports` in the platform's data folder for geolab
 /// (`~/.local/share/geolab/exports` on Linux), or `geolab-export` in the working
-/// folder where the platform has none.
+/// folder where the platform has none (the web page's exports are downloads named
+/// after it).
 pub fn default_export_folder() -> PathBuf {
-    eframe::storage_dir("geolab").map_or_else(
+    if !crate::platform::FILE_SYSTEM {
+        return PathBuf::from("geolab-export");
+    }
+    data_folder().map_or_else(
         || {
             let local = PathBuf::from("geolab-export");
             std::path::absolute(&local).unwrap_or(local)
         },
         |d| d.join("exports"),
     )
+}
+
+/// The platform's data folder for geolab (none in the web page).
+#[cfg(not(target_arch = "wasm32"))]
+fn data_folder() -> Option<PathBuf> {
+    eframe::storage_dir("geolab")
+}
+
+#[cfg(target_arch = "wasm32")]
+fn data_folder() -> Option<PathBuf> {
+    None
 }
 
 /// `YYYY-MM-DD_HHMMSS` (UTC) of `secs` since the Unix epoch, for folder names that
@@ -291,7 +377,7 @@ pub fn save_png(
     let buffer = image::RgbaImage::from_raw((x1 - x0) as u32, (y1 - y0) as u32, rgba)
         .context("image size mismatch")?;
     if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
+        crate::create_dir_all(parent)
             .with_context(|| format!("cannot create {}", parent.display()))?;
     }
     write_atomic(path, |w| {

@@ -1,14 +1,18 @@
 //! Background jobs: every lesson run and mesh load happens on a named thread; the UI
 //! polls for results and never blocks. Starting a job supersedes (cancels) the one
 //! running, and a superseded job's result is dropped.
+//!
+//! The web page has no threads ([`crate::platform::THREADS`]): there a job runs on the
+//! page's thread at the second poll after it starts, so that the frame that started it
+//! is drawn first (the panel says the run is going) and the page waits for the run.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use crate::platform::Instant;
 
 use crate::lessons::{Inputs, Lesson, LessonError, Outcome, Params, Progress};
-use crate::mesh::{MeshError, TriMesh, load_mesh};
+use crate::mesh::{MeshError, TriMesh, load_mesh, parse_obj};
 
 /// A finished run as the app shows it: what it was computed from, what came out, and
 /// the timings of its repeats.
@@ -49,6 +53,8 @@ struct Running<T> {
     /// The latest intermediate outcome the job published, not yet taken.
     latest: Arc<Mutex<Option<Outcome>>>,
     receiver: Receiver<T>,
+    /// Without threads: the job itself, not started yet, and the polls it has waited.
+    deferred: Option<(Box<dyn FnOnce() + Send>, u8)>,
 }
 
 /// One slot for one kind of job: at most one runs at a time; a new one supersedes it.
@@ -56,15 +62,24 @@ pub struct JobSlot<T> {
     running: Option<Running<T>>,
     counter: u64,
     name: &'static str,
+    /// Whether jobs get a thread of their own (all but the web page's slots).
+    threads: bool,
 }
 
 impl<T: Send + 'static> JobSlot<T> {
     /// A slot whose threads are named `geolab-NAME-N`.
     pub fn new(name: &'static str) -> Self {
+        Self::with_threads(name, crate::platform::THREADS)
+    }
+
+    /// A slot that runs its jobs on the polling thread, as the web page does (tested on
+    /// the desktop through this).
+    fn with_threads(name: &'static str, threads: bool) -> Self {
         Self {
             running: None,
             counter: 0,
             name,
+            threads,
         }
     }
 
@@ -85,6 +100,7 @@ impl<T: Send + 'static> JobSlot<T> {
         let (state, wake) = (Arc::clone(&progress_state), Arc::clone(&repaint));
         let latest = Arc::new(Mutex::new(None));
         let (slot, wake_too) = (Arc::clone(&latest), Arc::clone(&repaint));
+        let wake_first = Arc::clone(&repaint);
         let progress = Progress::new(
             Arc::clone(&cancel),
             Arc::new(move |fraction, message: &str| {
@@ -102,20 +118,29 @@ impl<T: Send + 'static> JobSlot<T> {
             }
             wake_too();
         }));
-        std::thread::Builder::new()
-            .name(format!("geolab-{}-{}", self.name, self.counter))
-            .spawn(move || {
-                let result = work(&progress);
-                // The receiver is gone when the job was superseded: nothing to do.
-                let _ = sender.send(result);
-                repaint();
-            })?;
+        let job = move || {
+            let result = work(&progress);
+            // The receiver is gone when the job was superseded: nothing to do.
+            let _ = sender.send(result);
+            repaint();
+        };
+        let deferred: Option<(Box<dyn FnOnce() + Send>, u8)> = if self.threads {
+            std::thread::Builder::new()
+                .name(format!("geolab-{}-{}", self.name, self.counter))
+                .spawn(job)?;
+            None
+        } else {
+            // The frame that shows the job as running comes first.
+            wake_first();
+            Some((Box::new(job), 0))
+        };
         self.running = Some(Running {
             cancel,
             stop,
             progress: progress_state,
             latest,
             receiver,
+            deferred,
         });
         Ok(())
     }
@@ -154,7 +179,18 @@ impl<T: Send + 'static> JobSlot<T> {
     /// The result, once the job has finished; `Err` when its thread died without one
     /// (a panic: a bug, reported rather than waited for forever).
     pub fn poll(&mut self) -> Option<Result<T, JobDied>> {
-        let r = self.running.as_ref()?;
+        let r = self.running.as_mut()?;
+        if let Some((_, polls)) = &mut r.deferred {
+            // The first poll may come in the frame that started the job, before it is
+            // drawn; the second is in a later frame, after that one was shown.
+            *polls += 1;
+            if *polls < 2 {
+                return None;
+            }
+            if let Some((job, _)) = r.deferred.take() {
+                job();
+            }
+        }
         match r.receiver.try_recv() {
             Ok(result) => {
                 self.running = None;
@@ -229,6 +265,12 @@ pub fn load_mesh_job(spec: String) -> MeshResult {
     MeshResult { spec, mesh }
 }
 
+/// Reads the OBJ file `name` from its `bytes` (a file the browser handed over).
+pub fn parse_mesh_job(name: String, bytes: &[u8]) -> MeshResult {
+    let mesh = parse_obj(bytes, std::path::Path::new(&name));
+    MeshResult { spec: name, mesh }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -276,6 +318,35 @@ mod tests {
             assert!(start.elapsed() < Duration::from_secs(5));
             std::thread::sleep(Duration::from_millis(5));
         }
+    }
+
+    #[test]
+    fn without_threads_a_job_runs_at_its_second_poll() {
+        let mut slot: JobSlot<u32> = JobSlot::with_threads("web", false);
+        let woken = Arc::new(AtomicBool::new(false));
+        let wake = Arc::clone(&woken);
+        slot.start(move || wake.store(true, Ordering::Relaxed), |_: &Progress| 7)
+            .unwrap();
+        // Started and asking for the frame that shows it; not run yet.
+        assert!(woken.load(Ordering::Relaxed) && slot.is_running());
+        assert!(slot.poll().is_none());
+        assert!(slot.is_running());
+        assert_eq!(slot.poll(), Some(Ok(7)));
+        assert!(!slot.is_running() && slot.poll().is_none());
+        // A job superseded before it ran never runs.
+        let ran = Arc::new(AtomicBool::new(false));
+        let ran_too = Arc::clone(&ran);
+        slot.start(
+            || {},
+            move |_: &Progress| {
+                ran_too.store(true, Ordering::Relaxed);
+                1
+            },
+        )
+        .unwrap();
+        slot.start(|| {}, |_: &Progress| 2).unwrap();
+        assert_eq!((slot.poll(), slot.poll()), (None, Some(Ok(2))));
+        assert!(!ran.load(Ordering::Relaxed));
     }
 
     #[test]

@@ -2,8 +2,14 @@
 //! folder, with the background loads they start. It owns its text fields, its folder
 //! listing, its load and dialog jobs and the last load error, and hands a loaded mesh
 //! to the app as a [`MeshEvent`].
+//!
+//! The web page has no file system ([`crate::platform::FILE_SYSTEM`]): there the
+//! student's OBJ comes as bytes (the browser's file picker, or a file dropped on the
+//! page), kept here by name so that a reload or a step that returns to it finds it, and
+//! the path box and folder listing are not shown.
 
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 use egui::RichText;
 
@@ -46,7 +52,12 @@ pub struct MeshPicker {
     dialog: JobSlot<Option<PathBuf>>,
     /// When the file dialog was asked for (an answer within a moment means none could
     /// be shown).
-    dialog_started: Option<std::time::Instant>,
+    dialog_started: Option<crate::platform::Instant>,
+    /// Files the student handed over as bytes (the web page's picker and drops), by the
+    /// name they are loaded as.
+    uploaded: Vec<(String, Arc<[u8]>)>,
+    /// The web page's file picker's answer, once it has come.
+    picked: Arc<Mutex<Option<(String, Vec<u8>)>>>,
 }
 
 /// Where the mesh folder is looked for at start-up, in order: `assets/meshes` next to
@@ -100,6 +111,8 @@ impl MeshPicker {
             loads: JobSlot::new("load"),
             dialog: JobSlot::new("dialog"),
             dialog_started: None,
+            uploaded: Vec::new(),
+            picked: Arc::default(),
         };
         match missing {
             None => picker.refresh_folder(),
@@ -133,15 +146,60 @@ impl MeshPicker {
     }
 
     /// Starts loading a mesh in the background; the current one stays until it works.
+    /// A name the student handed over as bytes loads those bytes.
     pub fn load(&mut self, ctx: &egui::Context, spec: String) {
         let ctx = ctx.clone();
+        let bytes = self
+            .uploaded
+            .iter()
+            .find(|(name, _)| *name == spec)
+            .map(|(_, b)| Arc::clone(b));
+        if bytes.is_none() && !crate::platform::FILE_SYSTEM && !spec.starts_with(BUILTIN_PREFIX) {
+            let name = Path::new(&spec)
+                .file_name()
+                .map_or_else(|| spec.clone(), |n| n.to_string_lossy().into_owned());
+            self.error = Some(format!(
+                "the web page cannot open {spec} by its path (it has no file system): drop {name} on the page, or choose it with Open file…"
+            ));
+            return;
+        }
         let started = self.loads.start(
             move || ctx.request_repaint(),
-            move |_| jobs::load_mesh_job(spec),
+            move |_| match bytes {
+                Some(bytes) => jobs::parse_mesh_job(spec, &bytes),
+                None => jobs::load_mesh_job(spec),
+            },
         );
         if let Err(e) = started {
             self.error = Some(format!("cannot start a thread to load the mesh: {e}"));
         }
+    }
+
+    /// Loads the OBJ file `name` from its bytes (a file dropped on the web page, or
+    /// chosen in its file picker), keeping them for later loads of the same name.
+    pub fn load_bytes(&mut self, ctx: &egui::Context, name: String, bytes: Arc<[u8]>) {
+        self.uploaded.retain(|(n, _)| *n != name);
+        self.uploaded.push((name.clone(), bytes));
+        self.load(ctx, name);
+    }
+
+    /// Loads a file dropped on the window, from its path.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn dropped(&mut self, ctx: &egui::Context, file: &egui::DroppedFileHandle) {
+        self.load(ctx, file.path().display().to_string());
+    }
+
+    /// Loads a file dropped on the web page: the browser reads it (asynchronously),
+    /// and its bytes arrive as the file picker's do.
+    #[cfg(target_arch = "wasm32")]
+    pub fn dropped(&mut self, ctx: &egui::Context, file: &egui::DroppedFileHandle) {
+        let (ctx, picked) = (ctx.clone(), Arc::clone(&self.picked));
+        super::web::read_dropped(std::sync::Arc::clone(file), move |name, bytes| {
+            if let Ok(mut p) = picked.lock() {
+                *p = Some((name, bytes));
+            }
+            ctx.request_repaint();
+        });
     }
 
     /// Reloads the mesh in use.
@@ -152,6 +210,10 @@ impl MeshPicker {
 
     /// A finished load or file dialog, if any: a dialog's choice starts a load.
     pub fn poll(&mut self, ctx: &egui::Context) -> Option<MeshEvent> {
+        let picked = self.picked.lock().ok().and_then(|mut p| p.take());
+        if let Some((name, bytes)) = picked {
+            self.load_bytes(ctx, name, bytes.into());
+        }
         match self.dialog.poll() {
             Some(Ok(Some(path))) => self.load(ctx, path.display().to_string()),
             Some(Ok(None))
@@ -215,7 +277,20 @@ impl MeshPicker {
         };
     }
 
+    /// Opens the browser's file picker; its answer arrives in `picked`.
+    #[cfg(target_arch = "wasm32")]
+    fn open_file_dialog(&mut self, ctx: &egui::Context) {
+        let (ctx, picked) = (ctx.clone(), Arc::clone(&self.picked));
+        super::web::pick_obj(move |name, bytes| {
+            if let Ok(mut p) = picked.lock() {
+                *p = Some((name, bytes));
+            }
+            ctx.request_repaint();
+        });
+    }
+
     /// Opens the native file dialog on a thread (it blocks until the user chooses).
+    #[cfg(not(target_arch = "wasm32"))]
     fn open_file_dialog(&mut self, ctx: &egui::Context) {
         let ctx = ctx.clone();
         let folder = self.folder.clone();
@@ -229,7 +304,7 @@ impl MeshPicker {
             },
         );
         match started {
-            Ok(()) => self.dialog_started = Some(std::time::Instant::now()),
+            Ok(()) => self.dialog_started = Some(crate::platform::Instant::now()),
             Err(e) => self.error = Some(format!("cannot open the file dialog: {e}")),
         }
     }
@@ -255,6 +330,33 @@ impl MeshPicker {
                 }
             }
         });
+        if crate::platform::FILE_SYSTEM {
+            self.path_and_folder_ui(ui, &ctx);
+        } else if ui.button("Open file…").clicked() {
+            self.open_file_dialog(&ctx);
+        }
+        let drop_hint = if crate::platform::FILE_SYSTEM {
+            "Or drop an OBJ file on the window."
+        } else {
+            "Or drop an OBJ file on the page."
+        };
+        ui.label(RichText::new(drop_hint).weak());
+        // Below everything the student clicks: a message that appears must not move a
+        // button under the cursor (the next click would load another mesh).
+        if self.loads.is_running() {
+            ui.horizontal(|ui| {
+                ui.spinner();
+                ui.label("loading mesh");
+            });
+        }
+        if let Some(e) = &self.error {
+            ui.label(RichText::new(e).color(ERROR_COLOR));
+        }
+    }
+
+    /// The path box, the file dialog and the mesh folder's listing (the desktop's).
+    fn path_and_folder_ui(&mut self, ui: &mut egui::Ui, ctx: &egui::Context) {
+        let ctx = ctx.clone();
         let path_label = ui.label("Path or builtin:NAME:");
         ui.horizontal(|ui| {
             let edit = ui
@@ -304,18 +406,6 @@ impl MeshPicker {
         }
         if let Some(spec) = picked {
             self.load(&ctx, spec);
-        }
-        ui.label(RichText::new("Or drop an OBJ file on the window.").weak());
-        // Below everything the student clicks: a message that appears must not move a
-        // button under the cursor (the next click would load another mesh).
-        if self.loads.is_running() {
-            ui.horizontal(|ui| {
-                ui.spinner();
-                ui.label("loading mesh");
-            });
-        }
-        if let Some(e) = &self.error {
-            ui.label(RichText::new(e).color(ERROR_COLOR));
         }
     }
 

@@ -19,10 +19,23 @@ mod screenshot;
 mod shown_run;
 mod sweep_panel;
 pub mod viewport;
+#[cfg(target_arch = "wasm32")]
+mod web;
+
+// The desktop's launch (a native window) and the web page's (its canvas): the same
+// `GeolabApp` on both.
+#[cfg(not(target_arch = "wasm32"))]
+mod native;
+#[cfg(not(target_arch = "wasm32"))]
+pub use native::{run, time_runs};
+#[cfg(target_arch = "wasm32")]
+pub use web::start as start_web;
 
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::sync::Arc;
+use std::time::Duration;
+
+use crate::platform::Instant;
 
 use anyhow::Context as _;
 use egui::Color32;
@@ -839,15 +852,9 @@ impl GeolabApp {
     }
 
     fn handle_dropped_files(&mut self, ctx: &egui::Context) {
-        let dropped: Vec<PathBuf> = ctx.input(|i| {
-            i.raw
-                .dropped_files
-                .iter()
-                .map(|f| f.path().to_path_buf())
-                .collect()
-        });
-        if let Some(path) = dropped.into_iter().next() {
-            self.meshes.load(ctx, path.display().to_string());
+        let dropped = ctx.input(|i| i.raw.dropped_files.first().cloned());
+        if let Some(file) = dropped {
+            self.meshes.dropped(ctx, &file);
         }
     }
 
@@ -941,129 +948,6 @@ fn install_fonts(ctx: &egui::Context) {
     }
 }
 
-/// Whether a display server is reachable (X11 or Wayland).
-fn has_display() -> bool {
-    if cfg!(any(target_os = "windows", target_os = "macos")) {
-        return true;
-    }
-    ["DISPLAY", "WAYLAND_DISPLAY"]
-        .iter()
-        .any(|v| std::env::var_os(v).is_some_and(|s| !s.is_empty()))
-}
-
-/// The window's options: wgpu (the viewport draws with it; its own depth and samples,
-/// none in egui's pass), `title`, the inner size in points (1280 × 800 by default), and
-/// whether its place and size are kept for the next start.
-fn native_options(title: &str, size: Option<[f32; 2]>, persist: bool) -> eframe::NativeOptions {
-    eframe::NativeOptions {
-        renderer: eframe::Renderer::Wgpu,
-        depth_buffer: 0,
-        multisampling: 1,
-        persist_window: persist,
-        viewport: egui::ViewportBuilder::default()
-            .with_title(title)
-            .with_inner_size(size.unwrap_or([1280.0, 800.0]))
-            .with_drag_and_drop(true),
-        ..Default::default()
-    }
-}
-
-/// Opens the lab window; returns the process exit status (0, or what `--screenshot`
-/// recorded).
-pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
-    anyhow::ensure!(
-        has_display(),
-        "no display: the desktop lab needs X11 or Wayland (DISPLAY / WAYLAND_DISPLAY is unset). \
-         Every lesson also runs headless: try `geolab list` and `geolab run a3 --mesh builtin:bumpy`"
-    );
-    // Check the options before a window opens, so a typo is a message, not a window.
-    validate_options(&options)?;
-    let persist = options.screenshot.is_none() && options.frame_stats.is_none();
-    let native = native_options("geolab", options.window_size, persist);
-    let exit_code = Arc::new(Mutex::new(0));
-    let shared = Arc::clone(&exit_code);
-    eframe::run_native(
-        "geolab",
-        native,
-        Box::new(move |cc| {
-            let mut app = GeolabApp::new(cc, options).map_err(|e| e.to_string())?;
-            app.automation.exit_code = shared;
-            Ok(Box::new(app))
-        }),
-    )
-    .map_err(|e| window_error(&e.to_string()))?;
-    let code = exit_code.lock().map_or(1, |c| *c);
-    Ok(code)
-}
-
-/// Opens the window on `options`' lesson and times `runs` whole runs of it there, as a
-/// student would wait for them (the window drawing while the run goes on): each run's
-/// wall-clock seconds, for `geolab bench gui`.
-pub fn time_runs(options: GuiOptions, runs: usize) -> anyhow::Result<Vec<f64>> {
-    anyhow::ensure!(
-        has_display(),
-        "no display: timing runs in the window needs X11 or Wayland (for example `Xvfb :99 &` and DISPLAY=:99)"
-    );
-    validate_options(&options)?;
-    let options = GuiOptions {
-        ignore_storage: true,
-        screenshot: None,
-        frame_stats: None,
-        ..options
-    };
-    let native = native_options("geolab bench gui", options.window_size, false);
-    let times = Arc::new(Mutex::new(Vec::new()));
-    let sink = Arc::clone(&times);
-    eframe::run_native(
-        "geolab",
-        native,
-        Box::new(move |cc| {
-            let mut app = GeolabApp::new(cc, options).map_err(|e| e.to_string())?;
-            app.automation = Automation::timing_runs(runs, sink);
-            Ok(Box::new(app))
-        }),
-    )
-    .map_err(|e| window_error(&e.to_string()))?;
-    let times = times.lock().map(|t| t.clone()).unwrap_or_default();
-    anyhow::ensure!(
-        times.len() == runs.max(1),
-        "the window closed after {} of {} runs (a run failed, or the window was closed)",
-        times.len(),
-        runs.max(1)
-    );
-    Ok(times)
-}
-
-/// What to tell a user whose window did not open: the display it tried, what the
-/// system said (without the source paths winit puts in its messages), and what to do.
-fn window_error(message: &str) -> anyhow::Error {
-    // "os error at /root/.cargo/registry/…/mod.rs:788: Failed to open …" → the reason.
-    let mut said = message.to_owned();
-    while let Some(at) = said.find(" at /") {
-        let rest = &said[at + 4..];
-        let Some(end) = rest.find(".rs:") else { break };
-        let after = &rest[end + 4..];
-        let digits = after.chars().take_while(char::is_ascii_digit).count();
-        let tail = after[digits..]
-            .trim_start_matches(':')
-            .trim_start()
-            .to_owned();
-        said = format!("{}: {tail}", &said[..at]);
-    }
-    let display = ["WAYLAND_DISPLAY", "DISPLAY"]
-        .iter()
-        .find_map(|v| {
-            std::env::var(v)
-                .ok()
-                .filter(|s| !s.is_empty())
-                .map(|s| format!("{v}={s}"))
-        })
-        .unwrap_or_else(|| "no display".to_owned());
-    anyhow::anyhow!(
-        "cannot open the window on {display} ({said}). Is a display server running there? Start one (for example `Xvfb :99 &` and DISPLAY=:99), or use the command line: `geolab list`, `geolab run a3 --mesh builtin:bumpy`"
-    )
-}
-
 /// Checks lesson, step and parameters the way the app will apply them.
 fn validate_options(options: &GuiOptions) -> anyhow::Result<()> {
     anyhow::ensure!(
@@ -1087,6 +971,10 @@ fn validate_options(options: &GuiOptions) -> anyhow::Result<()> {
     if let Some(mesh) = &options.mesh {
         if let Some(name) = mesh.strip_prefix(crate::mesh::BUILTIN_PREFIX) {
             procedural::builtin(name)?;
+        } else if !crate::platform::FILE_SYSTEM {
+            anyhow::bail!(
+                "mesh {mesh}: the web page has no files to open by name; it opens the built-in meshes (builtin:NAME) and an OBJ file dropped on the page or chosen with Open file… (a path needs the desktop lab)"
+            );
         } else {
             match std::fs::metadata(mesh) {
                 Ok(m) if m.is_file() => {}
@@ -1205,7 +1093,7 @@ mod tests {
 
     #[test]
     fn window_errors_name_the_display_not_a_source_path() {
-        let e = window_error(
+        let e = native::window_error(
             "winit EventLoopError: os error at /root/.cargo/registry/src/x/winit-0.30.13/src/platform_impl/linux/mod.rs:788: Failed to open connection to X server",
         )
         .to_string();

@@ -8,7 +8,7 @@
 //! without running anything again.
 
 use std::sync::Arc;
-use std::time::Instant;
+use crate::platform::Instant;
 
 use super::jobs::{self, JobSlot, RunResult, ShownRun};
 use crate::lessons::{Inputs, Lesson, LessonError, LessonState, Params};

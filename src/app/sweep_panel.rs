@@ -9,7 +9,7 @@
 
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
-use std::time::Instant;
+use crate::platform::Instant;
 
 use egui::{Color32, RichText};
 use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points, Polygon};
@@ -693,7 +693,7 @@ impl GeolabApp {
             &self.exporter.folder(),
             &format!("{}-sweep", run.lesson.id()),
         );
-        std::fs::create_dir_all(&dir)
+        crate::create_dir_all(&dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         let csv = dir.join("sweep.csv");
         let mut writer = SweepWriter::create(&csv, &run.inputs).map_err(|e| e.to_string())?;
@@ -732,6 +732,9 @@ impl GeolabApp {
             &command,
         );
         page::write_page(&dir, "report", &page).map_err(|e| e.to_string())?;
+        if let Some(handed) = super::export::hand_over(&dir) {
+            return handed;
+        }
         Ok(format!(
             "saved sweep.csv and report.html to {}",
             dir.display()

@@ -3,7 +3,7 @@
 //! both bodies moving on the timeline up to the contact.
 
 use std::sync::Arc;
-use std::time::Instant;
+use crate::platform::Instant;
 
 use crate::math::{DMat4, DQuat, DVec3};
 use crate::mesh::{TriMesh, load_mesh};

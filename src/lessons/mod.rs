@@ -21,7 +21,7 @@ mod smoothing_run;
 mod steps;
 
 use std::sync::Arc;
-use std::time::Instant;
+use crate::platform::Instant;
 
 pub use a1_differential_coordinates::DifferentialCoordinates;
 pub use a2_laplacian_smoothing::LaplacianSmoothing;

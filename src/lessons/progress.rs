@@ -10,7 +10,9 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use crate::platform::Instant;
 
 /// The least time between two intermediate outcomes a run hands on: building and
 /// drawing one competes with the run itself (two a second is live enough).
@@ -132,7 +134,7 @@ impl Progress {
     /// while the fraction rises from `span.0` towards `span.1` at the pace of its
     /// estimate `estimate_secs`: every 250 ms, `elapsed / estimate` of the span, never
     /// past 95 % of it until the phase is done. The message says it is estimated.
-    /// Without a listener it only runs `work`.
+    /// Without a listener, or without threads (the web page), it only runs `work`.
     pub fn estimated<T: Send>(
         &self,
         span: (f64, f64),
@@ -140,7 +142,9 @@ impl Progress {
         message: &str,
         work: impl FnOnce() -> T + Send,
     ) -> T {
-        let Some(report) = &self.report else {
+        // Without a listener, or in the web page (no thread to tick beside the work,
+        // and no frame is drawn until it ends), it only runs `work`.
+        let Some(report) = self.report.as_ref().filter(|_| crate::platform::THREADS) else {
             return work();
         };
         let (from, to) = span;

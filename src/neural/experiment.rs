@@ -5,7 +5,7 @@
 //! settings give the same model and the same figures in both.
 
 use std::ops::ControlFlow;
-use std::time::Instant;
+use crate::platform::Instant;
 
 use crate::mesh::TriMesh;
 

@@ -2,7 +2,7 @@
 //! timed time-of-impact search, and the lab's proxy × method table. A front-end builds
 //! the bodies and the settings, calls these, and only formats what they return.
 
-use std::time::Instant;
+use crate::platform::Instant;
 
 use super::body::Body;
 use super::proxy::ProxyKind;

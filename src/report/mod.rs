@@ -333,7 +333,7 @@ pub fn write_run(
     outcome: &Outcome,
     report_page: Option<&page::Page>,
 ) -> Result<Vec<PathBuf>, ReportError> {
-    std::fs::create_dir_all(dir).map_err(io_error(dir))?;
+    crate::create_dir_all(dir).map_err(io_error(dir))?;
     // An earlier run's listing that geolab may not act on stops the export before
     // anything new lands beside it.
     listed_outputs(dir)?;
@@ -437,7 +437,7 @@ pub struct SweepWriter {
     timing_names: Vec<&'static str>,
     spread: bool,
     rows: Vec<WrittenRow>,
-    last_write: Option<std::time::Instant>,
+    last_write: Option<crate::platform::Instant>,
     mesh_hash: String,
     /// Whether the output is a stream (`-`, a pipe): rewriting it would repeat the
     /// rows, so it is written once, at the end.
@@ -465,7 +465,7 @@ impl SweepWriter {
         if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty())
             && !is_stream
         {
-            std::fs::create_dir_all(parent).map_err(io_error(parent))?;
+            crate::create_dir_all(parent).map_err(io_error(parent))?;
         }
         Ok(Self {
             path: path.to_owned(),
@@ -574,7 +574,7 @@ impl SweepWriter {
             csv.flush()
         })
         .map_err(io_error(&self.path))?;
-        self.last_write = Some(std::time::Instant::now());
+        self.last_write = Some(crate::platform::Instant::now());
         Ok(())
     }
 }

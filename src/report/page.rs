@@ -70,7 +70,7 @@ pub struct Page {
 /// plot (`STEM-NAME.svg`); returns the files written. A plot with nothing to draw is
 /// left out with a line that says so.
 pub fn write_page(dir: &Path, stem: &str, page: &Page) -> Result<Vec<PathBuf>, ReportError> {
-    std::fs::create_dir_all(dir).map_err(io_error(dir))?;
+    crate::create_dir_all(dir).map_err(io_error(dir))?;
     let mut written = Vec::new();
     let mut md = format!("# {}\n\n", page.title);
     let mut html = String::new();

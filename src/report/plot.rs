@@ -138,7 +138,13 @@ pub fn to_png(plot: &Plot) -> Result<Vec<u8>, PlotError> {
 /// The font family every plot uses.
 const FONT: &str = "sans-serif";
 
+/// Registers egui's Ubuntu Light as the plots' sans-serif (once). In the web page
+/// plotters leaves text to the browser: its own font, no registry.
+#[cfg(target_arch = "wasm32")]
+fn register_font() {}
+
 /// Registers egui's Ubuntu Light as the plots' sans-serif (once).
+#[cfg(not(target_arch = "wasm32"))]
 fn register_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
     ONCE.call_once(|| {

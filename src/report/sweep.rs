@@ -11,7 +11,7 @@
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
-use std::time::Instant;
+use crate::platform::Instant;
 
 use crate::lessons::{Inputs, Lesson, LessonError, Metric, Params, Progress, Timing};
 
@@ -531,42 +531,44 @@ pub fn run_sweep(
         .num_threads(threads)
         .thread_name(|i| format!("geolab-sweep-{i}"))
         .start_handler(move |_| {
-            // Best effort: where the OS refuses, the sweep runs at normal priority (the
-            // web has no thread priorities).
-            #[cfg(not(target_arch = "wasm32"))]
             if background {
-                let _ = thread_priority::set_current_thread_priority(
-                    thread_priority::ThreadPriority::Min,
-                );
+                crate::platform::lowest_thread_priority();
             }
         })
         .build()
         .ok();
-    std::thread::scope(|scope| {
-        // Plain threads take the grid points, each run entering the pool by itself
-        // (not one pool job per worker loop, which a thread waiting inside a run
-        // could take up and run to the sweep's end before that run finishes).
-        for _ in 0..at_once {
-            let (send, next, pool) = (send.clone(), &next, pool.as_ref());
-            scope.spawn(move || {
-                loop {
-                    let index = next.fetch_add(1, Ordering::Relaxed);
-                    if index >= total || progress.is_cancelled() {
-                        break;
-                    }
-                    let run = || run_one(lesson, inputs, plan, index, progress);
-                    let row = match pool {
-                        Some(pool) => pool.install(run),
-                        None => run(),
-                    };
-                    let Some(row) = row else { break };
-                    if send.send(row).is_err() {
-                        break;
-                    }
-                }
-            });
+    // One worker: takes grid points until there are none, each run entering the pool
+    // by itself (not one pool job per worker loop, which a thread waiting inside a run
+    // could take up and run to the sweep's end before that run finishes).
+    let worker = |send: mpsc::Sender<SweepRow>| {
+        loop {
+            let index = next.fetch_add(1, Ordering::Relaxed);
+            if index >= total || progress.is_cancelled() {
+                break;
+            }
+            let run = || run_one(lesson, inputs, plan, index, progress);
+            let row = match pool.as_ref() {
+                Some(pool) => pool.install(run),
+                None => run(),
+            };
+            let Some(row) = row else { break };
+            if send.send(row).is_err() {
+                break;
+            }
         }
-        drop(send);
+    };
+    std::thread::scope(|scope| {
+        if crate::platform::THREADS {
+            for _ in 0..at_once {
+                let (send, worker) = (send.clone(), &worker);
+                scope.spawn(move || worker(send));
+            }
+            drop(send);
+        } else {
+            // The web page: the one worker is this thread, and its rows are handed on
+            // below once it has run them all.
+            worker(send);
+        }
         // Rows that finished ahead of an earlier one wait here for it.
         let mut waiting: BTreeMap<usize, SweepRow> = BTreeMap::new();
         for row in receive {
@@ -688,15 +690,14 @@ fn timing_statistics<'a>(
 
 /// The cores a sweep may use beside a window that keeps one for itself.
 pub fn workers_beside_window() -> usize {
-    std::thread::available_parallelism()
-        .map_or(1, std::num::NonZeroUsize::get)
+    crate::platform::threads_available()
         .saturating_sub(1)
         .max(1)
 }
 
 /// The cores a sweep may use on the command line: all of them.
 pub fn all_workers() -> usize {
-    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    crate::platform::threads_available()
 }
 
 /// A shared, cloneable handle to a sweep's rows as they arrive (the GUI's panel reads

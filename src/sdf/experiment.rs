@@ -3,7 +3,7 @@
 //! table, b5's table against the network and `geolab bench sdf`.
 
 use std::ops::ControlFlow;
-use std::time::Instant;
+use crate::platform::Instant;
 
 use crate::math::DVec3;
 use crate::mesh::TriMesh;

@@ -9,7 +9,7 @@ mod queries;
 mod sign;
 
 use std::sync::OnceLock;
-use std::time::Instant;
+use crate::platform::Instant;
 
 use rayon::prelude::*;
 

@@ -175,7 +175,11 @@ pub(super) fn shard_gradients(
 
 /// One single-thread pool per shard: a shard's matrix products then run on its own
 /// thread (candle's matmul splits itself over the current pool).
-pub(super) fn shard_pools(shards: usize) -> Result<Vec<rayon::ThreadPool>, NeuralError> {
+/// None in the web page, which has no threads: its one shard runs on the page's thread.
+pub(super) fn shard_pools(shards: usize) -> Result<Option<Vec<rayon::ThreadPool>>, NeuralError> {
+    if !crate::platform::THREADS {
+        return Ok(None);
+    }
     (0..shards)
         .map(|k| {
             rayon::ThreadPoolBuilder::new()
@@ -186,24 +190,25 @@ pub(super) fn shard_pools(shards: usize) -> Result<Vec<rayon::ThreadPool>, Neura
                     NeuralError::Invalid(format!("cannot start {shards} training threads: {e}"))
                 })
         })
-        .collect()
+        .collect::<Result<_, _>>()
+        .map(Some)
 }
 
 /// One step of the objective on `batch`, split into one shard per pool of `pools`,
-/// run in parallel: the weight gradients (summed over the shards) and the loss
-/// terms. The model is not changed.
+/// run in parallel (one shard on the calling thread when `pools` is None): the weight
+/// gradients (summed over the shards) and the loss terms. The model is not changed.
 pub(super) fn gradients(
     model: &Siren,
     batch: &Batch,
     objective: Objective,
     weights: &LossWeights,
-    pools: &[rayon::ThreadPool],
+    pools: Option<&[rayon::ThreadPool]>,
     how: Backward,
 ) -> candle_core::Result<(GradStore, LossTerms)> {
     let n_surface = batch.surface;
     let n_off = batch.points.len() / 3 - n_surface;
     let total_rows = n_surface + n_off;
-    let shards = pools.len().clamp(1, n_surface.max(1));
+    let shards = pools.map_or(1, |p| p.len().clamp(1, n_surface.max(1)));
     let split = |n: usize, k: usize| (n * k / shards, n * (k + 1) / shards - n * k / shards);
     let work = |k: usize| {
         shard_gradients(
@@ -219,9 +224,9 @@ pub(super) fn gradients(
             how,
         )
     };
-    let results: Vec<candle_core::Result<(Vec<Tensor>, [f64; 5])>> = if shards == 1 {
-        vec![pools[0].install(|| work(0))]
-    } else {
+    let results: Vec<candle_core::Result<(Vec<Tensor>, [f64; 5])>> = if let Some(pools) =
+        pools.filter(|_| shards > 1)
+    {
         std::thread::scope(|scope| {
             let handles: Vec<_> = (0..shards)
                 .map(|k| {
@@ -238,6 +243,11 @@ pub(super) fn gradients(
                 })
                 .collect()
         })
+    } else {
+        match pools.and_then(<[_]>::first) {
+            Some(pool) => vec![pool.install(|| work(0))],
+            None => vec![work(0)],
+        }
     };
     let mut sums = [0.0; 5];
     let mut combined: Option<Vec<Tensor>> = None;

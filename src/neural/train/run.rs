@@ -1,7 +1,7 @@
 //! The Adam loop: steps, the observer's report after each, the time limit and Stop.
 
 use std::ops::ControlFlow;
-use std::time::Instant;
+use crate::platform::Instant;
 
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 
@@ -117,7 +117,7 @@ pub fn train(
                 &batch,
                 settings.objective,
                 &settings.weights,
-                &pools,
+                pools.as_deref(),
                 Backward::Manual,
             )?;
             if !terms.total.is_finite() {

@@ -33,7 +33,7 @@ impl Query<'_> {
                 });
                 continue;
             }
-            let timed = std::time::Instant::now();
+            let timed = crate::platform::Instant::now();
             let (d, p, n) = self.least_vertex_sdf(t);
             if d < 0.0 {
                 impact.trace.push(TraceRow {

@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# Builds the web page: geolab for wasm32 as a static site (index.html, geolab.js, its
+# .wasm). The same app as the desktop's `geolab gui`, drawn by wgpu on WebGPU or WebGL2.
+#
+#   scripts/web.sh            # build the site; prints where it is and its size
+#   scripts/web.sh --serve    # build it, then serve it on http://localhost:8080
+#
+# Installs what it needs and lacks: the wasm32 standard library (rustup), the
+# wasm-bindgen CLI at the version Cargo.lock pins (cargo install), and, where npm is
+# present, binaryen's wasm-opt (web/package.json; skipped without npm: the site works
+# unoptimised, only larger). The site goes to $GEOLAB_SITE_DIR, by default site/ in the
+# cargo target directory.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+target_dir="${CARGO_TARGET_DIR:-target}"
+site="${GEOLAB_SITE_DIR:-$target_dir/site}"
+triple=wasm32-unknown-unknown
+
+if ! rustup target list --installed 2>/dev/null | grep -qx "$triple"; then
+  echo "installing the $triple standard library (rustup target add $triple)"
+  rustup target add "$triple"
+fi
+# wasm-bindgen's CLI must be the version of the crate the build links (Cargo.lock).
+want=$(awk '/^name = "wasm-bindgen"$/ { getline; gsub(/version = |"/, ""); print; exit }' Cargo.lock)
+have=$(wasm-bindgen --version 2>/dev/null | awk '{ print $2 }' || true)
+if [ "$have" != "$want" ]; then
+  echo "installing wasm-bindgen-cli $want (found: ${have:-none})"
+  cargo install wasm-bindgen-cli --version "$want"
+fi
+
+echo "== cargo build --release --target $triple"
+cargo build --release --locked --bin geolab --target "$triple"
+wasm="$target_dir/$triple/release/geolab.wasm"
+
+rm -rf "$site"
+mkdir -p "$site"
+wasm-bindgen --target web --no-typescript --out-dir "$site" --out-name geolab "$wasm"
+cp web/index.html "$site/"
+
+opt=web/node_modules/.bin/wasm-opt
+if [ ! -x "$opt" ] && command -v npm >/dev/null; then
+  (cd web && npm ci --no-audit --no-fund --loglevel=error)
+fi
+if [ -x "$opt" ]; then
+  echo "== wasm-opt -O2"
+  "$opt" -O2 "$site/geolab_bg.wasm" -o "$site/geolab_bg.opt.wasm"
+  mv "$site/geolab_bg.opt.wasm" "$site/geolab_bg.wasm"
+else
+  echo "wasm-opt not found (npm is needed for web/package.json's binaryen): the .wasm is unoptimised"
+fi
+
+bytes=$(stat -c %s "$site/geolab_bg.wasm")
+gz=$(gzip -9 -c "$site/geolab_bg.wasm" | wc -c)
+all=$(du -sb "$site" | cut -f1)
+awk -v site="$site" -v all="$all" -v bytes="$bytes" -v gz="$gz" 'BEGIN {
+  printf "site: %s (%.1f MB in all; geolab_bg.wasm %.1f MB, %.1f MB gzip -9)\n", site, all / 1e6, bytes / 1e6, gz / 1e6 }'
+
+if [ "${1:-}" = "--serve" ]; then
+  echo "serving $site on http://localhost:8080 (Ctrl-C stops)"
+  exec python3 -m http.server --directory "$site" --bind 127.0.0.1 8080
+fi

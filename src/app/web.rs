@@ -1,0 +1,204 @@
+//! The web page's side of the app (wasm32 only): its launch on the page's canvas, the
+//! lesson and mesh the address asks for, the state it tells the page, and downloads.
+//!
+//! The page (`web/index.html`) holds a canvas `#geolab_canvas` and a line `#status`
+//! that says what is loading. The address's query opens a lesson as `geolab gui`'s
+//! flags do: `?lesson=a1&mesh=builtin:bumpy&step=2&set=iterations=40&fresh` (`fresh`:
+//! ignore what the browser kept of the last visit). The body's `data-geolab` attribute
+//! follows the lab: `loading`, `running`, `shown LESSON MESH`, or `error: …` (what the
+//! browser test waits for), and `data-geolab-timings` the shown run's timing phases
+//! (`name=seconds;…`).
+
+use std::path::Path;
+
+use wasm_bindgen::JsCast as _;
+
+use super::{GeolabApp, GuiOptions, validate_options};
+
+/// Starts the lab on the page's canvas; an error is written to the page's status line.
+pub fn start() {
+    wasm_bindgen_futures::spawn_local(async {
+        if let Err(message) = launch().await {
+            show_status(&message);
+            set_state(&format!("error: {message}"));
+        }
+    });
+}
+
+async fn launch() -> Result<(), String> {
+    let window = web_sys::window().ok_or("no window")?;
+    let document = window.document().ok_or("no document")?;
+    let canvas = document
+        .get_element_by_id("geolab_canvas")
+        .ok_or("the page has no #geolab_canvas")?
+        .dyn_into::<web_sys::HtmlCanvasElement>()
+        .map_err(|_| "#geolab_canvas is not a canvas")?;
+    let query = window.location().search().unwrap_or_default();
+    let options = options_from_query(&query)?;
+    validate_options(&options).map_err(|e| format!("{e:#}"))?;
+    show_status("starting the lab…");
+    set_state("loading");
+    let runner = eframe::WebRunner::new();
+    runner
+        .start(
+            canvas,
+            eframe::WebOptions::default(),
+            Box::new(move |cc| {
+                let app = GeolabApp::new(cc, options).map_err(|e| format!("{e:#}"))?;
+                Ok(Box::new(PageApp { app, told: None }))
+            }),
+        )
+        .await
+        .map_err(|e| format!("the lab could not start: {e:?}"))?;
+    if let Some(status) = document.get_element_by_id("status") {
+        status.set_text_content(None);
+        let _ = status.set_attribute("hidden", "");
+    }
+    Ok(())
+}
+
+/// The options the address asks for (`?lesson=a1&mesh=builtin:bumpy&step=2&set=k=v`).
+fn options_from_query(query: &str) -> Result<GuiOptions, String> {
+    let mut options = GuiOptions::default();
+    for pair in query.trim_start_matches('?').split('&').filter(|p| !p.is_empty()) {
+        let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
+        let value = js_sys::decode_uri_component(&value.replace('+', " "))
+            .map(String::from)
+            .map_err(|_| format!("the address's {key}= is not valid percent-encoding"))?;
+        match key {
+            "lesson" => options.lesson = Some(value),
+            "mesh" => options.mesh = Some(value),
+            "step" => {
+                options.step = Some(value.parse().map_err(|_| {
+                    format!("the address's step={value} is not a step number (1, 2, …)")
+                })?);
+            }
+            "set" => options.set.push(value),
+            "fresh" => options.ignore_storage = true,
+            _ => {
+                return Err(format!(
+                    "the address asks for {key}=, which the lab does not know: use lesson=, mesh=, step=, set= or fresh"
+                ));
+            }
+        }
+    }
+    Ok(options)
+}
+
+/// The lab, telling the page what it shows.
+struct PageApp {
+    app: GeolabApp,
+    told: Option<String>,
+}
+
+impl eframe::App for PageApp {
+    fn ui(&mut self, ui: &mut egui::Ui, frame: &mut eframe::Frame) {
+        self.app.ui(ui, frame);
+        let state = if let Some(e) = self.app.run_error().or(self.app.mesh_error()) {
+            format!("error: {e}")
+        } else if self.app.is_busy() {
+            "running".to_owned()
+        } else if let (Some(_), Some(inputs)) = (self.app.finished_outcome(), self.app.inputs()) {
+            format!("shown {} {}", self.app.lesson().id(), inputs.mesh_name)
+        } else {
+            "loading".to_owned()
+        };
+        if self.told.as_ref() != Some(&state) {
+            if let Some(outcome) = self.app.finished_outcome() {
+                let timings: Vec<String> =
+                    outcome.timings.iter().map(|t| format!("{}={}", t.name, t.secs)).collect();
+                set_attribute("data-geolab-timings", &timings.join(";"));
+            }
+            set_state(&state);
+            self.told = Some(state);
+        }
+    }
+
+    fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        self.app.save(storage);
+    }
+
+    fn persist_egui_memory(&self) -> bool {
+        self.app.persist_egui_memory()
+    }
+}
+
+/// Writes `message` to the page's status line (shown until the lab draws).
+fn show_status(message: &str) {
+    if let Some(status) = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id("status"))
+    {
+        let _ = status.remove_attribute("hidden");
+        status.set_text_content(Some(message));
+    }
+}
+
+/// Sets the body's `data-geolab` attribute to `state`.
+fn set_state(state: &str) {
+    set_attribute("data-geolab", state);
+}
+
+/// Sets the body's attribute `name` to `value`.
+fn set_attribute(name: &str, value: &str) {
+    if let Some(body) = web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.body())
+    {
+        let _ = body.set_attribute(name, value);
+    }
+}
+
+/// Hands `bytes` to the browser as the download `name` (of type `mime`).
+pub fn download(name: &Path, bytes: &[u8], mime: &str) -> Result<(), String> {
+    let fail = |what: &str| format!("the browser refused the download ({what})");
+    let document = web_sys::window()
+        .and_then(|w| w.document())
+        .ok_or_else(|| fail("no document"))?;
+    let parts = js_sys::Array::new();
+    parts.push(&js_sys::Uint8Array::from(bytes));
+    let options = web_sys::BlobPropertyBag::new();
+    options.set_type(mime);
+    let blob = web_sys::Blob::new_with_u8_array_sequence_and_options(&parts, &options)
+        .map_err(|_| fail("blob"))?;
+    let url = web_sys::Url::create_object_url_with_blob(&blob).map_err(|_| fail("url"))?;
+    let anchor = document
+        .create_element("a")
+        .map_err(|_| fail("link"))?
+        .dyn_into::<web_sys::HtmlAnchorElement>()
+        .map_err(|_| fail("link"))?;
+    anchor.set_href(&url);
+    anchor.set_download(&name.to_string_lossy());
+    anchor.click();
+    let _ = web_sys::Url::revoke_object_url(&url);
+    Ok(())
+}
+
+/// Asks the browser for an OBJ file; `done` gets its name and bytes (nothing when the
+/// student closes the picker).
+pub fn pick_obj(done: impl FnOnce(String, Vec<u8>) + 'static) {
+    wasm_bindgen_futures::spawn_local(async move {
+        let picked = rfd::AsyncFileDialog::new()
+            .add_filter("Wavefront OBJ", &["obj", "OBJ"])
+            .pick_file()
+            .await;
+        if let Some(file) = picked {
+            let bytes = file.read().await;
+            done(file.file_name(), bytes);
+        }
+    });
+}
+
+/// Reads a file dropped on the page; `done` gets its name and bytes (nothing when the
+/// browser cannot read it: a folder, a file gone meanwhile).
+pub fn read_dropped(
+    file: egui::DroppedFileHandle,
+    done: impl FnOnce(String, Vec<u8>) + 'static,
+) {
+    wasm_bindgen_futures::spawn_local(async move {
+        let name = file.path().display().to_string();
+        if let Ok(bytes) = file.bytes_async().await {
+            done(name, bytes);
+        }
+    });
+}
