@@ -34,7 +34,7 @@ LAYERS = {
     "primitives": ["math"],
     "geometry": ["math", "atomic", "mesh"],
     "spatial": ["math", "mesh", "primitives"],
-    "sdf": ["math", "memory", "mesh", "primitives", "spatial"],
+    "sdf": ["math", "atomic", "memory", "mesh", "primitives", "spatial"],
     "physics": ["math", "atomic", "memory", "mesh", "primitives", "geometry", "spatial", "sdf"],
     "neural": ["math", "atomic", "memory", "mesh", "primitives", "geometry", "spatial", "sdf"],
     "lessons": ["math", "atomic", "memory", "mesh", "primitives", "geometry", "spatial", "sdf",
@@ -72,7 +72,7 @@ CRATES = {
     "report": ["csv", "serde_json", "plotters", "image", "epaint_default_fonts", "base64"],
     # glam for the viewport's f32 matrices (geometry stays in math's f64 vocabulary).
     "app": ["anyhow", "eframe", "egui", "egui_commonmark", "egui_plot", "egui_wgpu", "wgpu",
-            "glam", "image", "rfd", "zip", "wasm_bindgen", "wasm_bindgen_futures", "web_sys",
+            "glam", "image", "rfd", "zip", "percent_encoding", "wasm_bindgen", "wasm_bindgen_futures", "web_sys",
             "js_sys"],
     "cli": ["anyhow", "clap", "csv", "ctrlc", "indicatif", "serde_json"],
 }
@@ -83,7 +83,7 @@ LIMITED = {("cli", "app"): {"GuiOptions", "run", "time_runs", "TimelineAt"}}
 # Root-level re-exports (lib.rs `pub use`) and the module they belong to.
 REEXPORTS = {"write_atomic": "atomic", "output_kind": "atomic", "OutputKind": "atomic",
              "read_capped": "atomic", "MAX_NAME_BYTES": "atomic",
-             "create_dir_all": "atomic", "take_written": "atomic", "read_written": "atomic",
+             "create_dir_all": "atomic", "take_written": "atomic", "read_written": "atomic", "open_file": "atomic", "file_metadata": "atomic",
              "check_memory": "memory", "memory_limit": "memory", "set_memory_limit": "memory",
              "parse_gigabytes": "memory", "bytes_for": "memory", "MemoryError": "memory",
              "DEFAULT_MEMORY_LIMIT": "memory", "MEMORY_LIMIT_VAR": "memory",

@@ -42,9 +42,19 @@ if [ ! -x "$opt" ] && command -v npm >/dev/null; then
   (cd web && npm ci --no-audit --no-fund --loglevel=error)
 fi
 if [ -x "$opt" ]; then
-  echo "== wasm-opt -O2"
-  "$opt" -O2 "$site/geolab_bg.wasm" -o "$site/geolab_bg.opt.wasm"
-  mv "$site/geolab_bg.opt.wasm" "$site/geolab_bg.wasm"
+  # binaryen's wasm-opt runs in Node.js here (minutes on 2 cores): its output is kept
+  # beside the build, under the hash of its input, and reused while that is unchanged.
+  hash=$(sha256sum "$site/geolab_bg.wasm" | cut -c1-16)
+  cached="$target_dir/$triple/release/geolab_bg.$hash.opt.wasm"
+  if [ ! -f "$cached" ]; then
+    echo "== wasm-opt -O2"
+    rm -f "$target_dir/$triple/release/"geolab_bg.*.opt.wasm
+    "$opt" -O2 "$site/geolab_bg.wasm" -o "$cached.part"
+    mv "$cached.part" "$cached"
+  else
+    echo "== wasm-opt -O2 (unchanged input: the last output)"
+  fi
+  cp "$cached" "$site/geolab_bg.wasm"
 else
   echo "wasm-opt not found (npm is needed for web/package.json's binaryen): the .wasm is unoptimised"
 fi

@@ -154,6 +154,32 @@ pub fn take_written(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
         .collect()
 }
 
+/// Opens `path` to read: every reader of a user's file opens it here. Where there is
+/// no file system (the web page) that is an error saying what to do instead.
+pub fn open_file(path: &Path) -> std::io::Result<File> {
+    if !crate::platform::FILE_SYSTEM {
+        return Err(no_files());
+    }
+    File::open(path)
+}
+
+/// What `path` is (without opening it: a pipe's writer is not taken), with the same
+/// error as [`open_file`] where there is no file system.
+pub fn file_metadata(path: &Path) -> std::io::Result<std::fs::Metadata> {
+    if !crate::platform::FILE_SYSTEM {
+        return Err(no_files());
+    }
+    std::fs::metadata(path)
+}
+
+/// The web page's answer to a file named by its path.
+fn no_files() -> std::io::Error {
+    std::io::Error::new(
+        std::io::ErrorKind::Unsupported,
+        "the web page has no files to open by name: meshes come from the built-ins, or an OBJ dropped on the page or chosen with Open file…; a file by its path needs the desktop lab",
+    )
+}
+
 /// The bytes of `path`: from the disk, or where there is no file system (the web
 /// page) from what geolab wrote there and has not handed over yet.
 pub fn read_written(path: &Path) -> std::io::Result<Vec<u8>> {
@@ -163,7 +189,12 @@ pub fn read_written(path: &Path) -> std::io::Result<Vec<u8>> {
     MEMORY_FILES
         .lock()
         .ok()
-        .and_then(|files| files.iter().find(|(p, _)| p == path).map(|(_, b)| b.clone()))
+        .and_then(|files| {
+            files
+                .iter()
+                .find(|(p, _)| p == path)
+                .map(|(_, b)| b.clone())
+        })
         .ok_or_else(|| std::io::Error::from(std::io::ErrorKind::NotFound))
 }
 
@@ -232,7 +263,7 @@ pub fn write_atomic(
 pub fn read_capped(path: &Path, limit: u64) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
     let mut bytes = Vec::new();
-    File::open(path)?.take(limit + 1).read_to_end(&mut bytes)?;
+    open_file(path)?.take(limit + 1).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > limit {
         return Err(std::io::Error::new(
             std::io::ErrorKind::FileTooLarge,
@@ -254,7 +285,12 @@ mod tests {
         write_to_memory(&dir.join("series/a.csv"), |w| w.write_all(b"1")).unwrap();
         // Written again: replaced, in its first place. A failed write changes nothing.
         write_to_memory(&dir.join("run.json"), |w| w.write_all(b"{\"a\":1}")).unwrap();
-        assert!(write_to_memory(&dir.join("series/a.csv"), |_| Err(std::io::Error::other("x"))).is_err());
+        assert!(
+            write_to_memory(&dir.join("series/a.csv"), |_| Err(std::io::Error::other(
+                "x"
+            )))
+            .is_err()
+        );
         let taken = take_written(dir);
         assert_eq!(
             taken,
@@ -263,9 +299,14 @@ mod tests {
                 (PathBuf::from("series/a.csv"), b"1".to_vec()),
             ]
         );
-        // Taken once; the other folder's file stays.
+        // Taken once; the other folder's file stays, and "" takes what is left.
         assert!(take_written(dir).is_empty());
+        write_to_memory(Path::new("model.safetensors"), |w| w.write_all(b"m")).unwrap();
         assert_eq!(take_written(Path::new("memory-test")).len(), 1);
+        assert_eq!(
+            take_written(Path::new("")),
+            vec![(PathBuf::from("model.safetensors"), b"m".to_vec())]
+        );
     }
 
     #[test]

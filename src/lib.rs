@@ -34,18 +34,18 @@ pub mod geometry;
 pub mod lessons;
 pub mod math;
 mod memory;
-pub mod platform;
 pub mod mesh;
 pub mod neural;
 pub mod physics;
+pub mod platform;
 pub mod primitives;
 pub mod report;
 pub mod sdf;
 pub mod spatial;
 
 pub use atomic::{
-    MAX_NAME_BYTES, OutputKind, create_dir_all, output_kind, read_capped, read_written, take_written,
-    write_atomic,
+    MAX_NAME_BYTES, OutputKind, create_dir_all, file_metadata, open_file, output_kind, read_capped,
+    read_written, take_written, write_atomic,
 };
 pub use memory::{
     DEFAULT_MEMORY_LIMIT, MEMORY_LIMIT_VAR, MemoryError, bytes_for, check_memory, memory_limit,

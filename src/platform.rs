@@ -52,7 +52,7 @@ mod tests {
 
     #[test]
     fn the_desktop_has_threads_and_a_clock() {
-        assert!(THREADS && FILE_SYSTEM);
+        const { assert!(THREADS && FILE_SYSTEM) };
         assert!(threads_available() >= 1);
         let t = Instant::now();
         assert!(t.elapsed().as_secs_f64() >= 0.0);

@@ -36,7 +36,9 @@ fn skip(why: &str) {
         std::env::var_os("GEOLAB_REQUIRE_WEB").is_none(),
         "GEOLAB_REQUIRE_WEB is set but the web page cannot be tested: {why}"
     );
-    eprintln!("\n*** SKIPPED: the web page test: {why} (GEOLAB_REQUIRE_WEB=1 makes this a failure) ***\n");
+    eprintln!(
+        "\n*** SKIPPED: the web page test: {why} (GEOLAB_REQUIRE_WEB=1 makes this a failure) ***\n"
+    );
 }
 
 /// Whether `program` runs (`--version`).
@@ -131,7 +133,9 @@ fn the_web_page_runs_every_lesson_in_chromium() {
         // No wasm32 target (rustup could not reach its server) is a skip; any other
         // failure of the build is the project's.
         if said.contains("rustup target add") && !said.contains("Compiling") {
-            return skip(&format!("the wasm32 target could not be installed:\n{said}"));
+            return skip(&format!(
+                "the wasm32 target could not be installed:\n{said}"
+            ));
         }
         panic!("scripts/web.sh failed:\n{said}");
     }
@@ -165,7 +169,10 @@ fn the_web_page_runs_every_lesson_in_chromium() {
         let id = page["id"].as_str().unwrap();
         let state = page["state"].as_str().unwrap_or("");
         let errors = page["errors"].as_array().unwrap();
-        assert!(errors.is_empty(), "{id}: the console has errors: {errors:?}");
+        assert!(
+            errors.is_empty(),
+            "{id}: the console has errors: {errors:?}"
+        );
         let lesson = id.split('-').next().unwrap();
         assert!(
             state.starts_with(&format!("shown {lesson} ")),
@@ -173,8 +180,13 @@ fn the_web_page_runs_every_lesson_in_chromium() {
         );
         // How long it took is reported, not asserted (speed lives in benchmarks): the
         // page must only have drawn a first frame.
-        let load = page["load_secs"].as_f64().expect("the lab drew a first frame");
-        eprintln!("{id}: first frame after {load:.2} s, shown after {} s", page["shown_secs"]);
+        let load = page["load_secs"]
+            .as_f64()
+            .expect("the lab drew a first frame");
+        eprintln!(
+            "{id}: first frame after {load:.2} s, shown after {} s",
+            page["shown_secs"]
+        );
         let png = out.join(format!("web-{id}.png"));
         let variety = canvas_variety(&png);
         assert!(

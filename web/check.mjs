@@ -22,6 +22,36 @@ const browser = await chromium.launch({
          "--disable-component-update", "--disable-sync", "--enable-unsafe-swiftshader",
          "--use-angle=swiftshader", "--ignore-gpu-blocklist"],
 });
+// A student's two other ways in and out: Ctrl+E exports the run (one zip download),
+// and an OBJ dropped on the page becomes the mesh (a unit cube, its own file).
+async function exportAndDrop(page) {
+  const found = {};
+  await page.mouse.click(640, 300); // the canvas has the keyboard
+  const [download] = await Promise.all([
+    page.waitForEvent("download", { timeout: 30000 }).catch(() => null),
+    page.keyboard.press("Control+E"),
+  ]);
+  if (download) {
+    found.export_zip = join(out, download.suggestedFilename());
+    await download.saveAs(found.export_zip);
+  }
+  const cube = ["v 0 0 0", "v 1 0 0", "v 1 1 0", "v 0 1 0", "v 0 0 1", "v 1 0 1", "v 1 1 1", "v 0 1 1",
+    "f 1 4 3 2", "f 5 6 7 8", "f 1 2 6 5", "f 2 3 7 6", "f 3 4 8 7", "f 4 1 5 8"].join("\n") + "\n";
+  await page.evaluate((text) => {
+    const canvas = document.getElementById("geolab_canvas");
+    const data = new DataTransfer();
+    data.items.add(new File([text], "dropped_cube.obj", { type: "model/obj" }));
+    for (const type of ["dragenter", "dragover", "drop"]) {
+      canvas.dispatchEvent(new DragEvent(type, { dataTransfer: data, bubbles: true, cancelable: true }));
+    }
+  }, cube);
+  await page.waitForFunction(() => /^(shown a1 dropped_cube|error)/.test(document.body.dataset.geolab),
+    null, { timeout: 30000, polling: 100 }).catch(() => {});
+  found.dropped_state = await page.evaluate(() => document.body.dataset.geolab);
+  await page.waitForTimeout(700);
+  return found;
+}
+
 const pages = [];
 const visits = lessons.map((id) => ({ id, query: `lesson=${id}&step=1&fresh` }));
 visits.unshift({ id: "a1-bumpy", query: "lesson=a1&mesh=builtin:bumpy&fresh" });
@@ -48,7 +78,12 @@ for (const visit of visits) {
   // Two frames more, so that the picture is the one after the run arrived.
   await page.waitForTimeout(700);
   await page.screenshot({ path: join(out, `web-${visit.id}.png`) });
-  pages.push({ id: visit.id, query: visit.query, state, load_secs: load, shown_secs: shown, timings, errors });
+  const result = { id: visit.id, query: visit.query, state, load_secs: load, shown_secs: shown, timings, errors };
+  if (visit.id === "a1-bumpy" && state.startsWith("shown")) {
+    Object.assign(result, await exportAndDrop(page));
+    await page.screenshot({ path: join(out, "web-a1-dropped.png") });
+  }
+  pages.push(result);
   console.log(`${visit.id}: ${state} (load ${load} s, shown ${shown.toFixed(1)} s)${errors.length ? ` errors: ${errors.join(" | ")}` : ""}`);
   await page.close();
 }

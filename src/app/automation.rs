@@ -28,7 +28,6 @@ enum Step {
     },
     /// Timing whole runs in the window: each finished run's seconds, until `runs`.
     // `geolab bench gui`'s: the desktop's alone.
-    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
     TimingRuns {
         runs: usize,
         times: Arc<Mutex<Vec<f64>>>,
@@ -79,7 +78,10 @@ impl Automation {
 
     /// The driver that times `runs` runs of the lesson in the window (`geolab bench
     /// gui`), putting each run's seconds into `times`, then closes it.
-    #[cfg_attr(target_arch = "wasm32", allow(dead_code))]
+    #[cfg_attr(
+        target_arch = "wasm32",
+        expect(dead_code, reason = "`geolab bench gui` is the desktop's")
+    )]
     pub fn timing_runs(runs: usize, times: Arc<Mutex<Vec<f64>>>) -> Self {
         Self {
             step: Some(Step::TimingRuns {

@@ -92,6 +92,40 @@ impl Exporter {
         }
     }
 
+    /// In the web page, hands any file a run wrote (a model saved by B5's `save model
+    /// to`) to the browser as a download, once no export is being put together (whose
+    /// files wait for their picture): a file by its own name, several as one zip.
+    pub fn hand_over_loose_files(&mut self) {
+        if crate::platform::FILE_SYSTEM || self.pending_png.is_some() {
+            return;
+        }
+        let files = crate::take_written(Path::new(""));
+        let (name, bytes) = match files.as_slice() {
+            [] => return,
+            [(path, bytes)] => (
+                path.file_name().map_or_else(
+                    || "geolab-file".into(),
+                    |n| n.to_string_lossy().into_owned(),
+                ),
+                Ok(bytes.clone()),
+            ),
+            _ => ("geolab-files.zip".to_owned(), zip_files(&files)),
+        };
+        self.status = Some(bytes.and_then(|b| {
+            download(Path::new(&name), &b)?;
+            Ok(format!(
+                "the run wrote {}: downloaded as {name}",
+                crate::lessons::format::count_of(files.len(), "file")
+            ))
+        }));
+        self.last_folder = None;
+    }
+
+    /// Whether an export waits for its viewport picture.
+    pub fn is_waiting_for_png(&self) -> bool {
+        self.pending_png.is_some()
+    }
+
     /// Saves the viewport picture of the last export once the screenshot arrived (the
     /// view's part of it), or gives up after 10 s.
     pub fn finish_png(&mut self, screenshots: &ScreenshotSlot, viewport: &Viewport) {
@@ -139,8 +173,8 @@ impl Exporter {
         let Some((dir, mut page)) = self.pending_page.take() else {
             return Ok(done);
         };
-        let bytes = crate::read_written(png)
-            .map_err(|e| format!("cannot read {}: {e}", png.display()))?;
+        let bytes =
+            crate::read_written(png).map_err(|e| format!("cannot read {}: {e}", png.display()))?;
         let at = page
             .blocks
             .iter()
@@ -257,11 +291,15 @@ pub fn hand_over(dir: &Path) -> Option<Result<String, String>> {
     let files = crate::take_written(dir);
     let name = format!(
         "{}.zip",
-        dir.file_name().map_or_else(|| "geolab-export".into(), |n| n.to_string_lossy())
+        dir.file_name()
+            .map_or_else(|| "geolab-export".into(), |n| n.to_string_lossy())
     );
     Some(zip_files(&files).and_then(|bytes| {
         download(Path::new(&name), &bytes)?;
-        Ok(format!("downloaded {name} ({})", crate::lessons::format::count_of(files.len(), "file")))
+        Ok(format!(
+            "downloaded {name} ({})",
+            crate::lessons::format::count_of(files.len(), "file")
+        ))
     }))
 }
 
@@ -271,15 +309,16 @@ pub fn zip_files(files: &[(PathBuf, Vec<u8>)]) -> Result<Vec<u8>, String> {
     use std::io::Write as _;
     let fail = |e: &dyn std::fmt::Display| format!("cannot make the export's zip: {e}");
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
-    let options = zip::write::SimpleFileOptions::default()
-        .compression_method(zip::CompressionMethod::Stored);
+    let options =
+        zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Stored);
     for (path, bytes) in files {
         // Forward slashes whatever the platform (the zip format's separator).
         let name: Vec<String> = path
             .components()
             .map(|c| c.as_os_str().to_string_lossy().into_owned())
             .collect();
-        zip.start_file(name.join("/"), options).map_err(|e| fail(&e))?;
+        zip.start_file(name.join("/"), options)
+            .map_err(|e| fail(&e))?;
         zip.write_all(bytes).map_err(|e| fail(&e))?;
     }
     let cursor = zip.finish().map_err(|e| fail(&e))?;
@@ -288,12 +327,24 @@ pub fn zip_files(files: &[(PathBuf, Vec<u8>)]) -> Result<Vec<u8>, String> {
 
 #[cfg(target_arch = "wasm32")]
 fn download(name: &Path, bytes: &[u8]) -> Result<(), String> {
-    super::web::download(name, bytes, "application/zip")
+    let zip = name.extension().is_some_and(|e| e == "zip");
+    super::web::download(
+        name,
+        bytes,
+        if zip {
+            "application/zip"
+        } else {
+            "application/octet-stream"
+        },
+    )
 }
 
 #[cfg(not(target_arch = "wasm32"))]
 fn download(name: &Path, _: &[u8]) -> Result<(), String> {
-    Err(format!("{}: downloads are the web page's; the desktop writes its exports to a folder", name.display()))
+    Err(format!(
+        "{}: downloads are the web page's; the desktop writes its exports to a folder",
+        name.display()
+    ))
 }
 
 /// The default export folder: `exports` in the platform's data folder for geolab

@@ -6,10 +6,10 @@
 //! page's thread at the second poll after it starts, so that the frame that started it
 //! is drawn first (the panel says the run is going) and the page waits for the run.
 
+use crate::platform::Instant;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, TryRecvError, channel};
 use std::sync::{Arc, Mutex};
-use crate::platform::Instant;
 
 use crate::lessons::{Inputs, Lesson, LessonError, Outcome, Params, Progress};
 use crate::mesh::{MeshError, TriMesh, load_mesh, parse_obj};
@@ -325,8 +325,11 @@ mod tests {
         let mut slot: JobSlot<u32> = JobSlot::with_threads("web", false);
         let woken = Arc::new(AtomicBool::new(false));
         let wake = Arc::clone(&woken);
-        slot.start(move || wake.store(true, Ordering::Relaxed), |_: &Progress| 7)
-            .unwrap();
+        slot.start(
+            move || wake.store(true, Ordering::Relaxed),
+            |_: &Progress| 7,
+        )
+        .unwrap();
         // Started and asking for the frame that shows it; not run yet.
         assert!(woken.load(Ordering::Relaxed) && slot.is_running());
         assert!(slot.poll().is_none());

@@ -37,6 +37,9 @@ pub enum MeshEvent {
     },
 }
 
+/// A file the browser handed over: its name and bytes.
+type HandedFile = (String, Vec<u8>);
+
 /// The mesh picker's state.
 pub struct MeshPicker {
     /// The mesh in use, or the one asked for at start-up (`builtin:NAME` or a path).
@@ -57,7 +60,7 @@ pub struct MeshPicker {
     /// name they are loaded as.
     uploaded: Vec<(String, Arc<[u8]>)>,
     /// The web page's file picker's answer, once it has come.
-    picked: Arc<Mutex<Option<(String, Vec<u8>)>>>,
+    picked: Arc<Mutex<Option<HandedFile>>>,
 }
 
 /// Where the mesh folder is looked for at start-up, in order: `assets/meshes` next to
@@ -181,6 +184,15 @@ impl MeshPicker {
         self.uploaded.retain(|(n, _)| *n != name);
         self.uploaded.push((name.clone(), bytes));
         self.load(ctx, name);
+    }
+
+    /// The name of a file handed over as bytes whose file name is `file_name`, if any.
+    pub fn uploaded_named(&self, file_name: &str) -> Option<String> {
+        self.uploaded
+            .iter()
+            .map(|(name, _)| name)
+            .find(|name| Path::new(name).file_name().is_some_and(|n| n == file_name))
+            .cloned()
     }
 
     /// Loads a file dropped on the window, from its path.

@@ -91,6 +91,43 @@ pub struct GuiOptions {
     pub sweep: Option<String>,
 }
 
+impl GuiOptions {
+    /// The options a web address asks for (`?lesson=a1&mesh=builtin:bumpy&step=2&set=k=v
+    /// &fresh`), as `geolab gui`'s flags do; an unknown key or a step that is not a
+    /// number is an error that names it.
+    pub fn from_query(query: &str) -> Result<Self, String> {
+        let mut options = Self::default();
+        for pair in query
+            .trim_start_matches('?')
+            .split('&')
+            .filter(|p| !p.is_empty())
+        {
+            let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
+            let value = percent_encoding::percent_decode_str(&value.replace('+', " "))
+                .decode_utf8()
+                .map(String::from)
+                .map_err(|_| format!("the address's {key}= is not UTF-8 once decoded"))?;
+            match key {
+                "lesson" => options.lesson = Some(value),
+                "mesh" => options.mesh = Some(value),
+                "step" => {
+                    options.step = Some(value.parse().map_err(|_| {
+                        format!("the address's step={value} is not a step number (1, 2, …)")
+                    })?);
+                }
+                "set" => options.set.push(value),
+                "fresh" => options.ignore_storage = true,
+                _ => {
+                    return Err(format!(
+                        "the address asks for {key}=, which the lab does not know: use lesson=, mesh=, step=, set= or fresh"
+                    ));
+                }
+            }
+        }
+        Ok(options)
+    }
+}
+
 /// A place on the timeline of a motion, for a screenshot.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum TimelineAt {
@@ -901,6 +938,12 @@ impl eframe::App for GeolabApp {
             );
         } else {
             self.exporter.finish_png(&self.screenshots, &self.viewport);
+            // The picture arrives a frame or more later (in the web page when the
+            // browser has read the canvas back): look again until it has.
+            if self.exporter.is_waiting_for_png() {
+                ctx.request_repaint_after(Duration::from_millis(50));
+            }
+            self.exporter.hand_over_loose_files();
         }
         if self.current_runs().is_running() || self.meshes.is_loading() {
             ctx.request_repaint_after(REPAINT_WHILE_RUNNING);
@@ -1089,6 +1132,31 @@ mod tests {
         }
         assert!(h.state().outcome().is_some());
         assert!(h.state().held_run().is_none());
+    }
+
+    #[test]
+    fn a_web_address_opens_what_the_flags_would() {
+        let o = GuiOptions::from_query(
+            "?lesson=a2&mesh=builtin%3Abumpy&step=3&set=lambda=0.5&set=iterations=40&fresh",
+        )
+        .unwrap();
+        assert_eq!(o.lesson.as_deref(), Some("a2"));
+        assert_eq!(o.mesh.as_deref(), Some("builtin:bumpy"));
+        assert_eq!(o.step, Some(3));
+        assert_eq!(o.set, ["lambda=0.5", "iterations=40"]);
+        assert!(o.ignore_storage);
+        validate_options(&o).unwrap();
+        // A name with a space (`+` or %20), and nothing at all.
+        let o = GuiOptions::from_query("mesh=my+cube%20two.obj").unwrap();
+        assert_eq!(o.mesh.as_deref(), Some("my cube two.obj"));
+        assert!(!GuiOptions::from_query("").unwrap().ignore_storage);
+        // Each mistake names itself.
+        let e = GuiOptions::from_query("?lesson=a1&stp=2").unwrap_err();
+        assert!(e.contains("stp=") && e.contains("step="), "{e}");
+        let e = GuiOptions::from_query("?step=two").unwrap_err();
+        assert!(e.contains("step=two"), "{e}");
+        let e = GuiOptions::from_query("?mesh=%FF").unwrap_err();
+        assert!(e.contains("mesh="), "{e}");
     }
 
     #[test]

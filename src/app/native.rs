@@ -128,4 +128,3 @@ pub(super) fn window_error(message: &str) -> anyhow::Error {
         "cannot open the window on {display} ({said}). Is a display server running there? Start one (for example `Xvfb :99 &` and DISPLAY=:99), or use the command line: `geolab list`, `geolab run a3 --mesh builtin:bumpy`"
     )
 }
-

@@ -590,6 +590,22 @@ impl GeolabApp {
                     self.load_mesh(&ctx, path.display().to_string());
                 }
             });
+        } else if let Some(name) = self.meshes.uploaded_named(&lab) {
+            // The web page: the student handed the file over before.
+            ui.horizontal_wrapped(|ui| {
+                ui.label(RichText::new("and for the lab's").weak());
+                if ui.small_button(format!("Load {lab}")).clicked() {
+                    let ctx = ui.ctx().clone();
+                    self.load_mesh(&ctx, name);
+                }
+            });
+        } else if !crate::platform::FILE_SYSTEM {
+            ui.label(
+                RichText::new(format!(
+                    "and for the lab's {lab}: drop it on the page or choose it with Open file… (the README says where to get it)"
+                ))
+                .weak(),
+            );
         } else {
             ui.label(
                 RichText::new(format!(

@@ -7,8 +7,8 @@
 //! the student leaves keeps its job going and its result; coming back shows them
 //! without running anything again.
 
-use std::sync::Arc;
 use crate::platform::Instant;
+use std::sync::Arc;
 
 use super::jobs::{self, JobSlot, RunResult, ShownRun};
 use crate::lessons::{Inputs, Lesson, LessonError, LessonState, Params};

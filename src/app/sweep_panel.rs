@@ -7,9 +7,9 @@
 //! loads that run's parameters into the lesson and runs it. Save writes the CSV and the
 //! sweep's report page, as `geolab sweep --out` does.
 
+use crate::platform::Instant;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
-use crate::platform::Instant;
 
 use egui::{Color32, RichText};
 use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points, Polygon};
@@ -693,8 +693,7 @@ impl GeolabApp {
             &self.exporter.folder(),
             &format!("{}-sweep", run.lesson.id()),
         );
-        crate::create_dir_all(&dir)
-            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        crate::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
         let csv = dir.join("sweep.csv");
         let mut writer = SweepWriter::create(&csv, &run.inputs).map_err(|e| e.to_string())?;
         for row in &result.rows {

@@ -34,7 +34,7 @@ async fn launch() -> Result<(), String> {
         .dyn_into::<web_sys::HtmlCanvasElement>()
         .map_err(|_| "#geolab_canvas is not a canvas")?;
     let query = window.location().search().unwrap_or_default();
-    let options = options_from_query(&query)?;
+    let options = GuiOptions::from_query(&query)?;
     validate_options(&options).map_err(|e| format!("{e:#}"))?;
     show_status("starting the lab…");
     set_state("loading");
@@ -57,34 +57,6 @@ async fn launch() -> Result<(), String> {
     Ok(())
 }
 
-/// The options the address asks for (`?lesson=a1&mesh=builtin:bumpy&step=2&set=k=v`).
-fn options_from_query(query: &str) -> Result<GuiOptions, String> {
-    let mut options = GuiOptions::default();
-    for pair in query.trim_start_matches('?').split('&').filter(|p| !p.is_empty()) {
-        let (key, value) = pair.split_once('=').unwrap_or((pair, ""));
-        let value = js_sys::decode_uri_component(&value.replace('+', " "))
-            .map(String::from)
-            .map_err(|_| format!("the address's {key}= is not valid percent-encoding"))?;
-        match key {
-            "lesson" => options.lesson = Some(value),
-            "mesh" => options.mesh = Some(value),
-            "step" => {
-                options.step = Some(value.parse().map_err(|_| {
-                    format!("the address's step={value} is not a step number (1, 2, …)")
-                })?);
-            }
-            "set" => options.set.push(value),
-            "fresh" => options.ignore_storage = true,
-            _ => {
-                return Err(format!(
-                    "the address asks for {key}=, which the lab does not know: use lesson=, mesh=, step=, set= or fresh"
-                ));
-            }
-        }
-    }
-    Ok(options)
-}
-
 /// The lab, telling the page what it shows.
 struct PageApp {
     app: GeolabApp,
@@ -105,8 +77,11 @@ impl eframe::App for PageApp {
         };
         if self.told.as_ref() != Some(&state) {
             if let Some(outcome) = self.app.finished_outcome() {
-                let timings: Vec<String> =
-                    outcome.timings.iter().map(|t| format!("{}={}", t.name, t.secs)).collect();
+                let timings: Vec<String> = outcome
+                    .timings
+                    .iter()
+                    .map(|t| format!("{}={}", t.name, t.secs))
+                    .collect();
                 set_attribute("data-geolab-timings", &timings.join(";"));
             }
             set_state(&state);
@@ -191,10 +166,7 @@ pub fn pick_obj(done: impl FnOnce(String, Vec<u8>) + 'static) {
 
 /// Reads a file dropped on the page; `done` gets its name and bytes (nothing when the
 /// browser cannot read it: a folder, a file gone meanwhile).
-pub fn read_dropped(
-    file: egui::DroppedFileHandle,
-    done: impl FnOnce(String, Vec<u8>) + 'static,
-) {
+pub fn read_dropped(file: egui::DroppedFileHandle, done: impl FnOnce(String, Vec<u8>) + 'static) {
     wasm_bindgen_futures::spawn_local(async move {
         let name = file.path().display().to_string();
         if let Ok(bytes) = file.bytes_async().await {

@@ -2,8 +2,8 @@
 //! body 2 of the lab's scenario), one time-of-impact search, and the scene that shows
 //! both bodies moving on the timeline up to the contact.
 
-use std::sync::Arc;
 use crate::platform::Instant;
+use std::sync::Arc;
 
 use crate::math::{DMat4, DQuat, DVec3};
 use crate::mesh::{TriMesh, load_mesh};

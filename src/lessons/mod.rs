@@ -20,8 +20,8 @@ mod progress;
 mod smoothing_run;
 mod steps;
 
-use std::sync::Arc;
 use crate::platform::Instant;
+use std::sync::Arc;
 
 pub use a1_differential_coordinates::DifferentialCoordinates;
 pub use a2_laplacian_smoothing::LaplacianSmoothing;

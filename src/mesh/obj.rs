@@ -66,7 +66,7 @@ pub fn read_obj(path: &Path) -> Result<TriMesh, MeshError> {
         path: path.to_owned(),
         source,
     };
-    let file = std::fs::File::open(path).map_err(io_error)?;
+    let file = crate::open_file(path).map_err(io_error)?;
     let mut lines = Lines::new(file);
     let mut parser = ObjParser::new(path);
     // A file's size says nothing of a FIFO's or a device's: the budget is checked as

@@ -4,8 +4,8 @@
 //! (after saving, in the CLI, so that an interrupted run keeps its model), so the same
 //! settings give the same model and the same figures in both.
 
-use std::ops::ControlFlow;
 use crate::platform::Instant;
+use std::ops::ControlFlow;
 
 use crate::mesh::TriMesh;
 

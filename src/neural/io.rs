@@ -91,7 +91,7 @@ pub fn save(model: &Siren, info: &ModelInfo, path: &Path) -> Result<(), NeuralEr
 /// says which.
 pub fn load(path: &Path) -> Result<(Siren, ModelInfo), NeuralError> {
     let shown = path.display();
-    let size = std::fs::metadata(path)
+    let size = crate::file_metadata(path)
         .map_err(|e| NeuralError::io(format!("cannot read the model {shown}"), e))?
         .len();
     if size > MAX_FILE_BYTES {

@@ -210,7 +210,7 @@ const MAX_SCENARIO_BYTES: u64 = 1 << 20;
 /// [`TextGuard`](crate::mesh::text::TextGuard)), one over 1 MiB, and invalid UTF-8.
 fn read_scenario_text(path: &Path) -> std::io::Result<String> {
     use std::io::Read;
-    let file = std::fs::File::open(path)?;
+    let file = crate::open_file(path)?;
     if file.metadata()?.is_dir() {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidInput,

@@ -99,21 +99,35 @@ pub fn write_page(dir: &Path, stem: &str, page: &Page) -> Result<Vec<PathBuf>, R
             Block::Plot { name, plot } => {
                 let file = format!("{stem}-{name}");
                 let plot: &Plot = plot;
-                let drawn = plot::to_svg(plot).and_then(|svg| Ok((svg, plot::to_png(plot)?)));
+                // Without PNG plots (the web page) the Markdown shows the SVG.
+                let drawn = plot::to_svg(plot).and_then(|svg| match plot::to_png(plot) {
+                    Ok(png) => Ok((svg, Some(png))),
+                    Err(plot::PlotError::NoPng) => Ok((svg, None)),
+                    Err(e) => Err(e),
+                });
                 match drawn {
                     Ok((svg, png)) => {
                         let svg_path = dir.join(format!("{file}.svg"));
                         write_atomic(&svg_path, |w| w.write_all(svg.as_bytes()))
                             .map_err(io_error(&svg_path))?;
-                        let png_path = dir.join(format!("{file}.png"));
-                        write_atomic(&png_path, |w| w.write_all(&png))
-                            .map_err(io_error(&png_path))?;
-                        written.extend([svg_path, png_path]);
-                        let _ = write!(
-                            md,
-                            "![{}](<{file}.png>)\n\n*{}* ([SVG](<{file}.svg>), [PNG](<{file}.png>))\n\n",
-                            plot.title, plot.title
-                        );
+                        written.push(svg_path);
+                        if let Some(png) = png {
+                            let png_path = dir.join(format!("{file}.png"));
+                            write_atomic(&png_path, |w| w.write_all(&png))
+                                .map_err(io_error(&png_path))?;
+                            written.push(png_path);
+                            let _ = write!(
+                                md,
+                                "![{}](<{file}.png>)\n\n*{}* ([SVG](<{file}.svg>), [PNG](<{file}.png>))\n\n",
+                                plot.title, plot.title
+                            );
+                        } else {
+                            let _ = write!(
+                                md,
+                                "![{}](<{file}.svg>)\n\n*{}* ([SVG](<{file}.svg>))\n\n",
+                                plot.title, plot.title
+                            );
+                        }
                         let _ = writeln!(
                             html,
                             "<figure><img alt=\"{}\" src=\"data:image/svg+xml;base64,{}\"><figcaption>{}</figcaption></figure>",

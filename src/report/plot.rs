@@ -97,7 +97,14 @@ pub enum PlotError {
     /// The drawing backend failed.
     #[error("cannot draw the plot: {0}")]
     Draw(String),
+    /// This build draws no PNG plots (the web page: plotters leaves text to the
+    /// browser, which a bitmap cannot ask); the SVG is the plot.
+    #[error("the web page draws plots as SVG only")]
+    NoPng,
 }
+
+/// Whether [`to_png`] can draw: not in the web page.
+pub const PNG_PLOTS: bool = !cfg!(target_arch = "wasm32");
 
 /// The SVG's size in CSS pixels.
 pub const SVG_SIZE: (u32, u32) = (960, 640);
@@ -118,6 +125,9 @@ pub fn to_svg(plot: &Plot) -> Result<String, PlotError> {
 
 /// The plot as PNG bytes, at [`PNG_SCALE`] times the SVG's size.
 pub fn to_png(plot: &Plot) -> Result<Vec<u8>, PlotError> {
+    if !PNG_PLOTS {
+        return Err(PlotError::NoPng);
+    }
     register_font();
     let (w, h) = (SVG_SIZE.0 * PNG_SCALE, SVG_SIZE.1 * PNG_SCALE);
     let mut rgb = vec![255u8; (w * h * 3) as usize];

@@ -8,10 +8,10 @@
 //! sweep; rows come out in grid order (the first axis varies slowest) whatever order
 //! the workers finish in.
 
+use crate::platform::Instant;
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
-use crate::platform::Instant;
 
 use crate::lessons::{Inputs, Lesson, LessonError, Metric, Params, Progress, Timing};
 

@@ -2,8 +2,8 @@
 //! timed and compared with a reference field. One experiment behind b1's timing
 //! table, b5's table against the network and `geolab bench sdf`.
 
-use std::ops::ControlFlow;
 use crate::platform::Instant;
+use std::ops::ControlFlow;
 
 use crate::math::DVec3;
 use crate::mesh::TriMesh;

@@ -8,8 +8,8 @@ mod plane;
 mod queries;
 mod sign;
 
-use std::sync::OnceLock;
 use crate::platform::Instant;
+use std::sync::OnceLock;
 
 use rayon::prelude::*;
 

@@ -182,7 +182,7 @@ fn shown_value(text: &str) -> String {
 /// each coordinate finite and within ±[`MAX_COORDINATE`].
 pub fn read_points_csv(path: &Path) -> Result<Vec<DVec3>, QueryError> {
     let name = path.display().to_string();
-    let file = std::fs::File::open(path).map_err(|source| QueryError::Io {
+    let file = crate::open_file(path).map_err(|source| QueryError::Io {
         path: name.clone(),
         source,
     })?;

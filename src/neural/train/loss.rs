@@ -224,31 +224,30 @@ pub(super) fn gradients(
             how,
         )
     };
-    let results: Vec<candle_core::Result<(Vec<Tensor>, [f64; 5])>> = if let Some(pools) =
-        pools.filter(|_| shards > 1)
-    {
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (0..shards)
-                .map(|k| {
-                    let (pool, work) = (&pools[k], &work);
-                    scope.spawn(move || pool.install(|| work(k)))
-                })
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| {
-                    h.join().unwrap_or_else(|_| {
-                        Err(candle_core::Error::Msg("a training thread panicked".into()))
+    let results: Vec<candle_core::Result<(Vec<Tensor>, [f64; 5])>> =
+        if let Some(pools) = pools.filter(|_| shards > 1) {
+            std::thread::scope(|scope| {
+                let handles: Vec<_> = (0..shards)
+                    .map(|k| {
+                        let (pool, work) = (&pools[k], &work);
+                        scope.spawn(move || pool.install(|| work(k)))
                     })
-                })
-                .collect()
-        })
-    } else {
-        match pools.and_then(<[_]>::first) {
-            Some(pool) => vec![pool.install(|| work(0))],
-            None => vec![work(0)],
-        }
-    };
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| {
+                        h.join().unwrap_or_else(|_| {
+                            Err(candle_core::Error::Msg("a training thread panicked".into()))
+                        })
+                    })
+                    .collect()
+            })
+        } else {
+            match pools.and_then(<[_]>::first) {
+                Some(pool) => vec![pool.install(|| work(0))],
+                None => vec![work(0)],
+            }
+        };
     let mut sums = [0.0; 5];
     let mut combined: Option<Vec<Tensor>> = None;
     for result in results {

@@ -231,11 +231,32 @@ mod tests {
                 shard_pools(2).expect("pools"),
             );
             let w = &LossWeights::REFERENCE;
-            let (grads, _) = gradients(&model, &batch, objective, w, one.as_deref(), Backward::Manual)?;
+            let (grads, _) = gradients(
+                &model,
+                &batch,
+                objective,
+                w,
+                one.as_deref(),
+                Backward::Manual,
+            )?;
             // Two shards give the same summed gradient, and candle's autograd through
             // the unfused network the same as the hand-written backward.
-            let (grads2, _) = gradients(&model, &batch, objective, w, two.as_deref(), Backward::Manual)?;
-            let (oracle, _) = gradients(&model, &batch, objective, w, one.as_deref(), Backward::Autograd)?;
+            let (grads2, _) = gradients(
+                &model,
+                &batch,
+                objective,
+                w,
+                two.as_deref(),
+                Backward::Manual,
+            )?;
+            let (oracle, _) = gradients(
+                &model,
+                &batch,
+                objective,
+                w,
+                one.as_deref(),
+                Backward::Autograd,
+            )?;
             let mut checked = 0;
             for var in model.vars() {
                 let g: Vec<f64> = grads

@@ -1,7 +1,7 @@
 //! The Adam loop: steps, the observer's report after each, the time limit and Stop.
 
-use std::ops::ControlFlow;
 use crate::platform::Instant;
+use std::ops::ControlFlow;
 
 use candle_nn::{AdamW, Optimizer, ParamsAdamW};
 
