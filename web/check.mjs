@@ -1,19 +1,23 @@
 // Opens geolab's web page in headless Chromium and checks it as a student would see it.
 //
-//   node web/check.mjs URL OUT_DIR LESSON...
+//   node web/check.mjs URL OUT_DIR LESSON...     (GEOLAB_WEB_SIZE=1920x1080 for a larger page)
 //
 // For each lesson it opens URL?lesson=ID&step=1&fresh (a1 also on builtin:bumpy), waits
 // for the lab to say what it shows (the body's data-geolab: `shown ID MESH` or
-// `error: …`), takes a 1280×800 screenshot (OUT_DIR/web-ID.png) and gathers the
-// console's errors. Writes OUT_DIR/web.json: per page its state, the seconds until the
-// lab drew its first frame (load) and until the run was shown, the run's timings and
-// the console errors. Exit status 0 when it could drive the browser at all; the
-// verdict is the caller's (tests/web.rs).
+// `error: …`; a run the page holds back as long, `held: …`, is started with
+// Ctrl+Enter), takes a screenshot (OUT_DIR/web-ID.png, 1280×800) and gathers the
+// console's errors. On a1 it also exports the run (Ctrl+E: the zip download is saved
+// in OUT_DIR) and drops an OBJ file on the page. Writes OUT_DIR/web.json: per page its
+// state, the seconds until the lab drew its first frame (load) and until the run was
+// shown, the run's timings and the console errors. Exit status 0 when it could drive
+// the browser at all; the verdict is the caller's (tests/web.rs).
 import { chromium } from "playwright-core";
 import { writeFileSync } from "node:fs";
 import { join } from "node:path";
 
 const [url, out, ...lessons] = process.argv.slice(2);
+// The page's size: 1280×800 unless GEOLAB_WEB_SIZE says otherwise (1920x1080).
+const [width, height] = (process.env.GEOLAB_WEB_SIZE || "1280x800").split("x").map(Number);
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
   // The machine's network is closed: no background connections. SwiftShader gives
@@ -26,7 +30,7 @@ const browser = await chromium.launch({
 // and an OBJ dropped on the page becomes the mesh (a unit cube, its own file).
 async function exportAndDrop(page) {
   const found = {};
-  await page.mouse.click(640, 300); // the canvas has the keyboard
+  await page.focus("#geolab_canvas"); // the canvas has the keyboard
   const [download] = await Promise.all([
     page.waitForEvent("download", { timeout: 30000 }).catch(() => null),
     page.keyboard.press("Control+E"),
@@ -56,19 +60,29 @@ const pages = [];
 const visits = lessons.map((id) => ({ id, query: `lesson=${id}&step=1&fresh` }));
 visits.unshift({ id: "a1-bumpy", query: "lesson=a1&mesh=builtin:bumpy&fresh" });
 for (const visit of visits) {
-  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const page = await browser.newPage({ viewport: { width, height } });
   const errors = [];
   page.on("console", (m) => { if (m.type() === "error") errors.push(m.text()); });
   page.on("pageerror", (e) => errors.push(String(e)));
   const t0 = Date.now();
   await page.goto(`${url}?${visit.query}`);
-  let load = null, state = null;
+  let load = null, state = null, held = null;
   try {
     await page.waitForFunction(() => document.getElementById("status").hidden
       || document.body.dataset.geolab.startsWith("error"), null, { timeout: 60000, polling: 50 });
     load = (Date.now() - t0) / 1000;
-    await page.waitForFunction(() => /^(shown|error)/.test(document.body.dataset.geolab),
-      null, { timeout: 240000, polling: 100 });
+    await page.waitForFunction(() => /^(shown|error|held)/.test(document.body.dataset.geolab),
+      null, { timeout: 60000, polling: 100 });
+    // A long run waits for Run in the web page: press it as a student would.
+    held = await page.evaluate(() => document.body.dataset.geolab);
+    if (held.startsWith("held")) {
+      await page.focus("#geolab_canvas");
+      await page.keyboard.press("Control+Enter");
+      await page.waitForFunction(() => /^(shown|error)/.test(document.body.dataset.geolab),
+        null, { timeout: 240000, polling: 100 });
+    } else {
+      held = null;
+    }
   } catch (e) {
     errors.push(`timed out: ${e.message.split("\n")[0]}`);
   }
@@ -78,7 +92,7 @@ for (const visit of visits) {
   // Two frames more, so that the picture is the one after the run arrived.
   await page.waitForTimeout(700);
   await page.screenshot({ path: join(out, `web-${visit.id}.png`) });
-  const result = { id: visit.id, query: visit.query, state, load_secs: load, shown_secs: shown, timings, errors };
+  const result = { id: visit.id, query: visit.query, state, held, load_secs: load, shown_secs: shown, timings, errors };
   if (visit.id === "a1-bumpy" && state.startsWith("shown")) {
     Object.assign(result, await exportAndDrop(page));
     await page.screenshot({ path: join(out, "web-a1-dropped.png") });

@@ -56,8 +56,14 @@ const DEBOUNCE: Duration = Duration::from_millis(250);
 /// moves, and drawing, in software on a machine without a GPU, leaves the run its
 /// cores).
 const REPAINT_WHILE_RUNNING: Duration = Duration::from_millis(500);
-/// A run whose last completion (or estimate) took longer is not started at launch.
+/// A run whose last completion (or estimate) took longer is not started at launch (nor,
+/// in the web page, by itself at all).
 const LONG_RUN_SECS: f64 = 3.0;
+
+/// How many times the desktop's seconds a run takes in the web page, for its estimate:
+/// B5's training, 21 ms a step in headless Chromium against 5.5 on two desktop cores
+/// (one thread and wasm's SIMD against AVX2 on two).
+const WEB_SLOWER: f64 = 4.0;
 /// Colour of error messages in the panels.
 const ERROR_COLOR: Color32 = Color32::from_rgb(230, 90, 80);
 
@@ -531,7 +537,47 @@ impl GeolabApp {
     /// The run the app starts by itself after a change (of parameters, step, lesson):
     /// the lesson may reuse the results whose parameters did not change.
     fn start_auto(&mut self, ctx: &egui::Context) {
+        if let Some(reason) = self.page_hold() {
+            self.current_runs_mut().pending = None;
+            self.runs.held = Some(reason);
+            return;
+        }
         self.start_job(ctx, 1, true);
+    }
+
+    /// The lesson's estimate of a run's seconds on the mesh in use, here (the web page's
+    /// runs take [`WEB_SLOWER`] times the desktop's).
+    fn estimate_here(&self) -> Option<f64> {
+        let inputs = self.inputs.as_ref()?;
+        let secs = self
+            .book
+            .lesson()
+            .estimated_secs(inputs, &self.book.params[self.book.current])?;
+        Some(if crate::platform::THREADS {
+            secs
+        } else {
+            secs * WEB_SLOWER
+        })
+    }
+
+    /// Why, in the web page, a run the lab would start by itself waits for Run instead:
+    /// the page has one thread, so a long run holds it (no drawing, no Stop) until it
+    /// ends. A re-draw from the last run's state never waits.
+    fn page_hold(&self) -> Option<String> {
+        if crate::platform::THREADS {
+            return None;
+        }
+        let lesson = self.book.lesson();
+        let inputs = self.inputs.as_ref()?;
+        if self.current_runs().would_reuse(lesson.id(), inputs) {
+            return None;
+        }
+        let secs = self.estimate_here()?;
+        (secs > LONG_RUN_SECS).then(|| {
+            format!(
+                "not run by itself: in the web page this run takes about {secs:.0} s and holds the page until it ends (one thread, no Stop). Press Run (Ctrl+Enter) to start it."
+            )
+        })
     }
 
     fn start_job(&mut self, ctx: &egui::Context, repeats: usize, reuse: bool) {
@@ -579,10 +625,7 @@ impl GeolabApp {
     fn launch_hold(&self) -> Option<String> {
         let lesson = self.book.lesson();
         let last = self.runs.last_secs_of(lesson.id());
-        let estimate = self
-            .inputs
-            .as_ref()
-            .and_then(|i| lesson.estimated_secs(i, &self.book.params[self.book.current]));
+        let estimate = self.estimate_here();
         match (last, estimate) {
             (Some(secs), _) if secs > LONG_RUN_SECS => Some(format!(
                 "not run at launch: the last run took {secs:.1} s. Press Run to start it."
@@ -849,6 +892,9 @@ impl GeolabApp {
         let pressed = |key: Key| ctx.input_mut(|i| i.consume_key(Modifiers::NONE, key));
         if ctx.input_mut(|i| i.consume_key(Modifiers::COMMAND, Key::E)) {
             self.export(ctx);
+        }
+        if ctx.input_mut(|i| i.consume_key(Modifiers::COMMAND, Key::Enter)) {
+            self.start_run(ctx, 1);
         }
         let flags = &mut self.viewport.flags;
         for (key, flag) in [

@@ -372,7 +372,7 @@ impl GeolabApp {
             self.params_changed(&ctx, display_only);
         }
         ui.horizontal(|ui| {
-            if ui.button("Run").clicked() {
+            if ui.button("Run").on_hover_text("Ctrl+Enter").clicked() {
                 self.start_run(&ctx, 1);
             }
             ui.checkbox(&mut self.runs.auto_run, "auto-run");
@@ -898,6 +898,7 @@ impl GeolabApp {
                         ("F", "fit the view to the whole scene and its motion"),
                         ("Space", "play / pause the motion"),
                         ("← / →", "previous / next step"),
+                        ("Ctrl+Enter", "run the lesson (as Run does)"),
                         ("Ctrl+E", "export the run"),
                         ("F1 / ?", "this help"),
                         ("Esc", "close this help"),

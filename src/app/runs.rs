@@ -114,6 +114,12 @@ impl LessonRuns {
         }
     }
 
+    /// Whether a run of `lesson` on `inputs` would re-draw from the finished run's state
+    /// (a display change) rather than compute anew.
+    pub fn would_reuse(&self, lesson: &str, inputs: &Inputs) -> bool {
+        self.previous_state(lesson, inputs).is_some()
+    }
+
     /// The finished run's state, when it is `lesson`'s on the same mesh (what a new run
     /// may reuse: a tree, a trained model).
     fn previous_state(&self, lesson: &str, inputs: &Inputs) -> Option<LessonState> {

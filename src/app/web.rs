@@ -5,7 +5,8 @@
 //! that says what is loading. The address's query opens a lesson as `geolab gui`'s
 //! flags do: `?lesson=a1&mesh=builtin:bumpy&step=2&set=iterations=40&fresh` (`fresh`:
 //! ignore what the browser kept of the last visit). The body's `data-geolab` attribute
-//! follows the lab: `loading`, `running`, `shown LESSON MESH`, or `error: …` (what the
+//! follows the lab: `loading`, `running`, `held: …` (a long run waits for Run),
+//! `shown LESSON MESH`, or `error: …` (what the
 //! browser test waits for), and `data-geolab-timings` the shown run's timing phases
 //! (`name=seconds;…`).
 
@@ -70,6 +71,8 @@ impl eframe::App for PageApp {
             format!("error: {e}")
         } else if self.app.is_busy() {
             "running".to_owned()
+        } else if let Some(held) = self.app.held_run() {
+            format!("held: {held}")
         } else if let (Some(_), Some(inputs)) = (self.app.finished_outcome(), self.app.inputs()) {
             format!("shown {} {}", self.app.lesson().id(), inputs.mesh_name)
         } else {

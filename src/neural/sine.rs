@@ -149,6 +149,19 @@ impl pulp::WithSimd for SineKernel<'_> {
     }
 }
 
+/// `a·b + c`: one fused instruction where the CPU has FMA (the x86 paths pulp
+/// dispatches to), a multiply and an add in the web page. wasm has no FMA instruction,
+/// so there `mul_add` is a call to a software `fmaf` that also keeps the loop from
+/// being vectorised (SIMD128): the SIREN trained 1.8× slower in the browser with it.
+#[inline(always)]
+fn mul_add(a: f32, b: f32, c: f32) -> f32 {
+    if cfg!(target_arch = "wasm32") {
+        a * b + c
+    } else {
+        a.mul_add(b, c)
+    }
+}
+
 /// sin(t) without branches: t reduced to [−π, π] by the nearest multiple of 2π
 /// (rounded with the 1.5·2²³ trick, which needs no rounding instruction), folded to
 /// [−π/2, π/2] by sin(t) = sin(±π − t), then the Taylor polynomial of degree 13
@@ -166,12 +179,12 @@ fn sin_poly(t: f32) -> f32 {
     let r = if r < -FRAC_PI_2 { -PI - r } else { r };
     let r2 = r * r;
     let p = 1.0 / 6_227_020_800.0;
-    let p = r2.mul_add(p, -1.0 / 39_916_800.0);
-    let p = r2.mul_add(p, 1.0 / 362_880.0);
-    let p = r2.mul_add(p, -1.0 / 5040.0);
-    let p = r2.mul_add(p, 1.0 / 120.0);
-    let p = r2.mul_add(p, -1.0 / 6.0);
-    let p = r2.mul_add(p, 1.0);
+    let p = mul_add(r2, p, -1.0 / 39_916_800.0);
+    let p = mul_add(r2, p, 1.0 / 362_880.0);
+    let p = mul_add(r2, p, -1.0 / 5040.0);
+    let p = mul_add(r2, p, 1.0 / 120.0);
+    let p = mul_add(r2, p, -1.0 / 6.0);
+    let p = mul_add(r2, p, 1.0);
     r * p
 }
 
