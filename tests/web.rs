@@ -1,8 +1,9 @@
 //! The web page end to end: `scripts/web.sh` builds the site (geolab for wasm32), a
 //! local static server serves it, and headless Chromium opens it (`web/check.mjs`,
-//! driven by Playwright): lesson a1 on `builtin:bumpy` and every lesson's first step
-//! must run and be shown, the canvas must not be blank, and the console must have no
-//! error. The screenshots and `web.json` (each page's seconds to its first frame and
+//! driven by Playwright): lesson a1 on `builtin:bumpy`, every lesson's first step and a
+//! sweep preset must run and be shown, the canvas must not be blank, and the console
+//! must have no error; on a1 the export must come as a zip of the desktop's files, and
+//! an OBJ dropped on the page must become the mesh. The screenshots and `web.json` (each page's seconds to its first frame and
 //! to its shown run, and the run's timings) are left in `target/web-check/`.
 //!
 //! Where the wasm32 target, Chromium, Node.js or the web tools cannot be had, the test
@@ -164,7 +165,8 @@ fn the_web_page_runs_every_lesson_in_chromium() {
     let report: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("web.json")).unwrap()).unwrap();
     let pages = report.as_array().expect("a list of pages");
-    assert_eq!(pages.len(), ids.len() + 1, "{report}");
+    // a1 on builtin:bumpy, every lesson's first step, and a2's sweep preset.
+    assert_eq!(pages.len(), ids.len() + 2, "{report}");
     for page in pages {
         let id = page["id"].as_str().unwrap();
         let state = page["state"].as_str().unwrap_or("");
@@ -198,4 +200,25 @@ fn the_web_page_runs_every_lesson_in_chromium() {
     }
     let a1 = &pages[0];
     assert_eq!(a1["state"], "shown a1 builtin:bumpy", "{a1}");
+    // Ctrl+E's zip holds the same files as the desktop's export folder, the viewport
+    // picture among them; the OBJ dropped on the page became the mesh.
+    let zip = a1["export_zip"].as_str().expect("Ctrl+E gave a download");
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(zip).unwrap()).unwrap();
+    let names: Vec<String> = (0..archive.len())
+        .map(|i| archive.by_index(i).unwrap().name().to_owned())
+        .collect();
+    for file in [
+        "run.json",
+        "metrics.csv",
+        "samples.csv",
+        "mesh.obj",
+        "report.html",
+        "viewport.png",
+    ] {
+        assert!(
+            names.iter().any(|n| n == file),
+            "{file} is not in the export: {names:?}"
+        );
+    }
+    assert_eq!(a1["dropped_state"], "shown a1 dropped_cube.obj", "{a1}");
 }

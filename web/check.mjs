@@ -59,6 +59,8 @@ async function exportAndDrop(page) {
 const pages = [];
 const visits = lessons.map((id) => ({ id, query: `lesson=${id}&step=1&fresh` }));
 visits.unshift({ id: "a1-bumpy", query: "lesson=a1&mesh=builtin:bumpy&fresh" });
+// A sweep preset (nine runs) in the Sweep view, on the page's one thread.
+visits.push({ id: "a2-sweep", query: "lesson=a2&sweep=lambda&fresh" });
 for (const visit of visits) {
   const page = await browser.newPage({ viewport: { width, height } });
   const errors = [];

@@ -99,7 +99,7 @@ pub struct GuiOptions {
 
 impl GuiOptions {
     /// The options a web address asks for (`?lesson=a1&mesh=builtin:bumpy&step=2&set=k=v
-    /// &fresh`), as `geolab gui`'s flags do; an unknown key or a step that is not a
+    /// &sweep=PRESET&fresh`), as `geolab gui`'s flags do; an unknown key or a step that is not a
     /// number is an error that names it.
     pub fn from_query(query: &str) -> Result<Self, String> {
         let mut options = Self::default();
@@ -122,10 +122,11 @@ impl GuiOptions {
                     })?);
                 }
                 "set" => options.set.push(value),
+                "sweep" => options.sweep = Some(value),
                 "fresh" => options.ignore_storage = true,
                 _ => {
                     return Err(format!(
-                        "the address asks for {key}=, which the lab does not know: use lesson=, mesh=, step=, set= or fresh"
+                        "the address asks for {key}=, which the lab does not know: use lesson=, mesh=, step=, set=, sweep= or fresh"
                     ));
                 }
             }
@@ -1193,6 +1194,9 @@ mod tests {
         assert!(o.ignore_storage);
         validate_options(&o).unwrap();
         // A name with a space (`+` or %20), and nothing at all.
+        let o = GuiOptions::from_query("lesson=a3&sweep=stability").unwrap();
+        assert_eq!(o.sweep.as_deref(), Some("stability"));
+        validate_options(&o).unwrap();
         let o = GuiOptions::from_query("mesh=my+cube%20two.obj").unwrap();
         assert_eq!(o.mesh.as_deref(), Some("my cube two.obj"));
         assert!(!GuiOptions::from_query("").unwrap().ignore_storage);

@@ -3,8 +3,9 @@
 //!
 //! The page (`web/index.html`) holds a canvas `#geolab_canvas` and a line `#status`
 //! that says what is loading. The address's query opens a lesson as `geolab gui`'s
-//! flags do: `?lesson=a1&mesh=builtin:bumpy&step=2&set=iterations=40&fresh` (`fresh`:
-//! ignore what the browser kept of the last visit). The body's `data-geolab` attribute
+//! flags do: `?lesson=a1&mesh=builtin:bumpy&step=2&set=iterations=40&sweep=PRESET&fresh`
+//! (`sweep`: run that sweep preset of the lesson in the Sweep view; `fresh`: ignore what
+//! the browser kept of the last visit). The body's `data-geolab` attribute
 //! follows the lab: `loading`, `running`, `held: …` (a long run waits for Run),
 //! `shown LESSON MESH`, or `error: …` (what the
 //! browser test waits for), and `data-geolab-timings` the shown run's timing phases
