@@ -203,9 +203,10 @@ fn the_web_page_runs_every_lesson_in_chromium() {
     // Ctrl+E's zip holds the same files as the desktop's export folder, the viewport
     // picture among them; the OBJ dropped on the page became the mesh.
     let zip = a1["export_zip"].as_str().expect("Ctrl+E gave a download");
-    let mut archive = zip::ZipArchive::new(std::fs::File::open(zip).unwrap()).unwrap();
-    let names: Vec<String> = (0..archive.len())
-        .map(|i| archive.by_index(i).unwrap().name().to_owned())
+    let archive = zip::ZipArchive::new(std::fs::File::open(zip).unwrap()).unwrap();
+    let names: Vec<String> = archive
+        .file_names()
+        .map(|n| n.unwrap().into_owned())
         .collect();
     for file in [
         "run.json",

@@ -3,8 +3,11 @@
 //! running, and a superseded job's result is dropped.
 //!
 //! The web page has no threads ([`crate::platform::THREADS`]): there a job runs on the
-//! page's thread at the second poll after it starts, so that the frame that started it
-//! is drawn first (the panel says the run is going) and the page waits for the run.
+//! page's thread from the second poll after it starts, so that the frame that started
+//! it is drawn first (the panel says the run is going). A job given in steps
+//! ([`JobSlot::start_steps`]: a sweep, one run a step) takes a slice of each frame
+//! there, [`STEP_BUDGET`], so the page draws, shows progress and can cancel between
+//! steps; a job of one piece holds the page until it ends.
 
 use crate::platform::Instant;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -45,6 +48,13 @@ pub type RunResult = Result<ShownRun, LessonError>;
 #[error("the {0} job stopped unexpectedly (an internal error); please report it")]
 pub struct JobDied(pub &'static str);
 
+/// In the web page, how long a stepped job may run in one frame before the page draws
+/// again (at least one step runs per frame).
+pub const STEP_BUDGET: std::time::Duration = std::time::Duration::from_millis(40);
+
+/// A job's next step, run on the polling thread: true once the job has finished.
+type Step = Box<dyn FnMut() -> bool + Send>;
+
 /// A running job: its cancel flag, its latest progress, and where its result arrives.
 struct Running<T> {
     cancel: Arc<AtomicBool>,
@@ -53,8 +63,8 @@ struct Running<T> {
     /// The latest intermediate outcome the job published, not yet taken.
     latest: Arc<Mutex<Option<Outcome>>>,
     receiver: Receiver<T>,
-    /// Without threads: the job itself, not started yet, and the polls it has waited.
-    deferred: Option<(Box<dyn FnOnce() + Send>, u8)>,
+    /// Without threads: the job's next step, and the polls it has waited.
+    deferred: Option<(Step, u8)>,
 }
 
 /// One slot for one kind of job: at most one runs at a time; a new one supersedes it.
@@ -90,6 +100,19 @@ impl<T: Send + 'static> JobSlot<T> {
         repaint: impl Fn() + Send + Sync + 'static,
         work: impl FnOnce(&Progress) -> T + Send + 'static,
     ) -> std::io::Result<()> {
+        let mut work = Some(work);
+        self.start_steps(repaint, move |progress| work.take().map(|w| w(progress)))
+    }
+
+    /// Starts a job given in steps: `step` is called until it returns the result, on a
+    /// new thread one after the other, or in the web page a few each frame
+    /// ([`STEP_BUDGET`]). It cancels the job that was running; `repaint` is called when
+    /// progress is reported and when the result is ready.
+    pub fn start_steps(
+        &mut self,
+        repaint: impl Fn() + Send + Sync + 'static,
+        mut step: impl FnMut(&Progress) -> Option<T> + Send + 'static,
+    ) -> std::io::Result<()> {
         self.cancel();
         self.counter += 1;
         let cancel = Arc::new(AtomicBool::new(false));
@@ -118,16 +141,26 @@ impl<T: Send + 'static> JobSlot<T> {
             }
             wake_too();
         }));
-        let job = move || {
-            let result = work(&progress);
-            // The receiver is gone when the job was superseded: nothing to do.
-            let _ = sender.send(result);
-            repaint();
+        // Without threads the next frame must come for the next steps.
+        let wake_each_step = !self.threads;
+        let mut job = move || match step(&progress) {
+            Some(result) => {
+                // The receiver is gone when the job was superseded: nothing to do.
+                let _ = sender.send(result);
+                repaint();
+                true
+            }
+            None => {
+                if wake_each_step {
+                    repaint();
+                }
+                false
+            }
         };
-        let deferred: Option<(Box<dyn FnOnce() + Send>, u8)> = if self.threads {
+        let deferred: Option<(Step, u8)> = if self.threads {
             std::thread::Builder::new()
                 .name(format!("geolab-{}-{}", self.name, self.counter))
-                .spawn(job)?;
+                .spawn(move || while !job() {})?;
             None
         } else {
             // The frame that shows the job as running comes first.
@@ -180,15 +213,23 @@ impl<T: Send + 'static> JobSlot<T> {
     /// (a panic: a bug, reported rather than waited for forever).
     pub fn poll(&mut self) -> Option<Result<T, JobDied>> {
         let r = self.running.as_mut()?;
-        if let Some((_, polls)) = &mut r.deferred {
+        if let Some((job, polls)) = &mut r.deferred {
             // The first poll may come in the frame that started the job, before it is
             // drawn; the second is in a later frame, after that one was shown.
-            *polls += 1;
+            *polls = polls.saturating_add(1);
             if *polls < 2 {
                 return None;
             }
-            if let Some((job, _)) = r.deferred.take() {
-                job();
+            let start = crate::platform::Instant::now();
+            loop {
+                if job() {
+                    r.deferred = None;
+                    break;
+                }
+                if start.elapsed() >= STEP_BUDGET {
+                    // The rest in later frames: the job's progress asks for them.
+                    return None;
+                }
             }
         }
         match r.receiver.try_recv() {
@@ -350,6 +391,75 @@ mod tests {
         slot.start(|| {}, |_: &Progress| 2).unwrap();
         assert_eq!((slot.poll(), slot.poll()), (None, Some(Ok(2))));
         assert!(!ran.load(Ordering::Relaxed));
+    }
+
+    #[test]
+    fn without_threads_a_stepped_job_runs_a_slice_a_poll_and_can_be_cancelled() {
+        let mut slot: JobSlot<u32> = JobSlot::with_threads("web", false);
+        // Each step takes 15 ms: three fit in the 40 ms budget of one poll (the third
+        // ends past it), and the job's 8 steps take three polls after the first.
+        let steps = Arc::new(std::sync::atomic::AtomicU32::new(0));
+        let counted = Arc::clone(&steps);
+        slot.start_steps(
+            || {},
+            move |_: &Progress| {
+                std::thread::sleep(Duration::from_millis(15));
+                let done = counted.fetch_add(1, Ordering::Relaxed) + 1;
+                (done == 8).then_some(done)
+            },
+        )
+        .unwrap();
+        assert!(slot.poll().is_none());
+        assert_eq!(
+            steps.load(Ordering::Relaxed),
+            0,
+            "the first poll only draws"
+        );
+        assert!(slot.poll().is_none());
+        let after_one = steps.load(Ordering::Relaxed);
+        assert!((1..8).contains(&after_one), "{after_one} steps in one poll");
+        let mut polls = 1;
+        let result = loop {
+            polls += 1;
+            if let Some(r) = slot.poll() {
+                break r;
+            }
+            assert!(polls < 20);
+        };
+        assert_eq!(result, Ok(8));
+        assert!(polls >= 3, "the steps were spread over {polls} polls");
+        // Cancelled between two polls: no later step runs.
+        let steps = Arc::new(std::sync::atomic::AtomicU32::new(0));
+        let counted = Arc::clone(&steps);
+        slot.start_steps(
+            || {},
+            move |_: &Progress| {
+                std::thread::sleep(Duration::from_millis(15));
+                counted.fetch_add(1, Ordering::Relaxed);
+                None
+            },
+        )
+        .unwrap();
+        let _ = (slot.poll(), slot.poll());
+        let ran = steps.load(Ordering::Relaxed);
+        slot.cancel();
+        assert!(slot.poll().is_none() && !slot.is_running());
+        assert_eq!(steps.load(Ordering::Relaxed), ran);
+    }
+
+    #[test]
+    fn a_stepped_job_on_a_thread_runs_its_steps_to_the_end() {
+        let mut slot: JobSlot<u32> = JobSlot::new("steps");
+        let mut n = 0;
+        slot.start_steps(
+            || {},
+            move |_: &Progress| {
+                n += 1;
+                (n == 50).then_some(n)
+            },
+        )
+        .unwrap();
+        assert_eq!(wait(&mut slot), Some(50));
     }
 
     #[test]

@@ -17,7 +17,8 @@ use egui_plot::{Line, MarkerShape, Plot, PlotPoints, Points, Polygon};
 use crate::lessons::{Inputs, Lesson, ParamKind, format};
 use crate::report::plot::ColourScale;
 use crate::report::sweep::{
-    Axis, RunStatus, SweepPlan, SweepResult, SweepRow, Workers, run_sweep, workers_beside_window,
+    Axis, RunStatus, SweepPlan, SweepResult, SweepRow, SweepSteps, Workers, run_sweep,
+    workers_beside_window,
 };
 use crate::report::{SweepWriter, colormap, page, sweep_command};
 
@@ -419,23 +420,36 @@ impl GeolabApp {
             Arc::clone(&plan),
         );
         let repaint = ctx.clone();
-        let started = self.sweep.job.start(
-            move || repaint.request_repaint(),
-            move |progress| {
-                run_sweep(
-                    job_lesson.as_ref(),
-                    &job_inputs,
-                    &job_plan,
-                    workers,
-                    progress,
-                    |row| {
-                        if let Ok(mut rows) = live.lock() {
-                            rows.push(row.clone());
-                        }
-                    },
-                )
-            },
-        );
+        let push = move |row: &SweepRow| {
+            if let Ok(mut rows) = live.lock() {
+                rows.push(row.clone());
+            }
+        };
+        let started = if crate::platform::THREADS {
+            self.sweep.job.start(
+                move || repaint.request_repaint(),
+                move |progress| {
+                    run_sweep(
+                        job_lesson.as_ref(),
+                        &job_inputs,
+                        &job_plan,
+                        workers,
+                        progress,
+                        push,
+                    )
+                },
+            )
+        } else {
+            // The web page's one thread: a grid point at a time, the page drawing the
+            // rows as they come between them (and Cancel taking effect there).
+            let mut steps = SweepSteps::default();
+            self.sweep.job.start_steps(
+                move || repaint.request_repaint(),
+                move |progress| {
+                    steps.step(job_lesson.as_ref(), &job_inputs, &job_plan, progress, &push)
+                },
+            )
+        };
         if let Err(e) = started {
             self.sweep.message = Some(Err(format!("cannot start the sweep: {e}")));
             return;

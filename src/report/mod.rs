@@ -15,7 +15,7 @@ pub mod plot;
 pub mod sweep;
 
 pub use sweep::{
-    Axis, RunStatus, SweepError, SweepPlan, SweepResult, SweepRow, Workers, run_sweep,
+    Axis, RunStatus, SweepError, SweepPlan, SweepResult, SweepRow, SweepSteps, Workers, run_sweep,
 };
 
 /// A failed export, naming the file.

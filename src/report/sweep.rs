@@ -590,6 +590,61 @@ pub fn run_sweep(
     }
 }
 
+/// A sweep run one grid point at a time on the calling thread, for a caller that
+/// cannot wait for the whole (the web page, which has one thread and draws between
+/// steps): [`SweepSteps::step`] runs the next point. The rows are those
+/// [`run_sweep`] gives, in grid order.
+#[derive(Debug)]
+pub struct SweepSteps {
+    next: usize,
+    rows: Vec<SweepRow>,
+    start: Instant,
+}
+
+impl Default for SweepSteps {
+    fn default() -> Self {
+        Self {
+            next: 0,
+            rows: Vec::new(),
+            start: Instant::now(),
+        }
+    }
+}
+
+impl SweepSteps {
+    /// Runs the next grid point of `plan`, hands its row to `on_row`, and reports the
+    /// share done; the result once every point has run or Cancel (through `progress`)
+    /// was asked for (then with the rows finished so far).
+    pub fn step(
+        &mut self,
+        lesson: &dyn Lesson,
+        inputs: &Inputs,
+        plan: &SweepPlan,
+        progress: &Progress,
+        on_row: impl FnOnce(&SweepRow),
+    ) -> Option<SweepResult> {
+        let total = plan.runs.len();
+        let row = (self.next < total && !progress.is_cancelled())
+            .then(|| run_one(lesson, inputs, plan, self.next, progress))
+            .flatten();
+        let Some(row) = row else {
+            return Some(SweepResult {
+                cancelled: self.rows.len() < total,
+                rows: std::mem::take(&mut self.rows),
+                secs: self.start.elapsed().as_secs_f64(),
+            });
+        };
+        self.next += 1;
+        on_row(&row);
+        self.rows.push(row);
+        progress.report(
+            self.rows.len() as f64 / total.max(1) as f64,
+            &format!("{} of {total} runs", self.rows.len()),
+        );
+        None
+    }
+}
+
 /// One grid point: its run (or `repeats` timed runs), or None when the sweep was
 /// cancelled. A run that fails, panics, or ends itself as cancelled without the sweep
 /// being cancelled is a failed row.
@@ -843,13 +898,45 @@ mod tests {
             result
         };
         let (one, three) = (rows_with(1), rows_with(3));
+        // One point a step (the web page's sweep) gives the same rows, and Cancel
+        // between two steps keeps the ones before it.
+        let mut steps = SweepSteps::default();
+        let mut seen = Vec::new();
+        let progress = Progress::default();
+        let stepped = loop {
+            if let Some(done) = steps.step(lesson.as_ref(), &inputs, &plan, &progress, |r| {
+                seen.push(r.index);
+            }) {
+                break done;
+            }
+        };
+        assert_eq!(seen, (0..6).collect::<Vec<_>>());
+        assert!(!stepped.cancelled);
+        let mut cancelled = SweepSteps::default();
+        for _ in 0..2 {
+            assert!(
+                cancelled
+                    .step(lesson.as_ref(), &inputs, &plan, &progress, |_| {})
+                    .is_none()
+            );
+        }
+        progress.cancel();
+        let kept = cancelled
+            .step(lesson.as_ref(), &inputs, &plan, &progress, |_| {})
+            .unwrap();
+        assert!(kept.cancelled && kept.rows.len() == 2);
         assert!(
             one.failed() >= 1,
             "{:?}",
             one.rows.iter().map(|r| &r.status).collect::<Vec<_>>()
         );
         assert!(one.failed() < 6);
-        for (a, b) in one.rows.iter().zip(&three.rows) {
+        for (a, b) in one
+            .rows
+            .iter()
+            .zip(&three.rows)
+            .chain(one.rows.iter().zip(&stepped.rows))
+        {
             assert_eq!(a.status, b.status);
             let values = |r: &SweepRow| {
                 r.metrics
