@@ -49,8 +49,10 @@ pub type RunResult = Result<ShownRun, LessonError>;
 pub struct JobDied(pub &'static str);
 
 /// In the web page, how long a stepped job may run in one frame before the page draws
-/// again (at least one step runs per frame).
-pub const STEP_BUDGET: std::time::Duration = std::time::Duration::from_millis(40);
+/// again (at least one step runs per frame): the frames of a running sweep come at
+/// about 5 a second, and most of the time goes to its runs (at 40 ms the Sweep view's
+/// drawing took more than half of a 400-run sweep's 43 s in headless Chromium).
+pub const STEP_BUDGET: std::time::Duration = std::time::Duration::from_millis(150);
 
 /// A job's next step, run on the polling thread: true once the job has finished.
 type Step = Box<dyn FnMut() -> bool + Send>;
@@ -396,14 +398,14 @@ mod tests {
     #[test]
     fn without_threads_a_stepped_job_runs_a_slice_a_poll_and_can_be_cancelled() {
         let mut slot: JobSlot<u32> = JobSlot::with_threads("web", false);
-        // Each step takes 15 ms: three fit in the 40 ms budget of one poll (the third
+        // Each step takes 60 ms: three fit in the 150 ms budget of one poll (the third
         // ends past it), and the job's 8 steps take three polls after the first.
         let steps = Arc::new(std::sync::atomic::AtomicU32::new(0));
         let counted = Arc::clone(&steps);
         slot.start_steps(
             || {},
             move |_: &Progress| {
-                std::thread::sleep(Duration::from_millis(15));
+                std::thread::sleep(Duration::from_millis(60));
                 let done = counted.fetch_add(1, Ordering::Relaxed) + 1;
                 (done == 8).then_some(done)
             },
@@ -434,7 +436,7 @@ mod tests {
         slot.start_steps(
             || {},
             move |_: &Progress| {
-                std::thread::sleep(Duration::from_millis(15));
+                std::thread::sleep(Duration::from_millis(60));
                 counted.fetch_add(1, Ordering::Relaxed);
                 None
             },
