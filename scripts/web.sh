@@ -4,6 +4,7 @@
 #
 #   scripts/web.sh            # build the site; prints where it is and its size
 #   scripts/web.sh --serve    # build it, then serve it on http://localhost:8080
+#   scripts/web.sh --tools    # only install the tools below (CI, before the tests)
 #
 # Installs what it needs and lacks: the wasm32 standard library (rustup), the
 # wasm-bindgen CLI at the version Cargo.lock pins (cargo install), and, where npm is
@@ -27,6 +28,13 @@ if [ "$have" != "$want" ]; then
   echo "installing wasm-bindgen-cli $want (found: ${have:-none})"
   cargo install wasm-bindgen-cli --version "$want"
 fi
+opt=web/node_modules/.bin/wasm-opt
+if [ ! -x "$opt" ] && command -v npm >/dev/null; then
+  (cd web && npm ci --no-audit --no-fund --loglevel=error)
+fi
+if [ "${1:-}" = "--tools" ]; then
+  exit 0
+fi
 
 echo "== cargo build --release --target $triple"
 cargo build --release --locked --bin geolab --target "$triple"
@@ -37,10 +45,6 @@ mkdir -p "$site"
 wasm-bindgen --target web --no-typescript --out-dir "$site" --out-name geolab "$wasm"
 cp web/index.html "$site/"
 
-opt=web/node_modules/.bin/wasm-opt
-if [ ! -x "$opt" ] && command -v npm >/dev/null; then
-  (cd web && npm ci --no-audit --no-fund --loglevel=error)
-fi
 if [ -x "$opt" ]; then
   # binaryen's wasm-opt runs in Node.js here (minutes on 2 cores): its output is kept
   # beside the build, under the hash of its input, and reused while that is unchanged.
