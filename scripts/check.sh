@@ -11,7 +11,10 @@ cargo fmt --check
 echo "== cargo clippy --all-targets -- -D warnings"
 cargo clippy --all-targets --locked -- -D warnings
 # The web page's build (wasm32) keeps the same lints; tests/web.rs builds and opens it.
-if rustup target list --installed 2>/dev/null | grep -qx wasm32-unknown-unknown; then
+# (The list is read whole, then searched: `grep -q` on the pipe could end it early,
+# which pipefail counts as a failure.)
+targets=$(rustup target list --installed 2>/dev/null || true)
+if grep -qx wasm32-unknown-unknown <<<"$targets"; then
   echo "== cargo clippy --target wasm32-unknown-unknown -- -D warnings"
   cargo clippy --lib --bins --locked --target wasm32-unknown-unknown -- -D warnings
 elif [ -n "${GEOLAB_REQUIRE_WEB:-}" ]; then

@@ -17,7 +17,8 @@ target_dir="${CARGO_TARGET_DIR:-target}"
 site="${GEOLAB_SITE_DIR:-$target_dir/site}"
 triple=wasm32-unknown-unknown
 
-if ! rustup target list --installed 2>/dev/null | grep -qx "$triple"; then
+targets=$(rustup target list --installed 2>/dev/null || true)
+if ! grep -qx "$triple" <<<"$targets"; then
   echo "installing the $triple standard library (rustup target add $triple)"
   rustup target add "$triple"
 fi
@@ -30,7 +31,8 @@ if [ "$have" != "$want" ]; then
 fi
 opt=web/node_modules/.bin/wasm-opt
 if [ ! -x "$opt" ] && command -v npm >/dev/null; then
-  (cd web && npm ci --no-audit --no-fund --loglevel=error)
+  (cd web && npm ci --no-audit --no-fund --loglevel=error) \
+    || echo "npm ci in web/ failed: no wasm-opt (the site is built unoptimised) and no browser driver"
 fi
 if [ "${1:-}" = "--tools" ]; then
   exit 0

@@ -6,8 +6,9 @@
 //! panics there) and no threads (`std::thread::spawn` returns `Unsupported`; rayon's
 //! global pool falls back to the calling thread, but an explicit pool does not build).
 //! Every layer takes its clock from here, and every place that would start a thread
-//! asks [`threads_available`] first and runs the same work on the calling thread when
-//! there are none, so that no lesson, engine or panel carries a `cfg` of its own.
+//! asks [`THREADS`] first and runs the same work on the calling thread when there are
+//! none (the sweep's pool, which fails to build there, lets its runs use the calling
+//! thread), so that no lesson, engine or panel carries a `cfg` of its own.
 
 /// The monotonic clock: `std::time::Instant` on the desktop, `performance.now()` in a
 /// browser (web-time re-exports std's type on every target that has one).

@@ -94,14 +94,15 @@ impl Drop for Server {
     }
 }
 
-/// The share of the picture's pixels that differ from its most common colour, in the
-/// region below the page's 28-pixel bar (the canvas).
+/// The share of the pixels that differ from their most common colour in the middle of
+/// the 3D view (x 300–550, y 150–450 of the 1280×800 page: inside the view with and
+/// without the Sweep view beside it, clear of its legends): 0 when the view is blank.
 fn canvas_variety(png: &Path) -> f64 {
     let image = image::open(png).expect("a screenshot").to_rgb8();
     let mut counts = std::collections::HashMap::new();
     let mut total = 0_usize;
-    for (_, y, p) in image.enumerate_pixels() {
-        if y >= 28 {
+    for (x, y, p) in image.enumerate_pixels() {
+        if (300..550).contains(&x) && (150..450).contains(&y) {
             *counts.entry(p.0).or_insert(0_usize) += 1;
             total += 1;
         }
@@ -115,9 +116,14 @@ fn the_web_page_runs_every_lesson_in_chromium() {
     if !runs("rustup") {
         return skip("no rustup to install the wasm32-unknown-unknown target with");
     }
-    let chromium = Path::new("/usr/bin/chromium");
+    // check.mjs drives $CHROMIUM, by default Debian's.
+    let chromium = std::env::var_os("CHROMIUM")
+        .map_or_else(|| PathBuf::from("/usr/bin/chromium"), PathBuf::from);
     if !chromium.exists() {
-        return skip("no Chromium at /usr/bin/chromium (apt install chromium)");
+        return skip(&format!(
+            "no Chromium at {} (apt install chromium, or set CHROMIUM)",
+            chromium.display()
+        ));
     }
     if !runs("node") || !runs("npm") {
         return skip("no Node.js and npm for the browser driver (web/package.json)");
@@ -192,8 +198,8 @@ fn the_web_page_runs_every_lesson_in_chromium() {
         let png = out.join(format!("web-{id}.png"));
         let variety = canvas_variety(&png);
         assert!(
-            variety > 0.05,
-            "{id}: the canvas is blank ({:.1} % of it differs from its commonest colour): {}",
+            variety > 0.01,
+            "{id}: the 3D view is blank ({:.1} % of its middle differs from its commonest colour): {}",
             100.0 * variety,
             png.display()
         );
@@ -222,4 +228,11 @@ fn the_web_page_runs_every_lesson_in_chromium() {
         );
     }
     assert_eq!(a1["dropped_state"], "shown a1 dropped_cube.obj", "{a1}");
+    // The sweep ran all its grid points on the page's one thread, none failing.
+    let sweep = pages.last().unwrap();
+    let said = sweep["sweep"].as_str().unwrap_or("");
+    assert!(
+        said.starts_with("9 runs of 9 finished, 0 failed"),
+        "{sweep}"
+    );
 }

@@ -91,10 +91,11 @@ for (const visit of visits) {
   const shown = (Date.now() - t0) / 1000;
   state = await page.evaluate(() => document.body.dataset.geolab);
   const timings = await page.evaluate(() => document.body.dataset.geolabTimings || "");
+  const sweep = await page.evaluate(() => document.body.dataset.geolabSweep || "");
   // Two frames more, so that the picture is the one after the run arrived.
   await page.waitForTimeout(700);
   await page.screenshot({ path: join(out, `web-${visit.id}.png`) });
-  const result = { id: visit.id, query: visit.query, state, held, load_secs: load, shown_secs: shown, timings, errors };
+  const result = { id: visit.id, query: visit.query, state, held, load_secs: load, shown_secs: shown, timings, sweep, errors };
   if (visit.id === "a1-bumpy" && state.startsWith("shown")) {
     Object.assign(result, await exportAndDrop(page));
     await page.screenshot({ path: join(out, "web-a1-dropped.png") });

@@ -33,6 +33,9 @@ pub struct Exporter {
     /// The last export's report page, written again with the viewport picture once it
     /// arrives.
     pending_page: Option<(PathBuf, report::page::Page)>,
+    /// In the web page: a hash of each file a run wrote that was downloaded, by path
+    /// (a run that re-draws writes the same model again: it is not downloaded twice).
+    handed: Vec<(PathBuf, u64)>,
 }
 
 impl Exporter {
@@ -44,6 +47,7 @@ impl Exporter {
             pending_png: None,
             last_folder: None,
             pending_page: None,
+            handed: Vec::new(),
         }
     }
 
@@ -70,6 +74,12 @@ impl Exporter {
             self.status = Some(Err("nothing to export yet: run the lesson first".into()));
             return;
         };
+        // An export still waiting for its picture goes out without it: its files must
+        // not mix with this one's.
+        if self.pending_png.take().is_some() {
+            self.pending_page = None;
+            self.hand_over_last();
+        }
         let base = PathBuf::from(self.folder_text.trim());
         // The lesson, parameters and mesh the shown outcome was computed with, not the
         // current (possibly edited, not yet run) ones.
@@ -88,6 +98,9 @@ impl Exporter {
             Err(e) => {
                 self.last_folder = None;
                 self.status = Some(Err(format!("export failed: {e:#}")));
+                // In the web page, what the failed export wrote is dropped, not handed
+                // over as if a run had written it.
+                let _ = crate::take_written(&base);
             }
         }
     }
@@ -99,7 +112,21 @@ impl Exporter {
         if crate::platform::FILE_SYSTEM || self.pending_png.is_some() {
             return;
         }
-        let files = crate::take_written(Path::new(""));
+        let mut files = crate::take_written(Path::new(""));
+        files.retain(|(path, bytes)| {
+            let hash = {
+                use std::hash::{Hash, Hasher};
+                let mut h = std::collections::hash_map::DefaultHasher::new();
+                bytes.hash(&mut h);
+                h.finish()
+            };
+            let again = self.handed.contains(&(path.clone(), hash));
+            if !again {
+                self.handed.retain(|(p, _)| p != path);
+                self.handed.push((path.clone(), hash));
+            }
+            !again
+        });
         let (name, bytes) = match files.as_slice() {
             [] => return,
             [(path, bytes)] => (

@@ -37,8 +37,8 @@ pub enum MeshEvent {
     },
 }
 
-/// A file the browser handed over: its name and bytes.
-type HandedFile = (String, Vec<u8>);
+/// A file the browser handed over: its name and bytes, or why it could not be read.
+type HandedFile = Result<(String, Vec<u8>), String>;
 
 /// The mesh picker's state.
 pub struct MeshPicker {
@@ -61,6 +61,9 @@ pub struct MeshPicker {
     uploaded: Vec<(String, Arc<[u8]>)>,
     /// The web page's file picker's answer, once it has come.
     picked: Arc<Mutex<Option<HandedFile>>>,
+    /// A load refused before it started (a path in the web page): handed to the app
+    /// at the next poll as a failed load, so that it falls back as for any other.
+    refused: Option<MeshEvent>,
 }
 
 /// Where the mesh folder is looked for at start-up, in order: `assets/meshes` next to
@@ -116,6 +119,7 @@ impl MeshPicker {
             dialog_started: None,
             uploaded: Vec::new(),
             picked: Arc::default(),
+            refused: None,
         };
         match missing {
             None => picker.refresh_folder(),
@@ -161,9 +165,11 @@ impl MeshPicker {
             let name = Path::new(&spec)
                 .file_name()
                 .map_or_else(|| spec.clone(), |n| n.to_string_lossy().into_owned());
-            self.error = Some(format!(
+            let message = format!(
                 "the web page cannot open {spec} by its path (it has no file system): drop {name} on the page, or choose it with Open file…"
-            ));
+            );
+            self.error = Some(message.clone());
+            self.refused = Some(MeshEvent::Failed { spec, message });
             return;
         }
         let started = self.loads.start(
@@ -206,9 +212,9 @@ impl MeshPicker {
     #[cfg(target_arch = "wasm32")]
     pub fn dropped(&mut self, ctx: &egui::Context, file: &egui::DroppedFileHandle) {
         let (ctx, picked) = (ctx.clone(), Arc::clone(&self.picked));
-        super::web::read_dropped(std::sync::Arc::clone(file), move |name, bytes| {
+        super::web::read_dropped(std::sync::Arc::clone(file), move |read| {
             if let Ok(mut p) = picked.lock() {
-                *p = Some((name, bytes));
+                *p = Some(read);
             }
             ctx.request_repaint();
         });
@@ -222,9 +228,14 @@ impl MeshPicker {
 
     /// A finished load or file dialog, if any: a dialog's choice starts a load.
     pub fn poll(&mut self, ctx: &egui::Context) -> Option<MeshEvent> {
+        if let Some(refused) = self.refused.take() {
+            return Some(refused);
+        }
         let picked = self.picked.lock().ok().and_then(|mut p| p.take());
-        if let Some((name, bytes)) = picked {
-            self.load_bytes(ctx, name, bytes.into());
+        match picked {
+            Some(Ok((name, bytes))) => self.load_bytes(ctx, name, bytes.into()),
+            Some(Err(why)) => self.error = Some(why),
+            None => {}
         }
         match self.dialog.poll() {
             Some(Ok(Some(path))) => self.load(ctx, path.display().to_string()),
@@ -295,7 +306,7 @@ impl MeshPicker {
         let (ctx, picked) = (ctx.clone(), Arc::clone(&self.picked));
         super::web::pick_obj(move |name, bytes| {
             if let Ok(mut p) = picked.lock() {
-                *p = Some((name, bytes));
+                *p = Some(Ok((name, bytes)));
             }
             ctx.request_repaint();
         });

@@ -295,6 +295,9 @@ pub struct GeolabApp {
     text_page: Option<(usize, Option<usize>)>,
     has_gpu: bool,
     markdown: egui_commonmark::CommonMarkCache,
+    /// The saved state was ignored at start (`GuiOptions::ignore_storage`): it is not
+    /// overwritten either.
+    ignore_storage: bool,
 }
 
 impl GeolabApp {
@@ -336,6 +339,7 @@ impl GeolabApp {
             text_page: None,
             has_gpu,
             markdown: egui_commonmark::CommonMarkCache::default(),
+            ignore_storage: false,
         };
         if !options.ignore_storage
             && let Some(state) = cc
@@ -344,6 +348,7 @@ impl GeolabApp {
         {
             app.restore(state);
         }
+        app.ignore_storage = options.ignore_storage;
         app.apply_options(&options)?;
         let spec = if app.meshes.spec.is_empty() {
             app.book.lesson().default_mesh().to_owned()
@@ -563,14 +568,19 @@ impl GeolabApp {
 
     /// Why, in the web page, a run the lab would start by itself waits for Run instead:
     /// the page has one thread, so a long run holds it (no drawing, no Stop) until it
-    /// ends. A re-draw from the last run's state never waits.
+    /// ends. A re-draw from the last run's state (only display parameters changed)
+    /// never waits.
     fn page_hold(&self) -> Option<String> {
         if crate::platform::THREADS {
             return None;
         }
         let lesson = self.book.lesson();
         let inputs = self.inputs.as_ref()?;
-        if self.current_runs().would_reuse(lesson.id(), inputs) {
+        let params = &self.book.params[self.book.current];
+        if self
+            .current_runs()
+            .only_redraws(lesson.as_ref(), inputs, params)
+        {
             return None;
         }
         let secs = self.estimate_here()?;
@@ -589,12 +599,17 @@ impl GeolabApp {
         };
         let lesson = Arc::clone(self.book.lesson());
         let params = self.book.params[self.book.current].clone();
-        let ctx = ctx.clone();
+        let job_ctx = ctx.clone();
         // At most twice a second while a job reports ([`REPAINT_WHILE_RUNNING`]):
         // drawing must not compete with the run it shows (a run reports at every step).
-        let repaint = move || ctx.request_repaint_after(REPAINT_WHILE_RUNNING);
+        let repaint = move || job_ctx.request_repaint_after(REPAINT_WHILE_RUNNING);
         self.current_runs_mut()
             .start(repaint, lesson, inputs, params, (repeats, reuse));
+        if !crate::platform::THREADS {
+            // The page's job runs from the next frame on: let it come now, not after the
+            // throttled repaint the job's progress asks for.
+            ctx.request_repaint();
+        }
     }
 
     /// Marks the parameters as changed: re-run after [`DEBOUNCE`] if auto-run is on, or
@@ -998,7 +1013,8 @@ impl eframe::App for GeolabApp {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
-        if !self.automation.is_automated() {
+        // A run that ignored the saved state (automation, the page's `&fresh`) leaves it.
+        if !self.automation.is_automated() && !self.ignore_storage {
             eframe::set_value(storage, STORAGE_KEY, &self.persisted());
         }
     }
@@ -1193,7 +1209,7 @@ mod tests {
         assert_eq!(o.set, ["lambda=0.5", "iterations=40"]);
         assert!(o.ignore_storage);
         validate_options(&o).unwrap();
-        // A name with a space (`+` or %20), and nothing at all.
+        // A name with a space (`+` or %20); an empty query asks for nothing.
         let o = GuiOptions::from_query("lesson=a3&sweep=stability").unwrap();
         assert_eq!(o.sweep.as_deref(), Some("stability"));
         validate_options(&o).unwrap();

@@ -114,10 +114,19 @@ impl LessonRuns {
         }
     }
 
-    /// Whether a run of `lesson` on `inputs` would re-draw from the finished run's state
-    /// (a display change) rather than compute anew.
-    pub fn would_reuse(&self, lesson: &str, inputs: &Inputs) -> bool {
-        self.previous_state(lesson, inputs).is_some()
+    /// Whether a run of `lesson` with `params` on `inputs` only re-draws the finished
+    /// run: the same lesson and mesh, a state to draw from, and no parameter but the
+    /// display ones changed (another step, seed or width trains anew).
+    pub fn only_redraws(&self, lesson: &dyn Lesson, inputs: &Inputs, params: &Params) -> bool {
+        let Some(finished) = self.finished.as_ref() else {
+            return false;
+        };
+        self.previous_state(lesson.id(), inputs).is_some()
+            && lesson
+                .params()
+                .iter()
+                .filter(|p| !p.display_only)
+                .all(|p| params.get(p.id) == finished.params.get(p.id))
     }
 
     /// The finished run's state, when it is `lesson`'s on the same mesh (what a new run

@@ -708,8 +708,17 @@ impl GeolabApp {
     }
 
     /// Writes the sweep's CSV and report page into a new folder under the export
-    /// folder.
+    /// folder. In the web page a save that fails leaves nothing behind to be handed
+    /// over later.
     fn save_sweep(&self) -> Result<String, String> {
+        let saved = self.write_sweep();
+        if saved.is_err() {
+            let _ = crate::take_written(&self.exporter.folder());
+        }
+        saved
+    }
+
+    fn write_sweep(&self) -> Result<String, String> {
         let run = self.sweep.run.as_ref().ok_or("no sweep to save")?;
         let result = run.result.as_ref().ok_or("the sweep is still running")?;
         let dir = super::export::new_export_dir(

@@ -9,7 +9,7 @@
 //! follows the lab: `loading`, `running`, `held: …` (a long run waits for Run),
 //! `shown LESSON MESH`, or `error: …` (what the
 //! browser test waits for), and `data-geolab-timings` the shown run's timing phases
-//! (`name=seconds;…`).
+//! (`name=seconds;…`), `data-geolab-sweep` what the Sweep view says of its sweep.
 
 use std::path::Path;
 
@@ -19,6 +19,17 @@ use super::{GeolabApp, GuiOptions, validate_options};
 
 /// Starts the lab on the page's canvas; an error is written to the page's status line.
 pub fn start() {
+    // A panic ends the page's one thread for good (wasm has no unwinding): say so on
+    // the page, where the student and the browser test see it, then as before.
+    let previous = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let message = format!(
+            "geolab stopped on an internal error ({info}); please report it, and reload the page to go on"
+        );
+        show_status(&message);
+        set_state(&format!("error: {message}"));
+        previous(info);
+    }));
     wasm_bindgen_futures::spawn_local(async {
         if let Err(message) = launch().await {
             show_status(&message);
@@ -80,6 +91,10 @@ impl eframe::App for PageApp {
             "loading".to_owned()
         };
         if self.told.as_ref() != Some(&state) {
+            if let Some(said) = self.app.sweep_message() {
+                let (Ok(said) | Err(said)) = said;
+                set_attribute("data-geolab-sweep", said);
+            }
             if let Some(outcome) = self.app.finished_outcome() {
                 let timings: Vec<String> = outcome
                     .timings
@@ -148,8 +163,19 @@ pub fn download(name: &Path, bytes: &[u8], mime: &str) -> Result<(), String> {
         .map_err(|_| fail("link"))?;
     anchor.set_href(&url);
     anchor.set_download(&name.to_string_lossy());
+    // In the document while it is clicked, and its URL kept a minute: some browsers
+    // start the download only after the click returns.
+    let body = document.body().ok_or_else(|| fail("no body"))?;
+    body.append_child(&anchor).map_err(|_| fail("link"))?;
     anchor.click();
-    let _ = web_sys::Url::revoke_object_url(&url);
+    anchor.remove();
+    let revoke = wasm_bindgen::closure::Closure::once_into_js(move || {
+        let _ = web_sys::Url::revoke_object_url(&url);
+    });
+    if let Some(window) = web_sys::window() {
+        let _ = window
+            .set_timeout_with_callback_and_timeout_and_arguments_0(revoke.unchecked_ref(), 60_000);
+    }
     Ok(())
 }
 
@@ -168,13 +194,19 @@ pub fn pick_obj(done: impl FnOnce(String, Vec<u8>) + 'static) {
     });
 }
 
-/// Reads a file dropped on the page; `done` gets its name and bytes (nothing when the
-/// browser cannot read it: a folder, a file gone meanwhile).
-pub fn read_dropped(file: egui::DroppedFileHandle, done: impl FnOnce(String, Vec<u8>) + 'static) {
+/// Reads a file dropped on the page; `done` gets its name and bytes, or why the
+/// browser could not read it (a folder, a file gone meanwhile).
+pub fn read_dropped(
+    file: egui::DroppedFileHandle,
+    done: impl FnOnce(Result<(String, Vec<u8>), String>) + 'static,
+) {
     wasm_bindgen_futures::spawn_local(async move {
         let name = file.path().display().to_string();
-        if let Ok(bytes) = file.bytes_async().await {
-            done(name, bytes);
-        }
+        done(match file.bytes_async().await {
+            Ok(bytes) => Ok((name, bytes)),
+            Err(e) => Err(format!(
+                "the browser could not read the dropped {name} ({e}): drop one OBJ file, not a folder"
+            )),
+        });
     });
 }

@@ -103,12 +103,19 @@ pub fn read_obj(path: &Path) -> Result<TriMesh, MeshError> {
 pub fn parse_obj(bytes: &[u8], path: &Path) -> Result<TriMesh, MeshError> {
     let mut lines = Lines::new(bytes);
     let mut parser = ObjParser::new(path);
+    // The budget as in `read_obj`: a file the web page was handed may be any size.
+    let mut next_check = 1 << 20;
     while let Some((line_no, raw)) = lines.next_line().map_err(|e| MeshError::Parse {
         path: path.to_owned(),
         line: NotText::of(&e).map_or(0, |n| n.line),
         message: NotText::of(&e).map_or_else(|| e.to_string(), |n| n.reason.clone()),
     })? {
         parser.line(line_no, raw)?;
+        let grown = parser.positions.len() + parser.faces.len();
+        if grown >= next_check {
+            parser.check_memory(line_no)?;
+            next_check = grown + (1 << 20);
+        }
     }
     parser.finish()
 }

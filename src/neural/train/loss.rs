@@ -173,12 +173,23 @@ pub(super) fn shard_gradients(
     }
 }
 
+/// Where the shards of a step run: one single-thread pool each, or, in the web page
+/// (no threads), one after the other on the calling thread. The shards are the same
+/// either way, so a seed trains the same model (up to the rounding of the sine's
+/// multiply-adds, fused on the desktop only).
+pub(super) enum Shards {
+    /// One pool per shard.
+    Pools(Vec<rayon::ThreadPool>),
+    /// This many shards, in turn, on the calling thread.
+    InTurn(usize),
+}
+
 /// One single-thread pool per shard: a shard's matrix products then run on its own
-/// thread (candle's matmul splits itself over the current pool).
-/// None in the web page, which has no threads: its one shard runs on the page's thread.
-pub(super) fn shard_pools(shards: usize) -> Result<Option<Vec<rayon::ThreadPool>>, NeuralError> {
+/// thread (candle's matmul splits itself over the current pool). In the web page the
+/// shards run in turn instead.
+pub(super) fn shard_pools(shards: usize) -> Result<Shards, NeuralError> {
     if !crate::platform::THREADS {
-        return Ok(None);
+        return Ok(Shards::InTurn(shards.max(1)));
     }
     (0..shards)
         .map(|k| {
@@ -191,24 +202,28 @@ pub(super) fn shard_pools(shards: usize) -> Result<Option<Vec<rayon::ThreadPool>
                 })
         })
         .collect::<Result<_, _>>()
-        .map(Some)
+        .map(Shards::Pools)
 }
 
-/// One step of the objective on `batch`, split into one shard per pool of `pools`,
-/// run in parallel (one shard on the calling thread when `pools` is None): the weight
-/// gradients (summed over the shards) and the loss terms. The model is not changed.
+/// One step of the objective on `batch`, split into `shards` run in parallel (or in
+/// turn): the weight gradients (summed over the shards) and the loss terms. The model
+/// is not changed.
 pub(super) fn gradients(
     model: &Siren,
     batch: &Batch,
     objective: Objective,
     weights: &LossWeights,
-    pools: Option<&[rayon::ThreadPool]>,
+    shards: &Shards,
     how: Backward,
 ) -> candle_core::Result<(GradStore, LossTerms)> {
     let n_surface = batch.surface;
     let n_off = batch.points.len() / 3 - n_surface;
     let total_rows = n_surface + n_off;
-    let shards = pools.map_or(1, |p| p.len().clamp(1, n_surface.max(1)));
+    let (pools, in_turn) = match shards {
+        Shards::Pools(pools) => (pools.as_slice(), 0),
+        Shards::InTurn(n) => (&[][..], *n),
+    };
+    let shards = pools.len().max(in_turn).clamp(1, n_surface.max(1));
     let split = |n: usize, k: usize| (n * k / shards, n * (k + 1) / shards - n * k / shards);
     let work = |k: usize| {
         shard_gradients(
@@ -224,30 +239,28 @@ pub(super) fn gradients(
             how,
         )
     };
-    let results: Vec<candle_core::Result<(Vec<Tensor>, [f64; 5])>> =
-        if let Some(pools) = pools.filter(|_| shards > 1) {
-            std::thread::scope(|scope| {
-                let handles: Vec<_> = (0..shards)
-                    .map(|k| {
-                        let (pool, work) = (&pools[k], &work);
-                        scope.spawn(move || pool.install(|| work(k)))
+    let results: Vec<candle_core::Result<(Vec<Tensor>, [f64; 5])>> = if pools.is_empty() {
+        (0..shards).map(work).collect()
+    } else if shards == 1 {
+        vec![pools[0].install(|| work(0))]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..shards)
+                .map(|k| {
+                    let (pool, work) = (&pools[k], &work);
+                    scope.spawn(move || pool.install(|| work(k)))
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| {
+                    h.join().unwrap_or_else(|_| {
+                        Err(candle_core::Error::Msg("a training thread panicked".into()))
                     })
-                    .collect();
-                handles
-                    .into_iter()
-                    .map(|h| {
-                        h.join().unwrap_or_else(|_| {
-                            Err(candle_core::Error::Msg("a training thread panicked".into()))
-                        })
-                    })
-                    .collect()
-            })
-        } else {
-            match pools.and_then(<[_]>::first) {
-                Some(pool) => vec![pool.install(|| work(0))],
-                None => vec![work(0)],
-            }
-        };
+                })
+                .collect()
+        })
+    };
     let mut sums = [0.0; 5];
     let mut combined: Option<Vec<Tensor>> = None;
     for result in results {

@@ -213,7 +213,7 @@ mod tests {
             batch,
             objective,
             &LossWeights::REFERENCE,
-            pools.as_deref(),
+            &pools,
             Backward::Manual,
         )
         .expect("a loss");
@@ -231,32 +231,34 @@ mod tests {
                 shard_pools(2).expect("pools"),
             );
             let w = &LossWeights::REFERENCE;
-            let (grads, _) = gradients(
-                &model,
-                &batch,
-                objective,
-                w,
-                one.as_deref(),
-                Backward::Manual,
-            )?;
+            let (grads, _) = gradients(&model, &batch, objective, w, &one, Backward::Manual)?;
             // Two shards give the same summed gradient, and candle's autograd through
             // the unfused network the same as the hand-written backward.
-            let (grads2, _) = gradients(
+            let (grads2, _) = gradients(&model, &batch, objective, w, &two, Backward::Manual)?;
+            let (oracle, _) = gradients(&model, &batch, objective, w, &one, Backward::Autograd)?;
+            // The web page's two shards in turn on one thread: the same sums, bit for
+            // bit, as two shards on two threads.
+            let (in_turn, _) = gradients(
                 &model,
                 &batch,
                 objective,
                 w,
-                two.as_deref(),
+                &Shards::InTurn(2),
                 Backward::Manual,
             )?;
-            let (oracle, _) = gradients(
-                &model,
-                &batch,
-                objective,
-                w,
-                one.as_deref(),
-                Backward::Autograd,
-            )?;
+            for var in model.vars() {
+                let a: Vec<f64> = grads2
+                    .get(var.as_tensor())
+                    .expect("a gradient")
+                    .flatten_all()?
+                    .to_vec1()?;
+                let b: Vec<f64> = in_turn
+                    .get(var.as_tensor())
+                    .expect("a gradient")
+                    .flatten_all()?
+                    .to_vec1()?;
+                assert_eq!(a, b, "{objective:?}");
+            }
             let mut checked = 0;
             for var in model.vars() {
                 let g: Vec<f64> = grads

@@ -117,7 +117,7 @@ pub fn train(
                 &batch,
                 settings.objective,
                 &settings.weights,
-                pools.as_deref(),
+                &pools,
                 Backward::Manual,
             )?;
             if !terms.total.is_finite() {
