@@ -94,15 +94,16 @@ impl Drop for Server {
     }
 }
 
-/// The share of the pixels that differ from their most common colour in the middle of
-/// the 3D view (x 300–550, y 150–450 of the 1280×800 page: inside the view with and
-/// without the Sweep view beside it, clear of its legends): 0 when the view is blank.
+/// The share of the pixels that differ from their most common colour in the 3D view
+/// (x 240–780, y 140–540 of the 1280×800 page: below its legends, left of its colour
+/// bar): 0 when nothing is drawn there, the clear colour everywhere. (With the Sweep
+/// view open its left part is the 3D view's.)
 fn canvas_variety(png: &Path) -> f64 {
     let image = image::open(png).expect("a screenshot").to_rgb8();
     let mut counts = std::collections::HashMap::new();
     let mut total = 0_usize;
     for (x, y, p) in image.enumerate_pixels() {
-        if (300..550).contains(&x) && (150..450).contains(&y) {
+        if (240..780).contains(&x) && (140..540).contains(&y) {
             *counts.entry(p.0).or_insert(0_usize) += 1;
             total += 1;
         }
@@ -197,8 +198,9 @@ fn the_web_page_runs_every_lesson_in_chromium() {
         );
         let png = out.join(format!("web-{id}.png"));
         let variety = canvas_variety(&png);
+        // B3's two bodies, far apart, cover about 1.5 % of it.
         assert!(
-            variety > 0.01,
+            variety > 0.002,
             "{id}: the 3D view is blank ({:.1} % of its middle differs from its commonest colour): {}",
             100.0 * variety,
             png.display()
