@@ -144,12 +144,8 @@ pub fn take_written(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
     let Ok(mut files) = MEMORY_FILES.lock() else {
         return Vec::new();
     };
-    let (taken, kept) = std::mem::take(&mut *files)
-        .into_iter()
-        .partition::<Vec<_>, _>(|(p, _)| p.starts_with(dir));
-    *files = kept;
-    taken
-        .into_iter()
+    files
+        .extract_if(.., |(p, _)| p.starts_with(dir))
         .filter_map(|(p, b)| Some((p.strip_prefix(dir).ok()?.to_path_buf(), b)))
         .collect()
 }

@@ -35,7 +35,7 @@ pub struct Exporter {
     pending_page: Option<(PathBuf, report::page::Page)>,
     /// In the web page: a hash of each file a run wrote that was downloaded, by path
     /// (a run that re-draws writes the same model again: it is not downloaded twice).
-    handed: Vec<(PathBuf, u64)>,
+    handed: std::collections::HashMap<PathBuf, u64>,
 }
 
 impl Exporter {
@@ -47,7 +47,7 @@ impl Exporter {
             pending_png: None,
             last_folder: None,
             pending_page: None,
-            handed: Vec::new(),
+            handed: std::collections::HashMap::new(),
         }
     }
 
@@ -113,19 +113,11 @@ impl Exporter {
             return;
         }
         let mut files = crate::take_written(Path::new(""));
+        // A fixed hasher: the hashes are compared across calls.
+        let hasher = std::hash::BuildHasherDefault::<std::hash::DefaultHasher>::default();
         files.retain(|(path, bytes)| {
-            let hash = {
-                use std::hash::{Hash, Hasher};
-                let mut h = std::collections::hash_map::DefaultHasher::new();
-                bytes.hash(&mut h);
-                h.finish()
-            };
-            let again = self.handed.contains(&(path.clone(), hash));
-            if !again {
-                self.handed.retain(|(p, _)| p != path);
-                self.handed.push((path.clone(), hash));
-            }
-            !again
+            let hash = std::hash::BuildHasher::hash_one(&hasher, bytes);
+            self.handed.insert(path.clone(), hash) != Some(hash)
         });
         let (name, bytes) = match files.as_slice() {
             [] => return,

@@ -65,8 +65,9 @@ struct Running<T> {
     /// The latest intermediate outcome the job published, not yet taken.
     latest: Arc<Mutex<Option<Outcome>>>,
     receiver: Receiver<T>,
-    /// Without threads: the job's next step, and the polls it has waited.
-    deferred: Option<(Step, u8)>,
+    /// Without threads: the job's next step, and whether it was polled once (the poll
+    /// that may come before the frame that shows it).
+    deferred: Option<(Step, bool)>,
 }
 
 /// One slot for one kind of job: at most one runs at a time; a new one supersedes it.
@@ -125,7 +126,6 @@ impl<T: Send + 'static> JobSlot<T> {
         let (state, wake) = (Arc::clone(&progress_state), Arc::clone(&repaint));
         let latest = Arc::new(Mutex::new(None));
         let (slot, wake_too) = (Arc::clone(&latest), Arc::clone(&repaint));
-        let wake_first = Arc::clone(&repaint);
         let progress = Progress::new(
             Arc::clone(&cancel),
             Arc::new(move |fraction, message: &str| {
@@ -143,8 +143,12 @@ impl<T: Send + 'static> JobSlot<T> {
             }
             wake_too();
         }));
-        // Without threads the next frame must come for the next steps.
+        // Without threads the frame that shows the job as running comes first, and
+        // the next frames must come for the next steps.
         let wake_each_step = !self.threads;
+        if wake_each_step {
+            repaint();
+        }
         let mut job = move || match step(&progress) {
             Some(result) => {
                 // The receiver is gone when the job was superseded: nothing to do.
@@ -159,15 +163,13 @@ impl<T: Send + 'static> JobSlot<T> {
                 false
             }
         };
-        let deferred: Option<(Step, u8)> = if self.threads {
+        let deferred: Option<(Step, bool)> = if self.threads {
             std::thread::Builder::new()
                 .name(format!("geolab-{}-{}", self.name, self.counter))
                 .spawn(move || while !job() {})?;
             None
         } else {
-            // The frame that shows the job as running comes first.
-            wake_first();
-            Some((Box::new(job), 0))
+            Some((Box::new(job), false))
         };
         self.running = Some(Running {
             cancel,
@@ -215,11 +217,10 @@ impl<T: Send + 'static> JobSlot<T> {
     /// (a panic: a bug, reported rather than waited for forever).
     pub fn poll(&mut self) -> Option<Result<T, JobDied>> {
         let r = self.running.as_mut()?;
-        if let Some((job, polls)) = &mut r.deferred {
+        if let Some((job, polled)) = &mut r.deferred {
             // The first poll may come in the frame that started the job, before it is
             // drawn; the second is in a later frame, after that one was shown.
-            *polls = polls.saturating_add(1);
-            if *polls < 2 {
+            if !std::mem::replace(polled, true) {
                 return None;
             }
             let start = crate::platform::Instant::now();
@@ -395,22 +396,31 @@ mod tests {
         assert!(!ran.load(Ordering::Relaxed));
     }
 
+    /// A job's steps of 60 ms each, counted; the count is the result once it reaches
+    /// `done_at` (never without one).
+    fn slow_steps(
+        done_at: Option<u32>,
+    ) -> (
+        Arc<std::sync::atomic::AtomicU32>,
+        impl FnMut(&Progress) -> Option<u32> + Send + 'static,
+    ) {
+        let steps = Arc::new(std::sync::atomic::AtomicU32::new(0));
+        let counted = Arc::clone(&steps);
+        let step = move |_: &Progress| {
+            std::thread::sleep(Duration::from_millis(60));
+            let done = counted.fetch_add(1, Ordering::Relaxed) + 1;
+            (Some(done) == done_at).then_some(done)
+        };
+        (steps, step)
+    }
+
     #[test]
     fn without_threads_a_stepped_job_runs_a_slice_a_poll_and_can_be_cancelled() {
         let mut slot: JobSlot<u32> = JobSlot::with_threads("web", false);
         // Each step takes 60 ms: three fit in the 150 ms budget of one poll (the third
         // ends past it), and the job's 8 steps take three polls after the first.
-        let steps = Arc::new(std::sync::atomic::AtomicU32::new(0));
-        let counted = Arc::clone(&steps);
-        slot.start_steps(
-            || {},
-            move |_: &Progress| {
-                std::thread::sleep(Duration::from_millis(60));
-                let done = counted.fetch_add(1, Ordering::Relaxed) + 1;
-                (done == 8).then_some(done)
-            },
-        )
-        .unwrap();
+        let (steps, step) = slow_steps(Some(8));
+        slot.start_steps(|| {}, step).unwrap();
         assert!(slot.poll().is_none());
         assert_eq!(
             steps.load(Ordering::Relaxed),
@@ -431,17 +441,8 @@ mod tests {
         assert_eq!(result, Ok(8));
         assert!(polls >= 3, "the steps were spread over {polls} polls");
         // Cancelled between two polls: no later step runs.
-        let steps = Arc::new(std::sync::atomic::AtomicU32::new(0));
-        let counted = Arc::clone(&steps);
-        slot.start_steps(
-            || {},
-            move |_: &Progress| {
-                std::thread::sleep(Duration::from_millis(60));
-                counted.fetch_add(1, Ordering::Relaxed);
-                None
-            },
-        )
-        .unwrap();
+        let (steps, step) = slow_steps(None);
+        slot.start_steps(|| {}, step).unwrap();
         let _ = (slot.poll(), slot.poll());
         let ran = steps.load(Ordering::Relaxed);
         slot.cancel();

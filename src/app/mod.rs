@@ -60,6 +60,16 @@ const REPAINT_WHILE_RUNNING: Duration = Duration::from_millis(500);
 /// in the web page, by itself at all).
 const LONG_RUN_SECS: f64 = 3.0;
 
+/// A desktop estimate of `secs` as this build will take it ([`WEB_SLOWER`] times as
+/// long in the web page).
+fn secs_here(secs: f64) -> f64 {
+    if crate::platform::THREADS {
+        secs
+    } else {
+        secs * WEB_SLOWER
+    }
+}
+
 /// How many times the desktop's seconds a run takes in the web page, for its estimate:
 /// B5's training, 21 ms a step in headless Chromium against 5.5 on two desktop cores
 /// (one thread and wasm's SIMD against AVX2 on two).
@@ -559,11 +569,7 @@ impl GeolabApp {
             .book
             .lesson()
             .estimated_secs(inputs, &self.book.params[self.book.current])?;
-        Some(if crate::platform::THREADS {
-            secs
-        } else {
-            secs * WEB_SLOWER
-        })
+        Some(secs_here(secs))
     }
 
     /// Why, in the web page, a run the lab would start by itself waits for Run instead:

@@ -47,16 +47,9 @@ pub fn run(options: GuiOptions) -> anyhow::Result<i32> {
     let native = native_options("geolab", options.window_size, persist);
     let exit_code = Arc::new(Mutex::new(0));
     let shared = Arc::clone(&exit_code);
-    eframe::run_native(
-        "geolab",
-        native,
-        Box::new(move |cc| {
-            let mut app = GeolabApp::new(cc, options).map_err(|e| e.to_string())?;
-            app.automation.exit_code = shared;
-            Ok(Box::new(app))
-        }),
-    )
-    .map_err(|e| window_error(&e.to_string()))?;
+    open_window(native, options, move |app| {
+        app.automation.exit_code = shared
+    })?;
     let code = exit_code.lock().map_or(1, |c| *c);
     Ok(code)
 }
@@ -79,16 +72,9 @@ pub fn time_runs(options: GuiOptions, runs: usize) -> anyhow::Result<Vec<f64>> {
     let native = native_options("geolab bench gui", options.window_size, false);
     let times = Arc::new(Mutex::new(Vec::new()));
     let sink = Arc::clone(&times);
-    eframe::run_native(
-        "geolab",
-        native,
-        Box::new(move |cc| {
-            let mut app = GeolabApp::new(cc, options).map_err(|e| e.to_string())?;
-            app.automation = Automation::timing_runs(runs, sink);
-            Ok(Box::new(app))
-        }),
-    )
-    .map_err(|e| window_error(&e.to_string()))?;
+    open_window(native, options, move |app| {
+        app.automation = Automation::timing_runs(runs, sink);
+    })?;
     let times = times.lock().map(|t| t.clone()).unwrap_or_default();
     anyhow::ensure!(
         times.len() == runs.max(1),
@@ -97,6 +83,25 @@ pub fn time_runs(options: GuiOptions, runs: usize) -> anyhow::Result<Vec<f64>> {
         runs.max(1)
     );
     Ok(times)
+}
+
+/// Runs the lab in a window with `native`'s options until it closes, `configure`
+/// setting up the app once it is built.
+fn open_window(
+    native: eframe::NativeOptions,
+    options: GuiOptions,
+    configure: impl FnOnce(&mut GeolabApp) + 'static,
+) -> anyhow::Result<()> {
+    eframe::run_native(
+        "geolab",
+        native,
+        Box::new(move |cc| {
+            let mut app = GeolabApp::new(cc, options).map_err(|e| e.to_string())?;
+            configure(&mut app);
+            Ok(Box::new(app))
+        }),
+    )
+    .map_err(|e| window_error(&e.to_string()))
 }
 
 /// What to tell a user whose window did not open: the display it tried, what the

@@ -406,13 +406,7 @@ impl GeolabApp {
         // The page's runs are slower, and share its thread with its frames.
         let estimate = plan
             .estimated_secs(lesson.as_ref(), &inputs, workers.count)
-            .map(|s| {
-                if crate::platform::THREADS {
-                    s
-                } else {
-                    s * super::WEB_SLOWER
-                }
-            });
+            .map(super::secs_here);
         let overlays = match plan.axes.as_slice() {
             [x, y] => lesson.sweep_overlays(&inputs, &plan.base, &x.key, &y.key),
             _ => Vec::new(),

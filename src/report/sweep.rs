@@ -515,6 +515,15 @@ pub fn run_sweep(
     progress: &Progress,
     mut on_row: impl FnMut(&SweepRow),
 ) -> SweepResult {
+    if !crate::platform::THREADS {
+        // The web page: its one thread runs the grid points in turn.
+        let mut steps = SweepSteps::default();
+        return loop {
+            if let Some(result) = steps.step(lesson, inputs, plan, progress, &mut on_row) {
+                break result;
+            }
+        };
+    }
     let background = workers.background;
     let threads = workers.count.max(1);
     let start = Instant::now();
@@ -537,38 +546,31 @@ pub fn run_sweep(
         })
         .build()
         .ok();
-    // One worker: takes grid points until there are none, each run entering the pool
-    // by itself (not one pool job per worker loop, which a thread waiting inside a run
-    // could take up and run to the sweep's end before that run finishes).
-    let worker = |send: mpsc::Sender<SweepRow>| {
-        loop {
-            let index = next.fetch_add(1, Ordering::Relaxed);
-            if index >= total || progress.is_cancelled() {
-                break;
-            }
-            let run = || run_one(lesson, inputs, plan, index, progress);
-            let row = match pool.as_ref() {
-                Some(pool) => pool.install(run),
-                None => run(),
-            };
-            let Some(row) = row else { break };
-            if send.send(row).is_err() {
-                break;
-            }
-        }
-    };
     std::thread::scope(|scope| {
-        if crate::platform::THREADS {
-            for _ in 0..at_once {
-                let (send, worker) = (send.clone(), &worker);
-                scope.spawn(move || worker(send));
-            }
-            drop(send);
-        } else {
-            // The web page: the one worker is this thread, and its rows are handed on
-            // below once it has run them all.
-            worker(send);
+        // Plain threads take the grid points, each run entering the pool by itself
+        // (not one pool job per worker loop, which a thread waiting inside a run
+        // could take up and run to the sweep's end before that run finishes).
+        for _ in 0..at_once {
+            let (send, next, pool) = (send.clone(), &next, pool.as_ref());
+            scope.spawn(move || {
+                loop {
+                    let index = next.fetch_add(1, Ordering::Relaxed);
+                    if index >= total || progress.is_cancelled() {
+                        break;
+                    }
+                    let run = || run_one(lesson, inputs, plan, index, progress);
+                    let row = match pool {
+                        Some(pool) => pool.install(run),
+                        None => run(),
+                    };
+                    let Some(row) = row else { break };
+                    if send.send(row).is_err() {
+                        break;
+                    }
+                }
+            });
         }
+        drop(send);
         // Rows that finished ahead of an earlier one wait here for it.
         let mut waiting: BTreeMap<usize, SweepRow> = BTreeMap::new();
         for row in receive {
@@ -579,7 +581,7 @@ pub fn run_sweep(
             }
             progress.report(
                 (rows.len() + waiting.len()) as f64 / total.max(1) as f64,
-                &format!("{} of {total} runs", rows.len() + waiting.len()),
+                &runs_done(rows.len() + waiting.len(), total),
             );
         }
     });
@@ -588,6 +590,11 @@ pub fn run_sweep(
         rows,
         secs: start.elapsed().as_secs_f64(),
     }
+}
+
+/// The progress message of a sweep with `done` of its `total` runs finished.
+fn runs_done(done: usize, total: usize) -> String {
+    format!("{done} of {total} runs")
 }
 
 /// A sweep run one grid point at a time on the calling thread, for a caller that
@@ -639,7 +646,7 @@ impl SweepSteps {
         self.rows.push(row);
         progress.report(
             self.rows.len() as f64 / total.max(1) as f64,
-            &format!("{} of {total} runs", self.rows.len()),
+            &runs_done(self.rows.len(), total),
         );
         None
     }

@@ -219,11 +219,11 @@ pub(super) fn gradients(
     let n_surface = batch.surface;
     let n_off = batch.points.len() / 3 - n_surface;
     let total_rows = n_surface + n_off;
-    let (pools, in_turn) = match shards {
-        Shards::Pools(pools) => (pools.as_slice(), 0),
+    let (pools, count) = match shards {
+        Shards::Pools(pools) => (pools.as_slice(), pools.len()),
         Shards::InTurn(n) => (&[][..], *n),
     };
-    let shards = pools.len().max(in_turn).clamp(1, n_surface.max(1));
+    let shards = count.clamp(1, n_surface.max(1));
     let split = |n: usize, k: usize| (n * k / shards, n * (k + 1) / shards - n * k / shards);
     let work = |k: usize| {
         shard_gradients(

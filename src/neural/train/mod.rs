@@ -246,36 +246,24 @@ mod tests {
                 &Shards::InTurn(2),
                 Backward::Manual,
             )?;
+            // A variable's gradient in `store`, flattened.
+            let flat = |store: &candle_core::backprop::GradStore,
+                        var: &candle_core::Var|
+             -> candle_core::Result<Vec<f64>> {
+                store
+                    .get(var.as_tensor())
+                    .expect("a gradient")
+                    .flatten_all()?
+                    .to_vec1()
+            };
             for var in model.vars() {
-                let a: Vec<f64> = grads2
-                    .get(var.as_tensor())
-                    .expect("a gradient")
-                    .flatten_all()?
-                    .to_vec1()?;
-                let b: Vec<f64> = in_turn
-                    .get(var.as_tensor())
-                    .expect("a gradient")
-                    .flatten_all()?
-                    .to_vec1()?;
-                assert_eq!(a, b, "{objective:?}");
+                assert_eq!(flat(&grads2, var)?, flat(&in_turn, var)?, "{objective:?}");
             }
             let mut checked = 0;
             for var in model.vars() {
-                let g: Vec<f64> = grads
-                    .get(var.as_tensor())
-                    .expect("a gradient")
-                    .flatten_all()?
-                    .to_vec1()?;
-                let g2: Vec<f64> = grads2
-                    .get(var.as_tensor())
-                    .expect("a gradient")
-                    .flatten_all()?
-                    .to_vec1()?;
-                let auto: Vec<f64> = oracle
-                    .get(var.as_tensor())
-                    .expect("a gradient")
-                    .flatten_all()?
-                    .to_vec1()?;
+                let g = flat(&grads, var)?;
+                let g2 = flat(&grads2, var)?;
+                let auto = flat(&oracle, var)?;
                 for (m, a) in g.iter().zip(&auto) {
                     assert!(
                         (m - a).abs() < 1e-9 * (1.0 + a.abs()),
@@ -283,10 +271,10 @@ mod tests {
                     );
                 }
                 let original = var.as_tensor().copy()?;
-                let flat: Vec<f64> = original.flatten_all()?.to_vec1()?;
-                for i in (0..flat.len()).step_by(3) {
+                let values: Vec<f64> = original.flatten_all()?.to_vec1()?;
+                for i in (0..values.len()).step_by(3) {
                     let h = 1e-6;
-                    let mut bumped = flat.clone();
+                    let mut bumped = values.clone();
                     bumped[i] += h;
                     var.set(&Tensor::from_vec(
                         bumped.clone(),
